@@ -1,0 +1,44 @@
+"""Foot-contact labels from joint positions.
+
+A foot (left or right) is in contact in a frame when either of its joints
+(ankle, toe) is both
+  - low: within HEIGHT_MARGIN_M of that joint's own planted height (its 5th
+    percentile height over the clip: the ankle of a planted foot sits ~8 cm up,
+    the toe ~0-3 cm), and
+  - slow: its 3-D speed (central differences) below SPEED_MPS.
+The thresholds match DESIGN.md's skate definitions (5 cm, 0.5 m/s).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from cosmo.data.skeletons import FOOT_JOINTS
+
+HEIGHT_MARGIN_M = 0.05
+SPEED_MPS = 0.5
+
+
+def joint_speed(positions: np.ndarray, fps: float) -> np.ndarray:
+    """(T, J) speed in m/s by central differences (one-sided at the ends)."""
+    if positions.shape[0] < 2:
+        return np.zeros(positions.shape[:2])
+    vel = np.gradient(positions, 1.0 / fps, axis=0)
+    return np.linalg.norm(vel, axis=-1)
+
+
+def foot_contacts(
+    positions: np.ndarray,
+    fps: float,
+    height_margin_m: float = HEIGHT_MARGIN_M,
+    speed_mps: float = SPEED_MPS,
+) -> np.ndarray:
+    """(T, 2) bool: left, right foot contact."""
+    speed = joint_speed(positions, fps)
+    out = np.zeros((positions.shape[0], 2), dtype=bool)
+    for side, joints in enumerate(FOOT_JOINTS.values()):
+        for j in joints:
+            z = positions[:, j, 2]
+            planted = np.percentile(z, 5.0)
+            out[:, side] |= (z < planted + height_margin_m) & (speed[:, j] < speed_mps)
+    return out

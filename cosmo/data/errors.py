@@ -1,0 +1,32 @@
+"""Exceptions raised by the data layer.
+
+One small hierarchy so callers can catch `MotionDataError` for any bad input,
+while each message names the file, key or joint that is wrong and, where there
+is a finite set of valid choices, lists them.
+"""
+
+from __future__ import annotations
+
+
+class MotionDataError(Exception):
+    """Base class for every bad-input error of the motion data layer."""
+
+
+class BVHParseError(MotionDataError):
+    """A BVH file is malformed (hierarchy, channels or motion block)."""
+
+
+class AsfAmcParseError(MotionDataError):
+    """An ASF skeleton or AMC motion file is malformed."""
+
+
+class SkeletonMappingError(MotionDataError):
+    """A source skeleton cannot be mapped onto the canonical 21 joints."""
+
+
+class ClipFormatError(MotionDataError):
+    """A clip file (.npz) does not follow the DESIGN.md clip format."""
+
+
+class DatasetError(MotionDataError):
+    """A dataset file is malformed, or a clip/frame asked of it does not exist."""

@@ -1,0 +1,50 @@
+"""Deterministic split of clips into the training set D_T and the held-out
+reference bank D_R, by take (whole clips, so no window of a clip is on both
+sides).
+
+Rule: within each (content, style) group, clips are ordered by
+sha256(f"{seed}:{name}") and the first round(ref_fraction * n) go to D_R
+(none when a group has fewer than 3 clips, so every group keeps training
+data). Hash ordering makes a clip's side independent of which other files
+are built alongside it, except through its group's size.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from collections import defaultdict
+
+import numpy as np
+
+TRAIN = "train"
+REF = "ref"
+SPLITS = (TRAIN, REF)
+DEFAULT_REF_FRACTION = 0.2
+DEFAULT_SEED = 0
+MIN_GROUP_FOR_REF = 3
+
+
+def split_rule(ref_fraction: float, seed: int) -> str:
+    return (
+        f"per (content, style) group, order clips by sha256('{seed}:' + name); the first "
+        f"round({ref_fraction} * n) go to D_R ('{REF}'), the rest to D_T ('{TRAIN}'); "
+        f"groups under {MIN_GROUP_FOR_REF} clips are all D_T"
+    )
+
+
+def assign_split(
+    names: list[str], content: list[str], style: list[str], ref_fraction: float = DEFAULT_REF_FRACTION, seed: int = DEFAULT_SEED
+) -> np.ndarray:
+    if not 0.0 <= ref_fraction < 1.0:
+        raise ValueError(f"ref_fraction must be in [0, 1), got {ref_fraction}")
+    groups: dict[tuple[str, str], list[int]] = defaultdict(list)
+    for i, key in enumerate(zip(content, style)):
+        groups[key].append(i)
+    split = np.full(len(names), TRAIN, dtype="<U5")
+    for members in groups.values():
+        if len(members) < MIN_GROUP_FOR_REF:
+            continue
+        order = sorted(members, key=lambda i: hashlib.sha256(f"{seed}:{names[i]}".encode()).hexdigest())
+        for i in order[: int(round(ref_fraction * len(members)))]:
+            split[i] = REF
+    return split
