@@ -89,9 +89,11 @@ def validate_arrays(arrays: dict[str, np.ndarray], where: str) -> None:
     if fps.shape != () or not np.issubdtype(fps.dtype, np.number) or not (float(fps) > 0 and np.isfinite(fps)):
         raise ClipFormatError(f"{where}: key 'fps' must be a positive scalar, got {fps!r}")
     names = arrays["joint_names"]
-    if names.shape != (N_JOINTS,) or list(names.astype(str)) != list(CANONICAL_JOINTS):
-        got = list(names.astype(str)) if names.ndim == 1 else names.shape
-        wrong = [n for n in (got if isinstance(got, list) else []) if n not in CANONICAL_JOINTS]
+    if names.ndim != 1:
+        raise ClipFormatError(f"{where}: key 'joint_names' must be a list of {N_JOINTS} names, got shape {list(names.shape)}")
+    got = [str(n) for n in names]
+    if got != list(CANONICAL_JOINTS):
+        wrong = [n for n in got if n not in CANONICAL_JOINTS]
         raise ClipFormatError(
             f"{where}: key 'joint_names' must be the canonical joints {list(CANONICAL_JOINTS)} in order; "
             f"got {got}" + (f" (unknown: {wrong})" if wrong else "")

@@ -54,7 +54,7 @@ class MotionDataset:
     def clip_index(self, name: str) -> int:
         hits = np.flatnonzero(self.names == name)
         if hits.size == 0:
-            close = difflib.get_close_matches(name, list(self.names), n=5)
+            close = difflib.get_close_matches(name, [str(n) for n in self.names], n=5)
             raise DatasetError(
                 f"no clip named {name!r} in the dataset ({self.n_clips} clips)"
                 + (f"; close names: {close}" if close else f"; e.g. {list(self.names[:5])}")

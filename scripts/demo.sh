@@ -1,0 +1,11 @@
+#!/usr/bin/env bash
+# The end-to-end demo: set up, then build the dataset from the real mocap and print its summary.
+set -euo pipefail
+repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+bash "$repo/scripts/setup.sh"
+cd "$repo"
+mocap="${COSMO_MOCAP:-$repo/../shared/mocap}"
+out="${COSMO_OUT:-$repo/out}"
+mkdir -p "$out" data
+echo "[demo] 1/1 building the dataset from $mocap/bandai_namco_2"
+.venv/bin/python -m cosmo.data build "$mocap/bandai_namco_2" --out data/bandai2.npz

@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# Set up COSMO-Phys on a fresh machine: a virtual environment in .venv with the project
+# and its dependencies (torch pinned to the CPU build), plus the Debian libraries that
+# headless MuJoCo rendering needs. Idempotent: a second run only checks.
+set -euo pipefail
+repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$repo"
+
+need_apt=()
+for lib in libEGL.so.1 libOSMesa.so.8 libGL.so.1; do
+  ldconfig -p 2>/dev/null | grep -q "$lib" || need_apt+=("$lib")
+done
+if [ ${#need_apt[@]} -gt 0 ] && command -v apt-get >/dev/null 2>&1; then
+  echo "[setup] installing rendering libraries (missing: ${need_apt[*]})"
+  SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
+  $SUDO apt-get update -qq >/dev/null
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq libegl1 libosmesa6 libgl1 >/dev/null
+fi
+
+if [ ! -x .venv/bin/python ]; then
+  echo "[setup] creating .venv"
+  python3.11 -m venv .venv 2>/dev/null || python3 -m venv .venv
+fi
+stamp=.venv/.cosmo-installed
+if [ ! -f "$stamp" ] || [ pyproject.toml -nt "$stamp" ]; then
+  echo "[setup] installing the project and its dependencies into .venv (first time: a few minutes)"
+  .venv/bin/python -m pip install -q --upgrade pip
+  .venv/bin/python -m pip install -q -e ".[dev]"
+  touch "$stamp"
+fi
+.venv/bin/python -c "import cosmo, sim, imitation, torch, mujoco, mink; print(f'[setup] ok: torch {torch.__version__}, mujoco {mujoco.__version__}')"

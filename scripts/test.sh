@@ -1,0 +1,9 @@
+#!/usr/bin/env bash
+# Set up (if needed) and run the test suite. Real mocap is read from ../shared/mocap
+# (or $COSMO_MOCAP). Extra arguments go to pytest.
+set -euo pipefail
+repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+bash "$repo/scripts/setup.sh"
+cd "$repo"
+export MUJOCO_GL="${MUJOCO_GL:-egl}"
+exec .venv/bin/python -m pytest -q "$@"
