@@ -33,3 +33,35 @@ def bandai_dir(mocap: Path) -> Path:
 @pytest.fixture(scope="session")
 def cmu_dir(mocap: Path) -> Path:
     return mocap / "cmu"
+
+
+#: A small real dataset for model tests: two takes of each style for four contents.
+SMALL_CONTENTS = ("walk", "run", "walk-turn-left", "wave-both-hands")
+
+
+@pytest.fixture(scope="session")
+def small_dataset_path(bandai_dir: Path, tmp_path_factory) -> Path:
+    from cosmo.data.build import BuildOptions, build_dataset
+
+    files = [
+        f
+        for content in SMALL_CONTENTS
+        for f in sorted(bandai_dir.glob(f"dataset-2_{content}_*_00[1-4].bvh"))
+    ]
+    ds = build_dataset(files, BuildOptions(progress=False, workers=2))
+    return ds.save(tmp_path_factory.mktemp("data") / "small.npz")
+
+
+@pytest.fixture(scope="session")
+def bandai_dataset_path(bandai_dir: Path, tmp_path_factory) -> Path:
+    """The whole Bandai folder (the generator's bank is its D_R)."""
+    from cosmo.data.build import BuildOptions, build_dataset
+
+    ds = build_dataset([bandai_dir], BuildOptions(progress=False, workers=2))
+    return ds.save(tmp_path_factory.mktemp("data") / "bandai2.npz")
+
+
+@pytest.fixture(scope="session")
+def models_dir() -> Path:
+    """The shipped default weights."""
+    return REPO / "models"

@@ -1,0 +1,297 @@
+"""Long-range composition along a path (COSMO paper, appendix 6, steps 1-3).
+
+Layout along a path of arc length S from the start state to the end state:
+
+    s_0 | T_1 | R_1 | T_2 | R_2 | ... | R_N | T_{N+1} | s_L
+
+Each reference R_i (T frames from the bank) covers its own root translation
+d_i; each transition T_k (P_k frames, filled by the global network) covers
+about its neighbours' mean speed x P_k / fps. Step 1 samples target lengths
+d_i (Dirichlet proportions of the path, each within [t_min, t_max] of the
+bank; otherwise UnreachableError names the feasible range), and places a mid
+location pair [a_i, b_i] for each on the path (with a seeded lateral jitter).
+Step 2 retrieves for each pair a valid bank window whose |tau| is within
+sigma_t of d_i, rotates and translates it onto [a_i, b_i], and re-styles it
+(local composition). Step 3 fills every gap with the bi-directional
+transition network and concatenates. The output's first frame is s_0 and its
+last s_L exactly.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+import torch
+
+from cosmo.models.features import Frame2D, frame_at, heading_angle, root_xy, wrap_angle
+from cosmo.models.loaded import LocalModel, TransitionNet
+from cosmo.models.transition import CONTEXT
+from cosmo.search import ReferenceBank, UnreachableError
+
+STYLE_MODES = ("bank", "own", "basis")
+
+
+@dataclass(frozen=True)
+class ComposeConfig:
+    """How a long sequence is laid out and composed."""
+
+    refs: int = 3
+    """N_R: number of bank references."""
+    length: int = 480
+    """Total frames (s_0 and s_L included); transitions take what the references leave."""
+    tolerance_m: float = 0.3
+    """sigma_t: how far a reference's translation may be from its target length."""
+    lateral_jitter_m: float = 0.3
+    """Std of the seeded sideways offset of each reference's placement."""
+    style: str = "bank"
+    """'bank': the style of another random bank window; 'own': keep each reference's
+    style; 'basis': a new style sampled on the simplex of the style bases."""
+    style_concentration: float = 0.3
+    """Dirichlet concentration for 'basis' styles."""
+    max_tries: int = 200
+    """Attempts at sampling a feasible layout before giving up."""
+    fps: float = 30.0
+
+    def __post_init__(self) -> None:
+        if self.style not in STYLE_MODES:
+            raise ValueError(f"style must be one of {STYLE_MODES}, got {self.style!r}")
+        if self.refs < 1:
+            raise ValueError(f"refs must be at least 1, got {self.refs}")
+
+
+@dataclass
+class State:
+    """A start or end state: the state frame and its 4 neighbours (context) in world."""
+
+    context_w: np.ndarray
+    """(5, 21, 3): for a start, the frames ending at s_0; for an end, those starting at s_L."""
+    label: str
+    """Where it came from, e.g. 'dataset-2_walk_normal_001:40'."""
+    is_start: bool
+
+    @property
+    def state(self) -> np.ndarray:
+        return self.context_w[-1] if self.is_start else self.context_w[0]
+
+    @property
+    def speed_mps(self) -> float:
+        xy = root_xy(self.context_w)
+        return float(np.linalg.norm(xy[-1] - xy[0]) / ((len(xy) - 1) / 30.0))
+
+    def placed(self, frame: Frame2D) -> "State":
+        """The same state moved so its state frame sits at `frame` (origin, yaw)."""
+        own = frame_at(self.context_w, -1 if self.is_start else 0)
+        local = own.to_local(self.context_w)
+        return State(frame.to_world(local), self.label, self.is_start)
+
+
+@dataclass
+class Composition:
+    positions: np.ndarray
+    """(L, 21, 3) world positions."""
+    meta: dict = field(default_factory=dict)
+
+
+def split_lengths(total: int, parts: int) -> list[int]:
+    base, extra = divmod(total, parts)
+    return [base + (1 if k < extra else 0) for k in range(parts)]
+
+
+class Path2D:
+    """A ground polyline parameterised by arc length."""
+
+    def __init__(self, points: np.ndarray):
+        self.points = np.asarray(points, dtype=np.float64)
+        seg = np.linalg.norm(np.diff(self.points, axis=0), axis=1)
+        keep = np.concatenate([[True], seg > 1e-9])
+        self.points = self.points[keep]
+        self.cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(self.points, axis=0), axis=1))])
+
+    @property
+    def length(self) -> float:
+        return float(self.cum[-1])
+
+    def at(self, s: float) -> np.ndarray:
+        s = float(np.clip(s, 0.0, self.length))
+        k = int(np.clip(np.searchsorted(self.cum, s, side="right") - 1, 0, len(self.points) - 2))
+        t = (s - self.cum[k]) / max(self.cum[k + 1] - self.cum[k], 1e-12)
+        return (1 - t) * self.points[k] + t * self.points[k + 1]
+
+    def direction(self, s: float) -> np.ndarray:
+        a, b = self.at(max(s - 0.25, 0.0)), self.at(min(s + 0.25, self.length))
+        d = b - a
+        return d / max(np.linalg.norm(d), 1e-9)
+
+
+def refs_for_length(path_length_m: float, bank: ReferenceBank, transition_frames: int, fps: float = 30.0) -> int:
+    """How many references a path needs: its length over a typical reference + transition."""
+    moving = bank.distance[bank.valid & (bank.distance > 1.0)]
+    d_typ = float(np.median(moving)) if moving.size else float(np.median(bank.distance[bank.valid]))
+    g_typ = d_typ / (bank.window / fps) * transition_frames / fps
+    return max(1, int(round(path_length_m / (d_typ + g_typ))))
+
+
+def _gap_coefficients(weights: np.ndarray, gaps: list[int], window: int, v0: float, v1: float, fps: float):
+    """Arc length as a + b * s for reference lengths d = s * weights (speeds from d / window)."""
+    n = len(weights)
+    b = float(weights.sum())
+    a = gaps[0] / fps * v0 / 2 + gaps[-1] / fps * v1 / 2
+    b += gaps[0] / (2 * window) * weights[0] + gaps[-1] / (2 * window) * weights[-1]
+    for k in range(1, n):
+        b += gaps[k] / (2 * window) * (weights[k - 1] + weights[k])
+    return a, b
+
+
+def sample_layout(path: Path2D, bank: ReferenceBank, gaps: list[int], v0: float, v1: float, cfg: ComposeConfig, rng: np.random.Generator):
+    """Step 1 + 2: target lengths, retrieved references and their arc positions."""
+    n = cfg.refs
+    t_min, t_max = bank.distance_range()
+    window = bank.window
+    for _ in range(cfg.max_tries):
+        w = rng.dirichlet(np.full(n, 8.0))
+        a, b = _gap_coefficients(w, gaps, window, v0, v1, cfg.fps)
+        s = (path.length - a) / b
+        d = s * w
+        if s > 0 and np.all(d >= t_min) and np.all(d <= t_max):
+            break
+    else:
+        lo_w, hi_w = np.full(n, t_min), np.full(n, t_max)
+        lo = _gap_coefficients(np.ones(n) / n, gaps, window, v0, v1, cfg.fps)
+        feasible = (lo[0] + lo[1] * t_min * n, lo[0] + lo[1] * t_max * n)
+        raise UnreachableError(
+            f"a path of {path.length:.2f} m cannot be covered by {n} reference(s) of {t_min:.2f}-{t_max:.2f} m "
+            f"(the bank's range) with transitions of {gaps} frames; feasible about "
+            f"{feasible[0]:.2f}-{feasible[1]:.2f} m. Change --refs, --length or the end placement."
+        )
+    chosen, notes = [], []
+    for target in d:
+        cand = bank.candidates(float(target), cfg.tolerance_m)
+        if cand.size:
+            chosen.append(int(rng.choice(cand)))
+            notes.append("within tolerance")
+        else:
+            chosen.append(bank.closest(float(target)))
+            notes.append(f"no window within {cfg.tolerance_m} m: closest used")
+    actual = bank.distance[chosen]
+    speeds = actual / (window / cfg.fps)
+    est_gaps = [gaps[0] / cfg.fps * (v0 + speeds[0]) / 2]
+    est_gaps += [gaps[k] / cfg.fps * (speeds[k - 1] + speeds[k]) / 2 for k in range(1, n)]
+    est_gaps += [gaps[-1] / cfg.fps * (speeds[-1] + v1) / 2]
+    est_gaps = np.array(est_gaps)
+    slack = path.length - actual.sum()
+    scaled = est_gaps * (slack / est_gaps.sum()) if est_gaps.sum() > 1e-9 else np.full(len(gaps), slack / len(gaps))
+    scaled = np.maximum(scaled, 0.0)
+    pos, spans = 0.0, []
+    for i in range(n):
+        pos += scaled[i]
+        spans.append((pos, pos + actual[i]))
+        pos += actual[i]
+    return chosen, d, spans, notes
+
+
+def compose(
+    start: State,
+    end: State,
+    path: Path2D,
+    bank: ReferenceBank,
+    local: LocalModel,
+    transition: TransitionNet,
+    cfg: ComposeConfig,
+    seed: int,
+    style_window: tuple[np.ndarray, np.ndarray] | None = None,
+) -> Composition:
+    """Compose s_0 ... s_L along `path` (which runs from s_0's root to s_L's root)."""
+    rng = np.random.default_rng(seed)
+    n, T = cfg.refs, bank.window
+    gap_total = cfg.length - 2 - n * T
+    if gap_total < (n + 1) * 2:
+        raise UnreachableError(
+            f"length {cfg.length} leaves {gap_total} frames for {n + 1} transitions after {n} references of {T}; "
+            f"use --length of at least {n * T + 2 + 2 * (n + 1)} or fewer --refs"
+        )
+    gaps = split_lengths(gap_total, n + 1)
+    chosen, targets, spans, notes = sample_layout(path, bank, gaps, start.speed_mps, end.speed_mps, cfg, rng)
+
+    # Step 2: place each reference on its span, with a sideways jitter
+    placed_local, frames, contacts = [], [], []
+    for i, (s0, s1) in zip(chosen, spans):
+        a, b = path.at(s0), path.at(s1)
+        side = path.direction((s0 + s1) / 2)
+        normal = np.array([-side[1], side[0]])
+        jitter = float(np.clip(rng.normal(0.0, cfg.lateral_jitter_m), -2 * cfg.lateral_jitter_m, 2 * cfg.lateral_jitter_m))
+        a, b = a + jitter * normal, b + jitter * normal
+        tau = bank.translation[i]
+        chord = b - a
+        if np.linalg.norm(tau) > 0.2 and np.linalg.norm(chord) > 0.2:
+            yaw = float(np.arctan2(chord[1], chord[0]) - np.arctan2(tau[1], tau[0]))
+        else:  # a standing reference keeps facing along the path
+            yaw = float(np.arctan2(side[1], side[0]))
+        frames.append(Frame2D(a, yaw))
+        placed_local.append(bank.local[i])
+        contacts.append(bank.contacts[i])
+    placed_local = np.stack(placed_local)
+    contacts = np.stack(contacts)
+
+    # local composition: re-style every reference in one batch
+    if style_window is not None:
+        coeffs = local.style_coefficients(style_window[0][None], style_window[1][None]).repeat(n, 1)
+        style_info = ["given"] * n
+    elif cfg.style == "own":
+        coeffs = local.style_coefficients(placed_local, contacts)
+        style_info = ["own"] * n
+    elif cfg.style == "basis":
+        coeffs = local.net.sample_coefficients(n, rng, cfg.style_concentration)
+        style_info = ["basis sample"] * n
+    else:
+        donors = rng.choice(np.flatnonzero(bank.valid), size=n)
+        coeffs = local.style_coefficients(bank.local[donors], bank.contacts[donors])
+        style_info = [bank.describe(int(k)) for k in donors]
+    restyled = local.restyle(placed_local, contacts, coeffs)
+    pieces = [f.to_world(p) for f, p in zip(frames, restyled)]
+
+    # Step 3: transitions between consecutive pieces
+    befores = [start.context_w] + [p[-CONTEXT:] for p in pieces]
+    afters = [p[:CONTEXT] for p in pieces] + [end.context_w]
+    out = [start.state[None]]
+    transitions = []
+    for k in range(n + 1):
+        t = transition.fill(befores[k], afters[k], gaps[k])
+        transitions.append(t)
+        out.append(t)
+        if k < n:
+            out.append(pieces[k])
+    out.append(end.state[None])
+    positions = np.concatenate(out).astype(np.float64)
+    meta = {
+        "layout": "s_0 | T_1 | R_1 | ... | R_N | T_N+1 | s_L",
+        "references": [
+            {**bank.describe(i), "target_m": float(tg), "arc_m": [float(s0), float(s1)], "search": note,
+             "placement": {"origin_xy": [float(v) for v in fr.origin_xy], "yaw_deg": float(np.degrees(fr.yaw))}}
+            for i, tg, (s0, s1), note, fr in zip(chosen, targets, spans, notes, frames)
+        ],  # fmt: skip
+        "styles": style_info,
+        "style_coefficients": coeffs.numpy().round(4).tolist(),
+        "transition_frames": gaps,
+        "path_length_m": path.length,
+        "config": asdict(cfg),
+        "seed": seed,
+        "goal_reach": goal_reach(positions, transitions[-1][-1], end.state, transitions[0][0], start.state),
+    }
+    return Composition(positions, meta)
+
+
+def goal_reach(positions: np.ndarray, last_generated: np.ndarray, s_l: np.ndarray, first_generated: np.ndarray, s_0: np.ndarray) -> dict:
+    """How well the transitions meet the fixed states: root position error (mm), mean
+    joint error (mm) and heading error (deg) of the generated frame next to s_L (and s_0),
+    next to the sequence's typical frame-to-frame joint motion."""
+    step = np.linalg.norm(np.diff(positions, axis=0), axis=-1).mean(axis=1)
+
+    def seam(a: np.ndarray, b: np.ndarray) -> dict:
+        return {
+            "root_mm": float(np.linalg.norm(root_xy(a) - root_xy(b)) * 1000),
+            "joints_mm": float(np.linalg.norm(a - b, axis=-1).mean() * 1000),
+            "heading_deg": float(np.degrees(np.abs(wrap_angle(heading_angle(a) - heading_angle(b))))),
+        }
+
+    return {"end": seam(last_generated, s_l), "start": seam(first_generated, s_0), "median_frame_step_mm": float(np.median(step) * 1000)}

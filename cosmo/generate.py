@@ -1,0 +1,176 @@
+"""`python -m cosmo.generate`: long-range motion between two states, or along a route.
+
+    python -m cosmo.generate --data data/bandai2.npz --models models \
+        --start CLIP:FRAME --end CLIP:FRAME --refs 3 --seed 0 --out generated.npz
+    python -m cosmo.generate ... --route R            (or --route waypoints.json)
+    python -m cosmo.generate ... --style-from CLIP    (every reference in that clip's style)
+
+CLIP is a clip of the dataset (its source file's stem) or a clip .npz file;
+FRAME its frame. The start stays where it is in its clip; the end is placed
+--end-offset X,Y metres from it (in the start's ground frame: x forward, y left;
+default: straight ahead at the distance the references naturally cover) and
+turned --end-heading degrees. The references come from the held-out bank D_R.
+The output is a clip file (DESIGN.md) with method 'cosmo' and the references,
+seeds and settings in its meta.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from cosmo.compose import ComposeConfig, Path2D, State, compose, refs_for_length
+from cosmo.data.clip import Clip, load_clip, save_clip
+from cosmo.data.contacts import foot_contacts
+from cosmo.data.dataset import MotionDataset, load_dataset
+from cosmo.data.errors import DatasetError, MotionDataError
+from cosmo.models.features import Frame2D, frame_at
+from cosmo.models.loaded import MODEL_FILE, LocalModel, TransitionNet, sha256
+from cosmo.models.transition import CONTEXT
+from cosmo.routes import load_route
+from cosmo.search import ReferenceBank
+
+DEFAULT_TRANSITION = 30
+
+
+def clip_frames(ds: MotionDataset, name: str) -> tuple[np.ndarray, np.ndarray, str]:
+    """Positions and contacts of a dataset clip or a clip file."""
+    if name.endswith(".npz"):
+        clip = load_clip(name)
+        contacts = clip.contacts if clip.contacts is not None else foot_contacts(clip.positions.astype(np.float64), clip.fps)
+        return clip.positions.astype(np.float64), contacts, name
+    i = ds.clip_index(name)
+    return ds.clip_positions(i).astype(np.float64), ds.clip_contacts(i), name
+
+
+def parse_state(ds: MotionDataset, spec: str, is_start: bool) -> State:
+    name, sep, frame_s = spec.rpartition(":")
+    if not sep or not name:
+        raise DatasetError(f"a state is CLIP:FRAME, got {spec!r}")
+    try:
+        frame = int(frame_s)
+    except ValueError as exc:
+        raise DatasetError(f"frame of {spec!r} must be an integer") from exc
+    pos, _, _ = clip_frames(ds, name)
+    n = len(pos)
+    lo, hi = (CONTEXT - 1, n - 1) if is_start else (0, n - CONTEXT)
+    if not lo <= frame <= hi:
+        which = "a start" if is_start else "an end"
+        raise DatasetError(
+            f"frame {frame} of {name} is out of range for {which} state: {name} has {n} frames and {which} "
+            f"state needs {CONTEXT - 1} frames {'before' if is_start else 'after'} it (valid: {lo}..{hi})"
+        )
+    ctx = pos[frame - CONTEXT + 1 : frame + 1] if is_start else pos[frame : frame + CONTEXT]
+    return State(ctx, spec, is_start)
+
+
+def style_window(ds: MotionDataset, spec: str, window: int) -> tuple[np.ndarray, np.ndarray]:
+    from cosmo.models.batches import to_window_frame
+
+    pos, contacts, _ = clip_frames(ds, spec)
+    if len(pos) < window:
+        raise DatasetError(f"--style-from {spec}: needs at least {window} frames, has {len(pos)}")
+    s = (len(pos) - window) // 2
+    return to_window_frame(pos[None, s : s + window])[0], contacts[s : s + window]
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m cosmo.generate", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--data", type=Path, required=True, help="dataset file (its D_R is the reference bank)")
+    p.add_argument("--models", type=Path, default=Path("models"), help="folder with local/model.pt and global/model.pt")
+    p.add_argument("--start", required=True, help="start state CLIP:FRAME")
+    p.add_argument("--end", help="end state CLIP:FRAME (route mode: default = the start pose)")
+    p.add_argument("--refs", type=int, help="N_R references (default 3; route mode: from the route length)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", type=Path, required=True, help="clip file to write (.npz)")
+    p.add_argument("--length", type=int, help="total frames, s_0 and s_L included (default: refs x 120 + (refs + 1) x --transition: 480 for 3 references)")
+    p.add_argument("--transition", type=int, default=DEFAULT_TRANSITION, help="frames per transition when --length is not given")
+    p.add_argument("--end-offset", help="X,Y metres of the end from the start, in the start's frame")
+    p.add_argument("--end-heading", type=float, default=0.0, help="end heading, degrees from the start's")
+    p.add_argument("--route", help="waypoints JSON file or a letter (R, S, O, L) drawn as the route")
+    p.add_argument("--route-height", type=float, default=12.0, help="height of a letter route, metres")
+    p.add_argument("--style-from", help="give every reference the style of this CLIP (name or .npz)")
+    p.add_argument("--style", choices=("bank", "own", "basis"), default="bank", help="style source when --style-from is absent")
+    p.add_argument("--tolerance", type=float, default=0.3, help="sigma_t: reference translation tolerance, metres")
+    p.add_argument("--jitter", type=float, default=0.3, help="sideways placement jitter of references, metres")
+    return p
+
+
+def run(args: argparse.Namespace) -> Clip:
+    t0 = time.perf_counter()
+    ds = load_dataset(args.data)
+    local = LocalModel.load(args.models / "local" / MODEL_FILE)
+    transition = TransitionNet.load(args.models / "global" / MODEL_FILE)
+    bank = ReferenceBank.build(ds, "ref", window=local.net.cfg.window)
+    start = parse_state(ds, args.start, is_start=True)
+    end = parse_state(ds, args.end if args.end else f"{args.start.rpartition(':')[0]}:0", is_start=False)
+    s0 = frame_at(start.context_w, -1)
+    if args.route:
+        route_local = load_route(args.route, args.route_height)
+        path_w = s0.to_world(np.concatenate([route_local, np.zeros((len(route_local), 1))], axis=1))[:, :2]
+        path = Path2D(path_w)
+        refs = args.refs or refs_for_length(path.length, bank, args.transition)
+        d = path.direction(path.length)
+        end_frame = Frame2D(path.points[-1], float(np.arctan2(d[1], d[0]) + np.radians(args.end_heading)))
+    else:
+        refs = args.refs or 3
+        if args.end_offset:
+            try:
+                dx, dy = (float(v) for v in args.end_offset.split(","))
+            except ValueError as exc:
+                raise DatasetError(f"--end-offset must be X,Y in metres, got {args.end_offset!r}") from exc
+        else:
+            length = args.length or (refs * bank.window + (refs + 1) * args.transition)
+            dx, dy = natural_distance(bank, refs, length - 2 - refs * bank.window), 0.0
+        end_xy = s0.to_world(np.array([dx, dy, 0.0]))[:2]
+        end_frame = Frame2D(end_xy, s0.yaw + np.radians(args.end_heading))
+        path = Path2D(np.stack([s0.origin_xy, end_xy]))
+    length = args.length or (refs * bank.window + (refs + 1) * args.transition)
+    cfg = ComposeConfig(refs=refs, length=length, tolerance_m=args.tolerance, lateral_jitter_m=args.jitter, style=args.style)
+    sw = style_window(ds, args.style_from, bank.window) if args.style_from else None
+    result = compose(start, end.placed(end_frame), path, bank, local, transition, cfg, args.seed, sw)
+    meta = {
+        **result.meta,
+        "generator": "cosmo",
+        "start": args.start,
+        "end": args.end,
+        "route": args.route,
+        "style_from": args.style_from,
+        "dataset": str(args.data),
+        "models": {"local": f"{local.path} sha256:{sha256(local.path)}", "global": f"{transition.path} sha256:{sha256(transition.path)}"},
+        "seconds": time.perf_counter() - t0,
+    }
+    pos = result.positions.astype(np.float32)
+    return Clip(pos, 30.0, "cosmo", meta, contacts=foot_contacts(result.positions, 30.0))
+
+
+def natural_distance(bank: ReferenceBank, refs: int, gap_frames: int, fps: float = 30.0) -> float:
+    """How far `refs` typical (moving) references and their transitions carry the character."""
+    moving = bank.distance[bank.valid & (bank.distance > 1.0)]
+    d = float(np.median(moving))
+    return refs * d + gap_frames / fps * d / (bank.window / fps)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parser().parse_args(argv)
+    try:
+        clip = run(args)
+        save_clip(args.out, clip)
+    except (MotionDataError, FileNotFoundError, ValueError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    g = clip.meta["goal_reach"]["end"]
+    print(
+        f"wrote {args.out}: {clip.n_frames} frames, {len(clip.meta['references'])} references, "
+        f"path {clip.meta['path_length_m']:.1f} m, end seam {g['joints_mm']:.0f} mm / {g['heading_deg']:.1f} deg, "
+        f"{clip.meta['seconds']:.2f} s"
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,53 @@
+"""`python -m cosmo.train local|global --data DATASET --out FOLDER [options]`.
+
+Trains COSMO's local (content/style) or global (bi-directional transition)
+composition network on the dataset's training set D_T, validating on the
+held-out bank D_R each epoch. Writes model.pt (weights + normalisers +
+config), checkpoint.pt (resumable with --resume), config.json (the resolved
+config), loss.csv and loss.png into the output folder.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from cosmo.data.dataset import load_dataset
+from cosmo.data.errors import MotionDataError
+from cosmo.training.config import TrainConfig, add_dataclass_args, from_args
+from cosmo.training.local_task import LocalTrainConfig, local_task
+from cosmo.training.loop import train
+from cosmo.training.transition_task import TransitionTrainConfig, transition_task
+
+ARCHS = {"local": LocalTrainConfig, "global": TransitionTrainConfig}
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m cosmo.train", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = p.add_subparsers(dest="network", required=True)
+    for name, arch in ARCHS.items():
+        s = sub.add_parser(name, help=f"train the {name} composition network")
+        add_dataclass_args(s, TrainConfig)
+        add_dataclass_args(s, arch)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    ns = parser().parse_args(argv)
+    cfg = from_args(TrainConfig, ns)
+    arch = from_args(ARCHS[ns.network], ns)
+    try:
+        ds = load_dataset(cfg.data)
+        build = local_task if ns.network == "local" else transition_task
+        task, mcfg = build(ds, cfg, arch)
+    except (MotionDataError, FileNotFoundError, ValueError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print(f"training {task.kind} on {task.n_train} samples; run folder {cfg.out}")
+    last = train(task, cfg, mcfg)
+    print("final: " + ", ".join(f"{k} {v:.4g}" for k, v in last.items()))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

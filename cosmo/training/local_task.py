@@ -1,0 +1,84 @@
+"""Training the local composition network on D_T windows (eq. 2.3)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from cosmo.data.dataset import MotionDataset
+from cosmo.models.batches import local_inputs, window_arrays
+from cosmo.models.features import Normalizer
+from cosmo.models.local import LocalComposer, LocalConfig
+from cosmo.training.config import TrainConfig, doc
+from cosmo.training.loop import Task
+
+
+@dataclass
+class LocalTrainConfig:
+    """Architecture options of `cosmo.train local`."""
+
+    window: int = doc("T: frames per window", default=120)
+    style_channels: int = doc("C_s: style feature channels", default=64)
+    style_bases: int = doc("M: number of style bases", default=16)
+    content_channels: int = doc("channels of the content convolution (paper: 5)", default=5)
+    decoder_channels: int = doc("hidden channels of the decoder", default=256)
+
+    def model_config(self) -> LocalConfig:
+        return LocalConfig(self.window, self.style_channels, self.style_bases, self.content_channels, self.decoder_channels)
+
+
+def train_clip_mask(ds: MotionDataset, cfg: TrainConfig) -> np.ndarray:
+    if cfg.train_split not in ("train", "all"):
+        raise ValueError(f"train_split must be 'train' or 'all', got {cfg.train_split!r}")
+    if not 0.0 < cfg.data_fraction <= 1.0:
+        raise ValueError(f"data_fraction must be in (0, 1], got {cfg.data_fraction}")
+    mask = np.ones(ds.n_clips, bool) if cfg.train_split == "all" else ds.split == "train"
+    if cfg.data_fraction < 1.0:
+        idx = np.flatnonzero(mask)
+        keep = np.random.default_rng(cfg.seed).choice(idx, size=max(1, int(round(cfg.data_fraction * idx.size))), replace=False)
+        mask = np.zeros(ds.n_clips, bool)
+        mask[keep] = True
+    return mask
+
+
+def with_split(ds: MotionDataset, mask: np.ndarray) -> MotionDataset:
+    """A view of the dataset whose 'train' split is exactly `mask` (others 'ref')."""
+    import dataclasses
+
+    return dataclasses.replace(ds, split=np.where(mask, "train", "ref"))
+
+
+def local_task(ds: MotionDataset, cfg: TrainConfig, arch: LocalTrainConfig) -> tuple[Task, LocalConfig]:
+    mcfg = arch.model_config()
+    train_ds = with_split(ds, train_clip_mask(ds, cfg))
+    local, contacts, _ = window_arrays(train_ds, "train", mcfg.window, cfg.stride, with_mirror=cfg.mirror)
+    x, aux = local_inputs(local, contacts)
+    norm_x, norm_aux = Normalizer.fit(x), Normalizer.fit(aux)
+    xt = torch.as_tensor(norm_x.encode(x), dtype=torch.float32).transpose(1, 2).contiguous()
+    at = torch.as_tensor(norm_aux.encode(aux), dtype=torch.float32).transpose(1, 2).contiguous()
+    vl, vc, _ = window_arrays(ds, "ref", mcfg.window, stride=30)
+    vx, va = local_inputs(vl, vc)
+    vxt = torch.as_tensor(norm_x.encode(vx), dtype=torch.float32).transpose(1, 2)
+    vat = torch.as_tensor(norm_aux.encode(va), dtype=torch.float32).transpose(1, 2)
+    model = LocalComposer(mcfg)
+
+    def loss(idx: np.ndarray, rng: np.random.Generator) -> torch.Tensor:
+        xb, ab = xt[idx], at[idx]
+        return torch.mean((model(xb, ab) - xb) ** 2)
+
+    def validate() -> dict[str, float]:
+        rec = model(vxt, vat).transpose(1, 2).numpy()
+        err = np.linalg.norm((norm_x.decode(rec) - vx).reshape(*vx.shape[:2], 21, 3), axis=-1)
+        return {"val_recon_mm": float(err.mean() * 1000)}
+
+    def payload() -> dict:
+        return {
+            "config": mcfg.to_dict(),
+            "normalizers": {"x": norm_x.state_dict(), "aux": norm_aux.state_dict()},
+            "train_windows": int(len(xt)),
+            "train_clips": int((train_ds.split == "train").sum()),
+        }
+
+    return Task("local", model, len(xt), loss, validate, payload), mcfg

@@ -1,0 +1,107 @@
+"""The training loop every COSMO network shares: Adam, epochs with a progress
+bar, per-epoch validation, loss log (CSV) and plot (PNG), a resumable
+checkpoint each epoch, the resolved config beside the run."""
+
+from __future__ import annotations
+
+import csv
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from cosmo.models.checkpoint import load_checkpoint, save_checkpoint
+from cosmo.training.config import TrainConfig, to_json
+
+
+@dataclass
+class Task:
+    """What one network's training needs from the shared loop."""
+
+    kind: str
+    model: torch.nn.Module
+    n_train: int
+    """Number of training samples per epoch."""
+    loss: Callable[[np.ndarray, np.random.Generator], torch.Tensor]
+    """Loss of a batch given the sample indices (and a generator for random choices)."""
+    validate: Callable[[], dict[str, float]]
+    """Held-out metrics (D_R), in physical units."""
+    payload: Callable[[], dict]
+    """Everything besides the weights that a model file needs (config, normalizers)."""
+
+
+def train(task: Task, cfg: TrainConfig, model_config: object) -> dict:
+    out = Path(cfg.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "config.json").write_text(to_json(cfg, model_config) + "\n")
+    if cfg.threads:
+        torch.set_num_threads(cfg.threads)
+    torch.manual_seed(cfg.seed)
+    opt = torch.optim.Adam(task.model.parameters(), lr=cfg.lr, betas=(cfg.beta1, cfg.beta2))
+    history: list[dict] = []
+    start_epoch, step = 0, 0
+    ckpt_path = out / "checkpoint.pt"
+    if cfg.resume and ckpt_path.is_file():
+        data = load_checkpoint(ckpt_path, (task.kind,))
+        task.model.load_state_dict(data["state_dict"])
+        opt.load_state_dict(data["optimizer"])
+        start_epoch, step, history = int(data["epoch"]), int(data["step"]), list(data["history"])
+        print(f"resumed {ckpt_path} at epoch {start_epoch}")
+    rng = np.random.default_rng(cfg.seed + 1000 * start_epoch)
+    steps_per_epoch = max(1, int(np.ceil(task.n_train / cfg.batch_size)))
+    for epoch in range(start_epoch, cfg.epochs):
+        task.model.train()
+        order = rng.permutation(task.n_train)
+        t0 = time.perf_counter()
+        losses = []
+        bar = tqdm(range(steps_per_epoch), desc=f"{task.kind} epoch {epoch + 1}/{cfg.epochs}", disable=not cfg.progress, leave=False)
+        for b in bar:
+            idx = order[b * cfg.batch_size : (b + 1) * cfg.batch_size]
+            loss = task.loss(idx, rng)
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            losses.append(loss.item())
+            step += 1
+            bar.set_postfix(loss=f"{np.mean(losses[-20:]):.4f}")
+            if cfg.max_steps and step >= cfg.max_steps:
+                break
+        task.model.eval()
+        with torch.no_grad():
+            val = task.validate()
+        row = {"epoch": epoch + 1, "step": step, "train_loss": float(np.mean(losses)), **val, "seconds": time.perf_counter() - t0}
+        history.append(row)
+        tqdm.write(f"{task.kind} epoch {epoch + 1}: " + ", ".join(f"{k} {v:.4g}" for k, v in row.items() if k not in ("epoch",)))
+        payload = {"kind": task.kind, "state_dict": task.model.state_dict(), **task.payload(), "history": history}
+        save_checkpoint(ckpt_path, {**payload, "optimizer": opt.state_dict(), "epoch": epoch + 1, "step": step})
+        save_checkpoint(out / "model.pt", payload)
+        write_log(out, history)
+        if cfg.max_steps and step >= cfg.max_steps:
+            break
+    return history[-1] if history else {}
+
+
+def write_log(out: Path, history: list[dict]) -> None:
+    keys = list(history[0])
+    with open(out / "loss.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=keys)
+        w.writeheader()
+        w.writerows(history)
+    metrics = [k for k in keys if k not in ("epoch", "step", "seconds")]
+    fig, axes = plt.subplots(1, len(metrics), figsize=(4 * len(metrics), 3), squeeze=False)
+    for ax, k in zip(axes[0], metrics):
+        ax.plot([h["epoch"] for h in history], [h[k] for h in history], marker="o")
+        ax.set_xlabel("epoch")
+        ax.set_title(k)
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out / "loss.png", dpi=80)
+    plt.close(fig)

@@ -1,0 +1,88 @@
+"""Training the global composition network on random clips of 10 + P frames (eq. 2.7)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from cosmo.data.dataset import MotionDataset
+from cosmo.models.batches import window_arrays
+from cosmo.models.features import Normalizer
+from cosmo.models.transition import CONTEXT, TransitionConfig, TransitionModel
+from cosmo.training.config import TrainConfig, doc
+from cosmo.training.local_task import train_clip_mask, with_split
+from cosmo.training.loop import Task
+
+
+@dataclass
+class TransitionTrainConfig:
+    """Architecture and gap options of `cosmo.train global`."""
+
+    gap: int = doc("P: frames to predict between the contexts (paper: 40); the longest gap trained", default=40)
+    gap_min: int = doc("shortest gap drawn per batch (P = gap for the paper's fixed setting)", default=30)
+    feature_dim: int = doc("lifted state dimension (paper: 256)", default=256)
+    hidden: int = doc("predictor convolution channels", default=128)
+    coefficient: str = doc("blend coefficient: 'convex' or 'paper'", default="convex")
+    use_goal: bool = doc("goal-conditioned predictors (False: Baseline1/3)", default=True)
+    bidirectional: bool = doc("blend forward and backward predictions (False: Baseline1/2)", default=True)
+    kind: str = doc("name stored in the model file ('global' for COSMO; baseline names otherwise)", default="global")
+
+    def model_config(self) -> TransitionConfig:
+        return TransitionConfig(self.feature_dim, self.hidden, self.gap, self.coefficient, self.use_goal, self.bidirectional)
+
+
+def split_context(clips: torch.Tensor, gap: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """(B, 63, 10 + P') clips -> before (first 5), the first `gap` frames after them, the 5 after those."""
+    return clips[..., :CONTEXT], clips[..., CONTEXT : CONTEXT + gap], clips[..., CONTEXT + gap : 2 * CONTEXT + gap]
+
+
+def linear_fill(before: np.ndarray, after: np.ndarray, gap: int) -> np.ndarray:
+    """Straight linear interpolation of positions across a gap: (..., D) ends -> (gap, ..., D)."""
+    t = (np.arange(1, gap + 1) / (gap + 1))[:, None, None]
+    return (1 - t) * before[None] + t * after[None]
+
+
+def transition_task(ds: MotionDataset, cfg: TrainConfig, arch: TransitionTrainConfig) -> tuple[Task, TransitionConfig]:
+    mcfg = arch.model_config()
+    if not 1 <= arch.gap_min <= arch.gap:
+        raise ValueError(f"gap_min must be in [1, gap={arch.gap}], got {arch.gap_min}")
+    length = 2 * CONTEXT + arch.gap
+    train_ds = with_split(ds, train_clip_mask(ds, cfg))
+    local, _, _ = window_arrays(train_ds, "train", length, cfg.stride, with_mirror=cfg.mirror)
+    x = local.reshape(len(local), length, 63)
+    norm = Normalizer.fit(x)
+    xt = torch.as_tensor(norm.encode(x), dtype=torch.float32).transpose(1, 2).contiguous()
+    vl, _, _ = window_arrays(ds, "ref", 2 * CONTEXT + arch.gap, stride=20)
+    vx = vl.reshape(len(vl), -1, 63)
+    vxt = torch.as_tensor(norm.encode(vx), dtype=torch.float32).transpose(1, 2)
+    model = TransitionModel(mcfg)
+
+    def loss(idx: np.ndarray, rng: np.random.Generator) -> torch.Tensor:
+        gap = int(rng.integers(arch.gap_min, arch.gap + 1))
+        clips = xt[idx]
+        # the gap's frames and the 5 after it, taken from the start of the window
+        before, target, after = split_context(clips, gap)
+        out = model(before, after, gap)
+        context = torch.cat([before, after], dim=-1)
+        return torch.mean((out["states"] - target) ** 2) + torch.mean((model.autoencode(context) - context) ** 2)
+
+    def validate() -> dict[str, float]:
+        before, target, after = split_context(vxt, arch.gap)
+        pred = norm.decode(model(before, after, arch.gap)["states"].transpose(1, 2).numpy())
+        truth = vx[:, CONTEXT : CONTEXT + arch.gap]
+        err = np.linalg.norm((pred - truth).reshape(*truth.shape[:2], 21, 3), axis=-1).mean()
+        lin = linear_fill(vx[:, CONTEXT - 1], vx[:, CONTEXT + arch.gap], arch.gap).transpose(1, 0, 2)
+        lin_err = np.linalg.norm((lin - truth).reshape(*truth.shape[:2], 21, 3), axis=-1).mean()
+        return {"val_transition_mm": float(err * 1000), "val_linear_mm": float(lin_err * 1000)}
+
+    def payload() -> dict:
+        return {
+            "config": mcfg.to_dict(),
+            "normalizers": {"x": norm.state_dict()},
+            "train_clips_of_10_plus_p": int(len(xt)),
+            "gap_min": arch.gap_min,
+        }
+
+    return Task(arch.kind, model, len(xt), loss, validate, payload), mcfg

@@ -1,0 +1,110 @@
+"""Generation with the shipped default weights, on the real Bandai bank."""
+
+import shutil
+
+import numpy as np
+import pytest
+
+from cosmo.data.clip import load_clip
+from cosmo.data.dataset import load_dataset
+from cosmo.generate import main
+from cosmo.models.features import heading_angle, root_xy
+
+START = "dataset-2_walk_normal_002:10"
+END = "dataset-2_walk_active_003:30"
+
+
+def gen(data, models, out, *extra):
+    return main(["--data", str(data), "--models", str(models), "--start", START, "--end", END, "--out", str(out), *extra])
+
+
+@pytest.fixture(scope="module")
+def two_seeds(bandai_dataset_path, models_dir, tmp_path_factory):
+    d = tmp_path_factory.mktemp("gen")
+    outs = []
+    for name, seed in (("a", 0), ("b", 0), ("c", 1)):
+        assert gen(bandai_dataset_path, models_dir, d / f"{name}.npz", "--seed", str(seed)) == 0
+        outs.append(load_clip(d / f"{name}.npz"))
+    return outs
+
+
+def test_480_frames_from_s0_to_sL(two_seeds, bandai_dataset_path):
+    a = two_seeds[0]
+    assert a.n_frames == 480 and a.method == "cosmo" and a.fps == 30.0
+    ds = load_dataset(bandai_dataset_path)
+    s0 = ds.clip_positions(ds.clip_index(START.split(":")[0]))[10]
+    np.testing.assert_allclose(a.positions[0], s0, atol=1e-5)  # starts at s_0, in place
+    end_pose = ds.clip_positions(ds.clip_index(END.split(":")[0]))[30]
+    # ends at s_L's pose (placed by the end offset: compare root-relative)
+    np.testing.assert_allclose(a.positions[-1] - a.positions[-1, :1], end_pose - end_pose[:1], atol=2e-2)
+    meta = a.meta
+    assert len(meta["references"]) == 3 and all(r["clip"] for r in meta["references"])
+    assert sum(meta["transition_frames"]) + 3 * 120 + 2 == 480
+    assert meta["seed"] == 0 and "sha256" in meta["models"]["local"]
+    assert meta["seconds"] < 30
+
+
+def test_references_come_from_the_held_out_bank(two_seeds, bandai_dataset_path):
+    ds = load_dataset(bandai_dataset_path)
+    for r in two_seeds[0].meta["references"]:
+        assert ds.split[ds.clip_index(r["clip"])] == "ref"
+
+
+def test_fixed_seed_is_deterministic_and_seeds_differ(two_seeds):
+    a, b, c = two_seeds
+    np.testing.assert_array_equal(a.positions, b.positions)
+    assert a.meta["references"] == b.meta["references"]
+    assert not np.allclose(a.positions, c.positions)
+    assert [r["clip"] for r in a.meta["references"]] != [r["clip"] for r in c.meta["references"]] or a.meta["styles"] != c.meta["styles"]
+
+
+def test_transitions_meet_the_goal(two_seeds):
+    g = two_seeds[0].meta["goal_reach"]
+    # the last generated frame lands near s_L: within a few frames of typical motion
+    assert g["end"]["root_mm"] < 500 and g["end"]["heading_deg"] < 45
+
+
+def test_route_mode_over_1500_frames(bandai_dataset_path, models_dir, tmp_path):
+    out = tmp_path / "r.npz"
+    assert main(["--data", str(bandai_dataset_path), "--models", str(models_dir), "--start", START,
+                 "--route", "R", "--route-height", "16", "--out", str(out)]) == 0  # fmt: skip
+    clip = load_clip(out)
+    assert clip.n_frames > 1500
+    # the root path follows the route: every waypoint has the character pass within 1.5 m
+    from cosmo.compose import Path2D
+    from cosmo.models.features import Frame2D, frame_at
+    from cosmo.routes import letter_route
+
+    s0 = frame_at(clip.positions[:1].astype(np.float64))
+    route = letter_route("R", 16.0)
+    route_w = s0.to_world(np.concatenate([route, np.zeros((len(route), 1))], 1))[:, :2]
+    xy = root_xy(clip.positions.astype(np.float64))
+    for p in route_w:
+        assert np.min(np.linalg.norm(xy - p, axis=1)) < 1.5, p
+
+
+@pytest.mark.parametrize(
+    "extra, message",
+    [
+        (["--start", "dataset-2_walk_normal_999:10"], "no clip named 'dataset-2_walk_normal_999'"),
+        (["--start", "dataset-2_walk_normal_002:2"], "out of range for a start state"),
+        (["--end", "dataset-2_walk_active_003:100000"], "out of range for an end state"),
+        (["--end-offset", "400,0"], "cannot be covered"),
+        (["--start", "nocolon"], "a state is CLIP:FRAME"),
+    ],
+)
+def test_bad_generation_inputs(bandai_dataset_path, models_dir, tmp_path, capsys, extra, message):
+    args = ["--data", str(bandai_dataset_path), "--models", str(models_dir), "--start", START, "--end", END,
+            "--out", str(tmp_path / "x.npz"), *extra]  # fmt: skip
+    assert main(args) == 2
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / "x.npz").exists()
+
+
+def test_corrupt_checkpoint(bandai_dataset_path, models_dir, tmp_path, capsys):
+    bad = tmp_path / "models"
+    shutil.copytree(models_dir / "local", bad / "local", ignore=shutil.ignore_patterns("checkpoint.pt"))
+    (bad / "global").mkdir()
+    (bad / "global" / "model.pt").write_bytes(b"\x00not a checkpoint" * 10)
+    assert gen(bandai_dataset_path, bad, tmp_path / "x.npz") == 2
+    assert "not a readable model file" in capsys.readouterr().err

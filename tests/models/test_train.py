@@ -1,0 +1,66 @@
+"""Training smoke tests on real windows (a few steps each)."""
+
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from cosmo.models.checkpoint import CheckpointError, load_checkpoint
+from cosmo.models.loaded import LocalModel, TransitionNet
+from cosmo.train import main
+
+
+def run(network, data, out, *extra):
+    return main([network, "--data", str(data), "--out", str(out), "--no-progress", "--threads", "1", *extra])
+
+
+def test_local_training_smoke_and_resume(small_dataset_path, tmp_path):
+    out = tmp_path / "local"
+    assert run("local", small_dataset_path, out, "--epochs", "2", "--max-steps", "6", "--stride", "30", "--lr", "1e-3") == 0
+    for f in ("model.pt", "checkpoint.pt", "config.json", "loss.csv", "loss.png"):
+        assert (out / f).is_file(), f
+    cfg = json.loads((out / "config.json").read_text())
+    assert cfg["lr"] == 1e-3 and cfg["style_bases"] == 16 and cfg["window"] == 120
+    model = LocalModel.load(out / "model.pt")
+    assert model.net.cfg.window == 120
+    # resume continues the epoch count from the checkpoint
+    assert run("local", small_dataset_path, out, "--epochs", "2", "--stride", "30", "--lr", "1e-3", "--resume", "--max-steps", "12") == 0
+    history = load_checkpoint(out / "checkpoint.pt", ("local",))["history"]
+    assert [h["epoch"] for h in history] == [1, 2]
+
+
+def test_a_few_steps_reduce_the_loss(small_dataset_path, tmp_path):
+    from cosmo.data.dataset import load_dataset
+    from cosmo.training.config import TrainConfig
+    from cosmo.training.local_task import LocalTrainConfig, local_task
+    from cosmo.training.transition_task import TransitionTrainConfig, transition_task
+
+    ds = load_dataset(small_dataset_path)
+    torch.manual_seed(0)
+    for build, arch in ((local_task, LocalTrainConfig()), (transition_task, TransitionTrainConfig(gap_min=40))):
+        task, _ = build(ds, TrainConfig(stride=20, progress=False), arch)
+        opt = torch.optim.Adam(task.model.parameters(), lr=1e-3)
+        rng = np.random.default_rng(0)
+        idx = np.arange(min(16, task.n_train))
+        first = task.loss(idx, rng).item()
+        for _ in range(15):
+            loss = task.loss(idx, rng)
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+        assert task.loss(idx, rng).item() < 0.8 * first, task.kind
+
+
+def test_global_training_smoke(small_dataset_path, tmp_path):
+    out = tmp_path / "global"
+    assert run("global", small_dataset_path, out, "--epochs", "1", "--max-steps", "3", "--stride", "40") == 0
+    net = TransitionNet.load(out / "model.pt")
+    assert net.kind == "global" and net.net.cfg.coefficient == "convex"
+    with pytest.raises(CheckpointError, match="expected one of \\['local'\\]"):
+        LocalModel.load(out / "model.pt")
+
+
+def test_bad_training_inputs(tmp_path, capsys):
+    assert run("local", tmp_path / "none.npz", tmp_path / "o") == 2
+    assert "dataset file not found" in capsys.readouterr().err
