@@ -20,12 +20,13 @@ last s_L exactly.
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
+from typing import Protocol
 
 import numpy as np
 import torch
 
 from cosmo.models.features import Frame2D, frame_at, heading_angle, root_xy, wrap_angle
-from cosmo.models.loaded import LocalModel, TransitionNet
+from cosmo.models.loaded import LocalModel
 from cosmo.models.transition import CONTEXT
 from cosmo.search import ReferenceBank, UnreachableError
 
@@ -156,9 +157,8 @@ def sample_layout(path: Path2D, bank: ReferenceBank, gaps: list[int], v0: float,
         if s > 0 and np.all(d >= t_min) and np.all(d <= t_max):
             break
     else:
-        lo_w, hi_w = np.full(n, t_min), np.full(n, t_max)
-        lo = _gap_coefficients(np.ones(n) / n, gaps, window, v0, v1, cfg.fps)
-        feasible = (lo[0] + lo[1] * t_min * n, lo[0] + lo[1] * t_max * n)
+        a, b = _gap_coefficients(np.ones(n) / n, gaps, window, v0, v1, cfg.fps)
+        feasible = (a + b * t_min * n, a + b * t_max * n)
         raise UnreachableError(
             f"a path of {path.length:.2f} m cannot be covered by {n} reference(s) of {t_min:.2f}-{t_max:.2f} m "
             f"(the bank's range) with transitions of {gaps} frames; feasible about "
@@ -190,18 +190,32 @@ def sample_layout(path: Path2D, bank: ReferenceBank, gaps: list[int], v0: float,
     return chosen, d, spans, notes
 
 
+class Filler(Protocol):
+    kind: str
+
+    def fill(self, before_w: np.ndarray, after_w: np.ndarray, steps: int) -> np.ndarray: ...
+
+
+COPY_PASTE = "copy-paste"
+
+
 def compose(
     start: State,
     end: State,
     path: Path2D,
     bank: ReferenceBank,
-    local: LocalModel,
-    transition: TransitionNet,
+    local: LocalModel | None,
+    transition: Filler | str,
     cfg: ComposeConfig,
     seed: int,
     style_window: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> Composition:
-    """Compose s_0 ... s_L along `path` (which runs from s_0's root to s_L's root)."""
+    """Compose s_0 ... s_L along `path` (which runs from s_0's root to s_L's root).
+
+    local: the local composition network, or None to paste the references as they are.
+    transition: a gap filler (the global network, a baseline) or "copy-paste" (real
+    frames of the neighbouring references' clips with hard cuts).
+    """
     rng = np.random.default_rng(seed)
     n, T = cfg.refs, bank.window
     gap_total = cfg.length - 2 - n * T
@@ -234,7 +248,10 @@ def compose(
     contacts = np.stack(contacts)
 
     # local composition: re-style every reference in one batch
-    if style_window is not None:
+    if local is None:
+        coeffs = None
+        style_info = ["none (references as recorded)"] * n
+    elif style_window is not None:
         coeffs = local.style_coefficients(style_window[0][None], style_window[1][None]).repeat(n, 1)
         style_info = ["given"] * n
     elif cfg.style == "own":
@@ -247,7 +264,7 @@ def compose(
         donors = rng.choice(np.flatnonzero(bank.valid), size=n)
         coeffs = local.style_coefficients(bank.local[donors], bank.contacts[donors])
         style_info = [bank.describe(int(k)) for k in donors]
-    restyled = local.restyle(placed_local, contacts, coeffs)
+    restyled = placed_local if local is None else local.restyle(placed_local, contacts, coeffs)
     pieces = [f.to_world(p) for f, p in zip(frames, restyled)]
 
     # Step 3: transitions between consecutive pieces
@@ -256,7 +273,10 @@ def compose(
     out = [start.state[None]]
     transitions = []
     for k in range(n + 1):
-        t = transition.fill(befores[k], afters[k], gaps[k])
+        if transition == COPY_PASTE:
+            t = copy_paste_gap(bank, chosen, frames, k, gaps[k], befores[k])
+        else:
+            t = transition.fill(befores[k], afters[k], gaps[k])
         transitions.append(t)
         out.append(t)
         if k < n:
@@ -271,7 +291,8 @@ def compose(
             for i, tg, (s0, s1), note, fr in zip(chosen, targets, spans, notes, frames)
         ],  # fmt: skip
         "styles": style_info,
-        "style_coefficients": coeffs.numpy().round(4).tolist(),
+        "style_coefficients": None if coeffs is None else coeffs.numpy().round(4).tolist(),
+        "transition": transition if isinstance(transition, str) else transition.kind,
         "transition_frames": gaps,
         "path_length_m": path.length,
         "config": asdict(cfg),
@@ -279,6 +300,25 @@ def compose(
         "goal_reach": goal_reach(positions, transitions[-1][-1], end.state, transitions[0][0], start.state),
     }
     return Composition(positions, meta)
+
+
+def copy_paste_gap(bank: ReferenceBank, chosen: list[int], frames: list[Frame2D], k: int, steps: int, before_w: np.ndarray) -> np.ndarray:
+    """Real frames for gap k, with hard cuts: the previous reference's clip continued
+    past its window, else the next reference's clip before its window, else a hold."""
+    T = bank.window
+    if k > 0:  # continue the previous reference
+        c, s0 = bank.index[chosen[k - 1]]
+        clip = bank.ds.clip_positions(c).astype(np.float64)
+        if s0 + T + steps <= len(clip):
+            own = frame_at(clip, s0)
+            return frames[k - 1].to_world(own.to_local(clip[s0 + T : s0 + T + steps]))
+    if k < len(chosen):  # lead into the next reference
+        c, s0 = bank.index[chosen[k]]
+        clip = bank.ds.clip_positions(c).astype(np.float64)
+        if s0 - steps >= 0:
+            own = frame_at(clip, s0)
+            return frames[k].to_world(own.to_local(clip[s0 - steps : s0]))
+    return np.repeat(before_w[-1:], steps, axis=0)
 
 
 def goal_reach(positions: np.ndarray, last_generated: np.ndarray, s_l: np.ndarray, first_generated: np.ndarray, s_0: np.ndarray) -> dict:

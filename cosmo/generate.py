@@ -23,18 +23,24 @@ from pathlib import Path
 
 import numpy as np
 
-from cosmo.compose import ComposeConfig, Path2D, State, compose, refs_for_length
+from cosmo.compose import COPY_PASTE, ComposeConfig, Composition, Path2D, State, compose, goal_reach, refs_for_length
 from cosmo.data.clip import Clip, load_clip, save_clip
 from cosmo.data.contacts import foot_contacts
 from cosmo.data.dataset import MotionDataset, load_dataset
 from cosmo.data.errors import DatasetError, MotionDataError
 from cosmo.models.features import Frame2D, frame_at
+from cosmo.models.baselines.classical import ClassicalFill
+from cosmo.models.baselines.loaded import RecurrentModel
 from cosmo.models.loaded import MODEL_FILE, LocalModel, TransitionNet, sha256
 from cosmo.models.transition import CONTEXT
 from cosmo.routes import load_route
 from cosmo.search import ReferenceBank
 
 DEFAULT_TRANSITION = 30
+NETWORK_TRANSITIONS = ("cosmo", "baseline1", "baseline2", "baseline3")
+RAW_TRANSITIONS = ("linear", "slerp", "zero-velocity", COPY_PASTE)
+PARAMETRIC = ("vae", "gan")
+METHODS = NETWORK_TRANSITIONS + RAW_TRANSITIONS + PARAMETRIC
 
 
 def clip_frames(ds: MotionDataset, name: str) -> tuple[np.ndarray, np.ndarray, str]:
@@ -97,15 +103,28 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--style", choices=("bank", "own", "basis"), default="bank", help="style source when --style-from is absent")
     p.add_argument("--tolerance", type=float, default=0.3, help="sigma_t: reference translation tolerance, metres")
     p.add_argument("--jitter", type=float, default=0.3, help="sideways placement jitter of references, metres")
+    p.add_argument("--method", choices=METHODS, default="cosmo",
+                   help="generator: COSMO, a global-composition rival (baseline1-3 with COSMO's local composition; "
+                        "linear, slerp, zero-velocity, copy-paste on the raw references) or a parametric rival (vae, gan)")  # fmt: skip
     return p
+
+
+def load_method(models: Path, method: str):
+    """(local network or None, transition filler) of a composition method."""
+    if method in RAW_TRANSITIONS:
+        return None, (COPY_PASTE if method == COPY_PASTE else ClassicalFill(method))
+    local = LocalModel.load(models / "local" / MODEL_FILE)
+    folder = "global" if method == "cosmo" else method
+    return local, TransitionNet.load(models / folder / MODEL_FILE, kinds=(folder,))
 
 
 def run(args: argparse.Namespace) -> Clip:
     t0 = time.perf_counter()
     ds = load_dataset(args.data)
-    local = LocalModel.load(args.models / "local" / MODEL_FILE)
-    transition = TransitionNet.load(args.models / "global" / MODEL_FILE)
-    bank = ReferenceBank.build(ds, "ref", window=local.net.cfg.window)
+    if args.method in PARAMETRIC:
+        return run_parametric(args, ds, t0)
+    local, transition = load_method(args.models, args.method)
+    bank = ReferenceBank.build(ds, "ref", window=120 if local is None else local.net.cfg.window)
     start = parse_state(ds, args.start, is_start=True)
     end = parse_state(ds, args.end if args.end else f"{args.start.rpartition(':')[0]}:0", is_start=False)
     s0 = frame_at(start.context_w, -1)
@@ -131,21 +150,49 @@ def run(args: argparse.Namespace) -> Clip:
         path = Path2D(np.stack([s0.origin_xy, end_xy]))
     length = args.length or (refs * bank.window + (refs + 1) * args.transition)
     cfg = ComposeConfig(refs=refs, length=length, tolerance_m=args.tolerance, lateral_jitter_m=args.jitter, style=args.style)
-    sw = style_window(ds, args.style_from, bank.window) if args.style_from else None
+    sw = style_window(ds, args.style_from, bank.window) if args.style_from and local is not None else None
     result = compose(start, end.placed(end_frame), path, bank, local, transition, cfg, args.seed, sw)
     meta = {
         **result.meta,
-        "generator": "cosmo",
+        "generator": args.method,
         "start": args.start,
         "end": args.end,
         "route": args.route,
         "style_from": args.style_from,
         "dataset": str(args.data),
-        "models": {"local": f"{local.path} sha256:{sha256(local.path)}", "global": f"{transition.path} sha256:{sha256(transition.path)}"},
+        "models": {
+            "local": None if local is None else f"{local.path} sha256:{sha256(local.path)}",
+            "transition": transition if isinstance(transition, str) else getattr(transition, "path", transition.kind),
+        },
         "seconds": time.perf_counter() - t0,
     }
+    if isinstance(transition, TransitionNet):
+        meta["models"]["transition"] = f"{transition.path} sha256:{sha256(transition.path)}"
     pos = result.positions.astype(np.float32)
-    return Clip(pos, 30.0, "cosmo", meta, contacts=foot_contacts(result.positions, 30.0))
+    return Clip(pos, 30.0, args.method, meta, contacts=foot_contacts(result.positions, 30.0))
+
+
+def run_parametric(args: argparse.Namespace, ds: MotionDataset, t0: float) -> Clip:
+    """VAE / GAN: roll forward from s_0 for the whole length (they do not see s_L)."""
+    model = RecurrentModel.load(args.models / args.method / MODEL_FILE, args.method)
+    start = parse_state(ds, args.start, is_start=True)
+    length = args.length or (3 * 120 + 4 * args.transition)
+    rng = np.random.default_rng(args.seed)
+    positions = model.generate(start.context_w, length, rng)
+    meta = {"generator": args.method, "start": args.start, "end": args.end, "seed": args.seed, "dataset": str(args.data),
+            "models": {args.method: f"{model.path} sha256:{sha256(model.path)}"}, "goal_conditioned": False}  # fmt: skip
+    if args.end:
+        end = parse_state(ds, args.end, is_start=False)
+        s0 = frame_at(start.context_w, -1)
+        dx, dy = (float(v) for v in args.end_offset.split(",")) if args.end_offset else (0.0, 0.0)
+        if not args.end_offset:
+            bank = ReferenceBank.build(ds, "ref")
+            dx = natural_distance(bank, 3, length - 2 - 3 * 120)
+        end_xy = s0.to_world(np.array([dx, dy, 0.0]))[:2]
+        placed = end.placed(Frame2D(end_xy, s0.yaw + np.radians(args.end_heading)))
+        meta["goal_reach"] = goal_reach(positions, positions[-1], placed.state, positions[1], start.state)
+    meta["seconds"] = time.perf_counter() - t0
+    return Clip(positions.astype(np.float32), 30.0, args.method, meta, contacts=foot_contacts(positions, 30.0))
 
 
 def natural_distance(bank: ReferenceBank, refs: int, gap_frames: int, fps: float = 30.0) -> float:
@@ -163,12 +210,13 @@ def main(argv: list[str] | None = None) -> int:
     except (MotionDataError, FileNotFoundError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    g = clip.meta["goal_reach"]["end"]
-    print(
-        f"wrote {args.out}: {clip.n_frames} frames, {len(clip.meta['references'])} references, "
-        f"path {clip.meta['path_length_m']:.1f} m, end seam {g['joints_mm']:.0f} mm / {g['heading_deg']:.1f} deg, "
-        f"{clip.meta['seconds']:.2f} s"
-    )
+    line = f"wrote {args.out}: {clip.n_frames} frames by {clip.method}"
+    if "references" in clip.meta:
+        line += f", {len(clip.meta['references'])} references, path {clip.meta['path_length_m']:.1f} m"
+    if "goal_reach" in clip.meta:
+        g = clip.meta["goal_reach"]["end"]
+        line += f", end seam {g['joints_mm']:.0f} mm / {g['heading_deg']:.1f} deg"
+    print(line + f", {clip.meta['seconds']:.2f} s")
     return 0
 
 

@@ -2,7 +2,8 @@
 
 Trains COSMO's local (content/style) or global (bi-directional transition)
 composition network on the dataset's training set D_T, validating on the
-held-out bank D_R each epoch. Writes model.pt (weights + normalisers +
+held-out bank D_R each epoch; `vae` and `gan` train the parametric rivals
+(pass --train-split all to train them on D_T and D_R, as the paper did). Writes model.pt (weights + normalisers +
 config), checkpoint.pt (resumable with --resume), config.json (the resolved
 config), loss.csv and loss.png into the output folder.
 """
@@ -17,16 +18,20 @@ from cosmo.data.errors import MotionDataError
 from cosmo.training.config import TrainConfig, add_dataclass_args, from_args
 from cosmo.training.local_task import LocalTrainConfig, local_task
 from cosmo.training.loop import train
+from cosmo.training.recurrent_task import RecurrentTrainConfig, gan_task, vae_task
 from cosmo.training.transition_task import TransitionTrainConfig, transition_task
 
-ARCHS = {"local": LocalTrainConfig, "global": TransitionTrainConfig}
+ARCHS = {"local": LocalTrainConfig, "global": TransitionTrainConfig, "vae": RecurrentTrainConfig, "gan": RecurrentTrainConfig}
+BUILDERS = {"local": local_task, "global": transition_task, "vae": vae_task, "gan": gan_task}
 
 
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m cosmo.train", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="network", required=True)
+    helps = {"local": "COSMO's local (content/style) network", "global": "COSMO's global (transition) network",
+             "vae": "the VAE rival (MT-VAE style)", "gan": "the GAN rival (HP-GAN style)"}  # fmt: skip
     for name, arch in ARCHS.items():
-        s = sub.add_parser(name, help=f"train the {name} composition network")
+        s = sub.add_parser(name, help=f"train {helps[name]}")
         add_dataclass_args(s, TrainConfig)
         add_dataclass_args(s, arch)
     return p
@@ -38,8 +43,7 @@ def main(argv: list[str] | None = None) -> int:
     arch = from_args(ARCHS[ns.network], ns)
     try:
         ds = load_dataset(cfg.data)
-        build = local_task if ns.network == "local" else transition_task
-        task, mcfg = build(ds, cfg, arch)
+        task, mcfg = BUILDERS[ns.network](ds, cfg, arch)
     except (MotionDataError, FileNotFoundError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -68,6 +68,7 @@ def local_task(ds: MotionDataset, cfg: TrainConfig, arch: LocalTrainConfig) -> t
         xb, ab = xt[idx], at[idx]
         return torch.mean((model(xb, ab) - xb) ** 2)
 
+    @torch.no_grad()
     def validate() -> dict[str, float]:
         rec = model(vxt, vat).transpose(1, 2).numpy()
         err = np.linalg.norm((norm_x.decode(rec) - vx).reshape(*vx.shape[:2], 21, 3), axis=-1)

@@ -36,6 +36,10 @@ class Task:
     """Held-out metrics (D_R), in physical units."""
     payload: Callable[[], dict]
     """Everything besides the weights that a model file needs (config, normalizers)."""
+    step: Callable[[np.ndarray, np.random.Generator, torch.optim.Optimizer], float] | None = None
+    """A custom optimisation step (GAN: critic then generator); None = minimise `loss`."""
+    parameters: Callable[[], list] | None = None
+    """Parameters of the loop's Adam (None = all of the model's)."""
 
 
 def train(task: Task, cfg: TrainConfig, model_config: object) -> dict:
@@ -45,7 +49,8 @@ def train(task: Task, cfg: TrainConfig, model_config: object) -> dict:
     if cfg.threads:
         torch.set_num_threads(cfg.threads)
     torch.manual_seed(cfg.seed)
-    opt = torch.optim.Adam(task.model.parameters(), lr=cfg.lr, betas=(cfg.beta1, cfg.beta2))
+    params = task.parameters() if task.parameters is not None else task.model.parameters()
+    opt = torch.optim.Adam(params, lr=cfg.lr, betas=(cfg.beta1, cfg.beta2))
     history: list[dict] = []
     start_epoch, step = 0, 0
     ckpt_path = out / "checkpoint.pt"
@@ -65,11 +70,14 @@ def train(task: Task, cfg: TrainConfig, model_config: object) -> dict:
         bar = tqdm(range(steps_per_epoch), desc=f"{task.kind} epoch {epoch + 1}/{cfg.epochs}", disable=not cfg.progress, leave=False)
         for b in bar:
             idx = order[b * cfg.batch_size : (b + 1) * cfg.batch_size]
-            loss = task.loss(idx, rng)
-            opt.zero_grad()
-            loss.backward()
-            opt.step()
-            losses.append(loss.item())
+            if task.step is not None:
+                losses.append(task.step(idx, rng, opt))
+            else:
+                loss = task.loss(idx, rng)
+                opt.zero_grad()
+                loss.backward()
+                opt.step()
+                losses.append(loss.item())
             step += 1
             bar.set_postfix(loss=f"{np.mean(losses[-20:]):.4f}")
             if cfg.max_steps and step >= cfg.max_steps:

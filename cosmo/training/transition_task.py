@@ -68,6 +68,7 @@ def transition_task(ds: MotionDataset, cfg: TrainConfig, arch: TransitionTrainCo
         context = torch.cat([before, after], dim=-1)
         return torch.mean((out["states"] - target) ** 2) + torch.mean((model.autoencode(context) - context) ** 2)
 
+    @torch.no_grad()
     def validate() -> dict[str, float]:
         before, target, after = split_context(vxt, arch.gap)
         pred = norm.decode(model(before, after, arch.gap)["states"].transpose(1, 2).numpy())

@@ -10,8 +10,8 @@ from cosmo.data.dataset import load_dataset
 from cosmo.generate import main
 from cosmo.models.features import heading_angle, root_xy
 
-START = "dataset-2_walk_normal_002:10"
-END = "dataset-2_walk_active_003:30"
+START = "dataset-2_walk_normal_004:30"
+END = "dataset-2_walk_active_004:60"
 
 
 def gen(data, models, out, *extra):
@@ -32,9 +32,9 @@ def test_480_frames_from_s0_to_sL(two_seeds, bandai_dataset_path):
     a = two_seeds[0]
     assert a.n_frames == 480 and a.method == "cosmo" and a.fps == 30.0
     ds = load_dataset(bandai_dataset_path)
-    s0 = ds.clip_positions(ds.clip_index(START.split(":")[0]))[10]
+    s0 = ds.clip_positions(ds.clip_index(START.split(":")[0]))[30]
     np.testing.assert_allclose(a.positions[0], s0, atol=1e-5)  # starts at s_0, in place
-    end_pose = ds.clip_positions(ds.clip_index(END.split(":")[0]))[30]
+    end_pose = ds.clip_positions(ds.clip_index(END.split(":")[0]))[60]
     # ends at s_L's pose (placed by the end offset: compare root-relative)
     np.testing.assert_allclose(a.positions[-1] - a.positions[-1, :1], end_pose - end_pose[:1], atol=2e-2)
     meta = a.meta
@@ -87,8 +87,8 @@ def test_route_mode_over_1500_frames(bandai_dataset_path, models_dir, tmp_path):
     "extra, message",
     [
         (["--start", "dataset-2_walk_normal_999:10"], "no clip named 'dataset-2_walk_normal_999'"),
-        (["--start", "dataset-2_walk_normal_002:2"], "out of range for a start state"),
-        (["--end", "dataset-2_walk_active_003:100000"], "out of range for an end state"),
+        (["--start", "dataset-2_walk_normal_004:2"], "out of range for a start state"),
+        (["--end", "dataset-2_walk_active_004:100000"], "out of range for an end state"),
         (["--end-offset", "400,0"], "cannot be covered"),
         (["--start", "nocolon"], "a state is CLIP:FRAME"),
     ],
@@ -108,3 +108,18 @@ def test_corrupt_checkpoint(bandai_dataset_path, models_dir, tmp_path, capsys):
     (bad / "global" / "model.pt").write_bytes(b"\x00not a checkpoint" * 10)
     assert gen(bandai_dataset_path, bad, tmp_path / "x.npz") == 2
     assert "not a readable model file" in capsys.readouterr().err
+
+
+def test_start_and_end_states_are_held_out(bandai_dataset_path):
+    ds = load_dataset(bandai_dataset_path)
+    for spec in (START, END):
+        assert ds.split[ds.clip_index(spec.split(":")[0])] == "ref"
+
+
+def test_style_from_a_clip(bandai_dataset_path, models_dir, tmp_path):
+    out = tmp_path / "s.npz"
+    assert gen(bandai_dataset_path, models_dir, out, "--style-from", "dataset-2_walk_elderly_003") == 0
+    clip = load_clip(out)
+    assert clip.meta["styles"] == ["given"] * 3 and clip.meta["style_from"] == "dataset-2_walk_elderly_003"
+    coeffs = np.array(clip.meta["style_coefficients"])
+    np.testing.assert_allclose(coeffs, coeffs[:1].repeat(3, 0))

@@ -60,3 +60,10 @@ def test_sampled_and_interpolated_styles_stay_on_the_simplex(net):
     mid = LocalComposer.interpolate_coefficients(s[0], s[1], 0.25)
     torch.testing.assert_close(mid.sum(), torch.tensor(1.0, dtype=s.dtype))
     assert not torch.allclose(s[0], s[1])
+
+
+def test_content_encoder_alone_sees_three_frames(net):
+    x = torch.randn(1, 63, 120, requires_grad=True)
+    net.content(x, torch.zeros(1, 8, 120))[0, :5, 30].sum().backward()
+    touched = torch.nonzero(x.grad.abs().sum(dim=1)[0]).flatten().tolist()
+    assert set(touched) <= {29, 30, 31} and len(touched) >= 1

@@ -48,3 +48,11 @@ def test_backward_rollout_runs_the_reverse_way():
     out = m(before, after, 20)["backward"]
     step = m.backward_predictor(m.encoder(after).flip(-1), m.encoder(before).flip(-1))
     torch.testing.assert_close(out[..., -1], m.decoder(step[..., None])[..., 0])
+
+
+def test_state_lift_is_per_frame():
+    m = TransitionModel()
+    x = torch.randn(1, 63, 7, requires_grad=True)
+    m.encoder(x)[0, :, 3].sum().backward()
+    touched = torch.nonzero(x.grad.abs().sum(dim=1)[0]).flatten().tolist()
+    assert touched == [3]

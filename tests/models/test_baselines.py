@@ -1,0 +1,98 @@
+"""The rivals: classical fillers, transition baselines, VAE and GAN (real windows)."""
+
+import numpy as np
+import pytest
+import torch
+
+from cosmo.data.dataset import load_dataset
+from cosmo.data.fk import bone_lengths
+from cosmo.data.skeletons import CANONICAL_PARENTS
+from cosmo.models.baselines.classical import ClassicalFill, linear_fill, slerp_fill, zero_velocity_fill
+from cosmo.models.baselines.loaded import RecurrentModel
+from cosmo.train import main as train_main
+from cosmo.training.config import TrainConfig
+from cosmo.training.recurrent_task import RecurrentTrainConfig, gan_task, vae_task
+
+
+@pytest.fixture(scope="module")
+def two_poses(small_dataset_path):
+    ds = load_dataset(small_dataset_path)
+    p = ds.clip_positions(ds.clip_index("dataset-2_walk_normal_001")).astype(np.float64)
+    q = ds.clip_positions(ds.clip_index("dataset-2_run_normal_002")).astype(np.float64)
+    return p[40], q[10] + np.array([1.0, 0.5, 0.0])
+
+
+def test_classical_fills(two_poses):
+    a, b = two_poses
+    lin = linear_fill(a, b, 9)
+    np.testing.assert_allclose(lin[4], (a + b) / 2)
+    s = slerp_fill(a, b, 9)
+    seq = np.concatenate([a[None], s, b[None]])
+    lengths = bone_lengths(seq, CANONICAL_PARENTS)
+    # bone lengths go monotonically from a's to b's (interpolated, never shrunk as in lerp)
+    np.testing.assert_allclose(lengths[5], (lengths[0] + lengths[-1]) / 2, atol=1e-9)
+    np.testing.assert_allclose(s[:, 0], lin[:, 0])  # the root moves on the same straight line
+    np.testing.assert_array_equal(zero_velocity_fill(a, b, 4), np.repeat(a[None], 4, 0))
+    with pytest.raises(ValueError, match="choices"):
+        ClassicalFill("cubic")
+    f = ClassicalFill("slerp")
+    np.testing.assert_allclose(f.fill(np.repeat(a[None], 5, 0), np.repeat(b[None], 5, 0), 9), s)
+
+
+@pytest.mark.parametrize("build", [vae_task, gan_task], ids=["vae", "gan"])
+def test_parametric_rivals_train_on_real_windows(small_dataset_path, build):
+    torch.manual_seed(0)
+    ds = load_dataset(small_dataset_path)
+    task, rc = build(ds, TrainConfig(stride=20, lr=1e-3, train_split="all", progress=False), RecurrentTrainConfig())
+    assert task.n_train > 50
+    rng = np.random.default_rng(0)
+    idx = np.arange(16)
+    if task.step is None:
+        opt = torch.optim.Adam(task.model.parameters(), lr=1e-3)
+        first = task.loss(idx, rng).item()
+        for _ in range(10):
+            loss = task.loss(idx, rng)
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+        assert task.loss(idx, rng).item() < first
+    else:
+        before = task.validate()["val_mean_future_mm"]
+        opt = torch.optim.Adam(task.parameters(), lr=1e-3, betas=(0.5, 0.9))
+        for _ in range(6):
+            task.step(idx, rng, opt)
+        with torch.no_grad():
+            after = task.validate()
+        assert np.isfinite(after["val_mean_future_mm"]) and after["val_mean_future_mm"] != before
+
+
+@pytest.mark.parametrize("kind", ["vae", "gan"])
+def test_parametric_rivals_generate_deterministically(small_dataset_path, tmp_path, kind):
+    out = tmp_path / kind
+    assert train_main([kind, "--data", str(small_dataset_path), "--out", str(out), "--epochs", "1", "--max-steps", "2",
+                       "--stride", "40", "--no-progress", "--train-split", "all"]) == 0  # fmt: skip
+    model = RecurrentModel.load(out / "model.pt", kind)
+    ds = load_dataset(small_dataset_path)
+    ctx = ds.clip_positions(0)[:5].astype(np.float64)
+    a = model.generate(ctx, 100, np.random.default_rng(3))
+    b = model.generate(ctx, 100, np.random.default_rng(3))
+    c = model.generate(ctx, 100, np.random.default_rng(4))
+    assert a.shape == (100, 21, 3)
+    np.testing.assert_allclose(a[0], ctx[-1])
+    np.testing.assert_array_equal(a, b)
+    assert not np.allclose(a, c)
+
+
+def test_transition_baselines_train_with_cosmos_settings(small_dataset_path, tmp_path):
+    from cosmo.models.loaded import TransitionNet
+
+    for kind, flags in (("baseline1", ["--no-use-goal", "--no-bidirectional"]), ("baseline2", ["--no-bidirectional"]),
+                        ("baseline3", ["--no-use-goal"])):  # fmt: skip
+        out = tmp_path / kind
+        assert train_main(["global", "--data", str(small_dataset_path), "--out", str(out), "--epochs", "1", "--max-steps", "2",
+                           "--stride", "40", "--no-progress", "--kind", kind, *flags]) == 0  # fmt: skip
+        net = TransitionNet.load(out / "model.pt", kinds=(kind,))
+        assert net.net.cfg.use_goal == ("use-goal" not in " ".join(flags))
+        assert net.net.cfg.bidirectional == ("bidirectional" not in " ".join(flags))
+        ctx = np.zeros((5, 21, 3))
+        assert net.fill(ctx, ctx + 0.1, 12).shape == (12, 21, 3)
