@@ -21,6 +21,7 @@ DEFAULT_BODY_WEIGHTS: tuple[float, ...] = (
 
 Backend = Literal["fast", "mink"]
 ScaleFrom = Literal["legs", "legs_trunk", "none"]
+Proportions = Literal["humanoid", "source"]
 WarmStart = Literal["previous", "extrapolate"]
 
 
@@ -58,13 +59,22 @@ class RetargetConfig:
     """Source-to-humanoid scale: "legs" = humanoid leg length (hip-knee-ankle) over the clip's
     median leg length; "legs_trunk" = the mean of the leg and trunk (pelvis-spine-chest-neck)
     ratios; "none" = 1."""
+    proportions: Proportions = "humanoid"
+    """"humanoid": trunk and arm targets rebuilt with the humanoid's bone lengths along the
+    source's bone directions (hips, clavicles, shoulders at the humanoid's rest offsets in the
+    source's pelvis / chest frame); pelvis and legs keep the scaled source positions.
+    "source": the uniformly scaled source positions as they are (see sim.retarget.targets)."""
     degenerate_bone_fraction: float = 0.25
     """A source bone whose median length is below this fraction of the humanoid's is degenerate
     (CMU BVH clavicles sit on the chest): its joint target is moved onto the parent-child line at
     the humanoid's proportion."""
+    toe_flatten_heights_m: tuple[float, float] = (0.03, 0.08)
+    """Toe hinges cancel the foot's pitch (toes flat on the ground at push-off) when the ball of
+    the foot is below the first height, not at all above the second, linearly between
+    (sim.retarget.toes). (0, 0) switches it off."""
     ground_correction: bool = True
     """Shift the root vertically per frame so the lowest foot geom of a contact foot touches z=0."""
-    max_ground_offset_m: float = 0.05
+    max_ground_offset_m: float = 0.08
     """Bound of the ground correction (m): it repairs foot-geometry mismatch between skeletons
     (a few cm), never a clip's real float or sink, which stays for sim.metrics to see."""
     ground_smooth_sigma_frames: float = 1.5
@@ -81,12 +91,17 @@ class RetargetConfig:
             raise RetargetError(f"config warm_start must be 'previous' or 'extrapolate', got {self.warm_start!r}")
         if self.scale_from not in ("legs", "legs_trunk", "none"):
             raise RetargetError(f"config scale_from must be 'legs', 'legs_trunk' or 'none', got {self.scale_from!r}")
+        if self.proportions not in ("humanoid", "source"):
+            raise RetargetError(f"config proportions must be 'humanoid' or 'source', got {self.proportions!r}")
         if len(self.body_weights) != 21 or min(self.body_weights) < 0:
             raise RetargetError(f"config body_weights needs 21 values >= 0, got {len(self.body_weights)}")
         for name in ("posture_cost", "damping", "tol_step_m", "tol_error_m", "max_ground_offset_m",
                      "ground_smooth_sigma_frames", "degenerate_bone_fraction"):  # fmt: skip
             if not getattr(self, name) >= 0:
                 raise RetargetError(f"config {name} must be >= 0, got {getattr(self, name)}")
+        low, high = self.toe_flatten_heights_m
+        if not (low == high == 0 or 0 <= low < high):
+            raise RetargetError(f"config toe_flatten_heights_m must be (low, high) with 0 <= low < high, or (0, 0); got {self.toe_flatten_heights_m}")
         if not 0 < self.limit_gain <= 1:
             raise RetargetError(f"config limit_gain must be in (0, 1], got {self.limit_gain}")
         if self.max_iters < 1 or self.first_frame_max_iters < 1:
@@ -100,6 +115,7 @@ class RetargetConfig:
         """JSON-able form (recorded in clip.meta["retarget"]["config"])."""
         d = asdict(self)
         d["body_weights"] = list(self.body_weights)
+        d["toe_flatten_heights_m"] = list(self.toe_flatten_heights_m)
         return d
 
     @classmethod
@@ -112,6 +128,8 @@ class RetargetConfig:
         kwargs = dict(values)
         if "body_weights" in kwargs:
             kwargs["body_weights"] = tuple(float(w) for w in kwargs["body_weights"])
+        if "toe_flatten_heights_m" in kwargs:
+            kwargs["toe_flatten_heights_m"] = tuple(float(h) for h in kwargs["toe_flatten_heights_m"])
         return cls(**kwargs)
 
 

@@ -27,6 +27,7 @@ import numpy as np
 import qpsolvers
 
 from sim import humanoid
+from sim.humanoid import CANONICAL_PARENTS
 from sim.retarget.config import RetargetConfig
 from sim.retarget.errors import RetargetError
 
@@ -125,13 +126,25 @@ class IKSolver:
         self.hinge_qadr = model.jnt_qposadr[hinges].astype(np.int64)
         self.hinge_dadr = model.jnt_dofadr[hinges].astype(np.int64)
         self.hinge_range = model.jnt_range[hinges].copy()
+        self._hinge_triangles = self._single_hinge_triangles()
         self._lb = np.full(model.nv, -_INF)
         self._ub = np.full(model.nv, _INF)
         self._no_rows = np.zeros((0, model.nv))
         self._sense = np.zeros(model.nv, dtype=np.int32)
-        self._eye = np.eye(model.nv)
         self.stats = IKStats()
         self._target: np.ndarray | None = None
+
+    def _single_hinge_triangles(self) -> dict[int, tuple[int, int, int]]:
+        """Joint id -> (body, parent, child) canonical indices, for bodies with exactly one hinge
+        (knees, elbows) whose flexion is positive (the triangle's bend)."""
+        out = {}
+        for k, body in enumerate(self.body_ids):
+            joints = np.flatnonzero(self.model.jnt_bodyid == body)
+            children = [c for c, p in enumerate(CANONICAL_PARENTS) if p == k]
+            if len(joints) == 1 and len(children) == 1 and CANONICAL_PARENTS[k] >= 0:
+                if self.model.jnt_range[joints[0], 0] >= 0.0:  # flexion-only hinge
+                    out[int(joints[0])] = (k, CANONICAL_PARENTS[k], children[0])
+        return out
 
     # -- configuration ---------------------------------------------------------------------------
     @property
@@ -157,6 +170,19 @@ class IKSolver:
         q[0:3] = pelvis_w
         q[3:7] = (np.cos(0.5 * yaw), 0.0, 0.0, np.sin(0.5 * yaw))
         return q
+
+    def initial_guess(self, target_w: np.ndarray, yaw: float) -> np.ndarray:
+        """Start of the first frame: `home_at` the pelvis target, with every single-hinge joint
+        (knees, elbows) bent to the angle of its target triangle. A straight knee sits on its
+        range limit, where the QP cannot choose the bend and a swinging leg ends in a local
+        minimum (hip at its limits, knee straight)."""
+        q = self.home_at(target_w[0], yaw)
+        for joint, (k, parent, child) in self._hinge_triangles.items():
+            a = target_w[parent] - target_w[k]
+            b = target_w[child] - target_w[k]
+            cos = float(a @ b / max(np.linalg.norm(a) * np.linalg.norm(b), 1e-12))
+            q[self.model.jnt_qposadr[joint]] = np.pi - np.arccos(np.clip(cos, -1.0, 1.0))
+        return self.clip_to_limits(q)
 
     def body_pos_w(self) -> np.ndarray:
         """(21, 3) world positions of the canonical body origins at the current configuration."""
@@ -251,7 +277,7 @@ class IKSolver:
         t_start = time.perf_counter()
         n_frames = targets_w.shape[0]
         out = np.empty((n_frames, self.model.nq))
-        self.reset(self.home_at(targets_w[0, 0], init_yaw))
+        self.reset(self.initial_guess(targets_w[0], init_yaw))
         for t in range(n_frames):
             if t >= 2 and self.config.warm_start == "extrapolate":
                 self.reset(self._extrapolate(out[t - 2], out[t - 1]))

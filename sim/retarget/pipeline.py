@@ -2,7 +2,8 @@
 
 Steps: targets (scale about the first-frame ground-projected pelvis, degenerate bones fixed) ->
 per-frame IK, warm-started, to convergence (sim.retarget.ik) -> hinges clipped into range (the
-limits are QP bounds, so this only removes solver round-off) -> ground correction
+limits are QP bounds, so this only removes solver round-off) -> toes flat on the ground at
+push-off (sim.retarget.toes) -> ground correction
 (sim.retarget.ground) -> qvel by mj_differentiatePos, Savitzky-Golay smoothed.
 
 The clip's `positions` are kept as they are; the retargeted trajectory and everything needed to
@@ -27,15 +28,17 @@ from sim.retarget.errors import RetargetError
 from sim.retarget.ground import ground_offset
 from sim.retarget.ik import IKSolver, IKStats
 from sim.retarget.kinematics import body_positions, foot_lowest_z, rest_body_positions
-from sim.retarget.velocity import qvel_from_qpos
 from sim.retarget.targets import (
     TargetFrame,
     clip_scale,
     degenerate_joints,
+    foot_pitch_offsets,
     ground_origin,
     heading_yaw,
     make_targets,
 )
+from sim.retarget.toes import flatten_toes
+from sim.retarget.velocity import qvel_from_qpos
 
 #: Version of the retargeting recipe, recorded in clip.meta["retarget"].
 RETARGET_VERSION = 1
@@ -75,6 +78,19 @@ def check_positions(positions: np.ndarray) -> np.ndarray:
     return pos
 
 
+def initial_targets(pos_w: np.ndarray, rest_w: np.ndarray, config: RetargetConfig) -> tuple[TargetFrame, np.ndarray]:
+    """The IK targets before the ground correction (sim.retarget.targets), and how they were made."""
+    frame = TargetFrame(
+        scale=clip_scale(pos_w, rest_w, config.scale_from),
+        origin_w=ground_origin(pos_w),
+        degenerate_joints=degenerate_joints(pos_w, rest_w, config.degenerate_bone_fraction),
+        proportions=config.proportions,
+        foot_pitch_offset_rad=foot_pitch_offsets(pos_w, rest_w) if config.proportions == "humanoid" else (0.0, 0.0),
+        ground_offset_m=None,
+    )
+    return frame, make_targets(pos_w, rest_w, frame)
+
+
 def retarget_clip(
     clip: Clip,
     config: RetargetConfig = RetargetConfig(),
@@ -88,18 +104,14 @@ def retarget_clip(
         model = humanoid.load_model(scene=True)
     rest_w = rest_body_positions(model)
 
-    frame = TargetFrame(
-        scale=clip_scale(pos, rest_w, config.scale_from),
-        origin_w=ground_origin(pos),
-        degenerate_joints=degenerate_joints(pos, rest_w, config.degenerate_bone_fraction),
-        ground_offset_m=None,
-    )
-    targets = make_targets(pos, rest_w, frame)
+    frame, targets = initial_targets(pos, rest_w, config)
 
     solver = IKSolver(model, config)
     qpos = solver.solve_sequence(targets, heading_yaw(targets[0]), progress)
     clipped = np.abs(qpos - np.stack([solver.clip_to_limits(q) for q in qpos]))
     qpos = np.stack([solver.clip_to_limits(q) for q in qpos])
+    if config.toe_flatten_heights_m != (0.0, 0.0):
+        qpos = flatten_toes(model, qpos, *config.toe_flatten_heights_m)
 
     if clip.contacts is not None:
         contacts, contacts_source = np.asarray(clip.contacts, dtype=bool), "clip"

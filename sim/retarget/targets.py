@@ -1,11 +1,30 @@
 """IK targets from clip joint positions: per-clip scale, degenerate bones, ground offset.
 
 The targets of frame t are
-    target_t = origin + scale * (fix(positions_t) - origin) + (0, 0, ground_offset_t)
-where `fix` moves the joint at the end of a degenerate (near zero-length) source bone onto the
-line from its parent to its only child, at the humanoid's proportion, and `origin` is the
-first-frame pelvis projected on the ground, so that the ground stays at z = 0 and stride
-lengths scale with the legs. Everything needed to rebuild the targets from the clip's
+    target_t = proportion(origin + scale * (fix(positions_t) - origin)) + (0, 0, ground_offset_t)
+where
+  * `fix` moves the joint at the end of a degenerate (near zero-length) source bone onto the
+    line from its parent to its only child, at the humanoid's proportion (CMU BVH clavicles sit
+    on the chest);
+  * `origin` is the first-frame pelvis projected on the ground, so the ground stays at z = 0 and
+    stride lengths scale with the legs (`scale` = humanoid leg length / clip leg length);
+  * `proportion` ("humanoid", the default) rebuilds the skeleton with the humanoid's own bone
+    lengths while keeping the source's directions, so that the IK need not bend the humanoid to
+    reach points its bones cannot:
+      - pelvis and ankles keep the scaled source positions (root path, foot placement, stride);
+      - spine, chest, neck, head, elbows and wrists are placed from their (already placed)
+        parent along the source bone's direction at the humanoid's bone length;
+      - hips, clavicles and shoulders, whose placement differs most between rigs (CMU shoulders
+        sit 17 cm lower on the trunk than the humanoid's), sit at the humanoid's rest offsets in
+        a pelvis / chest frame estimated from the source (up = to the spine / neck, left =
+        between the hips / shoulders);
+      - knees: two-bone solution between the placed hip and the source ankle with the humanoid's
+        thigh and shank, in the source's knee-bend plane (a leg that cannot reach stays straight);
+      - toes: from the ankle at the humanoid's foot length along the source's ankle-toe
+        direction, its pitch shifted by a per-side constant so that the source's flat-foot pitch
+        (median over frames where ankle and toe are both planted) becomes the humanoid's rest
+        pitch (24.8 deg down to the ball): a flat source foot gives a flat humanoid foot.
+    "source" skips this (pure uniform scaling). Everything needed to rebuild the targets from the clip's
 positions lies in `TargetFrame` (recorded in clip.meta["retarget"]), so `sim.metrics` can
 measure the IK residual against exactly the targets the retargeter used.
 """
@@ -21,6 +40,7 @@ from sim.retarget.errors import RetargetError
 
 _LEG_CHAINS = (("l_hip", "l_knee", "l_ankle"), ("r_hip", "r_knee", "r_ankle"))
 _TRUNK_CHAIN = ("pelvis", "spine", "chest", "neck")
+PROPORTIONS = ("humanoid", "source")
 _CHILDREN: tuple[tuple[int, ...], ...] = tuple(
     tuple(int(c) for c in np.flatnonzero(CANONICAL_PARENTS == j)) for j in range(N_JOINTS)
 )
@@ -36,6 +56,10 @@ class TargetFrame:
     """Fixed point of the scaling: first-frame pelvis projected on the ground (m, world)."""
     degenerate_joints: tuple[str, ...]
     """Joints whose source bone was degenerate; their targets lie on the parent-child line."""
+    proportions: str
+    """"humanoid" (skeleton rebuilt with the humanoid's bone lengths) or "source"."""
+    foot_pitch_offset_rad: tuple[float, float]
+    """Left, right: added to the source's ankle-toe pitch (rad, positive = toes down)."""
     ground_offset_m: np.ndarray | None
     """(T,) per-frame vertical root offset of the ground correction (m), or None before it."""
 
@@ -44,13 +68,16 @@ class TargetFrame:
             "scale": self.scale,
             "origin_w": list(self.origin_w),
             "degenerate_joints": list(self.degenerate_joints),
+            "proportions": self.proportions,
+            "foot_pitch_offset_rad": list(self.foot_pitch_offset_rad),
             "ground_offset_m": None if self.ground_offset_m is None else self.ground_offset_m.tolist(),
         }
 
     @classmethod
     def from_dict(cls, d: dict, n_frames: int) -> TargetFrame:
         """From clip.meta["retarget"]["targets"]; errors name the missing or wrong key."""
-        for key in ("scale", "origin_w", "degenerate_joints", "ground_offset_m"):
+        for key in ("scale", "origin_w", "degenerate_joints", "proportions", "foot_pitch_offset_rad",
+                    "ground_offset_m"):  # fmt: skip
             if key not in d:
                 raise RetargetError(f"meta['retarget']['targets'] lacks key {key!r}")
         offset = d["ground_offset_m"]
@@ -63,7 +90,12 @@ class TargetFrame:
         unknown = [j for j in d["degenerate_joints"] if j not in JOINT_INDEX]
         if unknown:
             raise RetargetError(f"meta['retarget']['targets']['degenerate_joints'] names unknown joints {unknown}")
-        return cls(float(d["scale"]), tuple(float(x) for x in d["origin_w"]), tuple(d["degenerate_joints"]), offset)
+        if d["proportions"] not in PROPORTIONS:
+            raise RetargetError(f"meta['retarget']['targets']['proportions'] must be one of {PROPORTIONS}")
+        return cls(
+            float(d["scale"]), tuple(float(x) for x in d["origin_w"]), tuple(d["degenerate_joints"]),
+            str(d["proportions"]), tuple(float(x) for x in d["foot_pitch_offset_rad"]), offset,
+        )  # fmt: skip
 
 
 def bone_lengths(pos_w: np.ndarray) -> np.ndarray:
@@ -139,6 +171,8 @@ def make_targets(pos_w: np.ndarray, rest_w: np.ndarray, frame: TargetFrame) -> n
     pos = fix_degenerate(pos, rest_w, frame.degenerate_joints)
     origin = np.asarray(frame.origin_w)
     targets = origin + frame.scale * (pos - origin)
+    if frame.proportions == "humanoid":
+        targets = humanoid_proportions(targets, rest_w, frame.foot_pitch_offset_rad)
     if frame.ground_offset_m is not None:
         targets[..., 2] += frame.ground_offset_m[:, None]
     return targets
@@ -151,3 +185,117 @@ def heading_yaw(pos_w: np.ndarray) -> float:
     if np.hypot(forward[0], forward[1]) < 1e-9:
         raise RetargetError("cannot find the first frame's heading: the hips coincide")
     return float(np.arctan2(forward[1], forward[0]))
+
+
+def _unit(v: np.ndarray, fallback: np.ndarray) -> np.ndarray:
+    """Rows of v (..., 3) normalised; rows shorter than 1e-9 take the matching fallback row."""
+    n = np.linalg.norm(v, axis=-1, keepdims=True)
+    fb = fallback / np.maximum(np.linalg.norm(fallback, axis=-1, keepdims=True), 1e-12)
+    return np.where(n > 1e-9, v / np.maximum(n, 1e-12), fb)
+
+
+def _frame(up: np.ndarray, left: np.ndarray) -> np.ndarray:
+    """(..., 3, 3) rotations with columns (forward, left, up): up exact, left orthogonalised."""
+    z = _unit(up, np.broadcast_to([0.0, 0.0, 1.0], up.shape))
+    y = left - np.sum(left * z, axis=-1, keepdims=True) * z
+    y = _unit(y, np.cross(z, np.broadcast_to([1.0, 0.0, 0.0], z.shape)))
+    x = np.cross(y, z)
+    return np.stack([x, y, z], axis=-1)
+
+
+def humanoid_proportions(pos_w: np.ndarray, rest_w: np.ndarray, foot_pitch_offset_rad=(0.0, 0.0)) -> np.ndarray:
+    """Trunk and arm targets with the humanoid's bone lengths (module docstring), (..., 21, 3)."""
+    J = JOINT_INDEX
+    src = pos_w
+    out = pos_w.copy()
+    rest_offset = rest_w - rest_w[CANONICAL_PARENTS]  # rest_w is world-aligned in the home pose
+    rest_len = bone_lengths(rest_w)
+
+    def along(child: str, parent: str, fallback: np.ndarray) -> None:
+        d = _unit(src[..., J[child], :] - src[..., J[parent], :], fallback)
+        out[..., J[child], :] = out[..., J[parent], :] + rest_len[J[child]] * d
+
+    up = np.broadcast_to([0.0, 0.0, 1.0], src[..., 0, :].shape)
+    pelvis_r = _frame(src[..., J["spine"], :] - src[..., J["pelvis"], :], src[..., J["l_hip"], :] - src[..., J["r_hip"], :])
+    for hip in ("l_hip", "r_hip"):
+        out[..., J[hip], :] = out[..., J["pelvis"], :] + pelvis_r @ rest_offset[J[hip]]
+    along("spine", "pelvis", up)
+    along("chest", "spine", out[..., J["spine"], :] - out[..., J["pelvis"], :])
+    along("neck", "chest", out[..., J["chest"], :] - out[..., J["spine"], :])
+    along("head", "neck", out[..., J["neck"], :] - out[..., J["chest"], :])
+    chest_r = _frame(
+        out[..., J["neck"], :] - out[..., J["chest"], :], src[..., J["l_shoulder"], :] - src[..., J["r_shoulder"], :]
+    )
+    chest = out[..., J["chest"], :]
+    for side in ("l", "r"):
+        clav, shoulder = J[f"{side}_clavicle"], J[f"{side}_shoulder"]
+        out[..., clav, :] = chest + chest_r @ rest_offset[clav]
+        out[..., shoulder, :] = chest + chest_r @ (rest_offset[clav] + rest_offset[shoulder])
+        arm_down = -(chest_r[..., :, 2])
+        along(f"{side}_elbow", f"{side}_shoulder", arm_down)
+        along(f"{side}_wrist", f"{side}_elbow", out[..., J[f"{side}_elbow"], :] - out[..., shoulder, :])
+    pelvis_fwd = pelvis_r[..., :, 0]
+    for s, side in enumerate(("l", "r")):
+        hip, knee, ankle, toe = (J[f"{side}_{n}"] for n in ("hip", "knee", "ankle", "toe"))
+        foot = src[..., toe, :] - src[..., ankle, :]
+        out[..., knee, :] = _two_bone_knee(
+            out[..., hip, :], out[..., ankle, :], src[..., knee, :], rest_len[knee], rest_len[ankle], pelvis_fwd
+        )
+        d = _pitched(foot, foot_pitch_offset_rad[s], pelvis_fwd)
+        out[..., toe, :] = out[..., ankle, :] + rest_len[toe] * d
+    return out
+
+
+def _two_bone_knee(hip, ankle, knee_src, thigh_m, shank_m, forward) -> np.ndarray:
+    """Knee at distances thigh/shank from hip/ankle, in the plane of the source knee (..., 3).
+
+    The humanoid's knee only flexes (the knee moves toward `forward`, the pelvis' forward
+    direction): a source knee bent backward (a few degrees of hyperextension of a straight leg)
+    is mirrored to the front, a straight one bends toward `forward`.
+    """
+    u = _unit(ankle - hip, np.broadcast_to([0.0, 0.0, -1.0], hip.shape))
+    dist = np.clip(np.linalg.norm(ankle - hip, axis=-1), abs(thigh_m - shank_m) + 1e-6, thigh_m + shank_m)
+    along = (thigh_m**2 - shank_m**2 + dist**2) / (2.0 * dist)
+    radius = np.sqrt(np.maximum(thigh_m**2 - along**2, 0.0))
+    front = _unit(forward - np.sum(forward * u, axis=-1, keepdims=True) * u, np.cross(u, [0.0, 1.0, 0.0]))
+    bend = knee_src - hip
+    bend = bend - np.sum(bend * u, axis=-1, keepdims=True) * u
+    ahead = np.sum(bend * front, axis=-1, keepdims=True)
+    bend = bend - 2.0 * np.minimum(ahead, 0.0) * front
+    w = _unit(bend, front)
+    return hip + along[..., None] * u + radius[..., None] * w
+
+
+def foot_pitch(v: np.ndarray) -> np.ndarray:
+    """Pitch (rad, positive = pointing down) of ankle-to-toe vectors (..., 3)."""
+    return np.arctan2(-v[..., 2], np.linalg.norm(v[..., :2], axis=-1))
+
+
+def _pitched(v: np.ndarray, delta_rad: float, forward: np.ndarray) -> np.ndarray:
+    """Unit vectors of v (..., 3) with their pitch increased by delta_rad (same heading)."""
+    horiz = v[..., :2]
+    heading = _unit(np.concatenate([horiz, np.zeros_like(v[..., :1])], axis=-1), forward * [1.0, 1.0, 0.0])
+    pitch = foot_pitch(v) + delta_rad
+    return np.cos(pitch)[..., None] * heading - np.sin(pitch)[..., None] * np.array([0.0, 0.0, 1.0])
+
+
+#: A frame is flat-footed for a side when its ankle and toe are both within this of their planted heights.
+FLAT_FOOT_MARGIN_M = 0.02
+#: Fewer flat-footed frames than this: no pitch calibration for that side.
+FLAT_FOOT_MIN_FRAMES = 5
+
+
+def foot_pitch_offsets(pos_w: np.ndarray, rest_w: np.ndarray) -> tuple[float, float]:
+    """Per side, humanoid rest foot pitch minus the source's median flat-foot pitch (rad)."""
+    rest_pitch = float(foot_pitch(rest_w[JOINT_INDEX["l_toe"]] - rest_w[JOINT_INDEX["l_ankle"]]))
+    out = []
+    for side in ("l", "r"):
+        ankle, toe = pos_w[:, JOINT_INDEX[f"{side}_ankle"]], pos_w[:, JOINT_INDEX[f"{side}_toe"]]
+        flat = (ankle[:, 2] < np.percentile(ankle[:, 2], 5.0) + FLAT_FOOT_MARGIN_M) & (
+            toe[:, 2] < np.percentile(toe[:, 2], 5.0) + FLAT_FOOT_MARGIN_M
+        )
+        if flat.sum() < FLAT_FOOT_MIN_FRAMES:
+            out.append(0.0)
+        else:
+            out.append(rest_pitch - float(np.median(foot_pitch(toe[flat] - ankle[flat]))))
+    return (out[0], out[1])

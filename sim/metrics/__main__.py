@@ -1,0 +1,66 @@
+"""`python -m sim.metrics clip.npz [more clips] [--json out.json]`: one table row per clip."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+from cosmo.data.clip import load_clip
+from cosmo.data.errors import MotionDataError
+from sim.metrics.dynamics import RootForceConfig
+from sim.metrics.report import MetricsConfig, clip_metrics, format_table
+from sim.retarget.errors import RetargetError
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m sim.metrics", description=__doc__)
+    p.add_argument("clips", nargs="+", type=Path, help="clip files (.npz); humanoid metrics need qpos (sim.retarget)")
+    p.add_argument("--json", type=Path, help="also write every number to this JSON file")
+    p.add_argument("--contact-model", choices=("coulomb", "mujoco"), default="coulomb",
+                   help="residual root force: best Coulomb contact forces at the feet (default) or MuJoCo's soft "
+                        "contacts at the pose as is")  # fmt: skip
+    p.add_argument("--also-mujoco-contacts", action="store_true", help="report both contact models")
+    return p
+
+
+def _write_json(path: Path, record: dict) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w") as fh:
+            json.dump(record, fh, indent=2)
+            fh.write("\n")
+        mask = os.umask(0)
+        os.umask(mask)
+        os.chmod(tmp, 0o666 & ~mask)  # mkstemp files are 0600
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    config = MetricsConfig(root_force=RootForceConfig(contact_model=args.contact_model),
+                           also_mujoco_contacts=args.also_mujoco_contacts)  # fmt: skip
+    rows = []
+    try:
+        for path in args.clips:
+            rows.append((path.stem, clip_metrics(load_clip(path), config)))
+    except (MotionDataError, RetargetError, FileNotFoundError, ValueError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print(format_table(rows))
+    if args.json is not None:
+        records = [{"name": name, "file": str(path), **m} for (name, m), path in zip(rows, args.clips)]
+        _write_json(args.json, {"clips": records})
+        print(f"wrote {args.json}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
