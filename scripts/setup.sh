@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Set up COSMO-Phys on a fresh machine: a virtual environment in .venv with the project
 # and its dependencies (torch pinned to the CPU build), plus the Debian libraries that
-# headless MuJoCo rendering needs. Idempotent: a second run only checks.
+# headless MuJoCo rendering needs (and xvfb, so the viewer can be tested without a display). Idempotent: a second run only checks.
 set -euo pipefail
 repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$repo"
@@ -10,11 +10,12 @@ need_apt=()
 for lib in libEGL.so.1 libOSMesa.so.8 libGL.so.1; do
   ldconfig -p 2>/dev/null | grep -q "$lib" || need_apt+=("$lib")
 done
+command -v xvfb-run >/dev/null 2>&1 || need_apt+=("xvfb-run")
 if [ ${#need_apt[@]} -gt 0 ] && command -v apt-get >/dev/null 2>&1; then
   echo "[setup] installing rendering libraries (missing: ${need_apt[*]})"
   SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
   $SUDO apt-get update -qq >/dev/null
-  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq libegl1 libosmesa6 libgl1 >/dev/null
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq libegl1 libosmesa6 libgl1 xvfb xauth >/dev/null
 fi
 
 if [ ! -x .venv/bin/python ]; then
