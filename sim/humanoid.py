@@ -12,6 +12,9 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from cosmo.data.skeletons import CANONICAL_JOINTS
+from cosmo.data.skeletons import CANONICAL_PARENTS as _CANONICAL_PARENTS
+
 ASSETS_DIR: Path = Path(__file__).resolve().parent.parent / "assets"
 HUMANOID_XML: Path = ASSETS_DIR / "humanoid.xml"
 SCENE_XML: Path = ASSETS_DIR / "scene.xml"
@@ -19,20 +22,9 @@ SCENE_XML: Path = ASSETS_DIR / "scene.xml"
 HOME_KEY = "home"
 ROOT_JOINT = "root"
 
-CANONICAL_BODIES: tuple[str, ...] = (
-    "pelvis", "spine", "chest", "neck", "head",
-    "l_clavicle", "l_shoulder", "l_elbow", "l_wrist",
-    "r_clavicle", "r_shoulder", "r_elbow", "r_wrist",
-    "l_hip", "l_knee", "l_ankle", "l_toe",
-    "r_hip", "r_knee", "r_ankle", "r_toe",
-)  # fmt: skip
-CANONICAL_PARENTS: tuple[int, ...] = (
-    -1, 0, 1, 2, 3,
-    2, 5, 6, 7,
-    2, 9, 10, 11,
-    0, 13, 14, 15,
-    0, 17, 18, 19,
-)  # fmt: skip
+#: The humanoid's bodies are the canonical joints of DESIGN.md, in canonical order.
+CANONICAL_BODIES: tuple[str, ...] = CANONICAL_JOINTS
+CANONICAL_PARENTS: tuple[int, ...] = tuple(int(p) for p in _CANONICAL_PARENTS)
 
 FOOT_BODIES: dict[str, tuple[str, str]] = {
     "left": ("l_ankle", "l_toe"),
