@@ -1,0 +1,190 @@
+"""How fast does PPO learn to track real motion? (issue: imitation / tracking)
+
+Trains `imitation.train` (default TrainConfig / EnvConfig / PPOConfig) on two real Bandai clips,
+a walk and a run, retargeted by sim.retarget, and records the learning curves: normalized return
+and normalized episode length vs samples, from a deterministic evaluation from the clip start
+(EvalCallback, every --eval-every samples) and from the training episodes (random starts). Then
+evaluates the final and the best model (imitation.evaluate) for the full tracking metrics.
+Target of the issue: on the walk, normalized return >= 0.7 and normalized length >= 0.9 within
+5M samples; --timesteps sets the budget actually run (per clip).
+
+    python benchmarks/imitation_learning.py [--timesteps 250000] [--envs 2] [--mocap ../shared/mocap]
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import time
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import torch  # noqa: E402
+
+from benchmarks.common import DEFAULT_MOCAP, RESULTS, header, write_results  # noqa: E402
+from cosmo.data.clip import save_clip  # noqa: E402
+from imitation.callbacks import read_curve  # noqa: E402
+from imitation.clip_source import clip_from_motion_file  # noqa: E402
+from imitation.config import EvalConfig, TrainConfig  # noqa: E402
+from imitation.dataclass_io import to_dict  # noqa: E402
+from imitation.evaluate import evaluate  # noqa: E402
+from imitation.train import train  # noqa: E402
+
+CLIPS = {"walk": "dataset-2_walk_normal_001", "run": "dataset-2_run_normal_001"}
+TARGET_RETURN = 0.7
+TARGET_LENGTH = 0.9
+TARGET_SAMPLES = 5_000_000
+
+
+def run_clip(name: str, stem: str, args: argparse.Namespace) -> dict:
+    raw = clip_from_motion_file(args.mocap / "bandai_namco_2" / f"{stem}.bvh")
+    clip_path = save_clip(args.work / f"{stem}.npz", raw)
+    out = args.work / name
+    if out.exists():
+        shutil.rmtree(out)
+    config = TrainConfig(
+        clip=clip_path,
+        out=out,
+        timesteps=args.timesteps,
+        envs=args.envs,
+        seed=args.seed,
+        eval_every=args.eval_every,
+        checkpoint_every=args.timesteps,
+        progress_bar=False,
+        tensorboard=False,
+    )
+    t0 = time.perf_counter()
+    run = train(config)
+    wall = time.perf_counter() - t0
+    curve = read_curve(run.learning_curve)
+    final = evaluate(run.root, EvalConfig(model="final"))["summary"]
+    best = evaluate(run.root, EvalConfig(model="best"))["summary"]
+    rsi = evaluate(run.root, EvalConfig(model="final", episodes=args.rsi_episodes, random_start=True, seed=1))["summary"]
+    return {
+        "clip": stem,
+        "frames": raw.n_frames,
+        "timesteps": args.timesteps,
+        "wall_s": wall,
+        "samples_per_s": args.timesteps / wall,
+        "hours_for_5M_samples": TARGET_SAMPLES / (args.timesteps / wall) / 3600,
+        "curve": curve,
+        "final_from_start": final,
+        "best_from_start": best,
+        "final_random_starts": rsi,
+        "best_eval_normalized_return": max(r["eval_normalized_return"] for r in curve),
+        "best_eval_normalized_length": max(r["eval_normalized_length"] for r in curve),
+        "target_reached": bool(
+            any(r["eval_normalized_return"] >= TARGET_RETURN and r["eval_normalized_length"] >= TARGET_LENGTH for r in curve)
+        ),
+    }
+
+
+def plot(results: dict[str, dict], path: Path) -> Path:
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
+    colours = {"walk": "tab:blue", "run": "tab:orange"}
+    for ax, key, target, label in (
+        (axes[0], "normalized_return", TARGET_RETURN, "normalized return"),
+        (axes[1], "normalized_length", TARGET_LENGTH, "normalized episode length"),
+    ):
+        for name, res in results.items():
+            samples = [r["samples"] for r in res["curve"]]
+            ax.plot(samples, [r[f"eval_{key}"] for r in res["curve"]], color=colours[name], label=f"{name}: from clip start (eval)")
+            ax.plot(samples, [r[f"train_{key}"] for r in res["curve"]], color=colours[name], ls="--", alpha=0.7,
+                    label=f"{name}: training episodes (random starts)")  # fmt: skip
+        ax.axhline(target, color="grey", ls=":", label=f"walk target {target} (within 5M samples)")
+        ax.set_xlabel("samples")
+        ax.set_ylabel(label)
+        ax.set_ylim(0, 1)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7, loc="upper left")
+    fig.suptitle("PPO tracking of real Bandai clips (imitation/Tracking-v0, default config)")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--timesteps", type=int, default=250_000, help="samples per clip")
+    ap.add_argument("--envs", type=int, default=2)
+    ap.add_argument("--eval-every", type=int, default=10_000, help="samples between learning-curve points")
+    ap.add_argument("--rsi-episodes", type=int, default=20, help="random-start evaluation episodes at the end")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--clips", nargs="+", choices=list(CLIPS), default=list(CLIPS))
+    ap.add_argument("--mocap", type=Path, default=DEFAULT_MOCAP)
+    ap.add_argument("--out", type=Path, default=RESULTS)
+    ap.add_argument("--work", type=Path, default=Path("/tmp/cosmo_imitation_learning"), help="run folders")
+    args = ap.parse_args()
+    torch.set_num_threads(1)
+    args.work.mkdir(parents=True, exist_ok=True)
+
+    t0 = time.perf_counter()
+    results = {name: run_clip(name, CLIPS[name], args) for name in args.clips}
+    total_wall = time.perf_counter() - t0
+    png = plot(results, args.out / "imitation_learning.png")
+    record = {
+        **header(),
+        "timesteps_per_clip": args.timesteps,
+        "envs": args.envs,
+        "total_wall_s": total_wall,
+        "train_config": to_dict(TrainConfig(timesteps=args.timesteps, envs=args.envs, seed=args.seed)),
+        "target": {"clip": "walk", "normalized_return": TARGET_RETURN, "normalized_length": TARGET_LENGTH, "samples": TARGET_SAMPLES},
+        "results": results,
+        "plot": png.name,
+    }
+    lines = [
+        "# Imitation learning benchmark",
+        "",
+        f"`{record['command']}` — {record['date']}, commit {record['commit']}",
+        f"Machine: {record['machine']['cpu']}, {record['machine']['cores']} cores, {record['machine']['memory_gib']} GiB "
+        "(shared with other jobs while it ran)",
+        "",
+        f"Default training config (`python -m imitation.train --clip ... --envs {args.envs}`), {args.timesteps} samples per "
+        f"clip, {total_wall / 60:.1f} min in all. Target of the issue: on the walk, normalized return >= {TARGET_RETURN} "
+        f"and normalized length >= {TARGET_LENGTH} within {TARGET_SAMPLES // 1_000_000}M samples; this run covers "
+        f"{args.timesteps / TARGET_SAMPLES:.0%} of that budget.",
+        "",
+        "| clip | frames | samples | samples/s | h for 5M | best eval return | best eval length | final: return | length | success | G-MPJPE mm | accel mm/f² | random starts: return | length | target |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for name, r in results.items():
+        f, s = r["final_from_start"], r["final_random_starts"]
+        lines.append(
+            f"| {name} (`{r['clip']}`) | {r['frames']} | {r['timesteps']} | {r['samples_per_s']:.0f} | {r['hours_for_5M_samples']:.1f} "
+            f"| {r['best_eval_normalized_return']:.3f} | {r['best_eval_normalized_length']:.3f} "
+            f"| {f['normalized_return']:.3f} | {f['normalized_length']:.3f} | {f['success_rate']:.2f} | {f['g_mpjpe_mm']:.0f} "
+            f"| {f['accel_error_mm_per_frame2']:.1f} | {s['normalized_return']:.3f} | {s['normalized_length']:.3f} "
+            f"| {'reached' if r['target_reached'] else ('not reached' if name == 'walk' else '-')} |"
+        )
+    lines += [
+        "",
+        "\"best eval\": the best point of the learning curve (deterministic policy from frame 0); \"final\": the final model "
+        f"from frame 0; \"random starts\": the final model from {args.rsi_episodes} random frames (the training distribution).",
+        "",
+        f"![learning curves]({png.name})",
+        "",
+        "## Learning curves (deterministic evaluation from the clip start)",
+        "",
+    ]
+    for name, r in results.items():
+        lines += [f"### {name}", "", "| samples | eval return | eval length | train return (RSI) | train length (RSI) |", "|---|---|---|---|---|"]
+        step = max(1, len(r["curve"]) // 12)
+        rows = r["curve"][::step] + ([r["curve"][-1]] if (len(r["curve"]) - 1) % step else [])
+        lines += [
+            f"| {int(c['samples'])} | {c['eval_normalized_return']:.3f} | {c['eval_normalized_length']:.3f} "
+            f"| {c['train_normalized_return']:.3f} | {c['train_normalized_length']:.3f} |"
+            for c in rows
+        ]
+        lines.append("")
+    md = "\n".join(lines)
+    j, m = write_results("imitation_learning", record, md, args.out)
+    print(md)
+    print(f"wrote {j}, {m} and {png}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,136 @@
+"""Training callbacks: tracking statistics of the training episodes, the learning-curve CSV and the
+VecNormalize statistics that go with the best model."""
+
+from __future__ import annotations
+
+import csv
+import time
+from pathlib import Path
+
+import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
+from stable_baselines3.common.vec_env import VecNormalize
+
+CURVE_COLUMNS: tuple[str, ...] = (
+    "samples",
+    "wall_s",
+    "eval_normalized_return",
+    "eval_normalized_length",
+    "train_normalized_return",
+    "train_normalized_length",
+    "train_success_rate",
+    "train_episodes",
+)
+
+
+class TrainingEpisodeStats(BaseCallback):
+    """Collects info["tracking"] of the training environments' finished episodes (RSI starts) and
+    logs their means to tensorboard at each rollout's end."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.pending: list[dict] = []
+        self._since_log: list[dict] = []
+
+    def _on_step(self) -> bool:
+        for info in self.locals["infos"]:
+            if "tracking" in info:
+                self.pending.append(info["tracking"])
+                self._since_log.append(info["tracking"])
+        return True
+
+    def _on_rollout_end(self) -> None:
+        if self._since_log:
+            for key, value in summarize(self._since_log).items():
+                self.logger.record(f"tracking_train/{key}", value)
+            self._since_log = []
+
+    def take(self) -> list[dict]:
+        """The episodes finished since the last call."""
+        out, self.pending = self.pending, []
+        return out
+
+
+def summarize(episodes: list[dict]) -> dict[str, float]:
+    """Mean normalized return / length and success rate of tracking-metric dicts."""
+    if not episodes:
+        return {"normalized_return": float("nan"), "normalized_length": float("nan"), "success_rate": float("nan")}
+    return {
+        "normalized_return": float(np.mean([e["normalized_return"] for e in episodes])),
+        "normalized_length": float(np.mean([e["normalized_length"] for e in episodes])),
+        "success_rate": float(np.mean([e["success"] for e in episodes])),
+    }
+
+
+class LearningCurveWriter(BaseCallback):
+    """Appends a row to the learning-curve CSV after each evaluation (use as EvalCallback's
+    callback_after_eval). The evaluation env starts at frame 0 and its rewards are unnormalised,
+    so an episode's return / (T - 1) is its normalized return and length / (T - 1) its normalized
+    length. The training columns summarise the RSI training episodes since the previous row."""
+
+    def __init__(self, csv_path: Path, n_possible_steps: int, train_stats: TrainingEpisodeStats) -> None:
+        super().__init__()
+        self.csv_path = Path(csv_path)
+        self.n_possible_steps = int(n_possible_steps)
+        self.train_stats = train_stats
+        self._t0 = time.perf_counter()
+        self._wall_offset = 0.0
+        if self.csv_path.is_file():  # resumed run: continue the clock and the file
+            rows = read_curve(self.csv_path)
+            if rows:
+                self._wall_offset = rows[-1]["wall_s"]
+        else:
+            self.csv_path.parent.mkdir(parents=True, exist_ok=True)
+            with self.csv_path.open("w", newline="") as fh:
+                csv.writer(fh).writerow(CURVE_COLUMNS)
+
+    def _on_step(self) -> bool:
+        parent = self.parent
+        if not isinstance(parent, EvalCallback):
+            raise TypeError("LearningCurveWriter must be an EvalCallback's callback_after_eval")
+        returns = np.asarray(parent.evaluations_results[-1], dtype=np.float64)
+        lengths = np.asarray(parent.evaluations_length[-1], dtype=np.float64)
+        episodes = self.train_stats.take()
+        train = summarize(episodes)
+        n_train = len(episodes)
+        row = {
+            "samples": int(self.num_timesteps),
+            "wall_s": self._wall_offset + time.perf_counter() - self._t0,
+            "eval_normalized_return": float(returns.mean() / self.n_possible_steps),
+            "eval_normalized_length": float(lengths.mean() / self.n_possible_steps),
+            "train_normalized_return": train["normalized_return"],
+            "train_normalized_length": train["normalized_length"],
+            "train_success_rate": train["success_rate"],
+            "train_episodes": n_train,
+        }
+        self.logger.record("tracking_eval/normalized_return", row["eval_normalized_return"])
+        self.logger.record("tracking_eval/normalized_length", row["eval_normalized_length"])
+        with self.csv_path.open("a", newline="") as fh:
+            csv.writer(fh).writerow([row[c] for c in CURVE_COLUMNS])
+        return True
+
+
+class SaveVecNormalize(BaseCallback):
+    """Saves the training VecNormalize statistics (use as EvalCallback's callback_on_new_best, so
+    best/best_model.zip gets the observation normalisation it was evaluated with)."""
+
+    def __init__(self, path: Path) -> None:
+        super().__init__()
+        self.path = Path(path)
+
+    def _on_step(self) -> bool:
+        env = self.model.get_vec_normalize_env()
+        if not isinstance(env, VecNormalize):
+            raise TypeError("SaveVecNormalize needs a model trained on a VecNormalize env")
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        env.save(str(self.path))
+        return True
+
+
+def read_curve(path: Path) -> list[dict[str, float]]:
+    """Rows of a learning-curve CSV as dicts of floats."""
+    with Path(path).open(newline="") as fh:
+        reader = csv.DictReader(fh)
+        if reader.fieldnames is None or tuple(reader.fieldnames) != CURVE_COLUMNS:
+            raise ValueError(f"{path}: not a learning-curve CSV (columns {reader.fieldnames}, expected {list(CURVE_COLUMNS)})")
+        return [{k: float(v) for k, v in row.items()} for row in reader]

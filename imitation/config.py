@@ -1,0 +1,186 @@
+"""Typed configs of the tracking environment, PPO, training and evaluation (one docstring a field).
+
+Defaults of PPO and the action scale were picked by 60k-sample runs on the Bandai walk (2 envs,
+this 2-core machine; eval return from the clip start at 60k samples, learning rate 1e-4 / 5 epochs:
+0.090, 3e-4 / 5 epochs: 0.113, 3e-4 / 10 epochs: 0.117 (ahead all along), log_std_init -1.0
+instead of -1.5: 0.109, residual scale 0.15 rad instead of 0.3: 0.084). Short runs: they rank
+the early learning speed, not the final tracking quality.
+
+The command lines build them with `imitation.dataclass_io` (`--timesteps`, `--env.future-frames`,
+`--ppo.learning-rate`, ...); a training run writes the resolved `TrainConfig` to its folder
+(`config.json`), and evaluation and `--resume` read it back from there.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Literal
+
+from imitation.errors import ImitationConfigError
+from imitation.reward import RewardConfig
+
+ActionMode = Literal["residual", "absolute"]
+Activation = Literal["relu", "elu", "tanh", "silu"]
+ModelChoice = Literal["final", "best", "latest"]
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """The tracking environment (imitation.env.TrackingEnv)."""
+
+    future_frames: tuple[int, ...] = (1, 3)
+    """Reference frames in the observation, as offsets (frames ahead of the current one, >= 1)."""
+    action_mode: ActionMode = "residual"
+    """"residual": PD targets = the next reference frame's hinge angles + residual_scale_rad x
+    action; "absolute": the action in [-1, 1] spans each actuator's ctrlrange. Targets are clipped
+    into ctrlrange either way."""
+    residual_scale_rad: float = 0.3
+    """Residual of an action of 1 (rad), for action_mode "residual"."""
+    random_start: bool = True
+    """Reference state initialisation: reset at a uniformly drawn frame (else at frame 0)."""
+    termination_distance_m: float = 0.5
+    """Early termination when the mean distance of the 21 bodies to the reference exceeds this (m)."""
+    terminate_on_ground_contact: bool = True
+    """Early termination when a geom other than the feet' (ankle, toe) touches the floor."""
+    reward: RewardConfig = field(default_factory=RewardConfig)
+    """DeepMimic reward weights and scales."""
+
+    def __post_init__(self) -> None:
+        if not self.future_frames or min(self.future_frames) < 1:
+            raise ImitationConfigError(f"env future_frames must be offsets >= 1, got {list(self.future_frames)}")
+        if self.action_mode not in ("residual", "absolute"):
+            raise ImitationConfigError(f"env action_mode must be 'residual' or 'absolute', got {self.action_mode!r}")
+        if not self.residual_scale_rad > 0:
+            raise ImitationConfigError(f"env residual_scale_rad must be > 0, got {self.residual_scale_rad}")
+        if not self.termination_distance_m > 0:
+            raise ImitationConfigError(f"env termination_distance_m must be > 0, got {self.termination_distance_m}")
+
+    @property
+    def horizon(self) -> int:
+        """Frames of look-ahead the observation needs (the largest future offset)."""
+        return max(self.future_frames)
+
+
+@dataclass(frozen=True)
+class PPOConfig:
+    """stable-baselines3 PPO and VecNormalize settings."""
+
+    learning_rate: float = 3e-4
+    """Adam learning rate (constant)."""
+    n_steps: int = 1024
+    """Steps collected per environment between updates (the rollout is n_steps x envs samples)."""
+    batch_size: int = 512
+    """Minibatch size (samples)."""
+    n_epochs: int = 10
+    """Passes over each rollout."""
+    gamma: float = 0.95
+    """Discount factor (DeepMimic: 0.95; 30 Hz control, a horizon of about 20 steps = 0.7 s)."""
+    gae_lambda: float = 0.95
+    """GAE lambda."""
+    clip_range: float = 0.2
+    """PPO clipping of the probability ratio."""
+    ent_coef: float = 0.0
+    """Entropy bonus."""
+    vf_coef: float = 0.5
+    """Value loss weight."""
+    max_grad_norm: float = 0.5
+    """Gradient norm clipping."""
+    policy_layers: tuple[int, ...] = (512, 256)
+    """Hidden layer widths of the policy MLP."""
+    value_layers: tuple[int, ...] = (512, 256)
+    """Hidden layer widths of the value MLP."""
+    activation: Activation = "relu"
+    """Hidden activation of both MLPs."""
+    log_std_init: float = -1.5
+    """Initial log standard deviation of the Gaussian policy (-1.5: sigma 0.22 of an action unit)."""
+    normalize_observations: bool = True
+    """Running mean/std normalisation of observations (VecNormalize, saved with the run)."""
+    normalize_rewards: bool = False
+    """VecNormalize reward scaling (the tracking reward is already in [0, 1])."""
+    clip_observations: float = 10.0
+    """Clip normalised observations to +-this."""
+
+    def __post_init__(self) -> None:
+        if self.n_steps < 2 or self.batch_size < 2 or self.n_epochs < 1:
+            raise ImitationConfigError("ppo n_steps and batch_size must be >= 2 and n_epochs >= 1")
+        if not 0 < self.gamma <= 1 or not 0 <= self.gae_lambda <= 1:
+            raise ImitationConfigError(f"ppo gamma must be in (0, 1] and gae_lambda in [0, 1], got {self.gamma}, {self.gae_lambda}")
+        if not self.learning_rate > 0:
+            raise ImitationConfigError(f"ppo learning_rate must be > 0, got {self.learning_rate}")
+        if min(self.policy_layers + self.value_layers, default=1) < 1:
+            raise ImitationConfigError("ppo layer widths must be >= 1")
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """`python -m imitation.train`: one PPO tracking run on one clip."""
+
+    clip: Path | None = None
+    """Clip file (.npz) to track; retargeted onto the humanoid first when it has no qpos.
+    Required unless --resume, which reads it from the run folder."""
+    out: Path | None = None
+    """Run folder (default: runs/<clip stem> under the current directory)."""
+    timesteps: int = 5_000_000
+    """Total environment samples to train for (with --resume: the total, counting earlier ones)."""
+    envs: int = 2
+    """Parallel environments (SubprocVecEnv; DummyVecEnv in-process when 1)."""
+    seed: int = 0
+    """Seed of PPO, the environments (env i gets seed + i) and the evaluation environment."""
+    resume: bool = False
+    """Continue the run in --out from its latest checkpoint, with its saved config."""
+    checkpoint_every: int = 100_000
+    """Samples between checkpoints (model + VecNormalize statistics)."""
+    eval_every: int = 20_000
+    """Samples between evaluations (deterministic, from the clip start, on a separate env); each
+    adds a point to learning_curve.csv and best/ keeps the best model."""
+    eval_episodes: int = 1
+    """Episodes per evaluation (from frame 0 with a deterministic policy, 1 is enough)."""
+    torch_threads: int = 1
+    """torch.set_num_threads for the learner process."""
+    progress_bar: bool = True
+    """Show a progress bar (tqdm/rich)."""
+    tensorboard: bool = True
+    """Write tensorboard logs to <run>/tb."""
+    env: EnvConfig = field(default_factory=EnvConfig)
+    """Environment settings."""
+    ppo: PPOConfig = field(default_factory=PPOConfig)
+    """PPO settings."""
+
+    def __post_init__(self) -> None:
+        if self.timesteps < 1 or self.envs < 1:
+            raise ImitationConfigError(f"timesteps and envs must be >= 1, got {self.timesteps}, {self.envs}")
+        if self.checkpoint_every < 1 or self.eval_every < 1 or self.eval_episodes < 1:
+            raise ImitationConfigError("checkpoint_every, eval_every and eval_episodes must be >= 1")
+        if self.torch_threads < 1:
+            raise ImitationConfigError(f"torch_threads must be >= 1, got {self.torch_threads}")
+
+
+@dataclass(frozen=True)
+class EvalConfig:
+    """`python -m imitation.evaluate RUN`: deterministic rollouts of a trained policy."""
+
+    episodes: int = 1
+    """Episodes to roll out (from frame 0 they are all the same; use --random-start to vary)."""
+    random_start: bool = False
+    """Start each episode at a random reference frame (RSI) instead of frame 0."""
+    model: ModelChoice = "final"
+    """Which weights: "final" (end of training), "best" (best evaluation), "latest" (checkpoint)."""
+    deterministic: bool = True
+    """Use the policy's mean action."""
+    seed: int = 0
+    """Seed of the start frames (with --random-start) and of a stochastic policy."""
+    video: Path | None = None
+    """Write an .mp4 of the policy's humanoid (left) and the reference (right), first episode."""
+    video_width: int = 480
+    """Width of each of the two video panels (pixels)."""
+    video_height: int = 480
+    """Height of the video (pixels)."""
+    json: Path | None = None
+    """Write the metrics (per episode and mean) to this JSON file."""
+
+    def __post_init__(self) -> None:
+        if self.episodes < 1:
+            raise ImitationConfigError(f"episodes must be >= 1, got {self.episodes}")
+        if self.video_width < 16 or self.video_height < 16:
+            raise ImitationConfigError("video_width and video_height must be >= 16 pixels")

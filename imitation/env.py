@@ -1,0 +1,281 @@
+"""`TrackingEnv`: DeepMimic-style tracking of one retargeted clip by the MuJoCo humanoid.
+
+Registered as ``imitation/Tracking-v0`` (``gymnasium.make("imitation/Tracking-v0", clip_path=...,
+config=EnvConfig(...))``).
+
+Physics: assets/scene.xml (the humanoid on the floor), 300 Hz; one control step per clip frame,
+so 10 physics substeps per step for a 30 fps clip. Nothing acts on the humanoid but its 48
+position actuators (PD servos with the model's kp/kv and force limits) and the contacts: no root
+forces, no assistance of any kind.
+
+Observation (float32, unbounded Box): see imitation.observation: the humanoid's own body state in
+its heading frame, the phase, and the reference frames t + k for k in `config.future_frames`.
+
+Action (float32 Box [-1, 1]^48, actuator order = sim.humanoid actuators): PD targets. Residual
+mode (default): target = reference hinge angles of the next frame + residual_scale_rad x action;
+absolute mode: the action spans each actuator's ctrlrange linearly. Targets are clipped into
+ctrlrange.
+
+Episode: reset at the reference qpos/qvel of a uniformly drawn frame (reference state
+initialisation; frame 0 when `random_start` is off or with ``options={"start_frame": i}``).
+Terminated early when a non-foot geom touches the floor (checked after every physics substep),
+when the mean body distance to the reference exceeds `termination_distance_m`, or when the physics
+goes unstable; truncated when the reference clip ends.
+
+Reward: imitation.reward (DeepMimic, total in [0, 1]) against the reference frame the step
+reaches. The reference is the humanoid itself posed at the clip's qpos (body origins, rotations,
+centre of mass by MuJoCo kinematics), not the clip's mocap joint positions, so a perfect tracker
+scores 1 whatever the retargeting residual.
+
+info, every step: frame, mean_body_distance_m, and reward_<term> for total, pose, velocity,
+end_effector, com. At the episode's end also info["tracking"]: the episode's TrackingMetrics as a
+dict (imitation.metrics).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+
+from cosmo.data.clip import Clip
+from imitation.clip_source import ensure_retargeted, load_tracking_clip
+from imitation.config import EnvConfig
+from imitation.errors import ClipTooShortError, ImitationError
+from imitation.kinematics import BodyState, read_body_state, refresh_kinematics
+from imitation.metrics import TrackingMetrics, mean_body_distance, tracking_metrics
+from imitation.observation import build_observation, observation_size
+from imitation.reference import ReferenceMotion, reference_from_clip
+from imitation.reward import TERM_NAMES, TrackingState, tracking_reward
+from sim import humanoid
+from sim.retarget import RetargetConfig
+
+FLOOR_GEOM = "floor"
+_INSTABILITY_WARNINGS = (
+    mujoco.mjtWarning.mjWARN_BADQACC,
+    mujoco.mjtWarning.mjWARN_BADQPOS,
+    mujoco.mjtWarning.mjWARN_BADQVEL,
+)
+
+
+def control_substeps(fps: float, timestep_s: float) -> int:
+    """Physics steps per clip frame; an error unless the frame time is a whole number of them."""
+    ratio = 1.0 / (fps * timestep_s)
+    n = int(round(ratio))
+    if n < 1 or abs(ratio - n) > 1e-6 * ratio:
+        raise ImitationError(
+            f"a {fps:g} fps clip needs a whole number of {timestep_s:g} s physics steps per frame "
+            f"({ratio:.4f}); resample the clip to a rate that divides {1.0 / timestep_s:g} Hz"
+        )
+    return n
+
+
+class TrackingEnv(gym.Env):
+    """Track one clip with the MuJoCo humanoid (module docstring)."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
+
+    def __init__(
+        self,
+        clip_path: str | Path | None = None,
+        config: EnvConfig | None = None,
+        clip: Clip | None = None,
+        retarget_config: RetargetConfig | None = None,
+        render_mode: str | None = None,
+        render_size: tuple[int, int] = (480, 480),
+    ) -> None:
+        if (clip_path is None) == (clip is None):
+            raise ImitationError("TrackingEnv needs exactly one of clip_path= (a clip file) or clip= (a Clip)")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ImitationError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
+        self.config = config if config is not None else EnvConfig()
+        self.clip = (
+            load_tracking_clip(clip_path, retarget_config) if clip_path is not None else ensure_retargeted(clip, retarget_config)  # type: ignore[arg-type]
+        )
+        self.clip_path = Path(clip_path) if clip_path is not None else None
+        self.render_mode = render_mode
+        self.render_size = render_size
+
+        self.model = humanoid.load_model(scene=True)
+        self.data = mujoco.MjData(self.model)
+        self.n_substeps = control_substeps(self.clip.fps, self.model.opt.timestep)
+        self.body_ids = humanoid.body_ids(self.model)
+        self.parents = np.asarray(humanoid.CANONICAL_PARENTS, dtype=np.int64)
+        self.hinge_dofs = self.model.jnt_dofadr[humanoid.hinge_joint_ids(self.model)].astype(np.int64)
+        self.ctrl_low = self.model.actuator_ctrlrange[:, 0].copy()
+        self.ctrl_high = self.model.actuator_ctrlrange[:, 1].copy()
+        self.reference: ReferenceMotion = reference_from_clip(
+            self.clip, self.model, self.body_ids, self.parents, self.hinge_dofs, humanoid.actuator_qpos_adr(self.model)
+        )
+        min_frames = self.config.horizon + 2
+        if self.reference.n_frames < min_frames:
+            raise ClipTooShortError(
+                f"the clip has {self.reference.n_frames} frames; the observation looks {self.config.horizon} "
+                f"frame(s) ahead (future_frames={list(self.config.future_frames)}), so it needs at least {min_frames}"
+            )
+        self.floor_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, FLOOR_GEOM)
+        if self.floor_id < 0:
+            raise ImitationError(f"the scene has no geom named {FLOOR_GEOM!r}")
+        feet = np.concatenate(list(humanoid.foot_geom_ids(self.model).values()))
+        forbidden = np.zeros(self.model.ngeom, dtype=bool)
+        forbidden[humanoid.humanoid_geom_ids(self.model)] = True
+        forbidden[feet] = False
+        # bad_pair[g1 * ngeom + g2]: the contact pair (g1, g2) is the floor and a non-foot geom
+        is_floor = np.arange(self.model.ngeom) == self.floor_id
+        self._bad_pair = (np.outer(is_floor, forbidden) | np.outer(forbidden, is_floor)).ravel()
+
+        nu = self.model.nu
+        self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(nu,), dtype=np.float32)
+        n_obs = observation_size(len(self.config.future_frames))
+        self.observation_space = gym.spaces.Box(-np.inf, np.inf, shape=(n_obs,), dtype=np.float32)
+        self._future = np.asarray(self.config.future_frames, dtype=np.int64)
+
+        self.frame = 0
+        self.start_frame = 0
+        self._sim_state: BodyState | None = None
+        self._episode: dict[str, list] = {}
+        self._renderer = None
+
+    # ----------------------------------------------------------------- episode
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        last = self.reference.n_frames - 1
+        if options is not None and "start_frame" in options:
+            start = int(options["start_frame"])
+            if not 0 <= start < last:
+                raise ImitationError(f"start_frame must be in [0, {last - 1}] for this {last + 1}-frame clip, got {start}")
+        elif self.config.random_start:
+            start = int(self.np_random.integers(0, last))
+        else:
+            start = 0
+        mujoco.mj_resetData(self.model, self.data)
+        self.data.qpos[:] = self.reference.qpos[start]
+        self.data.qvel[:] = self.reference.qvel[start]
+        self.data.ctrl[:] = np.clip(self.reference.ctrl[start], self.ctrl_low, self.ctrl_high)
+        mujoco.mj_forward(self.model, self.data)
+        self.frame = self.start_frame = start
+        self._sim_state = self._read_state()
+        self._episode = {name: [] for name in TERM_NAMES}
+        self._episode["sim_pos_w"] = [self._sim_state.pos_w]
+        self._episode["ref_pos_w"] = [self.reference.pos_w[start]]
+        info = {"frame": start, "mean_body_distance_m": 0.0}
+        return self._observation(), info
+
+    def step(self, action):
+        if self._sim_state is None:
+            raise ImitationError("call reset() before step()")
+        action = np.asarray(action, dtype=np.float64).reshape(-1)
+        if action.shape != self.action_space.shape:
+            raise ImitationError(f"action must have shape {self.action_space.shape}, got {action.shape}")
+        ctrl = np.clip(self._targets(np.clip(action, -1.0, 1.0)), self.ctrl_low, self.ctrl_high)
+        ground_contact = self._simulate(ctrl)
+        refresh_kinematics(self.model, self.data)
+        self.frame += 1
+        t = self.frame
+        unstable = self._unstable()
+        sim = self._read_state()
+        self._sim_state = sim
+        ref = self.reference.state(t)
+        terms = tracking_reward(
+            TrackingState(sim.quat_w, sim.pos_w, sim.hinge_vel, sim.com_w),
+            TrackingState(ref.quat_w, ref.pos_w, ref.hinge_vel, ref.com_w),
+            self.parents,
+            self.config.reward,
+            ref_local=self.reference.local_quat[t],
+        )
+        distance = float(mean_body_distance(sim.pos_w, ref.pos_w))
+        if unstable:
+            termination = "unstable"
+        elif ground_contact and self.config.terminate_on_ground_contact:
+            termination = "ground_contact"
+        elif distance > self.config.termination_distance_m:
+            termination = "distance"
+        elif t >= self.reference.n_frames - 1:
+            termination = "clip_end"
+        else:
+            termination = ""
+        terminated = termination not in ("", "clip_end")
+        truncated = termination == "clip_end"
+        reward = 0.0 if unstable else terms.total
+
+        values = terms.as_dict()
+        if unstable:
+            values = {k: 0.0 for k in values}
+        for name in TERM_NAMES:
+            self._episode[name].append(values[name])
+        self._episode["sim_pos_w"].append(sim.pos_w)
+        self._episode["ref_pos_w"].append(ref.pos_w)
+        info: dict = {"frame": t, "mean_body_distance_m": distance}
+        info.update({f"reward_{k}": v for k, v in values.items()})
+        if terminated or truncated:
+            info["tracking"] = self.episode_metrics(termination).as_dict()
+        return self._observation(), float(reward), terminated, truncated, info
+
+    def episode_metrics(self, termination: str) -> TrackingMetrics:
+        """Tracking metrics of the episode so far (imitation.metrics)."""
+        return tracking_metrics(
+            {k: np.asarray(self._episode[k], dtype=np.float64) for k in TERM_NAMES},
+            np.asarray(self._episode["sim_pos_w"]),
+            np.asarray(self._episode["ref_pos_w"]),
+            start_frame=self.start_frame,
+            n_possible_steps=self.reference.n_frames - 1 - self.start_frame,
+            termination=termination,
+        )
+
+    # ----------------------------------------------------------------- internals
+    def _targets(self, action: np.ndarray) -> np.ndarray:
+        if self.config.action_mode == "residual":
+            return self.reference.ctrl[self.frame + 1] + self.config.residual_scale_rad * action
+        return self.ctrl_low + 0.5 * (action + 1.0) * (self.ctrl_high - self.ctrl_low)
+
+    def _simulate(self, ctrl: np.ndarray) -> bool:
+        """Run one control step; True when a forbidden geom touched the floor in any substep."""
+        self.data.ctrl[:] = ctrl
+        touched = False
+        for _ in range(self.n_substeps):
+            mujoco.mj_step(self.model, self.data)
+            if not touched:
+                touched = self._forbidden_contact()
+        return touched
+
+    def _forbidden_contact(self) -> bool:
+        n = self.data.ncon
+        if n == 0:
+            return False
+        geoms = self.data.contact.geom[:n]
+        return bool(self._bad_pair[geoms[:, 0] * self.model.ngeom + geoms[:, 1]].any())
+
+    def _unstable(self) -> bool:
+        warned = any(self.data.warning[int(w)].number > 0 for w in _INSTABILITY_WARNINGS)
+        return warned or not bool(np.all(np.isfinite(self.data.qpos)))
+
+    def _read_state(self) -> BodyState:
+        return read_body_state(self.model, self.data, self.body_ids, int(self.body_ids[0]), self.hinge_dofs)
+
+    def _observation(self) -> np.ndarray:
+        assert self._sim_state is not None
+        last = self.reference.n_frames - 1
+        idx = np.minimum(self.frame + self._future, last)
+        phase = self.frame / last
+        return build_observation(self._sim_state, phase, self.reference.pos_w[idx], self.reference.mat_w[idx])
+
+    # ----------------------------------------------------------------- rendering
+    def render(self):
+        """render_mode "rgb_array": (H, W, 3) uint8 of the current state from the "track" camera
+        (offscreen; headless machines need MUJOCO_GL=egl or osmesa set before mujoco is imported)."""
+        if self.render_mode != "rgb_array":
+            return None
+        from sim.play import make_renderer
+
+        if self._renderer is None:
+            self._renderer = make_renderer(self.model, width=self.render_size[0], height=self.render_size[1])
+        mujoco.mj_camlight(self.model, self.data)
+        self._renderer.update_scene(self.data, camera="track")
+        return self._renderer.render().copy()
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None

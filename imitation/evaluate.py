@@ -1,0 +1,167 @@
+"""Evaluate a trained tracking policy: deterministic rollouts and the DESIGN.md tracking metrics.
+
+    python -m imitation.evaluate runs/NAME [--episodes N] [--random-start] [--model final|best|latest]
+                                 [--video out.mp4] [--json out.json]
+
+Rolls the run's policy out on the run's clip (from frame 0, or from random frames with
+--random-start) with the observation normalisation it was trained with, and reports per episode
+and on average: normalized return, normalized episode length, success rate, G-MPJPE (mm),
+acceleration error (mm/frame^2) and the mean reward terms. --video writes the first episode, the
+policy's humanoid (left) next to the reference humanoid over the same frames (right), rendered
+offscreen with sim.play (MUJOCO_GL=egl unless set).
+"""
+
+from __future__ import annotations
+
+import os
+
+# --video renders offscreen (sim.play); on a headless machine that needs EGL (or OSMesa), and
+# MuJoCo reads MUJOCO_GL when it is first imported, so the default must be set before that.
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import argparse  # noqa: E402
+import dataclasses  # noqa: E402
+import json  # noqa: E402
+import pickle  # noqa: E402
+import sys  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+from stable_baselines3 import PPO  # noqa: E402
+from stable_baselines3.common.vec_env import VecNormalize  # noqa: E402
+
+from cosmo.data.errors import ClipFormatError  # noqa: E402
+from imitation.config import EvalConfig  # noqa: E402
+from imitation.dataclass_io import add_arguments, from_dict, given_options, to_dict  # noqa: E402
+from imitation.env import TrackingEnv  # noqa: E402
+from imitation.errors import ImitationError, RunFolderError  # noqa: E402
+from imitation.reward import TERM_NAMES  # noqa: E402
+from imitation.run_folder import RunFolder, read_run_config  # noqa: E402
+from sim.play import RenderError  # noqa: E402
+
+METRIC_KEYS = ("normalized_return", "normalized_length", "g_mpjpe_mm", "accel_error_mm_per_frame2")
+
+
+def load_obs_normalizer(path: Path) -> VecNormalize:
+    """The VecNormalize statistics saved with a model (used standalone: normalize_obs only)."""
+    with open(path, "rb") as fh:
+        stats = pickle.load(fh)
+    if not isinstance(stats, VecNormalize):
+        raise RunFolderError(f"{path} does not hold VecNormalize statistics")
+    stats.training = False
+    return stats
+
+
+def rollout(env: TrackingEnv, model: PPO, stats: VecNormalize, deterministic: bool, seed: int | None,
+            record_qpos: bool) -> tuple[dict, np.ndarray | None]:
+    """One episode; (its tracking metrics, (n + 1, nq) qpos per frame if asked)."""
+    obs, _ = env.reset(seed=seed)
+    qpos = [env.data.qpos.copy()] if record_qpos else None
+    while True:
+        action, _ = model.predict(stats.normalize_obs(obs[None]), deterministic=deterministic)
+        obs, _, terminated, truncated, info = env.step(action[0])
+        if qpos is not None:
+            qpos.append(env.data.qpos.copy())
+        if terminated or truncated:
+            return info["tracking"], (np.asarray(qpos) if qpos is not None else None)
+
+
+def write_side_by_side_video(env: TrackingEnv, qpos: np.ndarray, start_frame: int, config: EvalConfig) -> Path:
+    """The rollout (left) and the reference over the same frames (right, sim.play rendering)."""
+    from sim.play import render_frames, side_by_side, write_video
+
+    assert config.video is not None
+    ref_qpos = env.reference.qpos[start_frame : start_frame + qpos.shape[0]]
+    size = {"width": config.video_width, "height": config.video_height}
+    frames = side_by_side(render_frames(env.model, qpos, **size), render_frames(env.model, ref_qpos, **size))
+    return write_video(config.video, frames, env.reference.fps)
+
+
+def summarize_episodes(episodes: list[dict]) -> dict:
+    """Means over episodes of the tracking metrics, the success rate and the reward terms."""
+    summary = {k: float(np.nanmean([e[k] for e in episodes])) for k in METRIC_KEYS}
+    summary["success_rate"] = float(np.mean([e["success"] for e in episodes]))
+    summary["mean_reward_terms"] = {
+        k: float(np.nanmean([e["mean_reward_terms"][k] for e in episodes])) for k in TERM_NAMES
+    }
+    summary["episodes"] = len(episodes)
+    return summary
+
+
+def evaluate(run_dir: Path, config: EvalConfig) -> dict:
+    """Roll out the run's policy; returns {"run", "config", "summary", "episodes"}."""
+    run = RunFolder(Path(run_dir).resolve())
+    train_config, clip_info = read_run_config(run)
+    model_path, stats_path = run.model_files(config.model)
+    env_config = dataclasses.replace(train_config.env, random_start=config.random_start)
+    env = TrackingEnv(clip_path=run.clip, config=env_config)
+    model = PPO.load(str(model_path), device="cpu")
+    if model.observation_space.shape != env.observation_space.shape:
+        raise RunFolderError(
+            f"{model_path} expects observations of shape {model.observation_space.shape}, the run's "
+            f"environment gives {env.observation_space.shape}"
+        )
+    stats = load_obs_normalizer(stats_path)
+    model.set_random_seed(config.seed)
+    episodes, qpos = [], None
+    for i in range(config.episodes):
+        metrics, q = rollout(env, model, stats, config.deterministic, config.seed if i == 0 else None,
+                             record_qpos=config.video is not None and i == 0)
+        episodes.append(metrics)
+        if q is not None:
+            qpos = q
+    result = {
+        "run": str(run.root),
+        "model": str(model_path),
+        "clip": clip_info,
+        "config": to_dict(config),
+        "summary": summarize_episodes(episodes),
+        "episodes": episodes,
+    }
+    if config.video is not None and qpos is not None:
+        result["video"] = str(write_side_by_side_video(env, qpos, episodes[0]["start_frame"], config))
+    env.close()
+    if config.json is not None:
+        config.json.parent.mkdir(parents=True, exist_ok=True)
+        config.json.write_text(json.dumps(result, indent=2) + "\n")
+    return result
+
+
+def format_summary(result: dict) -> str:
+    s = result["summary"]
+    terms = ", ".join(f"{k} {v:.3f}" for k, v in s["mean_reward_terms"].items())
+    return "\n".join(
+        [
+            f"run {result['run']} ({Path(result['model']).name}), {s['episodes']} episode(s)",
+            f"  normalized return  {s['normalized_return']:.3f}",
+            f"  normalized length  {s['normalized_length']:.3f}",
+            f"  success rate       {s['success_rate']:.3f}",
+            f"  G-MPJPE            {s['g_mpjpe_mm']:.1f} mm",
+            f"  acceleration error {s['accel_error_mm_per_frame2']:.2f} mm/frame^2",
+            f"  mean reward terms  {terms}",
+        ]
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="python -m imitation.evaluate", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("run", type=Path, help="run folder written by python -m imitation.train")
+    add_arguments(parser, EvalConfig)
+    args = parser.parse_args(argv)
+    given = given_options(args)
+    run_dir = given.pop("run")
+    try:
+        result = evaluate(run_dir, from_dict(EvalConfig, given, "evaluate"))
+    except (ImitationError, ClipFormatError, FileNotFoundError, RenderError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print(format_summary(result))
+    if "video" in result:
+        print(f"  video              {result['video']}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,146 @@
+"""The layout of a training run's folder, and reading/writing its resolved config.
+
+    <run>/config.json                 resolved TrainConfig + the clip's provenance (sha256s)
+    <run>/clip.npz                    the clip the run tracks, with its qpos/qvel (retargeted if needed)
+    <run>/final_model.zip             PPO weights at the end of training
+    <run>/vecnormalize.pkl            VecNormalize observation statistics that go with them
+    <run>/best/best_model.zip         best deterministic evaluation so far (+ best/vecnormalize.pkl)
+    <run>/checkpoints/rl_model_<N>_steps.zip, rl_model_vecnormalize_<N>_steps.pkl
+    <run>/learning_curve.csv          one row per evaluation (imitation.callbacks)
+    <run>/eval/evaluations.npz        SB3 EvalCallback log
+    <run>/tb/                         tensorboard logs
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+from imitation.config import ModelChoice, TrainConfig
+from imitation.dataclass_io import from_dict, to_dict
+from imitation.errors import RunFolderError
+
+CONFIG_VERSION = 1
+_CHECKPOINT = re.compile(r"rl_model_(\d+)_steps\.zip$")
+
+
+@dataclass(frozen=True)
+class RunFolder:
+    """Paths inside one run folder."""
+
+    root: Path
+
+    @property
+    def config_json(self) -> Path:
+        return self.root / "config.json"
+
+    @property
+    def clip(self) -> Path:
+        return self.root / "clip.npz"
+
+    @property
+    def final_model(self) -> Path:
+        return self.root / "final_model.zip"
+
+    @property
+    def final_vecnormalize(self) -> Path:
+        return self.root / "vecnormalize.pkl"
+
+    @property
+    def best_dir(self) -> Path:
+        return self.root / "best"
+
+    @property
+    def best_model(self) -> Path:
+        return self.best_dir / "best_model.zip"
+
+    @property
+    def best_vecnormalize(self) -> Path:
+        return self.best_dir / "vecnormalize.pkl"
+
+    @property
+    def checkpoints(self) -> Path:
+        return self.root / "checkpoints"
+
+    @property
+    def learning_curve(self) -> Path:
+        return self.root / "learning_curve.csv"
+
+    @property
+    def eval_log(self) -> Path:
+        return self.root / "eval"
+
+    @property
+    def tensorboard(self) -> Path:
+        return self.root / "tb"
+
+    def latest_checkpoint(self) -> tuple[Path, Path, int] | None:
+        """(model zip, VecNormalize pickle, samples) of the newest checkpoint with both files."""
+        found = []
+        for path in self.checkpoints.glob("rl_model_*_steps.zip"):
+            m = _CHECKPOINT.search(path.name)
+            if m is None:
+                continue
+            steps = int(m.group(1))
+            stats = self.checkpoints / f"rl_model_vecnormalize_{steps}_steps.pkl"
+            if stats.is_file():
+                found.append((steps, path, stats))
+        if not found:
+            return None
+        steps, path, stats = max(found)
+        return path, stats, steps
+
+    def model_files(self, choice: ModelChoice) -> tuple[Path, Path]:
+        """(model zip, VecNormalize pickle) for "final", "best" or "latest"; a clear error if missing."""
+        self.require()
+        if choice == "final":
+            files = (self.final_model, self.final_vecnormalize)
+        elif choice == "best":
+            files = (self.best_model, self.best_vecnormalize)
+        elif choice == "latest":
+            latest = self.latest_checkpoint()
+            if latest is None:
+                raise RunFolderError(f"{self.root}: no checkpoint in {self.checkpoints}")
+            files = latest[:2]
+        else:
+            raise RunFolderError(f"model must be 'final', 'best' or 'latest', got {choice!r}")
+        missing = [str(p) for p in files if not p.is_file()]
+        if missing:
+            raise RunFolderError(
+                f"{self.root}: the {choice!r} model is incomplete, missing {missing} "
+                "(an unfinished run? try --model latest or --model best)"
+            )
+        return files
+
+    def require(self) -> None:
+        """An error unless this is a run folder (it has config.json and clip.npz)."""
+        if not self.root.is_dir():
+            raise RunFolderError(f"run folder not found: {self.root}")
+        missing = [p.name for p in (self.config_json, self.clip) if not p.is_file()]
+        if missing:
+            raise RunFolderError(f"{self.root} is not a training run folder: it lacks {missing}")
+
+
+def write_run_config(run: RunFolder, config: TrainConfig, clip_info: dict) -> Path:
+    """Write config.json: the resolved config and the clip's provenance."""
+    run.root.mkdir(parents=True, exist_ok=True)
+    record = {"version": CONFIG_VERSION, "train": to_dict(config), "clip": clip_info}
+    run.config_json.write_text(json.dumps(record, indent=2) + "\n")
+    return run.config_json
+
+
+def read_run_config(run: RunFolder) -> tuple[TrainConfig, dict]:
+    """(TrainConfig, clip provenance) from a run's config.json."""
+    run.require()
+    try:
+        record = json.loads(run.config_json.read_text())
+    except json.JSONDecodeError as exc:
+        raise RunFolderError(f"{run.config_json} is not valid JSON: {exc}") from exc
+    for key in ("version", "train", "clip"):
+        if key not in record:
+            raise RunFolderError(f"{run.config_json} lacks the key {key!r}")
+    if record["version"] != CONFIG_VERSION:
+        raise RunFolderError(f"{run.config_json} has config version {record['version']}, this code reads {CONFIG_VERSION}")
+    return from_dict(TrainConfig, record["train"], "train"), record["clip"]

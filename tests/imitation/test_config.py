@@ -1,0 +1,69 @@
+"""Typed configs: command-line parsing, JSON round trip, clear errors."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import pytest
+
+from imitation.config import EnvConfig, EvalConfig, PPOConfig, TrainConfig
+from imitation.dataclass_io import add_arguments, field_docs, from_dict, given_options, to_dict
+from imitation.errors import ImitationConfigError
+from imitation.train import parse_args
+
+
+def test_every_field_has_a_help_string() -> None:
+    import dataclasses
+
+    from imitation.reward import RewardConfig
+
+    for cls in (TrainConfig, EnvConfig, PPOConfig, EvalConfig, RewardConfig):
+        docs = field_docs(cls)
+        assert {f.name for f in dataclasses.fields(cls)} == set(docs), cls.__name__
+
+
+def test_command_line_reaches_nested_fields() -> None:
+    config, given = parse_args(
+        ["--clip", "c.npz", "--timesteps", "1000", "--envs", "1", "--env.future-frames", "1", "2", "5",
+         "--no-env.random-start", "--ppo.learning-rate", "3e-4", "--ppo.policy-layers", "64", "64",
+         "--env.reward.com-scale", "5", "--env.action-mode", "absolute"]  # fmt: skip
+    )
+    assert config.clip == Path("c.npz") and config.timesteps == 1000 and config.envs == 1
+    assert config.env.future_frames == (1, 2, 5) and config.env.random_start is False
+    assert config.env.action_mode == "absolute" and config.env.reward.com_scale == 5.0
+    assert config.ppo.learning_rate == 3e-4 and config.ppo.policy_layers == (64, 64)
+    assert config.ppo.gamma == PPOConfig().gamma  # untouched fields keep their defaults
+    assert given == {
+        "clip": Path("c.npz"), "timesteps": 1000, "envs": 1,
+        "env": {"future_frames": [1, 2, 5], "random_start": False, "action_mode": "absolute", "reward": {"com_scale": 5.0}},
+        "ppo": {"learning_rate": 3e-4, "policy_layers": [64, 64]},
+    }  # fmt: skip
+
+
+def test_json_round_trip() -> None:
+    config = TrainConfig(clip=Path("/x/c.npz"), env=EnvConfig(future_frames=(2,)), ppo=PPOConfig(n_steps=64))
+    assert from_dict(TrainConfig, to_dict(config)) == config
+
+
+def test_unknown_and_bad_values_are_refused() -> None:
+    with pytest.raises(ImitationConfigError, match="unknown train.env key"):
+        from_dict(TrainConfig, {"env": {"future_frame": [1]}}, "train")
+    with pytest.raises(ImitationConfigError, match="must be int"):
+        from_dict(TrainConfig, {"timesteps": 1.5}, "train")
+    with pytest.raises(ImitationConfigError, match="one of"):
+        from_dict(EnvConfig, {"action_mode": "torque"}, "env")
+    with pytest.raises(ImitationConfigError, match="future_frames"):
+        EnvConfig(future_frames=(0,))
+    with pytest.raises(ImitationConfigError):
+        TrainConfig(envs=0)
+    with pytest.raises(SystemExit):
+        parse_args(["--env.action-mode", "torque"])
+
+
+def test_optional_paths_parse() -> None:
+    parser = argparse.ArgumentParser()
+    add_arguments(parser, EvalConfig)
+    given = given_options(parser.parse_args(["--video", "v.mp4", "--episodes", "3"]))
+    config = from_dict(EvalConfig, given)
+    assert config.video == Path("v.mp4") and config.json is None and config.episodes == 3

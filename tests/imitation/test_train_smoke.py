@@ -1,0 +1,102 @@
+"""CI smoke test: train a few hundred steps on a real retargeted clip, save, resume, reload, evaluate."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from imitation import evaluate, train
+from imitation.callbacks import read_curve
+from imitation.config import EvalConfig
+from imitation.errors import RunFolderError
+from imitation.run_folder import RunFolder, read_run_config
+
+REPO = Path(__file__).resolve().parents[2]
+SMALL = ["--ppo.n-steps", "128", "--ppo.batch-size", "64", "--ppo.n-epochs", "2",
+         "--ppo.policy-layers", "64", "64", "--ppo.value-layers", "64", "64"]  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def run_dir(walk_raw_clip_path: Path, tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("runs") / "walk"
+    argv = ["--clip", str(walk_raw_clip_path), "--out", str(out), "--timesteps", "512", "--envs", "2",
+            "--seed", "1", "--eval-every", "256", "--checkpoint-every", "256", "--no-progress-bar", *SMALL]  # fmt: skip
+    assert train.main(argv) == 0
+    return out
+
+
+def test_training_writes_a_complete_run_folder(run_dir: Path, walk_raw_clip_path: Path) -> None:
+    run = RunFolder(run_dir)
+    for path in (run.final_model, run.final_vecnormalize, run.best_model, run.best_vecnormalize, run.clip):
+        assert path.is_file(), path
+    config, clip_info = read_run_config(run)
+    assert config.timesteps == 512 and config.envs == 2 and config.ppo.n_steps == 128
+    assert clip_info["retargeted_here"] is True
+    from imitation.clip_source import file_sha256
+
+    assert clip_info["source_sha256"] == file_sha256(walk_raw_clip_path)
+    latest = run.latest_checkpoint()
+    assert latest is not None and latest[2] == 512
+    rows = read_curve(run.learning_curve)
+    assert [r["samples"] for r in rows] == [256, 512]
+    for r in rows:
+        assert 0 <= r["eval_normalized_return"] <= 1 and 0 < r["eval_normalized_length"] <= 1
+    assert any(run.tensorboard.rglob("events.out.tfevents*"))
+
+
+def test_resume_continues_from_the_latest_checkpoint(run_dir: Path) -> None:
+    assert train.main(["--resume", "--out", str(run_dir), "--timesteps", "768", "--no-progress-bar"]) == 0
+    run = RunFolder(run_dir)
+    assert run.latest_checkpoint()[2] == 768
+    assert [r["samples"] for r in read_curve(run.learning_curve)] == [256, 512, 768]
+    assert read_run_config(run)[0].timesteps == 768
+    # the settings that define the run cannot change on resume
+    assert train.main(["--resume", "--out", str(run_dir), "--ppo.gamma", "0.9"]) == 2
+
+
+def test_evaluate_reports_the_tracking_metrics(run_dir: Path, tmp_path: Path) -> None:
+    out = tmp_path / "eval.json"
+    result = evaluate.evaluate(run_dir, EvalConfig(episodes=2, random_start=True, json=out))
+    assert json.loads(out.read_text())["summary"] == result["summary"]
+    s = result["summary"]
+    for key in ("normalized_return", "normalized_length", "success_rate", "g_mpjpe_mm", "accel_error_mm_per_frame2"):
+        assert key in s
+    assert 0 <= s["normalized_return"] <= 1 and 0 < s["normalized_length"] <= 1
+    assert set(s["mean_reward_terms"]) == {"total", "pose", "velocity", "end_effector", "com"}
+    # deterministic from the clip start: the same numbers twice
+    a = evaluate.evaluate(run_dir, EvalConfig(model="best"))["summary"]
+    b = evaluate.evaluate(run_dir, EvalConfig(model="best"))["summary"]
+    assert a == b
+
+
+def test_evaluate_writes_a_side_by_side_video(run_dir: Path, tmp_path: Path) -> None:
+    video = tmp_path / "walk.mp4"
+    env = dict(os.environ, MUJOCO_GL="egl")
+    proc = subprocess.run(
+        [sys.executable, "-m", "imitation.evaluate", str(run_dir), "--video", str(video),
+         "--video-width", "96", "--video-height", "96"],  # fmt: skip
+        cwd=REPO, env=env, capture_output=True, text=True, timeout=120,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "normalized return" in proc.stdout
+    assert video.is_file() and video.stat().st_size > 1000
+    import imageio.v2 as imageio
+
+    frame = imageio.get_reader(video).get_data(0)
+    assert frame.shape[:2] == (96, 192)  # policy and reference side by side
+
+
+def test_unknown_run_folder_is_a_clear_error(tmp_path: Path) -> None:
+    with pytest.raises(RunFolderError, match="not found"):
+        evaluate.evaluate(tmp_path / "nope", EvalConfig())
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(RunFolderError, match="not a training run folder"):
+        evaluate.evaluate(tmp_path / "empty", EvalConfig())
+    assert evaluate.main([str(tmp_path / "nope")]) == 2
+    assert train.main(["--resume", "--out", str(tmp_path / "nope")]) == 2
+    assert train.main(["--timesteps", "10"]) == 2  # no --clip
