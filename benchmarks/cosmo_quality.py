@@ -63,7 +63,7 @@ def transition_metrics(ds, nets: dict[str, TransitionNet], gaps=(40, 30)) -> dic
         truth = win[:, CONTEXT : CONTEXT + gap]
         row = {"gaps": int(len(win))}
         for name, net in nets.items():
-            pred = np.stack([net.fill(w[:CONTEXT], w[CONTEXT + gap :], gap) for w in win])
+            pred = net.fill_many(win[:, :CONTEXT], win[:, CONTEXT + gap :], gap)
             row[name] = joint_err_mm(pred, truth)
         lin = linear_fill(win[:, CONTEXT - 1], win[:, CONTEXT + gap], gap).transpose(1, 0, 2, 3)
         row["linear interpolation"] = joint_err_mm(lin, truth)
@@ -118,16 +118,21 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--data", type=Path, default=REPO / "data" / "bandai2.npz")
     ap.add_argument("--models", type=Path, default=REPO / "models")
-    ap.add_argument("--paper-model", type=Path, default=REPO / "runs" / "global_paper" / "model.pt")
+    ap.add_argument("--paper-model", type=Path, default=REPO / "runs" / "global_paper" / "model.pt",
+                    help="the paper's coefficient variant, trained for 5 epochs at stride 20")
+    ap.add_argument("--convex-budget", type=Path, default=REPO / "runs" / "global_convex_budget" / "model.pt",
+                    help="the default variant trained with the same 5 epochs at stride 20")
     ap.add_argument("--seeds", type=int, default=10)
     ap.add_argument("--out", type=Path, default=RESULTS)
     args = ap.parse_args()
     torch.set_num_threads(1)
     ds = load_dataset(args.data)
     local = LocalModel.load(args.models / "local" / "model.pt")
-    nets = {"COSMO (convex c, default)": TransitionNet.load(args.models / "global" / "model.pt")}
+    nets = {"COSMO, convex c (shipped default, 30 epochs)": TransitionNet.load(args.models / "global" / "model.pt")}
+    if args.convex_budget.is_file():
+        nets["COSMO, convex c (5 epochs, stride 20)"] = TransitionNet.load(args.convex_budget)
     if args.paper_model.is_file():
-        nets["COSMO (paper's c)"] = TransitionNet.load(args.paper_model)
+        nets["COSMO, paper's c (5 epochs, stride 20)"] = TransitionNet.load(args.paper_model)
     tmp = Path(REPO / "runs" / "bench_tmp")
     tmp.mkdir(parents=True, exist_ok=True)
     record = {**header(), "local": local_metrics(ds, local), "transition": transition_metrics(ds, nets),

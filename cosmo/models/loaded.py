@@ -77,13 +77,18 @@ class TransitionNet:
         net = load_weights(TransitionModel(TransitionConfig(**data["config"])), data, path)
         return cls(net, Normalizer.from_state_dict(data["normalizers"]["x"]), Path(path), str(data["kind"]))
 
-    @torch.no_grad()
     def fill(self, before_w: np.ndarray, after_w: np.ndarray, steps: int) -> np.ndarray:
         """World context frames (5, 21, 3) each side -> (steps, 21, 3) world frames between."""
-        if before_w.shape[0] != CONTEXT or after_w.shape[0] != CONTEXT:
+        return self.fill_many(before_w[None], after_w[None], steps)[0]
+
+    @torch.no_grad()
+    def fill_many(self, before_w: np.ndarray, after_w: np.ndarray, steps: int) -> np.ndarray:
+        """Batched: (N, 5, 21, 3) each side -> (N, steps, 21, 3), one network call."""
+        if before_w.shape[1] != CONTEXT or after_w.shape[1] != CONTEXT:
             raise ValueError(f"transition contexts must have {CONTEXT} frames")
-        anchor: Frame2D = frame_at(before_w)
-        ctx = anchor.to_local(np.concatenate([before_w, after_w]))
-        x = torch.as_tensor(self.norm.encode(ctx.reshape(2 * CONTEXT, 63)), dtype=torch.float32).T[None]
-        out = self.net(x[..., :CONTEXT], x[..., CONTEXT:], steps)["states"][0].T.numpy().astype(np.float64)
-        return anchor.to_world(self.norm.decode(out).reshape(steps, 21, 3))
+        anchors: list[Frame2D] = [frame_at(b) for b in before_w]
+        ctx = np.stack([a.to_local(np.concatenate([b, f])) for a, b, f in zip(anchors, before_w, after_w)])
+        x = torch.as_tensor(self.norm.encode(ctx.reshape(len(ctx), 2 * CONTEXT, 63)), dtype=torch.float32).transpose(1, 2)
+        out = self.net(x[..., :CONTEXT], x[..., CONTEXT:], steps)["states"].transpose(1, 2).numpy().astype(np.float64)
+        local = self.norm.decode(out).reshape(len(ctx), steps, 21, 3)
+        return np.stack([a.to_world(p) for a, p in zip(anchors, local)])

@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import ast
-import inspect
 from dataclasses import asdict, dataclass, fields
 from typing import Literal
 
+from cosmo.dataclass_docs import field_docs  # noqa: F401 (used and re-exported)
 from sim.retarget.errors import RetargetError
 
 #: Per-body IK weights (position cost per metre), canonical order. Feet and pelvis pull hardest:
@@ -131,15 +130,3 @@ class RetargetConfig:
         if "toe_flatten_heights_m" in kwargs:
             kwargs["toe_flatten_heights_m"] = tuple(float(h) for h in kwargs["toe_flatten_heights_m"])
         return cls(**kwargs)
-
-
-def field_docs(cls: type) -> dict[str, str]:
-    """Attribute docstrings of a dataclass (the string literal after each field), for --help."""
-    tree = ast.parse(inspect.getsource(cls))
-    body = tree.body[0].body  # type: ignore[attr-defined]
-    docs: dict[str, str] = {}
-    for node, nxt in zip(body, body[1:]):
-        if isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
-            if isinstance(nxt, ast.Expr) and isinstance(nxt.value, ast.Constant) and isinstance(nxt.value.value, str):
-                docs[node.target.id] = " ".join(nxt.value.value.split())
-    return docs

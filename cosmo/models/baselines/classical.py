@@ -80,3 +80,6 @@ class ClassicalFill:
 
     def fill(self, before_w: np.ndarray, after_w: np.ndarray, steps: int) -> np.ndarray:
         return FILLS[self.name](before_w[-1], after_w[0], steps)
+
+    def fill_many(self, before_w: np.ndarray, after_w: np.ndarray, steps: int) -> np.ndarray:
+        return np.stack([self.fill(b, a, steps) for b, a in zip(before_w, after_w)])

@@ -1,0 +1,398 @@
+"""COSMO against its rivals on held-out real motion (issue: Baselines, paper section 4).
+
+    python benchmarks/generation_quality.py [--quick] [--data data/bandai2.npz] [--out benchmarks/results]
+
+Sections (all in one run, one machine):
+  1. diversity against the fraction of training data (10/30/50/100 %) for COSMO, VAE
+     and GAN: the paper's averaged joint std, and APD over K samples sharing s_0, s_L;
+  2. transition error on held-out D_R gaps of P = 40: COSMO vs Baseline1-3 vs
+     linear / SLERP / zero-velocity: mean joint error (mm), L2P, NPSS;
+  3. non-linearity: right-foot height over a COSMO transition with the second clip
+     rotated by 0, 45, 90, 135, 180 degrees (plot);
+  4. style space: t-SNE of style features of D_T against D_R (plot);
+  5. kinematic plausibility of whole generated sequences (480 frames, 3 references;
+     the same s_0, s_L and seeds for every method): foot skate, skating ratio,
+     penetration, float, goal reach, seam jerk, with held-out mocap as the reference row.
+Trained models are cached under runs/generation_quality/ (keyed by their command line);
+the shipped COSMO weights are used as they are.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import hashlib
+import json
+import shutil
+import time
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+import torch
+
+from benchmarks.common import REPO, RESULTS, header, write_results
+from benchmarks.generation_metrics import apd, diversity_std, jerk_mm, junctions_of, l2p, npss, seam_jerk
+from cosmo.data.dataset import MotionDataset, load_dataset
+from cosmo.generate import main as generate_main
+from cosmo.data.clip import load_clip
+from cosmo.data.skeletons import JOINT_INDEX
+from cosmo.models.baselines.classical import ClassicalFill
+from cosmo.models.batches import window_arrays
+from cosmo.models.features import frame_at
+from cosmo.models.loaded import LocalModel, TransitionNet
+from cosmo.models.transition import CONTEXT
+from cosmo.train import main as train_main
+from sim.metrics.kinematic import joint_metrics
+
+START = "dataset-2_walk_normal_004:30"
+END = "dataset-2_walk_active_004:60"
+CACHE = REPO / "runs" / "generation_quality"
+FRACTIONS = (0.1, 0.3, 0.5, 1.0)
+TRANSITION_METHODS = ("cosmo", "baseline1", "baseline2", "baseline3")
+BASELINE_FLAGS = {"baseline1": ["--no-use-goal", "--no-bidirectional"], "baseline2": ["--no-bidirectional"], "baseline3": ["--no-use-goal"]}
+PLAUSIBILITY_METHODS = ("cosmo", "vae", "gan", "baseline1", "baseline2", "baseline3", "copy-paste", "linear", "slerp", "zero-velocity")
+
+
+@dataclasses.dataclass(frozen=True)
+class Budget:
+    """How much training and sampling a run does."""
+
+    local_epochs: int
+    recurrent_epochs: int
+    transition_epochs: int
+    max_steps: int
+    samples: int
+    fractions: tuple[float, ...]
+    tsne_points: int
+    gap_stride: int
+
+
+FULL = Budget(local_epochs=10, recurrent_epochs=8, transition_epochs=5, max_steps=0, samples=10, fractions=FRACTIONS, tsne_points=1500, gap_stride=20)
+QUICK = Budget(local_epochs=1, recurrent_epochs=1, transition_epochs=1, max_steps=15, samples=3, fractions=(0.3, 1.0), tsne_points=200, gap_stride=60)
+
+
+def train_cached(network: str, data: Path, name: str, args: list[str]) -> Path:
+    """Train once per (network, data, args); returns the model file."""
+    key = hashlib.sha256(json.dumps([network, str(data), args]).encode()).hexdigest()[:12]
+    out = CACHE / f"{name}-{key}"
+    if not (out / "model.pt").is_file():
+        print(f"[train] {network} {name} {' '.join(args)}")
+        assert train_main([network, "--data", str(data), "--out", str(out), "--no-progress", *args]) == 0
+    return out / "model.pt"
+
+
+def models_folder(name: str, files: dict[str, Path]) -> Path:
+    """A --models folder for cosmo.generate with the given <method>/model.pt files."""
+    folder = CACHE / "models" / name
+    for method, f in files.items():
+        (folder / method).mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(f, folder / method / "model.pt")
+    return folder
+
+
+def generate(data: Path, models: Path, method: str, seed: int, out: Path, extra: list[str] = ()) -> dict:
+    assert generate_main(["--data", str(data), "--models", str(models), "--start", START, "--end", END, "--method", method,
+                          "--seed", str(seed), "--out", str(out), *extra]) == 0  # fmt: skip
+    c = load_clip(out)
+    return {"positions": c.positions.astype(np.float64), "meta": c.meta}
+
+
+def fraction_dataset(ds: MotionDataset, fraction: float, path: Path) -> Path:
+    """The dataset with only a seeded `fraction` of each split's clips (D_T and D_R alike)."""
+    rng = np.random.default_rng(0)
+    keep = np.zeros(ds.n_clips, bool)
+    for split in ("train", "ref"):
+        idx = ds.indices(split)
+        keep[rng.choice(idx, size=max(1, int(round(fraction * len(idx)))), replace=False)] = True
+    for spec in (START, END):  # the shared states stay available
+        keep[ds.clip_index(spec.split(":")[0])] = True
+    idx = np.flatnonzero(keep)
+    lengths = ds.clip_lengths()[idx]
+    frames = np.concatenate([np.arange(ds.clip_starts[i], ds.clip_starts[i + 1]) for i in idx])
+    sub = MotionDataset(ds.positions[frames], ds.contacts[frames], np.concatenate([[0], np.cumsum(lengths)]),
+                        ds.names[idx], ds.content[idx], ds.style[idx], ds.split[idx], ds.fps,
+                        {**ds.meta, "clips": [ds.meta["clips"][i] for i in idx], "fraction": fraction})  # fmt: skip
+    return sub.save(path)
+
+
+# -- 1. diversity ------------------------------------------------------------------------
+def diversity_study(ds: MotionDataset, data: Path, budget: Budget, shipped: Path) -> dict:
+    rows = {}
+    for f in budget.fractions:
+        fdata = fraction_dataset(ds, f, CACHE / f"data_{int(f * 100)}.npz")
+        common = ["--max-steps", str(budget.max_steps)] if budget.max_steps else []
+        local = train_cached("local", fdata, f"local_{int(f * 100)}", ["--epochs", str(budget.local_epochs), *common])
+        vae = train_cached("vae", fdata, f"vae_{int(f * 100)}", ["--epochs", str(budget.recurrent_epochs), "--train-split", "all", "--batch-size", "64", *common])
+        gan = train_cached("gan", fdata, f"gan_{int(f * 100)}", ["--epochs", str(budget.recurrent_epochs), "--train-split", "all", "--batch-size", "64", "--lr", "5e-5", *common])
+        folder = models_folder(f"fraction_{int(f * 100)}", {"local": local, "global": shipped / "global" / "model.pt", "vae": vae, "gan": gan})
+        row = {}
+        for method in ("cosmo", "vae", "gan"):
+            seqs = [generate(fdata, folder, method, s, CACHE / "tmp.npz")["positions"] for s in range(budget.samples)]
+            row[method] = {"diversity_std_m": diversity_std(seqs), "apd_m": apd(seqs)}
+        rows[f"{int(f * 100)}%"] = row
+        print(f"[diversity] {int(f * 100)}%: {row}")
+    train_idx = ds.indices("train")
+    real = [ds.clip_positions(i).astype(np.float64) for i in train_idx]
+    rows["training data (D_T)"] = {"mocap": {"diversity_std_m": diversity_std(real), "apd_m": float("nan")}}
+    return rows
+
+
+def plot_diversity(rows: dict, path: Path) -> None:
+    fracs = [k for k in rows if k.endswith("%")]
+    x = [int(k[:-1]) for k in fracs]
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
+    for method in ("cosmo", "vae", "gan"):
+        axes[0].plot(x, [rows[k][method]["diversity_std_m"] * 100 for k in fracs], marker="o", label=method.upper())
+        axes[1].plot(x, [rows[k][method]["apd_m"] * 100 for k in fracs], marker="o", label=method.upper())
+    d_t = rows["training data (D_T)"]["mocap"]["diversity_std_m"] * 100
+    axes[0].axhline(d_t, color="k", ls="--", label="training data")
+    axes[0].set_title("averaged joint std (cm)")
+    axes[1].set_title("APD over samples sharing s_0, s_L (cm)")
+    for ax in axes:
+        ax.set_xlabel("% of training data")
+        ax.grid(alpha=0.3)
+        ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+# -- 2. transitions -----------------------------------------------------------------------
+def transition_study(ds: MotionDataset, nets: dict[str, object], stride: int, gap: int = 40) -> dict:
+    win, _, _ = window_arrays(ds, "ref", 2 * CONTEXT + gap, stride=stride)
+    truth = win[:, CONTEXT : CONTEXT + gap]
+    tr, _, _ = window_arrays(ds, "train", 2 * CONTEXT + gap, stride=20)
+    mean, std = tr.reshape(-1, 63).mean(0), tr.reshape(-1, 63).std(0) + 1e-6
+    rows = {}
+    for name, net in nets.items():
+        pred = net.fill_many(win[:, :CONTEXT], win[:, CONTEXT + gap :], gap)
+        rows[name] = {
+            "mean_joint_error_mm": float(np.linalg.norm(pred - truth, axis=-1).mean() * 1000),
+            "l2p": l2p(pred.reshape(len(win), gap, 63), truth.reshape(len(win), gap, 63), mean, std),
+            "npss": npss(pred.reshape(len(win), gap, 63), truth.reshape(len(win), gap, 63)),
+        }
+    return {"gaps": int(len(win)), "P": gap, "rows": rows}
+
+
+# -- 3. non-linearity -----------------------------------------------------------------------
+def nonlinearity_study(ds: MotionDataset, net: TransitionNet, path: Path, gap: int = 40) -> dict:
+    win, _, _ = window_arrays(ds, "ref", 120, stride=60)
+    a, b = win[0], win[min(5, len(win) - 1)]
+    before = a[-CONTEXT:]
+    anchor = frame_at(a, len(a) - 1)
+    r_foot = JOINT_INDEX["r_ankle"]
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    out = {}
+    for deg in (0, 45, 90, 135, 180):
+        # place b after a as the next piece: start where a ends (plus its speed), turned by deg
+        frame = anchor.then(type(anchor)(np.array([0.0, 0.0]), np.radians(deg)))
+        after = frame.to_world(frame_at(b, 0).to_local(b[:CONTEXT]))
+        fill = net.fill(before, after, gap)
+        seq = np.concatenate([before, fill, after])
+        h = seq[:, r_foot, 2] * 100
+        out[str(deg)] = h.round(2).tolist()
+        ax.plot(np.arange(len(seq)) - CONTEXT, h, label=f"{deg} deg")
+    ax.axvline(0, color="k", lw=0.8)
+    ax.axvline(gap - 1, color="k", lw=0.8)
+    ax.set_xlabel("frame of the transition (black: its first and last)")
+    ax.set_ylabel("right ankle height (cm)")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return out
+
+
+# -- 4. style space -------------------------------------------------------------------------
+def style_space_study(ds: MotionDataset, local: LocalModel, points: int, path: Path) -> dict:
+    from sklearn.manifold import TSNE
+
+    rng = np.random.default_rng(0)
+    feats, labels = [], []
+    for split in ("train", "ref"):
+        w, c, _ = window_arrays(ds, split, 120, stride=10)
+        pick = rng.choice(len(w), size=min(points, len(w)), replace=False)
+        coeffs = local.style_coefficients(w[pick], c[pick])
+        with torch.no_grad():
+            feats.append(local.net.style_feature(coeffs).numpy())
+        labels += [split] * len(pick)
+    x = np.concatenate(feats)
+    emb = TSNE(n_components=2, perplexity=30, init="pca", random_state=0).fit_transform(x)
+    labels = np.array(labels)
+    fig, ax = plt.subplots(figsize=(5, 5))
+    for split, color, name in (("train", "tab:purple", "D_T (training)"), ("ref", "tab:green", "D_R (held-out bank)")):
+        m = labels == split
+        ax.scatter(emb[m, 0], emb[m, 1], s=4, c=color, label=name, alpha=0.6)
+    ax.legend()
+    ax.set_title("t-SNE of style features")
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    # how well D_T covers D_R: mean distance from each D_R point to its nearest D_T point,
+    # relative to the same within D_T
+    from scipy.spatial import cKDTree
+
+    tr, rf = x[labels == "train"], x[labels == "ref"]
+    d_rt = cKDTree(tr).query(rf)[0].mean()
+    d_tt = cKDTree(tr).query(tr, k=2)[0][:, 1].mean()
+    return {"points": {"train": int(len(tr)), "ref": int(len(rf))}, "ref_to_train_nn": float(d_rt), "train_to_train_nn": float(d_tt)}
+
+
+# -- 5. plausibility of whole sequences --------------------------------------------------------
+def plausibility_study(data: Path, folder: Path, ds: MotionDataset, samples: int) -> dict:
+    rows = {}
+    for method in PLAUSIBILITY_METHODS:
+        per = []
+        for s in range(samples):
+            g = generate(data, folder, method, s, CACHE / "tmp.npz")
+            m = joint_metrics(g["positions"], 30.0)
+            reach = g["meta"]["goal_reach"]["end"] if "goal_reach" in g["meta"] else {}
+            m["goal_root_mm"] = reach["root_mm"] if reach else float("nan")
+            m["goal_heading_deg"] = reach["heading_deg"] if reach else float("nan")
+            m["seam_jerk_mm"] = seam_jerk(g["positions"], junctions_of(g["meta"], len(g["positions"])))
+            per.append(m)
+        rows[method] = {k: float(np.mean([p[k] for p in per])) for k in per[0]} | {k + "_std": float(np.std([p[k] for p in per])) for k in per[0]}
+        print(f"[plausibility] {method}: {rows[method]}")
+    real = []
+    for i in ds.indices("ref"):
+        p = ds.clip_positions(i).astype(np.float64)
+        if len(p) < 120:
+            continue
+        m = joint_metrics(p, 30.0)
+        m["goal_root_mm"] = m["goal_heading_deg"] = float("nan")
+        m["seam_jerk_mm"] = float(jerk_mm(p).mean())
+        real.append(m)
+    rows["mocap (D_R)"] = {k: float(np.mean([p[k] for p in real])) for k in real[0]} | {k + "_std": float(np.std([p[k] for p in real])) for k in real[0]}
+    return rows
+
+
+def fmt(v: float, nd: int = 1) -> str:
+    return "—" if not np.isfinite(v) else f"{v:.{nd}f}"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--quick", action="store_true", help="reduced budget for CI (< 5 minutes)")
+    ap.add_argument("--data", type=Path, default=REPO / "data" / "bandai2.npz")
+    ap.add_argument("--models", type=Path, default=REPO / "models", help="the shipped COSMO weights")
+    ap.add_argument("--out", type=Path, default=RESULTS)
+    args = ap.parse_args()
+    budget = QUICK if args.quick else FULL
+    global CACHE
+    if args.quick:
+        CACHE = CACHE.with_name("generation_quality_quick")
+    CACHE.mkdir(parents=True, exist_ok=True)
+    torch.set_num_threads(2)
+    t0 = time.perf_counter()
+    ds = load_dataset(args.data)
+    local = LocalModel.load(args.models / "local" / "model.pt")
+    cosmo_net = TransitionNet.load(args.models / "global" / "model.pt")
+
+    # global-composition rivals, trained with COSMO's settings
+    common = ["--max-steps", str(budget.max_steps)] if budget.max_steps else []
+    baselines = {}
+    for name, flags in BASELINE_FLAGS.items():
+        prebuilt = REPO / "runs" / name / "model.pt"
+        if not args.quick and prebuilt.is_file() and (REPO / "runs" / name / "loss.csv").read_text().count("\n") == budget.transition_epochs + 1:
+            baselines[name] = prebuilt
+        else:
+            baselines[name] = train_cached("global", args.data, name, ["--epochs", str(budget.transition_epochs), "--batch-size", "64", "--stride", "20", "--kind", name, *flags, *common])
+    nets = {"COSMO (shipped, 30 epochs)": cosmo_net}
+    same_budget = REPO / "runs" / "global_convex_budget" / "model.pt"
+    if not args.quick and same_budget.is_file():
+        nets[f"COSMO ({budget.transition_epochs} epochs at stride 20, the rivals' budget)"] = TransitionNet.load(same_budget)
+    nets.update({f"Baseline{k[-1]} ({budget.transition_epochs} epochs at stride 20)": TransitionNet.load(p, kinds=(k,)) for k, p in baselines.items()})
+    nets.update({"linear": ClassicalFill("linear"), "SLERP": ClassicalFill("slerp"), "zero-velocity": ClassicalFill("zero-velocity")})
+
+    record = {**header(), "quick": args.quick, "budget": dataclasses.asdict(budget), "start": START, "end": END}
+    suffix = "_quick" if args.quick else ""
+    timing = {}
+    t = time.perf_counter()
+    record["transition"] = transition_study(ds, nets, budget.gap_stride)
+    print("[transition]", record["transition"]["rows"])
+    timing["transition"] = time.perf_counter() - t
+    t = time.perf_counter()
+    record["nonlinearity_r_ankle_cm"] = nonlinearity_study(ds, cosmo_net, args.out / f"generation_quality{suffix}_nonlinearity.png")
+    record["style_space"] = style_space_study(ds, local, budget.tsne_points, args.out / f"generation_quality{suffix}_style_tsne.png")
+    timing["nonlinearity_and_style"] = time.perf_counter() - t
+    t = time.perf_counter()
+    record["diversity"] = diversity_study(ds, args.data, budget, args.models)
+    plot_diversity(record["diversity"], args.out / f"generation_quality{suffix}_diversity.png")
+    timing["diversity"] = time.perf_counter() - t
+    t = time.perf_counter()
+    full_folder = models_folder("full", {
+        "local": args.models / "local" / "model.pt", "global": args.models / "global" / "model.pt",
+        **baselines,
+        "vae": next(CACHE.glob("vae_100-*/model.pt")), "gan": next(CACHE.glob("gan_100-*/model.pt")),
+    })  # fmt: skip
+    record["plausibility"] = plausibility_study(args.data, full_folder, ds, budget.samples)
+    timing["plausibility"] = time.perf_counter() - t
+    record["section_seconds"] = timing
+    record["wall_seconds"] = time.perf_counter() - t0
+    write_results("generation_quality" + ("_quick" if args.quick else ""), record, markdown(record), args.out)
+    print(markdown(record))
+
+
+def markdown(r: dict) -> str:
+    tr = r["transition"]
+    sfx = "_quick" if r["quick"] else ""
+    lines = [
+        "# Generation quality: COSMO against its rivals" + (" (quick run)" if r["quick"] else ""),
+        "",
+        f"`{r['command']}` — {r['date']}, commit {r['commit']}, {r['machine']['cpu']}, {r['machine']['cores']} cores, "
+        f"wall time {r['wall_seconds'] / 60:.1f} min. Budget: {r['budget']}.",
+        "",
+        f"## Transition error on held-out D_R gaps (P = {tr['P']}, {tr['gaps']} gaps)",
+        "| method | mean joint error (mm) | L2P | NPSS |",
+        "|---|---|---|---|",
+    ]
+    best = min(tr["rows"], key=lambda k: tr["rows"][k]["mean_joint_error_mm"])
+    for name, row in tr["rows"].items():
+        mark = " **(best)**" if name == best else ""
+        lines.append(f"| {name}{mark} | {row['mean_joint_error_mm']:.1f} | {row['l2p']:.3f} | {row['npss']:.4f} |")
+    lines += ["", "## Diversity against the fraction of training data (K samples sharing s_0, s_L)",
+              "| data | COSMO std (cm) | VAE std (cm) | GAN std (cm) | COSMO APD (cm) | VAE APD (cm) | GAN APD (cm) |",
+              "|---|---|---|---|---|---|---|"]  # fmt: skip
+    for k, row in r["diversity"].items():
+        if "mocap" in row:
+            lines.append(f"| {k} | {row['mocap']['diversity_std_m'] * 100:.1f} (mocap) | | | | | |")
+            continue
+        lines.append(
+            f"| {k} | " + " | ".join(f"{row[m]['diversity_std_m'] * 100:.1f}" for m in ("cosmo", "vae", "gan"))
+            + " | " + " | ".join(f"{row[m]['apd_m'] * 100:.1f}" for m in ("cosmo", "vae", "gan")) + " |"
+        )
+    lines += ["", f"![diversity](generation_quality{sfx}_diversity.png)", "",
+              "## Kinematic plausibility of whole sequences (480 frames, 3 references, same s_0, s_L, seeds)",
+              "| method | foot skate (mm/frame) | skating ratio | penetration (mm) | float (mm) | goal root error (mm) | goal heading error (deg) | seam jerk (mm/frame³) |",
+              "|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    for name, row in r["plausibility"].items():
+        lines.append(
+            f"| {name} | {fmt(row['skate_mm_per_frame'], 2)} | {fmt(row['skating_ratio'], 3)} | {fmt(row['penetration_mm'], 1)} | "
+            f"{fmt(row['float_mm'], 1)} | {fmt(row['goal_root_mm'], 0)} | {fmt(row['goal_heading_deg'], 1)} | {fmt(row['seam_jerk_mm'], 2)} |"
+        )
+    ss = r["style_space"]
+    lines += [
+        "",
+        "Goal errors: the last generated frame against s_L (the clip then ends on s_L itself); the VAE and GAN do not see",
+        "s_L (as in the paper), so their error is how far free-running generation ends from it. Seam jerk: at the junctions",
+        "of composed pieces (chunk boundaries for VAE/GAN); for mocap, over all frames.",
+        "",
+        "## Non-linearity of transitions (right ankle height, second clip rotated)",
+        f"![nonlinearity](generation_quality{sfx}_nonlinearity.png)",
+        "",
+        "## Style space",
+        f"t-SNE of style features, {ss['points']['train']} D_T and {ss['points']['ref']} D_R windows. Mean nearest-D_T distance of a "
+        f"D_R feature: {ss['ref_to_train_nn']:.3f} (D_T to D_T: {ss['train_to_train_nn']:.3f}).",
+        "",
+        f"![style t-SNE](generation_quality{sfx}_style_tsne.png)",
+    ]
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    main()
