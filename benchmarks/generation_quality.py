@@ -71,7 +71,7 @@ class Budget:
     gap_stride: int
 
 
-FULL = Budget(local_epochs=10, recurrent_epochs=8, transition_epochs=5, max_steps=0, samples=10, fractions=FRACTIONS, tsne_points=1500, gap_stride=20)
+FULL = Budget(local_epochs=10, recurrent_epochs=3, transition_epochs=5, max_steps=0, samples=10, fractions=FRACTIONS, tsne_points=1500, gap_stride=20)
 QUICK = Budget(local_epochs=1, recurrent_epochs=1, transition_epochs=1, max_steps=15, samples=3, fractions=(0.3, 1.0), tsne_points=200, gap_stride=60)
 
 
@@ -287,7 +287,7 @@ def main() -> None:
     if args.quick:
         CACHE = CACHE.with_name("generation_quality_quick")
     CACHE.mkdir(parents=True, exist_ok=True)
-    torch.set_num_threads(2)
+    torch.set_num_threads(1)
     t0 = time.perf_counter()
     ds = load_dataset(args.data)
     local = LocalModel.load(args.models / "local" / "model.pt")

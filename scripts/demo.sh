@@ -1,15 +1,32 @@
 #!/usr/bin/env bash
-# The end-to-end demo: set up, then build the dataset from the real mocap and print its summary.
+# The end-to-end demo: set up; build the dataset from real mocap; generate a COSMO sequence with
+# the shipped weights; retarget it onto the humanoid; print its plausibility metrics; train a
+# short tracking policy; write a video of the simulated humanoid beside the reference.
+# Outputs go to out/ (COSMO_OUT overrides); the policy run to runs/demo. About 10 minutes.
 set -euo pipefail
 repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 bash "$repo/scripts/setup.sh"
 cd "$repo"
 mocap="${COSMO_MOCAP:-$repo/../shared/mocap}"
 out="${COSMO_OUT:-$repo/out}"
+steps="${COSMO_DEMO_TIMESTEPS:-150000}"
+export MUJOCO_GL="${MUJOCO_GL:-egl}"
+py=.venv/bin/python
 mkdir -p "$out" data
-echo "[demo] 1/2 building the dataset from $mocap/bandai_namco_2"
-.venv/bin/python -m cosmo.data build "$mocap/bandai_namco_2" --out data/bandai2.npz
-echo "[demo] 2/2 generating a 480-frame COSMO sequence between two held-out states"
-.venv/bin/python -m cosmo.generate --data data/bandai2.npz --models models \
+t0=$(date +%s)
+echo "[demo] 1/6 building the dataset from $mocap/bandai_namco_2"
+$py -m cosmo.data build "$mocap/bandai_namco_2" --out data/bandai2.npz | head -12
+echo "[demo] 2/6 generating a 480-frame COSMO sequence between two held-out states"
+$py -m cosmo.generate --data data/bandai2.npz --models models \
     --start dataset-2_walk_normal_004:30 --end dataset-2_walk_active_004:60 --refs 3 --seed 0 \
     --out "$out/generated.npz"
+echo "[demo] 3/6 retargeting it onto the humanoid (IK with mink)"
+$py -m sim.retarget "$out/generated.npz" --out "$out/generated_qpos.npz"
+echo "[demo] 4/6 plausibility metrics"
+$py -m sim.metrics "$out/generated_qpos.npz" --json "$out/generated_metrics.json"
+echo "[demo] 5/6 training a short tracking policy ($steps samples; the learning target needs millions)"
+rm -rf runs/demo
+$py -m imitation.train --clip "$out/generated_qpos.npz" --timesteps "$steps" --out runs/demo --seed 0
+echo "[demo] 6/6 evaluating it and writing the video (policy left, reference right)"
+$py -m imitation.evaluate runs/demo --episodes 3 --video "$out/demo.mp4" --json "$out/demo_eval.json"
+echo "[demo] done in $(( $(date +%s) - t0 )) s: $out/generated.npz, $out/generated_qpos.npz, $out/demo.mp4"
