@@ -35,8 +35,12 @@ def test_480_frames_from_s0_to_sL(two_seeds, bandai_dataset_path):
     s0 = ds.clip_positions(ds.clip_index(START.split(":")[0]))[30]
     np.testing.assert_allclose(a.positions[0], s0, atol=1e-5)  # starts at s_0, in place
     end_pose = ds.clip_positions(ds.clip_index(END.split(":")[0]))[60]
-    # ends at s_L's pose (placed by the end offset: compare root-relative)
-    np.testing.assert_allclose(a.positions[-1] - a.positions[-1, :1], end_pose - end_pose[:1], atol=2e-2)
+    # ends at s_L's pose, placed by the end offset: compare each in its own ground frame
+    from cosmo.models.features import frame_at
+
+    last = a.positions[-1:].astype(np.float64)
+    ref = end_pose[None].astype(np.float64)
+    np.testing.assert_allclose(frame_at(last).to_local(last), frame_at(ref).to_local(ref), atol=1e-4)
     meta = a.meta
     assert len(meta["references"]) == 3 and all(r["clip"] for r in meta["references"])
     assert sum(meta["transition_frames"]) + 3 * 120 + 2 == 480
