@@ -31,7 +31,7 @@ from cosmo.data.clip import load_clip
 from cosmo.models.batches import local_inputs, window_arrays
 from cosmo.models.loaded import LocalModel, TransitionNet
 from cosmo.models.transition import CONTEXT
-from cosmo.training.transition_task import linear_fill
+from cosmo.models.baselines.classical import ClassicalFill
 
 START = "dataset-2_walk_normal_004:30"
 END = "dataset-2_walk_active_004:60"
@@ -65,7 +65,7 @@ def transition_metrics(ds, nets: dict[str, TransitionNet], gaps=(40, 30)) -> dic
         for name, net in nets.items():
             pred = net.fill_many(win[:, :CONTEXT], win[:, CONTEXT + gap :], gap)
             row[name] = joint_err_mm(pred, truth)
-        lin = linear_fill(win[:, CONTEXT - 1], win[:, CONTEXT + gap], gap).transpose(1, 0, 2, 3)
+        lin = ClassicalFill("linear").fill_many(win[:, :CONTEXT], win[:, CONTEXT + gap :], gap)
         row["linear interpolation"] = joint_err_mm(lin, truth)
         out[f"P={gap}"] = row
     return out
