@@ -121,13 +121,17 @@ def fraction_dataset(ds: MotionDataset, fraction: float, path: Path) -> Path:
 
 # -- 1. diversity ------------------------------------------------------------------------
 def diversity_study(ds: MotionDataset, data: Path, budget: Budget, shipped: Path) -> dict:
+    """Every model gets the same number of optimisation steps at every fraction (epochs scaled
+    by 1 / fraction), so that smaller data is not also less training."""
     rows = {}
     for f in budget.fractions:
         fdata = fraction_dataset(ds, f, CACHE / f"data_{int(f * 100)}.npz")
         common = ["--max-steps", str(budget.max_steps)] if budget.max_steps else []
-        local = train_cached("local", fdata, f"local_{int(f * 100)}", ["--epochs", str(budget.local_epochs), *common])
-        vae = train_cached("vae", fdata, f"vae_{int(f * 100)}", ["--epochs", str(budget.recurrent_epochs), "--train-split", "all", "--batch-size", "64", *common])
-        gan = train_cached("gan", fdata, f"gan_{int(f * 100)}", ["--epochs", str(budget.recurrent_epochs), "--train-split", "all", "--batch-size", "64", "--lr", "5e-5", *common])
+        local_epochs = str(int(np.ceil(budget.local_epochs / f)))
+        rec_epochs = str(int(np.ceil(budget.recurrent_epochs / f)))
+        local = train_cached("local", fdata, f"local_{int(f * 100)}", ["--epochs", local_epochs, *common])
+        vae = train_cached("vae", fdata, f"vae_{int(f * 100)}", ["--epochs", rec_epochs, "--train-split", "all", "--batch-size", "64", *common])
+        gan = train_cached("gan", fdata, f"gan_{int(f * 100)}", ["--epochs", rec_epochs, "--train-split", "all", "--batch-size", "64", "--lr", "5e-5", *common])
         folder = models_folder(f"fraction_{int(f * 100)}", {"local": local, "global": shipped / "global" / "model.pt", "vae": vae, "gan": gan})
         row = {}
         for method in ("cosmo", "vae", "gan"):
@@ -281,8 +285,11 @@ def main() -> None:
     ap.add_argument("--data", type=Path, default=REPO / "data" / "bandai2.npz")
     ap.add_argument("--models", type=Path, default=REPO / "models", help="the shipped COSMO weights")
     ap.add_argument("--out", type=Path, default=RESULTS)
+    ap.add_argument("--fractions", type=float, nargs="+", help="override the data fractions of the diversity study")
     args = ap.parse_args()
     budget = QUICK if args.quick else FULL
+    if args.fractions:
+        budget = dataclasses.replace(budget, fractions=tuple(args.fractions))
     global CACHE
     if args.quick:
         CACHE = CACHE.with_name("generation_quality_quick")

@@ -15,7 +15,7 @@ py=.venv/bin/python
 mkdir -p "$out" data
 t0=$(date +%s)
 echo "[demo] 1/6 building the dataset from $mocap/bandai_namco_2"
-$py -m cosmo.data build "$mocap/bandai_namco_2" --out data/bandai2.npz | head -12
+$py -m cosmo.data build "$mocap/bandai_namco_2" --out data/bandai2.npz
 echo "[demo] 2/6 generating a 480-frame COSMO sequence between two held-out states"
 $py -m cosmo.generate --data data/bandai2.npz --models models \
     --start dataset-2_walk_normal_004:30 --end dataset-2_walk_active_004:60 --refs 3 --seed 0 \
