@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -45,8 +46,6 @@ def train_clip_mask(ds: MotionDataset, cfg: TrainConfig) -> np.ndarray:
 
 def with_split(ds: MotionDataset, mask: np.ndarray) -> MotionDataset:
     """A view of the dataset whose 'train' split is exactly `mask` (others 'ref')."""
-    import dataclasses
-
     return dataclasses.replace(ds, split=np.where(mask, "train", "ref"))
 
 

@@ -8,6 +8,7 @@ import numpy as np
 import torch
 
 from cosmo.data.dataset import MotionDataset
+from cosmo.models.baselines.classical import linear_fill
 from cosmo.models.batches import window_arrays
 from cosmo.models.features import Normalizer
 from cosmo.models.transition import CONTEXT, TransitionConfig, TransitionModel
@@ -36,12 +37,6 @@ class TransitionTrainConfig:
 def split_context(clips: torch.Tensor, gap: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
     """(B, 63, 10 + P') clips -> before (first 5), the first `gap` frames after them, the 5 after those."""
     return clips[..., :CONTEXT], clips[..., CONTEXT : CONTEXT + gap], clips[..., CONTEXT + gap : 2 * CONTEXT + gap]
-
-
-def linear_fill(before: np.ndarray, after: np.ndarray, gap: int) -> np.ndarray:
-    """Straight linear interpolation of positions across a gap: (..., D) ends -> (gap, ..., D)."""
-    t = (np.arange(1, gap + 1) / (gap + 1))[:, None, None]
-    return (1 - t) * before[None] + t * after[None]
 
 
 def transition_task(ds: MotionDataset, cfg: TrainConfig, arch: TransitionTrainConfig) -> tuple[Task, TransitionConfig]:

@@ -25,7 +25,8 @@ def _t(steps: int) -> np.ndarray:
 
 
 def linear_fill(a: np.ndarray, b: np.ndarray, steps: int) -> np.ndarray:
-    t = _t(steps)[:, None, None]
+    """Straight lines between two arrays of any shape: (...) ends -> (steps, ...)."""
+    t = _t(steps).reshape((steps,) + (1,) * np.ndim(a))
     return (1 - t) * a[None] + t * b[None]
 
 
