@@ -27,6 +27,7 @@ if "mujoco" not in sys.modules:
 
 import argparse  # noqa: E402
 import tempfile  # noqa: E402
+import threading  # noqa: E402
 import time  # noqa: E402
 from dataclasses import dataclass  # noqa: E402
 from pathlib import Path  # noqa: E402
@@ -269,7 +270,9 @@ def view(model: mujoco.MjModel, clip: Clip, ref: np.ndarray | None, ref_offset_m
 
     data = mujoco.MjData(model)
     clock = Playback(clip.n_frames, clip.fps)
+    before = set(threading.enumerate())
     with mujoco.viewer.launch_passive(model, data, key_callback=clock.on_key) as viewer:
+        ui_threads = [t for t in threading.enumerate() if t not in before]
         with viewer.lock():  # follow the character
             viewer.cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
             viewer.cam.trackbodyid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "pelvis")
@@ -287,6 +290,10 @@ def view(model: mujoco.MjModel, clip: Clip, ref: np.ndarray | None, ref_offset_m
                     add_reference(viewer.user_scn, ref[t] + np.asarray(ref_offset_m))
             viewer.sync()
             time.sleep(max(0.0, 1.0 / 60.0 - (time.perf_counter() - now)))
+    # the viewer's (daemon) UI thread tears GLFW down after close; let it finish before the
+    # interpreter's exit handlers terminate GLFW under it (a crash at exit otherwise)
+    for t in ui_threads:
+        t.join(timeout=5.0)
 
 
 # -- command line ------------------------------------------------------------------------------

@@ -184,7 +184,7 @@ def test_side_by_side() -> None:
 def test_viewer_opens_and_closes(clip_file) -> None:
     script = textwrap.dedent(
         f"""
-        import threading, mujoco.viewer
+        import time, mujoco.viewer
         from cosmo.data.clip import load_clip
         from sim import humanoid
         from sim.play import view, prepare
@@ -192,8 +192,11 @@ def test_viewer_opens_and_closes(clip_file) -> None:
         clip, ref = prepare(load_clip({str(clip_file)!r}), model, "positions")
         original = mujoco.viewer.launch_passive
         def launch(*a, **k):
+            # stop after 2 s from the playback loop itself (closing from another thread
+            # races the render loop under Xvfb)
             v = original(*a, **k)
-            threading.Timer(2.0, v.close).start()
+            deadline, running = time.perf_counter() + 2.0, v.is_running
+            v.is_running = lambda: running() and time.perf_counter() < deadline
             return v
         mujoco.viewer.launch_passive = launch
         view(model, clip, ref, (0.0, 0.0, 0.0))
