@@ -127,10 +127,14 @@ class Path2D:
 
 def refs_for_length(path_length_m: float, bank: ReferenceBank, transition_frames: int, fps: float = 30.0) -> int:
     """How many references a path needs: its length over a typical reference + transition."""
-    moving = bank.distance[bank.valid & (bank.distance > 1.0)]
-    d_typ = float(np.median(moving)) if moving.size else float(np.median(bank.distance[bank.valid]))
-    g_typ = d_typ / (bank.window / fps) * transition_frames / fps
-    return max(1, int(round(path_length_m / (d_typ + g_typ))))
+    return max(1, int(round(path_length_m / natural_distance(bank, 1, transition_frames, fps))))
+
+
+def natural_distance(bank: ReferenceBank, refs: int, gap_frames: int, fps: float = 30.0) -> float:
+    """How far `refs` typical (moving) references and `gap_frames` of transitions at their
+    speed carry the character."""
+    d = bank.typical_distance_m()
+    return refs * d + gap_frames / fps * d / (bank.window / fps)
 
 
 def _gap_coefficients(weights: np.ndarray, gaps: list[int], window: int, v0: float, v1: float, fps: float):

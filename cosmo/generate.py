@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cosmo.compose import COPY_PASTE, ComposeConfig, Composition, Path2D, State, compose, goal_reach, refs_for_length
+from cosmo.compose import COPY_PASTE, ComposeConfig, Path2D, State, compose, goal_reach, natural_distance, refs_for_length
 from cosmo.data.clip import Clip, load_clip, save_clip
 from cosmo.data.contacts import foot_contacts
 from cosmo.data.dataset import MotionDataset, load_dataset
@@ -118,6 +118,26 @@ def load_method(models: Path, method: str):
     return local, TransitionNet.load(models / folder / MODEL_FILE, kinds=(folder,))
 
 
+def total_length(args: argparse.Namespace, refs: int, window: int) -> int:
+    """--length, or refs x window + (refs + 1) x --transition (480 for 3 references)."""
+    return args.length or (refs * window + (refs + 1) * args.transition)
+
+
+def end_ahead(args: argparse.Namespace, bank: ReferenceBank, s0: Frame2D, refs: int) -> Frame2D:
+    """Where s_L goes: --end-offset X,Y from s_0 (its frame), else straight ahead at the distance
+    `refs` references and their transitions naturally cover; turned by --end-heading."""
+    if args.end_offset:
+        try:
+            dx, dy = (float(v) for v in args.end_offset.split(","))
+        except ValueError as exc:
+            raise DatasetError(f"--end-offset must be X,Y in metres, got {args.end_offset!r}") from exc
+    else:
+        gap_frames = total_length(args, refs, bank.window) - 2 - refs * bank.window
+        dx, dy = natural_distance(bank, refs, gap_frames), 0.0
+    end_xy = s0.to_world(np.array([dx, dy, 0.0]))[:2]
+    return Frame2D(end_xy, s0.yaw + np.radians(args.end_heading))
+
+
 def run(args: argparse.Namespace) -> Clip:
     t0 = time.perf_counter()
     ds = load_dataset(args.data)
@@ -137,18 +157,9 @@ def run(args: argparse.Namespace) -> Clip:
         end_frame = Frame2D(path.points[-1], float(np.arctan2(d[1], d[0]) + np.radians(args.end_heading)))
     else:
         refs = args.refs or 3
-        if args.end_offset:
-            try:
-                dx, dy = (float(v) for v in args.end_offset.split(","))
-            except ValueError as exc:
-                raise DatasetError(f"--end-offset must be X,Y in metres, got {args.end_offset!r}") from exc
-        else:
-            length = args.length or (refs * bank.window + (refs + 1) * args.transition)
-            dx, dy = natural_distance(bank, refs, length - 2 - refs * bank.window), 0.0
-        end_xy = s0.to_world(np.array([dx, dy, 0.0]))[:2]
-        end_frame = Frame2D(end_xy, s0.yaw + np.radians(args.end_heading))
-        path = Path2D(np.stack([s0.origin_xy, end_xy]))
-    length = args.length or (refs * bank.window + (refs + 1) * args.transition)
+        end_frame = end_ahead(args, bank, s0, refs)
+        path = Path2D(np.stack([s0.origin_xy, end_frame.origin_xy]))
+    length = total_length(args, refs, bank.window)
     cfg = ComposeConfig(refs=refs, length=length, tolerance_m=args.tolerance, lateral_jitter_m=args.jitter, style=args.style)
     sw = style_window(ds, args.style_from, bank.window) if args.style_from and local is not None else None
     result = compose(start, end.placed(end_frame), path, bank, local, transition, cfg, args.seed, sw)
@@ -176,30 +187,18 @@ def run_parametric(args: argparse.Namespace, ds: MotionDataset, t0: float) -> Cl
     """VAE / GAN: roll forward from s_0 for the whole length (they do not see s_L)."""
     model = RecurrentModel.load(args.models / args.method / MODEL_FILE, args.method)
     start = parse_state(ds, args.start, is_start=True)
-    length = args.length or (3 * 120 + 4 * args.transition)
+    refs = args.refs or 3
+    length = total_length(args, refs, 120)
     rng = np.random.default_rng(args.seed)
     positions = model.generate(start.context_w, length, rng)
     meta = {"generator": args.method, "start": args.start, "end": args.end, "seed": args.seed, "dataset": str(args.data),
             "models": {args.method: f"{model.path} sha256:{sha256(model.path)}"}, "goal_conditioned": False}  # fmt: skip
     if args.end:
         end = parse_state(ds, args.end, is_start=False)
-        s0 = frame_at(start.context_w, -1)
-        dx, dy = (float(v) for v in args.end_offset.split(",")) if args.end_offset else (0.0, 0.0)
-        if not args.end_offset:
-            bank = ReferenceBank.build(ds, "ref")
-            dx = natural_distance(bank, 3, length - 2 - 3 * 120)
-        end_xy = s0.to_world(np.array([dx, dy, 0.0]))[:2]
-        placed = end.placed(Frame2D(end_xy, s0.yaw + np.radians(args.end_heading)))
+        placed = end.placed(end_ahead(args, ReferenceBank.build(ds, "ref"), frame_at(start.context_w, -1), refs))
         meta["goal_reach"] = goal_reach(positions, positions[-1], placed.state, positions[1], start.state)
     meta["seconds"] = time.perf_counter() - t0
     return Clip(positions.astype(np.float32), 30.0, args.method, meta, contacts=foot_contacts(positions, 30.0))
-
-
-def natural_distance(bank: ReferenceBank, refs: int, gap_frames: int, fps: float = 30.0) -> float:
-    """How far `refs` typical (moving) references and their transitions carry the character."""
-    moving = bank.distance[bank.valid & (bank.distance > 1.0)]
-    d = float(np.median(moving))
-    return refs * d + gap_frames / fps * d / (bank.window / fps)
 
 
 def main(argv: list[str] | None = None) -> int:

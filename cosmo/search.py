@@ -68,6 +68,12 @@ class ReferenceBank:
         d = self.distance[self.valid]
         return float(d.min()), float(d.max())
 
+    def typical_distance_m(self) -> float:
+        """Median |tau| of the valid windows that move (over 1 m), else of all valid windows."""
+        valid = self.distance[self.valid]
+        moving = valid[valid > 1.0]
+        return float(np.median(moving if moving.size else valid))
+
     def candidates(self, target_m: float, tolerance_m: float) -> np.ndarray:
         """Valid windows whose |tau| is within tolerance of the target."""
         return np.flatnonzero(self.valid & (np.abs(self.distance - target_m) <= tolerance_m))
