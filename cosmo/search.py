@@ -18,7 +18,7 @@ import numpy as np
 
 from cosmo.data.dataset import MotionDataset
 from cosmo.data.errors import MotionDataError
-from cosmo.models.batches import to_window_frame
+from cosmo.models.batches import window_arrays
 from cosmo.models.features import FEET, root_xy
 
 FLAT_GROUND_M = 0.05
@@ -47,12 +47,10 @@ class ReferenceBank:
 
     @classmethod
     def build(cls, ds: MotionDataset, split: str = "ref", window: int = 120, stride: int = 5) -> "ReferenceBank":
-        index = ds.window_index(split, length=window, stride=stride)
-        if len(index) == 0:
-            raise MotionDataError(f"the {split!r} split has no clip of at least {window} frames to search")
-        rows = (ds.clip_starts[index[:, 0]] + index[:, 1])[:, None] + np.arange(window)[None]
-        local = to_window_frame(ds.positions[rows])
-        contacts = ds.contacts[rows]
+        try:
+            local, contacts, index = window_arrays(ds, split, window, stride)
+        except ValueError as exc:
+            raise MotionDataError(f"the {split!r} split has no clip of at least {window} frames to search") from exc
         translation = root_xy(local[:, -1])
         return cls(ds, index, local, contacts, translation, valid_references(local, contacts))
 

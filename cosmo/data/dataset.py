@@ -101,14 +101,18 @@ class MotionDataset:
             rows.append(np.stack([np.full(starts.size, c), starts], axis=1))
         return np.concatenate(rows).astype(np.int64) if rows else np.zeros((0, 2), np.int64)
 
-    def windows(self, index: np.ndarray, length: int = WINDOW_LENGTH) -> np.ndarray:
-        """(M, length, 21, 3) float32 positions of the windows in `index` (computed on the fly)."""
+    def window_rows(self, index: np.ndarray, length: int = WINDOW_LENGTH) -> np.ndarray:
+        """(M, length) frame indices (into positions / contacts) of the windows in `index`."""
         index = np.asarray(index, dtype=np.int64).reshape(-1, 2)
         lengths = self.clip_lengths()
         if np.any(index[:, 1] + length > lengths[index[:, 0]]) or np.any(index[:, 1] < 0):
             raise DatasetError("a window runs past the end of its clip")
         frames = self.clip_starts[index[:, 0]] + index[:, 1]
-        return self.positions[frames[:, None] + np.arange(length)[None]]
+        return frames[:, None] + np.arange(length)[None]
+
+    def windows(self, index: np.ndarray, length: int = WINDOW_LENGTH) -> np.ndarray:
+        """(M, length, 21, 3) float32 positions of the windows in `index` (computed on the fly)."""
+        return self.positions[self.window_rows(index, length)]
 
     # -- file ----------------------------------------------------------------
     def save(self, path: str | Path) -> Path:

@@ -42,8 +42,7 @@ def window_arrays(
     index = ds.window_index(split, length=length, stride=stride)
     if len(index) == 0:
         raise ValueError(f"no window of {length} frames in split {split!r}")
-    frames = ds.clip_starts[index[:, 0]] + index[:, 1]
-    rows = frames[:, None] + np.arange(length)[None]
+    rows = ds.window_rows(index, length)
     local = to_window_frame(ds.positions[rows])
     contacts = ds.contacts[rows]
     if with_mirror:

@@ -42,8 +42,7 @@ class RecurrentTrainConfig:
 def _chunks(ds: MotionDataset, cfg: TrainConfig, rc: RecurrentConfig, split: str, stride: int, with_mirror: bool) -> np.ndarray:
     length = rc.history + rc.future
     index = ds.window_index(split, length=length, stride=stride)
-    rows = (ds.clip_starts[index[:, 0]] + index[:, 1])[:, None] + np.arange(length)[None]
-    local = chunk_frames(ds.positions[rows], rc.history)
+    local = chunk_frames(ds.windows(index, length), rc.history)
     if with_mirror:
         local = np.concatenate([local, mirror(local)])
     return local.reshape(len(local), length, 63)
