@@ -26,7 +26,6 @@ if "mujoco" not in sys.modules:
     os.environ.setdefault("MUJOCO_GL", "egl")
 
 import argparse  # noqa: E402
-import tempfile  # noqa: E402
 import threading  # noqa: E402
 import time  # noqa: E402
 from dataclasses import dataclass  # noqa: E402
@@ -35,6 +34,7 @@ from pathlib import Path  # noqa: E402
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
+from cosmo.data.atomic import atomic_path  # noqa: E402
 from cosmo.data.clip import Clip, load_clip  # noqa: E402
 from cosmo.data.errors import MotionDataError  # noqa: E402
 from cosmo.data.skeletons import CANONICAL_PARENTS  # noqa: E402
@@ -189,10 +189,7 @@ def write_video(path: Path, frames: list[np.ndarray], fps: float) -> Path:
         raise RenderError(f"{path}: video must end in one of {VIDEO_SUFFIXES}")
     if not frames:
         raise RenderError("no frames to write")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=suffix, dir=path.parent)
-    os.close(fd)
-    try:
+    with atomic_path(path, suffix) as tmp:
         if suffix == ".mp4":
             with imageio.get_writer(tmp, format="FFMPEG", fps=fps, codec="libx264", macro_block_size=2,
                                     ffmpeg_log_level="error") as writer:  # fmt: skip
@@ -200,19 +197,8 @@ def write_video(path: Path, frames: list[np.ndarray], fps: float) -> Path:
                     writer.append_data(f)
         else:
             imageio.mimsave(tmp, frames, format="GIF", duration=1000.0 / fps, loop=0)
-        os.chmod(tmp, _file_mode())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
     return path
 
-
-def _file_mode() -> int:
-    """Mode of a new file under the current umask (mkstemp's temp files are 0600)."""
-    mask = os.umask(0)
-    os.umask(mask)
-    return 0o666 & ~mask
 
 
 # -- clip helpers ------------------------------------------------------------------------------

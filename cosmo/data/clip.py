@@ -9,13 +9,12 @@ and parents, and names the key that is wrong.
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from cosmo.data.atomic import atomic_path
 from cosmo.data.errors import ClipFormatError
 from cosmo.data.skeletons import CANONICAL_JOINTS, CANONICAL_PARENTS, N_JOINTS
 
@@ -134,14 +133,8 @@ def save_clip(path: str | Path, clip: Clip) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     arrays = clip._as_arrays()
     validate_arrays(arrays, str(path))
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".npz.tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            np.savez(fh, **arrays)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_path(path, ".npz.tmp") as tmp, open(tmp, "wb") as fh:
+        np.savez(fh, **arrays)
     return path
 
 

@@ -13,13 +13,12 @@ from __future__ import annotations
 
 import difflib
 import json
-import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from cosmo.data.atomic import atomic_path
 from cosmo.data.clip import Clip
 from cosmo.data.errors import DatasetError
 from cosmo.data.skeletons import N_JOINTS
@@ -129,14 +128,8 @@ class MotionDataset:
             "fps": np.asarray(float(self.fps)),
             "meta": np.asarray(json.dumps(self.meta, default=str)),
         }
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".npz.tmp", dir=path.parent)
-        try:
-            with os.fdopen(fd, "wb") as fh:
-                np.savez(fh, **arrays)
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        with atomic_path(path, ".npz.tmp") as tmp, open(tmp, "wb") as fh:
+            np.savez(fh, **arrays)
         return path
 
 

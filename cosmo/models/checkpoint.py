@@ -7,12 +7,11 @@ Training checkpoints add the optimizer state and the epoch to resume from.
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import torch
 
+from cosmo.data.atomic import atomic_path
 from cosmo.data.errors import MotionDataError
 
 FORMAT_VERSION = 1
@@ -24,15 +23,8 @@ class CheckpointError(MotionDataError):
 
 def save_checkpoint(path: str | Path, payload: dict) -> Path:
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".pt.tmp", dir=path.parent)
-    os.close(fd)
-    try:
+    with atomic_path(path, ".pt.tmp") as tmp:
         torch.save({"format_version": FORMAT_VERSION, **payload}, tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
     return path
 
 
