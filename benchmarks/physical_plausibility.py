@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from benchmarks.common import REPO, RESULTS, header, write_results
+from cosmo.data.atomic import atomic_path
 
 CACHE = REPO / "runs" / "physical_plausibility"
 START = "dataset-2_walk_normal_004:30"
@@ -43,9 +44,8 @@ def sha(*parts: object) -> str:
 
 
 def atomic_json(path: Path, record: dict) -> None:
-    tmp = path.with_suffix(".tmp")
-    tmp.write_text(json.dumps(record, indent=1, default=float))
-    os.replace(tmp, path)
+    with atomic_path(path) as tmp:
+        tmp.write_text(json.dumps(record, indent=1, default=float))
 
 
 def clip_job(spec: dict) -> dict:
