@@ -134,3 +134,10 @@ def read_curve(path: Path) -> list[dict[str, float]]:
         if reader.fieldnames is None or tuple(reader.fieldnames) != CURVE_COLUMNS:
             raise ValueError(f"{path}: not a learning-curve CSV (columns {reader.fieldnames}, expected {list(CURVE_COLUMNS)})")
         return [{k: float(v) for k, v in row.items()} for row in reader]
+
+
+def best_eval_return(path: Path, n_possible_steps: int) -> float:
+    """The best evaluation return (unnormalised, as EvalCallback compares them) of a learning-curve
+    CSV, -inf when it has no rows: what a resumed run's EvalCallback must beat to replace best/."""
+    rows = read_curve(path) if Path(path).is_file() else []
+    return max((r["eval_normalized_return"] * n_possible_steps for r in rows), default=-np.inf)

@@ -28,7 +28,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv,
 
 from cosmo.data.clip import load_clip, save_clip
 from cosmo.data.errors import ClipFormatError
-from imitation.callbacks import LearningCurveWriter, SaveVecNormalize, TrainingEpisodeStats
+from imitation.callbacks import LearningCurveWriter, SaveVecNormalize, TrainingEpisodeStats, best_eval_return
 from imitation.clip_source import ensure_retargeted, file_sha256
 from imitation.config import EnvConfig, TrainConfig
 from imitation.dataclass_io import add_arguments, from_dict, given_options, merge, to_dict
@@ -179,6 +179,19 @@ def train(config: TrainConfig, overrides: dict | None = None) -> RunFolder:
 
     stats = TrainingEpisodeStats()
     curve = LearningCurveWriter(run.learning_curve, clip_frames - 1, stats)
+    eval_callback = EvalCallback(
+        eval_venv,
+        n_eval_episodes=config.eval_episodes,
+        eval_freq=max(config.eval_every // config.envs, 1),
+        best_model_save_path=str(run.best_dir),
+        log_path=str(run.eval_log),
+        deterministic=True,
+        callback_after_eval=curve,
+        callback_on_new_best=SaveVecNormalize(run.best_vecnormalize),
+        verbose=0,
+    )
+    if latest is not None:  # a resumed run keeps its best model unless an evaluation beats it
+        eval_callback.best_mean_reward = best_eval_return(run.learning_curve, clip_frames - 1)
     callbacks = CallbackList(
         [
             stats,
@@ -188,17 +201,7 @@ def train(config: TrainConfig, overrides: dict | None = None) -> RunFolder:
                 name_prefix="rl_model",
                 save_vecnormalize=True,
             ),
-            EvalCallback(
-                eval_venv,
-                n_eval_episodes=config.eval_episodes,
-                eval_freq=max(config.eval_every // config.envs, 1),
-                best_model_save_path=str(run.best_dir),
-                log_path=str(run.eval_log),
-                deterministic=True,
-                callback_after_eval=curve,
-                callback_on_new_best=SaveVecNormalize(run.best_vecnormalize),
-                verbose=0,
-            ),
+            eval_callback,
         ]
     )
     remaining = config.timesteps - model.num_timesteps

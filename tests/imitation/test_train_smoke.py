@@ -50,10 +50,15 @@ def test_training_writes_a_complete_run_folder(run_dir: Path, walk_raw_clip_path
 
 
 def test_resume_continues_from_the_latest_checkpoint(run_dir: Path) -> None:
-    assert train.main(["--resume", "--out", str(run_dir), "--timesteps", "768", "--no-progress-bar"]) == 0
     run = RunFolder(run_dir)
+    best_before = run.best_model.read_bytes()
+    assert train.main(["--resume", "--out", str(run_dir), "--timesteps", "768", "--no-progress-bar"]) == 0
     assert run.latest_checkpoint()[2] == 768
-    assert [r["samples"] for r in read_curve(run.learning_curve)] == [256, 512, 768]
+    rows = read_curve(run.learning_curve)
+    assert [r["samples"] for r in rows] == [256, 512, 768]
+    # best/ is replaced only when the resumed run's evaluation beats every earlier one
+    beaten = rows[2]["eval_normalized_return"] > max(r["eval_normalized_return"] for r in rows[:2])
+    assert (run.best_model.read_bytes() != best_before) == beaten
     assert read_run_config(run)[0].timesteps == 768
     # the settings that define the run cannot change on resume
     assert train.main(["--resume", "--out", str(run_dir), "--ppo.gamma", "0.9"]) == 2
@@ -100,3 +105,13 @@ def test_unknown_run_folder_is_a_clear_error(tmp_path: Path) -> None:
     assert evaluate.main([str(tmp_path / "nope")]) == 2
     assert train.main(["--resume", "--out", str(tmp_path / "nope")]) == 2
     assert train.main(["--timesteps", "10"]) == 2  # no --clip
+
+
+def test_best_eval_return_reads_the_curve(tmp_path: Path) -> None:
+    from imitation.callbacks import CURVE_COLUMNS, best_eval_return
+
+    path = tmp_path / "curve.csv"
+    assert best_eval_return(path, 100) == float("-inf")
+    rows = [[256, 1.0, 0.25, 0.5, 0.1, 0.2, 0.0, 3], [512, 2.0, 0.5, 0.75, 0.1, 0.2, 0.0, 3], [768, 3.0, 0.125, 0.25, 0.1, 0.2, 0.0, 3]]
+    path.write_text(",".join(CURVE_COLUMNS) + "\n" + "\n".join(",".join(map(str, r)) for r in rows) + "\n")
+    assert best_eval_return(path, 100) == pytest.approx(50.0)
