@@ -71,8 +71,31 @@ class Budget:
     gap_stride: int
 
 
-FULL = Budget(local_epochs=10, recurrent_epochs=3, transition_epochs=5, max_steps=0, samples=10, fractions=FRACTIONS, tsne_points=1500, gap_stride=20)
+FULL = Budget(local_epochs=10, recurrent_epochs=10, transition_epochs=0, max_steps=0, samples=10, fractions=FRACTIONS, tsne_points=1500, gap_stride=20)
 QUICK = Budget(local_epochs=1, recurrent_epochs=1, transition_epochs=1, max_steps=15, samples=3, fractions=(0.3, 1.0), tsne_points=200, gap_stride=60)
+#: Settings of the shipped COSMO global model (its config.json) that the Baseline1-3 runs copy.
+TRANSITION_SETTINGS = ("epochs", "lr", "beta1", "beta2", "batch_size", "stride", "mirror", "seed", "gap", "gap_min",
+                       "feature_dim", "hidden", "coefficient", "train_split", "data_fraction")  # fmt: skip
+
+
+def transition_rival_args(shipped_global: Path, budget: Budget) -> list[str]:
+    """Command-line options that train a global-composition rival with the shipped COSMO model's
+    own training settings (its config.json); budget.transition_epochs > 0 overrides the epochs
+    (the quick run)."""
+    config = json.loads((shipped_global / "config.json").read_text())
+    args = []
+    for key in TRANSITION_SETTINGS:
+        if key not in config:
+            continue
+        flag = "--" + key.replace("_", "-")
+        value = config[key]
+        if key == "epochs" and budget.transition_epochs:
+            value = budget.transition_epochs
+        if isinstance(value, bool):
+            args.append(flag if value else "--no-" + key.replace("_", "-"))
+        else:
+            args += [flag, str(value)]
+    return args + (["--max-steps", str(budget.max_steps)] if budget.max_steps else [])
 
 
 def train_cached(network: str, data: Path, name: str, args: list[str]) -> Path:
@@ -91,6 +114,7 @@ def models_folder(name: str, files: dict[str, Path]) -> Path:
     for method, f in files.items():
         (folder / method).mkdir(parents=True, exist_ok=True)
         shutil.copyfile(f, folder / method / "model.pt")
+        (folder / method / "source.json").write_text(json.dumps({"run": str(Path(f).resolve().parent)}) + "\n")
     return folder
 
 
@@ -120,18 +144,67 @@ def fraction_dataset(ds: MotionDataset, fraction: float, path: Path) -> Path:
 
 
 # -- 1. diversity ------------------------------------------------------------------------
+def fraction_models(ds: MotionDataset, f: float, budget: Budget) -> tuple[Path, Path, Path, Path]:
+    """(dataset, local, VAE, GAN model files) trained (cached) on a fraction `f` of the data, with
+    the same number of optimisation steps at every fraction (epochs scaled by 1 / f)."""
+    fdata = fraction_dataset(ds, f, CACHE / f"data_{int(f * 100)}.npz")
+    common = ["--max-steps", str(budget.max_steps)] if budget.max_steps else []
+    local_epochs = str(int(np.ceil(budget.local_epochs / f)))
+    rec_epochs = str(int(np.ceil(budget.recurrent_epochs / f)))
+    local = train_cached("local", fdata, f"local_{int(f * 100)}", ["--epochs", local_epochs, *common])
+    vae = train_cached("vae", fdata, f"vae_{int(f * 100)}", ["--epochs", rec_epochs, "--train-split", "all", "--batch-size", "64", *common])
+    gan = train_cached("gan", fdata, f"gan_{int(f * 100)}", ["--epochs", rec_epochs, "--train-split", "all", "--batch-size", "64", "--lr", "5e-5", *common])
+    return fdata, local, vae, gan
+
+
+def transition_rivals(data: Path, shipped: Path, budget: Budget) -> dict[str, Path]:
+    """Baseline1-3 model files, trained (cached) with the shipped COSMO model's settings."""
+    rival_args = transition_rival_args(shipped / "global", budget)
+    return {name: train_cached("global", data, name, [*rival_args, "--kind", name, *flags]) for name, flags in BASELINE_FLAGS.items()}
+
+
+def rival_models(ds: MotionDataset, data: Path, shipped: Path, budget: Budget) -> Path:
+    """A --models folder for cosmo.generate holding every method's weights: the shipped COSMO
+    local and global models, Baseline1-3, and the VAE and GAN trained on all the data."""
+    baselines = transition_rivals(data, shipped, budget)
+    _, _, vae, gan = fraction_models(ds, 1.0, budget)
+    return models_folder("full", {"local": shipped / "local" / "model.pt", "global": shipped / "global" / "model.pt",
+                                  **baselines, "vae": vae, "gan": gan})  # fmt: skip
+
+
+def training_summary(models: Path) -> dict[str, dict]:
+    """Per model of a --models folder: what it was trained on and how far (from the config.json
+    and loss.csv beside its model file, where the run left them)."""
+    rows = {}
+    for method in sorted(p.name for p in models.iterdir() if (p / "model.pt").is_file()):
+        source = (models / method / "model.pt").resolve()
+        run = json.loads((models / method / "source.json").read_text())["run"] if (models / method / "source.json").is_file() else str(source.parent)
+        config_path, loss_path = Path(run) / "config.json", Path(run) / "loss.csv"
+        if not config_path.is_file() or not loss_path.is_file():
+            continue
+        config = json.loads(config_path.read_text())
+        lines = loss_path.read_text().strip().splitlines()
+        last = dict(zip(lines[0].split(","), lines[-1].split(",")))
+        val = {k: round(float(v), 1) for k, v in last.items() if k.startswith("val_")}
+        rows[method] = {"epochs": config["epochs"], "steps": int(last["step"]), "train_split": config["train_split"],
+                        "stride": config["stride"], "final_validation": val}  # fmt: skip
+    return rows
+
+
+def use_cache(quick: bool, root: Path | None = None) -> Path:
+    """Point the model cache at `root` (default runs/generation_quality, or ..._quick for --quick runs)."""
+    global CACHE
+    CACHE = root if root is not None else REPO / "runs" / ("generation_quality_quick" if quick else "generation_quality")
+    CACHE.mkdir(parents=True, exist_ok=True)
+    return CACHE
+
+
 def diversity_study(ds: MotionDataset, data: Path, budget: Budget, shipped: Path) -> dict:
     """Every model gets the same number of optimisation steps at every fraction (epochs scaled
-    by 1 / fraction), so that smaller data is not also less training."""
+    by 1 / fraction, fraction_models), so that smaller data is not also less training."""
     rows = {}
     for f in budget.fractions:
-        fdata = fraction_dataset(ds, f, CACHE / f"data_{int(f * 100)}.npz")
-        common = ["--max-steps", str(budget.max_steps)] if budget.max_steps else []
-        local_epochs = str(int(np.ceil(budget.local_epochs / f)))
-        rec_epochs = str(int(np.ceil(budget.recurrent_epochs / f)))
-        local = train_cached("local", fdata, f"local_{int(f * 100)}", ["--epochs", local_epochs, *common])
-        vae = train_cached("vae", fdata, f"vae_{int(f * 100)}", ["--epochs", rec_epochs, "--train-split", "all", "--batch-size", "64", *common])
-        gan = train_cached("gan", fdata, f"gan_{int(f * 100)}", ["--epochs", rec_epochs, "--train-split", "all", "--batch-size", "64", "--lr", "5e-5", *common])
+        fdata, local, vae, gan = fraction_models(ds, f, budget)
         folder = models_folder(f"fraction_{int(f * 100)}", {"local": local, "global": shipped / "global" / "model.pt", "vae": vae, "gan": gan})
         row = {}
         for method in ("cosmo", "vae", "gan"):
@@ -290,10 +363,7 @@ def main() -> None:
     budget = QUICK if args.quick else FULL
     if args.fractions:
         budget = dataclasses.replace(budget, fractions=tuple(args.fractions))
-    global CACHE
-    if args.quick:
-        CACHE = CACHE.with_name("generation_quality_quick")
-    CACHE.mkdir(parents=True, exist_ok=True)
+    use_cache(args.quick)
     torch.set_num_threads(1)
     t0 = time.perf_counter()
     ds = load_dataset(args.data)
@@ -301,19 +371,10 @@ def main() -> None:
     cosmo_net = TransitionNet.load(args.models / "global" / "model.pt")
 
     # global-composition rivals, trained with COSMO's settings
-    common = ["--max-steps", str(budget.max_steps)] if budget.max_steps else []
-    baselines = {}
-    for name, flags in BASELINE_FLAGS.items():
-        prebuilt = REPO / "runs" / name / "model.pt"
-        if not args.quick and prebuilt.is_file() and (REPO / "runs" / name / "loss.csv").read_text().count("\n") == budget.transition_epochs + 1:
-            baselines[name] = prebuilt
-        else:
-            baselines[name] = train_cached("global", args.data, name, ["--epochs", str(budget.transition_epochs), "--batch-size", "64", "--stride", "20", "--kind", name, *flags, *common])
-    nets = {"COSMO (shipped, 30 epochs)": cosmo_net}
-    same_budget = REPO / "runs" / "global_convex_budget" / "model.pt"
-    if not args.quick and same_budget.is_file():
-        nets[f"COSMO ({budget.transition_epochs} epochs at stride 20, the rivals' budget)"] = TransitionNet.load(same_budget)
-    nets.update({f"Baseline{k[-1]} ({budget.transition_epochs} epochs at stride 20)": TransitionNet.load(p, kinds=(k,)) for k, p in baselines.items()})
+    baselines = transition_rivals(args.data, args.models, budget)
+    rival_epochs = transition_rival_args(args.models / "global", budget)[1]
+    nets = {"COSMO (shipped)": cosmo_net}
+    nets.update({f"Baseline{k[-1]} ({rival_epochs} epochs, COSMO's settings)": TransitionNet.load(p, kinds=(k,)) for k, p in baselines.items()})
     nets.update({"linear": ClassicalFill("linear"), "SLERP": ClassicalFill("slerp"), "zero-velocity": ClassicalFill("zero-velocity")})
 
     record = {**header(), "quick": args.quick, "budget": dataclasses.asdict(budget), "start": START, "end": END}
@@ -332,12 +393,9 @@ def main() -> None:
     plot_diversity(record["diversity"], args.out / f"generation_quality{suffix}_diversity.png")
     timing["diversity"] = time.perf_counter() - t
     t = time.perf_counter()
-    full_folder = models_folder("full", {
-        "local": args.models / "local" / "model.pt", "global": args.models / "global" / "model.pt",
-        **baselines,
-        "vae": next(CACHE.glob("vae_100-*/model.pt")), "gan": next(CACHE.glob("gan_100-*/model.pt")),
-    })  # fmt: skip
+    full_folder = rival_models(ds, args.data, args.models, budget)
     record["plausibility"] = plausibility_study(args.data, full_folder, ds, budget.samples)
+    record["training"] = training_summary(full_folder)
     timing["plausibility"] = time.perf_counter() - t
     record["section_seconds"] = timing
     record["wall_seconds"] = time.perf_counter() - t0
@@ -383,6 +441,15 @@ def markdown(r: dict) -> str:
             f"{fmt(row['float_mm'], 1)} | {fmt(row['goal_root_mm'], 0)} | {fmt(row['goal_heading_deg'], 1)} | {fmt(row['seam_jerk_mm'], 2)} |"
         )
     ss = r["style_space"]
+    lines += ["", "## How each model was trained", "",
+              "COSMO's local and global networks and Baseline1-3 train on D_T only (D_R is the held-out bank the studies use);",
+              "the VAE and GAN train on D_T and D_R, as the paper did for fairness (they have no memory bank to draw D_R from).",
+              "Baseline1-3 copy the shipped COSMO global model's training settings (epochs, stride, batch, lr, gap).", "",
+              "| model | data | epochs | steps | window stride | final validation (mm) |", "|---|---|---|---|---|---|"]  # fmt: skip
+    for name, t in r.get("training", {}).items():
+        split = "D_T + D_R" if t["train_split"] == "all" else "D_T"
+        val = ", ".join(f"{k.removeprefix('val_')} {v}" for k, v in t["final_validation"].items())
+        lines.append(f"| {name} | {split} | {t['epochs']} | {t['steps']} | {t['stride']} | {val} |")
     lines += [
         "",
         "Goal errors: the last generated frame against s_L (the clip then ends on s_L itself); the VAE and GAN do not see",

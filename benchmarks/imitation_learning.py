@@ -43,33 +43,38 @@ def run_clip(name: str, stem: str, args: argparse.Namespace) -> dict:
     raw = clip_from_motion_file(args.mocap / "bandai_namco_2" / f"{stem}.bvh")
     clip_path = save_clip(args.work / f"{stem}.npz", raw)
     out = args.work / name
-    if out.exists():
-        shutil.rmtree(out)
-    config = TrainConfig(
-        clip=clip_path,
-        out=out,
-        timesteps=args.timesteps,
-        envs=args.envs,
-        seed=args.seed,
-        eval_every=args.eval_every,
-        checkpoint_every=args.timesteps,
-        progress_bar=False,
-        tensorboard=False,
-    )
-    t0 = time.perf_counter()
-    run = train(config)
-    wall = time.perf_counter() - t0
+    if args.resume and (out / "config.json").is_file():  # continue the earlier run of this clip to --timesteps
+        overrides = {"out": out, "resume": True, "timesteps": args.timesteps, "checkpoint_every": args.checkpoint_every,
+                     "progress_bar": False, "tensorboard": False}  # fmt: skip
+        run = train(TrainConfig(out=out, resume=True), overrides)
+    else:
+        if out.exists():
+            shutil.rmtree(out)
+        config = TrainConfig(
+            clip=clip_path,
+            out=out,
+            timesteps=args.timesteps,
+            envs=args.envs,
+            seed=args.seed,
+            eval_every=args.eval_every,
+            checkpoint_every=args.checkpoint_every,
+            progress_bar=False,
+            tensorboard=False,
+        )
+        run = train(config)
     curve = read_curve(run.learning_curve)
+    samples = int(curve[-1]["samples"])
+    wall = curve[-1]["wall_s"]  # training wall time, summed over resumed sessions
     final = evaluate(run.root, EvalConfig(model="final"))["summary"]
     best = evaluate(run.root, EvalConfig(model="best"))["summary"]
     rsi = evaluate(run.root, EvalConfig(model="final", episodes=args.rsi_episodes, random_start=True, seed=1))["summary"]
     return {
         "clip": stem,
         "frames": raw.n_frames,
-        "timesteps": args.timesteps,
+        "timesteps": samples,
         "wall_s": wall,
-        "samples_per_s": args.timesteps / wall,
-        "hours_for_5M_samples": TARGET_SAMPLES / (args.timesteps / wall) / 3600,
+        "samples_per_s": samples / wall,
+        "hours_for_5M_samples": TARGET_SAMPLES / (samples / wall) / 3600,
         "curve": curve,
         "final_from_start": final,
         "best_from_start": best,
@@ -117,6 +122,8 @@ def main() -> None:
     ap.add_argument("--clips", nargs="+", choices=list(CLIPS), default=list(CLIPS))
     ap.add_argument("--mocap", type=Path, default=DEFAULT_MOCAP)
     ap.add_argument("--out", type=Path, default=RESULTS)
+    ap.add_argument("--checkpoint-every", type=int, default=250_000, help="samples between checkpoints")
+    ap.add_argument("--resume", action="store_true", help="continue each clip's run in --work (if any) to --timesteps")
     ap.add_argument("--work", type=Path, default=Path("/tmp/cosmo_imitation_learning"), help="run folders")
     args = ap.parse_args()
     torch.set_num_threads(1)
@@ -143,10 +150,11 @@ def main() -> None:
         f"Machine: {record['machine']['cpu']}, {record['machine']['cores']} cores, {record['machine']['memory_gib']} GiB "
         "(shared with other jobs while it ran)",
         "",
-        f"Default training config (`python -m imitation.train --clip ... --envs {args.envs}`), {args.timesteps} samples per "
-        f"clip, {total_wall / 60:.1f} min in all. Target of the issue: on the walk, normalized return >= {TARGET_RETURN} "
-        f"and normalized length >= {TARGET_LENGTH} within {TARGET_SAMPLES // 1_000_000}M samples; this run covers "
-        f"{args.timesteps / TARGET_SAMPLES:.0%} of that budget.",
+        f"Default training config (`python -m imitation.train --clip ... --envs {args.envs}`), up to {args.timesteps} samples "
+        f"per clip; training wall time {sum(r['wall_s'] for r in results.values()) / 60:.1f} min in all (summed over resumed "
+        f"sessions). Target of the issue: on the walk, normalized return >= {TARGET_RETURN} and normalized length >= "
+        f"{TARGET_LENGTH} within {TARGET_SAMPLES // 1_000_000}M samples; this run covers "
+        f"{max(r['timesteps'] for r in results.values()) / TARGET_SAMPLES:.0%} of that budget.",
         "",
         "| clip | frames | samples | samples/s | h for 5M | best eval return | best eval length | final: return | length | success | G-MPJPE mm | accel mm/f² | random starts: return | length | target |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",

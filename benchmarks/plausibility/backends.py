@@ -1,0 +1,75 @@
+"""Where the clip jobs run: a local process pool (one process per clip) or a Ray cluster (each
+retarget / train / evaluate stage a Ray task, chained by object references). Both run the same
+cached stages (benchmarks.plausibility.stages) against the same cache, so they give the same
+results and share finished work."""
+
+from __future__ import annotations
+
+from concurrent.futures import ProcessPoolExecutor, as_completed
+
+from tqdm import tqdm
+
+from benchmarks.plausibility.stages import JobSettings, assemble, clip_job, evaluate_stage, retarget_stage, train_stage
+
+BACKENDS = ("process", "ray")
+
+
+class BackendError(ValueError):
+    """An unknown backend, or options that do not fit it."""
+
+
+def run_jobs(specs: list[dict], settings: JobSettings, backend: str, workers: int, address: str | None = None) -> list[dict]:
+    """Results of every clip job, in the order of `specs`."""
+    if backend not in BACKENDS:
+        raise BackendError(f"unknown backend {backend!r}; choose one of {list(BACKENDS)}")
+    if address is not None and backend != "ray":
+        raise BackendError("--address is the Ray cluster's address; it needs --backend ray")
+    if workers < 1:
+        raise BackendError(f"--workers must be >= 1, got {workers}")
+    if backend == "process":
+        return _process_pool(specs, settings, workers)
+    return _ray(specs, settings, workers, address)
+
+
+def _process_pool(specs: list[dict], settings: JobSettings, workers: int) -> list[dict]:
+    results: list[dict | None] = [None] * len(specs)
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        futures = {pool.submit(clip_job, spec, settings): i for i, spec in enumerate(specs)}
+        for fut in tqdm(as_completed(futures), total=len(futures), desc="clips (process pool)", unit="clip"):
+            results[futures[fut]] = fut.result()
+    return results  # type: ignore[return-value]
+
+
+def _ray(specs: list[dict], settings: JobSettings, workers: int, address: str | None) -> list[dict]:
+    try:
+        import ray  # noqa: PLC0415
+    except ImportError as exc:  # pragma: no cover - ray is a declared dependency
+        raise BackendError("--backend ray needs the `ray` package (pip install 'ray>=2.40')") from exc
+    started = not ray.is_initialized()
+    if started:
+        if address is not None:
+            ray.init(address=address, log_to_driver=False)
+        else:
+            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+    try:
+        retarget = ray.remote(num_cpus=1)(retarget_stage)
+        train = ray.remote(num_cpus=1)(train_stage)
+        evaluate = ray.remote(num_cpus=1)(evaluate_stage)
+        join = ray.remote(num_cpus=0)(assemble)
+        refs = []
+        for spec in specs:
+            r = retarget.remote(spec["clip"], settings)
+            refs.append(join.remote(spec, r, evaluate.remote(train.remote(r, settings), settings)))
+        index = {ref: i for i, ref in enumerate(refs)}
+        results: list[dict | None] = [None] * len(specs)
+        pending = list(refs)
+        with tqdm(total=len(refs), desc="clips (ray)", unit="clip") as bar:
+            while pending:
+                ready, pending = ray.wait(pending, num_returns=1)
+                for ref in ready:
+                    results[index[ref]] = ray.get(ref)
+                    bar.update(1)
+        return results  # type: ignore[return-value]
+    finally:
+        if started:
+            ray.shutdown()

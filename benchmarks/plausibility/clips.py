@@ -1,0 +1,53 @@
+"""The clips under test: N generated clips per method between the same held-out s_0 and s_L
+(480 frames, 3 references, seeds 0..N-1), and N held-out real walks of D_R (`mocap`).
+Generated clips are cached by the hash of the dataset, the method's weights, the method, the seed
+and the end states."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from benchmarks.plausibility.stages import digest
+
+START = "dataset-2_walk_normal_004:30"
+END = "dataset-2_walk_active_004:60"
+METHODS = ("cosmo", "vae", "gan", "baseline1", "baseline2", "baseline3", "copy-paste", "linear", "slerp")
+#: Which model folders (under --models) a method's generation reads.
+WEIGHTS = {"cosmo": ("local", "global"), "vae": ("vae",), "gan": ("gan",), "baseline1": ("local", "baseline1"),
+           "baseline2": ("local", "baseline2"), "baseline3": ("local", "baseline3"), "copy-paste": (),
+           "linear": (), "slerp": ()}  # fmt: skip
+
+
+def make_clips(methods: list[str], n: int, data: Path, models: Path, cache: Path) -> list[dict]:
+    """Job specs {method, seed, clip} of every method's clips and of the mocap row."""
+    from cosmo.data.clip import save_clip  # noqa: PLC0415
+    from cosmo.data.dataset import load_dataset  # noqa: PLC0415
+    from cosmo.generate import main as generate_main  # noqa: PLC0415
+
+    out = cache / "clips"
+    out.mkdir(parents=True, exist_ok=True)
+    data_key = digest(data)
+    specs = []
+    for method in methods:
+        weights = [models / w / "model.pt" for w in WEIGHTS[method]]
+        missing = [str(w) for w in weights if not w.is_file()]
+        if missing:
+            raise FileNotFoundError(f"method {method!r} needs {missing} in --models {models}")
+        for seed in range(n):
+            path = out / f"{method}_{seed}-{digest(data_key, method, seed, START, END, *weights)}.npz"
+            if not path.is_file():
+                code = generate_main(["--data", str(data), "--models", str(models), "--start", START, "--end", END,
+                                      "--method", method, "--seed", str(seed), "--out", str(path)])  # fmt: skip
+                if code != 0:
+                    raise RuntimeError(f"cosmo.generate --method {method} --seed {seed} failed (exit {code})")
+            specs.append({"method": method, "seed": seed, "clip": str(path)})
+    ds = load_dataset(data)
+    ref = [i for i in ds.indices("ref") if ds.content[i] == "walk"][:n]
+    if len(ref) < n:
+        raise ValueError(f"{data} has {len(ref)} held-out (D_R) walks; --clips {n} needs {n}")
+    for k, i in enumerate(ref):
+        path = out / f"mocap_{k}-{digest(data_key, str(ds.names[i]))}.npz"
+        if not path.is_file():
+            save_clip(path, ds.to_clip(int(i), str(data)))
+        specs.append({"method": "mocap", "seed": k, "clip": str(path)})
+    return specs

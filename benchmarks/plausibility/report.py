@@ -1,0 +1,144 @@
+"""The physical-plausibility table, its plots (a bar chart per metric, learning curves per method)
+and the markdown page."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from benchmarks.plausibility.stages import TRACKING  # noqa: E402
+
+KINEMATIC = ("ik_residual_mm", "limit_violation_fraction", "skate_mm_per_frame", "skating_ratio", "penetration_mm", "float_mm", "root_force_ratio")
+LABELS = {
+    "ik_residual_mm": "IK residual (mm)", "limit_violation_fraction": "joint-limit violation", "skate_mm_per_frame": "foot skate (mm/frame)",
+    "skating_ratio": "skating ratio", "penetration_mm": "penetration (mm)", "float_mm": "float (mm)", "root_force_ratio": "root force (m·g)",
+    "normalized_return": "norm. return", "normalized_length": "norm. length", "success_rate": "success", "g_mpjpe_mm": "G-MPJPE (mm)",
+}  # fmt: skip
+#: Direction of "better" per metric (for the plain-words ranking).
+HIGHER_IS_BETTER = {"normalized_return", "normalized_length", "success_rate"}
+
+
+def table(results: list[dict]) -> dict[str, dict]:
+    """Per method: (mean, std) over its clips of every metric, and the clip count."""
+    rows: dict[str, dict] = {}
+    for method in dict.fromkeys(r["method"] for r in results):
+        rs = [r for r in results if r["method"] == method]
+        row: dict = {}
+        for group, keys in (("kinematic", KINEMATIC), ("tracking", TRACKING)):
+            for k in keys:
+                v = np.array([r[group][k] for r in rs], dtype=float)
+                row[k] = (float(np.nanmean(v)), float(np.nanstd(v)))
+        row["clips"] = len(rs)
+        rows[method] = row
+    return rows
+
+
+def mean_curves(results: list[dict]) -> dict[str, dict[str, list[float]]]:
+    """Per method: the learning curve averaged over its clips (points every clip has)."""
+    curves = {}
+    for method in dict.fromkeys(r["method"] for r in results):
+        cs = [r["curve"] for r in results if r["method"] == method and r["curve"]]
+        if not cs:
+            continue
+        n = min(len(c) for c in cs)
+        curves[method] = {
+            "samples": [cs[0][i]["samples"] for i in range(n)],
+            "normalized_return": [float(np.mean([c[i]["eval_normalized_return"] for c in cs])) for i in range(n)],
+            "normalized_length": [float(np.mean([c[i]["eval_normalized_length"] for c in cs])) for i in range(n)],
+        }
+    return curves
+
+
+def plot_bars(rows: dict[str, dict], path: Path) -> Path:
+    metrics = KINEMATIC + TRACKING
+    methods = list(rows)
+    colours = ["black" if m == "mocap" else ("tab:red" if m == "cosmo" else "tab:blue") for m in methods]
+    fig, axes = plt.subplots(3, 4, figsize=(16, 10), constrained_layout=True)
+    for ax, key in zip(axes.flat, metrics):
+        mean = [rows[m][key][0] for m in methods]
+        std = [rows[m][key][1] for m in methods]
+        ax.bar(range(len(methods)), mean, yerr=std, color=colours, capsize=3)
+        ax.set_xticks(range(len(methods)), methods, rotation=60, ha="right", fontsize=8)
+        ax.set_title(LABELS[key] + (" ↑" if key in HIGHER_IS_BETTER else " ↓"), fontsize=10)
+        ax.grid(axis="y", alpha=0.3)
+    for ax in list(axes.flat)[len(metrics):]:
+        ax.axis("off")
+    fig.suptitle("Physical plausibility per method (mean ± std over clips; black: real mocap, red: COSMO)")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
+
+def plot_curves(curves: dict[str, dict], path: Path) -> Path:
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.2), constrained_layout=True)
+    for method, c in curves.items():
+        style = {"color": "black", "lw": 2.5} if method == "mocap" else ({"color": "tab:red", "lw": 2.5} if method == "cosmo" else {"lw": 1.2})
+        for ax, key in zip(axes, ("normalized_return", "normalized_length")):
+            ax.plot(c["samples"], c[key], label=method, **style)
+    for ax, key in zip(axes, ("normalized_return", "normalized_length")):
+        ax.set_xlabel("PPO samples")
+        ax.set_ylabel(LABELS[key] + " (from frame 0)")
+        ax.grid(alpha=0.3)
+        ax.set_ylim(bottom=0)
+    axes[1].legend(fontsize=8, ncol=2)
+    fig.suptitle("Tracking learning curves per method (mean over clips)")
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
+
+def standing(rows: dict[str, dict]) -> list[str]:
+    """Plain-words lines: where COSMO ranks among the generators on the headline metrics."""
+    generators = [m for m in rows if m != "mocap"]
+    lines = []
+    for key in ("root_force_ratio", "skate_mm_per_frame", "normalized_return", "g_mpjpe_mm"):
+        better = key in HIGHER_IS_BETTER
+        order = sorted(generators, key=lambda m: rows[m][key][0], reverse=better)
+        if "cosmo" not in order:
+            continue
+        rank = order.index("cosmo") + 1
+        mocap = f"; real mocap {rows['mocap'][key][0]:.3g}" if "mocap" in rows else ""
+        lines.append(f"- {LABELS[key]}: COSMO {rows['cosmo'][key][0]:.3g}, rank {rank} of {len(order)} generators "
+                     f"(best: {order[0]} {rows[order[0]][key][0]:.3g}{mocap}).")  # fmt: skip
+    return lines
+
+
+def markdown(record: dict) -> str:
+    rows = record["table"]
+    sfx = record["suffix"]
+    lines = [
+        "# Physical plausibility: can a simulated humanoid perform it?" + (" (quick run)" if record["quick"] else ""),
+        "",
+        f"`{record['command']}` — {record['date']}, commit {record['commit']}, {record['machine']['cpu']}, "
+        f"{record['machine']['cores']} cores, backend {record['backend']} ({record['workers']} workers), wall time "
+        f"{record['wall_seconds'] / 60:.1f} min; PPO budget {record['timesteps']} samples per clip; mean ± std over clips.",
+        "",
+        "| method | clips | " + " | ".join(LABELS[k] for k in KINEMATIC + TRACKING) + " |",
+        "|---|---|" + "---|" * len(KINEMATIC + TRACKING),
+    ]
+    for m, r in rows.items():
+        cells = [f"{r[k][0]:.2f} ± {r[k][1]:.2f}" for k in KINEMATIC + TRACKING]
+        lines.append(f"| {m} | {r['clips']} | " + " | ".join(cells) + " |")
+    lines += [
+        "",
+        "Kinematic columns on the humanoid's foot geoms after retargeting (sim.metrics); root force: the mean non-physical",
+        "force on the root that inverse dynamics needs, as a fraction of body weight; tracking: the clip's own PPO policy",
+        f"({record['timesteps']} samples), {record['eval_episodes']} deterministic episodes from frame 0 (imitation.evaluate).",
+        "",
+        "Where COSMO stands:",
+        *standing(rows),
+        "",
+        f"![metrics per method](physical_plausibility{sfx}_bars.png)",
+        "",
+        f"![learning curves](physical_plausibility{sfx}_curves.png)",
+    ]
+    for gif in record.get("gifs", []):
+        lines += ["", f"{gif['method']} (seed {gif['seed']}): policy (left) beside the reference (right)", "",
+                  f"![{gif['method']}]({gif['file']})"]  # fmt: skip
+    return "\n".join(lines)

@@ -1,0 +1,91 @@
+"""The physical-plausibility benchmark's quick run (what CI runs), its cache and both backends."""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+from pathlib import Path
+
+import pytest
+
+from benchmarks.physical_plausibility import main
+from benchmarks.plausibility.backends import BackendError, run_jobs
+from benchmarks.plausibility.clips import METHODS
+from benchmarks.plausibility.stages import JobSettings
+
+pytestmark = pytest.mark.slow
+
+
+def quick(data: Path, cache: Path, out: Path, *extra: str) -> dict:
+    assert main(["--quick", "--workers", "2", "--data", str(data), "--cache", str(cache), "--out", str(out), *extra]) == 0
+    return json.loads((out / "physical_plausibility_quick.json").read_text())
+
+
+@pytest.fixture(scope="module")
+def process_run(bandai_dataset_path: Path, tmp_path_factory) -> tuple[Path, dict]:
+    root = tmp_path_factory.mktemp("pp_process")
+    return root, quick(bandai_dataset_path, root / "cache", root / "out")
+
+
+def test_quick_run_measures_every_method_and_mocap(process_run) -> None:
+    root, record = process_run
+    assert list(record["table"]) == [*METHODS, "mocap"]
+    for method, row in record["table"].items():
+        assert row["clips"] == 1
+        for key in ("ik_residual_mm", "root_force_ratio", "skate_mm_per_frame", "normalized_return", "normalized_length"):
+            assert math.isfinite(row[key][0]), (method, key)
+        assert 0.0 <= row["normalized_length"][0] <= 1.0
+    # retargeting real mocap is near exact and needs little root force; linear blends of real clips too
+    assert record["table"]["mocap"]["ik_residual_mm"][0] < 10.0
+    assert record["table"]["mocap"]["root_force_ratio"][0] < record["table"]["baseline1"]["root_force_ratio"][0]
+    assert all(r["curve"] for r in record["results"]), "every policy has a learning curve"
+    for name in ("physical_plausibility_quick.md", "physical_plausibility_quick_bars.png", "physical_plausibility_quick_curves.png"):
+        assert (root / "out" / name).stat().st_size > 0
+    assert "Where COSMO stands" in (root / "out" / "physical_plausibility_quick.md").read_text()
+
+
+def test_ray_backend_gives_the_same_table(process_run, bandai_dataset_path: Path, tmp_path: Path) -> None:
+    root, record = process_run
+    cache = tmp_path / "cache"
+    cache.mkdir()
+    for shared in ("clips", "rivals"):  # the same inputs; every retarget / train / evaluate stage is redone
+        shutil.copytree(root / "cache" / shared, cache / shared)
+    ray_record = quick(bandai_dataset_path, cache, tmp_path / "out", "--backend", "ray")
+    assert ray_record["backend"] == "ray"
+    assert not (cache / "policy").exists() or any((cache / "policy").iterdir())
+    assert ray_record["table"] == record["table"]
+
+
+def test_rerun_reuses_the_cache_and_resumes_interrupted_work(process_run, bandai_dataset_path: Path) -> None:
+    root, record = process_run
+    policies = sorted((root / "cache" / "policy").iterdir())
+    assert len(policies) == len(record["table"])
+    stamps = {p: (p / "final_model.zip").stat().st_mtime_ns for p in policies}
+    # an interrupted training (no final model yet, checkpoints left) resumes; the rest is reused
+    victim = policies[0]
+    (victim / "final_model.zip").unlink()
+    again = quick(bandai_dataset_path, root / "cache", root / "out2")
+    assert (victim / "final_model.zip").is_file()
+    resumed = next(r["method"] for r in again["results"] if Path(r["policy"]) == victim)
+    # SB3 checkpoints mid-rollout, so the resumed policy may lack the last update; the rest is reused as is
+    assert {m: row for m, row in again["table"].items() if m != resumed} == {m: row for m, row in record["table"].items() if m != resumed}
+    assert math.isfinite(again["table"][resumed]["normalized_return"][0])
+    assert all((p / "final_model.zip").stat().st_mtime_ns == stamps[p] for p in policies if p != victim)
+    assert sorted((root / "cache" / "policy").iterdir()) == policies
+
+
+def test_bad_backend_options_are_named(tmp_path: Path) -> None:
+    settings = JobSettings(cache=str(tmp_path), timesteps=256)
+    with pytest.raises(BackendError, match="unknown backend 'dask'.*'process', 'ray'"):
+        run_jobs([], settings, "dask", 1)
+    with pytest.raises(BackendError, match="needs --backend ray"):
+        run_jobs([], settings, "process", 1, address="127.0.0.1:6379")
+    with pytest.raises(SystemExit):
+        main(["--quick", "--address", "127.0.0.1:6379"])
+
+
+def test_missing_weights_are_named(bandai_dataset_path: Path, tmp_path: Path) -> None:
+    with pytest.raises(FileNotFoundError, match="method 'vae' needs .*vae/model.pt"):
+        main(["--quick", "--methods", "vae", "--models", str(tmp_path), "--data", str(bandai_dataset_path),
+              "--cache", str(tmp_path / "cache"), "--out", str(tmp_path / "out")])
