@@ -23,6 +23,7 @@ from imitation.reward import RewardConfig
 ActionMode = Literal["residual", "absolute"]
 Activation = Literal["relu", "elu", "tanh", "silu"]
 ModelChoice = Literal["final", "best", "latest"]
+LearningRateSchedule = Literal["constant", "linear"]
 
 
 @dataclass(frozen=True)
@@ -67,7 +68,10 @@ class PPOConfig:
     """stable-baselines3 PPO and VecNormalize settings."""
 
     learning_rate: float = 3e-4
-    """Adam learning rate (constant)."""
+    """Adam learning rate (at the start of training, see learning_rate_schedule)."""
+    learning_rate_schedule: LearningRateSchedule = "constant"
+    """"constant", or "linear": decays linearly from learning_rate to 0 over the run's --timesteps
+    (stable-baselines3's progress_remaining; a resumed run continues the decay over its new total)."""
     n_steps: int = 1024
     """Steps collected per environment between updates (the rollout is n_steps x envs samples)."""
     batch_size: int = 512
@@ -106,6 +110,8 @@ class PPOConfig:
             raise ImitationConfigError("ppo n_steps and batch_size must be >= 2 and n_epochs >= 1")
         if not 0 < self.gamma <= 1 or not 0 <= self.gae_lambda <= 1:
             raise ImitationConfigError(f"ppo gamma must be in (0, 1] and gae_lambda in [0, 1], got {self.gamma}, {self.gae_lambda}")
+        if self.learning_rate_schedule not in ("constant", "linear"):
+            raise ImitationConfigError(f"ppo learning_rate_schedule must be 'constant' or 'linear', got {self.learning_rate_schedule!r}")
         if not self.learning_rate > 0:
             raise ImitationConfigError(f"ppo learning_rate must be > 0, got {self.learning_rate}")
         if min(self.policy_layers + self.value_layers, default=1) < 1:

@@ -63,6 +63,16 @@ def make_vec_env(clip_path: Path, config: EnvConfig, n_envs: int) -> VecEnv:
     return DummyVecEnv(fns) if n_envs == 1 else SubprocVecEnv(fns)
 
 
+class LinearSchedule:
+    """learning rate x progress_remaining (stable-baselines3 passes 1 at the start, 0 at the end)."""
+
+    def __init__(self, initial: float) -> None:
+        self.initial = float(initial)
+
+    def __call__(self, progress_remaining: float) -> float:
+        return self.initial * max(progress_remaining, 0.0)
+
+
 def build_ppo(config: TrainConfig, env: VecEnv, run: RunFolder) -> PPO:
     p = config.ppo
     rollout = p.n_steps * config.envs
@@ -71,7 +81,7 @@ def build_ppo(config: TrainConfig, env: VecEnv, run: RunFolder) -> PPO:
     return PPO(
         "MlpPolicy",
         env,
-        learning_rate=p.learning_rate,
+        learning_rate=LinearSchedule(p.learning_rate) if p.learning_rate_schedule == "linear" else p.learning_rate,
         n_steps=p.n_steps,
         batch_size=min(p.batch_size, rollout),
         n_epochs=p.n_epochs,

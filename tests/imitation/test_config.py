@@ -67,3 +67,14 @@ def test_optional_paths_parse() -> None:
     given = given_options(parser.parse_args(["--video", "v.mp4", "--episodes", "3"]))
     config = from_dict(EvalConfig, given)
     assert config.video == Path("v.mp4") and config.json is None and config.episodes == 3
+
+
+def test_linear_learning_rate_schedule_decays_to_zero() -> None:
+    from imitation.config import PPOConfig
+    from imitation.errors import ImitationConfigError
+    from imitation.train import LinearSchedule
+
+    schedule = LinearSchedule(3e-4)
+    assert schedule(1.0) == pytest.approx(3e-4) and schedule(0.5) == pytest.approx(1.5e-4) and schedule(0.0) == 0.0
+    with pytest.raises(ImitationConfigError, match="'constant' or 'linear'"):
+        PPOConfig(learning_rate_schedule="cosine")
