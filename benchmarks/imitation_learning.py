@@ -26,10 +26,10 @@ import torch  # noqa: E402
 
 from benchmarks.common import DEFAULT_MOCAP, RESULTS, header, write_results  # noqa: E402
 from cosmo.data.clip import save_clip  # noqa: E402
+from cosmo.dataclass_cli import to_dict  # noqa: E402
 from imitation.callbacks import read_curve  # noqa: E402
 from imitation.clip_source import clip_from_motion_file  # noqa: E402
 from imitation.config import EvalConfig, TrainConfig  # noqa: E402
-from imitation.dataclass_io import to_dict  # noqa: E402
 from imitation.evaluate import evaluate  # noqa: E402
 from imitation.train import train  # noqa: E402
 

@@ -15,7 +15,8 @@ import sys
 
 from cosmo.data.dataset import load_dataset
 from cosmo.data.errors import MotionDataError
-from cosmo.training.config import TrainConfig, add_dataclass_args, from_args
+from cosmo.dataclass_cli import add_arguments, from_namespace
+from cosmo.training.config import TrainConfig
 from cosmo.training.local_task import LocalTrainConfig, local_task
 from cosmo.training.loop import train
 from cosmo.training.recurrent_task import RecurrentTrainConfig, gan_task, vae_task
@@ -32,15 +33,15 @@ def parser() -> argparse.ArgumentParser:
              "vae": "the VAE rival (MT-VAE style)", "gan": "the GAN rival (HP-GAN style)"}  # fmt: skip
     for name, arch in ARCHS.items():
         s = sub.add_parser(name, help=f"train {helps[name]}")
-        add_dataclass_args(s, TrainConfig)
-        add_dataclass_args(s, arch)
+        add_arguments(s, TrainConfig, group=False, bool_defaults=False)
+        add_arguments(s, arch, group=False, bool_defaults=False)
     return p
 
 
 def main(argv: list[str] | None = None) -> int:
     ns = parser().parse_args(argv)
-    cfg = from_args(TrainConfig, ns)
-    arch = from_args(ARCHS[ns.network], ns)
+    cfg = from_namespace(TrainConfig, ns)
+    arch = from_namespace(ARCHS[ns.network], ns)
     try:
         ds = load_dataset(cfg.data)
         task, mcfg = BUILDERS[ns.network](ds, cfg, arch)

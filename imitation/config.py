@@ -6,7 +6,7 @@ this 2-core machine; eval return from the clip start at 60k samples, learning ra
 instead of -1.5: 0.109, residual scale 0.15 rad instead of 0.3: 0.084). Short runs: they rank
 the early learning speed, not the final tracking quality.
 
-The command lines build them with `imitation.dataclass_io` (`--timesteps`, `--env.future-frames`,
+The command lines build them with `cosmo.dataclass_cli` (`--timesteps`, `--env.future-frames`,
 `--ppo.learning-rate`, ...); a training run writes the resolved `TrainConfig` to its folder
 (`config.json`), and evaluation and `--resume` read it back from there.
 """

@@ -31,10 +31,10 @@ from stable_baselines3 import PPO  # noqa: E402
 from stable_baselines3.common.vec_env import VecNormalize  # noqa: E402
 
 from cosmo.data.errors import ClipFormatError  # noqa: E402
+from cosmo.dataclass_cli import add_arguments, from_dict, given_options, to_dict  # noqa: E402
 from imitation.config import EvalConfig  # noqa: E402
-from imitation.dataclass_io import add_arguments, from_dict, given_options, to_dict  # noqa: E402
 from imitation.env import TrackingEnv  # noqa: E402
-from imitation.errors import ImitationError, RunFolderError  # noqa: E402
+from imitation.errors import ImitationConfigError, ImitationError, RunFolderError  # noqa: E402
 from imitation.reward import TERM_NAMES  # noqa: E402
 from imitation.run_folder import RunFolder, read_run_config  # noqa: E402
 from sim.play import RenderError  # noqa: E402
@@ -153,7 +153,7 @@ def main(argv: list[str] | None = None) -> int:
     given = given_options(args)
     run_dir = given.pop("run")
     try:
-        result = evaluate(run_dir, from_dict(EvalConfig, given, "evaluate"))
+        result = evaluate(run_dir, from_dict(EvalConfig, given, "evaluate", ImitationConfigError))
     except (ImitationError, ClipFormatError, FileNotFoundError, RenderError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -18,9 +18,9 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
+from cosmo.dataclass_cli import from_dict, to_dict
 from imitation.config import ModelChoice, TrainConfig
-from imitation.dataclass_io import from_dict, to_dict
-from imitation.errors import RunFolderError
+from imitation.errors import ImitationConfigError, RunFolderError
 
 CONFIG_VERSION = 1
 _CHECKPOINT = re.compile(r"rl_model_(\d+)_steps\.zip$")
@@ -143,4 +143,4 @@ def read_run_config(run: RunFolder) -> tuple[TrainConfig, dict]:
             raise RunFolderError(f"{run.config_json} lacks the key {key!r}")
     if record["version"] != CONFIG_VERSION:
         raise RunFolderError(f"{run.config_json} has config version {record['version']}, this code reads {CONFIG_VERSION}")
-    return from_dict(TrainConfig, record["train"], "train"), record["clip"]
+    return from_dict(TrainConfig, record["train"], "train", ImitationConfigError), record["clip"]

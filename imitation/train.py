@@ -28,10 +28,10 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv,
 
 from cosmo.data.clip import load_clip, save_clip
 from cosmo.data.errors import ClipFormatError
+from cosmo.dataclass_cli import add_arguments, from_dict, given_options, merge, to_dict
 from imitation.callbacks import LearningCurveWriter, SaveVecNormalize, TrainingEpisodeStats, best_eval_return
 from imitation.clip_source import ensure_retargeted, file_sha256
 from imitation.config import EnvConfig, TrainConfig
-from imitation.dataclass_io import add_arguments, from_dict, given_options, merge, to_dict
 from imitation.env import TrackingEnv
 from imitation.errors import ImitationConfigError, ImitationError, RunFolderError
 from imitation.run_folder import RunFolder, read_run_config, write_run_config
@@ -133,7 +133,7 @@ def resume_run(overrides: dict) -> tuple[TrainConfig, RunFolder]:
         )
     if file_sha256(run.clip) != clip_info["run_clip_sha256"]:
         raise RunFolderError(f"{run.clip} changed since the run started (sha256 differs from config.json)")
-    config = from_dict(TrainConfig, merge(to_dict(saved), overrides), "train")
+    config = from_dict(TrainConfig, merge(to_dict(saved), overrides), "train", ImitationConfigError)
     return dataclasses.replace(config, out=run.root, resume=True), run
 
 
@@ -234,7 +234,7 @@ def parse_args(argv: list[str] | None = None) -> tuple[TrainConfig, dict]:
     )
     add_arguments(parser, TrainConfig)
     given = given_options(parser.parse_args(argv))
-    return from_dict(TrainConfig, given, "train"), given
+    return from_dict(TrainConfig, given, "train", ImitationConfigError), given
 
 
 def main(argv: list[str] | None = None) -> int:

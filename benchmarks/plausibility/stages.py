@@ -86,8 +86,8 @@ def train_args(settings: JobSettings) -> list[str]:
 
 def train_stage(retarget: dict, settings: JobSettings) -> str:
     """Train (or resume) the tracking policy of a retargeted clip; returns its run folder."""
+    from cosmo.dataclass_cli import to_dict  # noqa: PLC0415
     from imitation.config import TrainConfig  # noqa: PLC0415
-    from imitation.dataclass_io import to_dict  # noqa: PLC0415
     from imitation.train import main as train_main  # noqa: PLC0415
 
     _threads()

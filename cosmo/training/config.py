@@ -1,16 +1,18 @@
-"""Typed training configs, parsed from the command line (each field's help is its doc)."""
+"""Typed training configs of `python -m cosmo.train` (each field's help is its `doc(...)` text;
+cosmo.dataclass_cli turns them into options) and the run's config.json text."""
 
 from __future__ import annotations
 
-import argparse
-import dataclasses
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from cosmo.dataclass_cli import to_dict
+
 
 def doc(text: str, **kw: Any) -> Any:
+    """A dataclass field whose command-line help is `text`."""
     return field(metadata={"help": text}, **kw)
 
 
@@ -36,24 +38,9 @@ class TrainConfig:
     progress: bool = doc("show progress bars", default=True)
 
 
-def add_dataclass_args(parser: argparse.ArgumentParser, cls: type) -> None:
-    for f in dataclasses.fields(cls):
-        name = "--" + f.name.replace("_", "-")
-        help_text = f.metadata["help"]
-        default = f.default
-        if f.type in (bool, "bool"):
-            parser.add_argument(name, action=argparse.BooleanOptionalAction, default=default, help=help_text)
-        else:
-            kind = {"int": int, "float": float, "str": str, "Path": Path}.get(str(f.type), str)
-            parser.add_argument(name, type=kind, default=default, help=f"{help_text} (default: {default})")
-
-
-def from_args(cls: type, ns: argparse.Namespace):
-    return cls(**{f.name: getattr(ns, f.name) for f in dataclasses.fields(cls)})
-
-
 def to_json(*configs: Any) -> str:
+    """The fields of `configs` merged into one JSON object (sorted keys, Paths as strings)."""
     merged: dict = {}
     for c in configs:
-        merged.update({k: (str(v) if isinstance(v, Path) else v) for k, v in dataclasses.asdict(c).items()})
+        merged.update(to_dict(c))
     return json.dumps(merged, indent=2, sort_keys=True)

@@ -2,21 +2,22 @@
 
 Retargets a clip onto the humanoid (qpos, qvel into the clip file, settings and residuals in
 meta["retarget"]). The output is written atomically: on any error no output file is left.
-Every field of RetargetConfig is an option (--max-iters 30, --backend mink, ...).
+Every field of RetargetConfig is an option (--max-iters 30, --backend mink, --no-ground-correction,
+...; cosmo.dataclass_cli).
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
-from dataclasses import fields
 from pathlib import Path
 
 from tqdm import tqdm
 
 from cosmo.data.clip import load_clip, save_clip
 from cosmo.data.errors import MotionDataError
-from sim.retarget.config import RetargetConfig, field_docs
+from cosmo.dataclass_cli import add_arguments, from_namespace
+from sim.retarget.config import RetargetConfig
 from sim.retarget.errors import RetargetError
 from sim.retarget.pipeline import retarget_clip
 
@@ -27,33 +28,13 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("clip", type=Path, help="input clip file (.npz)")
     p.add_argument("--out", type=Path, required=True, help="output clip file (.npz), may be the input")
     p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
-    docs = field_docs(RetargetConfig)
-    defaults = RetargetConfig()
-    for f in fields(RetargetConfig):
-        flag = "--" + f.name.replace("_", "-")
-        default = getattr(defaults, f.name)
-        help_text = f"{docs.get(f.name, '')} (default: {default})".replace("%", "%%")
-        if isinstance(default, bool):
-            p.add_argument(flag, dest=f.name, type=_parse_bool, metavar="{true,false}", help=help_text)
-        elif isinstance(default, tuple):
-            p.add_argument(flag, dest=f.name, type=float, nargs=len(default), metavar="W", help=help_text)
-        else:
-            p.add_argument(flag, dest=f.name, type=type(default), help=help_text)
+    add_arguments(p, RetargetConfig, group=False)
     return p
-
-
-def _parse_bool(text: str) -> bool:
-    if text.lower() in ("1", "true", "yes", "on"):
-        return True
-    if text.lower() in ("0", "false", "no", "off"):
-        return False
-    raise argparse.ArgumentTypeError(f"expected true or false, got {text!r}")
 
 
 def config_from_args(args: argparse.Namespace) -> RetargetConfig:
     """RetargetConfig from the parsed options (unset options keep their defaults)."""
-    given = {f.name: getattr(args, f.name) for f in fields(RetargetConfig) if getattr(args, f.name) is not None}
-    return RetargetConfig.from_dict(given)
+    return from_namespace(RetargetConfig, args, "retarget config", RetargetError)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, fields
+from dataclasses import dataclass
 from typing import Literal
 
-from cosmo.dataclass_docs import field_docs  # noqa: F401 (used and re-exported)
+from cosmo.dataclass_cli import from_dict, to_dict
 from sim.retarget.errors import RetargetError
 
 #: Per-body IK weights (position cost per metre), canonical order. Feet and pelvis pull hardest:
@@ -111,22 +111,10 @@ class RetargetConfig:
             raise RetargetError("config qvel_smooth_order must be in [0, qvel_smooth_window)")
 
     def to_dict(self) -> dict:
-        """JSON-able form (recorded in clip.meta["retarget"]["config"])."""
-        d = asdict(self)
-        d["body_weights"] = list(self.body_weights)
-        d["toe_flatten_heights_m"] = list(self.toe_flatten_heights_m)
-        return d
+        """JSON-able form (recorded in clip.meta["retarget"]["config"]; tuples as lists)."""
+        return to_dict(self)
 
     @classmethod
     def from_dict(cls, values: dict) -> RetargetConfig:
-        """Inverse of `to_dict`; unknown keys are an error that lists the valid ones."""
-        names = {f.name for f in fields(cls)}
-        unknown = sorted(set(values) - names)
-        if unknown:
-            raise RetargetError(f"unknown retarget config key(s) {unknown}; valid keys are {sorted(names)}")
-        kwargs = dict(values)
-        if "body_weights" in kwargs:
-            kwargs["body_weights"] = tuple(float(w) for w in kwargs["body_weights"])
-        if "toe_flatten_heights_m" in kwargs:
-            kwargs["toe_flatten_heights_m"] = tuple(float(h) for h in kwargs["toe_flatten_heights_m"])
-        return cls(**kwargs)
+        """Inverse of `to_dict`; unknown keys or wrongly typed values are a RetargetError."""
+        return from_dict(cls, values, "retarget config", RetargetError)

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
+from cosmo.dataclass_cli import ConfigError, add_arguments, field_docs, from_dict, given_options, to_dict
 from imitation.config import EnvConfig, EvalConfig, PPOConfig, TrainConfig
-from imitation.dataclass_io import add_arguments, field_docs, from_dict, given_options, to_dict
 from imitation.errors import ImitationConfigError
 from imitation.train import parse_args
 
@@ -48,10 +48,10 @@ def test_json_round_trip() -> None:
 
 def test_unknown_and_bad_values_are_refused() -> None:
     with pytest.raises(ImitationConfigError, match="unknown train.env key"):
-        from_dict(TrainConfig, {"env": {"future_frame": [1]}}, "train")
+        from_dict(TrainConfig, {"env": {"future_frame": [1]}}, "train", ImitationConfigError)
     with pytest.raises(ImitationConfigError, match="must be int"):
-        from_dict(TrainConfig, {"timesteps": 1.5}, "train")
-    with pytest.raises(ImitationConfigError, match="one of"):
+        from_dict(TrainConfig, {"timesteps": 1.5}, "train", ImitationConfigError)
+    with pytest.raises(ConfigError, match="one of"):  # the shared helper's own error type by default
         from_dict(EnvConfig, {"action_mode": "torque"}, "env")
     with pytest.raises(ImitationConfigError, match="future_frames"):
         EnvConfig(future_frames=(0,))

@@ -16,11 +16,11 @@ from cosmo.data.clip import Clip, load_clip, save_clip
 from cosmo.data.contacts import foot_contacts
 from cosmo.data.loader import load_motion
 from cosmo.data.skeletons import JOINT_INDEX
+from cosmo.dataclass_cli import field_docs
 from sim import humanoid
 from sim.metrics import clip_metrics
 from sim.retarget import RetargetConfig, RetargetError, TargetFrame, make_targets, retarget_clip
 from sim.retarget.__main__ import main as retarget_main
-from sim.retarget.config import field_docs
 from sim.retarget.ground import ground_offset
 from sim.retarget.kinematics import body_positions, rest_body_positions
 from sim.retarget.targets import clip_scale, degenerate_joints, fix_degenerate, heading_yaw
@@ -277,8 +277,22 @@ def test_cli_missing_file_and_bad_option(tmp_path, capsys) -> None:
     out = tmp_path / "out.npz"
     assert retarget_main([str(tmp_path / "nope.npz"), "--out", str(out)]) == 2
     assert "not found" in capsys.readouterr().err and not out.exists()
-    assert retarget_main([str(tmp_path / "nope.npz"), "--out", str(out), "--warm-start", "psychic"]) == 2
-    assert "warm_start" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exit_info:  # a Literal field: argparse refuses it, naming the choices
+        retarget_main([str(tmp_path / "nope.npz"), "--out", str(out), "--warm-start", "psychic"])
+    err = capsys.readouterr().err
+    assert exit_info.value.code == 2 and "--warm-start" in err and "extrapolate" in err
+    assert retarget_main([str(tmp_path / "nope.npz"), "--out", str(out), "--body-weights", "1", "2"]) == 2
+    assert "body_weights" in capsys.readouterr().err
+
+
+def test_cli_options_reach_the_config() -> None:
+    from sim.retarget.__main__ import _parser, config_from_args
+
+    args = _parser().parse_args(["c.npz", "--out", "o.npz", "--backend", "mink", "--no-ground-correction",
+                                 "--toe-flatten-heights-m", "0", "0", "--max-iters", "7"])  # fmt: skip
+    config = config_from_args(args)
+    assert config == RetargetConfig(backend="mink", ground_correction=False, toe_flatten_heights_m=(0.0, 0.0), max_iters=7)
+    assert config_from_args(_parser().parse_args(["c.npz", "--out", "o.npz"])) == RetargetConfig()
 
 
 def test_cli_runs_as_a_module() -> None:

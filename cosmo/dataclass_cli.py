@@ -1,0 +1,233 @@
+"""Typed dataclass configs <-> command-line options and JSON: the one helper every command line uses.
+
+A field `name` of a top-level config is the option `--name`; a field of a nested config held in
+field `env` is `--env.name`. Supported field types: bool
+(`--x` / `--no-x`), int, float, str, Path, Literal[...] (choices), tuple[int | float | str, ...]
+(several values; `tuple[float, float]` takes exactly two), `X | None` (default None) and nested
+dataclasses. Underscores in field names are dashes in option names (`residual_scale_rad` ->
+`--env.residual-scale-rad`). A field's help is `field(metadata={"help": ...})` when given, else
+the string literal after the field (its attribute docstring, `field_docs`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import dataclasses
+import inspect
+import textwrap
+import types
+import typing
+from pathlib import Path
+from typing import Any, Literal, TypeVar, get_args, get_origin, get_type_hints
+
+T = TypeVar("T")
+
+
+class ConfigError(ValueError):
+    """An unknown key or a wrongly typed value in a config dict (`from_dict`'s default error)."""
+
+
+def field_docs(cls: type) -> dict[str, str]:
+    """The string literal after each field of dataclass `cls`, whitespace-normalised."""
+    tree = ast.parse(textwrap.dedent(inspect.getsource(cls)))
+    body = tree.body[0].body  # type: ignore[attr-defined]
+    docs: dict[str, str] = {}
+    for node, nxt in zip(body, body[1:]):
+        if isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
+            if isinstance(nxt, ast.Expr) and isinstance(nxt.value, ast.Constant) and isinstance(nxt.value.value, str):
+                docs[node.target.id] = " ".join(nxt.value.value.split())
+    return docs
+
+
+def field_help(cls: type) -> dict[str, str]:
+    """Help text of each documented field of `cls`: its metadata["help"], else its attribute docstring."""
+    docs = field_docs(cls)
+    out = {}
+    for f in dataclasses.fields(cls):
+        if "help" in f.metadata:
+            out[f.name] = f.metadata["help"]
+        elif f.name in docs:
+            out[f.name] = docs[f.name]
+    return out
+
+
+def _strip_optional(tp: Any) -> tuple[Any, bool]:
+    if get_origin(tp) in (typing.Union, types.UnionType):
+        args = [a for a in get_args(tp) if a is not type(None)]
+        if len(args) == 1 and len(get_args(tp)) == 2:
+            return args[0], True
+        raise TypeError(f"unsupported union type {tp}")
+    return tp, False
+
+
+def _scalar_parser(tp: Any):
+    if tp in (int, float, str):
+        return tp
+    if tp is Path:
+        return Path
+    raise TypeError(f"unsupported config field type {tp}")
+
+
+def add_arguments(
+    parser: argparse.ArgumentParser,
+    cls: type,
+    prefix: str = "",
+    required: tuple[str, ...] = (),
+    *,
+    group: bool = True,
+    bool_defaults: bool = True,
+) -> None:
+    """Add one option per field of dataclass `cls` (recursing into nested dataclasses, each in a
+    group titled by its prefix). Options left out are absent from the parsed namespace
+    (`given_options`, `from_namespace`). `group=False` puts the top-level options straight into
+    `parser`'s options section instead of an untitled group of their own; `bool_defaults=False`
+    leaves "(default: ...)" off the help of `--x` / `--no-x` options."""
+    hints = get_type_hints(cls)
+    helps = field_help(cls)
+    title = (cls.__doc__ or "").strip().splitlines()[0] if prefix else None
+    target = parser.add_argument_group(prefix.rstrip(".") or None, title) if group or prefix else parser
+    for f in dataclasses.fields(cls):
+        tp, optional = _strip_optional(hints[f.name])
+        dest = prefix + f.name
+        if dataclasses.is_dataclass(tp):
+            add_arguments(parser, tp, prefix=dest + ".", bool_defaults=bool_defaults)
+            continue
+        flags = [f"--{dest.replace('_', '-')}"]
+        default = _default(f)
+        help_text = helps.get(f.name, "")
+        kwargs: dict[str, Any] = {"dest": dest, "default": argparse.SUPPRESS}
+        shown = "required" if f.name in required else f"default: {_show(default)}"
+        if tp is bool:
+            kwargs["action"] = argparse.BooleanOptionalAction
+        elif get_origin(tp) is Literal:
+            choices = get_args(tp)
+            kwargs.update(type=type(choices[0]), choices=choices)
+        elif get_origin(tp) is tuple:
+            items = get_args(tp)
+            fixed = Ellipsis not in items
+            kwargs.update(type=_scalar_parser(items[0]), nargs=len(items) if fixed else "+")
+        else:
+            kwargs["type"] = _scalar_parser(tp)
+        if tp is not bool and get_origin(tp) is not Literal:
+            kwargs["metavar"] = f.name.upper()
+        if tp is not bool or bool_defaults:
+            help_text = f"{help_text} ({shown})"
+        target.add_argument(*flags, help=help_text.replace("%", "%%"), **kwargs)
+
+
+def _default(f: dataclasses.Field) -> Any:
+    if f.default is not dataclasses.MISSING:
+        return f.default
+    if f.default_factory is not dataclasses.MISSING:  # type: ignore[misc]
+        return f.default_factory()  # type: ignore[misc]
+    return dataclasses.MISSING
+
+
+def _show(value: Any) -> str:
+    if value is dataclasses.MISSING:
+        return "required"
+    if isinstance(value, tuple):
+        return " ".join(str(v) for v in value)
+    return str(value)
+
+
+def given_options(namespace: argparse.Namespace) -> dict[str, Any]:
+    """The options given on the command line, as a nested dict of field values."""
+    nested: dict[str, Any] = {}
+    for dest, value in vars(namespace).items():
+        node = nested
+        *parents, leaf = dest.split(".")
+        for p in parents:
+            node = node.setdefault(p, {})
+        node[leaf] = value
+    return nested
+
+
+def from_namespace(cls: type[T], namespace: argparse.Namespace, where: str = "config", error: type[Exception] = ConfigError) -> T:
+    """Dataclass `cls` from a namespace parsed with `add_arguments(parser, cls)`: the options given,
+    defaults for the rest; the namespace's other entries (other configs' fields) are ignored."""
+    given = given_options(namespace)
+    names = {f.name for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
+    return from_dict(cls, {k: v for k, v in given.items() if k in names}, where, error)
+
+
+def from_dict(cls: type[T], values: dict[str, Any], where: str = "config", error: type[Exception] = ConfigError) -> T:
+    """Build dataclass `cls` from a (nested) dict of JSON-able values; missing fields take their
+    defaults, unknown keys are an error that lists the valid ones. Errors are raised as `error`."""
+    if not isinstance(values, dict):
+        raise error(f"{where} must be a mapping of field names, got {type(values).__name__}")
+    hints = get_type_hints(cls)
+    names = [f.name for f in dataclasses.fields(cls)]  # type: ignore[arg-type]
+    unknown = sorted(set(values) - set(names))
+    if unknown:
+        raise error(f"unknown {where} key(s) {unknown}; valid keys are {names}")
+    kwargs: dict[str, Any] = {}
+    for f in dataclasses.fields(cls):  # type: ignore[arg-type]
+        if f.name not in values:
+            continue
+        kwargs[f.name] = _convert(hints[f.name], values[f.name], f"{where}.{f.name}", error)
+    try:
+        return cls(**kwargs)
+    except TypeError as exc:
+        raise error(f"{where}: {exc}") from exc
+
+
+def _convert(tp: Any, value: Any, where: str, error: type[Exception]) -> Any:
+    tp, optional = _strip_optional(tp)
+    if value is None:
+        if optional:
+            return None
+        raise error(f"{where} must not be null")
+    if dataclasses.is_dataclass(tp):
+        return from_dict(tp, value, where, error)  # type: ignore[arg-type]
+    if get_origin(tp) is tuple:
+        items = get_args(tp)
+        if isinstance(value, (str, bytes)) or not hasattr(value, "__iter__"):
+            raise error(f"{where} must be a list of {items[0].__name__}, got {value!r}")
+        value = list(value)
+        if Ellipsis in items:
+            items = (items[0],) * len(value)
+        elif len(value) != len(items):
+            raise error(f"{where} must be a list of {len(items)} values, got {len(value)}")
+        return tuple(_convert(item, v, where, error) for item, v in zip(items, value))
+    if get_origin(tp) is Literal:
+        if value not in get_args(tp):
+            raise error(f"{where} must be one of {list(get_args(tp))}, got {value!r}")
+        return value
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise error(f"{where} must be true or false, got {value!r}")
+        return value
+    if tp is Path:
+        return Path(value)
+    if tp in (int, float):
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or (tp is int and not float(value).is_integer()):
+            raise error(f"{where} must be {tp.__name__}, got {value!r}")
+        return tp(value)
+    if tp is str:
+        return str(value)
+    raise TypeError(f"unsupported config field type {tp} at {where}")
+
+
+def to_dict(config: Any) -> dict[str, Any]:
+    """JSON-able nested dict of a dataclass config (Paths as strings, tuples as lists)."""
+
+    def plain(v: Any) -> Any:
+        if dataclasses.is_dataclass(v):
+            return {f.name: plain(getattr(v, f.name)) for f in dataclasses.fields(v)}
+        if isinstance(v, (tuple, list)):
+            return [plain(x) for x in v]
+        if isinstance(v, Path):
+            return str(v)
+        return v
+
+    return plain(config)
+
+
+def merge(base: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:
+    """Nested dict `base` with the keys of `overrides` replaced (recursively for dicts)."""
+    out = dict(base)
+    for k, v in overrides.items():
+        out[k] = merge(out[k], v) if isinstance(v, dict) and k in out and isinstance(out[k], dict) else v
+    return out

@@ -1,0 +1,74 @@
+"""cosmo.dataclass_cli: help from field metadata or attribute docstrings, namespaces, fixed tuples."""
+
+from __future__ import annotations
+
+import argparse
+from dataclasses import dataclass, field
+from typing import Literal
+
+import pytest
+
+from cosmo.dataclass_cli import ConfigError, add_arguments, field_help, from_dict, from_namespace
+
+
+@dataclass
+class MetadataDocumented:
+    """Help in field metadata (the cosmo.training style)."""
+
+    steps: int = field(default=3, metadata={"help": "optimisation steps, 100% of them"})
+    fast: bool = field(default=True, metadata={"help": "take the fast path"})
+
+
+@dataclass
+class DocstringDocumented:
+    """Help in attribute docstrings (the imitation / sim.retarget style)."""
+
+    mode: Literal["a", "b"] = "a"
+    """how to run it"""
+    span: tuple[float, float] = (0.0, 1.0)
+    """lowest and highest value"""
+    both: int = field(default=1, metadata={"help": "metadata wins"})
+    """docstring loses"""
+
+
+def _help(cls: type, **kw) -> str:
+    parser = argparse.ArgumentParser(prog="x")
+    add_arguments(parser, cls, **kw)
+    return " ".join(parser.format_help().split())
+
+
+def test_metadata_help_and_docstring_help_reach_help_output() -> None:
+    text = _help(MetadataDocumented)
+    assert "--steps STEPS optimisation steps, 100% of them (default: 3)" in text
+    assert "--fast, --no-fast take the fast path (default: True)" in text
+    text = _help(DocstringDocumented)
+    assert "--mode {a,b} how to run it (default: a)" in text
+    assert "lowest and highest value (default: 0.0 1.0)" in text
+    assert "metadata wins" in text and "docstring loses" not in text
+    helps = field_help(DocstringDocumented)
+    assert helps == {"mode": "how to run it", "span": "lowest and highest value", "both": "metadata wins"}
+
+
+def test_bool_defaults_can_be_left_off() -> None:
+    text = _help(MetadataDocumented, bool_defaults=False)
+    assert "take the fast path" in text and "take the fast path (default" not in text
+    assert "(default: 3)" in text
+
+
+def test_from_namespace_fills_defaults_and_ignores_other_options() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--other", default="kept out")
+    add_arguments(parser, MetadataDocumented, group=False)
+    add_arguments(parser, DocstringDocumented)
+    ns = parser.parse_args(["--no-fast", "--span", "2", "3"])
+    assert from_namespace(MetadataDocumented, ns) == MetadataDocumented(steps=3, fast=False)
+    assert from_namespace(DocstringDocumented, ns) == DocstringDocumented(span=(2.0, 3.0))
+    with pytest.raises(SystemExit):
+        parser.parse_args(["--span", "1"])
+
+
+def test_fixed_length_tuples_and_the_error_type() -> None:
+    with pytest.raises(ConfigError, match="span must be a list of 2 values"):
+        from_dict(DocstringDocumented, {"span": [1, 2, 3]})
+    with pytest.raises(KeyError, match="unknown config key"):
+        from_dict(DocstringDocumented, {"spam": 1}, error=KeyError)
