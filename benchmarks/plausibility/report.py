@@ -13,14 +13,17 @@ import numpy as np  # noqa: E402
 
 from benchmarks.plausibility.stages import TRACKING  # noqa: E402
 
+RANDOM_STARTS = ("normalized_return", "normalized_length")
 KINEMATIC = ("ik_residual_mm", "limit_violation_fraction", "skate_mm_per_frame", "skating_ratio", "penetration_mm", "float_mm", "root_force_ratio")
 LABELS = {
     "ik_residual_mm": "IK residual (mm)", "limit_violation_fraction": "joint-limit violation", "skate_mm_per_frame": "foot skate (mm/frame)",
     "skating_ratio": "skating ratio", "penetration_mm": "penetration (mm)", "float_mm": "float (mm)", "root_force_ratio": "root force (m·g)",
     "normalized_return": "norm. return", "normalized_length": "norm. length", "success_rate": "success", "g_mpjpe_mm": "G-MPJPE (mm)",
+    "rsi_normalized_return": "norm. return (random starts)", "rsi_normalized_length": "norm. length (random starts)",
 }  # fmt: skip
+COLUMNS = KINEMATIC + TRACKING + tuple("rsi_" + k for k in RANDOM_STARTS)
 #: Direction of "better" per metric (for the plain-words ranking).
-HIGHER_IS_BETTER = {"normalized_return", "normalized_length", "success_rate"}
+HIGHER_IS_BETTER = {"normalized_return", "normalized_length", "success_rate", "rsi_normalized_return", "rsi_normalized_length"}
 
 
 def table(results: list[dict]) -> dict[str, dict]:
@@ -29,10 +32,11 @@ def table(results: list[dict]) -> dict[str, dict]:
     for method in dict.fromkeys(r["method"] for r in results):
         rs = [r for r in results if r["method"] == method]
         row: dict = {}
-        for group, keys in (("kinematic", KINEMATIC), ("tracking", TRACKING)):
+        for group, keys, prefix in (("kinematic", KINEMATIC, ""), ("tracking", TRACKING, ""),
+                                    ("tracking_random_starts", RANDOM_STARTS, "rsi_")):  # fmt: skip
             for k in keys:
                 v = np.array([r[group][k] for r in rs], dtype=float)
-                row[k] = (float(np.nanmean(v)), float(np.nanstd(v)))
+                row[prefix + k] = (float(np.nanmean(v)), float(np.nanstd(v)))
         row["clips"] = len(rs)
         rows[method] = row
     return rows
@@ -55,10 +59,10 @@ def mean_curves(results: list[dict]) -> dict[str, dict[str, list[float]]]:
 
 
 def plot_bars(rows: dict[str, dict], path: Path) -> Path:
-    metrics = KINEMATIC + TRACKING
+    metrics = COLUMNS
     methods = list(rows)
     colours = ["black" if m == "mocap" else ("tab:red" if m == "cosmo" else "tab:blue") for m in methods]
-    fig, axes = plt.subplots(3, 4, figsize=(16, 10), constrained_layout=True)
+    fig, axes = plt.subplots(4, 4, figsize=(16, 13), constrained_layout=True)
     for ax, key in zip(axes.flat, metrics):
         mean = [rows[m][key][0] for m in methods]
         std = [rows[m][key][1] for m in methods]
@@ -97,7 +101,7 @@ def standing(rows: dict[str, dict]) -> list[str]:
     """Plain-words lines: where COSMO ranks among the generators on the headline metrics."""
     generators = [m for m in rows if m != "mocap"]
     lines = []
-    for key in ("root_force_ratio", "skate_mm_per_frame", "normalized_return", "g_mpjpe_mm"):
+    for key in ("root_force_ratio", "skate_mm_per_frame", "normalized_return", "rsi_normalized_return", "g_mpjpe_mm"):
         better = key in HIGHER_IS_BETTER
         order = sorted(generators, key=lambda m: rows[m][key][0], reverse=better)
         if "cosmo" not in order:
@@ -119,17 +123,19 @@ def markdown(record: dict) -> str:
         f"{record['machine']['cores']} cores, backend {record['backend']} ({record['workers']} workers), wall time "
         f"{record['wall_seconds'] / 60:.1f} min; PPO budget {record['timesteps']} samples per clip; mean ± std over clips.",
         "",
-        "| method | clips | " + " | ".join(LABELS[k] for k in KINEMATIC + TRACKING) + " |",
-        "|---|---|" + "---|" * len(KINEMATIC + TRACKING),
+        "| method | clips | " + " | ".join(LABELS[k] for k in COLUMNS) + " |",
+        "|---|---|" + "---|" * len(COLUMNS),
     ]
     for m, r in rows.items():
-        cells = [f"{r[k][0]:.2f} ± {r[k][1]:.2f}" for k in KINEMATIC + TRACKING]
+        cells = [f"{r[k][0]:.2f} ± {r[k][1]:.2f}" for k in COLUMNS]
         lines.append(f"| {m} | {r['clips']} | " + " | ".join(cells) + " |")
     lines += [
         "",
         "Kinematic columns on the humanoid's foot geoms after retargeting (sim.metrics); root force: the mean non-physical",
         "force on the root that inverse dynamics needs, as a fraction of body weight; tracking: the clip's own PPO policy",
-        f"({record['timesteps']} samples), {record['eval_episodes']} deterministic episodes from frame 0 (imitation.evaluate).",
+        f"({record['timesteps']} samples), {record['eval_episodes']} deterministic episodes from frame 0 (imitation.evaluate);",
+        f"random starts: {record['settings']['random_start_episodes']} deterministic episodes from random frames (the training",
+        "distribution; normalized over the rest of the clip from the start frame).",
         "",
         "Where COSMO stands:",
         *standing(rows),

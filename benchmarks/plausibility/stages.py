@@ -32,6 +32,9 @@ class JobSettings:
     """PPO samples per clip (one fixed budget for every method)."""
     eval_episodes: int = 3
     """Deterministic evaluation episodes from frame 0."""
+    random_start_episodes: int = 10
+    """Deterministic evaluation episodes from random frames (seed 1): the training distribution,
+    which says more than frame 0 about short-budget policies that fall early."""
     curve_points: int = 10
     """Learning-curve evaluations over the budget."""
 
@@ -113,18 +116,23 @@ def evaluate_stage(run: str, settings: JobSettings) -> dict:
 
     _threads()
     root = Path(run)
-    args = ["--episodes", str(settings.eval_episodes)]
-    out = Path(settings.cache) / "eval" / f"{digest(root / 'final_model.zip', root / 'vecnormalize.pkl', args)}.json"
+    from_start = ["--episodes", str(settings.eval_episodes)]
+    random_starts = ["--episodes", str(settings.random_start_episodes), "--random-start", "--seed", "1"]
+    key = digest(root / "final_model.zip", root / "vecnormalize.pkl", from_start, random_starts)
+    out = Path(settings.cache) / "eval" / f"{key}.json"
     if not out.is_file():
-        tmp = out.with_suffix(".partial.json")
-        out.parent.mkdir(parents=True, exist_ok=True)
-        if evaluate_main([run, *args, "--json", str(tmp)]) != 0:
-            raise RuntimeError(f"imitation.evaluate failed for {run}")
-        summary = json.loads(tmp.read_text())["summary"]
+        summaries = []
+        for args in (from_start, random_starts):
+            tmp = out.with_suffix(".partial.json")
+            out.parent.mkdir(parents=True, exist_ok=True)
+            if evaluate_main([run, *args, "--json", str(tmp)]) != 0:
+                raise RuntimeError(f"imitation.evaluate {' '.join(args)} failed for {run}")
+            summaries.append(json.loads(tmp.read_text())["summary"])
+            tmp.unlink()
         curve = read_curve(root / "learning_curve.csv") if (root / "learning_curve.csv").is_file() else []
-        write_json(out, {"run": run, "tracking": {k: summary[k] for k in TRACKING},
+        write_json(out, {"run": run, "tracking": {k: summaries[0][k] for k in TRACKING},
+                         "tracking_random_starts": {k: summaries[1][k] for k in TRACKING},
                          "curve": [{k: c[k] for k in ("samples", "eval_normalized_return", "eval_normalized_length")} for c in curve]})  # fmt: skip
-        tmp.unlink()
     return json.loads(out.read_text())
 
 
@@ -132,7 +140,7 @@ def assemble(spec: dict, retarget: dict, evaluation: dict) -> dict:
     """One clip's result row."""
     return {"method": spec["method"], "seed": spec["seed"], "clip": spec["clip"], "retargeted": retarget["retargeted"],
             "kinematic": retarget["kinematic"], "policy": evaluation["run"], "tracking": evaluation["tracking"],
-            "curve": evaluation["curve"]}  # fmt: skip
+            "tracking_random_starts": evaluation["tracking_random_starts"], "curve": evaluation["curve"]}  # fmt: skip
 
 
 def clip_job(spec: dict, settings: JobSettings) -> dict:
