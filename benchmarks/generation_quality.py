@@ -194,8 +194,9 @@ def training_summary(models: Path) -> dict[str, dict]:
         lines = loss_path.read_text().strip().splitlines()
         last = dict(zip(lines[0].split(","), lines[-1].split(",")))
         val = {k: round(float(v), 1) for k, v in last.items() if k.startswith("val_")}
+        seconds = sum(float(dict(zip(lines[0].split(","), line.split(",")))["seconds"]) for line in lines[1:])
         rows[method] = {"epochs": config["epochs"], "steps": int(last["step"]), "train_split": config["train_split"],
-                        "stride": config["stride"], "final_validation": val}  # fmt: skip
+                        "stride": config["stride"], "final_validation": val, "train_minutes": seconds / 60}  # fmt: skip
     return rows
 
 
@@ -453,11 +454,13 @@ def markdown(r: dict) -> str:
               "COSMO's local and global networks and Baseline1-3 train on D_T only (D_R is the held-out bank the studies use);",
               "the VAE and GAN train on D_T and D_R, as the paper did for fairness (they have no memory bank to draw D_R from).",
               "Baseline1-3 copy the shipped COSMO global model's training settings (epochs, stride, batch, lr, gap).", "",
-              "| model | data | epochs | steps | window stride | final validation (mm) |", "|---|---|---|---|---|---|"]  # fmt: skip
+              "Training time: this machine, from each run's loss.csv (models are cached between benchmark runs, so the",
+              "wall time above does not include it); the machine was shared with other jobs while they trained, so these", "are upper bounds.", "",
+              "| model | data | epochs | steps | window stride | training (min) | final validation (mm) |", "|---|---|---|---|---|---|---|"]  # fmt: skip
     for name, t in r.get("training", {}).items():
         split = "D_T + D_R" if t["train_split"] == "all" else "D_T"
         val = ", ".join(f"{k.removeprefix('val_')} {v}" for k, v in t["final_validation"].items())
-        lines.append(f"| {name} | {split} | {t['epochs']} | {t['steps']} | {t['stride']} | {val} |")
+        lines.append(f"| {name} | {split} | {t['epochs']} | {t['steps']} | {t['stride']} | {t.get('train_minutes', float('nan')):.1f} | {val} |")
     lines += [
         "",
         "Goal errors: the last generated frame against s_L (the clip then ends on s_L itself); the VAE and GAN do not see",
