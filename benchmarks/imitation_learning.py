@@ -25,12 +25,14 @@ import matplotlib.pyplot as plt  # noqa: E402
 import torch  # noqa: E402
 
 from benchmarks.common import DEFAULT_MOCAP, RESULTS, header, write_results  # noqa: E402
+from benchmarks.ppo_settings import label  # noqa: E402
 from cosmo.data.clip import save_clip  # noqa: E402
 from cosmo.dataclass_cli import to_dict  # noqa: E402
 from imitation.callbacks import read_curve  # noqa: E402
 from imitation.clip_source import clip_from_motion_file  # noqa: E402
 from imitation.config import EvalConfig, TrainConfig  # noqa: E402
 from imitation.evaluate import evaluate  # noqa: E402
+from imitation.run_folder import RunFolder, read_run_config  # noqa: E402
 from imitation.train import train  # noqa: E402
 
 CLIPS = {"walk": "dataset-2_walk_normal_001", "run": "dataset-2_run_normal_001"}
@@ -44,7 +46,8 @@ def run_clip(name: str, stem: str, args: argparse.Namespace) -> dict:
     clip_path = save_clip(args.work / f"{stem}.npz", raw)
     out = args.work / name
     if args.resume and (out / "config.json").is_file():  # continue the earlier run of this clip to --timesteps
-        overrides = {"out": out, "resume": True, "timesteps": args.timesteps, "checkpoint_every": args.checkpoint_every,
+        trained = read_run_config(RunFolder(out))[0].timesteps  # a longer earlier run is reported as it is
+        overrides = {"out": out, "resume": True, "timesteps": max(args.timesteps, trained), "checkpoint_every": args.checkpoint_every,
                      "progress_bar": False, "tensorboard": False}  # fmt: skip
         run = train(TrainConfig(out=out, resume=True), overrides)
     else:
@@ -63,6 +66,7 @@ def run_clip(name: str, stem: str, args: argparse.Namespace) -> dict:
         )
         run = train(config)
     curve = read_curve(run.learning_curve)
+    settings = label(read_run_config(run)[0])
     samples = int(curve[-1]["samples"])
     wall = curve[-1]["wall_s"]  # training wall time, summed over resumed sessions
     final = evaluate(run.root, EvalConfig(model="final"))["summary"]
@@ -70,6 +74,7 @@ def run_clip(name: str, stem: str, args: argparse.Namespace) -> dict:
     rsi = evaluate(run.root, EvalConfig(model="final", episodes=args.rsi_episodes, random_start=True, seed=1))["summary"]
     return {
         "clip": stem,
+        "settings": settings,
         "frames": raw.n_frames,
         "timesteps": samples,
         "wall_s": wall,
@@ -105,7 +110,7 @@ def plot(results: dict[str, dict], path: Path) -> Path:
         ax.set_ylim(0, 1)
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=7, loc="upper left")
-    fig.suptitle("PPO tracking of real Bandai clips (imitation/Tracking-v0, default config)")
+    fig.suptitle("PPO tracking of real Bandai clips (imitation/Tracking-v0)")
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -123,7 +128,8 @@ def main() -> None:
     ap.add_argument("--mocap", type=Path, default=DEFAULT_MOCAP)
     ap.add_argument("--out", type=Path, default=RESULTS)
     ap.add_argument("--checkpoint-every", type=int, default=250_000, help="samples between checkpoints")
-    ap.add_argument("--resume", action="store_true", help="continue each clip's run in --work (if any) to --timesteps")
+    ap.add_argument("--resume", action="store_true",
+                    help="continue each clip's run in --work (if any) to --timesteps (a run already past it is reported as it is)")
     ap.add_argument("--work", type=Path, default=Path("/tmp/cosmo_imitation_learning"), help="run folders")
     args = ap.parse_args()
     torch.set_num_threads(1)
@@ -150,8 +156,8 @@ def main() -> None:
         f"Machine: {record['machine']['cpu']}, {record['machine']['cores']} cores, {record['machine']['memory_gib']} GiB "
         "(shared with other jobs while it ran)",
         "",
-        f"Default training config (`python -m imitation.train --clip ... --envs {args.envs}`), up to {args.timesteps} samples "
-        f"per clip; training wall time {sum(r['wall_s'] for r in results.values()) / 60:.1f} min in all (summed over resumed "
+        f"Training config (`python -m imitation.train --clip ... --envs {args.envs}`): "
+        f"{'; '.join(sorted({r['settings'] for r in results.values()}))}; samples per clip in the table; training wall time {sum(r['wall_s'] for r in results.values()) / 60:.1f} min in all (summed over resumed "
         f"sessions). Target of the issue: on the walk, normalized return >= {TARGET_RETURN} and normalized length >= "
         f"{TARGET_LENGTH} within {TARGET_SAMPLES // 1_000_000}M samples; this run covers "
         f"{max(r['timesteps'] for r in results.values()) / TARGET_SAMPLES:.0%} of that budget.",

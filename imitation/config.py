@@ -4,7 +4,11 @@ Defaults of PPO and the action scale were picked by 60k-sample runs on the Banda
 this 2-core machine; eval return from the clip start at 60k samples, learning rate 1e-4 / 5 epochs:
 0.090, 3e-4 / 5 epochs: 0.113, 3e-4 / 10 epochs: 0.117 (ahead all along), log_std_init -1.0
 instead of -1.5: 0.109, residual scale 0.15 rad instead of 0.3: 0.084). Short runs: they rank
-the early learning speed, not the final tracking quality.
+the early learning speed, not the final tracking quality. The learning rate then changed on a
+long run (benchmarks/results/ppo_settings.md, same walk): constant 3e-4 tracked the whole clip
+from frame 0 at best with return 0.60 and its training return declined after 1.3M samples (2.25M
+run); 1e-4 decayed linearly to 0 over the run reached return 0.70 with the whole clip tracked at
+0.6M samples.
 
 The command lines build them with `cosmo.dataclass_cli` (`--timesteps`, `--env.future-frames`,
 `--ppo.learning-rate`, ...); a training run writes the resolved `TrainConfig` to its folder
@@ -67,9 +71,9 @@ class EnvConfig:
 class PPOConfig:
     """stable-baselines3 PPO and VecNormalize settings."""
 
-    learning_rate: float = 3e-4
+    learning_rate: float = 1e-4
     """Adam learning rate (at the start of training, see learning_rate_schedule)."""
-    learning_rate_schedule: LearningRateSchedule = "constant"
+    learning_rate_schedule: LearningRateSchedule = "linear"
     """"constant", or "linear": decays linearly from learning_rate to 0 over the run's --timesteps
     (stable-baselines3's progress_remaining; a resumed run continues the decay over its new total)."""
     n_steps: int = 1024

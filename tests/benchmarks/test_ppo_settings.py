@@ -11,5 +11,5 @@ from imitation.config import PPOConfig, TrainConfig
 def test_label_names_only_the_learning_settings_that_differ() -> None:
     assert label(TrainConfig()) == "default config"
     assert label(TrainConfig(timesteps=123, eval_every=7, envs=2)) == "default config"
-    changed = dataclasses.replace(TrainConfig(), ppo=PPOConfig(learning_rate=1e-4, learning_rate_schedule="linear"), seed=3)
-    assert label(changed) == "seed=3, ppo.learning_rate=0.0001, ppo.learning_rate_schedule=linear"
+    changed = dataclasses.replace(TrainConfig(), ppo=PPOConfig(learning_rate=3e-4, learning_rate_schedule="constant"), seed=3)
+    assert label(changed) == "seed=3, ppo.learning_rate=0.0003, ppo.learning_rate_schedule=constant"
