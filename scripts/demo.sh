@@ -24,7 +24,7 @@ echo "[demo] 3/6 retargeting it onto the humanoid (IK with mink)"
 $py -m sim.retarget "$out/generated.npz" --out "$out/generated_qpos.npz"
 echo "[demo] 4/6 plausibility metrics"
 $py -m sim.metrics "$out/generated_qpos.npz" --json "$out/generated_metrics.json"
-echo "[demo] 5/6 training a short tracking policy ($steps samples; the learning target needs millions)"
+echo "[demo] 5/6 training a short tracking policy ($steps samples; tracking a real walk to its end took 0.6M in benchmarks/results/imitation_learning.md)"
 rm -rf runs/demo
 $py -m imitation.train --clip "$out/generated_qpos.npz" --timesteps "$steps" --out runs/demo --seed 0
 echo "[demo] 6/6 evaluating it and writing the video (policy left, reference right)"
