@@ -22,7 +22,10 @@ from cosmo.dataclass_cli import from_dict, to_dict
 from imitation.config import ModelChoice, TrainConfig
 from imitation.errors import ImitationConfigError, RunFolderError
 
-CONFIG_VERSION = 1
+CONFIG_VERSION = 2
+#: What each older config.json version lacks, and the value that reproduces how it ran: version 1
+#: predates ppo.learning_rate_schedule, when the learning rate was always constant.
+MIGRATIONS = {1: {"ppo": {"learning_rate_schedule": "constant"}}}
 _CHECKPOINT = re.compile(r"rl_model_(\d+)_steps\.zip$")
 
 
@@ -141,6 +144,11 @@ def read_run_config(run: RunFolder) -> tuple[TrainConfig, dict]:
     for key in ("version", "train", "clip"):
         if key not in record:
             raise RunFolderError(f"{run.config_json} lacks the key {key!r}")
-    if record["version"] != CONFIG_VERSION:
-        raise RunFolderError(f"{run.config_json} has config version {record['version']}, this code reads {CONFIG_VERSION}")
-    return from_dict(TrainConfig, record["train"], "train", ImitationConfigError), record["clip"]
+    version = record["version"]
+    if version != CONFIG_VERSION and version not in MIGRATIONS:
+        raise RunFolderError(f"{run.config_json} has config version {version}, this code reads {sorted([*MIGRATIONS, CONFIG_VERSION])}")
+    train = record["train"]
+    for old in range(version, CONFIG_VERSION):  # fill what older versions lack with what they meant
+        for section, fields in MIGRATIONS[old].items():
+            train[section] = {**fields, **train.get(section, {})}
+    return from_dict(TrainConfig, train, "train", ImitationConfigError), record["clip"]

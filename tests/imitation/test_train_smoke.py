@@ -115,3 +115,21 @@ def test_best_eval_return_reads_the_curve(tmp_path: Path) -> None:
     rows = [[256, 1.0, 0.25, 0.5, 0.1, 0.2, 0.0, 3], [512, 2.0, 0.5, 0.75, 0.1, 0.2, 0.0, 3], [768, 3.0, 0.125, 0.25, 0.1, 0.2, 0.0, 3]]
     path.write_text(",".join(CURVE_COLUMNS) + "\n" + "\n".join(",".join(map(str, r)) for r in rows) + "\n")
     assert best_eval_return(path, 100) == pytest.approx(50.0)
+
+
+def test_a_version_1_run_config_reads_as_it_ran(run_dir: Path, tmp_path: Path) -> None:
+    """Version 1 predates ppo.learning_rate_schedule: its runs used a constant rate, not today's default."""
+    import shutil
+
+    old = tmp_path / "old_run"
+    shutil.copytree(run_dir, old)
+    record = json.loads((old / "config.json").read_text())
+    assert record["version"] == 2
+    record["version"] = 1
+    del record["train"]["ppo"]["learning_rate_schedule"]
+    (old / "config.json").write_text(json.dumps(record))
+    assert read_run_config(RunFolder(old))[0].ppo.learning_rate_schedule == "constant"
+    record["version"] = 99
+    (old / "config.json").write_text(json.dumps(record))
+    with pytest.raises(RunFolderError, match="config version 99"):
+        read_run_config(RunFolder(old))
