@@ -25,7 +25,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import torch  # noqa: E402
 
 from benchmarks.common import DEFAULT_MOCAP, RESULTS, header, write_results  # noqa: E402
-from benchmarks.ppo_settings import label  # noqa: E402
+from benchmarks.ppo_settings import label, plot_curve  # noqa: E402
 from cosmo.data.clip import save_clip  # noqa: E402
 from cosmo.dataclass_cli import to_dict  # noqa: E402
 from imitation.callbacks import read_curve  # noqa: E402
@@ -100,15 +100,9 @@ def plot(results: dict[str, dict], path: Path) -> Path:
         (axes[1], "normalized_length", TARGET_LENGTH, "normalized episode length"),
     ):
         for name, res in results.items():
-            samples = [r["samples"] for r in res["curve"]]
-            ax.plot(samples, [r[f"eval_{key}"] for r in res["curve"]], color=colours[name], label=f"{name}: from clip start (eval)")
-            ax.plot(samples, [r[f"train_{key}"] for r in res["curve"]], color=colours[name], ls="--", alpha=0.7,
-                    label=f"{name}: training episodes (random starts)")  # fmt: skip
+            plot_curve(ax, res["curve"], key, colours[name], name)
         ax.axhline(target, color="grey", ls=":", label=f"walk target {target} (within 5M samples)")
-        ax.set_xlabel("samples")
         ax.set_ylabel(label)
-        ax.set_ylim(0, 1)
-        ax.grid(alpha=0.3)
     axes[0].legend(fontsize=7, loc="upper left")
     fig.suptitle("PPO tracking of real Bandai clips (imitation/Tracking-v0)")
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -69,19 +69,23 @@ def summarize(run: Path, up_to: int) -> dict:
     }  # fmt: skip
 
 
+def plot_curve(ax, curve: list[dict], key: str, colour: str, name: str) -> None:
+    """One learning curve on `ax`: the frame-0 evaluation (solid) and the random-start training
+    episodes (dashed) of `key` ("normalized_return" or "normalized_length"), on a 0-1 axis."""
+    s = [c["samples"] for c in curve]
+    ax.plot(s, [c[f"eval_{key}"] for c in curve], color=colour, label=f"{name}: from frame 0")
+    ax.plot(s, [c[f"train_{key}"] for c in curve], color=colour, ls="--", alpha=0.7, label=f"{name}: training (random starts)")
+    ax.set_xlabel("samples")
+    ax.set_ylabel(key.replace("_", " "))
+    ax.set_ylim(0, 1)
+    ax.grid(alpha=0.3)
+
+
 def plot(runs: list[dict], path: Path) -> None:
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.2), constrained_layout=True)
     for k, r in enumerate(runs):
-        colour = f"C{k}"
-        s = [c["samples"] for c in r["curve"]]
         for ax, key in zip(axes, ("normalized_return", "normalized_length")):
-            ax.plot(s, [c[f"eval_{key}"] for c in r["curve"]], color=colour, label=f"{r['label']}: from frame 0")
-            ax.plot(s, [c[f"train_{key}"] for c in r["curve"]], color=colour, ls="--", alpha=0.7, label=f"{r['label']}: training (random starts)")
-    for ax, key in zip(axes, ("normalized return", "normalized episode length")):
-        ax.set_xlabel("samples")
-        ax.set_ylabel(key)
-        ax.set_ylim(0, 1)
-        ax.grid(alpha=0.3)
+            plot_curve(ax, r["curve"], key, f"C{k}", r["label"])
     axes[0].legend(fontsize=7, loc="upper left")
     fig.suptitle("PPO settings on the same clip")
     fig.savefig(path, dpi=100)
