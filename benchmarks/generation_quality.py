@@ -373,6 +373,7 @@ def main() -> None:
     if args.fractions:
         budget = dataclasses.replace(budget, fractions=tuple(args.fractions))
     use_cache(args.quick)
+    args.out.mkdir(parents=True, exist_ok=True)  # the plots are written before the tables
     torch.set_num_threads(1)
     t0 = time.perf_counter()
     ds = load_dataset(args.data)
