@@ -382,9 +382,10 @@ def main() -> None:
 
     # global-composition rivals, trained with COSMO's settings
     baselines = transition_rivals(args.data, args.models, budget)
-    rival_epochs = transition_rival_args(args.models / "global", budget)[1]
     nets = {"COSMO (shipped)": cosmo_net}
-    nets.update({f"Baseline{k[-1]} ({rival_epochs} epochs, COSMO's settings)": TransitionNet.load(p, kinds=(k,)) for k, p in baselines.items()})
+    for k, p in baselines.items():  # labelled by what each run recorded it trained for
+        epochs = json.loads((p.parent / "config.json").read_text())["epochs"]
+        nets[f"Baseline{k[-1]} ({epochs} epochs, COSMO's settings)"] = TransitionNet.load(p, kinds=(k,))
     nets.update({"linear": ClassicalFill("linear"), "SLERP": ClassicalFill("slerp"), "zero-velocity": ClassicalFill("zero-velocity")})
 
     record = {**header(), "quick": args.quick, "budget": dataclasses.asdict(budget), "start": START, "end": END}
