@@ -137,7 +137,7 @@ def run_variant(name: str, clips_targets, model, config: RetargetConfig, naive_i
 def speed(clips, model) -> list[dict]:
     rest_w = rest_body_positions(model)
     base = RetargetConfig()
-    targets = [initial_targets(check_positions(c.positions), rest_w, base)[1] for _, c in clips]
+    targets = [initial_targets(check_positions(c.positions), rest_w, base, c.contacts)[1] for _, c in clips]
     variants = [
         ("fast: warm start (extrapolate) + convergence [default]", base, None),
         ("fast: warm start (previous frame) + convergence", replace(base, warm_start="previous"), None),

@@ -39,7 +39,8 @@ from cosmo.data.clip import Clip, load_clip  # noqa: E402
 from cosmo.data.errors import MotionDataError  # noqa: E402
 from cosmo.data.skeletons import CANONICAL_PARENTS  # noqa: E402
 from sim import humanoid  # noqa: E402
-from sim.retarget import RetargetError, TargetFrame, make_targets, retarget_clip  # noqa: E402
+from sim.retarget import RetargetError, make_targets, retarget_clip  # noqa: E402
+from sim.retarget.targets import target_frame_from_meta  # noqa: E402
 from sim.retarget.kinematics import rest_body_positions  # noqa: E402
 
 REF_RGBA = (0.95, 0.25, 0.2, 1.0)
@@ -212,7 +213,7 @@ def prepare(clip: Clip, model: mujoco.MjModel, ref: str) -> tuple[Clip, np.ndarr
     if ref == "none":
         return clip, None
     if ref == "targets" and "retarget" in clip.meta and "targets" in clip.meta["retarget"]:
-        frame = TargetFrame.from_dict(clip.meta["retarget"]["targets"], clip.n_frames)
+        frame = target_frame_from_meta(clip.meta["retarget"], clip.n_frames)
         return clip, make_targets(clip.positions, rest_body_positions(model), frame)
     return clip, np.asarray(clip.positions, dtype=np.float64)
 

@@ -13,7 +13,7 @@ from sim.metrics.dynamics import RootForceConfig, residual_root_wrench, root_for
 from sim.metrics.humanoid import foot_geom_samples, hinge_positions, ik_residual_mm, joint_limit_violation
 from sim.metrics.kinematic import HEIGHT_TOLERANCE_M, NEAR_GROUND_M, SKATE_SPEED_MPS, joint_metrics, point_metrics
 from sim.retarget.kinematics import body_positions, rest_body_positions
-from sim.retarget.targets import TargetFrame, make_targets
+from sim.retarget.targets import make_targets, target_frame_from_meta
 
 
 @dataclass(frozen=True)
@@ -63,7 +63,7 @@ def clip_metrics(clip: Clip, config: MetricsConfig = MetricsConfig(), model: muj
     h["limit_violation_fraction"], h["limit_excess_deg"] = joint_limit_violation(angles, ranges)
     h["ik_residual_mm"] = None
     if "retarget" in clip.meta and "targets" in clip.meta["retarget"]:
-        frame = TargetFrame.from_dict(clip.meta["retarget"]["targets"], clip.n_frames)
+        frame = target_frame_from_meta(clip.meta["retarget"], clip.n_frames)
         targets = make_targets(clip.positions, rest_body_positions(model), frame)
         h["ik_residual_mm"] = ik_residual_mm(body_positions(model, qpos), targets)
     wrench = residual_root_wrench(model, qpos, qvel, clip.fps, config.root_force)

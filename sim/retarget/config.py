@@ -20,7 +20,7 @@ DEFAULT_BODY_WEIGHTS: tuple[float, ...] = (
 
 Backend = Literal["fast", "mink"]
 ScaleFrom = Literal["legs", "legs_trunk", "none"]
-Proportions = Literal["humanoid", "source"]
+Proportions = Literal["humanoid", "source_ankles", "source"]
 WarmStart = Literal["previous", "extrapolate"]
 
 
@@ -59,10 +59,20 @@ class RetargetConfig:
     median leg length; "legs_trunk" = the mean of the leg and trunk (pelvis-spine-chest-neck)
     ratios; "none" = 1."""
     proportions: Proportions = "humanoid"
-    """"humanoid": trunk and arm targets rebuilt with the humanoid's bone lengths along the
-    source's bone directions (hips, clavicles, shoulders at the humanoid's rest offsets in the
-    source's pelvis / chest frame); pelvis and legs keep the scaled source positions.
+    """"humanoid": the skeleton rebuilt with the humanoid's bone lengths along the source's bone
+    directions. Legs are rooted at the hips: the humanoid's hip centre sits on the source's (the
+    pelvis placed from it) and each ankle at its hip plus the source's hip -> ankle vector, so leg
+    extension, knee bend and foot placement are the source's whatever the rigs' hip placement;
+    hips, clavicles and shoulders at the humanoid's rest offsets in the source's pelvis / chest
+    frame; trunk and arms from their parents along the source's directions.
+    "source_ankles": recipe 1 (before issue 11): the same, but pelvis and ankles at the scaled
+    source positions, so legs crouch or stretch by the rigs' pelvis-to-hip difference.
     "source": the uniformly scaled source positions as they are (see sim.retarget.targets)."""
+    stance_dilate_frames: int = 2
+    """"humanoid" legs: a foot's contact labels are widened by this many frames on each side
+    before they weight the planted-ankle placement against the source's leg directions."""
+    stance_sigma_frames: float = 1.5
+    """Gaussian smoothing (frames) of that stance weight, so the ankle eases between the two."""
     degenerate_bone_fraction: float = 0.25
     """A source bone whose median length is below this fraction of the humanoid's is degenerate
     (CMU BVH clavicles sit on the chest): its joint target is moved onto the parent-child line at
@@ -90,12 +100,15 @@ class RetargetConfig:
             raise RetargetError(f"config warm_start must be 'previous' or 'extrapolate', got {self.warm_start!r}")
         if self.scale_from not in ("legs", "legs_trunk", "none"):
             raise RetargetError(f"config scale_from must be 'legs', 'legs_trunk' or 'none', got {self.scale_from!r}")
-        if self.proportions not in ("humanoid", "source"):
-            raise RetargetError(f"config proportions must be 'humanoid' or 'source', got {self.proportions!r}")
+        if self.proportions not in ("humanoid", "source_ankles", "source"):
+            raise RetargetError(
+                f"config proportions must be 'humanoid', 'source_ankles' or 'source', got {self.proportions!r}"
+            )
         if len(self.body_weights) != 21 or min(self.body_weights) < 0:
             raise RetargetError(f"config body_weights needs 21 values >= 0, got {len(self.body_weights)}")
         for name in ("posture_cost", "damping", "tol_step_m", "tol_error_m", "max_ground_offset_m",
-                     "ground_smooth_sigma_frames", "degenerate_bone_fraction"):  # fmt: skip
+                     "ground_smooth_sigma_frames", "degenerate_bone_fraction", "stance_dilate_frames",
+                     "stance_sigma_frames"):  # fmt: skip
             if not getattr(self, name) >= 0:
                 raise RetargetError(f"config {name} must be >= 0, got {getattr(self, name)}")
         low, high = self.toe_flatten_heights_m

@@ -36,12 +36,14 @@ from sim.retarget.targets import (
     ground_origin,
     heading_yaw,
     make_targets,
+    side_leg_scales,
+    stance_weights,
 )
 from sim.retarget.toes import flatten_toes
 from sim.retarget.velocity import qvel_from_qpos
 
 #: Version of the retargeting recipe, recorded in clip.meta["retarget"].
-RETARGET_VERSION = 1
+RETARGET_VERSION = 2
 #: Ground offsets are stored (and applied) rounded to this, so the meta rebuilds them exactly.
 OFFSET_QUANTUM_M = 1e-6
 
@@ -78,16 +80,32 @@ def check_positions(positions: np.ndarray) -> np.ndarray:
     return pos
 
 
-def initial_targets(pos_w: np.ndarray, rest_w: np.ndarray, config: RetargetConfig) -> tuple[TargetFrame, np.ndarray]:
-    """The IK targets before the ground correction (sim.retarget.targets), and how they were made."""
+def clip_contacts(clip: Clip, pos_w: np.ndarray) -> tuple[np.ndarray, str]:
+    """(The clip's foot contacts (T, 2), where they came from): its own labels, else computed."""
+    if clip.contacts is not None:
+        return np.asarray(clip.contacts, dtype=bool), "clip"
+    return foot_contacts(pos_w, clip.fps), "cosmo.data.contacts.foot_contacts"
+
+
+def initial_targets(
+    pos_w: np.ndarray, rest_w: np.ndarray, config: RetargetConfig, contacts: np.ndarray
+) -> tuple[TargetFrame, np.ndarray]:
+    """The IK targets before the ground correction (sim.retarget.targets), and how they were made.
+    `contacts` (T, 2): the clip's foot contacts (they anchor the "humanoid" legs' planted feet)."""
+    scale = clip_scale(pos_w, rest_w, config.scale_from)
     frame = TargetFrame(
-        scale=clip_scale(pos_w, rest_w, config.scale_from),
+        scale=scale,
         origin_w=ground_origin(pos_w),
         degenerate_joints=degenerate_joints(pos_w, rest_w, config.degenerate_bone_fraction),
         proportions=config.proportions,
-        foot_pitch_offset_rad=foot_pitch_offsets(pos_w, rest_w) if config.proportions == "humanoid" else (0.0, 0.0),
+        foot_pitch_offset_rad=foot_pitch_offsets(pos_w, rest_w) if config.proportions != "source" else (0.0, 0.0),
         ground_offset_m=None,
-    )
+        stance_weight=(
+            stance_weights(contacts, config.stance_dilate_frames, config.stance_sigma_frames)
+            if config.proportions == "humanoid" else None
+        ),
+        leg_scale=side_leg_scales(pos_w, rest_w, scale) if config.proportions == "humanoid" else (1.0, 1.0),
+    )  # fmt: skip
     return frame, make_targets(pos_w, rest_w, frame)
 
 
@@ -104,7 +122,8 @@ def retarget_clip(
         model = humanoid.load_model(scene=True)
     rest_w = rest_body_positions(model)
 
-    frame, targets = initial_targets(pos, rest_w, config)
+    contacts, contacts_source = clip_contacts(clip, pos)
+    frame, targets = initial_targets(pos, rest_w, config, contacts)
 
     solver = IKSolver(model, config)
     qpos = solver.solve_sequence(targets, heading_yaw(targets[0]), progress)
@@ -113,10 +132,6 @@ def retarget_clip(
     if config.toe_flatten_heights_m != (0.0, 0.0):
         qpos = flatten_toes(model, qpos, *config.toe_flatten_heights_m)
 
-    if clip.contacts is not None:
-        contacts, contacts_source = np.asarray(clip.contacts, dtype=bool), "clip"
-    else:
-        contacts, contacts_source = foot_contacts(pos, clip.fps), "cosmo.data.contacts.foot_contacts"
     if config.ground_correction:
         offset = ground_offset(
             foot_lowest_z(model, qpos), contacts, config.max_ground_offset_m, config.ground_smooth_sigma_frames

@@ -10,37 +10,48 @@ where
     stride lengths scale with the legs (`scale` = humanoid leg length / clip leg length);
   * `proportion` ("humanoid", the default) rebuilds the skeleton with the humanoid's own bone
     lengths while keeping the source's directions, so that the IK need not bend the humanoid to
-    reach points its bones cannot:
-      - pelvis and ankles keep the scaled source positions (root path, foot placement, stride);
+    reach points its bones cannot, and the pose (segment directions, knee bends) survives:
+      - legs are rooted at the hips: the humanoid's hip centre sits on the source's hip centre
+        (the pelvis target is placed from it: rigs put their pelvis joint 2-11 cm above the hips,
+        the humanoid 5 cm), the hips at the humanoid's rest offsets in the source's pelvis frame;
+      - ankles: from the humanoid hip, a blend by the stance weight (the foot's contact labels,
+        widened and smoothed) of the *planted* placement, the source's hip -> ankle vector times
+        that side's leg-length ratio (a planted foot stays where the source plants it, the leg's
+        extension and so the knee bend are the source's), and the *swing* placement, the source's
+        thigh and shank directions at the humanoid's bone lengths (exact directions, where a
+        thigh : shank ratio unlike the source's would otherwise turn both segments);
+      - knees: two-bone solution between the placed hip and ankle with the humanoid's thigh and
+        shank, in the source's knee-bend plane (a leg that cannot reach stays straight);
       - spine, chest, neck, head, elbows and wrists are placed from their (already placed)
         parent along the source bone's direction at the humanoid's bone length;
-      - hips, clavicles and shoulders, whose placement differs most between rigs (CMU shoulders
-        sit 17 cm lower on the trunk than the humanoid's), sit at the humanoid's rest offsets in
-        a pelvis / chest frame estimated from the source (up = to the spine / neck, left =
-        between the hips / shoulders);
-      - knees: two-bone solution between the placed hip and the source ankle with the humanoid's
-        thigh and shank, in the source's knee-bend plane (a leg that cannot reach stays straight);
+      - clavicles and shoulders, whose placement differs most between rigs (CMU shoulders sit
+        17 cm lower on the trunk than the humanoid's), sit at the humanoid's rest offsets in a
+        chest frame estimated from the source (up = to the neck, left = between the shoulders);
       - toes: from the ankle at the humanoid's foot length along the source's ankle-toe
         direction, its pitch shifted by a per-side constant so that the source's flat-foot pitch
         (median over frames where ankle and toe are both planted) becomes the humanoid's rest
         pitch (24.8 deg down to the ball): a flat source foot gives a flat humanoid foot.
-    "source" skips this (pure uniform scaling). Everything needed to rebuild the targets from the clip's
+    "source_ankles" is recipe 1 (pelvis and ankles at the scaled source positions, hips at the
+    humanoid's offsets from that pelvis: the hip -> ankle distance changes by the rigs'
+    pelvis-to-hip difference, so legs crouch on Bandai and stretch on CMU); kept for comparison.
+    "source" skips all this (pure uniform scaling). Everything needed to rebuild the targets from the clip's
 positions lies in `TargetFrame` (recorded in clip.meta["retarget"]), so `sim.metrics` can
 measure the IK residual against exactly the targets the retargeter used.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
+from scipy.ndimage import gaussian_filter1d, maximum_filter1d
 
 from cosmo.data.skeletons import CANONICAL_PARENTS, JOINT_INDEX, N_JOINTS
 from sim.retarget.errors import RetargetError
 
 _LEG_CHAINS = (("l_hip", "l_knee", "l_ankle"), ("r_hip", "r_knee", "r_ankle"))
 _TRUNK_CHAIN = ("pelvis", "spine", "chest", "neck")
-PROPORTIONS = ("humanoid", "source")
+PROPORTIONS = ("humanoid", "source_ankles", "source")
 _CHILDREN: tuple[tuple[int, ...], ...] = tuple(
     tuple(int(c) for c in np.flatnonzero(CANONICAL_PARENTS == j)) for j in range(N_JOINTS)
 )
@@ -57,11 +68,21 @@ class TargetFrame:
     degenerate_joints: tuple[str, ...]
     """Joints whose source bone was degenerate; their targets lie on the parent-child line."""
     proportions: str
-    """"humanoid" (skeleton rebuilt with the humanoid's bone lengths) or "source"."""
+    """"humanoid" (skeleton rebuilt with the humanoid's bone lengths, legs rooted at the hips),
+    "source_ankles" (the same with the pelvis and ankles at the source's positions; recipe 1)
+    or "source" (uniform scaling only)."""
     foot_pitch_offset_rad: tuple[float, float]
     """Left, right: added to the source's ankle-toe pitch (rad, positive = toes down)."""
     ground_offset_m: np.ndarray | None
     """(T,) per-frame vertical root offset of the ground correction (m), or None before it."""
+    stance_weight: np.ndarray | None = None
+    """(T, 2) left, right ("humanoid" legs only): 1 = the ankle keeps the source's hip -> ankle
+    vector (a planted foot stays where the source plants it), 0 = the leg takes the source's
+    thigh and shank directions at the humanoid's bone lengths (swing); None = all 1."""
+    leg_scale: tuple[float, float] = (1.0, 1.0)
+    """Left, right ("humanoid" legs): the humanoid's leg length over that side's (scaled) source
+    leg length (medians); multiplies the planted hip -> ankle vector, so that a source whose legs
+    differ in length keeps both knee bends (the uniform `scale` matches the mean leg only)."""
 
     def to_dict(self) -> dict:
         return {
@@ -71,6 +92,8 @@ class TargetFrame:
             "proportions": self.proportions,
             "foot_pitch_offset_rad": list(self.foot_pitch_offset_rad),
             "ground_offset_m": None if self.ground_offset_m is None else self.ground_offset_m.tolist(),
+            "stance_weight": None if self.stance_weight is None else self.stance_weight.tolist(),
+            "leg_scale": list(self.leg_scale),
         }
 
     @classmethod
@@ -87,6 +110,13 @@ class TargetFrame:
                 raise RetargetError(
                     f"meta['retarget']['targets']['ground_offset_m'] has {offset.shape} values for {n_frames} frames"
                 )
+        weight = d.get("stance_weight")  # absent before recipe version 2
+        if weight is not None:
+            weight = np.asarray(weight, dtype=np.float64)
+            if weight.shape != (n_frames, 2):
+                raise RetargetError(
+                    f"meta['retarget']['targets']['stance_weight'] has shape {weight.shape} for {n_frames} frames"
+                )
         unknown = [j for j in d["degenerate_joints"] if j not in JOINT_INDEX]
         if unknown:
             raise RetargetError(f"meta['retarget']['targets']['degenerate_joints'] names unknown joints {unknown}")
@@ -94,8 +124,26 @@ class TargetFrame:
             raise RetargetError(f"meta['retarget']['targets']['proportions'] must be one of {PROPORTIONS}")
         return cls(
             float(d["scale"]), tuple(float(x) for x in d["origin_w"]), tuple(d["degenerate_joints"]),
-            str(d["proportions"]), tuple(float(x) for x in d["foot_pitch_offset_rad"]), offset,
+            str(d["proportions"]), tuple(float(x) for x in d["foot_pitch_offset_rad"]), offset, weight,
+            tuple(float(x) for x in d.get("leg_scale", (1.0, 1.0))),
         )  # fmt: skip
+
+
+def target_frame_from_meta(retarget_meta: dict, n_frames: int) -> TargetFrame:
+    """The TargetFrame of a clip's meta["retarget"], read by the recipe version that wrote it.
+
+    Version 1 had one "humanoid" recipe, which kept the source pelvis and ankles: it reads as
+    "source_ankles", so that a version-1 clip's IK residual is measured against its own targets.
+    """
+    version = retarget_meta.get("version")
+    if version not in (1, 2):
+        raise RetargetError(f"meta['retarget']['version'] is {version!r}; this code reads versions 1 and 2")
+    if "targets" not in retarget_meta:
+        raise RetargetError("meta['retarget'] lacks key 'targets'")
+    frame = TargetFrame.from_dict(retarget_meta["targets"], n_frames)
+    if version == 1 and frame.proportions == "humanoid":
+        frame = replace(frame, proportions="source_ankles")
+    return frame
 
 
 def bone_lengths(pos_w: np.ndarray) -> np.ndarray:
@@ -118,6 +166,18 @@ def leg_length(pos_w: np.ndarray) -> float:
 def trunk_length(pos_w: np.ndarray) -> float:
     """Median over frames of pelvis-spine + spine-chest + chest-neck (m)."""
     return float(np.median(_chain_length(bone_lengths(pos_w), _TRUNK_CHAIN)))
+
+
+def side_leg_scales(pos_w: np.ndarray, rest_w: np.ndarray, scale: float) -> tuple[float, float]:
+    """Per side, humanoid leg length / (scale x that side's median source hip-knee-ankle length)."""
+    lengths = bone_lengths(pos_w)
+    out = []
+    for chain in _LEG_CHAINS:
+        side = float(np.median(_chain_length(lengths, chain)))
+        if not side > 1e-3:
+            raise RetargetError(f"the clip's {chain[0][0]} leg has no length ({side:.4f} m): cannot retarget it")
+        out.append(float(_chain_length(bone_lengths(rest_w), chain)) / (scale * side))
+    return (out[0], out[1])
 
 
 def clip_scale(pos_w: np.ndarray, rest_w: np.ndarray, scale_from: str) -> float:
@@ -159,6 +219,25 @@ def fix_degenerate(pos_w: np.ndarray, rest_w: np.ndarray, joints: tuple[str, ...
     return out
 
 
+#: Stance weights are stored (and applied) rounded to this, so the meta rebuilds them exactly.
+STANCE_WEIGHT_QUANTUM = 1e-4
+
+
+def stance_weights(contacts: np.ndarray, dilate_frames: int, sigma_frames: float) -> np.ndarray:
+    """(T, 2) in [0, 1]: each foot's contact labels (T, 2) widened by `dilate_frames` on both
+    sides (a foot is anchored from just before touch-down to just after lift-off), then
+    Gaussian-smoothed (`sigma_frames`) so the ankle eases between placement and swing."""
+    contacts = np.asarray(contacts, dtype=bool)
+    if contacts.ndim != 2 or contacts.shape[1] != 2:
+        raise RetargetError(f"contacts must have shape [T, 2], got {list(contacts.shape)}")
+    wide = contacts.astype(np.float64)
+    if dilate_frames > 0:
+        wide = maximum_filter1d(wide, size=2 * dilate_frames + 1, axis=0, mode="nearest")
+    if sigma_frames > 0 and wide.shape[0] > 1:
+        wide = gaussian_filter1d(wide, sigma_frames, axis=0, mode="nearest")
+    return np.round(np.clip(wide, 0.0, 1.0) / STANCE_WEIGHT_QUANTUM) * STANCE_WEIGHT_QUANTUM
+
+
 def ground_origin(pos_w: np.ndarray) -> tuple[float, float, float]:
     """First-frame pelvis projected on the ground plane."""
     p = pos_w[0, JOINT_INDEX["pelvis"]]
@@ -171,8 +250,11 @@ def make_targets(pos_w: np.ndarray, rest_w: np.ndarray, frame: TargetFrame) -> n
     pos = fix_degenerate(pos, rest_w, frame.degenerate_joints)
     origin = np.asarray(frame.origin_w)
     targets = origin + frame.scale * (pos - origin)
-    if frame.proportions == "humanoid":
-        targets = humanoid_proportions(targets, rest_w, frame.foot_pitch_offset_rad)
+    if frame.proportions in ("humanoid", "source_ankles"):
+        legs = "hip_rooted" if frame.proportions == "humanoid" else "source_ankles"
+        targets = humanoid_proportions(
+            targets, rest_w, frame.foot_pitch_offset_rad, legs, frame.stance_weight, frame.leg_scale
+        )
     if frame.ground_offset_m is not None:
         targets[..., 2] += frame.ground_offset_m[:, None]
     return targets
@@ -203,8 +285,17 @@ def _frame(up: np.ndarray, left: np.ndarray) -> np.ndarray:
     return np.stack([x, y, z], axis=-1)
 
 
-def humanoid_proportions(pos_w: np.ndarray, rest_w: np.ndarray, foot_pitch_offset_rad=(0.0, 0.0)) -> np.ndarray:
-    """Trunk and arm targets with the humanoid's bone lengths (module docstring), (..., 21, 3)."""
+def humanoid_proportions(
+    pos_w: np.ndarray, rest_w: np.ndarray, foot_pitch_offset_rad=(0.0, 0.0), legs: str = "hip_rooted",
+    stance_weight: np.ndarray | None = None, leg_scale: tuple[float, float] = (1.0, 1.0),
+) -> np.ndarray:  # fmt: skip
+    """Targets with the humanoid's bone lengths (module docstring), (T, 21, 3).
+
+    `legs`: "hip_rooted" (pelvis placed from the source hips; ankles from the humanoid hips,
+    blended by `stance_weight` (T, 2) between the source's hip -> ankle vector times that side's
+    `leg_scale` and the source's thigh and shank directions) or "source_ankles" (pelvis and ankles at the source positions:
+    recipe 1).
+    """
     J = JOINT_INDEX
     src = pos_w
     out = pos_w.copy()
@@ -217,8 +308,22 @@ def humanoid_proportions(pos_w: np.ndarray, rest_w: np.ndarray, foot_pitch_offse
 
     up = np.broadcast_to([0.0, 0.0, 1.0], src[..., 0, :].shape)
     pelvis_r = _frame(src[..., J["spine"], :] - src[..., J["pelvis"], :], src[..., J["l_hip"], :] - src[..., J["r_hip"], :])
+    if legs == "hip_rooted":
+        # the humanoid's hip centre on the source's; each ankle keeps its hip -> ankle vector
+        src_hip_mid = 0.5 * (src[..., J["l_hip"], :] + src[..., J["r_hip"], :])
+        rest_hip_mid = 0.5 * (rest_offset[J["l_hip"]] + rest_offset[J["r_hip"]])
+        out[..., J["pelvis"], :] = src_hip_mid - pelvis_r @ rest_hip_mid
     for hip in ("l_hip", "r_hip"):
         out[..., J[hip], :] = out[..., J["pelvis"], :] + pelvis_r @ rest_offset[J[hip]]
+    if legs == "hip_rooted":
+        for s, side in enumerate(("l", "r")):
+            hip, knee, ankle = J[f"{side}_hip"], J[f"{side}_knee"], J[f"{side}_ankle"]
+            planted = leg_scale[s] * (src[..., ankle, :] - src[..., hip, :])
+            swing = rest_len[knee] * _unit(src[..., knee, :] - src[..., hip, :], planted) + rest_len[
+                ankle
+            ] * _unit(src[..., ankle, :] - src[..., knee, :], planted)
+            w = 1.0 if stance_weight is None else stance_weight[..., s, None]
+            out[..., ankle, :] = out[..., hip, :] + w * planted + (1.0 - w) * swing
     along("spine", "pelvis", up)
     along("chest", "spine", out[..., J["spine"], :] - out[..., J["pelvis"], :])
     along("neck", "chest", out[..., J["chest"], :] - out[..., J["spine"], :])
@@ -238,8 +343,10 @@ def humanoid_proportions(pos_w: np.ndarray, rest_w: np.ndarray, foot_pitch_offse
     for s, side in enumerate(("l", "r")):
         hip, knee, ankle, toe = (J[f"{side}_{n}"] for n in ("hip", "knee", "ankle", "toe"))
         foot = src[..., toe, :] - src[..., ankle, :]
+        knee_offset = src[..., knee, :] - src[..., hip if legs == "hip_rooted" else J["pelvis"], :]
+        knee_root = out[..., hip if legs == "hip_rooted" else J["pelvis"], :]
         out[..., knee, :] = _two_bone_knee(
-            out[..., hip, :], out[..., ankle, :], src[..., knee, :], rest_len[knee], rest_len[ankle], pelvis_fwd
+            out[..., hip, :], out[..., ankle, :], knee_root + knee_offset, rest_len[knee], rest_len[ankle], pelvis_fwd
         )
         d = _pitched(foot, foot_pitch_offset_rad[s], pelvis_fwd)
         out[..., toe, :] = out[..., ankle, :] + rest_len[toe] * d
