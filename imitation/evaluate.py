@@ -6,7 +6,8 @@
 Rolls the run's policy out on the run's clip (from frame 0, or from random frames with
 --random-start) with the observation normalisation it was trained with, and reports per episode
 and on average: normalized return, normalized episode length, success rate, G-MPJPE (mm),
-acceleration error (mm/frame^2) and the mean reward terms. --video writes the first episode, the
+acceleration error (mm/frame^2), the fraction of simulated frames with a joint at its range limit
+and the mean reward terms. --video writes the first episode, the
 policy's humanoid (left) next to the reference humanoid over the same frames (right), rendered
 offscreen with sim.play (MUJOCO_GL=egl unless set).
 """
@@ -37,9 +38,10 @@ from imitation.env import TrackingEnv  # noqa: E402
 from imitation.errors import ImitationConfigError, ImitationError, RunFolderError  # noqa: E402
 from imitation.reward import TERM_NAMES  # noqa: E402
 from imitation.run_folder import RunFolder, read_run_config  # noqa: E402
+from sim.metrics.limits import joint_limit_use  # noqa: E402
 from sim.play import RenderError  # noqa: E402
 
-METRIC_KEYS = ("normalized_return", "normalized_length", "g_mpjpe_mm", "accel_error_mm_per_frame2")
+METRIC_KEYS = ("normalized_return", "normalized_length", "g_mpjpe_mm", "accel_error_mm_per_frame2", "joint_limit_fraction")
 
 
 def load_obs_normalizer(path: Path) -> VecNormalize:
@@ -52,18 +54,19 @@ def load_obs_normalizer(path: Path) -> VecNormalize:
     return stats
 
 
-def rollout(env: TrackingEnv, model: PPO, stats: VecNormalize, deterministic: bool, seed: int | None,
-            record_qpos: bool) -> tuple[dict, np.ndarray | None]:
-    """One episode; (its tracking metrics, (n + 1, nq) qpos per frame if asked)."""
+def rollout(env: TrackingEnv, model: PPO, stats: VecNormalize, deterministic: bool,
+            seed: int | None) -> tuple[dict, np.ndarray]:
+    """One episode; (its tracking metrics plus the joint-limit use of the simulated frames,
+    (n + 1, nq) qpos per frame)."""
     obs, _ = env.reset(seed=seed)
-    qpos = [env.data.qpos.copy()] if record_qpos else None
+    qpos = [env.data.qpos.copy()]
     while True:
         action, _ = model.predict(stats.normalize_obs(obs[None]), deterministic=deterministic)
         obs, _, terminated, truncated, info = env.step(action[0])
-        if qpos is not None:
-            qpos.append(env.data.qpos.copy())
+        qpos.append(env.data.qpos.copy())
         if terminated or truncated:
-            return info["tracking"], (np.asarray(qpos) if qpos is not None else None)
+            qpos_arr = np.asarray(qpos)
+            return {**info["tracking"], **joint_limit_use(env.model, qpos_arr[1:])}, qpos_arr
 
 
 def write_side_by_side_video(env: TrackingEnv, qpos: np.ndarray, start_frame: int, config: EvalConfig) -> Path:
@@ -105,10 +108,9 @@ def evaluate(run_dir: Path, config: EvalConfig) -> dict:
     model.set_random_seed(config.seed)
     episodes, qpos = [], None
     for i in range(config.episodes):
-        metrics, q = rollout(env, model, stats, config.deterministic, config.seed if i == 0 else None,
-                             record_qpos=config.video is not None and i == 0)
+        metrics, q = rollout(env, model, stats, config.deterministic, config.seed if i == 0 else None)
         episodes.append(metrics)
-        if q is not None:
+        if i == 0:
             qpos = q
     result = {
         "run": str(run.root),
@@ -138,6 +140,7 @@ def format_summary(result: dict) -> str:
             f"  success rate       {s['success_rate']:.3f}",
             f"  G-MPJPE            {s['g_mpjpe_mm']:.1f} mm",
             f"  acceleration error {s['accel_error_mm_per_frame2']:.2f} mm/frame^2",
+            f"  at a joint limit   {s['joint_limit_fraction']:.3f} of simulated frames",
             f"  mean reward terms  {terms}",
         ]
     )

@@ -67,10 +67,20 @@ def foot_geom_samples(model: mujoco.MjModel, qpos: np.ndarray) -> tuple[np.ndarr
     return disp, height, geoms
 
 
+def limited_hinge_ids(model: mujoco.MjModel) -> np.ndarray:
+    """Ids of the hinges that have a range, in qpos order."""
+    hinges = humanoid.hinge_joint_ids(model)
+    return hinges[model.jnt_limited[hinges].astype(bool)]
+
+
+def limited_hinge_names(model: mujoco.MjModel) -> tuple[str, ...]:
+    """Names of `limited_hinge_ids`, in the same order."""
+    return tuple(model.joint(int(j)).name for j in limited_hinge_ids(model))
+
+
 def hinge_positions(model: mujoco.MjModel, qpos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(hinge angles (T, H) rad, ranges (H, 2) rad) of the limited hinges."""
-    hinges = humanoid.hinge_joint_ids(model)
-    hinges = hinges[model.jnt_limited[hinges].astype(bool)]
+    hinges = limited_hinge_ids(model)
     return qpos[:, model.jnt_qposadr[hinges]], model.jnt_range[hinges].copy()
 
 

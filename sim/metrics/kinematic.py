@@ -5,7 +5,8 @@ the ankle and toe joints of a clip, or the humanoid's foot geoms (sim.metrics.hu
 
   * Foot skate (mm/frame): mean horizontal displacement between adjacent frames over every
     (foot point, frame pair) whose point is within `near_ground_m` (5 cm) of the ground in
-    both frames; 0 when no point ever is.
+    both frames; 0 when no point ever is. Optionally (`stance_speed_mps`) the pair must also be
+    slower than a stance speed: the humanoid's foot geoms use that (sim.metrics.report).
   * Skating ratio: fraction of the T-1 frame pairs in which some foot point within 5 cm of the
     ground (both frames) moves horizontally faster than `speed_mps` (0.5 m/s).
   * Penetration (mm): mean over frames of max(0, -z_low - 5 mm), z_low the frame's lowest point
@@ -27,9 +28,13 @@ HEIGHT_TOLERANCE_M = 0.005
 
 def foot_skate(
     disp_xy_m: np.ndarray, height_m: np.ndarray, fps: float, near_ground_m: float = NEAR_GROUND_M,
-    speed_mps: float = SKATE_SPEED_MPS,
+    speed_mps: float = SKATE_SPEED_MPS, stance_speed_mps: float | None = None,
 ) -> tuple[float, float]:  # fmt: skip
-    """(skate mm/frame, skating ratio) from displacements (T-1, P) and heights (T, P) of P points."""
+    """(skate mm/frame, skating ratio) from displacements (T-1, P) and heights (T, P) of P points.
+
+    `stance_speed_mps`: if given, a (point, frame pair) counts only when the point also moves
+    slower than this (a foot in stance is low *and* slow, as cosmo.data.contacts labels it);
+    None counts every low pair (DESIGN.md's rule for joints)."""
     disp_xy_m = np.asarray(disp_xy_m, dtype=np.float64)
     height_m = np.asarray(height_m, dtype=np.float64)
     if height_m.shape[0] < 2:
@@ -38,6 +43,8 @@ def foot_skate(
         raise ValueError(f"displacements {disp_xy_m.shape} do not match heights {height_m.shape} (need T-1 rows)")
     low = height_m < near_ground_m
     near = low[:-1] & low[1:]
+    if stance_speed_mps is not None:
+        near &= disp_xy_m * fps < stance_speed_mps
     skate_mm = float(1e3 * disp_xy_m[near].mean()) if near.any() else 0.0
     fast = near & (disp_xy_m * fps > speed_mps)
     return skate_mm, float(fast.any(axis=1).mean())
@@ -56,9 +63,10 @@ def float_mm(lowest_z_m: np.ndarray, tolerance_m: float = HEIGHT_TOLERANCE_M) ->
 def point_metrics(
     disp_xy_m: np.ndarray, height_m: np.ndarray, fps: float, near_ground_m: float = NEAR_GROUND_M,
     speed_mps: float = SKATE_SPEED_MPS, tolerance_m: float = HEIGHT_TOLERANCE_M,
+    stance_speed_mps: float | None = None,
 ) -> dict[str, float]:  # fmt: skip
     """The four kinematic metrics from point displacements (T-1, P) and heights (T, P)."""
-    skate, ratio = foot_skate(disp_xy_m, height_m, fps, near_ground_m, speed_mps)
+    skate, ratio = foot_skate(disp_xy_m, height_m, fps, near_ground_m, speed_mps, stance_speed_mps)
     lowest = np.asarray(height_m).min(axis=1)
     return {
         "skate_mm_per_frame": skate,

@@ -106,9 +106,12 @@ class IKStats:
 class IKSolver:
     """Holds the humanoid configuration, the mink tasks and limits; steps and solves frames."""
 
-    def __init__(self, model: mujoco.MjModel, config: RetargetConfig):
+    def __init__(self, model: mujoco.MjModel, config: RetargetConfig, joint_limits: bool = True):
+        """`joint_limits=False` drops the hinge ranges (no QP bounds, no clipping): the pose the
+        targets ask for, wherever it lies (sim.metrics.limits measures how far beyond range)."""
         self.model = model
         self.config = config
+        self.joint_limits = joint_limits
         self.body_ids = humanoid.body_ids(model)
         self.q_home = humanoid.home_qpos(model)
         self.configuration = mink.Configuration(model, self.q_home)
@@ -160,7 +163,8 @@ class IKSolver:
     def reset(self, q: np.ndarray) -> None:
         """Set the configuration (hinges clipped into range) and run kinematics."""
         t0 = time.perf_counter()
-        self.data.qpos[:] = self.clip_to_limits(np.asarray(q, dtype=np.float64))
+        q = np.asarray(q, dtype=np.float64)
+        self.data.qpos[:] = self.clip_to_limits(q) if self.joint_limits else q
         self.configuration.update()
         self.stats.time_kinematics_s += time.perf_counter() - t0
 
@@ -216,12 +220,13 @@ class IKSolver:
         post_diag = np.diagonal(post_jac)  # the posture task's weighted Jacobian is diagonal
         H.flat[:: self.model.nv + 1] += post_diag * post_diag + self.config.damping
         c = -(err_w @ jac_w) - post_err * post_diag
-        q = self.data.qpos
-        gain = self.config.limit_gain
-        self._lb[self.hinge_dadr] = gain * (self.limit.lower[self.hinge_qadr] - q[self.hinge_qadr])
-        self._ub[self.hinge_dadr] = gain * (self.limit.upper[self.hinge_qadr] - q[self.hinge_qadr])
-        np.minimum(self._lb, 0.0, out=self._lb)  # a joint sitting a hair outside never blocks its way back
-        np.maximum(self._ub, 0.0, out=self._ub)
+        if self.joint_limits:
+            q = self.data.qpos
+            gain = self.config.limit_gain
+            self._lb[self.hinge_dadr] = gain * (self.limit.lower[self.hinge_qadr] - q[self.hinge_qadr])
+            self._ub[self.hinge_dadr] = gain * (self.limit.upper[self.hinge_qadr] - q[self.hinge_qadr])
+            np.minimum(self._lb, 0.0, out=self._lb)  # a joint sitting a hair outside never blocks its way back
+            np.maximum(self._ub, 0.0, out=self._ub)
         self._sense[:] = 0
         x, _, exitflag, _ = daqp.solve(H, c, self._no_rows, self._ub, self._lb, self._sense)
         self.stats.time_tasks_s += t1 - t0
@@ -238,7 +243,7 @@ class IKSolver:
             task.set_target(mink.SE3.from_rotation_and_translation(rot, target))
         problem = mink.build_ik(
             self.configuration, [*self.frame_tasks, self.posture_task], dt=1.0,
-            damping=self.config.damping, limits=[self.limit],
+            damping=self.config.damping, limits=[self.limit] if self.joint_limits else [],
         )  # fmt: skip
         t1 = time.perf_counter()
         result = qpsolvers.solve_problem(problem, solver=self.config.solver)

@@ -244,8 +244,12 @@ def ground_origin(pos_w: np.ndarray) -> tuple[float, float, float]:
     return (float(p[0]), float(p[1]), 0.0)
 
 
-def make_targets(pos_w: np.ndarray, rest_w: np.ndarray, frame: TargetFrame) -> np.ndarray:
-    """(T, 21, 3) float64 IK targets of clip positions `pos_w` (T, 21, 3)."""
+def make_targets(pos_w: np.ndarray, rest_w: np.ndarray, frame: TargetFrame, knees_flexion_only: bool = True) -> np.ndarray:
+    """(T, 21, 3) float64 IK targets of clip positions `pos_w` (T, 21, 3).
+
+    `knees_flexion_only=False` keeps a source knee bent backward on its own side (the humanoid's
+    knee only flexes, so the retargeter mirrors it; sim.metrics.limits asks what the source wants).
+    """
     pos = np.asarray(pos_w, dtype=np.float64)
     pos = fix_degenerate(pos, rest_w, frame.degenerate_joints)
     origin = np.asarray(frame.origin_w)
@@ -253,7 +257,7 @@ def make_targets(pos_w: np.ndarray, rest_w: np.ndarray, frame: TargetFrame) -> n
     if frame.proportions in ("humanoid", "source_ankles"):
         legs = "hip_rooted" if frame.proportions == "humanoid" else "source_ankles"
         targets = humanoid_proportions(
-            targets, rest_w, frame.foot_pitch_offset_rad, legs, frame.stance_weight, frame.leg_scale
+            targets, rest_w, frame.foot_pitch_offset_rad, legs, frame.stance_weight, frame.leg_scale, knees_flexion_only
         )
     if frame.ground_offset_m is not None:
         targets[..., 2] += frame.ground_offset_m[:, None]
@@ -288,6 +292,7 @@ def _frame(up: np.ndarray, left: np.ndarray) -> np.ndarray:
 def humanoid_proportions(
     pos_w: np.ndarray, rest_w: np.ndarray, foot_pitch_offset_rad=(0.0, 0.0), legs: str = "hip_rooted",
     stance_weight: np.ndarray | None = None, leg_scale: tuple[float, float] = (1.0, 1.0),
+    knees_flexion_only: bool = True,
 ) -> np.ndarray:  # fmt: skip
     """Targets with the humanoid's bone lengths (module docstring), (T, 21, 3).
 
@@ -346,19 +351,20 @@ def humanoid_proportions(
         knee_offset = src[..., knee, :] - src[..., hip if legs == "hip_rooted" else J["pelvis"], :]
         knee_root = out[..., hip if legs == "hip_rooted" else J["pelvis"], :]
         out[..., knee, :] = _two_bone_knee(
-            out[..., hip, :], out[..., ankle, :], knee_root + knee_offset, rest_len[knee], rest_len[ankle], pelvis_fwd
+            out[..., hip, :], out[..., ankle, :], knee_root + knee_offset, rest_len[knee], rest_len[ankle], pelvis_fwd,
+            knees_flexion_only,
         )
         d = _pitched(foot, foot_pitch_offset_rad[s], pelvis_fwd)
         out[..., toe, :] = out[..., ankle, :] + rest_len[toe] * d
     return out
 
 
-def _two_bone_knee(hip, ankle, knee_src, thigh_m, shank_m, forward) -> np.ndarray:
+def _two_bone_knee(hip, ankle, knee_src, thigh_m, shank_m, forward, flexion_only: bool = True) -> np.ndarray:
     """Knee at distances thigh/shank from hip/ankle, in the plane of the source knee (..., 3).
 
     The humanoid's knee only flexes (the knee moves toward `forward`, the pelvis' forward
-    direction): a source knee bent backward (a few degrees of hyperextension of a straight leg)
-    is mirrored to the front, a straight one bends toward `forward`.
+    direction): with `flexion_only` a source knee bent backward (a few degrees of hyperextension
+    of a straight leg) is mirrored to the front, a straight one bends toward `forward`.
     """
     u = _unit(ankle - hip, np.broadcast_to([0.0, 0.0, -1.0], hip.shape))
     dist = np.clip(np.linalg.norm(ankle - hip, axis=-1), abs(thigh_m - shank_m) + 1e-6, thigh_m + shank_m)
@@ -367,8 +373,9 @@ def _two_bone_knee(hip, ankle, knee_src, thigh_m, shank_m, forward) -> np.ndarra
     front = _unit(forward - np.sum(forward * u, axis=-1, keepdims=True) * u, np.cross(u, [0.0, 1.0, 0.0]))
     bend = knee_src - hip
     bend = bend - np.sum(bend * u, axis=-1, keepdims=True) * u
-    ahead = np.sum(bend * front, axis=-1, keepdims=True)
-    bend = bend - 2.0 * np.minimum(ahead, 0.0) * front
+    if flexion_only:
+        ahead = np.sum(bend * front, axis=-1, keepdims=True)
+        bend = bend - 2.0 * np.minimum(ahead, 0.0) * front
     w = _unit(bend, front)
     return hip + along[..., None] * u + radius[..., None] * w
 

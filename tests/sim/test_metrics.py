@@ -143,15 +143,27 @@ def test_sinking_2_cm(model, standing) -> None:
     assert m["root_force_ratio"] < 0.01  # the contacts still carry it
 
 
-def test_sliding_on_the_ground_at_1_m_s(model, standing) -> None:
+def test_sliding_on_the_ground_at_0_75_m_s(model, standing) -> None:
     sliding = standing.copy()
-    sliding[:, 0] += np.arange(len(sliding)) / FPS
+    sliding[:, 0] += 0.75 * np.arange(len(sliding)) / FPS
     m = clip_metrics(_humanoid_clip(model, sliding), model=model)["humanoid"]
-    assert m["skate_mm_per_frame"] == pytest.approx(1000.0 / 30.0, rel=1e-6)
+    assert m["skate_mm_per_frame"] == pytest.approx(750.0 / 30.0, rel=1e-6)
     assert m["skating_ratio"] == 1.0
     # only kinetic friction (mu = 1, opposing the slide) can act: the best split leaves
     # |(0, 0, m g) - N (-1, 0, 1)| minimal at N = m g / 2, i.e. m g / sqrt(2) of residual force
     assert m["root_force_ratio"] == pytest.approx(1.0 / np.sqrt(2.0), abs=0.05)
+
+
+def test_feet_on_the_ground_faster_than_stance_read_as_swing_but_cost_root_force(model, standing) -> None:
+    """The humanoid's skate counts stance (low and slower than 1 m/s): a foot brushing the ground
+    at swing speed is not skate. A body gliding at 2 m/s on its feet shows in the joint-based
+    skate and in the residual root force (kinetic friction only)."""
+    gliding = standing.copy()
+    gliding[:, 0] += 2.0 * np.arange(len(gliding)) / FPS
+    m = clip_metrics(_humanoid_clip(model, gliding), model=model)
+    assert m["humanoid"]["skate_mm_per_frame"] == 0.0 and m["humanoid"]["skating_ratio"] == 0.0
+    assert m["joints"]["skate_mm_per_frame"] == pytest.approx(2000.0 / 30.0, rel=1e-3)
+    assert m["humanoid"]["root_force_ratio"] == pytest.approx(1.0 / np.sqrt(2.0), abs=0.05)
 
 
 # -- real walk against broken copies ----------------------------------------------------------------
@@ -176,15 +188,15 @@ def test_real_walk_scores_better_than_lifted_or_dragged_copies(walk, model) -> N
     real = clip_metrics(walk, model=model)
     lifted = clip_metrics(_broken(model, walk, np.tile([0.0, 0.0, 0.2], (n, 1))), model=model)
     drag = np.zeros((n, 3))
-    drag[:, 1] = np.arange(n) / walk.fps  # +1 m/s sideways
+    drag[:, 1] = 0.6 * np.arange(n) / walk.fps  # +0.6 m/s sideways: the stance feet slide
     dragged = clip_metrics(_broken(model, walk, drag), model=model)
     r, lf, dr = real["humanoid"], lifted["humanoid"], dragged["humanoid"]
     assert r["ik_residual_mm"] < 10.0 and r["root_force_ratio"] < 0.15
     assert r["float_mm"] < 5.0 and r["penetration_mm"] < 1.0
     assert lf["float_mm"] > 190.0 and lifted["joints"]["float_mm"] > 190.0
     assert lf["root_force_ratio"] > 0.95
-    assert dr["skate_mm_per_frame"] > r["skate_mm_per_frame"] + 10.0  # + 1 m/s sideways, partly across the swing
-    assert dragged["joints"]["skate_mm_per_frame"] > real["joints"]["skate_mm_per_frame"] + 10.0
+    assert dr["skate_mm_per_frame"] > r["skate_mm_per_frame"] + 10.0  # + 20 mm/frame sideways in stance
+    assert dragged["joints"]["skate_mm_per_frame"] > real["joints"]["skate_mm_per_frame"] + 8.0
     assert dr["skating_ratio"] > r["skating_ratio"]
     assert dr["root_force_ratio"] > r["root_force_ratio"] + 0.3
 
