@@ -36,7 +36,6 @@ from sim.retarget.targets import (
     ground_origin,
     heading_yaw,
     make_targets,
-    side_leg_scales,
     stance_weights,
 )
 from sim.retarget.toes import flatten_toes
@@ -92,9 +91,8 @@ def initial_targets(
 ) -> tuple[TargetFrame, np.ndarray]:
     """The IK targets before the ground correction (sim.retarget.targets), and how they were made.
     `contacts` (T, 2): the clip's foot contacts (they anchor the "humanoid" legs' planted feet)."""
-    scale = clip_scale(pos_w, rest_w, config.scale_from)
     frame = TargetFrame(
-        scale=scale,
+        scale=clip_scale(pos_w, rest_w, config.scale_from),
         origin_w=ground_origin(pos_w),
         degenerate_joints=degenerate_joints(pos_w, rest_w, config.degenerate_bone_fraction),
         proportions=config.proportions,
@@ -104,7 +102,6 @@ def initial_targets(
             stance_weights(contacts, config.stance_dilate_frames, config.stance_sigma_frames)
             if config.proportions == "humanoid" else None
         ),
-        leg_scale=side_leg_scales(pos_w, rest_w, scale) if config.proportions == "humanoid" else (1.0, 1.0),
     )  # fmt: skip
     return frame, make_targets(pos_w, rest_w, frame)
 

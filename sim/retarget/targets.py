@@ -16,8 +16,9 @@ where
         the humanoid 5 cm), the hips at the humanoid's rest offsets in the source's pelvis frame;
       - ankles: from the humanoid hip, a blend by the stance weight (the foot's contact labels,
         widened and smoothed) of the *planted* placement, the source's hip -> ankle vector times
-        that side's leg-length ratio (a planted foot stays where the source plants it, the leg's
-        extension and so the knee bend are the source's), and the *swing* placement, the source's
+        the humanoid's over the source's hip-knee-ankle length on that frame and side (a planted
+        foot stays where the source plants it; the leg's extension, so the knee bend, is the
+        source's, on legs of unequal length and on generated clips whose bones stretch too), and the *swing* placement, the source's
         thigh and shank directions at the humanoid's bone lengths (exact directions, where a
         thigh : shank ratio unlike the source's would otherwise turn both segments);
       - knees: two-bone solution between the placed hip and ankle with the humanoid's thigh and
@@ -79,10 +80,6 @@ class TargetFrame:
     """(T, 2) left, right ("humanoid" legs only): 1 = the ankle keeps the source's hip -> ankle
     vector (a planted foot stays where the source plants it), 0 = the leg takes the source's
     thigh and shank directions at the humanoid's bone lengths (swing); None = all 1."""
-    leg_scale: tuple[float, float] = (1.0, 1.0)
-    """Left, right ("humanoid" legs): the humanoid's leg length over that side's (scaled) source
-    leg length (medians); multiplies the planted hip -> ankle vector, so that a source whose legs
-    differ in length keeps both knee bends (the uniform `scale` matches the mean leg only)."""
 
     def to_dict(self) -> dict:
         return {
@@ -93,7 +90,6 @@ class TargetFrame:
             "foot_pitch_offset_rad": list(self.foot_pitch_offset_rad),
             "ground_offset_m": None if self.ground_offset_m is None else self.ground_offset_m.tolist(),
             "stance_weight": None if self.stance_weight is None else self.stance_weight.tolist(),
-            "leg_scale": list(self.leg_scale),
         }
 
     @classmethod
@@ -125,7 +121,6 @@ class TargetFrame:
         return cls(
             float(d["scale"]), tuple(float(x) for x in d["origin_w"]), tuple(d["degenerate_joints"]),
             str(d["proportions"]), tuple(float(x) for x in d["foot_pitch_offset_rad"]), offset, weight,
-            tuple(float(x) for x in d.get("leg_scale", (1.0, 1.0))),
         )  # fmt: skip
 
 
@@ -166,18 +161,6 @@ def leg_length(pos_w: np.ndarray) -> float:
 def trunk_length(pos_w: np.ndarray) -> float:
     """Median over frames of pelvis-spine + spine-chest + chest-neck (m)."""
     return float(np.median(_chain_length(bone_lengths(pos_w), _TRUNK_CHAIN)))
-
-
-def side_leg_scales(pos_w: np.ndarray, rest_w: np.ndarray, scale: float) -> tuple[float, float]:
-    """Per side, humanoid leg length / (scale x that side's median source hip-knee-ankle length)."""
-    lengths = bone_lengths(pos_w)
-    out = []
-    for chain in _LEG_CHAINS:
-        side = float(np.median(_chain_length(lengths, chain)))
-        if not side > 1e-3:
-            raise RetargetError(f"the clip's {chain[0][0]} leg has no length ({side:.4f} m): cannot retarget it")
-        out.append(float(_chain_length(bone_lengths(rest_w), chain)) / (scale * side))
-    return (out[0], out[1])
 
 
 def clip_scale(pos_w: np.ndarray, rest_w: np.ndarray, scale_from: str) -> float:
@@ -257,7 +240,7 @@ def make_targets(pos_w: np.ndarray, rest_w: np.ndarray, frame: TargetFrame, knee
     if frame.proportions in ("humanoid", "source_ankles"):
         legs = "hip_rooted" if frame.proportions == "humanoid" else "source_ankles"
         targets = humanoid_proportions(
-            targets, rest_w, frame.foot_pitch_offset_rad, legs, frame.stance_weight, frame.leg_scale, knees_flexion_only
+            targets, rest_w, frame.foot_pitch_offset_rad, legs, frame.stance_weight, knees_flexion_only
         )
     if frame.ground_offset_m is not None:
         targets[..., 2] += frame.ground_offset_m[:, None]
@@ -291,14 +274,13 @@ def _frame(up: np.ndarray, left: np.ndarray) -> np.ndarray:
 
 def humanoid_proportions(
     pos_w: np.ndarray, rest_w: np.ndarray, foot_pitch_offset_rad=(0.0, 0.0), legs: str = "hip_rooted",
-    stance_weight: np.ndarray | None = None, leg_scale: tuple[float, float] = (1.0, 1.0),
-    knees_flexion_only: bool = True,
+    stance_weight: np.ndarray | None = None, knees_flexion_only: bool = True,
 ) -> np.ndarray:  # fmt: skip
     """Targets with the humanoid's bone lengths (module docstring), (T, 21, 3).
 
     `legs`: "hip_rooted" (pelvis placed from the source hips; ankles from the humanoid hips,
-    blended by `stance_weight` (T, 2) between the source's hip -> ankle vector times that side's
-    `leg_scale` and the source's thigh and shank directions) or "source_ankles" (pelvis and ankles at the source positions:
+    blended by `stance_weight` (T, 2) between the source's hip -> ankle vector times the frame's
+    leg-length ratio and the source's thigh and shank directions) or "source_ankles" (pelvis and ankles at the source positions:
     recipe 1).
     """
     J = JOINT_INDEX
@@ -323,10 +305,13 @@ def humanoid_proportions(
     if legs == "hip_rooted":
         for s, side in enumerate(("l", "r")):
             hip, knee, ankle = J[f"{side}_hip"], J[f"{side}_knee"], J[f"{side}_ankle"]
-            planted = leg_scale[s] * (src[..., ankle, :] - src[..., hip, :])
-            swing = rest_len[knee] * _unit(src[..., knee, :] - src[..., hip, :], planted) + rest_len[
-                ankle
-            ] * _unit(src[..., ankle, :] - src[..., knee, :], planted)
+            thigh = np.linalg.norm(src[..., knee, :] - src[..., hip, :], axis=-1)
+            shank = np.linalg.norm(src[..., ankle, :] - src[..., knee, :], axis=-1)
+            ratio = (rest_len[knee] + rest_len[ankle]) / np.maximum(thigh + shank, 1e-6)
+            planted = ratio[..., None] * (src[..., ankle, :] - src[..., hip, :])
+            thigh_dir = _unit(src[..., knee, :] - src[..., hip, :], planted)
+            shank_dir = _unit(src[..., ankle, :] - src[..., knee, :], planted)
+            swing = rest_len[knee] * thigh_dir + rest_len[ankle] * shank_dir
             w = 1.0 if stance_weight is None else stance_weight[..., s, None]
             out[..., ankle, :] = out[..., hip, :] + w * planted + (1.0 - w) * swing
     along("spine", "pelvis", up)
