@@ -1,9 +1,9 @@
 """How fast, and how well, does sim.retarget put real mocap on the humanoid? (issue: Retargeting)
 
 Measures, in one run, on one core (BLAS threads = 1, process pinned to one CPU):
-  1. acceptance: every CMU clip (02_01, 12_01_walk, 131_01, 131_02, 01_01 BVH and ASF/AMC) and
-     20 Bandai clips (walk, run, turn left/right, wave, raise hands) retargeted with the default
-     settings, with sim.metrics on the result: IK residual < 30 mm, zero joint-limit violations,
+  1. acceptance: the real clips of benchmarks.retarget_clips (20 Bandai clips, every CMU clip,
+     a user-map rig) retargeted with the default settings, with sim.metrics on the result (the
+     pose's fidelity to the source: benchmarks/retarget_quality.py): IK residual < 30 mm, zero joint-limit violations,
      humanoid penetration < 10 mm, and float < 10 mm on walking clips (runs and jumps float
      legitimately: reported, not judged);
   2. IK speed on all those frames (IK only: targets precomputed; the ground correction, qvel and
@@ -28,6 +28,7 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ[_var] = "1"  # before numpy is imported: one core
 
 import argparse  # noqa: E402
+import tempfile  # noqa: E402
 import time  # noqa: E402
 from dataclasses import replace  # noqa: E402
 from pathlib import Path  # noqa: E402
@@ -35,9 +36,7 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 
 from benchmarks.common import DEFAULT_MOCAP, RESULTS, header, write_results  # noqa: E402
-from cosmo.data.clip import Clip  # noqa: E402
-from cosmo.data.contacts import foot_contacts  # noqa: E402
-from cosmo.data.loader import load_motion  # noqa: E402
+from benchmarks.retarget_clips import BANDAI, real_clips  # noqa: E402
 from sim import humanoid  # noqa: E402
 from sim.metrics import MetricsConfig, clip_metrics, format_table  # noqa: E402
 from sim.retarget import RetargetConfig, retarget_clip  # noqa: E402
@@ -46,36 +45,16 @@ from sim.retarget.kinematics import body_positions, rest_body_positions  # noqa:
 from sim.retarget.pipeline import check_positions, initial_targets  # noqa: E402
 from sim.retarget.targets import heading_yaw  # noqa: E402
 
-BANDAI = (
-    "walk_normal_001", "walk_active_002", "walk_elderly_003", "walk_feminine_004",
-    "run_normal_001", "run_active_002", "run_masculine_003", "run_youthful_004",
-    "walk-turn-left_normal_001", "walk-turn-left_exhausted_002", "walk-turn-left_youthful_003",
-    "walk-turn-right_normal_001", "walk-turn-right_feminine_002", "walk-turn-right_masculine_003",
-    "wave-both-hands_normal_001", "wave-both-hands_active_002", "wave-both-hands_elderly_003",
-    "raise-up-both-hands_normal_001", "raise-up-both-hands_exhausted_002", "raise-up-both-hands_youthful_003",
-)  # fmt: skip
-CMU = ("02_01.bvh", "12_01_walk.bvh", "131_01.bvh", "131_02.bvh", "01_01.bvh", "asf_amc/01_01.amc")
 #: Clips whose float is judged (< 10 mm): walking content. CMU 02_01 and 12_01 are walks; 01_01
 #: jumps (pelvis up to 1.23 m), 131_01 / 131_02 crouch and kick (toes up to 0.5 m): reported only.
-WALKING = tuple(f"dataset-2_{n}" for n in BANDAI if n.startswith("walk")) + ("02_01", "12_01_walk")
+WALKING = tuple(f"dataset-2_{n}" for n in BANDAI if n.startswith("walk")) + ("02_01", "12_01_walk", "user_rig_dataset-2_walk_youthful_005")
 NAIVE_ITERS = 30
 LIMITS = {"ik_residual_mm": 30.0, "limit_violation_fraction": 0.0, "penetration_mm": 10.0, "float_mm": 10.0}
 
 
-def load_clips(mocap: Path) -> list[tuple[str, Clip]]:
-    paths = [mocap / "bandai_namco_2" / f"dataset-2_{n}.bvh" for n in BANDAI] + [mocap / "cmu" / c for c in CMU]
-    clips = []
-    for path in paths:
-        motion = load_motion(path)
-        name = path.stem + ("_amc" if path.suffix == ".amc" else "")
-        contacts = foot_contacts(motion.positions, motion.fps)
-        clips.append((name, Clip(motion.positions.astype(np.float32), motion.fps, "mocap", {"source": str(path)}, contacts=contacts)))
-    return clips
-
-
 def acceptance(clips, model) -> tuple[list[dict], str, float]:
     rows, table_rows, frames, seconds = [], [], 0, 0.0
-    for name, clip in clips:
+    for name, _, clip in clips:
         t0 = time.perf_counter()
         result = retarget_clip(clip, RetargetConfig(), model=model)
         seconds += time.perf_counter() - t0
@@ -137,7 +116,7 @@ def run_variant(name: str, clips_targets, model, config: RetargetConfig, naive_i
 def speed(clips, model) -> list[dict]:
     rest_w = rest_body_positions(model)
     base = RetargetConfig()
-    targets = [initial_targets(check_positions(c.positions), rest_w, base, c.contacts)[1] for _, c in clips]
+    targets = [initial_targets(check_positions(c.positions), rest_w, base, c.contacts)[1] for _, _, c in clips]
     variants = [
         ("fast: warm start (extrapolate) + convergence [default]", base, None),
         ("fast: warm start (previous frame) + convergence", replace(base, warm_start="previous"), None),
@@ -230,14 +209,15 @@ def main() -> None:
         os.sched_setaffinity(0, {cpu})
         pinned = f"cpu {cpu}"
     model = humanoid.load_model(scene=True)
-    clips = load_clips(args.mocap)
+    with tempfile.TemporaryDirectory() as scratch:
+        clips = real_clips(args.mocap, Path(scratch))
     rows, table, pipeline_fps = acceptance(clips, model)
     failures = [f"{r['clip']}:{k}" for r in rows for k, ok in r["checks"].items() if ok is False]
     record = {
         **header(),
         "cpu_pinned": pinned,
         "acceptance": rows,
-        "acceptance_frames": int(sum(c.n_frames for _, c in clips)),
+        "acceptance_frames": int(sum(c.n_frames for _, _, c in clips)),
         "acceptance_table": table,
         "acceptance_pass": not failures,
         "acceptance_failures": failures,

@@ -18,12 +18,19 @@ from cosmo.data.loader import load_motion
 from cosmo.data.skeletons import JOINT_INDEX
 from cosmo.dataclass_cli import field_docs
 from sim import humanoid
-from sim.metrics import clip_metrics
+from sim.metrics import MetricsConfig, clip_metrics
 from sim.retarget import RetargetConfig, RetargetError, TargetFrame, make_targets, retarget_clip
 from sim.retarget.__main__ import main as retarget_main
 from sim.retarget.ground import ground_offset
 from sim.retarget.kinematics import body_positions, rest_body_positions
-from sim.retarget.targets import clip_scale, degenerate_joints, fix_degenerate, heading_yaw
+from sim.retarget.targets import (
+    clip_scale,
+    degenerate_joints,
+    fix_degenerate,
+    heading_yaw,
+    stance_weights,
+    target_frame_from_meta,
+)
 from sim.retarget.velocity import qvel_from_qpos
 
 
@@ -222,12 +229,83 @@ def test_feet_on_the_ground_after_retargeting(walk_result, model) -> None:
 def test_acceptance_subset(mocap: Path, model, folder: str, name: str, walking: bool) -> None:
     clip = clip_from(mocap / folder / name)
     result = retarget_clip(clip, RetargetConfig(), model=model)
-    m = clip_metrics(result.clip, model=model)["humanoid"]
-    assert m["ik_residual_mm"] < 30.0
-    assert m["limit_violation_fraction"] == 0.0
-    assert m["penetration_mm"] < 10.0
+    m = clip_metrics(result.clip, MetricsConfig(limit_demand=False), model=model)
+    h = m["humanoid"]
+    assert h["ik_residual_mm"] < 30.0
+    assert h["limit_violation_fraction"] == 0.0
+    assert h["penetration_mm"] <= m["joints"]["penetration_mm"] + 1.0
+    assert h["float_mm"] <= m["joints"]["float_mm"] + 5.0
     if walking:
-        assert m["float_mm"] < 10.0
+        assert h["float_mm"] < 10.0
+    # the pose survives, measured against the source clip (not the IK's targets)
+    assert h["knee_bend_error_deg"] <= 3.0 and h["elbow_bend_error_deg"] <= 3.0
+    assert h["segment_direction_error_deg"] <= 3.0
+    assert h["stance_slide_mm"] <= h["source_stance_slide_mm"] + 5.0
+
+
+@pytest.mark.parametrize(("folder", "name"), [("bandai_namco_2", "dataset-2_walk_normal_001.bvh"), ("cmu", "02_01.bvh")])
+def test_recipe_1_bent_the_knees(mocap: Path, model, folder: str, name: str) -> None:
+    """The pelvis-and-ankles recipe (before issue 11) crouches Bandai legs and stretches CMU ones:
+    the same check that recipe 2 passes fails on it (so the check can fail)."""
+    clip = clip_from(mocap / folder / name, frames=150)
+    config = MetricsConfig(limit_demand=False)
+    old = clip_metrics(retarget_clip(clip, RetargetConfig(proportions="source_ankles"), model=model).clip, config, model)
+    new = clip_metrics(retarget_clip(clip, RetargetConfig(), model=model).clip, config, model)
+    assert old["humanoid"]["knee_bend_error_deg"] > 8.0 and new["humanoid"]["knee_bend_error_deg"] < 1.0
+    assert old["humanoid"]["fidelity"]["direction_deg"]["shank"] > 5.0
+
+
+def test_user_map_rig_keeps_its_pose(mocap: Path, model, tmp_path) -> None:
+    """A rig no built-in map knows (a real take with every joint renamed, unit inferred)."""
+    from benchmarks.retarget_clips import renamed_rig
+    from cosmo.data.skeletons import load_map
+
+    bvh, map_path = renamed_rig(mocap / "bandai_namco_2" / "dataset-2_walk_masculine_005.bvh", tmp_path)
+    motion = load_motion(bvh, skeleton_map=load_map(map_path))
+    pos = motion.positions[:150].astype(np.float32)
+    clip = Clip(pos, motion.fps, "mocap", {}, contacts=foot_contacts(pos, motion.fps))
+    h = clip_metrics(retarget_clip(clip, model=model).clip, MetricsConfig(limit_demand=False), model)["humanoid"]
+    assert h["knee_bend_error_deg"] <= 3.0 and h["segment_direction_error_deg"] <= 3.0
+    assert h["stance_slide_mm"] <= h["source_stance_slide_mm"] + 5.0
+
+
+def test_stance_weights_widen_and_ease_the_contacts() -> None:
+    contacts = np.zeros((30, 2), dtype=bool)
+    contacts[10:20, 0] = True
+    w = stance_weights(contacts, dilate_frames=2, sigma_frames=1.5)
+    assert w.shape == (30, 2) and np.all((w >= 0) & (w <= 1)) and np.all(w[:, 1] == 0)
+    assert np.all(w[10:20, 0] > 0.95) and np.all(w[12:18, 0] > 0.998) and w[0, 0] < 1e-3 and w[29, 0] < 1e-3
+    assert 0.0 < w[7, 0] < 1.0  # eased in just before the labelled touch-down
+    with pytest.raises(RetargetError, match=r"\[T, 2\]"):
+        stance_weights(np.zeros((5, 3), dtype=bool), 2, 1.5)
+
+
+def test_version_1_meta_reads_as_recipe_1(walk_result) -> None:
+    meta = json.loads(json.dumps(walk_result.clip.meta["retarget"]))
+    assert target_frame_from_meta(meta, walk_result.clip.n_frames).proportions == "humanoid"
+    meta["version"] = 1
+    assert target_frame_from_meta(meta, walk_result.clip.n_frames).proportions == "source_ankles"
+    meta["version"] = 7
+    with pytest.raises(RetargetError, match="versions 1 and 2"):
+        target_frame_from_meta(meta, walk_result.clip.n_frames)
+
+
+def test_unbounded_ik_goes_where_the_ranges_forbid(model, rest) -> None:
+    """IKSolver(joint_limits=False) reaches a backward-bent knee that the bounded solver cannot."""
+    from sim.retarget.ik import IKSolver
+
+    qpos = humanoid.home_qpos(model)
+    knee = model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, "l_knee_y")]
+    bent = qpos.copy()
+    bent[knee] = np.radians(-20.0)
+    target = body_positions(model, bent[None])[0]
+    angles = {}
+    for limits in (True, False):
+        solver = IKSolver(model, RetargetConfig(posture_cost=1e-4), joint_limits=limits)
+        solver.reset(qpos)
+        solver.solve_frame(target, 100)
+        angles[limits] = np.degrees(solver.qpos[knee])
+    assert angles[True] >= -0.01 and angles[False] == pytest.approx(-20.0, abs=1.0)
 
 
 # -- command line ----------------------------------------------------------------------------------
