@@ -14,11 +14,15 @@ import numpy as np  # noqa: E402
 from benchmarks.plausibility.stages import TRACKING  # noqa: E402
 
 RANDOM_STARTS = ("normalized_return", "normalized_length")
-KINEMATIC = ("ik_residual_mm", "limit_violation_fraction", "skate_mm_per_frame", "skating_ratio", "penetration_mm", "float_mm", "root_force_ratio")
+KINEMATIC = ("knee_bend_error_deg", "segment_direction_error_deg", "limit_demand_fraction", "limit_demand_max_deg",
+             "skate_mm_per_frame", "skating_ratio", "penetration_mm", "float_mm", "root_force_ratio")  # fmt: skip
 LABELS = {
-    "ik_residual_mm": "IK residual (mm)", "limit_violation_fraction": "joint-limit violation", "skate_mm_per_frame": "foot skate (mm/frame)",
-    "skating_ratio": "skating ratio", "penetration_mm": "penetration (mm)", "float_mm": "float (mm)", "root_force_ratio": "root force (m·g)",
+    "knee_bend_error_deg": "knee bend error vs source (deg)", "segment_direction_error_deg": "segment direction error vs source (deg)",
+    "limit_demand_fraction": "frames asking beyond joint range", "limit_demand_max_deg": "largest ask beyond range (deg)",
+    "skate_mm_per_frame": "foot skate (mm/frame)", "skating_ratio": "skating ratio", "penetration_mm": "penetration (mm)",
+    "float_mm": "float (mm)", "root_force_ratio": "root force (m·g)",
     "normalized_return": "norm. return", "normalized_length": "norm. length", "success_rate": "success", "g_mpjpe_mm": "G-MPJPE (mm)",
+    "joint_limit_fraction": "sim. frames at a joint limit",
     "rsi_normalized_return": "norm. return (random starts)", "rsi_normalized_length": "norm. length (random starts)",
 }  # fmt: skip
 COLUMNS = KINEMATIC + TRACKING + tuple("rsi_" + k for k in RANDOM_STARTS)
@@ -62,7 +66,7 @@ def plot_bars(rows: dict[str, dict], path: Path) -> Path:
     metrics = COLUMNS
     methods = list(rows)
     colours = ["black" if m == "mocap" else ("tab:red" if m == "cosmo" else "tab:blue") for m in methods]
-    fig, axes = plt.subplots(4, 4, figsize=(16, 13), constrained_layout=True)
+    fig, axes = plt.subplots(4, 5, figsize=(19, 13), constrained_layout=True)
     for ax, key in zip(axes.flat, metrics):
         mean = [rows[m][key][0] for m in methods]
         std = [rows[m][key][1] for m in methods]
@@ -131,7 +135,10 @@ def markdown(record: dict) -> str:
         lines.append(f"| {m} | {r['clips']} | " + " | ".join(cells) + " |")
     lines += [
         "",
-        "Kinematic columns on the humanoid's foot geoms after retargeting (sim.metrics); root force: the mean non-physical",
+        "Kinematic columns on the humanoid after retargeting (sim.metrics): knee bend and segment direction errors against",
+        "the source clip (fidelity of the retargeting); joint range: the share of frames on which the source motion asks a",
+        "joint more than 2 deg beyond the humanoid's range, fitted without bounds, and the largest such excess; skate on the",
+        "foot geoms' stance pairs (lowest point < 2 cm, < 1 m/s); root force: the mean non-physical",
         "force on the root that inverse dynamics needs, as a fraction of body weight; tracking: the clip's own PPO policy",
         f"({record['timesteps']} samples), {record['eval_episodes']} deterministic episodes from frame 0 (imitation.evaluate);",
         f"random starts: {record['settings']['random_start_episodes']} deterministic episodes from random frames (the training",

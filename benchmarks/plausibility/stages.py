@@ -19,7 +19,7 @@ from pathlib import Path
 
 from cosmo.data.atomic import atomic_path
 
-TRACKING = ("normalized_return", "normalized_length", "success_rate", "g_mpjpe_mm")
+TRACKING = ("normalized_return", "normalized_length", "success_rate", "g_mpjpe_mm", "joint_limit_fraction")
 
 
 @dataclasses.dataclass(frozen=True)

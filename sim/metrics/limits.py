@@ -74,8 +74,13 @@ class LimitDemand:
 
 
 def excess_deg(angles_rad: np.ndarray, ranges_rad: np.ndarray) -> np.ndarray:
-    """(T, H) how far (deg) each hinge angle (T, H) lies outside its range (H, 2); 0 inside."""
-    angles_rad = np.asarray(angles_rad, dtype=np.float64)
+    """(T, H) how far (deg) each hinge angle (T, H) lies outside its range (H, 2); 0 inside.
+
+    A hinge angle is periodic: it is first wrapped to within 180 deg of its range's centre (an
+    unbounded fit of nonsense poses can wind a hinge through whole turns), so no excess exceeds
+    180 deg minus half the range."""
+    centre = 0.5 * (ranges_rad[:, 0] + ranges_rad[:, 1])
+    angles_rad = centre + (np.asarray(angles_rad, dtype=np.float64) - centre + np.pi) % (2.0 * np.pi) - np.pi
     below = np.maximum(ranges_rad[:, 0] - angles_rad, 0.0)
     above = np.maximum(angles_rad - ranges_rad[:, 1], 0.0)
     return np.degrees(below + above)

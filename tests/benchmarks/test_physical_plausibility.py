@@ -33,11 +33,15 @@ def test_quick_run_measures_every_method_and_mocap(process_run) -> None:
     assert list(record["table"]) == [*METHODS, "mocap"]
     for method, row in record["table"].items():
         assert row["clips"] == 1
-        for key in ("ik_residual_mm", "root_force_ratio", "skate_mm_per_frame", "normalized_return", "normalized_length"):
+        for key in ("knee_bend_error_deg", "limit_demand_fraction", "root_force_ratio", "skate_mm_per_frame",
+                    "normalized_return", "normalized_length", "joint_limit_fraction"):  # fmt: skip
             assert math.isfinite(row[key][0]), (method, key)
         assert 0.0 <= row["normalized_length"][0] <= 1.0
-    # retargeting real mocap is near exact and needs little root force; linear blends of real clips too
-    assert record["table"]["mocap"]["ik_residual_mm"][0] < 10.0
+    # retargeting real mocap keeps its pose, asks nothing beyond the joint ranges, needs little root force
+    # and skates less on the humanoid than COSMO's re-styled references
+    table = record["table"]
+    assert table["mocap"]["knee_bend_error_deg"][0] < 3.0 and table["mocap"]["limit_demand_fraction"][0] < 0.05
+    assert table["mocap"]["skate_mm_per_frame"][0] < table["cosmo"]["skate_mm_per_frame"][0]
     assert record["table"]["mocap"]["root_force_ratio"][0] < record["table"]["baseline1"]["root_force_ratio"][0]
     assert all(r["curve"] for r in record["results"]), "every policy has a learning curve"
     for name in ("physical_plausibility_quick.md", "physical_plausibility_quick_bars.png", "physical_plausibility_quick_curves.png"):

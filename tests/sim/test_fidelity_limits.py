@@ -88,6 +88,8 @@ def test_excess_and_summary() -> None:
     assert d.worst_joint == "knee" and d.max_excess_deg == pytest.approx(30.0)
     assert d.per_joint_max_deg == pytest.approx({"knee": 30.0, "wrist": 5.0})
     assert d.mean_excess_deg == pytest.approx((30 + 10 + 5) / 3)
+    # periodic: two whole turns past the knee's range is as far as none, 300 deg is 60 below its 0
+    np.testing.assert_allclose(excess_deg(np.radians([[720.0 + 75.0, 0.0], [300.0, 0.0]]), ranges)[:, 0], [0.0, 60.0], atol=1e-9)
     none = summarize_excess(np.zeros((4, 2)), ("knee", "wrist"), 2.0)
     assert none.fraction == 0.0 and none.worst_joint is None and none.per_joint_max_deg == {}
 
