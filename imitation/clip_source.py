@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import hashlib
+import zipfile
 from pathlib import Path
+
+import numpy as np
 
 from cosmo.data.clip import Clip, load_clip
 from cosmo.data.contacts import foot_contacts
@@ -31,6 +34,24 @@ def ensure_retargeted(clip: Clip, retarget_config: RetargetConfig | None = None)
 def load_tracking_clip(path: str | Path, retarget_config: RetargetConfig | None = None) -> Clip:
     """Read and validate a clip file (cosmo.data.clip.load_clip) and retarget it if needed."""
     return ensure_retargeted(load_clip(path), retarget_config)
+
+
+def load_tracking_clips(path: str | Path, retarget_config: RetargetConfig | None = None) -> list[tuple[str, Clip]]:
+    """(name, retargeted clip) of a clip file, or of every clip in a clip-library file
+    (imitation.library)."""
+    from imitation.library import LIBRARY_KEYS, load_library  # noqa: PLC0415 (library imports this module)
+
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"clip file not found: {path}")
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            is_library = all(k in z.files for k in LIBRARY_KEYS)
+    except (OSError, ValueError, zipfile.BadZipFile):
+        is_library = False  # not an npz archive: load_clip names the problem
+    if is_library:
+        return load_library(path)
+    return [(path.stem, load_tracking_clip(path, retarget_config))]
 
 
 def clip_from_motion_file(path: str | Path) -> Clip:

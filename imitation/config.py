@@ -28,6 +28,8 @@ ActionMode = Literal["residual", "absolute"]
 Activation = Literal["relu", "elu", "tanh", "silu"]
 ModelChoice = Literal["final", "best", "latest"]
 LearningRateSchedule = Literal["constant", "linear"]
+ClipSampling = Literal["length", "failure"]
+ContactCheck = Literal["substep", "control_step"]
 
 
 @dataclass(frozen=True)
@@ -48,10 +50,29 @@ class EnvConfig:
     """Early termination when the mean distance of the 21 bodies to the reference exceeds this (m)."""
     terminate_on_ground_contact: bool = True
     """Early termination when a geom other than the feet' (ankle, toe) touches the floor."""
+    contact_check: ContactCheck = "substep"
+    """When the forbidden ground contact is checked: "substep" (after every physics substep, a
+    Python loop over them) or "control_step" (once per control step, the substeps run in C by
+    mujoco.mj_step(model, data, nstep))."""
+    clip_sampling: ClipSampling = "length"
+    """With several clips and random starts, how an episode's clip is drawn: "length" (in
+    proportion to its starting frames: every frame of the library equally likely) or "failure"
+    (that, times the clip's running early-termination rate plus failure_floor: PHC's prioritised
+    sampling, hard clips more often)."""
+    failure_floor: float = 0.1
+    """"failure" sampling: added to every clip's failure rate, so mastered clips keep being drawn."""
+    failure_ema: float = 0.05
+    """"failure" sampling: weight of the newest episode in a clip's running failure rate."""
     reward: RewardConfig = field(default_factory=RewardConfig)
     """DeepMimic reward weights and scales."""
 
     def __post_init__(self) -> None:
+        if self.contact_check not in ("substep", "control_step"):
+            raise ImitationConfigError(f"env contact_check must be 'substep' or 'control_step', got {self.contact_check!r}")
+        if self.clip_sampling not in ("length", "failure"):
+            raise ImitationConfigError(f"env clip_sampling must be 'length' or 'failure', got {self.clip_sampling!r}")
+        if not self.failure_floor > 0 or not 0 < self.failure_ema <= 1:
+            raise ImitationConfigError("env failure_floor must be > 0 and failure_ema in (0, 1]")
         if not self.future_frames or min(self.future_frames) < 1:
             raise ImitationConfigError(f"env future_frames must be offsets >= 1, got {list(self.future_frames)}")
         if self.action_mode not in ("residual", "absolute"):

@@ -41,7 +41,7 @@ import mujoco
 import numpy as np
 
 from cosmo.data.clip import Clip
-from imitation.clip_source import ensure_retargeted, load_tracking_clip
+from imitation.clip_source import ensure_retargeted, load_tracking_clips
 from imitation.config import EnvConfig
 from imitation.errors import ClipTooShortError, ImitationError
 from imitation.kinematics import BodyState, read_body_state, refresh_kinematics
@@ -85,36 +85,64 @@ class TrackingEnv(gym.Env):
         retarget_config: RetargetConfig | None = None,
         render_mode: str | None = None,
         render_size: tuple[int, int] = (480, 480),
+        clips: list[Clip] | None = None,
+        clip_names: list[str] | None = None,
     ) -> None:
-        if (clip_path is None) == (clip is None):
-            raise ImitationError("TrackingEnv needs exactly one of clip_path= (a clip file) or clip= (a Clip)")
+        given = [x is not None for x in (clip_path, clip, clips)]
+        if sum(given) != 1:
+            raise ImitationError(
+                "TrackingEnv needs exactly one of clip_path= (a clip or clip-library file), clip= (a Clip) "
+                "or clips= (a list of Clips)"
+            )
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ImitationError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
         self.config = config if config is not None else EnvConfig()
-        self.clip = (
-            load_tracking_clip(clip_path, retarget_config) if clip_path is not None else ensure_retargeted(clip, retarget_config)  # type: ignore[arg-type]
-        )
+        if clip_path is not None:
+            named = load_tracking_clips(clip_path, retarget_config)
+        elif clip is not None:
+            named = [("clip", ensure_retargeted(clip, retarget_config))]
+        else:
+            if not clips:
+                raise ImitationError("clips= must hold at least one Clip")
+            names = clip_names if clip_names is not None else [f"clip_{i}" for i in range(len(clips))]
+            if len(names) != len(clips):
+                raise ImitationError(f"clip_names has {len(names)} names for {len(clips)} clips")
+            named = [(n, ensure_retargeted(c, retarget_config)) for n, c in zip(names, clips)]
+        self.clip_names = [n for n, _ in named]
+        self.clips = [c for _, c in named]
+        self.clip = self.clips[0]
         self.clip_path = Path(clip_path) if clip_path is not None else None
         self.render_mode = render_mode
         self.render_size = render_size
 
         self.model = humanoid.load_model(scene=True)
         self.data = mujoco.MjData(self.model)
+        rates = sorted({float(c.fps) for c in self.clips})
+        if len(rates) > 1:
+            raise ImitationError(f"every clip of an environment needs the same frame rate; got {rates} fps")
         self.n_substeps = control_substeps(self.clip.fps, self.model.opt.timestep)
         self.body_ids = humanoid.body_ids(self.model)
         self.parents = np.asarray(humanoid.CANONICAL_PARENTS, dtype=np.int64)
         self.hinge_dofs = self.model.jnt_dofadr[humanoid.hinge_joint_ids(self.model)].astype(np.int64)
         self.ctrl_low = self.model.actuator_ctrlrange[:, 0].copy()
         self.ctrl_high = self.model.actuator_ctrlrange[:, 1].copy()
-        self.reference: ReferenceMotion = reference_from_clip(
-            self.clip, self.model, self.body_ids, self.parents, self.hinge_dofs, humanoid.actuator_qpos_adr(self.model)
-        )
         min_frames = self.config.horizon + 2
-        if self.reference.n_frames < min_frames:
+        short = [(n, c.n_frames) for n, c in named if c.n_frames < min_frames]
+        if short:
             raise ClipTooShortError(
-                f"the clip has {self.reference.n_frames} frames; the observation looks {self.config.horizon} "
-                f"frame(s) ahead (future_frames={list(self.config.future_frames)}), so it needs at least {min_frames}"
+                f"clip(s) {short[:5]} have too few frames: the observation looks {self.config.horizon} frame(s) ahead "
+                f"(future_frames={list(self.config.future_frames)}), so a clip needs at least {min_frames}"
             )
+        qpos_adr = humanoid.actuator_qpos_adr(self.model)
+        self.references: list[ReferenceMotion] = [
+            reference_from_clip(c, self.model, self.body_ids, self.parents, self.hinge_dofs, qpos_adr) for c in self.clips
+        ]
+        self.reference: ReferenceMotion = self.references[0]
+        self.clip_index = 0
+        #: starting frames per clip (all but the last): the length weight of clip sampling
+        self._starts = np.array([r.n_frames - 1 for r in self.references], dtype=np.float64)
+        self._failure = np.zeros(len(self.references))  # running failure rate per clip (EMA)
+        self._episodes = 0
         self.floor_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, FLOOR_GEOM)
         if self.floor_id < 0:
             raise ImitationError(f"the scene has no geom named {FLOOR_GEOM!r}")
@@ -141,6 +169,10 @@ class TrackingEnv(gym.Env):
     # ----------------------------------------------------------------- episode
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
+        self.clip_index = self._choose_clip(options)
+        self.reference = self.references[self.clip_index]
+        self.clip = self.clips[self.clip_index]
+        self._episodes += 1
         last = self.reference.n_frames - 1
         if options is not None and "start_frame" in options:
             start = int(options["start_frame"])
@@ -160,8 +192,40 @@ class TrackingEnv(gym.Env):
         self._episode = {name: [] for name in TERM_NAMES}
         self._episode["sim_pos_w"] = [self._sim_state.pos_w]
         self._episode["ref_pos_w"] = [self.reference.pos_w[start]]
-        info = {"frame": start, "mean_body_distance_m": 0.0}
+        info = {"frame": start, "mean_body_distance_m": 0.0, "clip": self.clip_names[self.clip_index]}
         return self._observation(), info
+
+    def _choose_clip(self, options: dict | None) -> int:
+        """The clip of the next episode: options["clip"] (index or name); else, with several
+        clips, drawn (random_start: by EnvConfig.clip_sampling) or taken in turn (no random start,
+        so that evaluations from frame 0 visit every clip)."""
+        n = len(self.references)
+        if options is not None and "clip" in options:
+            choice = options["clip"]
+            if isinstance(choice, str):
+                if choice not in self.clip_names:
+                    raise ImitationError(f"unknown clip {choice!r}; this environment has {self.clip_names[:10]}...")
+                return self.clip_names.index(choice)
+            if not 0 <= int(choice) < n:
+                raise ImitationError(f"clip index must be in [0, {n - 1}], got {choice}")
+            return int(choice)
+        if n == 1:
+            return 0
+        if not self.config.random_start:
+            return self._episodes % n
+        return int(self.np_random.choice(n, p=self.clip_probabilities()))
+
+    def clip_probabilities(self) -> np.ndarray:
+        """(N,) the draw probabilities: by starting frames ("length"), times the clip's running
+        failure rate plus a floor ("failure", prioritised as in PHC)."""
+        weights = self._starts.copy()
+        if self.config.clip_sampling == "failure":
+            weights *= self.config.failure_floor + self._failure
+        return weights / weights.sum()
+
+    def _record_outcome(self, failed: bool) -> None:
+        rate = self.config.failure_ema
+        self._failure[self.clip_index] = (1.0 - rate) * self._failure[self.clip_index] + rate * float(failed)
 
     def step(self, action):
         if self._sim_state is None:
@@ -209,8 +273,11 @@ class TrackingEnv(gym.Env):
         self._episode["ref_pos_w"].append(ref.pos_w)
         info: dict = {"frame": t, "mean_body_distance_m": distance}
         info.update({f"reward_{k}": v for k, v in values.items()})
+        info["clip"] = self.clip_names[self.clip_index]
         if terminated or truncated:
             info["tracking"] = self.episode_metrics(termination).as_dict()
+            info["tracking"]["clip"] = self.clip_names[self.clip_index]
+            self._record_outcome(failed=terminated)
         return self._observation(), float(reward), terminated, truncated, info
 
     def episode_metrics(self, termination: str) -> TrackingMetrics:
@@ -231,8 +298,12 @@ class TrackingEnv(gym.Env):
         return self.ctrl_low + 0.5 * (action + 1.0) * (self.ctrl_high - self.ctrl_low)
 
     def _simulate(self, ctrl: np.ndarray) -> bool:
-        """Run one control step; True when a forbidden geom touched the floor in any substep."""
+        """Run one control step; True when a forbidden geom touched the floor (EnvConfig.contact_check:
+        after every physics substep, or once at the end of the control step with the substeps in C)."""
         self.data.ctrl[:] = ctrl
+        if self.config.contact_check == "control_step":
+            mujoco.mj_step(self.model, self.data, self.n_substeps)
+            return self._forbidden_contact()
         touched = False
         for _ in range(self.n_substeps):
             mujoco.mj_step(self.model, self.data)

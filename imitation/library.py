@@ -1,0 +1,168 @@
+"""Many clips for one tracking policy: gathering, retargeting once, and the library file.
+
+Sources (`gather_clips`):
+  * a motion dataset file (cosmo.data.dataset, e.g. data/bandai2.npz), filtered by content,
+    style and split (train = D_T, ref = D_R, all);
+  * a folder of clip files (every *.npz in it, sorted by name);
+  * one clip file, or a list of any of these.
+Clips without qpos are retargeted onto the humanoid (sim.retarget, in a process pool) once, and
+the library is written as one file, so that every environment process of a run loads the same
+retargeted clips in a second instead of retargeting them again:
+
+  library.npz   names str [N], fps float64 [N], methods str [N], starts int64 [N + 1],
+                positions float32 [F, 21, 3], qpos float64 [F, nq], qvel float64 [F, nv]
+"""
+
+from __future__ import annotations
+
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+
+from cosmo.data.atomic import atomic_path
+from cosmo.data.clip import Clip, load_clip
+from cosmo.data.dataset import DATASET_KEYS, load_dataset
+from imitation.clip_source import ensure_retargeted
+from imitation.errors import ImitationError
+
+Split = Literal["train", "ref", "all"]
+LIBRARY_KEYS = ("names", "fps", "methods", "starts", "positions", "qpos", "qvel")
+
+
+class ClipSelectionError(ImitationError):
+    """A clip filter that selects nothing or names an unknown label."""
+
+
+@dataclass(frozen=True)
+class ClipFilter:
+    """Which clips of a motion dataset to take (empty tuples: no restriction)."""
+
+    content: tuple[str, ...] = ()
+    """Content labels to keep (walk, walk-turn-left, ...)."""
+    style: tuple[str, ...] = ()
+    """Style labels to keep (normal, elderly, ...)."""
+    split: Split = "train"
+    """"train" (D_T), "ref" (D_R, the held-out bank) or "all"."""
+
+
+def is_dataset_file(path: Path) -> bool:
+    """Whether an .npz holds a motion dataset (rather than one clip)."""
+    with np.load(path, allow_pickle=False) as z:
+        return all(k in z.files for k in DATASET_KEYS)
+
+
+def dataset_clips(path: Path, selection: ClipFilter) -> list[tuple[str, Clip]]:
+    """(name, clip) of the dataset's clips that pass `selection`; unknown labels and an empty
+    result are errors that list what the dataset holds."""
+    ds = load_dataset(path)
+    for field, values in (("content", selection.content), ("style", selection.style)):
+        known = sorted(set(getattr(ds, field).tolist()))
+        unknown = [v for v in values if v not in known]
+        if unknown:
+            raise ClipSelectionError(f"{path}: unknown {field} {unknown}; the dataset has {known}")
+    if selection.split not in ("train", "ref", "all"):
+        raise ClipSelectionError(f"split must be 'train', 'ref' or 'all', got {selection.split!r}")
+    keep = np.ones(ds.n_clips, dtype=bool)
+    if selection.content:
+        keep &= np.isin(ds.content, selection.content)
+    if selection.style:
+        keep &= np.isin(ds.style, selection.style)
+    if selection.split != "all":
+        keep &= ds.split == selection.split
+    if not keep.any():
+        raise ClipSelectionError(
+            f"{path}: no clip has content {list(selection.content) or 'any'}, style {list(selection.style) or 'any'} "
+            f"and split {selection.split!r}"
+        )
+    return [(str(ds.names[i]), ds.to_clip(int(i), str(path))) for i in np.flatnonzero(keep)]
+
+
+def gather_clips(sources: list[Path], selection: ClipFilter = ClipFilter()) -> list[tuple[str, Clip]]:
+    """(name, clip) from dataset files (filtered), folders of clip files and clip files, in order."""
+    out: list[tuple[str, Clip]] = []
+    for source in sources:
+        source = Path(source)
+        if source.is_dir():
+            files = sorted(source.glob("*.npz"))
+            if not files:
+                raise ClipSelectionError(f"{source}: the folder holds no clip files (*.npz)")
+            out += [(f.stem, load_clip(f)) for f in files]
+        elif not source.is_file():
+            raise FileNotFoundError(f"clip source not found: {source}")
+        elif is_dataset_file(source):
+            out += dataset_clips(source, selection)
+        else:
+            out.append((source.stem, load_clip(source)))
+    names = [n for n, _ in out]
+    duplicates = sorted({n for n in names if names.count(n) > 1})
+    if duplicates:
+        raise ClipSelectionError(f"clip names must be unique across the sources; repeated: {duplicates}")
+    return out
+
+
+def retarget_all(clips: list[tuple[str, Clip]], workers: int = 1) -> list[tuple[str, Clip]]:
+    """Every clip with qpos/qvel (those without are retargeted, `workers` processes)."""
+    todo = [i for i, (_, c) in enumerate(clips) if c.qpos is None or c.qvel is None]
+    out = list(clips)
+    if not todo:
+        return out
+    if workers > 1 and len(todo) > 1:
+        with ProcessPoolExecutor(workers) as pool:
+            done = list(pool.map(ensure_retargeted, [clips[i][1] for i in todo], chunksize=4))
+    else:
+        done = [ensure_retargeted(clips[i][1]) for i in todo]
+    for i, clip in zip(todo, done):
+        out[i] = (clips[i][0], clip)
+    return out
+
+
+def save_library(path: Path, clips: list[tuple[str, Clip]]) -> Path:
+    """Write retargeted clips as one library file (module docstring), atomically."""
+    if not clips:
+        raise ImitationError("a clip library needs at least one clip")
+    missing = [n for n, c in clips if c.qpos is None or c.qvel is None]
+    if missing:
+        raise ImitationError(f"library clips must be retargeted (qpos/qvel); these are not: {missing[:5]}")
+    lengths = np.array([c.n_frames for _, c in clips])
+    arrays = {
+        "names": np.array([n for n, _ in clips]),
+        "fps": np.array([c.fps for _, c in clips], dtype=np.float64),
+        "methods": np.array([c.method for _, c in clips]),
+        "starts": np.concatenate([[0], np.cumsum(lengths)]).astype(np.int64),
+        "positions": np.concatenate([np.asarray(c.positions, np.float32) for _, c in clips]),
+        "qpos": np.concatenate([np.asarray(c.qpos, np.float64) for _, c in clips]),
+        "qvel": np.concatenate([np.asarray(c.qvel, np.float64) for _, c in clips]),
+    }
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_path(path) as tmp, open(tmp, "wb") as fh:
+        np.savez(fh, **arrays)
+    return path
+
+
+def load_library(path: Path) -> list[tuple[str, Clip]]:
+    """(name, clip) of a library file; an error names a missing or inconsistent key."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"clip library not found: {path}")
+    with np.load(path, allow_pickle=False) as z:
+        missing = [k for k in LIBRARY_KEYS if k not in z.files]
+        if missing:
+            raise ImitationError(f"{path}: not a clip library, missing key(s) {missing} (has {sorted(z.files)})")
+        a = {k: z[k] for k in LIBRARY_KEYS}
+    starts = a["starts"]
+    n = len(a["names"])
+    if starts.shape != (n + 1,) or starts[0] != 0 or np.any(np.diff(starts) < 1) or starts[-1] != len(a["qpos"]):
+        raise ImitationError(f"{path}: 'starts' does not split the {len(a['qpos'])} frames into {n} clips")
+    if not (len(a["positions"]) == len(a["qpos"]) == len(a["qvel"])):
+        raise ImitationError(f"{path}: 'positions', 'qpos' and 'qvel' have different frame counts")
+    out = []
+    for i in range(n):
+        s, e = int(starts[i]), int(starts[i + 1])
+        clip = Clip(a["positions"][s:e], float(a["fps"][i]), str(a["methods"][i]), {"library": str(path)},
+                    qpos=a["qpos"][s:e], qvel=a["qvel"][s:e])  # fmt: skip
+        out.append((str(a["names"][i]), clip))
+    return out
