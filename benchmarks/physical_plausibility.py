@@ -63,7 +63,8 @@ def rival_models(data: Path, quick: bool, cache: Path) -> Path:
 
 def write_gifs(results: list[dict], methods: list[str], out: Path, suffix: str) -> list[dict]:
     """Side-by-side GIFs (policy | reference) of the first clip of each method in `methods`."""
-    from imitation.evaluate import main as evaluate_main  # noqa: PLC0415
+    from imitation.config import EvalConfig  # noqa: PLC0415
+    from imitation.evaluate import evaluate  # noqa: PLC0415
 
     gifs = []
     for method in methods:
@@ -71,8 +72,7 @@ def write_gifs(results: list[dict], methods: list[str], out: Path, suffix: str) 
         if r is None:
             continue
         path = out / f"physical_plausibility{suffix}_{method}.gif"
-        if evaluate_main([r["policy"], "--episodes", "1", "--video", str(path), "--video-width", "240", "--video-height", "240"]) != 0:
-            raise RuntimeError(f"rendering {path} failed")
+        evaluate(Path(r["policy"]), EvalConfig(clip=Path(r["retargeted"]), episodes=1, video=path, video_width=240, video_height=240))
         gifs.append({"method": method, "seed": r["seed"], "file": path.name})
     return gifs
 
@@ -92,8 +92,15 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     ap.add_argument("--models", type=Path, help="a --models folder with every method's weights (default: train/cache the rivals)")
     ap.add_argument("--cache", type=Path, help="cache root (default runs/physical_plausibility, or ..._quick)")
     ap.add_argument("--gifs", nargs="*", help="methods whose first clip gets a GIF strip (default: mocap cosmo; none for --quick)")
+    ap.add_argument("--tracker", type=Path, help="track every clip with this trained tracker (run folder, e.g. models/tracker) "
+                    "instead of a policy per clip trained from scratch for --timesteps")
+    ap.add_argument("--finetune", type=int, default=0, help="with --tracker: fine-tune it on each clip for this many samples first")
     ap.add_argument("--out", type=Path, default=RESULTS)
     args = ap.parse_args(argv)
+    if args.finetune and args.tracker is None:
+        ap.error("--finetune needs --tracker")
+    if args.tracker is not None and not (args.tracker / "final_model.zip").is_file():
+        ap.error(f"--tracker {args.tracker}: no final_model.zip there (a trained run folder, e.g. models/tracker)")
     if args.quick:
         args.clips, args.timesteps, args.eval_episodes = 1, QUICK_TIMESTEPS, 1
     if args.clips < 1 or args.timesteps < 256 or args.eval_episodes < 1:
@@ -113,7 +120,8 @@ def main(argv: list[str] | None = None) -> int:
     data = ensure_dataset(args.data, args.mocap)
     models = args.models or rival_models(data, args.quick, args.cache)
     specs = make_clips(args.methods, args.clips, data, models, args.cache)
-    settings = JobSettings(cache=str(args.cache.resolve()), timesteps=args.timesteps, eval_episodes=args.eval_episodes)
+    settings = JobSettings(cache=str(args.cache.resolve()), timesteps=args.timesteps, eval_episodes=args.eval_episodes,
+                           tracker=str(args.tracker.resolve()) if args.tracker else None, finetune=args.finetune)  # fmt: skip
     try:
         results = run_jobs(specs, settings, args.backend, args.workers, args.address)
     except BackendError as exc:

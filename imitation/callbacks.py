@@ -68,10 +68,10 @@ class LearningCurveWriter(BaseCallback):
     so an episode's return / (T - 1) is its normalized return and length / (T - 1) its normalized
     length. The training columns summarise the RSI training episodes since the previous row."""
 
-    def __init__(self, csv_path: Path, n_possible_steps: int, train_stats: TrainingEpisodeStats) -> None:
+    def __init__(self, csv_path: Path, n_possible_steps: float, train_stats: TrainingEpisodeStats) -> None:
         super().__init__()
         self.csv_path = Path(csv_path)
-        self.n_possible_steps = int(n_possible_steps)
+        self.n_possible_steps = float(n_possible_steps)
         self.train_stats = train_stats
         self._t0 = time.perf_counter()
         self._wall_offset = 0.0
@@ -136,7 +136,7 @@ def read_curve(path: Path) -> list[dict[str, float]]:
         return [{k: float(v) for k, v in row.items()} for row in reader]
 
 
-def best_eval_return(path: Path, n_possible_steps: int) -> float:
+def best_eval_return(path: Path, n_possible_steps: float) -> float:
     """The best evaluation return (unnormalised, as EvalCallback compares them) of a learning-curve
     CSV, -inf when it has no rows: what a resumed run's EvalCallback must beat to replace best/."""
     rows = read_curve(path) if Path(path).is_file() else []

@@ -27,6 +27,7 @@ from imitation.reward import RewardConfig
 ActionMode = Literal["residual", "absolute"]
 Activation = Literal["relu", "elu", "tanh", "silu"]
 ModelChoice = Literal["final", "best", "latest"]
+Split = Literal["train", "ref", "all"]
 LearningRateSchedule = Literal["constant", "linear"]
 ClipSampling = Literal["length", "failure"]
 ContactCheck = Literal["substep", "control_step"]
@@ -145,11 +146,28 @@ class PPOConfig:
 
 @dataclass(frozen=True)
 class TrainConfig:
-    """`python -m imitation.train`: one PPO tracking run on one clip."""
+    """`python -m imitation.train`: one PPO tracking run on one clip, or one policy for many clips."""
 
     clip: Path | None = None
     """Clip file (.npz) to track; retargeted onto the humanoid first when it has no qpos.
-    Required unless --resume, which reads it from the run folder."""
+    One of --clip or --clips is required unless --resume, which reads them from the run folder."""
+    clips: tuple[Path, ...] = ()
+    """Many clips for one policy: motion dataset files (filtered by --content, --style, --split),
+    folders of clip files, clip files or clip libraries; retargeted once into the run's library."""
+    content: tuple[str, ...] = ()
+    """--clips datasets: content labels to keep (several, or comma-separated: walk,walk-turn-left)."""
+    style: tuple[str, ...] = ()
+    """--clips datasets: style labels to keep (several, or comma-separated; none: every style)."""
+    split: Split = "train"
+    """--clips datasets: "train" (D_T), "ref" (D_R, the held-out bank) or "all"."""
+    eval_clips: int = 8
+    """--clips: how many of the library's clips (evenly spread) the periodic evaluation tracks
+    from frame 0 (each --eval-episodes times)."""
+    init: Path | None = None
+    """Start from a trained policy (a run folder, e.g. models/tracker): its weights and observation
+    normalisation; its env and ppo settings are the defaults of this run's."""
+    retarget_workers: int = 2
+    """Processes that retarget --clips without qpos."""
     out: Path | None = None
     """Run folder (default: runs/<clip stem> under the current directory)."""
     timesteps: int = 5_000_000
@@ -185,14 +203,30 @@ class TrainConfig:
             raise ImitationConfigError("checkpoint_every, eval_every and eval_episodes must be >= 1")
         if self.torch_threads < 1:
             raise ImitationConfigError(f"torch_threads must be >= 1, got {self.torch_threads}")
+        if self.clip is not None and self.clips:
+            raise ImitationConfigError("give --clip (one clip) or --clips (many), not both")
+        if self.eval_clips < 1 or self.retarget_workers < 1:
+            raise ImitationConfigError("eval_clips and retarget_workers must be >= 1")
+        if self.split not in ("train", "ref", "all"):
+            raise ImitationConfigError(f"split must be 'train', 'ref' or 'all', got {self.split!r}")
+        object.__setattr__(self, "content", _split_commas(self.content))
+        object.__setattr__(self, "style", _split_commas(self.style))
+
+
+def _split_commas(values: tuple[str, ...]) -> tuple[str, ...]:
+    """("walk,run", "wave") -> ("walk", "run", "wave")."""
+    return tuple(v.strip() for value in values for v in value.split(",") if v.strip())
 
 
 @dataclass(frozen=True)
 class EvalConfig:
     """`python -m imitation.evaluate RUN`: deterministic rollouts of a trained policy."""
 
+    clip: Path | None = None
+    """Evaluate on this clip file or clip library instead of the run's own clips (any clip;
+    retargeted on the fly when it has no qpos)."""
     episodes: int = 1
-    """Episodes to roll out (from frame 0 they are all the same; use --random-start to vary)."""
+    """Episodes to roll out per clip (from frame 0 they are all the same; use --random-start to vary)."""
     random_start: bool = False
     """Start each episode at a random reference frame (RSI) instead of frame 0."""
     model: ModelChoice = "final"

@@ -1,10 +1,11 @@
 """Evaluate a trained tracking policy: deterministic rollouts and the DESIGN.md tracking metrics.
 
-    python -m imitation.evaluate runs/NAME [--episodes N] [--random-start] [--model final|best|latest]
-                                 [--video out.mp4] [--json out.json]
+    python -m imitation.evaluate runs/NAME [--clip CLIP.npz] [--episodes N] [--random-start]
+                                 [--model final|best|latest] [--video out.mp4] [--json out.json]
 
-Rolls the run's policy out on the run's clip (from frame 0, or from random frames with
---random-start) with the observation normalisation it was trained with, and reports per episode
+Rolls the run's policy out on the run's clips, or on any clip or clip library given with --clip
+(retargeted on the fly; models/tracker is such a run), from frame 0, or from random frames with
+--random-start, with the observation normalisation it was trained with, and reports per episode
 and on average: normalized return, normalized episode length, success rate, G-MPJPE (mm),
 acceleration error (mm/frame^2), the fraction of simulated frames with a joint at its range limit
 and the mean reward terms. --video writes the first episode, the
@@ -31,6 +32,7 @@ import numpy as np  # noqa: E402
 from stable_baselines3 import PPO  # noqa: E402
 from stable_baselines3.common.vec_env import VecNormalize  # noqa: E402
 
+from cosmo.data.atomic import atomic_path  # noqa: E402
 from cosmo.data.errors import ClipFormatError  # noqa: E402
 from cosmo.dataclass_cli import add_arguments, from_dict, given_options, to_dict  # noqa: E402
 from imitation.config import EvalConfig  # noqa: E402
@@ -55,10 +57,10 @@ def load_obs_normalizer(path: Path) -> VecNormalize:
 
 
 def rollout(env: TrackingEnv, model: PPO, stats: VecNormalize, deterministic: bool,
-            seed: int | None) -> tuple[dict, np.ndarray]:
-    """One episode; (its tracking metrics plus the joint-limit use of the simulated frames,
-    (n + 1, nq) qpos per frame)."""
-    obs, _ = env.reset(seed=seed)
+            seed: int | None, clip: int = 0) -> tuple[dict, np.ndarray]:
+    """One episode on the env's clip `clip`; (its tracking metrics plus the joint-limit use of the
+    simulated frames, (n + 1, nq) qpos per frame)."""
+    obs, _ = env.reset(seed=seed, options={"clip": clip})
     qpos = [env.data.qpos.copy()]
     while True:
         action, _ = model.predict(stats.normalize_obs(obs[None]), deterministic=deterministic)
@@ -92,12 +94,14 @@ def summarize_episodes(episodes: list[dict]) -> dict:
 
 
 def evaluate(run_dir: Path, config: EvalConfig) -> dict:
-    """Roll out the run's policy; returns {"run", "config", "summary", "episodes"}."""
+    """Roll out the run's policy on its own clips or on config.clip (each clip config.episodes
+    times); returns {"run", "config", "summary", "per_clip", "episodes"}."""
     run = RunFolder(Path(run_dir).resolve())
     train_config, clip_info = read_run_config(run)
     model_path, stats_path = run.model_files(config.model)
+    clips_path = config.clip if config.clip is not None else run.require_clips()
     env_config = dataclasses.replace(train_config.env, random_start=config.random_start)
-    env = TrackingEnv(clip_path=run.clip, config=env_config)
+    env = TrackingEnv(clip_path=clips_path, config=env_config)
     model = PPO.load(str(model_path), device="cpu")
     if model.observation_space.shape != env.observation_space.shape:
         raise RunFolderError(
@@ -107,25 +111,34 @@ def evaluate(run_dir: Path, config: EvalConfig) -> dict:
     stats = load_obs_normalizer(stats_path)
     model.set_random_seed(config.seed)
     episodes, qpos = [], None
-    for i in range(config.episodes):
-        metrics, q = rollout(env, model, stats, config.deterministic, config.seed if i == 0 else None)
-        episodes.append(metrics)
-        if i == 0:
-            qpos = q
+    for k in range(len(env.references)):
+        for i in range(config.episodes):
+            first = k == 0 and i == 0
+            metrics, q = rollout(env, model, stats, config.deterministic, config.seed if first else None, clip=k)
+            episodes.append(metrics)
+            if first:
+                qpos = q
+    per_clip = {}
+    if len(env.references) > 1:
+        for name in env.clip_names:
+            per_clip[name] = summarize_episodes([e for e in episodes if e["clip"] == name])
     result = {
         "run": str(run.root),
         "model": str(model_path),
-        "clip": clip_info,
+        "clip": clip_info if config.clip is None else {"path": str(config.clip), "n_clips": len(env.references)},
         "config": to_dict(config),
         "summary": summarize_episodes(episodes),
+        "per_clip": per_clip,
         "episodes": episodes,
     }
     if config.video is not None and qpos is not None:
+        env.reset(options={"clip": 0})
         result["video"] = str(write_side_by_side_video(env, qpos, episodes[0]["start_frame"], config))
     env.close()
     if config.json is not None:
         config.json.parent.mkdir(parents=True, exist_ok=True)
-        config.json.write_text(json.dumps(result, indent=2) + "\n")
+        with atomic_path(config.json) as tmp:
+            tmp.write_text(json.dumps(result, indent=2) + "\n")
     return result
 
 

@@ -2,6 +2,8 @@
 
     <run>/config.json                 resolved TrainConfig + the clip's provenance (sha256s)
     <run>/clip.npz                    the clip the run tracks, with its qpos/qvel (retargeted if needed)
+    <run>/library.npz                 or, for many clips, all of them retargeted (imitation.library)
+    <run>/eval_library.npz            and those the periodic evaluation tracks from frame 0
     <run>/final_model.zip             PPO weights at the end of training
     <run>/vecnormalize.pkl            VecNormalize observation statistics that go with them
     <run>/best/best_model.zip         best deterministic evaluation so far (+ best/vecnormalize.pkl)
@@ -42,6 +44,21 @@ class RunFolder:
     @property
     def clip(self) -> Path:
         return self.root / "clip.npz"
+
+    @property
+    def library(self) -> Path:
+        """The retargeted clips of a many-clip run (imitation.library)."""
+        return self.root / "library.npz"
+
+    @property
+    def eval_library(self) -> Path:
+        """The clips a many-clip run's periodic evaluation tracks from frame 0."""
+        return self.root / "eval_library.npz"
+
+    @property
+    def tracking_clips(self) -> Path:
+        """What the run trains on: clip.npz (one clip) or library.npz (many)."""
+        return self.library if self.library.is_file() else self.clip
 
     @property
     def final_model(self) -> Path:
@@ -118,12 +135,22 @@ class RunFolder:
         return files
 
     def require(self) -> None:
-        """An error unless this is a run folder (it has config.json and clip.npz)."""
+        """An error unless this is a run folder (it has config.json). A shipped policy (models/tracker)
+        is a run folder without its training clips; `require_clips` checks for them."""
         if not self.root.is_dir():
             raise RunFolderError(f"run folder not found: {self.root}")
-        missing = [p.name for p in (self.config_json, self.clip) if not p.is_file()]
-        if missing:
-            raise RunFolderError(f"{self.root} is not a training run folder: it lacks {missing}")
+        if not self.config_json.is_file():
+            raise RunFolderError(f"{self.root} is not a training run folder: it lacks {self.config_json.name}")
+
+    def require_clips(self) -> Path:
+        """The run's clips (clip.npz or library.npz), or an error naming both."""
+        self.require()
+        if not self.tracking_clips.is_file():
+            raise RunFolderError(
+                f"{self.root} holds no training clips ({self.clip.name} or {self.library.name}); "
+                "pass the clip to use (--clip)"
+            )
+        return self.tracking_clips
 
 
 def write_run_config(run: RunFolder, config: TrainConfig, clip_info: dict) -> Path:

@@ -1,7 +1,9 @@
 """Train a PPO policy to track one clip in physics.
 
     python -m imitation.train --clip generated.npz [--timesteps N] [--envs K] [--out runs/NAME] [--seed S]
-    python -m imitation.train --resume --out runs/NAME [--timesteps N]
+    python -m imitation.train --clips data/bandai2.npz --content walk,walk-turn-left,walk-turn-right --split train
+    python -m imitation.train --clip X.npz --init models/tracker          # fine-tune a trained policy
+    python -m imitation.train ... --resume                                  # the same command continues the run
 
 stable-baselines3 PPO on K tracking environments (SubprocVecEnv; DummyVecEnv for K = 1) behind
 VecNormalize; checkpoints every --checkpoint-every samples, a deterministic evaluation from the
@@ -20,6 +22,7 @@ from pathlib import Path
 from typing import Callable
 
 import gymnasium as gym
+import numpy as np
 import torch
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
@@ -31,6 +34,7 @@ from cosmo.data.errors import ClipFormatError
 from cosmo.dataclass_cli import add_arguments, from_dict, given_options, merge, to_dict
 from imitation.callbacks import LearningCurveWriter, SaveVecNormalize, TrainingEpisodeStats, best_eval_return
 from imitation.clip_source import ensure_retargeted, file_sha256
+from imitation.library import ClipFilter, gather_clips, load_library, retarget_all, save_library
 from imitation.config import EnvConfig, TrainConfig
 from imitation.env import TrackingEnv
 from imitation.errors import ImitationConfigError, ImitationError, RunFolderError
@@ -45,7 +49,7 @@ ACTIVATIONS: dict[str, type[torch.nn.Module]] = {
 }
 #: What --resume may change of a run's saved config (the rest defines the run).
 RESUMABLE_FIELDS = ("timesteps", "envs", "checkpoint_every", "eval_every", "eval_episodes", "torch_threads",
-                    "progress_bar", "tensorboard", "resume", "out")  # fmt: skip
+                    "progress_bar", "tensorboard", "resume", "out", "retarget_workers")  # fmt: skip
 
 
 def make_env_fn(clip_path: Path, config: EnvConfig, monitor: bool = True) -> Callable[[], gym.Env]:
@@ -103,64 +107,147 @@ def build_ppo(config: TrainConfig, env: VecEnv, run: RunFolder) -> PPO:
     )
 
 
+def _clip_library(config: TrainConfig, run: RunFolder) -> dict:
+    """Gather, retarget and save the --clips library (and its evaluation subset); their provenance."""
+    selection = ClipFilter(content=config.content, style=config.style, split=config.split)
+    clips = retarget_all(gather_clips(list(config.clips), selection), config.retarget_workers)
+    save_library(run.library, clips)
+    picks = np.unique(np.linspace(0, len(clips) - 1, min(config.eval_clips, len(clips))).round().astype(int))
+    save_library(run.eval_library, [clips[i] for i in picks])
+    return {
+        "sources": [str(Path(c).resolve()) for c in config.clips],
+        "sources_sha256": [file_sha256(c) if Path(c).is_file() else None for c in config.clips],
+        "filter": {"content": list(config.content), "style": list(config.style), "split": config.split},
+        "n_clips": len(clips),
+        "names": [n for n, _ in clips],
+        "n_frames": int(sum(c.n_frames for _, c in clips)),
+        "eval_names": [clips[i][0] for i in picks],
+        "fps": clips[0][1].fps,
+        "run_clip_sha256": file_sha256(run.library),
+    }
+
+
 def prepare_run(config: TrainConfig) -> tuple[TrainConfig, RunFolder]:
-    """Create a new run folder: the retargeted clip, config.json with the clip's sha256."""
-    if config.clip is None:
-        raise ImitationConfigError("--clip is required (or --resume with --out of an existing run)")
-    out = config.out if config.out is not None else Path("runs") / config.clip.stem
+    """Create a new run folder: the retargeted clip (or clip library), config.json with sha256s."""
+    if config.clip is None and not config.clips:
+        raise ImitationConfigError("--clip or --clips is required (or --resume with --out of an existing run)")
+    default_name = config.clip.stem if config.clip is not None else "tracker"
+    out = config.out if config.out is not None else Path("runs") / default_name
     run = RunFolder(out.resolve())
     if run.config_json.exists():
         raise RunFolderError(f"{run.root} already holds a run; pass --resume to continue it, or another --out")
-    source = load_clip(config.clip)
-    clip = ensure_retargeted(source)
     run.root.mkdir(parents=True, exist_ok=True)
-    save_clip(run.clip, clip)
-    config = dataclasses.replace(config, clip=config.clip.resolve(), out=run.root)
-    clip_info = {
-        "source_path": str(config.clip),
-        "source_sha256": file_sha256(config.clip),
-        "retargeted_here": source.qpos is None,
-        "run_clip_sha256": file_sha256(run.clip),
-        "n_frames": clip.n_frames,
-        "fps": clip.fps,
-        "method": clip.method,
-    }
+    if config.clips:
+        clip_info = _clip_library(config, run)
+        config = dataclasses.replace(config, clips=tuple(Path(c).resolve() for c in config.clips), out=run.root)
+    else:
+        assert config.clip is not None
+        source = load_clip(config.clip)
+        clip = ensure_retargeted(source)
+        save_clip(run.clip, clip)
+        config = dataclasses.replace(config, clip=config.clip.resolve(), out=run.root)
+        clip_info = {
+            "source_path": str(config.clip),
+            "source_sha256": file_sha256(config.clip),
+            "retargeted_here": source.qpos is None,
+            "run_clip_sha256": file_sha256(run.clip),
+            "n_frames": clip.n_frames,
+            "fps": clip.fps,
+            "method": clip.method,
+        }
+    if config.init is not None:
+        config = dataclasses.replace(config, init=config.init.resolve())
+        clip_info["init_model_sha256"] = file_sha256(init_files(config.init)[0])
     write_run_config(run, config, clip_info)
     return config, run
 
 
+def _flatten(d: dict, prefix: str = "") -> dict[str, object]:
+    out: dict[str, object] = {}
+    for k, v in d.items():
+        if isinstance(v, dict):
+            out.update(_flatten(v, f"{prefix}{k}."))
+        else:
+            out[prefix + k] = v
+    return out
+
+
 def resume_run(overrides: dict) -> tuple[TrainConfig, RunFolder]:
-    """The saved config of the run in --out, with the resumable options given on the command line."""
+    """The saved config of the run in --out, with the resumable options given on the command line.
+
+    The command that started the run, with --resume appended, continues it: an option that is not
+    resumable is refused only when its value differs from the saved one (old and new are named)."""
     if "out" not in overrides:
         raise ImitationConfigError("--resume needs --out, the run folder to continue")
     run = RunFolder(Path(overrides["out"]).resolve())
     saved, clip_info = read_run_config(run)
-    fixed = sorted(k for k in overrides if k not in RESUMABLE_FIELDS)
-    if fixed:
+    given = _flatten(to_dict(from_dict(TrainConfig, merge(to_dict(saved), overrides), "train", ImitationConfigError)))
+    before = _flatten(to_dict(saved))
+    asked = _flatten(overrides)
+    changed = {}
+    for key in asked:
+        if key.split(".")[0] in RESUMABLE_FIELDS:
+            continue
+        old, new = before.get(key), given.get(key)
+        if key in ("clip", "init") and new is not None:
+            new = str(Path(str(new)).resolve())
+        if key == "clips" and new is not None:
+            new = [str(Path(str(c)).resolve()) for c in new]  # type: ignore[union-attr]
+        if old != new:
+            changed[key] = (old, new)
+    if changed:
+        what = "; ".join(f"{k}: saved {o!r}, given {n!r}" for k, (o, n) in changed.items())
         raise ImitationConfigError(
-            f"--resume continues a run with its saved settings; it cannot change {fixed} "
+            f"--resume continues a run with its saved settings; these differ: {what} "
             f"(resumable: {list(RESUMABLE_FIELDS)})"
         )
-    if file_sha256(run.clip) != clip_info["run_clip_sha256"]:
-        raise RunFolderError(f"{run.clip} changed since the run started (sha256 differs from config.json)")
-    config = from_dict(TrainConfig, merge(to_dict(saved), overrides), "train", ImitationConfigError)
+    clips_path = run.require_clips()
+    if file_sha256(clips_path) != clip_info["run_clip_sha256"]:
+        raise RunFolderError(f"{clips_path} changed since the run started (sha256 differs from config.json)")
+    resumable = {k: v for k, v in overrides.items() if k in RESUMABLE_FIELDS}
+    config = from_dict(TrainConfig, merge(to_dict(saved), resumable), "train", ImitationConfigError)
     return dataclasses.replace(config, out=run.root, resume=True), run
 
 
+def init_files(init: Path) -> tuple[Path, Path]:
+    """(model zip, VecNormalize pickle) of the policy a run starts from (a run folder's final model)."""
+    return RunFolder(Path(init).resolve()).model_files("final")
+
+
+def with_init_defaults(config: TrainConfig, given: dict) -> TrainConfig:
+    """With --init, the env and ppo settings of the init run, except those given on the command line."""
+    if config.init is None or config.resume:
+        return config
+    init_config, _ = read_run_config(RunFolder(Path(config.init).resolve()))
+    base = merge(to_dict(config), {"env": to_dict(init_config.env), "ppo": to_dict(init_config.ppo)})
+    return from_dict(TrainConfig, merge(base, {k: v for k, v in given.items() if k in ("env", "ppo")}), "train", ImitationConfigError)
+
+
+def _eval_possible_steps(run: RunFolder, config: TrainConfig) -> tuple[Path, int, float]:
+    """(evaluation clips file, episodes per evaluation, mean possible steps per episode)."""
+    if run.eval_library.is_file():
+        clips = load_library(run.eval_library)
+        steps = float(np.mean([c.n_frames - 1 for _, c in clips]))
+        return run.eval_library, config.eval_episodes * len(clips), steps
+    return run.clip, config.eval_episodes, float(load_clip(run.clip).n_frames - 1)
+
+
 def train(config: TrainConfig, overrides: dict | None = None) -> RunFolder:
-    """Run (or, with config.resume, continue) a training; returns the run folder."""
+    """Run (or, with config.resume, continue) a training; returns the run folder. `overrides`: the
+    options given on the command line (what --resume may check, what --init must not replace)."""
     if config.resume:
         config, run = resume_run(overrides if overrides is not None else {"out": config.out, "resume": True})
         write_run_config(run, config, read_run_config(run)[1])
     else:
+        config = with_init_defaults(config, overrides or {})
         config, run = prepare_run(config)
     torch.set_num_threads(config.torch_threads)
-    clip_frames = load_clip(run.clip).n_frames
+    eval_path, eval_episodes, eval_steps = _eval_possible_steps(run, config)
 
-    venv = make_vec_env(run.clip, config.env, config.envs)
+    venv = make_vec_env(run.tracking_clips, config.env, config.envs)
     eval_env_config = dataclasses.replace(config.env, random_start=False)
     eval_venv = VecNormalize(
-        DummyVecEnv([make_env_fn(run.clip, eval_env_config)]),
+        DummyVecEnv([make_env_fn(eval_path, eval_env_config)]),
         training=False,
         norm_obs=config.ppo.normalize_observations,
         norm_reward=False,
@@ -177,21 +264,28 @@ def train(config: TrainConfig, overrides: dict | None = None) -> RunFolder:
     else:
         if config.resume:
             print(f"note: {run.root} has no checkpoint yet; starting from scratch", file=sys.stderr)
-        venv = VecNormalize(
-            venv,
-            norm_obs=config.ppo.normalize_observations,
-            norm_reward=config.ppo.normalize_rewards,
-            clip_obs=config.ppo.clip_observations,
-            gamma=config.ppo.gamma,
-        )
+        if config.init is not None:
+            init_model, init_stats = init_files(config.init)
+            venv = VecNormalize.load(str(init_stats), venv)
+            venv.training = True
+        else:
+            venv = VecNormalize(
+                venv,
+                norm_obs=config.ppo.normalize_observations,
+                norm_reward=config.ppo.normalize_rewards,
+                clip_obs=config.ppo.clip_observations,
+                gamma=config.ppo.gamma,
+            )
         model = build_ppo(config, venv, run)
+        if config.init is not None:
+            load_policy_weights(model, init_model)
     eval_venv.seed(config.seed + 10_000)
 
     stats = TrainingEpisodeStats()
-    curve = LearningCurveWriter(run.learning_curve, clip_frames - 1, stats)
+    curve = LearningCurveWriter(run.learning_curve, eval_steps, stats)
     eval_callback = EvalCallback(
         eval_venv,
-        n_eval_episodes=config.eval_episodes,
+        n_eval_episodes=eval_episodes,
         eval_freq=max(config.eval_every // config.envs, 1),
         best_model_save_path=str(run.best_dir),
         log_path=str(run.eval_log),
@@ -201,7 +295,7 @@ def train(config: TrainConfig, overrides: dict | None = None) -> RunFolder:
         verbose=0,
     )
     if latest is not None:  # a resumed run keeps its best model unless an evaluation beats it
-        eval_callback.best_mean_reward = best_eval_return(run.learning_curve, clip_frames - 1)
+        eval_callback.best_mean_reward = best_eval_return(run.learning_curve, eval_steps)
     callbacks = CallbackList(
         [
             stats,
@@ -235,6 +329,19 @@ def train(config: TrainConfig, overrides: dict | None = None) -> RunFolder:
     return run
 
 
+def load_policy_weights(model: PPO, path: Path) -> None:
+    """The policy (and value) weights of a saved PPO model into `model`; an error if the networks differ."""
+    from stable_baselines3.common.save_util import load_from_zip_file  # noqa: PLC0415
+
+    _, params, _ = load_from_zip_file(str(path), device="cpu")
+    if params is None or "policy" not in params:
+        raise RunFolderError(f"{path} holds no policy weights")
+    try:
+        model.policy.load_state_dict(params["policy"])
+    except RuntimeError as exc:
+        raise RunFolderError(f"{path}: its policy network does not fit this run's ({exc})") from exc
+
+
 def parse_args(argv: list[str] | None = None) -> tuple[TrainConfig, dict]:
     """(TrainConfig from defaults + options, the options given) of a command line."""
     parser = argparse.ArgumentParser(
@@ -250,7 +357,7 @@ def parse_args(argv: list[str] | None = None) -> tuple[TrainConfig, dict]:
 def main(argv: list[str] | None = None) -> int:
     try:
         config, given = parse_args(argv)
-        train(config, given if config.resume else None)
+        train(config, given)
     except (ImitationError, ClipFormatError, RetargetError, FileNotFoundError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -59,7 +59,7 @@ def _ray(specs: list[dict], settings: JobSettings, workers: int, address: str | 
         refs = []
         for spec in specs:
             r = retarget.remote(spec["clip"], settings)
-            refs.append(join.remote(spec, r, evaluate.remote(train.remote(r, settings), settings)))
+            refs.append(join.remote(spec, r, evaluate.remote(train.remote(r, settings), r, settings)))
         index = {ref: i for i, ref in enumerate(refs)}
         results: list[dict | None] = [None] * len(specs)
         pending = list(refs)

@@ -19,6 +19,8 @@ from pathlib import Path
 
 from cosmo.data.atomic import atomic_path
 
+#: Bumped when sim.metrics changes what it reports, so cached retarget stages are measured again.
+METRICS_VERSION = 2
 TRACKING = ("normalized_return", "normalized_length", "success_rate", "g_mpjpe_mm", "joint_limit_fraction")
 
 
@@ -37,6 +39,12 @@ class JobSettings:
     which says more than frame 0 about short-budget policies that fall early."""
     curve_points: int = 10
     """Learning-curve evaluations over the budget."""
+    tracker: str | None = None
+    """A trained general tracker (run folder, e.g. models/tracker): every clip is tracked by it,
+    zero-shot (or fine-tuned from it for `finetune` samples), instead of by a policy of its own
+    trained from scratch for `timesteps` samples."""
+    finetune: int = 0
+    """With `tracker`: PPO samples of fine-tuning per clip (0: the tracker as it is)."""
 
 
 def digest(*parts: object) -> str:
@@ -67,8 +75,10 @@ def retarget_stage(clip: str, settings: JobSettings) -> dict:
     from sim.retarget.config import RetargetConfig  # noqa: PLC0415
     from sim.retarget.pipeline import retarget_clip  # noqa: PLC0415
 
+    from sim.retarget.pipeline import RETARGET_VERSION  # noqa: PLC0415
+
     config = RetargetConfig()
-    work = Path(settings.cache) / "retarget" / digest(Path(clip), dataclasses.asdict(config))
+    work = Path(settings.cache) / "retarget" / digest(Path(clip), dataclasses.asdict(config), RETARGET_VERSION, METRICS_VERSION)
     done = work / "metrics.json"
     if not done.is_file():
         work.mkdir(parents=True, exist_ok=True)
@@ -79,27 +89,37 @@ def retarget_stage(clip: str, settings: JobSettings) -> dict:
     return json.loads(done.read_text())
 
 
-def train_args(settings: JobSettings) -> list[str]:
+def train_args(settings: JobSettings, timesteps: int) -> list[str]:
     """`python -m imitation.train` options of every clip's policy (one env: a job is one process)."""
-    every = max(settings.timesteps // settings.curve_points, 256)
-    return ["--timesteps", str(settings.timesteps), "--envs", "1", "--seed", "0", "--eval-every", str(every),
-            "--checkpoint-every", str(max(settings.timesteps // 4, 1024)), "--no-progress-bar", "--no-tensorboard",
+    every = max(timesteps // settings.curve_points, 256)
+    return ["--timesteps", str(timesteps), "--envs", "1", "--seed", "0", "--eval-every", str(every),
+            "--checkpoint-every", str(max(timesteps // 4, 1024)), "--no-progress-bar", "--no-tensorboard",
             "--torch-threads", "1"]  # fmt: skip
 
 
 def train_stage(retarget: dict, settings: JobSettings) -> str:
-    """Train (or resume) the tracking policy of a retargeted clip; returns its run folder."""
+    """The tracking policy of a retargeted clip (its run folder): the tracker itself, the tracker
+    fine-tuned on the clip, or a policy trained (or resumed) from scratch."""
     from cosmo.dataclass_cli import to_dict  # noqa: PLC0415
     from imitation.config import TrainConfig  # noqa: PLC0415
     from imitation.train import main as train_main  # noqa: PLC0415
 
+    if settings.tracker is not None and settings.finetune == 0:
+        return settings.tracker
     _threads()
-    args = train_args(settings)
-    run = Path(settings.cache) / "policy" / digest(Path(retarget["retargeted"]), args, to_dict(TrainConfig()))
+    timesteps = settings.finetune if settings.tracker is not None else settings.timesteps
+    args = train_args(settings, timesteps)
+    if settings.tracker is not None:
+        tracker = Path(settings.tracker)
+        args += ["--init", str(tracker)]
+        key = digest(Path(retarget["retargeted"]), args, to_dict(TrainConfig()), tracker / "final_model.zip")
+    else:
+        key = digest(Path(retarget["retargeted"]), args, to_dict(TrainConfig()))
+    run = Path(settings.cache) / "policy" / key
     if (run / "final_model.zip").is_file():
         return str(run)
     if (run / "config.json").is_file():  # interrupted: continue from the latest checkpoint
-        code = train_main(["--resume", "--out", str(run), "--timesteps", str(settings.timesteps), "--no-progress-bar"])
+        code = train_main(["--resume", "--out", str(run), "--timesteps", str(timesteps), "--no-progress-bar"])
     else:
         if run.exists():  # interrupted before its config was written: nothing to keep
             shutil.rmtree(run)
@@ -109,27 +129,25 @@ def train_stage(retarget: dict, settings: JobSettings) -> str:
     return str(run)
 
 
-def evaluate_stage(run: str, settings: JobSettings) -> dict:
-    """Evaluate a trained policy from frame 0; returns the tracking summary and learning curve."""
+def evaluate_stage(run: str, retarget: dict, settings: JobSettings) -> dict:
+    """Evaluate a policy on the retargeted clip, from frame 0 and from random starts; returns the
+    tracking summaries and the policy's learning curve on this clip (none for the tracker as is)."""
     from imitation.callbacks import read_curve  # noqa: PLC0415
-    from imitation.evaluate import main as evaluate_main  # noqa: PLC0415
+    from imitation.config import EvalConfig  # noqa: PLC0415
+    from imitation.evaluate import evaluate  # noqa: PLC0415
 
     _threads()
     root = Path(run)
-    from_start = ["--episodes", str(settings.eval_episodes)]
-    random_starts = ["--episodes", str(settings.random_start_episodes), "--random-start", "--seed", "1"]
-    key = digest(root / "final_model.zip", root / "vecnormalize.pkl", from_start, random_starts)
+    clip = Path(retarget["retargeted"])
+    from_start = EvalConfig(clip=clip, episodes=settings.eval_episodes)
+    random_starts = EvalConfig(clip=clip, episodes=settings.random_start_episodes, random_start=True, seed=1)
+    how = [{k: v for k, v in dataclasses.asdict(c).items() if k != "clip"} for c in (from_start, random_starts)]
+    key = digest(root / "final_model.zip", root / "vecnormalize.pkl", clip, how)
     out = Path(settings.cache) / "eval" / f"{key}.json"
     if not out.is_file():
-        summaries = []
-        for args in (from_start, random_starts):
-            tmp = out.with_suffix(".partial.json")
-            out.parent.mkdir(parents=True, exist_ok=True)
-            if evaluate_main([run, *args, "--json", str(tmp)]) != 0:
-                raise RuntimeError(f"imitation.evaluate {' '.join(args)} failed for {run}")
-            summaries.append(json.loads(tmp.read_text())["summary"])
-            tmp.unlink()
-        curve = read_curve(root / "learning_curve.csv") if (root / "learning_curve.csv").is_file() else []
+        summaries = [evaluate(root, config)["summary"] for config in (from_start, random_starts)]
+        own_curve = settings.tracker is None or settings.finetune > 0
+        curve = read_curve(root / "learning_curve.csv") if own_curve and (root / "learning_curve.csv").is_file() else []
         write_json(out, {"run": run, "tracking": {k: summaries[0][k] for k in TRACKING},
                          "tracking_random_starts": {k: summaries[1][k] for k in TRACKING},
                          "curve": [{k: c[k] for k in ("samples", "eval_normalized_return", "eval_normalized_length")} for c in curve]})  # fmt: skip
@@ -146,4 +164,4 @@ def assemble(spec: dict, retarget: dict, evaluation: dict) -> dict:
 def clip_job(spec: dict, settings: JobSettings) -> dict:
     """All three stages of one clip, in one process (the process-pool backend)."""
     retarget = retarget_stage(spec["clip"], settings)
-    return assemble(spec, retarget, evaluate_stage(train_stage(retarget, settings), settings))
+    return assemble(spec, retarget, evaluate_stage(train_stage(retarget, settings), retarget, settings))
