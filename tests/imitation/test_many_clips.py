@@ -1,0 +1,147 @@
+"""One policy, many clips: the clip library, the multi-clip env contract, training, fine-tuning, resume."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env as gym_check_env
+from stable_baselines3.common.env_checker import check_env
+
+from cosmo.data.clip import Clip, save_clip
+from imitation import train
+from imitation.config import EnvConfig, EvalConfig
+from imitation.env import TrackingEnv
+from imitation.errors import ClipTooShortError, ImitationConfigError
+from imitation.evaluate import evaluate
+from imitation.library import ClipFilter, ClipSelectionError, gather_clips, load_library, retarget_all, save_library
+from imitation.run_folder import RunFolder, read_run_config
+
+SMALL = ["--ppo.n-steps", "128", "--ppo.batch-size", "64", "--ppo.n-epochs", "2",
+         "--ppo.policy-layers", "64", "64", "--ppo.value-layers", "64", "64"]  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def three(small_dataset_path: Path) -> list[tuple[str, Clip]]:
+    """Three real walks of D_T (normal style), retargeted, shortened to 60 frames."""
+    clips = gather_clips([small_dataset_path], ClipFilter(content=("walk",), style=("normal",), split="train"))[:3]
+    short = [(n, Clip(c.positions[:60], c.fps, c.method, c.meta, contacts=c.contacts[:60])) for n, c in clips]
+    return retarget_all(short, workers=1)
+
+
+@pytest.fixture(scope="module")
+def library(three, tmp_path_factory) -> Path:
+    return save_library(tmp_path_factory.mktemp("lib") / "library.npz", three)
+
+
+def test_library_round_trip(three, library) -> None:
+    back = load_library(library)
+    assert [n for n, _ in back] == [n for n, _ in three]
+    for (_, a), (_, b) in zip(three, back):
+        np.testing.assert_array_equal(a.qpos, b.qpos)
+        np.testing.assert_array_equal(a.positions, b.positions)
+
+
+@pytest.mark.parametrize(
+    ("selection", "needle"),
+    [(ClipFilter(content=("moonwalk",)), "unknown content.*walk"),
+     (ClipFilter(style=("robotic",)), "unknown style.*normal")],
+)  # fmt: skip
+def test_bad_filters_are_named(small_dataset_path: Path, selection: ClipFilter, needle: str) -> None:
+    with pytest.raises(ClipSelectionError, match=needle):
+        gather_clips([small_dataset_path], selection)
+
+
+def test_a_filter_that_selects_nothing_is_named(bandai_dir: Path, tmp_path: Path) -> None:
+    from cosmo.data.build import BuildOptions, build_dataset
+
+    files = sorted(bandai_dir.glob("dataset-2_walk_normal_00[12].bvh"))  # a group of 2: no held-out take
+    two = build_dataset(files, BuildOptions(progress=False, workers=1)).save(tmp_path / "two.npz")
+    with pytest.raises(ClipSelectionError, match="no clip has content.*split 'ref'"):
+        gather_clips([two], ClipFilter(split="ref"))
+    with pytest.raises(FileNotFoundError, match="not found"):
+        gather_clips([tmp_path / "missing.npz"])
+
+
+def test_clip_shorter_than_the_look_ahead_is_named(three) -> None:
+    name, clip = three[0]
+    tiny = Clip(clip.positions[:4], clip.fps, clip.method, clip.meta, qpos=clip.qpos[:4], qvel=clip.qvel[:4])
+    with pytest.raises(ClipTooShortError, match="tiny"):
+        TrackingEnv(clips=[three[1][1], tiny], clip_names=[three[1][0], "tiny"])
+
+
+def test_multi_clip_env_contract(library) -> None:
+    env = TrackingEnv(clip_path=library)
+    check_env(env, warn=True)
+    gym_check_env(TrackingEnv(clip_path=library), skip_render_check=True)
+    assert len(env.references) == 3
+
+
+def _trajectory(library: Path, seed: int) -> tuple[list[str], np.ndarray]:
+    env = TrackingEnv(clip_path=library)
+    env.action_space.seed(seed)
+    obs, info = env.reset(seed=seed)
+    names, out = [info["clip"]], [obs]
+    for _ in range(80):
+        obs, _, terminated, truncated, info = env.step(env.action_space.sample())
+        out.append(obs)
+        if terminated or truncated:
+            obs, info = env.reset()
+            names.append(info["clip"])
+    return names, np.asarray(out)
+
+
+def test_same_seed_same_trajectory(library) -> None:
+    a, b, c = _trajectory(library, 3), _trajectory(library, 3), _trajectory(library, 4)
+    assert a[0] == b[0]
+    np.testing.assert_array_equal(a[1], b[1])
+    assert not np.array_equal(a[1], c[1])
+
+
+def test_clip_sampling_covers_every_clip(library) -> None:
+    env = TrackingEnv(clip_path=library)
+    env.reset(seed=0)
+    seen = [env.reset()[1]["clip"] for _ in range(60)]
+    assert set(seen) == set(env.clip_names)
+    p = env.clip_probabilities()
+    np.testing.assert_allclose(p, env._starts / env._starts.sum())
+    # prioritised: a clip that always fails is drawn more often
+    hard = TrackingEnv(clip_path=library, config=EnvConfig(clip_sampling="failure"))
+    hard.reset(seed=0, options={"clip": 1})
+    for _ in range(30):
+        hard._record_outcome(failed=True)
+    assert np.argmax(hard.clip_probabilities()) == 1
+    # without random starts (evaluation) the clips come in turn
+    fixed = TrackingEnv(clip_path=library, config=EnvConfig(random_start=False))
+    order = [fixed.reset()[1]["clip"] for _ in range(6)]
+    assert order[:3] != order[1:4] and sorted(order[:3]) == sorted(fixed.clip_names) and order[:3] == order[3:]
+
+
+def test_train_on_three_clips_evaluate_resume_and_fine_tune(small_dataset_path: Path, three, tmp_path: Path) -> None:
+    out = tmp_path / "tracker"
+    argv = ["--clips", str(small_dataset_path), "--content", "walk", "--style", "normal", "--split", "train",
+            "--out", str(out), "--timesteps", "256", "--envs", "1", "--eval-every", "256", "--eval-clips", "3",
+            "--checkpoint-every", "256", "--no-progress-bar", "--no-tensorboard", *SMALL]  # fmt: skip
+    assert train.main(argv) == 0
+    run = RunFolder(out)
+    config, info = read_run_config(run)
+    assert info["n_clips"] >= 3 and len(info["eval_names"]) == 3 and run.library.is_file()
+    # the same command with --resume appended continues the run; a changed value is refused by name
+    assert train.main([*argv, "--timesteps", "512", "--resume"]) == 0
+    assert run.latest_checkpoint()[2] == 512
+    with pytest.raises(ImitationConfigError, match="seed: saved 0, given 5"):
+        train.train(*train.parse_args([*argv, "--seed", "5", "--resume"]))
+    # evaluate on any clip file, retargeted or not
+    name, clip = three[0]
+    one = save_clip(tmp_path / "one.npz", clip)
+    result = evaluate(out, EvalConfig(clip=one, episodes=1))
+    assert result["summary"]["episodes"] == 1 and 0 < result["summary"]["normalized_length"] <= 1
+    many = evaluate(out, EvalConfig(episodes=1))
+    assert many["summary"]["episodes"] == info["n_clips"] and set(many["per_clip"]) == set(info["names"])
+    # fine-tune from it: weights and normalisation come along, its settings are the defaults
+    tuned = tmp_path / "tuned"
+    assert train.main(["--clip", str(one), "--init", str(out), "--out", str(tuned), "--timesteps", "128",
+                       "--envs", "1", "--eval-every", "128", "--no-progress-bar", "--no-tensorboard"]) == 0  # fmt: skip
+    tuned_config, _ = read_run_config(RunFolder(tuned))
+    assert tuned_config.ppo.policy_layers == (64, 64) and tuned_config.init == out.resolve()
