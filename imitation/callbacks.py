@@ -8,6 +8,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import torch
 from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
 from stable_baselines3.common.vec_env import VecNormalize
 
@@ -107,6 +108,24 @@ class LearningCurveWriter(BaseCallback):
         self.logger.record("tracking_eval/normalized_length", row["eval_normalized_length"])
         with self.csv_path.open("a", newline="") as fh:
             csv.writer(fh).writerow([row[c] for c in CURVE_COLUMNS])
+        return True
+
+
+class UpdateThreads(BaseCallback):
+    """torch on one thread while the environments collect (they hold the other cores), on
+    `update_threads` during the PPO update (when they are idle)."""
+
+    def __init__(self, update_threads: int) -> None:
+        super().__init__()
+        self.update_threads = int(update_threads)
+
+    def _on_rollout_start(self) -> None:
+        torch.set_num_threads(1)
+
+    def _on_rollout_end(self) -> None:
+        torch.set_num_threads(self.update_threads)
+
+    def _on_step(self) -> bool:
         return True
 
 

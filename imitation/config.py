@@ -51,7 +51,12 @@ class EnvConfig:
     """Early termination when the mean distance of the 21 bodies to the reference exceeds this (m)."""
     terminate_on_ground_contact: bool = True
     """Early termination when a geom other than the feet' (ankle, toe) touches the floor."""
-    contact_check: ContactCheck = "substep"
+    physics_hz: int = 150
+    """Physics rate (the model's timestep is set to 1 / physics_hz; the model file says 300 Hz); the
+    control rate is the clip's frame rate, so each step runs physics_hz / fps substeps (a whole
+    number). 150 Hz halves the physics of a step (benchmarks/results/env_speed.md: learning curves
+    at 150 and 300 Hz side by side)."""
+    contact_check: ContactCheck = "control_step"
     """When the forbidden ground contact is checked: "substep" (after every physics substep, a
     Python loop over them) or "control_step" (once per control step, the substeps run in C by
     mujoco.mj_step(model, data, nstep))."""
@@ -68,6 +73,8 @@ class EnvConfig:
     """DeepMimic reward weights and scales."""
 
     def __post_init__(self) -> None:
+        if self.physics_hz < 1:
+            raise ImitationConfigError(f"env physics_hz must be >= 1, got {self.physics_hz}")
         if self.contact_check not in ("substep", "control_step"):
             raise ImitationConfigError(f"env contact_check must be 'substep' or 'control_step', got {self.contact_check!r}")
         if self.clip_sampling not in ("length", "failure"):
@@ -98,11 +105,12 @@ class PPOConfig:
     learning_rate_schedule: LearningRateSchedule = "linear"
     """"constant", or "linear": decays linearly from learning_rate to 0 over the run's --timesteps
     (stable-baselines3's progress_remaining; a resumed run continues the decay over its new total)."""
-    n_steps: int = 1024
-    """Steps collected per environment between updates (the rollout is n_steps x envs samples)."""
+    n_steps: int = 128
+    """Steps collected per environment between updates (the rollout is n_steps x envs samples:
+    2048 with the default 16 environments)."""
     batch_size: int = 512
     """Minibatch size (samples)."""
-    n_epochs: int = 10
+    n_epochs: int = 5
     """Passes over each rollout."""
     gamma: float = 0.95
     """Discount factor (DeepMimic: 0.95; 30 Hz control, a horizon of about 20 steps = 0.7 s)."""
@@ -172,8 +180,11 @@ class TrainConfig:
     """Run folder (default: runs/<clip stem> under the current directory)."""
     timesteps: int = 5_000_000
     """Total environment samples to train for (with --resume: the total, counting earlier ones)."""
-    envs: int = 2
-    """Parallel environments (SubprocVecEnv; DummyVecEnv in-process when 1)."""
+    envs: int = 16
+    """Parallel environments (imitation.vec_env.WorkerVecEnv over --workers processes; DummyVecEnv
+    in-process when 1)."""
+    workers: int = 2
+    """Processes that step the environments (each holds envs / workers of them, pinned to a CPU)."""
     seed: int = 0
     """Seed of PPO, the environments (env i gets seed + i) and the evaluation environment."""
     resume: bool = False
@@ -185,8 +196,9 @@ class TrainConfig:
     adds a point to learning_curve.csv and best/ keeps the best model."""
     eval_episodes: int = 1
     """Episodes per evaluation (from frame 0 with a deterministic policy, 1 is enough)."""
-    torch_threads: int = 1
-    """torch.set_num_threads for the learner process."""
+    torch_threads: int = 2
+    """torch threads of the learner during the PPO update (the environment processes are idle
+    then); collection runs the policy on one thread, beside the environment processes."""
     progress_bar: bool = True
     """Show a progress bar (tqdm/rich)."""
     tensorboard: bool = True
@@ -197,8 +209,8 @@ class TrainConfig:
     """PPO settings."""
 
     def __post_init__(self) -> None:
-        if self.timesteps < 1 or self.envs < 1:
-            raise ImitationConfigError(f"timesteps and envs must be >= 1, got {self.timesteps}, {self.envs}")
+        if self.timesteps < 1 or self.envs < 1 or self.workers < 1:
+            raise ImitationConfigError(f"timesteps, envs and workers must be >= 1, got {self.timesteps}, {self.envs}, {self.workers}")
         if self.checkpoint_every < 1 or self.eval_every < 1 or self.eval_episodes < 1:
             raise ImitationConfigError("checkpoint_every, eval_every and eval_episodes must be >= 1")
         if self.torch_threads < 1:

@@ -3,8 +3,9 @@
 Registered as ``imitation/Tracking-v0`` (``gymnasium.make("imitation/Tracking-v0", clip_path=...,
 config=EnvConfig(...))``).
 
-Physics: assets/scene.xml (the humanoid on the floor), 300 Hz; one control step per clip frame,
-so 10 physics substeps per step for a 30 fps clip. Nothing acts on the humanoid but its 48
+Physics: assets/scene.xml (the humanoid on the floor), EnvConfig.physics_hz (300 Hz, the model's
+own rate, by default); one control step per clip frame, so 10 physics substeps per step for a
+30 fps clip at 300 Hz. Nothing acts on the humanoid but its 48
 position actuators (PD servos with the model's kp/kv and force limits) and the contacts: no root
 forces, no assistance of any kind.
 
@@ -116,6 +117,7 @@ class TrackingEnv(gym.Env):
         self.render_size = render_size
 
         self.model = humanoid.load_model(scene=True)
+        self.model.opt.timestep = 1.0 / self.config.physics_hz
         self.data = mujoco.MjData(self.model)
         rates = sorted({float(c.fps) for c in self.clips})
         if len(rates) > 1:

@@ -24,10 +24,11 @@ from cosmo.dataclass_cli import from_dict, to_dict
 from imitation.config import ModelChoice, TrainConfig
 from imitation.errors import ImitationConfigError, RunFolderError
 
-CONFIG_VERSION = 2
+CONFIG_VERSION = 3
 #: What each older config.json version lacks, and the value that reproduces how it ran: version 1
-#: predates ppo.learning_rate_schedule, when the learning rate was always constant.
-MIGRATIONS = {1: {"ppo": {"learning_rate_schedule": "constant"}}}
+#: predates ppo.learning_rate_schedule, when the learning rate was always constant; version 2
+#: predates env.physics_hz and env.contact_check (300 Hz, the contact checked every substep).
+MIGRATIONS = {1: {"ppo": {"learning_rate_schedule": "constant"}}, 2: {"env": {"physics_hz": 300, "contact_check": "substep"}}}
 _CHECKPOINT = re.compile(r"rl_model_(\d+)_steps\.zip$")
 
 

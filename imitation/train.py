@@ -27,18 +27,19 @@ import torch
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
 from stable_baselines3.common.monitor import Monitor
-from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecNormalize
+from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecNormalize
 
 from cosmo.data.clip import load_clip, save_clip
 from cosmo.data.errors import ClipFormatError
 from cosmo.dataclass_cli import add_arguments, from_dict, given_options, merge, to_dict
-from imitation.callbacks import LearningCurveWriter, SaveVecNormalize, TrainingEpisodeStats, best_eval_return
+from imitation.callbacks import LearningCurveWriter, SaveVecNormalize, TrainingEpisodeStats, UpdateThreads, best_eval_return
 from imitation.clip_source import ensure_retargeted, file_sha256
 from imitation.library import ClipFilter, gather_clips, load_library, retarget_all, save_library
 from imitation.config import EnvConfig, TrainConfig
 from imitation.env import TrackingEnv
 from imitation.errors import ImitationConfigError, ImitationError, RunFolderError
 from imitation.run_folder import RunFolder, read_run_config, write_run_config
+from imitation.vec_env import WorkerVecEnv
 from sim.retarget import RetargetError
 
 ACTIVATIONS: dict[str, type[torch.nn.Module]] = {
@@ -48,7 +49,7 @@ ACTIVATIONS: dict[str, type[torch.nn.Module]] = {
     "silu": torch.nn.SiLU,
 }
 #: What --resume may change of a run's saved config (the rest defines the run).
-RESUMABLE_FIELDS = ("timesteps", "envs", "checkpoint_every", "eval_every", "eval_episodes", "torch_threads",
+RESUMABLE_FIELDS = ("timesteps", "envs", "workers", "checkpoint_every", "eval_every", "eval_episodes", "torch_threads",
                     "progress_bar", "tensorboard", "resume", "out", "retarget_workers")  # fmt: skip
 
 
@@ -62,9 +63,10 @@ def make_env_fn(clip_path: Path, config: EnvConfig, monitor: bool = True) -> Cal
     return make
 
 
-def make_vec_env(clip_path: Path, config: EnvConfig, n_envs: int) -> VecEnv:
+def make_vec_env(clip_path: Path, config: EnvConfig, n_envs: int, workers: int = 2) -> VecEnv:
+    """n_envs environments: in-process for one, else over `workers` pinned processes."""
     fns = [make_env_fn(clip_path, config) for _ in range(n_envs)]
-    return DummyVecEnv(fns) if n_envs == 1 else SubprocVecEnv(fns)
+    return DummyVecEnv(fns) if n_envs == 1 else WorkerVecEnv(fns, workers, pin=True)
 
 
 class LinearSchedule:
@@ -244,7 +246,7 @@ def train(config: TrainConfig, overrides: dict | None = None) -> RunFolder:
     torch.set_num_threads(config.torch_threads)
     eval_path, eval_episodes, eval_steps = _eval_possible_steps(run, config)
 
-    venv = make_vec_env(run.tracking_clips, config.env, config.envs)
+    venv = make_vec_env(run.tracking_clips, config.env, config.envs, config.workers)
     eval_env_config = dataclasses.replace(config.env, random_start=False)
     eval_venv = VecNormalize(
         DummyVecEnv([make_env_fn(eval_path, eval_env_config)]),
@@ -298,6 +300,7 @@ def train(config: TrainConfig, overrides: dict | None = None) -> RunFolder:
         eval_callback.best_mean_reward = best_eval_return(run.learning_curve, eval_steps)
     callbacks = CallbackList(
         [
+            UpdateThreads(config.torch_threads),
             stats,
             CheckpointCallback(
                 save_freq=max(config.checkpoint_every // config.envs, 1),

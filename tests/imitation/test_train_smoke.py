@@ -124,11 +124,20 @@ def test_a_version_1_run_config_reads_as_it_ran(run_dir: Path, tmp_path: Path) -
     old = tmp_path / "old_run"
     shutil.copytree(run_dir, old)
     record = json.loads((old / "config.json").read_text())
-    assert record["version"] == 2
+    assert record["version"] == 3
     record["version"] = 1
     del record["train"]["ppo"]["learning_rate_schedule"]
+    del record["train"]["env"]["physics_hz"], record["train"]["env"]["contact_check"]
     (old / "config.json").write_text(json.dumps(record))
-    assert read_run_config(RunFolder(old))[0].ppo.learning_rate_schedule == "constant"
+    config = read_run_config(RunFolder(old))[0]
+    assert config.ppo.learning_rate_schedule == "constant"
+    # version 2 predates env.physics_hz: its runs simulated at the model's 300 Hz, checking every substep
+    assert config.env.physics_hz == 300 and config.env.contact_check == "substep"
+    record["version"] = 2
+    record["train"]["ppo"]["learning_rate_schedule"] = "linear"
+    (old / "config.json").write_text(json.dumps(record))
+    config = read_run_config(RunFolder(old))[0]
+    assert config.ppo.learning_rate_schedule == "linear" and config.env.physics_hz == 300
     record["version"] = 99
     (old / "config.json").write_text(json.dumps(record))
     with pytest.raises(RunFolderError, match="config version 99"):

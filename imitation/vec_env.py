@@ -1,0 +1,165 @@
+"""`WorkerVecEnv`: many environments in few processes (a stable-baselines3 VecEnv).
+
+SB3's SubprocVecEnv runs one environment per process: with more environments than cores, every
+step costs a pipe round trip and a context switch per environment, and on this 2-core machine the
+processes fight the learner for the CPU. Here each of `workers` processes holds a DummyVecEnv of
+its share of the environments and steps them in turn, so a vector step is one message per worker
+(all its actions in, stacked observations, rewards, dones and infos out). The environments see
+exactly what a DummyVecEnv would give them (auto-reset, "terminal_observation",
+"TimeLimit.truncated", seeds and options once per reset), so training is the same as with
+SubprocVecEnv, only faster when there are more environments than workers.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from stable_baselines3.common.env_util import is_wrapped
+from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
+from stable_baselines3.common.vec_env.base_vec_env import CloudpickleWrapper, VecEnvIndices, VecEnvStepReturn
+
+
+def _worker(remote, parent_remote, fns_wrapper: CloudpickleWrapper, cpu: int | None) -> None:
+    parent_remote.close()
+    if cpu is not None and hasattr(os, "sched_setaffinity"):
+        os.sched_setaffinity(0, {cpu})
+    envs = DummyVecEnv(fns_wrapper.var)
+    while True:
+        try:
+            cmd, data = remote.recv()
+        except (EOFError, KeyboardInterrupt):
+            break
+        if cmd == "step":
+            remote.send(envs.step(data))
+        elif cmd == "reset":
+            envs._seeds, envs._options = list(data[0]), list(data[1])
+            obs = envs.reset()
+            remote.send((obs, envs.reset_infos))
+        elif cmd == "get_spaces":
+            remote.send((envs.observation_space, envs.action_space))
+        elif cmd == "get_attr":
+            remote.send(envs.get_attr(data[0], data[1]))
+        elif cmd == "set_attr":
+            remote.send(envs.set_attr(data[0], data[1], data[2]))
+        elif cmd == "env_method":
+            remote.send(envs.env_method(data[0], *data[1], indices=data[3], **data[2]))
+        elif cmd == "is_wrapped":
+            remote.send([is_wrapped(e, data[0]) for i, e in enumerate(envs.envs) if data[1] is None or i in data[1]])
+        elif cmd == "close":
+            envs.close()
+            remote.close()
+            break
+        else:
+            raise NotImplementedError(f"WorkerVecEnv worker: unknown command {cmd!r}")
+
+
+class WorkerVecEnv(VecEnv):
+    """`len(env_fns)` environments spread over `workers` processes (module docstring)."""
+
+    def __init__(self, env_fns: list[Callable[[], gym.Env]], workers: int, start_method: str | None = None, pin: bool = False):
+        if not env_fns:
+            raise ValueError("WorkerVecEnv needs at least one environment")
+        if workers < 1:
+            raise ValueError(f"WorkerVecEnv needs workers >= 1, got {workers}")
+        workers = min(workers, len(env_fns))
+        bounds = np.linspace(0, len(env_fns), workers + 1).round().astype(int)
+        self._slices = [slice(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:])]
+        if start_method is None:
+            start_method = "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
+        ctx = mp.get_context(start_method)
+        self.remotes, work_remotes = zip(*[ctx.Pipe() for _ in self._slices])
+        self.processes = []
+        cpus = sorted(os.sched_getaffinity(0)) if pin and hasattr(os, "sched_getaffinity") else []
+        for k, (work_remote, remote, part) in enumerate(zip(work_remotes, self.remotes, self._slices)):
+            cpu = cpus[k % len(cpus)] if cpus else None
+            proc = ctx.Process(target=_worker, args=(work_remote, remote, CloudpickleWrapper(env_fns[part]), cpu), daemon=True)
+            proc.start()
+            self.processes.append(proc)
+            work_remote.close()
+        self.waiting = False
+        self.closed = False
+        self.remotes[0].send(("get_spaces", None))
+        observation_space, action_space = self.remotes[0].recv()
+        super().__init__(len(env_fns), observation_space, action_space)
+
+    # -- stepping --------------------------------------------------------------------------------
+    def step_async(self, actions: np.ndarray) -> None:
+        for remote, part in zip(self.remotes, self._slices):
+            remote.send(("step", actions[part]))
+        self.waiting = True
+
+    def step_wait(self) -> VecEnvStepReturn:
+        results = [remote.recv() for remote in self.remotes]
+        self.waiting = False
+        obs = np.concatenate([r[0] for r in results])
+        rewards = np.concatenate([r[1] for r in results])
+        dones = np.concatenate([r[2] for r in results])
+        infos = [info for r in results for info in r[3]]
+        return obs, rewards, dones, infos
+
+    def reset(self):
+        for remote, part in zip(self.remotes, self._slices):
+            remote.send(("reset", (self._seeds[part], self._options[part])))
+        results = [remote.recv() for remote in self.remotes]
+        self.reset_infos = [info for r in results for info in r[1]]
+        self._reset_seeds()
+        self._reset_options()
+        return np.concatenate([r[0] for r in results])
+
+    def close(self) -> None:
+        if self.closed:
+            return
+        if self.waiting:
+            for remote in self.remotes:
+                remote.recv()
+        for remote in self.remotes:
+            remote.send(("close", None))
+        for proc in self.processes:
+            proc.join()
+        for remote in self.remotes:
+            remote.close()
+        self.closed = True
+
+    # -- attributes and methods, routed to the worker that holds each environment -----------------
+    def _route(self, indices: VecEnvIndices) -> list[tuple[Any, list[int]]]:
+        """(remote, local indices) per worker holding some of `indices`, in worker order."""
+        wanted = self._get_indices(indices)
+        out = []
+        for remote, part in zip(self.remotes, self._slices):
+            local = [i - part.start for i in wanted if part.start <= i < part.stop]
+            if local:
+                out.append((remote, local))
+        return out
+
+    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
+        routes = self._route(indices)
+        for remote, local in routes:
+            remote.send(("get_attr", (attr_name, local)))
+        return [x for remote, _ in routes for x in remote.recv()]
+
+    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
+        routes = self._route(indices)
+        for remote, local in routes:
+            remote.send(("set_attr", (attr_name, value, local)))
+        for remote, _ in routes:
+            remote.recv()
+
+    def env_method(self, method_name: str, *method_args, indices: VecEnvIndices = None, **method_kwargs) -> list[Any]:
+        routes = self._route(indices)
+        for remote, local in routes:
+            remote.send(("env_method", (method_name, method_args, method_kwargs, local)))
+        return [x for remote, _ in routes for x in remote.recv()]
+
+    def env_is_wrapped(self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None) -> list[bool]:
+        routes = self._route(indices)
+        for remote, local in routes:
+            remote.send(("is_wrapped", (wrapper_class, local)))
+        return [x for remote, _ in routes for x in remote.recv()]
+
+    def get_images(self) -> Sequence[np.ndarray | None]:
+        return [None] * self.num_envs
