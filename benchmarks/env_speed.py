@@ -5,8 +5,9 @@ Measures, in one run on this machine:
      gymnasium's Humanoid-v5, same loop (uniform random actions, resets counted), one process;
      also the simulated time per wall second (ours: 1/30 s a step, 10 physics steps of 1/300 s;
      Humanoid-v5: 5 physics steps of 0.003 s) and our time split (physics vs Python);
-  2. PPO training samples/s (collection + updates) with the default imitation PPOConfig, on
-     1 env (DummyVecEnv) and 2 envs (SubprocVecEnv).
+  2. PPO training samples/s (collection + updates, and the split between them): the previous
+     defaults, then each throughput lever added in turn, ending at today's defaults (ratios to the
+     previous defaults measured in the same run).
 
     python benchmarks/env_speed.py [--steps 5000] [--ppo-samples 8192] [--mocap ../shared/mocap]
 """
@@ -14,6 +15,7 @@ Measures, in one run on this machine:
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import time
 from pathlib import Path
 
@@ -24,10 +26,11 @@ import torch
 from benchmarks.common import DEFAULT_MOCAP, RESULTS, header, write_results
 from cosmo.data.clip import save_clip
 from imitation.clip_source import clip_from_motion_file, ensure_retargeted
-from imitation.config import PPOConfig, TrainConfig
+from imitation.callbacks import UpdateThreads
+from imitation.config import EnvConfig, PPOConfig, TrainConfig
 from imitation.env import TrackingEnv
 from imitation.run_folder import RunFolder
-from imitation.train import build_ppo, make_vec_env
+from imitation.train import build_ppo, make_env_fn, make_vec_env
 
 WALK = "dataset-2_walk_normal_001"
 
@@ -56,20 +59,82 @@ def physics_only_seconds_per_step(env: TrackingEnv, n_steps: int) -> float:
     return (time.perf_counter() - t0) / n_steps
 
 
-def ppo_samples_per_second(clip_path: Path, run: RunFolder, n_envs: int, n_samples: int) -> float:
-    """Samples/s of PPO.learn (default PPOConfig) on n_envs tracking environments."""
-    from stable_baselines3.common.vec_env import VecNormalize
+@dataclasses.dataclass(frozen=True)
+class Lever:
+    """One PPO throughput setting: a name, the TrainConfig it trains with and its vector env."""
 
-    config = TrainConfig(clip=clip_path, envs=n_envs, tensorboard=False, progress_bar=False)
-    venv = VecNormalize(make_vec_env(clip_path, config.env, n_envs), norm_reward=False)
+    name: str
+    config: TrainConfig
+    subproc: bool = False
+    """SB3's SubprocVecEnv (one process per env, the previous default) instead of WorkerVecEnv."""
+
+
+def levers(clip_path: Path) -> list[Lever]:
+    """The previous defaults, then one lever after another, ending at today's defaults."""
+    old_env = EnvConfig(physics_hz=300, contact_check="substep")
+    old_ppo = dataclasses.replace(PPOConfig(), n_steps=1024, n_epochs=10)
+    base = TrainConfig(clip=clip_path, envs=2, torch_threads=1, tensorboard=False, progress_bar=False, env=old_env, ppo=old_ppo)
+    R = dataclasses.replace
+    steps = [
+        Lever("before: 2 envs (SubprocVecEnv), 300 Hz, contact check per substep, 10 epochs, torch 1 thread", base, subproc=True),
+        Lever("+ torch 2 threads during the update", R(base, torch_threads=2), subproc=True),
+        Lever("+ 16 envs in 2 pinned worker processes (WorkerVecEnv), 128 steps each", R(base, torch_threads=2, envs=16, ppo=R(old_ppo, n_steps=128))),
+        Lever("+ contact check per control step (substeps in C)", R(base, torch_threads=2, envs=16, ppo=R(old_ppo, n_steps=128), env=R(old_env, contact_check="control_step"))),
+        Lever("+ physics 150 Hz", R(base, torch_threads=2, envs=16, ppo=R(old_ppo, n_steps=128), env=EnvConfig())),
+        Lever("+ 5 epochs = today's defaults", R(TrainConfig(), clip=clip_path, tensorboard=False, progress_bar=False)),
+    ]
+    assert steps[-1].config.ppo == PPOConfig() and steps[-1].config.env == EnvConfig()
+    return steps
+
+
+def ppo_samples_per_second(lever: Lever, run: RunFolder, n_samples: int) -> dict:
+    """Samples/s of PPO.learn with a lever's settings, and its collection / update split."""
+    from stable_baselines3.common.vec_env import SubprocVecEnv, VecNormalize
+
+    config = lever.config
+    clip_path = config.clip
+    assert clip_path is not None
+    if lever.subproc:
+        inner = SubprocVecEnv([make_env_fn(clip_path, config.env) for _ in range(config.envs)])
+    else:
+        inner = make_vec_env(clip_path, config.env, config.envs, config.workers)
+    venv = VecNormalize(inner, norm_reward=False)
     try:
+        torch.set_num_threads(config.torch_threads)
         model = build_ppo(config, venv, run)
-        model.learn(total_timesteps=config.ppo.n_steps * n_envs)  # warm-up rollout + update
+        timer = CollectUpdateTimer(config.torch_threads)
+        model.learn(total_timesteps=config.ppo.n_steps * config.envs, callback=UpdateThreads(config.torch_threads))  # warm-up
         t0 = time.perf_counter()
-        model.learn(total_timesteps=n_samples, reset_num_timesteps=False)
-        return n_samples / (time.perf_counter() - t0)
+        timer.mark = t0
+        model.learn(total_timesteps=n_samples, reset_num_timesteps=False, callback=timer)
+        wall = time.perf_counter() - t0
     finally:
         venv.close()
+    return {"lever": lever.name, "samples_per_s": n_samples / wall, "collect_s": timer.collect_s, "update_s": timer.update_s,
+            "envs": config.envs, "n_steps": config.ppo.n_steps, "n_epochs": config.ppo.n_epochs,
+            "physics_hz": config.env.physics_hz, "contact_check": config.env.contact_check, "torch_threads": config.torch_threads}  # fmt: skip
+
+
+class CollectUpdateTimer(UpdateThreads):
+    """UpdateThreads that also adds up the wall time of collection and of the updates."""
+
+    def __init__(self, update_threads: int) -> None:
+        super().__init__(update_threads)
+        self.mark = time.perf_counter()
+        self.collect_s = 0.0
+        self.update_s = 0.0
+
+    def _on_rollout_start(self) -> None:
+        now = time.perf_counter()
+        self.update_s += now - self.mark
+        self.mark = now
+        super()._on_rollout_start()
+
+    def _on_rollout_end(self) -> None:
+        now = time.perf_counter()
+        self.collect_s += now - self.mark
+        self.mark = now
+        super()._on_rollout_end()
 
 
 def main() -> None:
@@ -86,6 +151,8 @@ def main() -> None:
     args.work.mkdir(parents=True, exist_ok=True)
     clip_path = save_clip(args.work / f"{WALK}.npz", clip)
 
+    before = TrackingEnv(clip_path=clip_path, config=EnvConfig(physics_hz=300, contact_check="substep"))
+    before_sps, _ = steps_per_second(before, args.steps, seed=0)
     ours = TrackingEnv(clip_path=clip_path)
     ours_sps, ours_eps = steps_per_second(ours, args.steps, seed=0)
     zero = TrackingEnv(clip_path=clip_path)
@@ -98,7 +165,8 @@ def main() -> None:
     humanoid.close()
 
     run = RunFolder(args.work / "run")
-    ppo = {n: ppo_samples_per_second(clip_path, run, n, args.ppo_samples) for n in (1, 2)}
+    ppo = [ppo_samples_per_second(lever, run, args.ppo_samples) for lever in levers(clip_path)]
+    speedup = ppo[-1]["samples_per_s"] / ppo[0]["samples_per_s"]
     defaults = PPOConfig()
     record = {
         **header(),
@@ -122,7 +190,9 @@ def main() -> None:
         },
         "ratio_steps_per_s": ours_sps / h_sps,
         "ratio_simulated_time": (ours_sps * ours_dt) / (h_sps * h_dt),
-        "ppo_samples_per_s": {f"{n}_envs": v for n, v in ppo.items()},
+        "env_steps_per_s_before": before_sps,
+        "ppo_levers": ppo,
+        "ppo_speedup": speedup,
         "ppo_config": {"n_steps": defaults.n_steps, "batch_size": defaults.batch_size, "n_epochs": defaults.n_epochs,
                        "policy_layers": list(defaults.policy_layers)},  # fmt: skip
         "ppo_samples": args.ppo_samples,
@@ -139,21 +209,26 @@ Clip: `{WALK}` ({clip.n_frames} frames, retargeted). Uniform random actions, res
 
 | environment | steps/s | control step | simulated s per wall s | episodes |
 |---|---|---|---|---|
-| imitation/Tracking-v0 (ours) | {t['steps_per_s']:.0f} | {1e3 * ours_dt:.1f} ms (10 x 3.33 ms) | {t['simulated_s_per_wall_s']:.1f} | {ours_eps} |
+| imitation/Tracking-v0 (ours) | {t['steps_per_s']:.0f} | {1e3 * ours_dt:.1f} ms ({ours.n_substeps} x {1e3 * ours.model.opt.timestep:.2f} ms) | {t['simulated_s_per_wall_s']:.1f} | {ours_eps} |
 | gymnasium Humanoid-v5 | {h['steps_per_s']:.0f} | {1e3 * h_dt:.1f} ms (5 x 3 ms) | {h['simulated_s_per_wall_s']:.1f} | {h_eps} |
 | **ratio ours / Humanoid-v5** | **{record['ratio_steps_per_s']:.2f}** | | **{record['ratio_simulated_time']:.2f}** | |
 
-Our step: {t['physics_only_ms_per_step']:.3f} ms of physics (mj_step x 10) + {t['python_overhead_ms_per_step']:.3f} ms of
-Python (kinematics refresh, contact checks every substep, reward, {t['observation_size']}-d observation, episode bookkeeping).
+Our step: {t['physics_only_ms_per_step']:.3f} ms of physics (mj_step x {ours.n_substeps}) + {t['python_overhead_ms_per_step']:.3f} ms of
+Python (kinematics refresh, contact check, reward, {t['observation_size']}-d observation, episode bookkeeping).
 
-PPO (default PPOConfig: n_steps {defaults.n_steps}/env, batch {defaults.batch_size}, {defaults.n_epochs} epochs, MLP
-{list(defaults.policy_layers)}; torch 1 thread, CPU), collection + updates, {args.ppo_samples} samples after one warm-up rollout:
+Before (300 Hz, the ground contact checked after every substep in Python): {before_sps:.0f} steps/s; now
+({ours.config.physics_hz} Hz, checked once per control step, the substeps in C): {ours_sps:.0f} steps/s.
 
-| envs | samples/s |
-|---|---|
-""" + "\n".join(f"| {n} ({'DummyVecEnv' if n == 1 else 'SubprocVecEnv'}) | {v:.0f} |" for n, v in ppo.items()) + f"""
+## PPO samples/s, lever by lever (one run, {args.ppo_samples} samples each after one warm-up rollout)
 
-At {ppo[2]:.0f} samples/s, 5M samples take {5e6 / ppo[2] / 3600:.1f} h on this machine.
+| setting | samples/s | x before | collection s | update s |
+|---|---:|---:|---:|---:|
+""" + "\n".join(f"| {p['lever']} | {p['samples_per_s']:.0f} | {p['samples_per_s'] / ppo[0]['samples_per_s']:.2f} | {p['collect_s']:.1f} | {p['update_s']:.1f} |" for p in ppo) + f"""
+
+**Today's defaults: {speedup:.2f}x the samples/s of the previous ones** (rollout 2048 samples either way:
+16 envs x 128 steps instead of 2 x 1024; minibatch {defaults.batch_size}; MLP {list(defaults.policy_layers)}).
+At {ppo[-1]['samples_per_s']:.0f} samples/s, 5M samples take {5e6 / ppo[-1]['samples_per_s'] / 3600:.1f} h on this machine.
+Learning per sample of the old and new settings on the same walk: `benchmarks/results/env_speed_curves.md`.
 """
     j, m = write_results("env_speed", record, md, args.out)
     print(md)

@@ -8,7 +8,7 @@ evaluates the final and the best model (imitation.evaluate) for the full trackin
 Target of the issue: on the walk, normalized return >= 0.7 and normalized length >= 0.9 within
 5M samples; --timesteps sets the budget actually run (per clip).
 
-    python benchmarks/imitation_learning.py [--timesteps 250000] [--envs 2] [--mocap ../shared/mocap]
+    python benchmarks/imitation_learning.py [--timesteps 250000] [--envs 16] [--mocap ../shared/mocap]
 """
 
 from __future__ import annotations
@@ -114,7 +114,7 @@ def plot(results: dict[str, dict], path: Path) -> Path:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--timesteps", type=int, default=250_000, help="samples per clip")
-    ap.add_argument("--envs", type=int, default=2)
+    ap.add_argument("--envs", type=int, default=TrainConfig().envs)
     ap.add_argument("--eval-every", type=int, default=10_000, help="samples between learning-curve points")
     ap.add_argument("--rsi-episodes", type=int, default=20, help="random-start evaluation episodes at the end")
     ap.add_argument("--seed", type=int, default=0)

@@ -27,8 +27,9 @@ from imitation.config import TrainConfig  # noqa: E402
 from imitation.run_folder import RunFolder, read_run_config  # noqa: E402
 
 #: Settings that do not change what is learned (left out of the labels).
-BOOKKEEPING = {"clip", "out", "timesteps", "resume", "checkpoint_every", "eval_every", "eval_episodes",
-               "torch_threads", "progress_bar", "tensorboard"}  # fmt: skip
+BOOKKEEPING = {"clip", "clips", "out", "timesteps", "resume", "checkpoint_every", "eval_every", "eval_episodes",
+               "torch_threads", "progress_bar", "tensorboard", "workers", "retarget_workers", "target_return",
+               "eval_clips", "init"}  # fmt: skip
 
 
 def flat(d: dict, prefix: str = "") -> dict:

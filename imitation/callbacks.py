@@ -67,10 +67,15 @@ class LearningCurveWriter(BaseCallback):
     """Appends a row to the learning-curve CSV after each evaluation (use as EvalCallback's
     callback_after_eval). The evaluation env starts at frame 0 and its rewards are unnormalised,
     so an episode's return / (T - 1) is its normalized return and length / (T - 1) its normalized
-    length. The training columns summarise the RSI training episodes since the previous row."""
+    length. The training columns summarise the RSI training episodes since the previous row. With
+    `target_return`, the first evaluation that tracks every frame with at least that normalized
+    return stops the training (its samples are kept in `reached`)."""
 
-    def __init__(self, csv_path: Path, n_possible_steps: float, train_stats: TrainingEpisodeStats) -> None:
+    def __init__(self, csv_path: Path, n_possible_steps: float, train_stats: TrainingEpisodeStats,
+                 target_return: float | None = None) -> None:  # fmt: skip
         super().__init__()
+        self.target_return = target_return
+        self.reached: int | None = None
         self.csv_path = Path(csv_path)
         self.n_possible_steps = float(n_possible_steps)
         self.train_stats = train_stats
@@ -108,7 +113,15 @@ class LearningCurveWriter(BaseCallback):
         self.logger.record("tracking_eval/normalized_length", row["eval_normalized_length"])
         with self.csv_path.open("a", newline="") as fh:
             csv.writer(fh).writerow([row[c] for c in CURVE_COLUMNS])
+        if self.target_return is not None and reached_target(row, self.target_return):
+            self.reached = row["samples"]
+            return False  # EvalCallback stops the training
         return True
+
+
+def reached_target(row: dict, target_return: float) -> bool:
+    """A learning-curve row whose evaluation tracked every frame with at least `target_return`."""
+    return row["eval_normalized_length"] >= 1.0 - 1e-9 and row["eval_normalized_return"] >= target_return
 
 
 class UpdateThreads(BaseCallback):

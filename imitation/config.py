@@ -171,6 +171,9 @@ class TrainConfig:
     eval_clips: int = 8
     """--clips: how many of the library's clips (evenly spread) the periodic evaluation tracks
     from frame 0 (each --eval-episodes times)."""
+    target_return: float | None = None
+    """Stop once an evaluation from frame 0 tracks every frame of the evaluated clip(s) with at
+    least this normalized return (none: train for --timesteps)."""
     init: Path | None = None
     """Start from a trained policy (a run folder, e.g. models/tracker): its weights and observation
     normalisation; its env and ppo settings are the defaults of this run's."""

@@ -49,7 +49,7 @@ ACTIVATIONS: dict[str, type[torch.nn.Module]] = {
     "silu": torch.nn.SiLU,
 }
 #: What --resume may change of a run's saved config (the rest defines the run).
-RESUMABLE_FIELDS = ("timesteps", "envs", "workers", "checkpoint_every", "eval_every", "eval_episodes", "torch_threads",
+RESUMABLE_FIELDS = ("timesteps", "target_return", "envs", "workers", "checkpoint_every", "eval_every", "eval_episodes", "torch_threads",
                     "progress_bar", "tensorboard", "resume", "out", "retarget_workers")  # fmt: skip
 
 
@@ -284,7 +284,7 @@ def train(config: TrainConfig, overrides: dict | None = None) -> RunFolder:
     eval_venv.seed(config.seed + 10_000)
 
     stats = TrainingEpisodeStats()
-    curve = LearningCurveWriter(run.learning_curve, eval_steps, stats)
+    curve = LearningCurveWriter(run.learning_curve, eval_steps, stats, config.target_return)
     eval_callback = EvalCallback(
         eval_venv,
         n_eval_episodes=eval_episodes,

@@ -145,3 +145,29 @@ def test_train_on_three_clips_evaluate_resume_and_fine_tune(small_dataset_path: 
                        "--envs", "1", "--eval-every", "128", "--no-progress-bar", "--no-tensorboard"]) == 0  # fmt: skip
     tuned_config, _ = read_run_config(RunFolder(tuned))
     assert tuned_config.ppo.policy_layers == (64, 64) and tuned_config.init == out.resolve()
+
+
+def test_worker_vec_env_steps_like_a_dummy_vec_env(library) -> None:
+    """Several envs per worker process give the very same transitions as in-process envs."""
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from imitation.train import make_env_fn
+    from imitation.vec_env import WorkerVecEnv
+
+    fns = [make_env_fn(library, EnvConfig()) for _ in range(5)]
+    rng = np.random.default_rng(0)
+    actions = (0.2 * rng.standard_normal((40, 5, 48))).clip(-1, 1).astype(np.float32)
+    runs = []
+    for venv in (DummyVecEnv(fns), WorkerVecEnv(fns, workers=2)):
+        venv.seed(7)
+        out = [venv.reset()]
+        for a in actions:
+            obs, rew, done, infos = venv.step(a)
+            out.append(np.concatenate([obs.ravel(), rew, done.astype(np.float32)]))
+        runs.append((out, venv.get_attr("clip_index"), venv.env_method("clip_probabilities", indices=[4])))
+        venv.close()
+    (a, ai, ap), (b, bi, bp) = runs
+    for x, y in zip(a, b):
+        np.testing.assert_array_equal(x, y)
+    assert ai == bi and len(ai) == 5
+    np.testing.assert_array_equal(ap[0], bp[0])

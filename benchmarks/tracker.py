@@ -1,0 +1,228 @@
+"""How well does the shipped general tracker (models/tracker) track motion it never saw?
+
+1. Zero-shot, from frame 0, one deterministic episode per clip (imitation.evaluate), per group:
+   held-out D_R walks, held-out D_R turns (left and right), generated COSMO clips (the physical-
+   plausibility benchmark's s_0, s_L, seeds 0..N-1), held-out D_R runs (out of the training
+   distribution), and a sample of its own training clips (D_T) for comparison. Success (the whole
+   clip without early termination, mean body distance <= 0.5 m), normalized return, normalized
+   length, G-MPJPE and the fraction of simulated frames at a joint limit. Targets on the D_R
+   walks: success >= 80 %, normalized return >= 0.65.
+2. Fine-tuning (--finetune-budget > 0): on one held-out D_R walk, `imitation.train --init
+   models/tracker` against training from scratch, side by side in this run, both stopping at the
+   single-clip target (normalized return >= 0.7 with the whole clip tracked from frame 0): the
+   samples each needs. Target: fine-tuning needs <= 1/5 of scratch's samples.
+
+    python benchmarks/tracker.py [--tracker models/tracker] [--data data/bandai2.npz] [--models models]
+        [--cosmo-clips 3] [--finetune-budget 1000000] [--out benchmarks/results]
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import shutil
+import time
+from pathlib import Path
+
+import numpy as np
+
+from benchmarks.common import DEFAULT_MOCAP, REPO, RESULTS, header, write_results
+from cosmo.data.clip import save_clip
+from imitation.callbacks import read_curve, reached_target
+from imitation.config import EvalConfig, TrainConfig
+from imitation.evaluate import evaluate
+from imitation.library import ClipFilter, gather_clips, retarget_all, save_library
+from imitation.run_folder import read_run_config, RunFolder
+from imitation.train import train
+
+TARGET_SUCCESS = 0.8
+TARGET_RETURN = 0.65
+SINGLE_CLIP_TARGET = 0.7
+GROUPS = {
+    "D_R walks (held out)": ClipFilter(content=("walk",), split="ref"),
+    "D_R turns (held out)": ClipFilter(content=("walk-turn-left", "walk-turn-right"), split="ref"),
+    "D_R runs (held out, not trained on)": ClipFilter(content=("run",), split="ref"),
+    "D_T walks and turns (training clips, sample)": ClipFilter(content=("walk", "walk-turn-left", "walk-turn-right"), split="train"),
+}
+TRAIN_SAMPLE = 20
+
+
+def group_clips(data: Path, models: Path, cache: Path, cosmo_clips: int) -> dict[str, list]:
+    """(name, clip) per group, retargeted."""
+    groups = {}
+    for name, selection in GROUPS.items():
+        clips = gather_clips([data], selection)
+        if name.startswith("D_T"):
+            picks = np.linspace(0, len(clips) - 1, min(TRAIN_SAMPLE, len(clips))).round().astype(int)
+            clips = [clips[i] for i in np.unique(picks)]
+        groups[name] = clips
+    if cosmo_clips:
+        from benchmarks.retarget_clips import generated_clips  # noqa: PLC0415
+
+        groups["COSMO clips (480 frames)"] = [(n, c) for n, kind, c in generated_clips(data, models, cache, cosmo_clips) if kind == "cosmo"]
+    return {name: retarget_all(clips, workers=2) for name, clips in groups.items()}
+
+
+def zero_shot(tracker: Path, groups: dict[str, list], work: Path) -> dict[str, dict]:
+    out = {}
+    for name, clips in groups.items():
+        library = save_library(work / f"{len(out)}.npz", clips)
+        t0 = time.perf_counter()
+        result = evaluate(tracker, EvalConfig(clip=library, episodes=1))
+        per_clip = result["per_clip"] or {clips[0][0]: result["summary"]}
+        out[name] = {
+            "clips": len(clips), "seconds": time.perf_counter() - t0, "summary": result["summary"],
+            "per_clip": {k: {m: v[m] for m in ("normalized_return", "normalized_length", "success_rate", "g_mpjpe_mm",
+                                                 "joint_limit_fraction")} for k, v in per_clip.items()},
+        }  # fmt: skip
+        s = result["summary"]
+        print(f"{name}: {len(clips)} clips, success {s['success_rate']:.2f}, return {s['normalized_return']:.3f}, "
+              f"length {s['normalized_length']:.3f}, G-MPJPE {s['g_mpjpe_mm']:.0f} mm", flush=True)  # fmt: skip
+    return out
+
+
+def samples_to_target(run: Path) -> int | None:
+    rows = read_curve(RunFolder(run).learning_curve)
+    return next((int(r["samples"]) for r in rows if reached_target(r, SINGLE_CLIP_TARGET)), None)
+
+
+def finetune(tracker: Path, clip_name: str, clip, budget: int, work: Path, zero_shot_row: dict) -> dict:
+    """Scratch vs --init on one clip, each until the single-clip target or the budget."""
+    path = save_clip(work / f"{clip_name}.npz", clip)
+    out = {"clip": clip_name, "frames": clip.n_frames, "budget": budget, "runs": {}}
+    for label, init in (("from scratch", None), ("fine-tuned from the tracker", tracker)):
+        run = work / ("scratch" if init is None else "finetune")
+        if run.exists():
+            shutil.rmtree(run)
+        config = TrainConfig(clip=path, out=run, timesteps=budget, eval_every=20_480, checkpoint_every=budget,
+                             target_return=SINGLE_CLIP_TARGET, init=init, tensorboard=False, progress_bar=False)  # fmt: skip
+        t0 = time.perf_counter()
+        train(config, {})
+        rows = read_curve(RunFolder(run).learning_curve)
+        out["runs"][label] = {"samples_to_target": samples_to_target(run), "wall_s": time.perf_counter() - t0,
+                              "curve": [{k: r[k] for k in ("samples", "eval_normalized_return", "eval_normalized_length")} for r in rows],
+                              "config": dataclasses.asdict(read_run_config(RunFolder(run))[0].ppo)}  # fmt: skip
+        print(f"{label}: target at {out['runs'][label]['samples_to_target']} samples", flush=True)
+    out["zero_shot"] = zero_shot_row
+    scratch = out["runs"]["from scratch"]["samples_to_target"]
+    tuned = out["runs"]["fine-tuned from the tracker"]["samples_to_target"]
+    if zero_shot_row["normalized_length"] >= 1.0 and zero_shot_row["normalized_return"] >= SINGLE_CLIP_TARGET:
+        tuned = 0  # the tracker as it is already meets it
+    out["ratio"] = (tuned / scratch) if (scratch and tuned is not None) else None
+    out["samples_to_target"] = {"scratch": scratch, "finetune": tuned}
+    return out
+
+
+def plot(record: dict, path: Path) -> Path:
+    from matplotlib.figure import Figure  # noqa: PLC0415
+
+    fig = Figure(figsize=(12, 4.2), constrained_layout=True)
+    a, b = fig.subplots(1, 2)
+    curve = record["tracker_curve"]
+    s = [c["samples"] for c in curve]
+    a.plot(s, [c["eval_normalized_return"] for c in curve], label="eval clips from frame 0: return")
+    a.plot(s, [c["eval_normalized_length"] for c in curve], label="eval clips from frame 0: length")
+    a.plot(s, [c["train_normalized_return"] for c in curve], ls="--", label="training episodes (random starts): return")
+    a.plot(s, [c["train_success_rate"] for c in curve], ls=":", label="training episodes: success")
+    a.set_xlabel("PPO samples")
+    a.set_ylim(0, 1)
+    a.grid(alpha=0.3)
+    a.legend(fontsize=7)
+    a.set_title("the tracker's training")
+    if record.get("finetune"):
+        for label, r in record["finetune"]["runs"].items():
+            b.plot([c["samples"] for c in r["curve"]], [c["eval_normalized_return"] for c in r["curve"]], label=label)
+        b.axhline(SINGLE_CLIP_TARGET, color="grey", ls=":")
+        b.set_xlabel("PPO samples")
+        b.set_ylabel("normalized return from frame 0")
+        b.set_ylim(0, 1)
+        b.grid(alpha=0.3)
+        b.legend(fontsize=8)
+        b.set_title(f"one held-out walk ({record['finetune']['clip']})")
+    fig.savefig(path, dpi=90)
+    return path
+
+
+def markdown(record: dict) -> str:
+    lines = [
+        "# The general walking tracker (`models/tracker`)",
+        "",
+        f"`{record['command']}` — {record['date']}, commit {record['commit']}, {record['machine']['cpu']} "
+        f"({record['machine']['cores']} cores). Tracker: {record['tracker_info']['n_clips']} D_T clips "
+        f"({', '.join(record['tracker_info']['filter']['content'])}, all styles), {record['tracker_samples']:,} PPO samples, "
+        f"{record['tracker_wall_h']:.2f} h of training.",
+        "",
+        "## Zero-shot, from frame 0 (one deterministic episode per clip)",
+        "",
+        "| clips | n | success | normalized return | normalized length | G-MPJPE (mm) | sim. frames at a joint limit |",
+        "|---|---:|---:|---:|---:|---:|---:|",
+    ]
+    for name, g in record["zero_shot"].items():
+        s = g["summary"]
+        lines.append(f"| {name} | {g['clips']} | {s['success_rate']:.0%} | {s['normalized_return']:.3f} | "
+                     f"{s['normalized_length']:.3f} | {s['g_mpjpe_mm']:.0f} | {s['joint_limit_fraction']:.2f} |")  # fmt: skip
+    walks = record["zero_shot"]["D_R walks (held out)"]["summary"]
+    met = walks["success_rate"] >= TARGET_SUCCESS and walks["normalized_return"] >= TARGET_RETURN
+    lines += [
+        "",
+        f"Targets on the held-out D_R walks: success >= {TARGET_SUCCESS:.0%}, normalized return >= {TARGET_RETURN}: "
+        f"**{'met' if met else 'not met'}** ({walks['success_rate']:.0%}, {walks['normalized_return']:.3f}).",
+        "",
+        f"![training curve and fine-tuning]({record['plot']})",
+    ]
+    ft = record.get("finetune")
+    if ft:
+        st = ft["samples_to_target"]
+        lines += [
+            "",
+            f"## Fine-tuning on a held-out walk (`{ft['clip']}`, {ft['frames']} frames; budget {ft['budget']:,} samples each)",
+            "",
+            f"Single-clip target: normalized return >= {SINGLE_CLIP_TARGET} with the whole clip tracked from frame 0. "
+            f"Zero-shot the tracker scores {ft['zero_shot']['normalized_return']:.3f} (length {ft['zero_shot']['normalized_length']:.3f}).",
+            "",
+            "| start | samples to the target | wall time (s) |",
+            "|---|---:|---:|",
+            f"| from scratch | {st['scratch'] if st['scratch'] is not None else 'not within the budget'} | {ft['runs']['from scratch']['wall_s']:.0f} |",
+            f"| fine-tuned from the tracker | {st['finetune'] if st['finetune'] is not None else 'not within the budget'} | "
+            f"{ft['runs']['fine-tuned from the tracker']['wall_s']:.0f} |",
+            "",
+            f"Ratio fine-tune / scratch: **{ft['ratio']:.2f}**" if ft["ratio"] is not None else "Ratio: not measurable (a run missed the target within the budget).",
+        ]
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--tracker", type=Path, default=REPO / "models" / "tracker")
+    ap.add_argument("--data", type=Path, default=REPO / "data" / "bandai2.npz")
+    ap.add_argument("--mocap", type=Path, default=DEFAULT_MOCAP)
+    ap.add_argument("--models", type=Path, default=REPO / "models")
+    ap.add_argument("--cosmo-clips", type=int, default=3)
+    ap.add_argument("--finetune-budget", type=int, default=1_000_000, help="samples per run (0: skip the fine-tuning study)")
+    ap.add_argument("--work", type=Path, default=REPO / "runs" / "tracker_benchmark")
+    ap.add_argument("--out", type=Path, default=RESULTS)
+    args = ap.parse_args(argv)
+    if not args.data.is_file():
+        from cosmo.data.build import BuildOptions, build_dataset  # noqa: PLC0415
+
+        build_dataset([args.mocap / "bandai_namco_2"], BuildOptions(progress=False)).save(args.data)
+    args.work.mkdir(parents=True, exist_ok=True)
+    info = read_run_config(RunFolder(args.tracker))[1]
+    curve = read_curve(RunFolder(args.tracker).learning_curve)
+    groups = group_clips(args.data, args.models, args.work / "cache", args.cosmo_clips)
+    record = {**header(), "tracker": str(args.tracker), "tracker_info": {k: info[k] for k in ("n_clips", "n_frames", "filter")},
+              "tracker_samples": int(curve[-1]["samples"]) if curve else 0, "tracker_wall_h": (curve[-1]["wall_s"] / 3600) if curve else 0.0,
+              "tracker_curve": curve, "zero_shot": zero_shot(args.tracker, groups, args.work)}  # fmt: skip
+    if args.finetune_budget:
+        name, clip = groups["D_R walks (held out)"][0]
+        row = record["zero_shot"]["D_R walks (held out)"]["per_clip"][name]
+        record["finetune"] = finetune(args.tracker, name, clip, args.finetune_budget, args.work, row)
+    record["plot"] = plot(record, args.out / "tracker.png").name
+    j, m = write_results("tracker", record, markdown(record), args.out)
+    print(markdown(record))
+    print(f"wrote {j} and {m}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,92 @@
+"""Ship a trained policy: `python -m imitation.export runs/NAME --out models/tracker`.
+
+Writes a run folder that `imitation.evaluate` and `imitation.train --init` read, holding only what
+the policy needs: config.json (the resolved training config and its clips' provenance),
+final_model.zip (the PPO weights, with the optimizer's moment estimates dropped: they are twice
+the weights' size and fine-tuning starts a fresh optimizer anyway), vecnormalize.pkl (the
+observation normalisation), learning_curve.csv and learning_curve.png. Not the training clips
+(`--clip` tells evaluation what to track), checkpoints or logs. Written to a temporary folder and
+renamed into place, so an existing --out is replaced whole or not at all.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import sys
+import tempfile
+from pathlib import Path
+
+from stable_baselines3 import PPO
+
+from imitation.callbacks import read_curve
+from imitation.errors import ImitationError, RunFolderError
+from imitation.run_folder import RunFolder
+
+
+def plot_learning_curve(csv_path: Path, png_path: Path, title: str) -> Path:
+    """Return, length and success of a run's evaluations and training episodes against samples."""
+    from matplotlib.figure import Figure  # noqa: PLC0415
+
+    rows = read_curve(csv_path)
+    s = [r["samples"] for r in rows]
+    fig = Figure(figsize=(8, 4), constrained_layout=True)
+    ax = fig.subplots()
+    for key, style, label in (("eval_normalized_return", "-", "evaluation from frame 0: normalized return"),
+                              ("eval_normalized_length", "-", "evaluation from frame 0: normalized length"),
+                              ("train_normalized_return", "--", "training episodes (random starts): return"),
+                              ("train_success_rate", ":", "training episodes: success")):  # fmt: skip
+        ax.plot(s, [r[key] for r in rows], ls=style, label=label)
+    ax.set_xlabel("PPO samples")
+    ax.set_ylim(0, 1)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    ax.set_title(title)
+    fig.savefig(png_path, dpi=90)
+    return png_path
+
+
+def export_policy(run_dir: Path, out: Path) -> Path:
+    """Copy the shippable part of a finished run to `out` (module docstring); returns `out`."""
+    run = RunFolder(Path(run_dir).resolve())
+    model_path, stats_path = run.model_files("final")
+    out = Path(out).resolve()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=out.parent, prefix=f".{out.name}.") as tmp:
+        staged = RunFolder(Path(tmp) / out.name)
+        staged.root.mkdir()
+        model = PPO.load(str(model_path), device="cpu")
+        policy = model.policy
+        policy.optimizer = policy.optimizer_class(policy.parameters(), lr=model.lr_schedule(1.0), **policy.optimizer_kwargs)
+        model.save(str(staged.final_model))
+        shutil.copy2(stats_path, staged.final_vecnormalize)
+        shutil.copy2(run.config_json, staged.config_json)
+        if run.learning_curve.is_file():
+            shutil.copy2(run.learning_curve, staged.learning_curve)
+            plot_learning_curve(staged.learning_curve, staged.root / "learning_curve.png", f"training of {out.name}")
+        old = None
+        if out.exists():
+            old = Path(tmp) / "previous"
+            out.rename(old)
+        staged.root.rename(out)
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m imitation.export", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    ap.add_argument("run", type=Path, help="a finished imitation.train run folder")
+    ap.add_argument("--out", type=Path, required=True, help="folder to write (replaced if it exists)")
+    args = ap.parse_args(argv)
+    try:
+        out = export_policy(args.run, args.out)
+    except (ImitationError, RunFolderError, FileNotFoundError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    size = sum(p.stat().st_size for p in out.iterdir()) / 2**20
+    print(f"wrote {out} ({size:.1f} MiB)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
