@@ -1,13 +1,16 @@
 """Which generator's motion can a simulated body perform? (issue: physical plausibility)
 
-    python benchmarks/physical_plausibility.py [--quick] [--methods ...] [--clips N] [--timesteps N]
+    python benchmarks/physical_plausibility.py [--quick] [--methods ...] [--clips N]
+        [--tracker models/tracker] [--finetune N | --from-scratch [--timesteps N]]
         [--workers K] [--backend process|ray [--address HOST:PORT]] [--out benchmarks/results]
 
 For every method (and held-out real mocap): N clips between the same held-out s_0 and s_L
 (480 frames, 3 references, seeds 0..N-1), each retargeted (sim.retarget), measured
 (sim.metrics: IK residual, joint limits, skate, skating ratio, penetration, float, residual
-root force) and tracked by a PPO policy trained with imitation.train under one fixed sample
-budget (normalized return, length, success, G-MPJPE). The clip jobs fan out over a process pool
+root force, fidelity to the source, joint-range demand) and tracked by one policy for every clip:
+the shipped general tracker (models/tracker), zero-shot, or fine-tuned on the clip for --finetune
+samples; --from-scratch trains a policy per clip for --timesteps samples instead (normalized return,
+length, success, G-MPJPE, simulated frames at a joint limit). The clip jobs fan out over a process pool
 (one process per clip, --workers) or, with --backend ray, over a Ray cluster (each retarget /
 train / evaluate stage a Ray task; a local `ray.init()` without --address; the cache folder must
 be reachable from every node). Every stage's output is cached under --cache by the content hash
@@ -79,10 +82,10 @@ def write_gifs(results: list[dict], methods: list[str], out: Path, suffix: str) 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--quick", action="store_true", help=f"1 clip per method, {QUICK_TIMESTEPS} PPO samples, quick rivals (CI)")
+    ap.add_argument("--quick", action="store_true", help=f"1 clip per method, quick rivals, {QUICK_TIMESTEPS} PPO samples when training (CI)")
     ap.add_argument("--methods", nargs="+", default=list(METHODS), choices=list(METHODS), help="generators to test (mocap is always added)")
     ap.add_argument("--clips", type=int, default=3, help="clips per method (seeds 0..N-1)")
-    ap.add_argument("--timesteps", type=int, default=200_000, help="PPO samples per clip")
+    ap.add_argument("--timesteps", type=int, default=200_000, help="--from-scratch: PPO samples per clip")
     ap.add_argument("--eval-episodes", type=int, default=3, help="deterministic evaluation episodes per policy")
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="parallel clip jobs (processes, or Ray CPUs)")
     ap.add_argument("--backend", choices=BACKENDS, default="process", help="process pool on this machine, or Ray")
@@ -92,14 +95,20 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     ap.add_argument("--models", type=Path, help="a --models folder with every method's weights (default: train/cache the rivals)")
     ap.add_argument("--cache", type=Path, help="cache root (default runs/physical_plausibility, or ..._quick)")
     ap.add_argument("--gifs", nargs="*", help="methods whose first clip gets a GIF strip (default: mocap cosmo; none for --quick)")
-    ap.add_argument("--tracker", type=Path, help="track every clip with this trained tracker (run folder, e.g. models/tracker) "
-                    "instead of a policy per clip trained from scratch for --timesteps")
-    ap.add_argument("--finetune", type=int, default=0, help="with --tracker: fine-tune it on each clip for this many samples first")
+    ap.add_argument("--tracker", type=Path, default=REPO / "models" / "tracker",
+                    help="the general tracker that tracks every clip (a run folder; default: the shipped models/tracker)")
+    ap.add_argument("--finetune", type=int, default=0, help="fine-tune the tracker on each clip for this many samples first")
+    ap.add_argument("--from-scratch", action="store_true",
+                    help="instead of the tracker, train a policy per clip from scratch for --timesteps samples")
     ap.add_argument("--out", type=Path, default=RESULTS)
     args = ap.parse_args(argv)
-    if args.finetune and args.tracker is None:
-        ap.error("--finetune needs --tracker")
-    if args.tracker is not None and not (args.tracker / "final_model.zip").is_file():
+    if args.from_scratch and args.finetune:
+        ap.error("--finetune fine-tunes the tracker; it does not go with --from-scratch")
+    if args.finetune < 0:
+        ap.error("--finetune must be >= 0")
+    if args.from_scratch:
+        args.tracker = None
+    elif not (args.tracker / "final_model.zip").is_file():
         ap.error(f"--tracker {args.tracker}: no final_model.zip there (a trained run folder, e.g. models/tracker)")
     if args.quick:
         args.clips, args.timesteps, args.eval_episodes = 1, QUICK_TIMESTEPS, 1

@@ -117,6 +117,16 @@ def standing(rows: dict[str, dict]) -> list[str]:
     return lines
 
 
+def policy_words(record: dict) -> str:
+    """Which policy tracked the clips, in words."""
+    settings = record["settings"]
+    if settings.get("tracker") is None:
+        return f"each clip's own PPO policy trained from scratch ({record['timesteps']} samples)"
+    if settings.get("finetune"):
+        return f"the general tracker ({settings['tracker']}) fine-tuned on each clip for {settings['finetune']} samples"
+    return f"the general tracker ({settings['tracker']}), zero-shot (the same policy for every clip)"
+
+
 def markdown(record: dict) -> str:
     rows = record["table"]
     sfx = record["suffix"]
@@ -125,7 +135,7 @@ def markdown(record: dict) -> str:
         "",
         f"`{record['command']}` — {record['date']}, commit {record['commit']}, {record['machine']['cpu']}, "
         f"{record['machine']['cores']} cores, backend {record['backend']} ({record['workers']} workers), wall time "
-        f"{record['wall_seconds'] / 60:.1f} min; PPO budget {record['timesteps']} samples per clip; mean ± std over clips.",
+        f"{record['wall_seconds'] / 60:.1f} min; tracking policy: {policy_words(record)}; mean ± std over clips.",
         "",
         "| method | clips | " + " | ".join(LABELS[k] for k in COLUMNS) + " |",
         "|---|---|" + "---|" * len(COLUMNS),
@@ -139,8 +149,8 @@ def markdown(record: dict) -> str:
         "the source clip (fidelity of the retargeting); joint range: the share of frames on which the source motion asks a",
         "joint more than 2 deg beyond the humanoid's range, fitted without bounds, and the largest such excess; skate on the",
         "foot geoms' stance pairs (lowest point < 2 cm, < 1 m/s); root force: the mean non-physical",
-        "force on the root that inverse dynamics needs, as a fraction of body weight; tracking: the clip's own PPO policy",
-        f"({record['timesteps']} samples), {record['eval_episodes']} deterministic episodes from frame 0 (imitation.evaluate);",
+        f"force on the root that inverse dynamics needs, as a fraction of body weight; tracking: {policy_words(record)},",
+        f"{record['eval_episodes']} deterministic episodes from frame 0 (imitation.evaluate);",
         f"random starts: {record['settings']['random_start_episodes']} deterministic episodes from random frames (the training",
         "distribution; normalized over the rest of the clip from the start frame).",
         "",
