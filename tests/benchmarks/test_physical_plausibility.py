@@ -24,8 +24,19 @@ def quick(data: Path, cache: Path, out: Path, *extra: str) -> dict:
 
 @pytest.fixture(scope="module")
 def process_run(bandai_dataset_path: Path, tmp_path_factory) -> tuple[Path, dict]:
+    """The quick run with the shipped tracker, zero-shot (what the benchmark does by default)."""
     root = tmp_path_factory.mktemp("pp_process")
     return root, quick(bandai_dataset_path, root / "cache", root / "out")
+
+
+@pytest.fixture(scope="module")
+def finetune_run(bandai_dataset_path: Path, process_run, tmp_path_factory) -> tuple[Path, dict]:
+    """The quick run with the tracker fine-tuned on each clip (a policy and a learning curve per clip)."""
+    root = tmp_path_factory.mktemp("pp_finetune")
+    (root / "cache").mkdir()
+    for shared in ("clips", "rivals"):
+        shutil.copytree(process_run[0] / "cache" / shared, root / "cache" / shared)
+    return root, quick(bandai_dataset_path, root / "cache", root / "out", "--finetune", "1024")
 
 
 def test_quick_run_measures_every_method_and_mocap(process_run) -> None:
@@ -43,7 +54,7 @@ def test_quick_run_measures_every_method_and_mocap(process_run) -> None:
     assert table["mocap"]["knee_bend_error_deg"][0] < 3.0 and table["mocap"]["limit_demand_fraction"][0] < 0.05
     assert table["mocap"]["skate_mm_per_frame"][0] < table["cosmo"]["skate_mm_per_frame"][0]
     assert record["table"]["mocap"]["root_force_ratio"][0] < record["table"]["baseline1"]["root_force_ratio"][0]
-    assert all(r["curve"] for r in record["results"]), "every policy has a learning curve"
+    assert record["settings"]["tracker"] and all(r["policy"] == record["settings"]["tracker"] for r in record["results"])
     for name in ("physical_plausibility_quick.md", "physical_plausibility_quick_bars.png", "physical_plausibility_quick_curves.png"):
         assert (root / "out" / name).stat().st_size > 0
     assert "Where COSMO stands" in (root / "out" / "physical_plausibility_quick.md").read_text()
@@ -61,15 +72,21 @@ def test_ray_backend_gives_the_same_table(process_run, bandai_dataset_path: Path
     assert ray_record["table"] == record["table"]
 
 
-def test_rerun_reuses_the_cache_and_resumes_interrupted_work(process_run, bandai_dataset_path: Path) -> None:
-    root, record = process_run
+def test_fine_tuned_policies_have_their_own_curves(finetune_run) -> None:
+    _, record = finetune_run
+    assert all(r["curve"] for r in record["results"]), "every fine-tuned policy has a learning curve"
+    assert "fine-tuned on each clip for 1024 samples" in (finetune_run[0] / "out" / "physical_plausibility_quick.md").read_text()
+
+
+def test_rerun_reuses_the_cache_and_resumes_interrupted_work(finetune_run, bandai_dataset_path: Path) -> None:
+    root, record = finetune_run
     policies = sorted((root / "cache" / "policy").iterdir())
     assert len(policies) == len(record["table"])
     stamps = {p: (p / "final_model.zip").stat().st_mtime_ns for p in policies}
     # an interrupted training (no final model yet, checkpoints left) resumes; the rest is reused
     victim = policies[0]
     (victim / "final_model.zip").unlink()
-    again = quick(bandai_dataset_path, root / "cache", root / "out2")
+    again = quick(bandai_dataset_path, root / "cache", root / "out2", "--finetune", "1024")
     assert (victim / "final_model.zip").is_file()
     resumed = next(r["method"] for r in again["results"] if Path(r["policy"]) == victim)
     # SB3 checkpoints mid-rollout, so the resumed policy may lack the last update; the rest is reused as is
