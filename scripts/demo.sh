@@ -1,15 +1,16 @@
 #!/usr/bin/env bash
 # The end-to-end demo: set up; build the dataset from real mocap; generate a COSMO sequence with
-# the shipped weights; retarget it onto the humanoid; print its plausibility metrics; train a
-# short tracking policy; write a video of the simulated humanoid beside the reference.
-# Outputs go to out/ (COSMO_OUT overrides); the policy run to runs/demo. About 10 minutes.
+# the shipped weights; retarget it onto the humanoid; print its plausibility metrics; track it
+# with the shipped general tracker (zero-shot), fine-tune the tracker on it briefly
+# (COSMO_DEMO_FINETUNE samples, 0 to skip) and write a video of the simulated humanoid beside the
+# reference. Outputs go to out/ (COSMO_OUT overrides); the fine-tuned policy to runs/demo.
 set -euo pipefail
 repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 bash "$repo/scripts/setup.sh"
 cd "$repo"
 mocap="${COSMO_MOCAP:-$repo/../shared/mocap}"
 out="${COSMO_OUT:-$repo/out}"
-steps="${COSMO_DEMO_TIMESTEPS:-150000}"
+finetune="${COSMO_DEMO_FINETUNE:-100000}"
 export MUJOCO_GL="${MUJOCO_GL:-egl}"
 py=.venv/bin/python
 mkdir -p "$out" data
@@ -24,9 +25,17 @@ echo "[demo] 3/6 retargeting it onto the humanoid (IK with mink)"
 $py -m sim.retarget "$out/generated.npz" --out "$out/generated_qpos.npz"
 echo "[demo] 4/6 plausibility metrics"
 $py -m sim.metrics "$out/generated_qpos.npz" --json "$out/generated_metrics.json"
-echo "[demo] 5/6 training a short tracking policy ($steps samples; tracking a real walk to its end took 0.6M in benchmarks/results/imitation_learning.md)"
-rm -rf runs/demo
-$py -m imitation.train --clip "$out/generated_qpos.npz" --timesteps "$steps" --out runs/demo --seed 0
-echo "[demo] 6/6 evaluating it and writing the video (policy left, reference right)"
-$py -m imitation.evaluate runs/demo --episodes 3 --video "$out/demo.mp4" --json "$out/demo_eval.json"
+echo "[demo] 5/6 tracking it with the shipped general tracker (models/tracker), zero-shot"
+$py -m imitation.evaluate models/tracker --clip "$out/generated_qpos.npz" --episodes 1 --json "$out/tracker_eval.json"
+if [ "$finetune" -gt 0 ]; then
+  echo "[demo] 6/6 fine-tuning the tracker on the clip ($finetune samples), then the video (policy left, reference right)"
+  rm -rf runs/demo
+  $py -m imitation.train --clip "$out/generated_qpos.npz" --init models/tracker --timesteps "$finetune" --out runs/demo \
+      --seed 0 --no-progress-bar
+  $py -m imitation.evaluate runs/demo --episodes 1 --video "$out/demo.mp4" --json "$out/demo_eval.json"
+else
+  echo "[demo] 6/6 the video of the tracker on the clip (policy left, reference right)"
+  $py -m imitation.evaluate models/tracker --clip "$out/generated_qpos.npz" --episodes 1 --video "$out/demo.mp4" \
+      --json "$out/demo_eval.json"
+fi
 echo "[demo] done in $(( $(date +%s) - t0 )) s: $out/generated.npz, $out/generated_qpos.npz, $out/demo.mp4"

@@ -139,6 +139,15 @@ def test_train_on_three_clips_evaluate_resume_and_fine_tune(small_dataset_path: 
     assert result["summary"]["episodes"] == 1 and 0 < result["summary"]["normalized_length"] <= 1
     many = evaluate(out, EvalConfig(episodes=1))
     assert many["summary"]["episodes"] == info["n_clips"] and set(many["per_clip"]) == set(info["names"])
+    # ship it: no clips, no checkpoints, no optimizer moments; evaluation of any clip still works
+    from imitation.export import export_policy
+
+    shipped = export_policy(out, tmp_path / "shipped")
+    assert sorted(p.name for p in shipped.iterdir()) == ["config.json", "final_model.zip", "learning_curve.csv",
+                                                          "learning_curve.png", "vecnormalize.pkl"]  # fmt: skip
+    assert shipped.joinpath("final_model.zip").stat().st_size < run.final_model.stat().st_size
+    again = evaluate(shipped, EvalConfig(clip=one, episodes=1))
+    assert again["summary"]["normalized_return"] == pytest.approx(result["summary"]["normalized_return"])
     # fine-tune from it: weights and normalisation come along, its settings are the defaults
     tuned = tmp_path / "tuned"
     assert train.main(["--clip", str(one), "--init", str(out), "--out", str(tuned), "--timesteps", "128",
