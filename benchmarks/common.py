@@ -51,3 +51,26 @@ def write_results(name: str, record: dict, markdown: str, out_dir: Path = RESULT
     j.write_text(json.dumps(record, indent=2, default=str) + "\n")
     m.write_text(markdown.rstrip() + "\n")
     return j, m
+
+
+def pin_to_one_cpu() -> str | None:
+    """Pin this process to its last allowed CPU (single-core timings); what was pinned, or None."""
+    if not hasattr(os, "sched_setaffinity"):
+        return None
+    cpu = sorted(os.sched_getaffinity(0))[-1]
+    os.sched_setaffinity(0, {cpu})
+    return f"cpu {cpu}"
+
+
+def ensure_dataset(data: Path, mocap: Path) -> Path:
+    """The dataset file, built from the Bandai mocap under `mocap` when it is not there yet."""
+    if data.is_file():
+        return data
+    from cosmo.data.build import BuildOptions, build_dataset  # noqa: PLC0415
+
+    source = mocap / "bandai_namco_2"
+    if not source.is_dir():
+        raise FileNotFoundError(f"{data} does not exist and there is no mocap at {source} to build it from (--mocap)")
+    print(f"[data] building {data} from {source}")
+    data.parent.mkdir(parents=True, exist_ok=True)
+    return build_dataset([source], BuildOptions(progress=False)).save(data)

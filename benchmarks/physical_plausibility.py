@@ -30,28 +30,13 @@ import sys
 import time
 from pathlib import Path
 
-from benchmarks.common import DEFAULT_MOCAP, REPO, RESULTS, header, write_results
+from benchmarks.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, write_results
 from benchmarks.plausibility.backends import BACKENDS, BackendError, run_jobs
 from benchmarks.plausibility.clips import END, METHODS, START, make_clips
 from benchmarks.plausibility.report import markdown, mean_curves, plot_bars, plot_curves, table
 from benchmarks.plausibility.stages import JobSettings
 
 QUICK_TIMESTEPS = 2048
-
-
-def ensure_dataset(data: Path, mocap: Path) -> Path:
-    """The dataset file, built from the Bandai mocap when it is not there yet."""
-    if data.is_file():
-        return data
-    from cosmo.data.__main__ import main as data_main  # noqa: PLC0415
-
-    source = mocap / "bandai_namco_2"
-    if not source.is_dir():
-        raise FileNotFoundError(f"{data} does not exist and there is no mocap at {source} to build it from (--mocap)")
-    print(f"[data] building {data} from {source}")
-    if data_main(["build", str(source), "--out", str(data)]) != 0:
-        raise RuntimeError(f"building {data} failed")
-    return data
 
 
 def rival_models(data: Path, quick: bool, cache: Path) -> Path:

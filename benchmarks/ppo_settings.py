@@ -21,7 +21,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from benchmarks.common import RESULTS, header, write_results  # noqa: E402
-from cosmo.dataclass_cli import to_dict  # noqa: E402
+from cosmo.dataclass_cli import flatten, to_dict  # noqa: E402
 from imitation.callbacks import read_curve  # noqa: E402
 from imitation.config import TrainConfig  # noqa: E402
 from imitation.run_folder import RunFolder, read_run_config  # noqa: E402
@@ -32,20 +32,10 @@ BOOKKEEPING = {"clip", "clips", "out", "timesteps", "resume", "checkpoint_every"
                "eval_clips", "init"}  # fmt: skip
 
 
-def flat(d: dict, prefix: str = "") -> dict:
-    out = {}
-    for k, v in d.items():
-        if isinstance(v, dict):
-            out.update(flat(v, f"{prefix}{k}."))
-        else:
-            out[prefix + k] = v
-    return out
-
-
 def label(config: TrainConfig) -> str:
     """How a run's config differs from the defaults (what it learns with)."""
-    default = flat(to_dict(TrainConfig()))
-    mine = flat(to_dict(config))
+    default = flatten(to_dict(TrainConfig()))
+    mine = flatten(to_dict(config))
     diff = [f"{k}={mine[k]}" for k in mine if k.split(".")[0] not in BOOKKEEPING and mine[k] != default.get(k)]
     return ", ".join(diff) or "default config"
 

@@ -40,7 +40,7 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
-from benchmarks.common import DEFAULT_MOCAP, REPO, RESULTS, header, write_results  # noqa: E402
+from benchmarks.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, pin_to_one_cpu, write_results  # noqa: E402
 from benchmarks.retarget_clips import generated_clips, real_clips  # noqa: E402
 from sim import humanoid  # noqa: E402
 from sim.metrics import MetricsConfig, clip_metrics  # noqa: E402
@@ -195,19 +195,12 @@ def main() -> None:
     ap.add_argument("--cache", type=Path, default=REPO / "runs" / "retarget_quality")
     ap.add_argument("--out", type=Path, default=RESULTS)
     args = ap.parse_args()
-    pinned = None
-    if hasattr(os, "sched_setaffinity"):
-        cpu = sorted(os.sched_getaffinity(0))[-1]
-        os.sched_setaffinity(0, {cpu})
-        pinned = f"cpu {cpu}"
+    pinned = pin_to_one_cpu()
     model = humanoid.load_model(scene=True)
     with tempfile.TemporaryDirectory() as scratch:
         clips = real_clips(args.mocap, Path(scratch))
         if args.generated:
-            if not args.data.is_file():
-                from cosmo.data.build import BuildOptions, build_dataset  # noqa: PLC0415
-
-                build_dataset([args.mocap / "bandai_namco_2"], BuildOptions(progress=False)).save(args.data)
+            ensure_dataset(args.data, args.mocap)
             clips += generated_clips(args.data, args.models, args.cache, args.generated)
         rows = []
         for name, kind, clip in clips:

@@ -35,7 +35,7 @@ from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from benchmarks.common import DEFAULT_MOCAP, RESULTS, header, write_results  # noqa: E402
+from benchmarks.common import DEFAULT_MOCAP, RESULTS, header, pin_to_one_cpu, write_results  # noqa: E402
 from benchmarks.retarget_clips import BANDAI, real_clips  # noqa: E402
 from sim import humanoid  # noqa: E402
 from sim.metrics import MetricsConfig, clip_metrics, format_table  # noqa: E402
@@ -203,11 +203,7 @@ def main() -> None:
     ap.add_argument("--mocap", type=Path, default=DEFAULT_MOCAP)
     ap.add_argument("--out", type=Path, default=RESULTS)
     args = ap.parse_args()
-    pinned = None
-    if hasattr(os, "sched_setaffinity"):
-        cpu = sorted(os.sched_getaffinity(0))[-1]
-        os.sched_setaffinity(0, {cpu})
-        pinned = f"cpu {cpu}"
+    pinned = pin_to_one_cpu()
     model = humanoid.load_model(scene=True)
     with tempfile.TemporaryDirectory() as scratch:
         clips = real_clips(args.mocap, Path(scratch))

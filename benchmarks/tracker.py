@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.common import DEFAULT_MOCAP, REPO, RESULTS, header, write_results
+from benchmarks.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, write_results
 from cosmo.data.clip import save_clip
 from imitation.callbacks import read_curve, reached_target
 from imitation.config import EvalConfig, TrainConfig
@@ -202,10 +202,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--work", type=Path, default=REPO / "runs" / "tracker_benchmark")
     ap.add_argument("--out", type=Path, default=RESULTS)
     args = ap.parse_args(argv)
-    if not args.data.is_file():
-        from cosmo.data.build import BuildOptions, build_dataset  # noqa: PLC0415
-
-        build_dataset([args.mocap / "bandai_namco_2"], BuildOptions(progress=False)).save(args.data)
+    ensure_dataset(args.data, args.mocap)
     args.work.mkdir(parents=True, exist_ok=True)
     info = read_run_config(RunFolder(args.tracker))[1]
     curve = read_curve(RunFolder(args.tracker).learning_curve)

@@ -31,7 +31,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecNormalize
 
 from cosmo.data.clip import load_clip, save_clip
 from cosmo.data.errors import ClipFormatError
-from cosmo.dataclass_cli import add_arguments, from_dict, given_options, merge, to_dict
+from cosmo.dataclass_cli import add_arguments, flatten, from_dict, given_options, merge, to_dict
 from imitation.callbacks import LearningCurveWriter, SaveVecNormalize, TrainingEpisodeStats, UpdateThreads, best_eval_return
 from imitation.clip_source import ensure_retargeted, file_sha256
 from imitation.library import ClipFilter, gather_clips, load_library, retarget_all, save_library
@@ -164,16 +164,6 @@ def prepare_run(config: TrainConfig) -> tuple[TrainConfig, RunFolder]:
     return config, run
 
 
-def _flatten(d: dict, prefix: str = "") -> dict[str, object]:
-    out: dict[str, object] = {}
-    for k, v in d.items():
-        if isinstance(v, dict):
-            out.update(_flatten(v, f"{prefix}{k}."))
-        else:
-            out[prefix + k] = v
-    return out
-
-
 def resume_run(overrides: dict) -> tuple[TrainConfig, RunFolder]:
     """The saved config of the run in --out, with the resumable options given on the command line.
 
@@ -183,9 +173,9 @@ def resume_run(overrides: dict) -> tuple[TrainConfig, RunFolder]:
         raise ImitationConfigError("--resume needs --out, the run folder to continue")
     run = RunFolder(Path(overrides["out"]).resolve())
     saved, clip_info = read_run_config(run)
-    given = _flatten(to_dict(from_dict(TrainConfig, merge(to_dict(saved), overrides), "train", ImitationConfigError)))
-    before = _flatten(to_dict(saved))
-    asked = _flatten(overrides)
+    given = flatten(to_dict(from_dict(TrainConfig, merge(to_dict(saved), overrides), "train", ImitationConfigError)))
+    before = flatten(to_dict(saved))
+    asked = flatten(overrides)
     changed = {}
     for key in asked:
         if key.split(".")[0] in RESUMABLE_FIELDS:

@@ -17,17 +17,7 @@ from sim.metrics import clip_metrics
 from sim.metrics.fidelity import fidelity, interior_angle_deg, segment_direction_error_deg, stance_slide_mm
 from sim.metrics.limits import excess_deg, joint_limit_use, limit_demand, summarize_excess
 from sim.retarget import retarget_clip
-from sim.retarget.kinematics import body_positions, rest_body_positions
-
-
-@pytest.fixture(scope="module")
-def model() -> mujoco.MjModel:
-    return humanoid.load_model(scene=True)
-
-
-@pytest.fixture(scope="module")
-def rest(model) -> np.ndarray:
-    return rest_body_positions(model)
+from sim.retarget.kinematics import body_positions
 
 
 # -- fidelity on constructed poses -------------------------------------------------------------------

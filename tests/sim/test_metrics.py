@@ -32,11 +32,6 @@ from sim.retarget.velocity import qvel_from_qpos
 FPS = 30.0
 
 
-@pytest.fixture(scope="module")
-def model() -> mujoco.MjModel:
-    return humanoid.load_model(scene=True)
-
-
 # -- kinematic metrics on points --------------------------------------------------------------------
 def test_foot_sliding_at_a_known_speed() -> None:
     n = 31

@@ -42,16 +42,6 @@ def clip_from(path: Path, frames: int | None = None) -> Clip:
 
 
 @pytest.fixture(scope="module")
-def model() -> mujoco.MjModel:
-    return humanoid.load_model(scene=True)
-
-
-@pytest.fixture(scope="module")
-def rest(model) -> np.ndarray:
-    return rest_body_positions(model)
-
-
-@pytest.fixture(scope="module")
 def walk(bandai_dir: Path) -> Clip:
     return clip_from(bandai_dir / "dataset-2_walk_normal_001.bvh", frames=120)
 
