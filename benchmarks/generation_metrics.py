@@ -1,4 +1,4 @@
-"""Generation-quality measures (DESIGN.md 'Generation metrics'), pure numpy.
+"""Generation-quality measures (docs/DESIGN.md 'Generation metrics'), pure numpy.
 
 - diversity_std: the COSMO paper's "averaged standard deviation of all joints": the
   std of every root-relative, heading-aligned joint coordinate over all frames of all

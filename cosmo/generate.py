@@ -10,7 +10,7 @@ FRAME its frame. The start stays where it is in its clip; the end is placed
 --end-offset X,Y metres from it (in the start's ground frame: x forward, y left;
 default: straight ahead at the distance the references naturally cover) and
 turned --end-heading degrees. The references come from the held-out bank D_R.
-The output is a clip file (DESIGN.md) with method 'cosmo' and the references,
+The output is a clip file (docs/DESIGN.md) with method 'cosmo' and the references,
 seeds and settings in its meta.
 """
 

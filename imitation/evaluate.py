@@ -1,4 +1,4 @@
-"""Evaluate a trained tracking policy: deterministic rollouts and the DESIGN.md tracking metrics.
+"""Evaluate a trained tracking policy: deterministic rollouts and the docs/DESIGN.md tracking metrics.
 
     python -m imitation.evaluate runs/NAME [--clip CLIP.npz] [--episodes N] [--random-start]
                                  [--model final|best|latest] [--video out.mp4] [--json out.json]

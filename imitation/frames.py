@@ -1,4 +1,4 @@
-"""The heading frame: the pelvis' forward direction projected on the ground (DESIGN.md), Z up.
+"""The heading frame: the pelvis' forward direction projected on the ground (docs/DESIGN.md), Z up.
 
 Vectors are turned into it by R_h^T v, with R_h the rotation about world z by the heading yaw;
 written for row vectors as v @ R_h. Pure numpy.

@@ -1,4 +1,4 @@
-"""Tracking metrics of one episode (DESIGN.md, "Tracking"), as pure functions.
+"""Tracking metrics of one episode (docs/DESIGN.md, "Tracking"), as pure functions.
 
   normalized return   mean per-step reward (each in [0, 1]) x fraction of the clip tracked
                       = sum of rewards / number of steps from the start frame to the clip end

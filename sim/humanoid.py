@@ -22,7 +22,7 @@ SCENE_XML: Path = ASSETS_DIR / "scene.xml"
 HOME_KEY = "home"
 ROOT_JOINT = "root"
 
-#: The humanoid's bodies are the canonical joints of DESIGN.md, in canonical order.
+#: The humanoid's bodies are the canonical joints of docs/DESIGN.md, in canonical order.
 CANONICAL_BODIES: tuple[str, ...] = CANONICAL_JOINTS
 CANONICAL_PARENTS: tuple[int, ...] = tuple(int(p) for p in _CANONICAL_PARENTS)
 

@@ -1,4 +1,4 @@
-"""The clip file (.npz), the one interchange format of DESIGN.md.
+"""The clip file (.npz), the one interchange format of docs/DESIGN.md.
 
 `save_clip` writes atomically (a temporary file in the same folder, then a
 rename), so a failure never leaves a half-written clip or clobbers an old one.

@@ -6,7 +6,7 @@ A foot (left or right) is in contact in a frame when either of its joints
     percentile height over the clip: the ankle of a planted foot sits ~8 cm up,
     the toe ~0-3 cm), and
   - slow: its 3-D speed (central differences) below SPEED_MPS.
-The thresholds match DESIGN.md's skate definitions (5 cm, 0.5 m/s).
+The thresholds match docs/DESIGN.md's skate definitions (5 cm, 0.5 m/s).
 """
 
 from __future__ import annotations

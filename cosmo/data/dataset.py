@@ -75,7 +75,7 @@ class MotionDataset:
         return np.flatnonzero(self.split == split)
 
     def to_clip(self, i: int, dataset_path: str = "") -> Clip:
-        """Clip i in the DESIGN.md clip format (method 'mocap')."""
+        """Clip i in the docs/DESIGN.md clip format (method 'mocap')."""
         info = self.meta["clips"][i] if "clips" in self.meta else {}
         meta = {
             "dataset": dataset_path,

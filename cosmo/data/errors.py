@@ -25,7 +25,7 @@ class SkeletonMappingError(MotionDataError):
 
 
 class ClipFormatError(MotionDataError):
-    """A clip file (.npz) does not follow the DESIGN.md clip format."""
+    """A clip file (.npz) does not follow the docs/DESIGN.md clip format."""
 
 
 class DatasetError(MotionDataError):

@@ -1,4 +1,4 @@
-"""The canonical 21-joint skeleton of DESIGN.md and the maps onto it.
+"""The canonical 21-joint skeleton of docs/DESIGN.md and the maps onto it.
 
 A `SkeletonMap` names, for every canonical joint, the source joint whose
 world position it takes, plus the source's length unit and up axis.

@@ -3,7 +3,7 @@
 All functions are pure and batched over leading axes. Positions are world
 joint positions (..., T, 21, 3), Z up, metres. The *root* is the pelvis
 projected on the ground; the *heading* is the pelvis' forward direction on
-the ground plane (DESIGN.md), estimated from the hips and shoulders:
+the ground plane (docs/DESIGN.md), estimated from the hips and shoulders:
 left = (l_hip - r_hip) + (l_shoulder - r_shoulder), forward = left x up.
 """
 

@@ -1,4 +1,4 @@
-"""Physical-plausibility metrics of DESIGN.md: kinematic (joints or humanoid foot geoms),
+"""Physical-plausibility metrics of docs/DESIGN.md: kinematic (joints or humanoid foot geoms),
 joint limits, IK residual and the residual root force of inverse dynamics.
 
     from sim.metrics import clip_metrics

@@ -1,4 +1,4 @@
-"""Kinematic plausibility metrics of DESIGN.md, on sampled foot points (pure numpy).
+"""Kinematic plausibility metrics of docs/DESIGN.md, on sampled foot points (pure numpy).
 
 A "foot point" is anything whose height and frame-to-frame horizontal displacement are known:
 the ankle and toe joints of a clip, or the humanoid's foot geoms (sim.metrics.humanoid).
@@ -34,7 +34,7 @@ def foot_skate(
 
     `stance_speed_mps`: if given, a (point, frame pair) counts only when the point also moves
     slower than this (a foot in stance is low *and* slow, as cosmo.data.contacts labels it);
-    None counts every low pair (DESIGN.md's rule for joints)."""
+    None counts every low pair (docs/DESIGN.md's rule for joints)."""
     disp_xy_m = np.asarray(disp_xy_m, dtype=np.float64)
     height_m = np.asarray(height_m, dtype=np.float64)
     if height_m.shape[0] < 2:

@@ -20,7 +20,7 @@ from sim.retarget.targets import make_targets, target_frame_from_meta
 
 
 #: Humanoid foot geoms are in stance when their lowest point is within this of the ground in both
-#: frames of a pair (a surface touches the ground; joints sit inside the foot, hence DESIGN.md's 5 cm)...
+#: frames of a pair (a surface touches the ground; joints sit inside the foot, hence docs/DESIGN.md's 5 cm)...
 HUMANOID_STANCE_HEIGHT_M = 0.02
 #: ... and it moves horizontally slower than this (low *and* slow, like cosmo.data.contacts; twice
 #: that rule's 0.5 m/s, so a planted foot sliding at up to 33 mm/frame is still seen as skating).
@@ -29,7 +29,7 @@ HUMANOID_STANCE_SPEED_MPS = 1.0
 
 @dataclass(frozen=True)
 class MetricsConfig:
-    """Thresholds of the metrics (DESIGN.md's values by default)."""
+    """Thresholds of the metrics (docs/DESIGN.md's values by default)."""
 
     near_ground_m: float = NEAR_GROUND_M
     """A foot *joint* this close to the ground (both frames) counts for skate (m)."""

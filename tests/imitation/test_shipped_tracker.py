@@ -1,0 +1,57 @@
+"""The shipped general tracker (models/tracker): a test of the policy in the repository, not of a fresh one."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+from stable_baselines3 import PPO
+
+from imitation.config import EvalConfig
+from imitation.env import TrackingEnv
+from imitation.evaluate import evaluate, load_obs_normalizer
+from imitation.library import ClipFilter, gather_clips
+from imitation.run_folder import RunFolder, read_run_config
+
+TRACKER = Path(__file__).resolve().parents[2] / "models" / "tracker"
+#: Held-out (D_R) walks of the Bandai set, never trained on.
+HELD_OUT = ("dataset-2_walk_normal_004", "dataset-2_walk_elderly_003")
+
+
+def test_the_shipped_tracker_is_small_and_complete() -> None:
+    run = RunFolder(TRACKER)
+    files = {p.name for p in TRACKER.iterdir()}
+    assert {"config.json", "final_model.zip", "vecnormalize.pkl", "learning_curve.csv", "learning_curve.png"} <= files
+    assert sum(p.stat().st_size for p in TRACKER.iterdir()) < 10 * 2**20
+    config, info = read_run_config(run)
+    assert info["n_clips"] > 100 and set(info["filter"]["content"]) == {"walk", "walk-turn-left", "walk-turn-right"}
+    assert info["filter"]["split"] == "train"
+
+
+@pytest.mark.parametrize("name", HELD_OUT)
+def test_it_tracks_a_held_out_walk_for_60_frames(bandai_dataset_path: Path, name: str) -> None:
+    (clip_name, clip), = [(n, c) for n, c in gather_clips([bandai_dataset_path], ClipFilter(content=("walk",), split="ref")) if n == name]
+    assert clip.meta["split"] == "ref"
+    config, _ = read_run_config(RunFolder(TRACKER))
+    env = TrackingEnv(clip=clip, config=dataclasses.replace(config.env, random_start=False))
+    model = PPO.load(str(TRACKER / "final_model.zip"), device="cpu")
+    stats = load_obs_normalizer(TRACKER / "vecnormalize.pkl")
+    obs, _ = env.reset(seed=0)
+    rewards = []
+    for _ in range(60):
+        action, _ = model.predict(stats.normalize_obs(obs[None]), deterministic=True)
+        obs, reward, terminated, truncated, info = env.step(action[0])
+        rewards.append(reward)
+        assert not terminated, f"{clip_name}: early termination at frame {info['frame']}"
+    assert np.mean(rewards) > 0.5
+
+
+def test_evaluate_any_clip_with_the_tracker(bandai_dataset_path: Path, tmp_path: Path) -> None:
+    from cosmo.data.clip import save_clip
+
+    (_, clip), = [(n, c) for n, c in gather_clips([bandai_dataset_path], ClipFilter(content=("walk",), split="ref")) if n == HELD_OUT[0]]
+    path = save_clip(tmp_path / "walk.npz", clip)  # no qpos: evaluate retargets it
+    result = evaluate(TRACKER, EvalConfig(clip=path, episodes=1, json=tmp_path / "out.json"))
+    assert result["summary"]["normalized_length"] > 0.3 and (tmp_path / "out.json").is_file()
