@@ -214,6 +214,7 @@ def main(argv: list[str] | None = None) -> int:
         name, clip = groups["D_R walks (held out)"][0]
         row = record["zero_shot"]["D_R walks (held out)"]["per_clip"][name]
         record["finetune"] = finetune(args.tracker, name, clip, args.finetune_budget, args.work, row)
+    args.out.mkdir(parents=True, exist_ok=True)
     record["plot"] = plot(record, args.out / "tracker.png").name
     j, m = write_results("tracker", record, markdown(record), args.out)
     print(markdown(record))
