@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import json
 import shutil
 import time
 from pathlib import Path
@@ -187,7 +188,18 @@ def markdown(record: dict) -> str:
             f"{ft['runs']['fine-tuned from the tracker']['wall_s']:.0f} |",
             "",
             f"Ratio fine-tune / scratch: **{ft['ratio']:.2f}**" if ft["ratio"] is not None else "Ratio: not measurable (a run missed the target within the budget).",
+            "",
+            "A lower bar, from the same curves: the first evaluation that tracks the whole clip (normalized length 1), and the best",
+            "frame-0 return:",
+            "",
+            "| start | samples to the whole clip tracked | best frame-0 return (at samples) |",
+            "|---|---:|---:|",
         ]
+        for label, r in ft["runs"].items():
+            whole = next((c["samples"] for c in r["curve"] if c["eval_normalized_length"] >= 1.0 - 1e-9), None)
+            best = max(r["curve"], key=lambda c: c["eval_normalized_return"])
+            lines.append(f"| {label} | {whole if whole is not None else 'not within the budget'} | "
+                         f"{best['eval_normalized_return']:.3f} ({int(best['samples'])}) |")
     return "\n".join(lines)
 
 
@@ -201,7 +213,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--finetune-budget", type=int, default=1_000_000, help="samples per run (0: skip the fine-tuning study)")
     ap.add_argument("--work", type=Path, default=REPO / "runs" / "tracker_benchmark")
     ap.add_argument("--out", type=Path, default=RESULTS)
+    ap.add_argument("--render", type=Path, help="only rewrite the page from this results JSON (no evaluation)")
     args = ap.parse_args(argv)
+    if args.render is not None:
+        record = json.loads(args.render.read_text())
+        write_results("tracker", record, markdown(record), args.out)
+        print(markdown(record))
+        return 0
     ensure_dataset(args.data, args.mocap)
     args.work.mkdir(parents=True, exist_ok=True)
     info = read_run_config(RunFolder(args.tracker))[1]
