@@ -198,7 +198,7 @@ def markdown(record: dict) -> str:
         for label, r in ft["runs"].items():
             whole = next((c["samples"] for c in r["curve"] if c["eval_normalized_length"] >= 1.0 - 1e-9), None)
             best = max(r["curve"], key=lambda c: c["eval_normalized_return"])
-            lines.append(f"| {label} | {whole if whole is not None else 'not within the budget'} | "
+            lines.append(f"| {label} | {int(whole) if whole is not None else 'not within the budget'} | "
                          f"{best['eval_normalized_return']:.3f} ({int(best['samples'])}) |")
     return "\n".join(lines)
 
