@@ -69,8 +69,13 @@ class Lever:
     """SB3's SubprocVecEnv (one process per env, the previous default) instead of WorkerVecEnv."""
 
 
+#: The lever row that is today's defaults (the rows after it were measured and not taken).
+DEFAULTS_ROW = 3
+
+
 def levers(clip_path: Path) -> list[Lever]:
-    """The previous defaults, then one lever after another, ending at today's defaults."""
+    """The previous defaults, then one lever after another up to today's defaults, then the levers
+    measured and not taken."""
     old_env = EnvConfig(physics_hz=300, contact_check="substep")
     old_ppo = dataclasses.replace(PPOConfig(), n_steps=1024, n_epochs=10)
     base = TrainConfig(clip=clip_path, envs=2, torch_threads=1, tensorboard=False, progress_bar=False, env=old_env, ppo=old_ppo)
@@ -79,11 +84,13 @@ def levers(clip_path: Path) -> list[Lever]:
         Lever("before: 2 envs (SubprocVecEnv), 300 Hz, contact check per substep, 10 epochs, torch 1 thread", base, subproc=True),
         Lever("+ torch 2 threads during the update", R(base, torch_threads=2), subproc=True),
         Lever("+ 16 envs in 2 pinned worker processes (WorkerVecEnv), 128 steps each", R(base, torch_threads=2, envs=16, ppo=R(old_ppo, n_steps=128))),
-        Lever("+ contact check per control step (substeps in C)", R(base, torch_threads=2, envs=16, ppo=R(old_ppo, n_steps=128), env=R(old_env, contact_check="control_step"))),
-        Lever("+ physics 150 Hz", R(base, torch_threads=2, envs=16, ppo=R(old_ppo, n_steps=128), env=EnvConfig())),
-        Lever("+ 5 epochs = today's defaults", R(TrainConfig(), clip=clip_path, tensorboard=False, progress_bar=False)),
+        Lever("+ contact check per control step (substeps in C) = today's defaults", R(TrainConfig(), clip=clip_path, tensorboard=False, progress_bar=False)),
+        # measured and not taken: little speed, or learning per sample lost (env_speed_curves.md)
+        Lever("(not taken) + physics 150 Hz", R(base, torch_threads=2, envs=16, ppo=R(old_ppo, n_steps=128), env=R(old_env, contact_check="control_step", physics_hz=150))),
+        Lever("(not taken) + physics 150 Hz + 5 epochs", R(base, torch_threads=2, envs=16, ppo=R(old_ppo, n_steps=128, n_epochs=5), env=R(old_env, contact_check="control_step", physics_hz=150))),
     ]
-    assert steps[-1].config.ppo == PPOConfig() and steps[-1].config.env == EnvConfig()
+    defaults = steps[DEFAULTS_ROW].config
+    assert defaults.ppo == PPOConfig() and defaults.env == EnvConfig() and defaults.envs == TrainConfig().envs
     return steps
 
 
@@ -166,7 +173,7 @@ def main() -> None:
 
     run = RunFolder(args.work / "run")
     ppo = [ppo_samples_per_second(lever, run, args.ppo_samples) for lever in levers(clip_path)]
-    speedup = ppo[-1]["samples_per_s"] / ppo[0]["samples_per_s"]
+    speedup = ppo[DEFAULTS_ROW]["samples_per_s"] / ppo[0]["samples_per_s"]
     defaults = PPOConfig()
     record = {
         **header(),
@@ -227,8 +234,10 @@ Before (300 Hz, the ground contact checked after every substep in Python): {befo
 
 **Today's defaults: {speedup:.2f}x the samples/s of the previous ones** (rollout 2048 samples either way:
 16 envs x 128 steps instead of 2 x 1024; minibatch {defaults.batch_size}; MLP {list(defaults.policy_layers)}).
-At {ppo[-1]['samples_per_s']:.0f} samples/s, 5M samples take {5e6 / ppo[-1]['samples_per_s'] / 3600:.1f} h on this machine.
-Learning per sample of the old and new settings on the same walk: `benchmarks/results/env_speed_curves.md`.
+At {ppo[DEFAULTS_ROW]['samples_per_s']:.0f} samples/s, 5M samples take {5e6 / ppo[DEFAULTS_ROW]['samples_per_s'] / 3600:.1f} h on this machine.
+The rows marked "not taken" are faster still but were measured to cost learning: on the same walk, 5 epochs
+learn about half as fast per sample, and 150 Hz saves little time (`benchmarks/results/env_speed_curves.md`:
+learning curves by samples of the previous settings, today's defaults and the faster variant, 400k samples each).
 """
     j, m = write_results("env_speed", record, md, args.out)
     print(md)

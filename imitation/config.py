@@ -51,11 +51,11 @@ class EnvConfig:
     """Early termination when the mean distance of the 21 bodies to the reference exceeds this (m)."""
     terminate_on_ground_contact: bool = True
     """Early termination when a geom other than the feet' (ankle, toe) touches the floor."""
-    physics_hz: int = 150
+    physics_hz: int = 300
     """Physics rate (the model's timestep is set to 1 / physics_hz; the model file says 300 Hz); the
     control rate is the clip's frame rate, so each step runs physics_hz / fps substeps (a whole
-    number). 150 Hz halves the physics of a step (benchmarks/results/env_speed.md: learning curves
-    at 150 and 300 Hz side by side)."""
+    number). 150 Hz was measured and not taken: it saves ~2 % of PPO's samples/s
+    (benchmarks/results/env_speed.md) and halves the accuracy of the PD-driven physics."""
     contact_check: ContactCheck = "control_step"
     """When the forbidden ground contact is checked: "substep" (after every physics substep, a
     Python loop over them) or "control_step" (once per control step, the substeps run in C by
@@ -110,8 +110,9 @@ class PPOConfig:
     2048 with the default 16 environments)."""
     batch_size: int = 512
     """Minibatch size (samples)."""
-    n_epochs: int = 5
-    """Passes over each rollout."""
+    n_epochs: int = 10
+    """Passes over each rollout. 5 epochs give ~20 % more samples/s but learn the walk about half as
+    fast per sample (benchmarks/results/env_speed_curves.md: 400k-sample runs side by side)."""
     gamma: float = 0.95
     """Discount factor (DeepMimic: 0.95; 30 Hz control, a horizon of about 20 steps = 0.7 s)."""
     gae_lambda: float = 0.95

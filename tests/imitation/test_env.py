@@ -52,8 +52,8 @@ def test_registered_and_made_from_a_clip_file(walk_clip_path) -> None:
 
 
 def test_physics_runs_at_the_clip_rate(env: TrackingEnv, walk_clip) -> None:
-    assert env.n_substeps == 5 and env.model.opt.timestep == pytest.approx(1.0 / 150.0)  # default 150 Hz
-    assert TrackingEnv(clip=walk_clip, config=EnvConfig(physics_hz=300)).n_substeps == 10
+    assert env.n_substeps == 10 and env.model.opt.timestep == pytest.approx(1.0 / 300.0)  # default 300 Hz
+    assert TrackingEnv(clip=walk_clip, config=EnvConfig(physics_hz=150)).n_substeps == 5
     assert control_substeps(30.0, 1.0 / 300.0) == 10
     with pytest.raises(ImitationError, match="whole number"):
         control_substeps(24.0, 1.0 / 300.0)
