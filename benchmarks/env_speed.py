@@ -235,8 +235,9 @@ Before (300 Hz, the ground contact checked after every substep in Python): {befo
 **Today's defaults: {speedup:.2f}x the samples/s of the previous ones** (rollout 2048 samples either way:
 16 envs x 128 steps instead of 2 x 1024; minibatch {defaults.batch_size}; MLP {list(defaults.policy_layers)}).
 At {ppo[DEFAULTS_ROW]['samples_per_s']:.0f} samples/s, 5M samples take {5e6 / ppo[DEFAULTS_ROW]['samples_per_s'] / 3600:.1f} h on this machine.
-The rows marked "not taken" are faster still but were measured to cost learning: on the same walk, 5 epochs
-learn about half as fast per sample, and 150 Hz saves little time (`benchmarks/results/env_speed_curves.md`:
+The rows marked "not taken" are faster but were measured to cost learning: on the same walk at 400k samples,
+5 epochs with 150 Hz reach a training return of 0.19 against 0.30 for today's defaults (frame-0 return 0.14
+against 0.24); 150 Hz alone saves little time (`benchmarks/results/env_speed_curves.md`:
 learning curves by samples of the previous settings, today's defaults and the faster variant, 400k samples each).
 """
     j, m = write_results("env_speed", record, md, args.out)

@@ -111,8 +111,9 @@ class PPOConfig:
     batch_size: int = 512
     """Minibatch size (samples)."""
     n_epochs: int = 10
-    """Passes over each rollout. 5 epochs give ~20 % more samples/s but learn the walk about half as
-    fast per sample (benchmarks/results/env_speed_curves.md: 400k-sample runs side by side)."""
+    """Passes over each rollout. 5 epochs give ~20 % more samples/s but learn the walk markedly slower
+    per sample (benchmarks/results/env_speed_curves.md, 400k samples each: with 150 Hz, training
+    return 0.19 against 0.30 for 10 epochs at 300 Hz)."""
     gamma: float = 0.95
     """Discount factor (DeepMimic: 0.95; 30 Hz control, a horizon of about 20 steps = 0.7 s)."""
     gae_lambda: float = 0.95
