@@ -1,0 +1,18 @@
+"""benchmarks/env_speed.py compares today's defaults, not a stale copy of them, with the previous ones."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from benchmarks.env_speed import DEFAULTS_ROW, levers
+from imitation.config import EnvConfig, PPOConfig, TrainConfig
+
+
+def test_the_defaults_row_is_todays_defaults_and_the_rest_are_marked_not_taken() -> None:
+    rows = levers(Path("clip.npz"))
+    first, defaults = rows[0].config, rows[DEFAULTS_ROW].config
+    assert defaults.env == EnvConfig() and defaults.ppo == PPOConfig() and defaults.envs == TrainConfig().envs
+    assert (first.envs, first.ppo.n_steps, first.env.contact_check) == (2, 1024, "substep")  # the previous defaults
+    assert first.envs * first.ppo.n_steps == defaults.envs * defaults.ppo.n_steps  # same rollout size
+    assert all(r.name.startswith("(not taken)") for r in rows[DEFAULTS_ROW + 1 :])
+    assert not any(r.name.startswith("(not taken)") for r in rows[: DEFAULTS_ROW + 1])
