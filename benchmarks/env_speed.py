@@ -25,8 +25,8 @@ import torch
 
 from benchmarks.common import DEFAULT_MOCAP, RESULTS, header, write_results
 from cosmo.data.clip import save_clip
-from imitation.clip_source import clip_from_motion_file, ensure_retargeted
 from imitation.callbacks import UpdateThreads
+from imitation.clip_source import clip_from_motion_file, ensure_retargeted
 from imitation.config import EnvConfig, PPOConfig, TrainConfig
 from imitation.env import TrackingEnv
 from imitation.run_folder import RunFolder
