@@ -312,8 +312,14 @@ def train(config: TrainConfig, overrides: dict | None = None) -> RunFolder:
                 reset_num_timesteps=latest is None,
                 tb_log_name="ppo",
             )
-        model.save(str(run.final_model))
-        venv.save(str(run.final_vecnormalize))
+        if remaining > 0 or not (run.final_model.is_file() and run.final_vecnormalize.is_file()):
+            model.save(str(run.final_model))
+            venv.save(str(run.final_vecnormalize))
+            # the end of training is a checkpoint too, so that --resume of a finished run continues from
+            # its end (not from the last periodic checkpoint, retraining and re-logging what came after)
+            run.checkpoints.mkdir(parents=True, exist_ok=True)
+            model.save(str(run.checkpoints / f"rl_model_{model.num_timesteps}_steps"))
+            venv.save(str(run.checkpoints / f"rl_model_vecnormalize_{model.num_timesteps}_steps.pkl"))
     finally:
         venv.close()
         eval_venv.close()

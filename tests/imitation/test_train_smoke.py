@@ -60,6 +60,11 @@ def test_resume_continues_from_the_latest_checkpoint(run_dir: Path) -> None:
     beaten = rows[2]["eval_normalized_return"] > max(r["eval_normalized_return"] for r in rows[:2])
     assert (run.best_model.read_bytes() != best_before) == beaten
     assert read_run_config(run)[0].timesteps == 768
+    # resuming a finished run to its own budget continues from its end: nothing retrained or re-logged
+    final_before = run.final_model.read_bytes()
+    assert train.main(["--resume", "--out", str(run_dir), "--timesteps", "768", "--no-progress-bar"]) == 0
+    assert [r["samples"] for r in read_curve(run.learning_curve)] == [256, 512, 768]
+    assert run.final_model.read_bytes() == final_before
     # the settings that define the run cannot change on resume
     assert train.main(["--resume", "--out", str(run_dir), "--ppo.gamma", "0.9"]) == 2
 
