@@ -80,14 +80,16 @@ def levers(clip_path: Path) -> list[Lever]:
     old_ppo = dataclasses.replace(PPOConfig(), n_steps=1024, n_epochs=10)
     base = TrainConfig(clip=clip_path, envs=2, torch_threads=1, tensorboard=False, progress_bar=False, env=old_env, ppo=old_ppo)
     R = dataclasses.replace
+    today = R(TrainConfig(), clip=clip_path, tensorboard=False, progress_bar=False)
+    hz150 = R(today.env, physics_hz=150)
     steps = [
         Lever("before: 2 envs (SubprocVecEnv), 300 Hz, contact check per substep, 10 epochs, torch 1 thread", base, subproc=True),
         Lever("+ torch 2 threads during the update", R(base, torch_threads=2), subproc=True),
         Lever("+ 16 envs in 2 pinned worker processes (WorkerVecEnv), 128 steps each", R(base, torch_threads=2, envs=16, ppo=R(old_ppo, n_steps=128))),
-        Lever("+ contact check per control step (substeps in C) = today's defaults", R(TrainConfig(), clip=clip_path, tensorboard=False, progress_bar=False)),
+        Lever("+ contact check per control step (substeps in C) = today's defaults", today),
         # measured and not taken: little speed, or learning per sample lost (env_speed_curves.md)
-        Lever("(not taken) + physics 150 Hz", R(base, torch_threads=2, envs=16, ppo=R(old_ppo, n_steps=128), env=R(old_env, contact_check="control_step", physics_hz=150))),
-        Lever("(not taken) + physics 150 Hz + 5 epochs", R(base, torch_threads=2, envs=16, ppo=R(old_ppo, n_steps=128, n_epochs=5), env=R(old_env, contact_check="control_step", physics_hz=150))),
+        Lever("(not taken) + physics 150 Hz", R(today, env=hz150)),
+        Lever("(not taken) + physics 150 Hz + 5 epochs", R(today, env=hz150, ppo=R(today.ppo, n_epochs=5))),
     ]
     defaults = steps[DEFAULTS_ROW].config
     assert defaults.ppo == PPOConfig() and defaults.env == EnvConfig() and defaults.envs == TrainConfig().envs

@@ -54,8 +54,8 @@ class EnvConfig:
     physics_hz: int = 300
     """Physics rate (the model's timestep is set to 1 / physics_hz; the model file says 300 Hz); the
     control rate is the clip's frame rate, so each step runs physics_hz / fps substeps (a whole
-    number). 150 Hz was measured and not taken: it saves ~2 % of PPO's samples/s
-    (benchmarks/results/env_speed.md) and halves the accuracy of the PD-driven physics."""
+    number). 150 Hz was measured and not taken: it gave 2-10 % more PPO samples/s in two
+    runs of benchmarks/results/env_speed.md and halves the accuracy of the PD-driven physics."""
     contact_check: ContactCheck = "control_step"
     """When the forbidden ground contact is checked: "substep" (after every physics substep, a
     Python loop over them) or "control_step" (once per control step, the substeps run in C by
@@ -111,7 +111,7 @@ class PPOConfig:
     batch_size: int = 512
     """Minibatch size (samples)."""
     n_epochs: int = 10
-    """Passes over each rollout. 5 epochs give ~20 % more samples/s but learn the walk markedly slower
+    """Passes over each rollout. 5 epochs give 15-20 % more samples/s but learn the walk markedly slower
     per sample (benchmarks/results/env_speed_curves.md, 400k samples each: with 150 Hz, training
     return 0.19 against 0.30 for 10 epochs at 300 Hz)."""
     gamma: float = 0.95

@@ -97,6 +97,10 @@ class RunFolder:
     def tensorboard(self) -> Path:
         return self.root / "tb"
 
+    def checkpoint_files(self, steps: int) -> tuple[Path, Path]:
+        """(model zip, VecNormalize pickle) of the checkpoint at `steps` samples (SB3's CheckpointCallback names)."""
+        return self.checkpoints / f"rl_model_{steps}_steps.zip", self.checkpoints / f"rl_model_vecnormalize_{steps}_steps.pkl"
+
     def latest_checkpoint(self) -> tuple[Path, Path, int] | None:
         """(model zip, VecNormalize pickle, samples) of the newest checkpoint with both files."""
         found = []
@@ -105,7 +109,7 @@ class RunFolder:
             if m is None:
                 continue
             steps = int(m.group(1))
-            stats = self.checkpoints / f"rl_model_vecnormalize_{steps}_steps.pkl"
+            _, stats = self.checkpoint_files(steps)
             if stats.is_file():
                 found.append((steps, path, stats))
         if not found:

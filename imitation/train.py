@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import shutil
 import sys
 import time
 from pathlib import Path
@@ -318,8 +319,8 @@ def train(config: TrainConfig, overrides: dict | None = None) -> RunFolder:
             # the end of training is a checkpoint too, so that --resume of a finished run continues from
             # its end (not from the last periodic checkpoint, retraining and re-logging what came after)
             run.checkpoints.mkdir(parents=True, exist_ok=True)
-            model.save(str(run.checkpoints / f"rl_model_{model.num_timesteps}_steps"))
-            venv.save(str(run.checkpoints / f"rl_model_vecnormalize_{model.num_timesteps}_steps.pkl"))
+            for final, checkpoint in zip((run.final_model, run.final_vecnormalize), run.checkpoint_files(model.num_timesteps)):
+                shutil.copyfile(final, checkpoint)
     finally:
         venv.close()
         eval_venv.close()
