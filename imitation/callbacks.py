@@ -12,6 +12,8 @@ import torch
 from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
 from stable_baselines3.common.vec_env import VecNormalize
 
+from cosmo.data.atomic import atomic_path
+
 CURVE_COLUMNS: tuple[str, ...] = (
     "samples",
     "wall_s",
@@ -69,10 +71,12 @@ class LearningCurveWriter(BaseCallback):
     so an episode's return / (T - 1) is its normalized return and length / (T - 1) its normalized
     length. The training columns summarise the RSI training episodes since the previous row. With
     `target_return`, the first evaluation that tracks every frame with at least that normalized
-    return stops the training (its samples are kept in `reached`)."""
+    return stops the training (its samples are kept in `reached`). `start_samples`: where a resumed
+    run restarts (its checkpoint); rows logged after it, by the training that crashed past that
+    checkpoint, are dropped so that the resumed run does not log those samples twice."""
 
     def __init__(self, csv_path: Path, n_possible_steps: float, train_stats: TrainingEpisodeStats,
-                 target_return: float | None = None) -> None:  # fmt: skip
+                 target_return: float | None = None, start_samples: int = 0) -> None:  # fmt: skip
         super().__init__()
         self.target_return = target_return
         self.reached: int | None = None
@@ -81,10 +85,13 @@ class LearningCurveWriter(BaseCallback):
         self.train_stats = train_stats
         self._t0 = time.perf_counter()
         self._wall_offset = 0.0
-        if self.csv_path.is_file():  # resumed run: continue the clock and the file
+        if self.csv_path.is_file():  # resumed run: continue the clock and the file from the checkpoint
             rows = read_curve(self.csv_path)
-            if rows:
-                self._wall_offset = rows[-1]["wall_s"]
+            kept = [r for r in rows if r["samples"] <= start_samples]
+            if len(kept) < len(rows):
+                write_curve(self.csv_path, kept)
+            if kept:
+                self._wall_offset = kept[-1]["wall_s"]
         else:
             self.csv_path.parent.mkdir(parents=True, exist_ok=True)
             with self.csv_path.open("w", newline="") as fh:
@@ -166,6 +173,15 @@ def read_curve(path: Path) -> list[dict[str, float]]:
         if reader.fieldnames is None or tuple(reader.fieldnames) != CURVE_COLUMNS:
             raise ValueError(f"{path}: not a learning-curve CSV (columns {reader.fieldnames}, expected {list(CURVE_COLUMNS)})")
         return [{k: float(v) for k, v in row.items()} for row in reader]
+
+
+def write_curve(path: Path, rows: list[dict[str, float]]) -> None:
+    """Write learning-curve rows as a whole CSV, atomically (the old file stays until the new one is complete)."""
+    with atomic_path(path) as tmp, Path(tmp).open("w", newline="") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(CURVE_COLUMNS)
+        for row in rows:
+            writer.writerow([int(row[c]) if c in ("samples", "train_episodes") else row[c] for c in CURVE_COLUMNS])
 
 
 def best_eval_return(path: Path, n_possible_steps: float) -> float:

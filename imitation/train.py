@@ -275,7 +275,7 @@ def train(config: TrainConfig, overrides: dict | None = None) -> RunFolder:
     eval_venv.seed(config.seed + 10_000)
 
     stats = TrainingEpisodeStats()
-    curve = LearningCurveWriter(run.learning_curve, eval_steps, stats, config.target_return)
+    curve = LearningCurveWriter(run.learning_curve, eval_steps, stats, config.target_return, start_samples=latest[2] if latest else 0)
     eval_callback = EvalCallback(
         eval_venv,
         n_eval_episodes=eval_episodes,

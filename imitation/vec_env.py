@@ -32,7 +32,7 @@ def _worker(remote, parent_remote, fns_wrapper: CloudpickleWrapper, cpu: int | N
     while True:
         try:
             cmd, data = remote.recv()
-        except (EOFError, KeyboardInterrupt):
+        except (EOFError, ConnectionResetError, KeyboardInterrupt):  # the learner is gone
             break
         if cmd == "step":
             remote.send(envs.step(data))

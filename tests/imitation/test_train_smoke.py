@@ -65,6 +65,15 @@ def test_resume_continues_from_the_latest_checkpoint(run_dir: Path) -> None:
     assert train.main(["--resume", "--out", str(run_dir), "--timesteps", "768", "--no-progress-bar"]) == 0
     assert [r["samples"] for r in read_curve(run.learning_curve)] == [256, 512, 768]
     assert run.final_model.read_bytes() == final_before
+    # a crash after the 768 evaluation but before its checkpoint: the resumed run restarts at 512
+    # and the curve rows logged after that checkpoint are replaced, not repeated
+    for path in run.checkpoint_files(768):
+        path.unlink()
+    wall_512 = rows[1]["wall_s"]
+    assert train.main(["--resume", "--out", str(run_dir), "--timesteps", "768", "--no-progress-bar"]) == 0
+    again = read_curve(run.learning_curve)
+    assert [r["samples"] for r in again] == [256, 512, 768]
+    assert again[2]["wall_s"] > wall_512 and again[:2] == rows[:2]
     # the settings that define the run cannot change on resume
     assert train.main(["--resume", "--out", str(run_dir), "--ppo.gamma", "0.9"]) == 2
 
