@@ -54,10 +54,8 @@ from sim import humanoid
 from sim.retarget import RetargetConfig
 
 FLOOR_GEOM = "floor"
-_INSTABILITY_WARNINGS = (
-    mujoco.mjtWarning.mjWARN_BADQACC,
-    mujoco.mjtWarning.mjWARN_BADQPOS,
-    mujoco.mjtWarning.mjWARN_BADQVEL,
+_INSTABILITY_WARNINGS = np.array(
+    [int(w) for w in (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL)]
 )
 
 
@@ -321,7 +319,7 @@ class TrackingEnv(gym.Env):
         return bool(self._bad_pair[geoms[:, 0] * self.model.ngeom + geoms[:, 1]].any())
 
     def _unstable(self) -> bool:
-        warned = any(self.data.warning[int(w)].number > 0 for w in _INSTABILITY_WARNINGS)
+        warned = bool(self.data.warning.number[_INSTABILITY_WARNINGS].any())
         return warned or not bool(np.all(np.isfinite(self.data.qpos)))
 
     def _read_state(self) -> BodyState:

@@ -28,5 +28,5 @@ def to_heading(vectors_w: np.ndarray, heading_mat: np.ndarray) -> np.ndarray:
 def rotations_to_heading_6d(mats_w: np.ndarray, heading_mat: np.ndarray) -> np.ndarray:
     """(N, 3, 3) world rotations -> (N, 6): the first two columns of R_h^T R, the continuous
     6-D rotation representation (Zhou et al. 2019)."""
-    local = np.einsum("ji,njk->nik", heading_mat, mats_w)
+    local = np.matmul(heading_mat.T, mats_w)
     return local[:, :, :2].reshape(mats_w.shape[0], 6)

@@ -42,6 +42,18 @@ def refresh_kinematics(model: mujoco.MjModel, data: mujoco.MjData) -> None:
     mujoco.mj_comVel(model, data)
 
 
+def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise cross product of (N, 3) arrays (np.cross without its axis handling, which costs
+    more than the product itself at this size)."""
+    a0, a1, a2 = a[:, 0], a[:, 1], a[:, 2]
+    b0, b1, b2 = b[:, 0], b[:, 1], b[:, 2]
+    out = np.empty_like(a)
+    out[:, 0] = a1 * b2 - a2 * b1
+    out[:, 1] = a2 * b0 - a0 * b2
+    out[:, 2] = a0 * b1 - a1 * b0
+    return out
+
+
 def read_body_state(
     model: mujoco.MjModel, data: mujoco.MjData, body_ids: np.ndarray, root_body: int, hinge_dofs: np.ndarray
 ) -> BodyState:
@@ -50,7 +62,7 @@ def read_body_state(
     cvel = data.cvel[body_ids]
     centre = data.subtree_com[model.body_rootid[body_ids]]
     angvel = cvel[:, :3].copy()
-    linvel = cvel[:, 3:] + np.cross(angvel, pos - centre)
+    linvel = cvel[:, 3:] + cross3(angvel, pos - centre)
     return BodyState(
         pos_w=pos,
         quat_w=data.xquat[body_ids].copy(),

@@ -68,9 +68,23 @@ def reference_features(
 def build_observation(
     sim: BodyState, phase: float, future_pos_w: np.ndarray, future_mat_w: np.ndarray
 ) -> np.ndarray:
-    """The observation vector (float32). future_pos_w: (K, 21, 3); future_mat_w: (K, 21, 3, 3)."""
+    """The observation vector (float32). future_pos_w: (K, 21, 3); future_mat_w: (K, 21, 3, 3).
+
+    The same features as own_state_features, the phase and reference_features per future frame,
+    in that order; computed with one rotation into the heading frame for all vectors and one for
+    all rotations (this runs every control step)."""
     heading_mat = heading_rotation(heading_yaw(sim.mat_w[0]))
-    parts = [own_state_features(sim, heading_mat), np.array([phase])]
-    for pos_w, mat_w in zip(future_pos_w, future_mat_w):
-        parts.append(reference_features(pos_w, mat_w, sim.pos_w[0], heading_mat))
+    n = N_BODIES
+    k = future_pos_w.shape[0]
+    root = sim.pos_w[0]
+    vectors_w = np.concatenate(
+        [sim.pos_w[1:] - root, sim.linvel_w, sim.angvel_w, (future_pos_w - root).reshape(k * n, 3)]
+    )
+    vectors_h = to_heading(vectors_w, heading_mat)
+    rot6 = rotations_to_heading_6d(np.concatenate([sim.mat_w, future_mat_w.reshape(k * n, 3, 3)]), heading_mat)
+    m = 3 * n - 1  # where the reference positions start in vectors_h
+    parts = [root[2:3], rot6[:n].ravel(), vectors_h[:m].ravel(), np.array([phase])]
+    for i in range(k):
+        parts.append(vectors_h[m + i * n : m + (i + 1) * n].ravel())
+        parts.append(rot6[n + i * n : n + (i + 1) * n].ravel())
     return np.concatenate(parts).astype(np.float32)

@@ -22,13 +22,32 @@ import numpy as np
 from stable_baselines3.common.env_util import is_wrapped
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 from stable_baselines3.common.vec_env.base_vec_env import CloudpickleWrapper, VecEnvIndices, VecEnvStepReturn
+from stable_baselines3.common.vec_env.util import dict_to_obs
+
+
+class _SendingDummyVecEnv(DummyVecEnv):
+    """DummyVecEnv whose step results are pickled and sent at once: the deep copies of the
+    observation buffer and the info dicts that DummyVecEnv makes (so that a caller holding them
+    is not surprised by the next step) are not needed, and cost as much as a quarter of the env's
+    own Python time. Otherwise DummyVecEnv.step_wait as in stable-baselines3 2.x."""
+
+    def step_wait(self) -> VecEnvStepReturn:
+        for i, env in enumerate(self.envs):
+            obs, self.buf_rews[i], terminated, truncated, self.buf_infos[i] = env.step(self.actions[i])
+            self.buf_dones[i] = terminated or truncated
+            self.buf_infos[i]["TimeLimit.truncated"] = truncated and not terminated
+            if self.buf_dones[i]:
+                self.buf_infos[i]["terminal_observation"] = obs
+                obs, self.reset_infos[i] = env.reset()
+            self._save_obs(i, obs)
+        return dict_to_obs(self.observation_space, self.buf_obs), self.buf_rews, self.buf_dones, self.buf_infos
 
 
 def _worker(remote, parent_remote, fns_wrapper: CloudpickleWrapper, cpu: int | None) -> None:
     parent_remote.close()
     if cpu is not None and hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {cpu})
-    envs = DummyVecEnv(fns_wrapper.var)
+    envs = _SendingDummyVecEnv(fns_wrapper.var)
     while True:
         try:
             cmd, data = remote.recv()

@@ -165,18 +165,24 @@ def test_worker_vec_env_steps_like_a_dummy_vec_env(library) -> None:
 
     fns = [make_env_fn(library, EnvConfig()) for _ in range(5)]
     rng = np.random.default_rng(0)
-    actions = (0.2 * rng.standard_normal((40, 5, 48))).clip(-1, 1).astype(np.float32)
+    actions = (0.5 * rng.standard_normal((60, 5, 48))).clip(-1, 1).astype(np.float32)
     runs = []
     for venv in (DummyVecEnv(fns), WorkerVecEnv(fns, workers=2)):
         venv.seed(7)
         out = [venv.reset()]
+        ends = []
         for a in actions:
             obs, rew, done, infos = venv.step(a)
             out.append(np.concatenate([obs.ravel(), rew, done.astype(np.float32)]))
-        runs.append((out, venv.get_attr("clip_index"), venv.env_method("clip_probabilities", indices=[4])))
+            ends += [(i["terminal_observation"], i["TimeLimit.truncated"], i["tracking"]["normalized_return"]) for i in infos if "terminal_observation" in i]  # fmt: skip
+        runs.append((out, ends, venv.get_attr("clip_index"), venv.env_method("clip_probabilities", indices=[4])))
         venv.close()
-    (a, ai, ap), (b, bi, bp) = runs
+    (a, a_ends, ai, ap), (b, b_ends, bi, bp) = runs
     for x, y in zip(a, b):
         np.testing.assert_array_equal(x, y)
+    assert len(a_ends) == len(b_ends) > 0  # episodes ended and reset inside the workers
+    for (obs_a, trunc_a, ret_a), (obs_b, trunc_b, ret_b) in zip(a_ends, b_ends):
+        np.testing.assert_array_equal(obs_a, obs_b)
+        assert trunc_a == trunc_b and ret_a == ret_b
     assert ai == bi and len(ai) == 5
     np.testing.assert_array_equal(ap[0], bp[0])

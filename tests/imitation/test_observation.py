@@ -62,3 +62,25 @@ def test_heading_and_ground_position_invariance() -> None:
     obs3 = build_observation(moved(sim, 0.0, np.array([0.0, 0.0, 0.2])), 0.5,
                              np.stack([r.pos_w for r in refs]), np.stack([r.mat_w for r in refs]))
     assert obs3[0] == pytest.approx(obs[0] + 0.2, abs=1e-6)
+
+
+def test_observation_is_the_documented_features_in_order() -> None:
+    """build_observation (batched) = own state, phase, then each reference frame's features."""
+    from imitation.frames import heading_rotation, heading_yaw
+    from imitation.observation import own_state_features, reference_features
+
+    rng = np.random.default_rng(3)
+    sim = random_body_state(rng)
+    refs = [random_body_state(rng) for _ in range(2)]
+    obs = build_observation(sim, 0.25, np.stack([r.pos_w for r in refs]), np.stack([r.mat_w for r in refs]))
+    heading = heading_rotation(heading_yaw(sim.mat_w[0]))
+    parts = [own_state_features(sim, heading), [0.25]] + [reference_features(r.pos_w, r.mat_w, sim.pos_w[0], heading) for r in refs]
+    np.testing.assert_allclose(obs, np.concatenate(parts).astype(np.float32), rtol=1e-6, atol=1e-6)
+
+
+def test_cross3_is_the_cross_product() -> None:
+    from imitation.kinematics import cross3
+
+    rng = np.random.default_rng(0)
+    a, b = rng.normal(size=(2, 21, 3))
+    np.testing.assert_allclose(cross3(a, b), np.cross(a, b), atol=1e-15)
