@@ -68,6 +68,8 @@ def seam_jerk(seq: np.ndarray, junctions: list[int], radius: int = 2) -> float:
 
 def junctions_of(meta: dict, length: int) -> list[int]:
     """Frames where composed pieces meet (COSMO-style layouts), or chunk starts (recurrent rivals)."""
+    if "seams" in meta:
+        return [int(c) for c in meta["seams"] if 0 < c < length]
     if "transition_frames" in meta:
         out, t = [], 1
         for k, gap in enumerate(meta["transition_frames"]):

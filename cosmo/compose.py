@@ -287,6 +287,7 @@ def compose(
             out.append(pieces[k])
     out.append(end.state[None])
     positions = np.concatenate(out).astype(np.float64)
+    seams = np.cumsum([len(piece) for piece in out])[:-1].tolist()  # first frame of every piece after s_0
     meta = {
         "layout": "s_0 | T_1 | R_1 | ... | R_N | T_N+1 | s_L",
         "references": [
@@ -298,6 +299,7 @@ def compose(
         "style_coefficients": None if coeffs is None else coeffs.numpy().round(4).tolist(),
         "transition": transition if isinstance(transition, str) else transition.kind,
         "transition_frames": gaps,
+        "seams": [int(k) for k in seams],
         "path_length_m": path.length,
         "config": asdict(cfg),
         "seed": seed,

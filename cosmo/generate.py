@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from cosmo.cleanup import CleanupConfig, clean_up
 from cosmo.compose import COPY_PASTE, ComposeConfig, Path2D, State, compose, goal_reach, natural_distance, refs_for_length
 from cosmo.data.clip import Clip, load_clip, save_clip
 from cosmo.data.contacts import foot_contacts
@@ -41,6 +42,43 @@ NETWORK_TRANSITIONS = ("cosmo", "baseline1", "baseline2", "baseline3")
 RAW_TRANSITIONS = ("linear", "slerp", "zero-velocity", COPY_PASTE)
 PARAMETRIC = ("vae", "gan")
 METHODS = NETWORK_TRANSITIONS + RAW_TRANSITIONS + PARAMETRIC
+VARIANTS = ("improved", "paper")
+CLEANUP_PARTS = ("smooth", "seams", "bones", "feet")
+
+
+def resolve_variant(method: str, variant: str | None) -> str:
+    """The variant a method runs as: as asked, else improved for COSMO and paper for its rivals."""
+    if variant is None:
+        return "improved" if method == "cosmo" else "paper"
+    if variant not in VARIANTS:
+        raise ValueError(f"variant must be one of {VARIANTS}, got {variant!r}")
+    return variant
+
+
+def cleanup_config(variant: str, switched_off: list[str]) -> CleanupConfig:
+    """The clean-up of a variant: none for 'paper'; every part but `switched_off` for 'improved'."""
+    unknown = sorted(set(switched_off) - set(CLEANUP_PARTS))
+    if unknown:
+        raise ValueError(f"unknown clean-up part(s) {unknown}; valid: {list(CLEANUP_PARTS)}")
+    if variant == "paper":
+        if switched_off:
+            raise ValueError("--no-cleanup needs --variant improved (the paper variant has no clean-up)")
+        return CleanupConfig.off()
+    return CleanupConfig(**{part: False for part in switched_off})
+
+
+def finish(positions: np.ndarray, meta: dict, args: argparse.Namespace, start: State, end_state: np.ndarray | None) -> tuple[np.ndarray, dict]:
+    """The variant's clean-up of a generated sequence, recorded in its meta (goal reach re-measured)."""
+    variant = resolve_variant(args.method, args.variant)
+    config = cleanup_config(variant, args.no_cleanup)
+    meta = {**meta, "variant": variant}
+    if variant == "paper":
+        return positions, meta
+    cleaned, record = clean_up(positions, 30.0, meta.get("seams", []), config)
+    meta["cleanup"] = record
+    if end_state is not None:
+        meta["goal_reach"] = goal_reach(cleaned, cleaned[-2], end_state, cleaned[1], start.state)
+    return cleaned, meta
 
 
 def clip_frames(ds: MotionDataset, name: str) -> tuple[np.ndarray, np.ndarray, str]:
@@ -103,6 +141,12 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--style", choices=("bank", "own", "basis"), default="bank", help="style source when --style-from is absent")
     p.add_argument("--tolerance", type=float, default=0.3, help="sigma_t: reference translation tolerance, metres")
     p.add_argument("--jitter", type=float, default=0.3, help="sideways placement jitter of references, metres")
+    p.add_argument("--variant", choices=VARIANTS,
+                   help="'improved': the composed motion cleaned up (cosmo.cleanup: jitter filtered, seams inertialized, "
+                        "bones kept constant, planted feet locked); 'paper': as the paper composes it. "
+                        "Default: improved for cosmo, paper for every rival")  # fmt: skip
+    p.add_argument("--no-cleanup", action="append", default=[], choices=CLEANUP_PARTS, metavar="PART",
+                   help=f"with --variant improved, switch off one clean-up part ({', '.join(CLEANUP_PARTS)}); repeatable")
     p.add_argument("--method", choices=METHODS, default="cosmo",
                    help="generator: COSMO, a global-composition rival (baseline1-3 with COSMO's local composition; "
                         "linear, slerp, zero-velocity, copy-paste on the raw references) or a parametric rival (vae, gan)")  # fmt: skip
@@ -179,8 +223,9 @@ def run(args: argparse.Namespace) -> Clip:
     }
     if isinstance(transition, TransitionNet):
         meta["models"]["transition"] = f"{transition.path} sha256:{sha256(transition.path)}"
-    pos = result.positions.astype(np.float32)
-    return Clip(pos, 30.0, args.method, meta, contacts=foot_contacts(result.positions, 30.0))
+    positions, meta = finish(result.positions, meta, args, start, result.positions[-1])
+    meta["seconds"] = time.perf_counter() - t0
+    return Clip(positions.astype(np.float32), 30.0, args.method, meta, contacts=foot_contacts(positions, 30.0))
 
 
 def run_parametric(args: argparse.Namespace, ds: MotionDataset, t0: float) -> Clip:
@@ -197,6 +242,7 @@ def run_parametric(args: argparse.Namespace, ds: MotionDataset, t0: float) -> Cl
         end = parse_state(ds, args.end, is_start=False)
         placed = end.placed(end_ahead(args, ReferenceBank.build(ds, "ref"), frame_at(start.context_w, -1), refs))
         meta["goal_reach"] = goal_reach(positions, positions[-1], placed.state, positions[1], start.state)
+    positions, meta = finish(positions, meta, args, start, placed.state if args.end else None)
     meta["seconds"] = time.perf_counter() - t0
     return Clip(positions.astype(np.float32), 30.0, args.method, meta, contacts=foot_contacts(positions, 30.0))
 

@@ -62,6 +62,48 @@ def test_fixed_seed_is_deterministic_and_seeds_differ(two_seeds):
     assert [r["clip"] for r in a.meta["references"]] != [r["clip"] for r in c.meta["references"]] or a.meta["styles"] != c.meta["styles"]
 
 
+def planted_slide_mm(clip) -> float:
+    """Mean horizontal slide (mm/frame) of a foot's slower joint (ankle or toe) over the frame
+    pairs the clip labels as that foot's contact: what a planted foot should not do."""
+    from cosmo.data.skeletons import FOOT_JOINTS
+
+    p = clip.positions.astype(np.float64)
+    slides = []
+    for side, joints in enumerate(FOOT_JOINTS.values()):
+        on = clip.contacts[1:, side] & clip.contacts[:-1, side]
+        d = np.linalg.norm(np.diff(p[:, list(joints), :2], axis=0), axis=-1).min(axis=1)
+        slides.append(d[on].mean() * 1e3)
+    return float(max(slides))
+
+
+def bone_range_mm(clip) -> float:
+    """Largest change of any bone's length within the clip (mm)."""
+    from cosmo.cleanup.bones import bone_lengths
+
+    lengths = bone_lengths(clip.positions.astype(np.float64))[:, 1:]
+    return float(np.ptp(lengths, axis=0).max() * 1e3)
+
+
+def test_the_improved_variant_keeps_bones_and_planted_feet(two_seeds, bandai_dataset_path, models_dir, tmp_path):
+    improved = two_seeds[0]
+    assert improved.meta["variant"] == "improved" and improved.meta["cleanup"]["config"]["feet"] is True
+    assert bone_range_mm(improved) < 5.0
+    assert planted_slide_mm(improved) < 5.0
+    # the paper's generator, same seed: bones stretch and planted feet slide (the check can fail)
+    assert gen(bandai_dataset_path, models_dir, tmp_path / "paper.npz", "--variant", "paper") == 0
+    paper = load_clip(tmp_path / "paper.npz")
+    assert paper.meta["variant"] == "paper" and "cleanup" not in paper.meta
+    assert bone_range_mm(paper) > 20.0 and planted_slide_mm(paper) > 5.0
+    np.testing.assert_array_equal(paper.positions[[0, -1]], improved.positions[[0, -1]])  # same s_0 and s_L
+    # parts can be switched off one by one, and the clip says which ran
+    assert gen(bandai_dataset_path, models_dir, tmp_path / "nofeet.npz", "--no-cleanup", "feet") == 0
+    cfg = load_clip(tmp_path / "nofeet.npz").meta["cleanup"]["config"]
+    assert cfg["feet"] is False and cfg["bones"] is True and cfg["smooth"] is True
+    # a rival runs as published unless asked
+    assert gen(bandai_dataset_path, models_dir, tmp_path / "lin.npz", "--method", "linear") == 0
+    assert load_clip(tmp_path / "lin.npz").meta["variant"] == "paper"
+
+
 def test_transitions_meet_the_goal(two_seeds):
     g = two_seeds[0].meta["goal_reach"]
     # the last generated frame lands near s_L: within a few frames of typical motion
@@ -95,6 +137,7 @@ def test_route_mode_over_1500_frames(bandai_dataset_path, models_dir, tmp_path):
         (["--end", "dataset-2_walk_active_004:100000"], "out of range for an end state"),
         (["--end-offset", "400,0"], "cannot be covered"),
         (["--start", "nocolon"], "a state is CLIP:FRAME"),
+        (["--variant", "paper", "--no-cleanup", "feet"], "--no-cleanup needs --variant improved"),
     ],
 )
 def test_bad_generation_inputs(bandai_dataset_path, models_dir, tmp_path, capsys, extra, message):

@@ -1,0 +1,172 @@
+"""Foot locking: footprints held still, swings re-aimed, the legs solved by two-bone IK (pure numpy).
+
+A planted foot of generated motion drifts (the networks' error), and a foot held still where it
+drifts must catch up somewhere. For every run of planted frames of an ankle or toe (cosmo.data.
+contacts' rule: low relative to the joint's planted height, and slower than `lock_speed_mps`; the
+labels of the bank references the content came from did worse, as the re-styled feet do not
+keep their timing), the joint is held at one footprint: its mean position over the run, or the
+end state's position when the run touches the first or last frame, so that s_0 and s_L stay
+exact. Between two footprints at most `max_step_s` apart (a step), the joint's generated swing is
+kept in shape but moved, by an offset that goes smoothly from the first footprint's to the
+second's, so the foot catches up while it is in the air, not while it touches the floor; before
+the first footprint and after the last, and across longer gaps, the offset fades in or out over
+`blend_frames`. The ankle goal is reached by two-bone IK from the hip (thigh and shank lengths
+kept, the knee in the plane the generated knee gives); the toe is placed at its bone length from
+the new ankle, towards its own goal.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from cosmo.data.contacts import HEIGHT_MARGIN_M, joint_speed
+from cosmo.data.skeletons import CANONICAL_JOINTS, JOINT_INDEX
+
+#: (hip, knee, ankle, toe) per leg.
+LEGS = tuple(tuple(JOINT_INDEX[f"{s}_{j}"] for j in ("hip", "knee", "ankle", "toe")) for s in ("l", "r"))
+
+
+def planted(positions: np.ndarray, fps: float, joint: int, speed_mps: float, height_margin_m: float = HEIGHT_MARGIN_M) -> np.ndarray:
+    """(T,) bool: the joint is low (within the margin of its 5th-percentile height) and slow."""
+    z = positions[:, joint, 2]
+    return (z < np.percentile(z, 5.0) + height_margin_m) & (joint_speed(positions[:, [joint]], fps)[:, 0] < speed_mps)
+
+
+def runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """[(first, last)] of every run of True frames (inclusive)."""
+    padded = np.concatenate([[False], np.asarray(mask, dtype=bool), [False]])
+    edges = np.flatnonzero(np.diff(padded.astype(np.int8)))
+    return [(int(a), int(b) - 1) for a, b in zip(edges[::2], edges[1::2])]
+
+
+def _smoothstep(u: np.ndarray) -> np.ndarray:
+    return u * u * (3.0 - 2.0 * u)
+
+
+def lock_offsets(track: np.ndarray, mask: np.ndarray, blend_frames: int, min_frames: int, max_gap: int) -> tuple[np.ndarray, np.ndarray]:
+    """(offsets (T, 3), locked (T,) bool) for one joint's track (T, 3): track + offsets holds every
+    run of at least `min_frames` planted frames at its footprint and re-aims the swings between
+    them (module docstring). Frames 0 and T-1 get a zero offset."""
+    T = len(track)
+    kept = [(a, b) for a, b in runs(mask) if b - a + 1 >= min_frames]
+    off = np.zeros_like(track)
+    locked = np.zeros(T, dtype=bool)
+    ramp = _smoothstep(1.0 - np.arange(1, blend_frames + 1) / (blend_frames + 1))  # ramp[k-1]: k frames away
+    locks = []
+    for a, b in kept:
+        lock = track[0] if a == 0 else track[-1] if b == T - 1 else track[a : b + 1].mean(axis=0)
+        locks.append(lock)
+        off[a : b + 1] = lock - track[a : b + 1]
+        locked[a : b + 1] = True
+    for i, (a, b) in enumerate(kept):
+        start_off, end_off = off[a], off[b]
+        nxt = kept[i + 1][0] if i + 1 < len(kept) else None
+        if nxt is not None and nxt - b <= max_gap:  # a step: from this footprint's offset to the next's
+            u = _smoothstep((np.arange(b + 1, nxt) - b) / (nxt - b))[:, None]
+            off[b + 1 : nxt] = (1.0 - u) * end_off + u * off[nxt]
+        else:  # fade out after the run, within the gap
+            stop = nxt if nxt is not None else T - 1
+            for k in range(1, blend_frames + 1):
+                if b + k < stop:
+                    off[b + k] = ramp[k - 1] * end_off
+        prev = kept[i - 1][1] if i > 0 else None
+        if prev is None or a - prev > max_gap:  # fade in before the run, within the gap
+            stop = prev if prev is not None else 0
+            for k in range(1, blend_frames + 1):
+                if a - k > stop:
+                    off[a - k] = ramp[k - 1] * start_off
+    off[[0, -1]] = 0.0
+    return off, locked
+
+
+def swing_clearance(mask: np.ndarray, min_frames: int, height_m: float, max_gap: int) -> np.ndarray:
+    """(T,) the least height above the floor a joint keeps between two of its locks: a sin^2 bump
+    of peak `height_m` over each gap of at most `max_gap` frames between runs of at least
+    `min_frames` planted frames (0 elsewhere: before the first lock, after the last, and in long
+    gaps, which are not a step). Generated swing feet skim the floor (their toes move at ~1 m/s
+    within 4 cm of it, where real ones are lifted); this lifts them as a real step does."""
+    T = len(mask)
+    out = np.zeros(T)
+    kept = [(a, b) for a, b in runs(mask) if b - a + 1 >= min_frames]
+    for (_, b), (a, _) in zip(kept[:-1], kept[1:]):
+        gap = a - b
+        if gap < 2 or gap > max_gap:
+            continue
+        u = (np.arange(b, a + 1) - b) / gap
+        out[b : a + 1] = np.maximum(out[b : a + 1], height_m * np.sin(np.pi * u) ** 2)
+    return out
+
+
+def two_bone_ik(hip: np.ndarray, knee: np.ndarray, target: np.ndarray, l1: np.ndarray, l2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(knee, ankle) (N, 3) placing the ankle at `target` (or as near as the leg reaches) with
+    |knee - hip| = l1 and |ankle - knee| = l2, the knee on the side of the given knee."""
+    d_vec = target - hip
+    d = np.linalg.norm(d_vec, axis=-1, keepdims=True)
+    reach = np.clip(d, np.abs(l1 - l2)[:, None] + 1e-6, (l1 + l2)[:, None] * (1 - 1e-6))
+    u = d_vec / np.maximum(d, 1e-9)
+    x = (l1[:, None] ** 2 - l2[:, None] ** 2 + reach**2) / (2 * reach)
+    r = np.sqrt(np.maximum(l1[:, None] ** 2 - x**2, 0.0))
+    pole = knee - hip
+    v = pole - np.sum(pole * u, axis=-1, keepdims=True) * u
+    vn = np.linalg.norm(v, axis=-1, keepdims=True)
+    v = np.divide(v, vn, out=np.zeros_like(v), where=vn > 1e-9)
+    return hip + x * u + r * v, hip + reach * u
+
+
+def place_toe(ankle: np.ndarray, goal: np.ndarray, length: np.ndarray, min_z: np.ndarray) -> np.ndarray:
+    """(N, 3) toes at `length` from their ankles, towards their goals, and no lower than `min_z`
+    (the foot pitched up just enough where the goal direction would put the toe below it)."""
+    d = goal - ankle
+    dn = np.linalg.norm(d, axis=-1, keepdims=True)
+    toe = ankle + length[:, None] * np.divide(d, dn, out=np.zeros_like(d), where=dn > 1e-9)
+    low = toe[:, 2] < min_z
+    if low.any():
+        horizontal = d[low].copy()
+        horizontal[:, 2] = 0.0
+        hn = np.linalg.norm(horizontal, axis=-1, keepdims=True)
+        horizontal = np.divide(horizontal, hn, out=np.tile([1.0, 0.0, 0.0], (len(hn), 1)), where=hn > 1e-9)
+        sin = np.clip((min_z[low] - ankle[low, 2]) / length[low], -1.0, 1.0)[:, None]
+        toe[low] = ankle[low] + length[low, None] * (np.sqrt(1.0 - sin**2) * horizontal + sin * np.array([0.0, 0.0, 1.0]))
+    return toe
+
+
+def lock_feet(positions: np.ndarray, fps: float, blend_frames: int = 4, lock_speed_mps: float = 4.0, min_frames: int = 3,
+              clearance_m: float = 0.0, max_step_s: float = 1.0) -> tuple[np.ndarray, dict]:  # fmt: skip
+    """Positions (T, 21, 3) with footprints held and swings re-aimed (module docstring), no foot
+    joint below the floor (z = 0, or the end state's own height where that is lower), and, with
+    `clearance_m`, toes at least that high at mid-swing between two footprints (swing_clearance).
+    Frames 0 and T-1 are never moved. The summary counts the locked frames per joint."""
+    out = np.asarray(positions, dtype=np.float64).copy()
+    max_gap = int(round(max_step_s * fps))
+    summary = {}
+    for hip, knee, ankle, toe in LEGS:
+        ankle_planted = planted(out, fps, ankle, lock_speed_mps)
+        toe_planted = planted(out, fps, toe, lock_speed_mps)
+        a_off, a_locked = lock_offsets(out[:, ankle], ankle_planted, blend_frames, min_frames, max_gap)
+        t_off, t_locked = lock_offsets(out[:, toe], toe_planted, blend_frames, min_frames, max_gap)
+        summary[CANONICAL_JOINTS[ankle]] = int(a_locked.sum())
+        summary[CANONICAL_JOINTS[toe]] = int(t_locked.sum())
+        floor_z = min(0.0, out[0, toe, 2], out[-1, toe, 2])
+        # the ankle of a foot flat on the floor sits above it by the foot's own planted heights
+        ankle_floor_z = floor_z + max(np.percentile(out[:, ankle, 2], 5.0) - np.percentile(out[:, toe, 2], 5.0), 0.0)
+        ankle_floor_z = min(ankle_floor_z, out[0, ankle, 2], out[-1, ankle, 2])
+        lift = np.full(len(out), floor_z)
+        if clearance_m > 0:
+            lift += swing_clearance(toe_planted, min_frames, clearance_m, max_gap)
+        goal_ankle = out[:, ankle] + a_off
+        goal_toe = out[:, toe] + t_off
+        raise_toe = np.maximum(lift - goal_toe[:, 2], 0.0)  # nothing below the floor or the clearance
+        goal_toe[:, 2] += raise_toe
+        goal_ankle[:, 2] = np.maximum(goal_ankle[:, 2] + np.where(a_locked, 0.0, raise_toe), ankle_floor_z)
+        moved = (np.abs(goal_ankle - out[:, ankle]).max(axis=1) > 0) | (np.abs(goal_toe - out[:, toe]).max(axis=1) > 0)
+        moved[[0, -1]] = False
+        if not moved.any():
+            continue
+        idx = np.flatnonzero(moved)
+        l1 = np.linalg.norm(out[idx, knee] - out[idx, hip], axis=-1)
+        l2 = np.linalg.norm(out[idx, ankle] - out[idx, knee], axis=-1)
+        l3 = np.linalg.norm(out[idx, toe] - out[idx, ankle], axis=-1)
+        new_knee, new_ankle = two_bone_ik(out[idx, hip], out[idx, knee], goal_ankle[idx], l1, l2)
+        new_toe = place_toe(new_ankle, goal_toe[idx], l3, lift[idx])
+        out[idx, knee], out[idx, ankle], out[idx, toe] = new_knee, new_ankle, new_toe
+    return out, summary

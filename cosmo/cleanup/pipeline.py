@@ -1,0 +1,77 @@
+"""`clean_up`: the three clean-up parts in order, over a typed config (package docstring)."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from cosmo.cleanup.bones import bone_length_std_mm, end_state_lengths, project_bone_lengths
+from cosmo.cleanup.foot_lock import lock_feet
+from cosmo.cleanup.seams import inertialize_seams
+from cosmo.cleanup.smoothing import low_pass
+
+
+@dataclass(frozen=True)
+class CleanupConfig:
+    """Which clean-up parts run, and their settings."""
+
+    smooth: bool = True
+    """Low-pass every joint trajectory (zero-phase Butterworth, the end frames kept): first, against
+    the local network's frame-to-frame jitter, and again last, to round off the foot locks'
+    blends (a held foot is constant, so the filter leaves it held)."""
+    cutoff_hz: float = 6.0
+    """Cut-off of the low-pass (Hz)."""
+    seams: bool = True
+    """Inertialize every junction between composed pieces (position and velocity made continuous)."""
+    seam_blend_frames: int = 10
+    """Frames over which a seam's offset decays to zero."""
+    bones: bool = True
+    """Project every frame onto one skeleton (the start state's bone lengths, moving to the end
+    state's when they differ)."""
+    feet: bool = True
+    """Hold planted ankles and toes still and re-solve the legs by two-bone IK."""
+    foot_blend_frames: int = 4
+    """Frames of smoothstep blend into and out of a foot lock."""
+    clearance_m: float = 0.06
+    """Least toe height at mid-swing between two locks (0: no lift)."""
+    lock_speed_mps: float = 4.0
+    """A low joint slower than this counts as planted for locking (generated planted feet drift
+    fast: at 1-3 m/s a low toe is still a foot on the floor that slides)."""
+    min_lock_frames: int = 3
+    """Shorter runs of planted frames are not locked."""
+
+    def __post_init__(self) -> None:
+        for name in ("seam_blend_frames", "foot_blend_frames", "min_lock_frames"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"CleanupConfig.{name} must be >= 1, got {getattr(self, name)}")
+        if not self.lock_speed_mps > 0:
+            raise ValueError(f"CleanupConfig.lock_speed_mps must be > 0, got {self.lock_speed_mps}")
+
+    @classmethod
+    def off(cls) -> "CleanupConfig":
+        """Nothing runs (the paper's generator)."""
+        return cls(smooth=False, seams=False, bones=False, feet=False)
+
+
+def clean_up(positions: np.ndarray, fps: float, seams: list[int], config: CleanupConfig) -> tuple[np.ndarray, dict]:
+    """(T, 21, 3) composed positions -> cleaned positions and a record for the clip's meta.
+
+    seams: the first frame of every piece after the first (frames k-1 | k meet)."""
+    out = np.asarray(positions, dtype=np.float64)
+    record: dict = {"config": asdict(config), "bone_length_std_mm_before": bone_length_std_mm(out)}
+    if config.smooth:
+        out = low_pass(out, fps, config.cutoff_hz)
+    if config.seams:
+        out = inertialize_seams(out, seams, config.seam_blend_frames)
+    if config.bones:
+        out = project_bone_lengths(out, end_state_lengths(out))
+    if config.feet:
+        out, locked = lock_feet(out, fps, config.foot_blend_frames, config.lock_speed_mps, config.min_lock_frames, config.clearance_m)
+        record["locked_frames"] = locked
+    if config.smooth:
+        out = low_pass(out, fps, config.cutoff_hz)
+        if config.bones:  # the filter is not length-preserving: back onto the skeleton
+            out = project_bone_lengths(out, end_state_lengths(out))
+    record["bone_length_std_mm_after"] = bone_length_std_mm(out)
+    return out, record

@@ -1,0 +1,158 @@
+"""The clean-up parts as pure functions: properties on real mocap and on constructed signals."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from cosmo.cleanup import CleanupConfig, clean_up
+from cosmo.cleanup.bones import bone_length_std_mm, bone_lengths, end_state_lengths, project_bone_lengths
+from cosmo.cleanup.foot_lock import LEGS, lock_feet, lock_offsets, place_toe, runs, two_bone_ik
+from cosmo.cleanup.seams import decay_curve, inertialize_seam
+from cosmo.cleanup.smoothing import low_pass
+from cosmo.data.dataset import load_dataset
+from cosmo.data.skeletons import CANONICAL_PARENTS
+from benchmarks.generation_metrics import jerk_mm
+
+
+@pytest.fixture(scope="module")
+def walk(small_dataset_path) -> np.ndarray:
+    ds = load_dataset(small_dataset_path)
+    i = next(i for i in range(ds.n_clips) if ds.names[i].startswith("dataset-2_walk_normal"))
+    return ds.clip_positions(i).astype(np.float64)[:200]
+
+
+def test_decay_curve_meets_its_boundary_conditions() -> None:
+    x0, v0, n = np.array([0.3, -0.2]), np.array([0.05, 0.01]), 12
+    x = decay_curve(x0, v0, n + 3)  # past n the polynomial is not used; inside it must meet x0, v0
+    np.testing.assert_allclose(x[0], x0)
+    full = decay_curve(x0, v0, n)
+    # the polynomial's own derivative at 0 is v0 and it reaches 0 with zero slope at n
+    t = np.arange(n + 1, dtype=np.float64)
+    T = float(n)
+    A = -(6 * v0 * T + 12 * x0) / (2 * T**5)
+    B = (16 * v0 * T + 30 * x0) / (2 * T**4)
+    C = -(12 * v0 * T + 20 * x0) / (2 * T**3)
+    poly = A * t[:, None] ** 5 + B * t[:, None] ** 4 + C * t[:, None] ** 3 + v0 * t[:, None] + x0
+    np.testing.assert_allclose(full, poly[:n])
+    np.testing.assert_allclose(poly[n], 0.0, atol=1e-12)
+    d = np.diff(poly, axis=0)
+    assert np.abs(d[-1]).max() < 0.1 * np.abs(d[0]).max()  # it arrives at rest
+
+
+def test_inertialization_removes_a_seam_jump_and_keeps_the_rest(walk) -> None:
+    jumped = walk.copy()
+    jumped[100:] += np.array([0.08, -0.05, 0.02])  # a pop of 10 cm at frame 100
+    fixed = inertialize_seam(jumped, 100, blend_frames=10)
+    def peak_accel(x):  # the largest joint acceleration (m/frame^2) around the seam
+        return np.linalg.norm(np.diff(x, n=2, axis=0)[96:106], axis=-1).max()
+
+    assert peak_accel(jumped) > 3 * peak_accel(walk)  # the pop
+    assert peak_accel(fixed) < 2 * peak_accel(walk)  # gone: about the motion's own
+    np.testing.assert_array_equal(fixed[:100], jumped[:100])  # the earlier piece untouched
+    np.testing.assert_allclose(fixed[110:], jumped[110:])  # the later piece exact past the blend
+    back = inertialize_seam(jumped, 100, blend_frames=10, backwards=True)
+    np.testing.assert_array_equal(back[100:], jumped[100:])
+    np.testing.assert_allclose(back[:90], jumped[:90])
+
+
+def test_bone_projection_makes_lengths_constant_and_keeps_directions(walk) -> None:
+    rng = np.random.default_rng(0)
+    stretched = walk + rng.normal(0.0, 0.01, walk.shape) * (np.arange(len(walk)) % 7 != 0)[:, None, None]
+    stretched[0], stretched[-1] = walk[0], walk[-1]
+    assert bone_length_std_mm(stretched) > 5.0
+    out = project_bone_lengths(stretched, end_state_lengths(stretched))
+    assert bone_length_std_mm(out) < 1e-3
+    np.testing.assert_allclose(out[[0, -1]], walk[[0, -1]], atol=1e-12)  # end states exact
+    child = np.arange(1, 21)
+    d_in = stretched[:, child] - stretched[:, CANONICAL_PARENTS[child]]
+    d_out = out[:, child] - out[:, CANONICAL_PARENTS[child]]
+    cos = np.sum(d_in * d_out, axis=-1) / np.linalg.norm(d_in, axis=-1) / np.linalg.norm(d_out, axis=-1)
+    assert cos.min() > 1 - 1e-9
+    with pytest.raises(ValueError, match="topological"):
+        project_bone_lengths(walk, bone_lengths(walk)[0], parents=np.array([-1, 2, 0] + [0] * 18))
+
+
+def test_two_bone_ik_reaches_and_keeps_lengths() -> None:
+    rng = np.random.default_rng(1)
+    hip = rng.normal(size=(50, 3))
+    knee = hip + rng.normal(size=(50, 3)) * 0.1 + [0.0, 0.0, -0.4]
+    l1 = np.linalg.norm(knee - hip, axis=-1)
+    l2 = np.full(50, 0.4)
+    target = hip + rng.normal(size=(50, 3)) * 0.15 + [0.0, 0.0, -0.5]
+    new_knee, ankle = two_bone_ik(hip, knee, target, l1, l2)
+    np.testing.assert_allclose(np.linalg.norm(new_knee - hip, axis=-1), l1, atol=1e-9)
+    np.testing.assert_allclose(np.linalg.norm(ankle - new_knee, axis=-1), l2, atol=1e-9)
+    reachable = np.linalg.norm(target - hip, axis=-1) < (l1 + l2) * 0.999
+    np.testing.assert_allclose(ankle[reachable], target[reachable], atol=1e-9)
+
+
+def test_lock_offsets_hold_each_footprint_and_re_aim_the_swing() -> None:
+    T = 60
+    track = np.stack([np.linspace(0, 2, T), np.zeros(T), np.zeros(T)], axis=1)  # a foot sliding forward
+    mask = np.zeros(T, dtype=bool)
+    mask[5:15] = mask[25:33] = True
+    assert runs(mask) == [(5, 14), (25, 32)]
+    off, locked = lock_offsets(track, mask, blend_frames=4, min_frames=3, max_gap=15)
+    held = track + off
+    assert np.ptp(held[5:15, 0]) < 1e-12 and np.ptp(held[25:33, 0]) < 1e-12  # each footprint still
+    np.testing.assert_allclose(held[5, 0], track[5:15, 0].mean())
+    assert locked[5:15].all() and not locked[15:25].any()
+    # the swing (a gap of 10 <= max_gap) moves on continuously from one footprint to the next
+    assert np.abs(np.diff(held[14:26, 0])).max() < 3 * (held[25, 0] - held[14, 0]) / 11
+    # after the last footprint the offset fades out within blend_frames; frames 0 and T-1 untouched
+    np.testing.assert_array_equal(off[[0, -1]], 0.0)
+    np.testing.assert_array_equal(off[38:], 0.0)
+    assert np.all(np.abs(off[33:37, 0]) > 0)
+
+
+def test_foot_lock_stops_a_sliding_stance_foot(walk) -> None:
+    """A real walk whose feet are made to slide 15 mm/frame while planted: locking brings the
+    planted slide back under 5 mm/frame, keeps the leg bones and leaves the end frames alone."""
+    from cosmo.cleanup.foot_lock import planted
+
+    sliding = walk.copy()
+    for _, _, ankle, toe in LEGS:
+        drift = np.cumsum(np.full(len(walk), 0.015))
+        sliding[:, [ankle, toe], 0] += drift[:, None]  # the whole foot drifts forward...
+    out, summary = lock_feet(sliding, 30.0)
+    for hip, knee, ankle, toe in LEGS:
+        stance = planted(walk, 30.0, toe, 0.5)[1:]
+        slide_in = np.linalg.norm(np.diff(sliding[:, toe, :2], axis=0), axis=-1)[stance].mean() * 1e3
+        slide_out = np.linalg.norm(np.diff(out[:, toe, :2], axis=0), axis=-1)[stance].mean() * 1e3
+        assert slide_in > 12 and slide_out < 5, (slide_in, slide_out)
+        for a, b in ((hip, knee), (knee, ankle), (ankle, toe)):
+            np.testing.assert_allclose(np.linalg.norm(out[:, a] - out[:, b], axis=-1), np.linalg.norm(sliding[:, a] - sliding[:, b], axis=-1), atol=1e-6)
+    np.testing.assert_array_equal(out[[0, -1]], sliding[[0, -1]])
+    assert summary["l_toe"] > 0 and summary["r_toe"] > 0
+
+
+def test_toes_stay_above_the_floor_at_their_bone_length() -> None:
+    ankle = np.array([[0.0, 0.0, 0.03], [0.0, 0.0, 0.08]])
+    goal = np.array([[0.05, 0.0, -0.02], [0.2, 0.0, 0.0]])
+    length = np.array([0.118, 0.118])
+    toe = place_toe(ankle, goal, length, np.zeros(2))
+    np.testing.assert_allclose(np.linalg.norm(toe - ankle, axis=-1), length)
+    assert np.all(toe[:, 2] >= -1e-12)
+    np.testing.assert_allclose(toe[1], ankle[1] + length[1] * (goal[1] - ankle[1]) / np.linalg.norm(goal[1] - ankle[1]))
+
+
+def test_low_pass_keeps_the_ends_and_removes_jitter(walk) -> None:
+    rng = np.random.default_rng(2)
+    noisy = walk + rng.normal(0.0, 0.01, walk.shape)
+    out = low_pass(noisy, 30.0, 6.0)
+    np.testing.assert_allclose(out[[0, -1]], noisy[[0, -1]], atol=1e-12)
+    assert jerk_mm(out).mean() < 0.2 * jerk_mm(noisy).mean()
+    assert np.abs(out - walk).mean() < np.abs(noisy - walk).mean()  # closer to the clean motion
+    with pytest.raises(ValueError, match="Nyquist"):
+        low_pass(walk, 30.0, 20.0)
+
+
+def test_clean_up_records_and_validates(walk) -> None:
+    out, record = clean_up(walk, 30.0, [50, 120], CleanupConfig())
+    assert record["config"]["feet"] is True and record["bone_length_std_mm_after"] < 5.0
+    np.testing.assert_allclose(out[[0, -1]], walk[[0, -1]], atol=1e-5)
+    same, _ = clean_up(walk, 30.0, [50], CleanupConfig.off())
+    np.testing.assert_array_equal(same, walk)
+    with pytest.raises(ValueError, match="seam_blend_frames"):
+        CleanupConfig(seam_blend_frames=0)
