@@ -1,7 +1,9 @@
 """The clips under test: N generated clips per method between the same held-out s_0 and s_L
 (480 frames, 3 references, seeds 0..N-1), and N held-out real walks of D_R (`mocap`).
-Generated clips are cached by the hash of the dataset, the method's weights, the method, the seed
-and the end states."""
+`cosmo` is COSMO as it ships (the improved variant, cleaned up), `cosmo-paper` the paper-faithful
+generator (`--variant paper`); the rivals run as published. Generated clips are cached by the hash
+of the dataset, the method's weights, the method, its variant and clean-up settings, the seed and
+the end states."""
 
 from __future__ import annotations
 
@@ -11,18 +13,28 @@ from benchmarks.plausibility.stages import digest
 
 START = "dataset-2_walk_normal_004:30"
 END = "dataset-2_walk_active_004:60"
-METHODS = ("cosmo", "vae", "gan", "baseline1", "baseline2", "baseline3", "copy-paste", "linear", "slerp")
+METHODS = ("cosmo", "cosmo-paper", "vae", "gan", "baseline1", "baseline2", "baseline3", "copy-paste", "linear", "slerp")
+#: (cosmo.generate --method, --variant) of each method name.
+GENERATOR = {m: (m, "paper") for m in METHODS} | {"cosmo": ("cosmo", "improved"), "cosmo-paper": ("cosmo", "paper")}
 #: Which model folders (under --models) a method's generation reads.
-WEIGHTS = {"cosmo": ("local", "global"), "vae": ("vae",), "gan": ("gan",), "baseline1": ("local", "baseline1"),
+WEIGHTS = {"cosmo": ("local", "global"), "cosmo-paper": ("local", "global"), "vae": ("vae",), "gan": ("gan",), "baseline1": ("local", "baseline1"),
            "baseline2": ("local", "baseline2"), "baseline3": ("local", "baseline3"), "copy-paste": (),
            "linear": (), "slerp": ()}  # fmt: skip
 
 
 def make_clips(methods: list[str], n: int, data: Path, models: Path, cache: Path) -> list[dict]:
     """Job specs {method, seed, clip} of every method's clips and of the mocap row."""
+    import dataclasses  # noqa: PLC0415
+    import json  # noqa: PLC0415
+
+    from cosmo.cleanup import CleanupConfig  # noqa: PLC0415
     from cosmo.data.clip import save_clip  # noqa: PLC0415
     from cosmo.data.dataset import load_dataset  # noqa: PLC0415
     from cosmo.generate import main as generate_main  # noqa: PLC0415
+
+    # the improved variant's clips change with the clean-up's settings and code
+    cleanup_key = (json.dumps(dataclasses.asdict(CleanupConfig()), sort_keys=True),
+                   *sorted((Path(__file__).resolve().parents[2] / "cosmo" / "cleanup").glob("*.py")))  # fmt: skip
 
     out = cache / "clips"
     out.mkdir(parents=True, exist_ok=True)
@@ -33,13 +45,15 @@ def make_clips(methods: list[str], n: int, data: Path, models: Path, cache: Path
         missing = [str(w) for w in weights if not w.is_file()]
         if missing:
             raise FileNotFoundError(f"method {method!r} needs {missing} in --models {models}")
+        generator, variant = GENERATOR[method]
+        key = (variant, *cleanup_key) if variant == "improved" else (variant,)
         for seed in range(n):
-            path = out / f"{method}_{seed}-{digest(data_key, method, seed, START, END, *weights)}.npz"
+            path = out / f"{method}_{seed}-{digest(data_key, method, seed, START, END, *key, *weights)}.npz"
             if not path.is_file():
                 code = generate_main(["--data", str(data), "--models", str(models), "--start", START, "--end", END,
-                                      "--method", method, "--seed", str(seed), "--out", str(path)])  # fmt: skip
+                                      "--method", generator, "--variant", variant, "--seed", str(seed), "--out", str(path)])  # fmt: skip
                 if code != 0:
-                    raise RuntimeError(f"cosmo.generate --method {method} --seed {seed} failed (exit {code})")
+                    raise RuntimeError(f"cosmo.generate --method {generator} --variant {variant} --seed {seed} failed (exit {code})")
             specs.append({"method": method, "seed": seed, "clip": str(path)})
     ds = load_dataset(data)
     ref = [i for i in ds.indices("ref") if ds.content[i] == "walk"][:n]

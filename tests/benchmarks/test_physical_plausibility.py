@@ -50,13 +50,14 @@ def test_quick_run_measures_every_method_and_mocap(process_run) -> None:
         assert 0.0 <= row["normalized_length"][0] <= 1.0
     # retargeting real mocap keeps its pose, asks at most a few degrees beyond the joint ranges (the VAE
     # and GAN's broken poses ask for far more, on every frame), needs little root force and skates less
-    # on the humanoid than COSMO's re-styled references
+    # on the humanoid than the paper's COSMO, whose clean-up (the shipped default) skates less than it
     table = record["table"]
     assert table["mocap"]["knee_bend_error_deg"][0] < 3.0
     assert table["mocap"]["limit_demand_max_deg"][0] < 10.0 and table["mocap"]["limit_demand_fraction"][0] < 0.2
     for broken in ("vae", "gan"):
         assert table[broken]["limit_demand_max_deg"][0] > 45.0 and table[broken]["limit_demand_fraction"][0] > 0.5
-    assert table["mocap"]["skate_mm_per_frame"][0] < table["cosmo"]["skate_mm_per_frame"][0]
+    assert table["mocap"]["skate_mm_per_frame"][0] < table["cosmo-paper"]["skate_mm_per_frame"][0]
+    assert table["cosmo"]["skate_mm_per_frame"][0] < table["cosmo-paper"]["skate_mm_per_frame"][0]
     assert record["table"]["mocap"]["root_force_ratio"][0] < record["table"]["baseline1"]["root_force_ratio"][0]
     assert record["settings"]["tracker"] and all(r["policy"] == record["settings"]["tracker"] for r in record["results"])
     for name in ("physical_plausibility_quick.md", "physical_plausibility_quick_bars.png", "physical_plausibility_quick_curves.png"):

@@ -1,0 +1,205 @@
+"""COSMO's clean-up, part by part: the paper's generator, the improved one, and the improved one
+with each part switched off, on the same composed motion, against real motion.
+
+    python benchmarks/cleanup_ablation.py [--pairs 10] [--seeds 3]
+
+Every (s_0, s_L) pair is composed once per seed by the paper-faithful generator (the shipped
+COSMO weights, `--variant paper`), and every variant is that same motion through its clean-up
+(cosmo.cleanup), so the rows differ by the clean-up alone. Pairs: the generation_quality pair,
+then `--pairs` more drawn (seeded) from held-out D_R walking takes, start and end from
+different takes. Real motion: the D_R walking takes themselves. Rival rows (linear, SLERP seams,
+as published) are composed on the same pairs and seeds.
+
+Targets (issue 13): foot skate <= 1.3x mocap's, skating ratio <= 0.4, seam jerk and
+99th-percentile jerk <= 3x mocap's, bone-length std <= 5 mm, both end states honoured.
+Writes benchmarks/results/cleanup_ablation.{md,json}.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from benchmarks.common import REPO, RESULTS, header, write_results
+from benchmarks.generation_metrics import jerk_mm, seam_jerk
+from cosmo import generate
+from cosmo.cleanup import CleanupConfig, clean_up
+from cosmo.cleanup.bones import bone_length_std_mm
+from cosmo.compose import goal_reach
+from cosmo.data.contacts import foot_contacts
+from cosmo.data.dataset import MotionDataset, load_dataset
+from cosmo.data.skeletons import FOOT_JOINTS
+from sim.metrics.kinematic import joint_metrics
+
+BENCHMARK_PAIR = ("dataset-2_walk_normal_004:30", "dataset-2_walk_active_004:60")  # generation_quality's
+WALKS = ("walk", "walk-turn-left", "walk-turn-right")
+VARIANTS: dict[str, CleanupConfig] = {
+    "paper (no clean-up)": CleanupConfig.off(),
+    "improved (default)": CleanupConfig(),
+    "improved - low-pass": CleanupConfig(smooth=False),
+    "improved - seam inertialization": CleanupConfig(seams=False),
+    "improved - bone projection": CleanupConfig(bones=False),
+    "improved - foot locking": CleanupConfig(feet=False),
+    "improved - swing clearance": CleanupConfig(clearance_m=0.0),
+}
+RIVALS = ("linear", "slerp")
+METRICS = ("skate_mm_per_frame", "skating_ratio", "penetration_mm", "seam_jerk_mm", "jerk_p99_mm", "bone_std_mm",
+           "planted_slide_mm", "goal_root_mm", "goal_heading_deg")  # fmt: skip
+
+
+def planted_slide_mm(positions: np.ndarray, fps: float) -> float:
+    """Mean horizontal slide (mm/frame) of a foot's slower joint over the frame pairs its contact
+    label is on (cosmo.data.contacts on the motion itself): what a planted foot should not do."""
+    contacts = foot_contacts(positions, fps)
+    slides = []
+    for side, joints in enumerate(FOOT_JOINTS.values()):
+        on = contacts[1:, side] & contacts[:-1, side]
+        if on.any():
+            d = np.linalg.norm(np.diff(positions[:, list(joints), :2], axis=0), axis=-1).min(axis=1)
+            slides.append(float(d[on].mean() * 1e3))
+    return float(np.mean(slides)) if slides else 0.0
+
+
+def measure(positions: np.ndarray, seams: list[int] | None, reach: dict | None, fps: float = 30.0) -> dict[str, float]:
+    """The ablation's metrics of one sequence (seams None: real motion, jerk over every frame)."""
+    m = joint_metrics(positions, fps)
+    jerk = jerk_mm(positions)
+    return {
+        "skate_mm_per_frame": m["skate_mm_per_frame"],
+        "skating_ratio": m["skating_ratio"],
+        "penetration_mm": m["penetration_mm"],
+        "seam_jerk_mm": float(jerk.mean()) if seams is None else seam_jerk(positions, seams),
+        "jerk_p99_mm": float(np.percentile(jerk, 99)),
+        "bone_std_mm": bone_length_std_mm(positions),
+        "planted_slide_mm": planted_slide_mm(positions, fps),
+        "goal_root_mm": reach["end"]["root_mm"] if reach else float("nan"),
+        "goal_heading_deg": reach["end"]["heading_deg"] if reach else float("nan"),
+    }
+
+
+def draw_pairs(ds: MotionDataset, n: int, seed: int = 0) -> list[tuple[str, str]]:
+    """`n` (start, end) states from held-out walking takes (different takes), frames away from the ends."""
+    takes = [i for i in ds.indices("ref") if ds.content[i] in WALKS and len(ds.clip_positions(i)) >= 60]
+    if len(takes) < 2:
+        raise SystemExit(f"the dataset has {len(takes)} held-out walking takes; the ablation needs at least 2")
+    rng = np.random.default_rng(seed)
+    pairs = []
+    while len(pairs) < n:
+        a, b = rng.choice(takes, size=2, replace=False)
+        fa = int(rng.integers(10, len(ds.clip_positions(a)) - 10))
+        fb = int(rng.integers(10, len(ds.clip_positions(b)) - 10))
+        pairs.append((f"{ds.names[a]}:{fa}", f"{ds.names[b]}:{fb}"))
+    return pairs
+
+
+def compose_as_published(data: Path, models: Path, method: str, start: str, end: str, seed: int):
+    """One sequence by `method` without any clean-up (cosmo.generate.run, --variant paper)."""
+    args = generate.parser().parse_args(["--data", str(data), "--models", str(models), "--start", start, "--end", end,
+                                         "--method", method, "--seed", str(seed), "--out", "unused.npz", "--variant", "paper"])  # fmt: skip
+    return generate.run(args)
+
+
+def summarize(rows: list[dict[str, float]]) -> dict[str, float]:
+    return {k: float(np.nanmean([r[k] for r in rows])) for k in METRICS} | {"n": len(rows)}
+
+
+def run(data: Path, models: Path, n_pairs: int, seeds: int) -> dict:
+    ds = load_dataset(data)
+    pairs = [BENCHMARK_PAIR, *draw_pairs(ds, n_pairs)]
+    per: dict[str, list[dict]] = {name: [] for name in (*VARIANTS, *RIVALS)}
+    cleanup_s = []
+    for start, end in tqdm(pairs, desc="pairs"):
+        for seed in range(seeds):
+            clip = compose_as_published(data, models, "cosmo", start, end, seed)
+            p = clip.positions.astype(np.float64)
+            seams = clip.meta["seams"]
+            for name, config in VARIANTS.items():
+                t = time.perf_counter()
+                q, _ = clean_up(p, clip.fps, seams, config)
+                cleanup_s.append(time.perf_counter() - t)
+                reach = goal_reach(q, q[-2], q[-1], q[1], q[0])
+                assert np.abs(q[[0, -1]] - p[[0, -1]]).max() < 1e-4, f"{name} moved an end state"
+                per[name].append(measure(q, seams, reach))
+            for method in RIVALS:
+                r = compose_as_published(data, models, method, start, end, seed)
+                per[method].append(measure(r.positions.astype(np.float64), r.meta["seams"], r.meta["goal_reach"]))
+    mocap = [measure(ds.clip_positions(i).astype(np.float64), None, None) for i in ds.indices("ref")
+             if ds.content[i] in WALKS and len(ds.clip_positions(i)) >= 120]  # fmt: skip
+    rows = {name: summarize(r) for name, r in per.items()} | {"mocap (D_R walks)": summarize(mocap)}
+    return {"pairs": pairs, "seeds": seeds, "rows": rows, "cleanup_ms_mean": 1e3 * float(np.mean(cleanup_s)),
+            "cleanup_config": dataclasses.asdict(CleanupConfig())}  # fmt: skip
+
+
+def targets(rows: dict) -> dict[str, tuple[float, float, bool]]:
+    """(value, bound, met) of the improved default for each issue-13 target."""
+    ours, real = rows["improved (default)"], rows["mocap (D_R walks)"]
+    checks = {
+        "foot skate <= 1.3x mocap": (ours["skate_mm_per_frame"], 1.3 * real["skate_mm_per_frame"]),
+        "skating ratio <= 0.4": (ours["skating_ratio"], 0.4),
+        "seam jerk <= 3x mocap": (ours["seam_jerk_mm"], 3 * real["seam_jerk_mm"]),
+        "99th-percentile jerk <= 3x mocap": (ours["jerk_p99_mm"], 3 * real["jerk_p99_mm"]),
+        "bone-length std <= 5 mm": (ours["bone_std_mm"], 5.0),
+    }
+    return {k: (v, b, v <= b) for k, (v, b) in checks.items()}
+
+
+def markdown(r: dict) -> str:
+    lines = [
+        "# COSMO's clean-up, part by part",
+        "",
+        f"`{r['command']}` — {r['date']}, commit {r['commit']}, {r['machine']['cpu']}, {r['machine']['cores']} cores, "
+        f"wall time {r['wall_seconds'] / 60:.1f} min.",
+        "",
+        f"{len(r['pairs'])} (s_0, s_L) pairs x {r['seeds']} seeds, 480 frames each: generation_quality's pair and "
+        f"{len(r['pairs']) - 1} drawn from held-out D_R walking takes. Every COSMO row is the same composed motion "
+        "(the shipped weights, as the paper composes it) through a different clean-up; linear and SLERP are composed "
+        f"on the same pairs and seeds, as published. Clean-up time: {r['cleanup_ms_mean']:.0f} ms per sequence.",
+        "",
+        "| variant | foot skate (mm/frame) | skating ratio | penetration (mm) | seam jerk (mm/frame³) | 99th-pct jerk (mm/frame³) "
+        "| bone-length std (mm) | planted-foot slide (mm/frame) | goal root error (mm) | goal heading error (deg) |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+    ]
+    for name, row in r["rows"].items():
+        cells = [f"{row['skate_mm_per_frame']:.1f}", f"{row['skating_ratio']:.3f}", f"{row['penetration_mm']:.2f}",
+                 f"{row['seam_jerk_mm']:.1f}", f"{row['jerk_p99_mm']:.1f}", f"{row['bone_std_mm']:.1f}",
+                 f"{row['planted_slide_mm']:.1f}", f"{row['goal_root_mm']:.0f}", f"{row['goal_heading_deg']:.1f}"]  # fmt: skip
+        cells = [c.replace("nan", "—") for c in cells]
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    lines += ["", "Targets for the improved default (issue 13), against the mocap row of this run:", "",
+              "| target | value | bound | met |", "|---|---:|---:|---|"]  # fmt: skip
+    for k, (v, b, ok) in r["targets"].items():
+        lines.append(f"| {k} | {v:.3f} | {b:.3f} | {'yes' if ok else '**no**'} |")
+    lines += [
+        "",
+        "Seam jerk: the mean joint jerk within 2 frames of every junction of composed pieces (for mocap, over all frames).",
+        "Planted-foot slide: the slower foot joint's horizontal motion over the frames the motion's own contact labels",
+        "call planted. Goal errors: the last generated frame against s_L (the sequence then ends on s_L itself).",
+    ]
+    return "\n".join(lines)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--data", type=Path, default=REPO / "data" / "bandai2.npz")
+    ap.add_argument("--models", type=Path, default=REPO / "models")
+    ap.add_argument("--pairs", type=int, default=10, help="pairs drawn from held-out takes, besides generation_quality's")
+    ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--out", type=Path, default=RESULTS)
+    args = ap.parse_args()
+    torch.set_num_threads(1)
+    t0 = time.perf_counter()
+    record = {**header(), **run(args.data, args.models, args.pairs, args.seeds)}
+    record["targets"] = targets(record["rows"])
+    record["wall_seconds"] = time.perf_counter() - t0
+    write_results("cleanup_ablation", record, markdown(record), args.out)
+    print(markdown(record))
+
+
+if __name__ == "__main__":
+    main()
