@@ -97,9 +97,14 @@ def swing_clearance(mask: np.ndarray, min_frames: int, height_m: float, max_gap:
     return out
 
 
-def two_bone_ik(hip: np.ndarray, knee: np.ndarray, target: np.ndarray, l1: np.ndarray, l2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def two_bone_ik(hip: np.ndarray, knee: np.ndarray, target: np.ndarray, l1: np.ndarray, l2: np.ndarray,
+                forward: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
     """(knee, ankle) (N, 3) placing the ankle at `target` (or as near as the leg reaches) with
-    |knee - hip| = l1 and |ankle - knee| = l2, the knee on the side of the given knee."""
+    |knee - hip| = l1 and |ankle - knee| = l2, the knee on the side of the given knee. `forward`
+    (N, 3), the body's forward direction, steadies the bending plane where the given leg is
+    nearly straight (its knee's side is then noise, and a knee solved to the wrong side bends
+    backwards): it is added to the knee's offset from the hip-ankle line at a tenth of the thigh's
+    length, which a bent knee outweighs."""
     d_vec = target - hip
     d = np.linalg.norm(d_vec, axis=-1, keepdims=True)
     reach = np.clip(d, np.abs(l1 - l2)[:, None] + 1e-6, (l1 + l2)[:, None] * (1 - 1e-6))
@@ -107,21 +112,69 @@ def two_bone_ik(hip: np.ndarray, knee: np.ndarray, target: np.ndarray, l1: np.nd
     x = (l1[:, None] ** 2 - l2[:, None] ** 2 + reach**2) / (2 * reach)
     r = np.sqrt(np.maximum(l1[:, None] ** 2 - x**2, 0.0))
     pole = knee - hip
+    if forward is not None:
+        f = forward / np.maximum(np.linalg.norm(forward, axis=-1, keepdims=True), 1e-9)
+        pole = pole - np.sum(pole * u, axis=-1, keepdims=True) * u + 0.1 * l1[:, None] * f
     v = pole - np.sum(pole * u, axis=-1, keepdims=True) * u
     vn = np.linalg.norm(v, axis=-1, keepdims=True)
     v = np.divide(v, vn, out=np.zeros_like(v), where=vn > 1e-9)
     return hip + x * u + r * v, hip + reach * u
 
 
-def place_toe(ankle: np.ndarray, goal: np.ndarray, length: np.ndarray, min_z: np.ndarray) -> np.ndarray:
-    """(N, 3) toes at `length` from their ankles, towards their goals, and no lower than `min_z`
-    (the foot pitched up just enough where the goal direction would put the toe below it)."""
+def _unit(v: np.ndarray) -> np.ndarray:
+    n = np.linalg.norm(v, axis=-1, keepdims=True)
+    return np.divide(v, n, out=np.zeros_like(v), where=n > 1e-9)
+
+
+def turn_towards(a: np.ndarray, b: np.ndarray, max_rad: float) -> np.ndarray:
+    """(N, 3) unit directions from unit `a` towards unit `b`, by at most `max_rad` (slerp)."""
+    cos = np.clip(np.sum(a * b, axis=-1), -1.0, 1.0)
+    angle = np.arccos(cos)
+    t = np.minimum(1.0, max_rad / np.maximum(angle, 1e-12))[:, None]
+    sin = np.sin(angle)[:, None]
+    small = sin < 1e-6
+    wa = np.where(small, 1.0 - t, np.sin((1.0 - t) * angle[:, None]) / np.where(small, 1.0, sin))
+    wb = np.where(small, t, np.sin(t * angle[:, None]) / np.where(small, 1.0, sin))
+    return _unit(wa * a + wb * b)
+
+
+def rotate_like(a: np.ndarray, b: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """(N, 3) `v` turned by the shortest rotation that takes direction `a` to direction `b`."""
+    a, b = _unit(a), _unit(b)
+    axis = np.cross(a, b)
+    sin = np.linalg.norm(axis, axis=-1, keepdims=True)
+    cos = np.sum(a * b, axis=-1, keepdims=True)
+    k = np.divide(axis, sin, out=np.zeros_like(axis), where=sin > 1e-12)
+    return v * cos + np.cross(k, v) * sin + k * np.sum(k * v, axis=-1, keepdims=True) * (1.0 - cos)
+
+
+def clamp_angle_to(axis: np.ndarray, v: np.ndarray, lo_rad: float, hi_rad: float) -> np.ndarray:
+    """(N, 3) unit `v` turned, in its plane with unit `axis`, into [lo_rad, hi_rad] from `axis`."""
+    angle = np.arccos(np.clip(np.sum(axis * v, axis=-1), -1.0, 1.0))
+    target = np.clip(angle, lo_rad, hi_rad)
+    perp = _unit(v - np.sum(axis * v, axis=-1, keepdims=True) * axis)
+    out = np.cos(target)[:, None] * axis + np.sin(target)[:, None] * perp
+    return np.where((angle != target)[:, None], out, v)
+
+
+def place_toe(ankle: np.ndarray, goal: np.ndarray, length: np.ndarray, min_z: np.ndarray,
+              original_dir: np.ndarray | None = None, max_turn_rad: float = np.pi,
+              shank: np.ndarray | None = None, ankle_range_rad: tuple[float, float] = (0.0, np.pi)) -> np.ndarray:  # fmt: skip
+    """(N, 3) toes at `length` from their ankles, towards their goals but turned at most
+    `max_turn_rad` from the foot's original direction (ankle to toe: a foot re-aimed further
+    would ask the ankle beyond its range), with the angle between `shank` (knee to ankle) and the
+    foot kept in `ankle_range_rad`, and no lower than `min_z` (the foot pitched up just enough
+    where the direction would put the toe below it; the floor wins over the range)."""
     d = goal - ankle
-    dn = np.linalg.norm(d, axis=-1, keepdims=True)
-    toe = ankle + length[:, None] * np.divide(d, dn, out=np.zeros_like(d), where=dn > 1e-9)
+    direction = _unit(d)
+    if original_dir is not None:
+        direction = turn_towards(_unit(original_dir), direction, max_turn_rad)
+    if shank is not None:
+        direction = clamp_angle_to(_unit(shank), direction, *ankle_range_rad)
+    toe = ankle + length[:, None] * direction
     low = toe[:, 2] < min_z
     if low.any():
-        horizontal = d[low].copy()
+        horizontal = direction[low].copy()
         horizontal[:, 2] = 0.0
         hn = np.linalg.norm(horizontal, axis=-1, keepdims=True)
         horizontal = np.divide(horizontal, hn, out=np.tile([1.0, 0.0, 0.0], (len(hn), 1)), where=hn > 1e-9)
@@ -131,11 +184,13 @@ def place_toe(ankle: np.ndarray, goal: np.ndarray, length: np.ndarray, min_z: np
 
 
 def lock_feet(positions: np.ndarray, fps: float, blend_frames: int = 4, lock_speed_mps: float = 4.0, min_frames: int = 3,
-              clearance_m: float = 0.0, max_step_s: float = 1.0) -> tuple[np.ndarray, dict]:  # fmt: skip
+              clearance_m: float = 0.0, max_step_s: float = 1.0, max_foot_turn_rad: float = np.radians(20.0)) -> tuple[np.ndarray, dict]:  # fmt: skip
     """Positions (T, 21, 3) with footprints held and swings re-aimed (module docstring), no foot
     joint below the floor (z = 0, or the end state's own height where that is lower), and, with
     `clearance_m`, toes at least that high at mid-swing between two footprints (swing_clearance).
-    Frames 0 and T-1 are never moved. The summary counts the locked frames per joint."""
+    The foot turns at most `max_foot_turn_rad` from its generated angle to the shank (place_toe),
+    so the ankle is asked little more than the generated motion asks of it. Frames 0 and T-1 are
+    never moved. The summary counts the locked frames per joint."""
     out = np.asarray(positions, dtype=np.float64).copy()
     max_gap = int(round(max_step_s * fps))
     summary = {}
@@ -163,10 +218,26 @@ def lock_feet(positions: np.ndarray, fps: float, blend_frames: int = 4, lock_spe
         if not moved.any():
             continue
         idx = np.flatnonzero(moved)
+        # the ankle bends no further than the generated motion bends it anywhere
+        generated = np.arccos(np.clip(np.sum(_unit(out[:, ankle] - out[:, knee]) * _unit(out[:, toe] - out[:, ankle]), axis=-1), -1.0, 1.0))
+        ankle_range = (float(np.percentile(generated, 1.0)), float(np.percentile(generated, 99.0)))
         l1 = np.linalg.norm(out[idx, knee] - out[idx, hip], axis=-1)
         l2 = np.linalg.norm(out[idx, ankle] - out[idx, knee], axis=-1)
         l3 = np.linalg.norm(out[idx, toe] - out[idx, ankle], axis=-1)
-        new_knee, new_ankle = two_bone_ik(out[idx, hip], out[idx, knee], goal_ankle[idx], l1, l2)
-        new_toe = place_toe(new_ankle, goal_toe[idx], l3, lift[idx])
+        lateral = out[idx, LEGS[0][0]] - out[idx, LEGS[1][0]]  # right hip -> left hip
+        forward = np.cross(lateral, [0.0, 0.0, 1.0])
+        floor = np.full(len(idx), floor_z)
+        goal = goal_ankle[idx]
+        for _ in range(2):  # where the foot, at its angle, would put the toe below the floor: lift the ankle
+            new_knee, new_ankle = two_bone_ik(out[idx, hip], out[idx, knee], goal, l1, l2, forward)
+            # the foot keeps its generated angle to the shank, re-aimed by at most max_foot_turn_rad
+            foot_dir = rotate_like(out[idx, ankle] - out[idx, knee], new_ankle - new_knee, out[idx, toe] - out[idx, ankle])
+            new_toe = place_toe(new_ankle, goal_toe[idx], l3, np.full(len(idx), -np.inf), foot_dir, max_foot_turn_rad,
+                                new_ankle - new_knee, ankle_range)  # fmt: skip
+            deficit = np.maximum(floor - new_toe[:, 2], 0.0)
+            if not deficit.any():
+                break
+            goal = goal + deficit[:, None] * np.array([0.0, 0.0, 1.0])
+        new_toe = place_toe(new_ankle, goal_toe[idx], l3, floor, foot_dir, max_foot_turn_rad, new_ankle - new_knee, ankle_range)
         out[idx, knee], out[idx, ankle], out[idx, toe] = new_knee, new_ankle, new_toe
     return out, summary

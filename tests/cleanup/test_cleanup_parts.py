@@ -156,3 +156,13 @@ def test_clean_up_records_and_validates(walk) -> None:
     np.testing.assert_array_equal(same, walk)
     with pytest.raises(ValueError, match="seam_blend_frames"):
         CleanupConfig(seam_blend_frames=0)
+
+
+def test_rotate_like_takes_one_direction_to_the_other() -> None:
+    from cosmo.cleanup.foot_lock import rotate_like
+
+    rng = np.random.default_rng(4)
+    a, b, v = rng.normal(size=(3, 30, 3))
+    out = rotate_like(a, b, a)
+    np.testing.assert_allclose(out / np.linalg.norm(out, axis=-1, keepdims=True), b / np.linalg.norm(b, axis=-1, keepdims=True), atol=1e-9)
+    np.testing.assert_allclose(np.linalg.norm(rotate_like(a, b, v), axis=-1), np.linalg.norm(v, axis=-1), atol=1e-12)
