@@ -49,7 +49,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     print(f"training {task.kind} on {task.n_train} samples; run folder {cfg.out}")
-    last = train(task, cfg, mcfg)
+    last = train(task, cfg, mcfg, arch)
     print("final: " + ", ".join(f"{k} {v:.4g}" for k, v in last.items()))
     return 0
 

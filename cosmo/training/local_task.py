@@ -9,6 +9,7 @@ import numpy as np
 import torch
 
 from cosmo.data.dataset import MotionDataset
+from cosmo.data.skeletons import FOOT_JOINTS
 from cosmo.models.batches import local_inputs, window_arrays
 from cosmo.models.features import Normalizer
 from cosmo.models.local import LocalComposer, LocalConfig
@@ -25,6 +26,11 @@ class LocalTrainConfig:
     style_bases: int = doc("M: number of style bases", default=16)
     content_channels: int = doc("channels of the content convolution (paper: 5)", default=5)
     decoder_channels: int = doc("hidden channels of the decoder", default=256)
+    contact_weight: float = doc(
+        "weight of the contact-consistency term: the squared slide (per 1 cm/frame) of each foot's slower joint "
+        "(ankle or toe) in the reconstruction, over the frames the content labels that foot planted (0: the paper's loss)",
+        default=0.0,
+    )
 
     def model_config(self) -> LocalConfig:
         return LocalConfig(self.window, self.style_channels, self.style_bases, self.content_channels, self.decoder_channels)
@@ -49,6 +55,19 @@ def with_split(ds: MotionDataset, mask: np.ndarray) -> MotionDataset:
     return dataclasses.replace(ds, split=np.where(mask, "train", "ref"))
 
 
+def contact_slide_loss(positions: torch.Tensor, contacts: torch.Tensor) -> torch.Tensor:
+    """Mean over planted frame pairs of the squared horizontal displacement, in (cm/frame)^2, of
+    each foot's slower joint. positions: (B, T, 21, 3) metres; contacts: (B, T, 2) bool left/right
+    (the content's labels). 0 when no foot is planted."""
+    losses = []
+    for side, joints in enumerate(FOOT_JOINTS.values()):
+        step = positions[:, 1:, list(joints), :2] - positions[:, :-1, list(joints), :2]  # (B, T-1, 2, 2)
+        slide = (step**2).sum(dim=-1).min(dim=-1).values * 1e4  # the slower joint, (cm/frame)^2
+        on = contacts[:, 1:, side] & contacts[:, :-1, side]
+        losses.append((slide * on).sum() / on.sum().clamp(min=1))
+    return sum(losses) / len(losses)
+
+
 def local_task(ds: MotionDataset, cfg: TrainConfig, arch: LocalTrainConfig) -> tuple[Task, LocalConfig]:
     mcfg = arch.model_config()
     train_ds = with_split(ds, train_clip_mask(ds, cfg))
@@ -62,16 +81,28 @@ def local_task(ds: MotionDataset, cfg: TrainConfig, arch: LocalTrainConfig) -> t
     vxt = torch.as_tensor(norm_x.encode(vx), dtype=torch.float32).transpose(1, 2)
     vat = torch.as_tensor(norm_aux.encode(va), dtype=torch.float32).transpose(1, 2)
     model = LocalComposer(mcfg)
+    planted = torch.as_tensor(contacts.astype(bool))
+    x_mean = torch.as_tensor(norm_x.mean, dtype=torch.float32)[:, None]
+    x_std = torch.as_tensor(norm_x.std, dtype=torch.float32)[:, None]
 
     def loss(idx: np.ndarray, rng: np.random.Generator) -> torch.Tensor:
         xb, ab = xt[idx], at[idx]
-        return torch.mean((model(xb, ab) - xb) ** 2)
+        out = model(xb, ab)
+        total = torch.mean((out - xb) ** 2)
+        if arch.contact_weight > 0:
+            positions = (out * x_std + x_mean).transpose(1, 2).reshape(len(idx), -1, 21, 3)
+            total = total + arch.contact_weight * contact_slide_loss(positions, planted[idx])
+        return total
+
+    v_planted = torch.as_tensor(vc.astype(bool))
 
     @torch.no_grad()
     def validate() -> dict[str, float]:
         rec = model(vxt, vat).transpose(1, 2).numpy()
-        err = np.linalg.norm((norm_x.decode(rec) - vx).reshape(*vx.shape[:2], 21, 3), axis=-1)
-        return {"val_recon_mm": float(err.mean() * 1000)}
+        positions = norm_x.decode(rec).reshape(*vx.shape[:2], 21, 3)
+        err = np.linalg.norm(positions - vx.reshape(*vx.shape[:2], 21, 3), axis=-1)
+        slide = contact_slide_loss(torch.as_tensor(positions), v_planted)
+        return {"val_recon_mm": float(err.mean() * 1000), "val_planted_slide_cm2": float(slide)}
 
     def payload() -> dict:
         return {

@@ -42,10 +42,12 @@ class Task:
     """Parameters of the loop's Adam (None = all of the model's)."""
 
 
-def train(task: Task, cfg: TrainConfig, model_config: object) -> dict:
+def train(task: Task, cfg: TrainConfig, model_config: object, options: object | None = None) -> dict:
+    """Run (or resume) a task's training; config.json gets the training config, the network's
+    command-line options (`options`, e.g. loss weights) and the model config, merged."""
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "config.json").write_text(to_json(cfg, model_config) + "\n")
+    (out / "config.json").write_text(to_json(cfg, *([options] if options is not None else []), model_config) + "\n")
     if cfg.threads:
         torch.set_num_threads(cfg.threads)
     torch.manual_seed(cfg.seed)

@@ -64,3 +64,32 @@ def test_global_training_smoke(small_dataset_path, tmp_path):
 def test_bad_training_inputs(tmp_path, capsys):
     assert run("local", tmp_path / "none.npz", tmp_path / "o") == 2
     assert "dataset file not found" in capsys.readouterr().err
+
+
+def test_contact_consistency_term_penalises_planted_slide_only() -> None:
+    from cosmo.training.local_task import contact_slide_loss
+
+    T = 10
+    pos = torch.zeros(1, T, 21, 3)
+    contacts = torch.zeros(1, T, 2, dtype=torch.bool)
+    contacts[0, :5, 0] = True  # the left foot planted for 5 frames
+    pos[0, :, 16, 0] = torch.linspace(0, 0.09, T)  # the left toe slides 1 cm/frame...
+    pos[0, :, 15, 0] = torch.linspace(0, 0.09, T)  # ...and so does the ankle
+    assert torch.isclose(contact_slide_loss(pos, contacts), torch.tensor(0.5))  # (1 cm/frame)^2, one foot of two
+    pos[0, :, 15, 0] = 0.0  # the ankle stays: the foot's slower joint is planted
+    assert contact_slide_loss(pos, contacts).item() == 0.0
+    pos[0, 5:, 15, 0] = 1.0  # sliding where the foot is not planted costs nothing
+    assert contact_slide_loss(pos, contacts).item() == 0.0
+    moving = pos.clone().requires_grad_(True)
+    contacts[0, :, 1] = True
+    pos2 = moving + torch.linspace(0, 0.09, T)[None, :, None, None]
+    contact_slide_loss(pos2, contacts).backward()
+    assert moving.grad is not None and moving.grad.abs().sum() > 0
+
+
+def test_local_training_with_the_contact_term_reports_planted_slide(small_dataset_path, tmp_path):
+    out = tmp_path / "local_contact"
+    assert run("local", small_dataset_path, out, "--epochs", "1", "--max-steps", "4", "--stride", "30", "--contact-weight", "1.0") == 0
+    assert json.loads((out / "config.json").read_text())["contact_weight"] == 1.0
+    header = (out / "loss.csv").read_text().splitlines()[0]
+    assert "val_planted_slide_cm2" in header
