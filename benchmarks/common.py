@@ -28,11 +28,26 @@ def machine() -> dict:
     return {"cpu": cpu, "cores": os.cpu_count(), "memory_gib": round(mem_gib, 1), "python": platform.python_version()}
 
 
-def commit() -> str:
+def _git(*args: str) -> str:
+    return subprocess.run(["git", *args], cwd=REPO, capture_output=True, text=True, check=True).stdout.strip()
+
+
+def uncommitted_changes() -> bool | None:
+    """Whether tracked files differ from HEAD (None outside a git checkout)."""
     try:
-        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=REPO, capture_output=True, text=True, check=True).stdout.strip()
+        return bool(_git("status", "--porcelain", "--untracked-files=no"))
+    except (OSError, subprocess.CalledProcessError):
+        return None
+
+
+def commit() -> str:
+    """HEAD's short hash, marked when the tree has uncommitted changes (the results then come from
+    code that no commit holds)."""
+    try:
+        sha = _git("rev-parse", "--short", "HEAD")
     except (OSError, subprocess.CalledProcessError):
         return "unknown"
+    return f"{sha} + uncommitted changes" if uncommitted_changes() else sha
 
 
 def header() -> dict:
@@ -40,16 +55,26 @@ def header() -> dict:
         "command": " ".join([Path(sys.executable).name] + sys.argv),
         "date": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
         "commit": commit(),
+        "uncommitted_changes": uncommitted_changes(),
         "machine": machine(),
     }
 
 
 def write_results(name: str, record: dict, markdown: str, out_dir: Path = RESULTS) -> tuple[Path, Path]:
-    out_dir.mkdir(parents=True, exist_ok=True)
+    """Write <name>.json and <name>.md, each atomically: an earlier result stays whole until its
+    replacement is complete, and a folder that cannot be written is an error naming it."""
+    from cosmo.data.atomic import atomic_path  # noqa: PLC0415
+
     j = out_dir / f"{name}.json"
     m = out_dir / f"{name}.md"
-    j.write_text(json.dumps(record, indent=2, default=str) + "\n")
-    m.write_text(markdown.rstrip() + "\n")
+    text = json.dumps(record, indent=2, default=str) + "\n"
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        for path, body in ((j, text), (m, markdown.rstrip() + "\n")):
+            with atomic_path(path) as tmp:
+                tmp.write_text(body)
+    except OSError as exc:
+        raise OSError(f"cannot write the results of {name} into {out_dir}: {exc.strerror or exc}") from exc
     return j, m
 
 
