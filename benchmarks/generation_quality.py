@@ -366,9 +366,11 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="reduced budget for CI (< 5 minutes)")
     ap.add_argument("--data", type=Path, default=REPO / "data" / "bandai2.npz")
     ap.add_argument("--models", type=Path, default=REPO / "models", help="the shipped COSMO weights")
-    ap.add_argument("--out", type=Path, default=RESULTS)
+    ap.add_argument("--out", type=Path, help="results folder (default benchmarks/results; runs/results_quick for --quick: CI-size runs are not results)")
     ap.add_argument("--fractions", type=float, nargs="+", help="override the data fractions of the diversity study")
     args = ap.parse_args()
+    if args.out is None:
+        args.out = REPO / "runs" / "results_quick" if args.quick else RESULTS
     budget = QUICK if args.quick else FULL
     if args.fractions:
         budget = dataclasses.replace(budget, fractions=tuple(args.fractions))

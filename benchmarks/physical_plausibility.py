@@ -85,7 +85,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     ap.add_argument("--finetune", type=int, default=0, help="fine-tune the tracker on each clip for this many samples first")
     ap.add_argument("--from-scratch", action="store_true",
                     help="instead of the tracker, train a policy per clip from scratch for --timesteps samples")
-    ap.add_argument("--out", type=Path, default=RESULTS)
+    ap.add_argument("--out", type=Path, help="results folder (default benchmarks/results; runs/results_quick for --quick: CI-size runs are not results)")
     args = ap.parse_args(argv)
     if args.from_scratch and args.finetune:
         ap.error("--finetune fine-tunes the tracker; it does not go with --from-scratch")
@@ -105,6 +105,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         args.gifs = [] if args.quick else ["mocap", "cosmo"]
     if args.cache is None:
         args.cache = REPO / "runs" / ("physical_plausibility_quick" if args.quick else "physical_plausibility")
+    if args.out is None:
+        args.out = REPO / "runs" / "results_quick" if args.quick else RESULTS
     return args
 
 
