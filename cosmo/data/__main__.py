@@ -7,6 +7,8 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
+
 from cosmo.data.build import BuildOptions, build_dataset
 from cosmo.data.clip import save_clip
 from cosmo.data.dataset import load_dataset
@@ -33,11 +35,42 @@ def _parser() -> argparse.ArgumentParser:
     i = sub.add_parser("info", help="print a dataset's summary")
     i.add_argument("dataset", type=Path)
 
-    e = sub.add_parser("export", help="write one clip of a dataset in the clip format")
-    e.add_argument("dataset", type=Path)
-    e.add_argument("--clip", required=True, help="clip name (the source file's stem)")
-    e.add_argument("--out", required=True, type=Path, help="clip file to write (.npz)")
+    e = sub.add_parser(
+        "export",
+        help="write a clip (of a dataset, or a clip file) as BVH or in the clip format",
+        description="SOURCE is a dataset (with --clip NAME) or a clip file (.npz: generated, mocap, retargeted). "
+        "--out FILE.bvh writes BVH (canonical joint names, centimetres, Y up, the clip's frame rate, rotations solved "
+        "from the positions); --out FILE.npz writes the clip format (a dataset clip). For the humanoid's own motion "
+        "(a retargeted clip's qpos) see python -m sim.export.",
+    )
+    e.add_argument("source", type=Path, help="dataset file (with --clip) or clip file")
+    e.add_argument("--clip", help="clip name in the dataset (the source file's stem)")
+    e.add_argument("--out", required=True, type=Path, help="file to write: .bvh or .npz")
     return p
+
+
+def export(source: Path, clip_name: str | None, out: Path) -> str:
+    """Write a dataset clip or a clip file as BVH (.bvh) or a clip file (.npz); a line saying what."""
+    from cosmo.data.bvh_export import write_bvh  # noqa: PLC0415
+    from cosmo.data.clip import load_clip  # noqa: PLC0415
+
+    suffix = out.suffix.lower()
+    if suffix not in (".bvh", ".npz"):
+        raise MotionDataError(f"--out {out}: the format comes from the suffix, one of ['.bvh', '.npz']")
+    if clip_name is not None:
+        ds = load_dataset(source)
+        clip = ds.to_clip(ds.clip_index(clip_name), str(source))
+        what = f"{clip.n_frames} frames at {clip.fps:g} fps ({ds.content[ds.clip_index(clip_name)]}, split {clip.meta['split']})"
+    else:
+        clip = load_clip(source)
+        if suffix == ".npz":
+            raise MotionDataError(f"{source} is already a clip file; export it with --out FILE.bvh (or pass a dataset and --clip)")
+        what = f"{clip.n_frames} frames at {clip.fps:g} fps (method {clip.method})"
+    if suffix == ".bvh":
+        write_bvh(out, clip.positions.astype(np.float64), clip.fps)
+    else:
+        save_clip(out, clip)
+    return f"wrote {out}: {what}"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -62,10 +95,7 @@ def main(argv: list[str] | None = None) -> int:
         elif args.command == "info":
             print(format_summary(load_dataset(args.dataset)))
         elif args.command == "export":
-            ds = load_dataset(args.dataset)
-            clip = ds.to_clip(ds.clip_index(args.clip), str(args.dataset))
-            save_clip(args.out, clip)
-            print(f"wrote {args.out}: {clip.n_frames} frames at {clip.fps:g} fps ({ds.content[ds.clip_index(args.clip)]}, split {clip.meta['split']})")
+            print(export(args.source, args.clip, args.out))
     except (MotionDataError, FileNotFoundError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -96,7 +96,8 @@ def _limbs(prefix_l: str, prefix_r: str, names: dict[str, str], suffix: bool = F
 
 
 def _builtin_maps() -> dict[str, SkeletonMap]:
-    maps = {}
+    # the canonical names themselves, in centimetres, Y up: what cosmo.data.bvh_export writes
+    maps = {"canonical": SkeletonMap("canonical", {n: n for n in CANONICAL_JOINTS}, UNITS["cm"], "y")}
     l, r = _limbs("_L", "_R", {"clavicle": "Shoulder", "shoulder": "UpperArm", "elbow": "LowerArm",
                               "wrist": "Hand", "hip": "UpperLeg", "knee": "LowerLeg", "ankle": "Foot",
                               "toe": "Toes"}, suffix=True)  # fmt: skip
