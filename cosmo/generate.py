@@ -38,6 +38,8 @@ from cosmo.routes import load_route
 from cosmo.search import ReferenceBank
 
 DEFAULT_TRANSITION = 30
+#: The reference bank shipped beside the weights (python -m cosmo.data bank), relative to --models.
+BANK_FILE = Path("bank") / "bank.npz"
 NETWORK_TRANSITIONS = ("cosmo", "baseline1", "baseline2", "baseline3")
 RAW_TRANSITIONS = ("linear", "slerp", "zero-velocity", COPY_PASTE)
 PARAMETRIC = ("vae", "gan")
@@ -124,7 +126,8 @@ def style_window(ds: MotionDataset, spec: str, window: int) -> tuple[np.ndarray,
 
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m cosmo.generate", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--data", type=Path, required=True, help="dataset file (its D_R is the reference bank)")
+    p.add_argument("--data", type=Path, help="dataset file whose D_R is the reference bank (default: the bank shipped "
+                   "beside the weights, MODELS/bank/bank.npz)")
     p.add_argument("--models", type=Path, default=Path("models"), help="folder with local/model.pt and global/model.pt")
     p.add_argument("--start", required=True, help="start state CLIP:FRAME")
     p.add_argument("--end", help="end state CLIP:FRAME (route mode: default = the start pose)")
@@ -184,6 +187,8 @@ def end_ahead(args: argparse.Namespace, bank: ReferenceBank, s0: Frame2D, refs: 
 
 def run(args: argparse.Namespace) -> Clip:
     t0 = time.perf_counter()
+    if args.data is None:
+        args.data = args.models / BANK_FILE
     ds = load_dataset(args.data)
     if args.method in PARAMETRIC:
         return run_parametric(args, ds, t0)

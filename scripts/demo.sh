@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# The end-to-end demo: set up; build the dataset from real mocap; generate a COSMO sequence with
+# The end-to-end demo: set up; build the dataset from real mocap (when ../shared/mocap or
+# COSMO_MOCAP has it; otherwise the reference bank shipped in models/bank is used); generate a COSMO sequence with
 # the shipped weights; retarget it onto the humanoid; print its plausibility metrics; track it
 # with the shipped general tracker (zero-shot), fine-tune the tracker on it briefly
 # (COSMO_DEMO_FINETUNE samples, 0 to skip) and write a video of the simulated humanoid beside the
@@ -15,10 +16,16 @@ export MUJOCO_GL="${MUJOCO_GL:-egl}"
 py=.venv/bin/python
 mkdir -p "$out" data
 t0=$(date +%s)
-echo "[demo] 1/6 building the dataset from $mocap/bandai_namco_2"
-$py -m cosmo.data build "$mocap/bandai_namco_2" --out data/bandai2.npz
+if [ -d "$mocap/bandai_namco_2" ]; then
+  echo "[demo] 1/6 building the dataset from $mocap/bandai_namco_2 (its D_R is the reference bank)"
+  $py -m cosmo.data build "$mocap/bandai_namco_2" --out data/bandai2.npz
+  data=(--data data/bandai2.npz)
+else
+  echo "[demo] 1/6 no mocap at $mocap: generating from the reference bank shipped in models/bank"
+  data=()
+fi
 echo "[demo] 2/6 generating a 480-frame COSMO sequence between two held-out states"
-$py -m cosmo.generate --data data/bandai2.npz --models models \
+$py -m cosmo.generate "${data[@]}" --models models \
     --start dataset-2_walk_normal_004:30 --end dataset-2_walk_active_004:60 --refs 3 --seed 0 \
     --out "$out/generated.npz"
 echo "[demo] 3/6 retargeting it onto the humanoid (IK with mink)"

@@ -32,6 +32,10 @@ def _parser() -> argparse.ArgumentParser:
     b.add_argument("--strict", action="store_true", help="fail on the first file that cannot be loaded")
     b.add_argument("--workers", type=int, default=0, help="worker processes (0 = one per core)")
 
+    k = sub.add_parser("bank", help="write a dataset's held-out bank D_R as a small file to ship beside the weights")
+    k.add_argument("dataset", type=Path)
+    k.add_argument("--out", required=True, type=Path, help="bank file to write (.npz), e.g. models/bank/bank.npz")
+
     i = sub.add_parser("info", help="print a dataset's summary")
     i.add_argument("dataset", type=Path)
 
@@ -47,6 +51,25 @@ def _parser() -> argparse.ArgumentParser:
     e.add_argument("--clip", help="clip name in the dataset (the source file's stem)")
     e.add_argument("--out", required=True, type=Path, help="file to write: .bvh or .npz")
     return p
+
+
+def write_bank(dataset: Path, out: Path) -> str:
+    """The dataset's D_R clips alone (compressed), with where they came from in the meta."""
+    import hashlib  # noqa: PLC0415
+
+    ds = load_dataset(dataset)
+    ref = ds.indices("ref")
+    meta = {
+        "bank_of": str(dataset),
+        "bank_of_sha256": hashlib.sha256(Path(dataset).read_bytes()).hexdigest(),
+        "built": ds.meta.get("built"),
+        "split_rule": ds.meta.get("split_rule"),
+        "inputs": ds.meta.get("inputs"),
+        "note": "the held-out reference bank D_R of the dataset (every clip here is split 'ref')",
+    }
+    bank = ds.subset(ref, meta)
+    bank.save(out, compressed=True)
+    return f"wrote {out}: {bank.n_clips} D_R clips, {len(bank.positions)} frames, {out.stat().st_size / 1e6:.1f} MB"
 
 
 def export(source: Path, clip_name: str | None, out: Path) -> str:
@@ -92,6 +115,8 @@ def main(argv: list[str] | None = None) -> int:
             print(format_summary(ds))
             if ds.meta["failures"]:
                 print(f"{len(ds.meta['failures'])} file(s) failed (listed above and in the dataset meta)")
+        elif args.command == "bank":
+            print(write_bank(args.dataset, args.out))
         elif args.command == "info":
             print(format_summary(load_dataset(args.dataset)))
         elif args.command == "export":

@@ -87,6 +87,29 @@ class MotionDataset:
         }
         return Clip(self.clip_positions(i).copy(), self.fps, "mocap", meta, contacts=self.clip_contacts(i).copy())
 
+    def subset(self, indices: np.ndarray, meta: dict | None = None) -> "MotionDataset":
+        """A dataset of the clips `indices` only (in that order), labels and splits kept; `meta`
+        replaces the build's meta (the per-clip conversion info of the kept clips is kept)."""
+        indices = np.asarray(indices, dtype=np.int64)
+        if indices.size == 0:
+            raise DatasetError("a subset needs at least one clip")
+        lengths = self.clip_lengths()[indices]
+        rows = np.concatenate([np.arange(self.clip_starts[i], self.clip_starts[i + 1]) for i in indices])
+        kept_meta = dict(meta if meta is not None else self.meta)
+        if "clips" in self.meta:
+            kept_meta["clips"] = [self.meta["clips"][int(i)] for i in indices]
+        return MotionDataset(
+            positions=self.positions[rows],
+            contacts=self.contacts[rows],
+            clip_starts=np.concatenate([[0], np.cumsum(lengths)]).astype(np.int64),
+            names=self.names[indices],
+            content=self.content[indices],
+            style=self.style[indices],
+            split=self.split[indices],
+            fps=self.fps,
+            meta=kept_meta,
+        )
+
     # -- windows -------------------------------------------------------------
     def window_index(self, split: str | None = None, length: int = WINDOW_LENGTH, stride: int = 30) -> np.ndarray:
         """(M, 2) int64 rows (clip index, start frame) of every window of `length`
@@ -114,7 +137,8 @@ class MotionDataset:
         return self.positions[self.window_rows(index, length)]
 
     # -- file ----------------------------------------------------------------
-    def save(self, path: str | Path) -> Path:
+    def save(self, path: str | Path, compressed: bool = False) -> Path:
+        """Write the dataset file atomically (`compressed`: deflate, for files shipped in the repo)."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         arrays = {
@@ -129,7 +153,7 @@ class MotionDataset:
             "meta": np.asarray(json.dumps(self.meta, default=str)),
         }
         with atomic_path(path, ".npz.tmp") as tmp, open(tmp, "wb") as fh:
-            np.savez(fh, **arrays)
+            (np.savez_compressed if compressed else np.savez)(fh, **arrays)
         return path
 
 

@@ -170,3 +170,15 @@ def test_style_from_a_clip(bandai_dataset_path, models_dir, tmp_path):
     assert clip.meta["styles"] == ["given"] * 3 and clip.meta["style_from"] == "dataset-2_walk_elderly_003"
     coeffs = np.array(clip.meta["style_coefficients"])
     np.testing.assert_allclose(coeffs, coeffs[:1].repeat(3, 0))
+
+
+def test_the_shipped_bank_generates_without_any_mocap(two_seeds, models_dir, tmp_path):
+    """models/bank/bank.npz is the D_R of the Bandai build: no --data gives the very same motion."""
+    out = tmp_path / "nomocap.npz"
+    assert main(["--models", str(models_dir), "--start", START, "--end", END, "--out", str(out)]) == 0
+    clip = load_clip(out)
+    assert clip.meta["dataset"].endswith("bank/bank.npz")
+    np.testing.assert_array_equal(clip.positions, two_seeds[0].positions)
+    bank = load_dataset(models_dir / "bank" / "bank.npz")
+    assert set(bank.split) == {"ref"} and bank.n_clips > 50
+    assert (models_dir / "bank" / "bank.npz").stat().st_size < 8e6
