@@ -36,6 +36,10 @@ def _parser() -> argparse.ArgumentParser:
     k.add_argument("dataset", type=Path)
     k.add_argument("--out", required=True, type=Path, help="bank file to write (.npz), e.g. models/bank/bank.npz")
 
+    mp = sub.add_parser("map", help="print the skeleton map a motion file gets (built-in or inferred), to review or edit")
+    mp.add_argument("file", type=Path, help="a motion file (.bvh, .amc)")
+    mp.add_argument("--out", type=Path, help="write the map as a user-map file (.json) to edit and pass with --map")
+
     i = sub.add_parser("info", help="print a dataset's summary")
     i.add_argument("dataset", type=Path)
 
@@ -51,6 +55,27 @@ def _parser() -> argparse.ArgumentParser:
     e.add_argument("--clip", help="clip name in the dataset (the source file's stem)")
     e.add_argument("--out", required=True, type=Path, help="file to write: .bvh or .npz")
     return p
+
+
+def show_map(path: Path, out: Path | None) -> str:
+    """The map a file's skeleton gets, as text (and as a user-map file at `out`)."""
+    import json  # noqa: PLC0415
+
+    from cosmo.data.atomic import atomic_path  # noqa: PLC0415
+    from cosmo.data.loader import find_map, map_record, read_source  # noqa: PLC0415
+
+    source = read_source(path)
+    mapping = find_map(source)
+    record = map_record(mapping)
+    lines = [f"{path}: {len(source.joint_names)} joints; map {mapping.name!r}, up axis {mapping.up}, "
+             f"unit {'inferred from the body height' if mapping.unit_m is None else f'{mapping.unit_m:g} m'}"]  # fmt: skip
+    for c, v in record["joints"].items():
+        lines.append(f"  {c:12s} <- {' + '.join(v) + ' (halfway)' if isinstance(v, list) else v}")
+    if out is not None:
+        with atomic_path(out) as tmp:
+            tmp.write_text(json.dumps(record, indent=2) + "\n")
+        lines.append(f"wrote {out} (edit it, then pass --map {out})")
+    return "\n".join(lines)
 
 
 def write_bank(dataset: Path, out: Path) -> str:
@@ -117,6 +142,8 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"{len(ds.meta['failures'])} file(s) failed (listed above and in the dataset meta)")
         elif args.command == "bank":
             print(write_bank(args.dataset, args.out))
+        elif args.command == "map":
+            print(show_map(args.file, args.out))
         elif args.command == "info":
             print(format_summary(load_dataset(args.dataset)))
         elif args.command == "export":

@@ -99,9 +99,15 @@ def build_dataset(paths: list[str | Path], options: BuildOptions = BuildOptions(
     pool = ProcessPoolExecutor(workers) if workers > 1 else None
     try:
         stream = pool.map(_load_one, jobs, chunksize=4) if pool else map(_load_one, jobs)
+        seen: dict[str, Path] = {}  # a failure's reason without its path -> the first file that had it
         for result in stream:
             if result[-1] is not None:
-                tqdm.write(f"FAILED {result[0]}: {result[-1]}", file=sys.stderr)
+                key = result[-1].replace(str(result[0]), "<file>")
+                if key in seen:  # the same skeleton (or problem) again: one line, not the whole story
+                    tqdm.write(f"FAILED {result[0]}: the same as {seen[key].name}", file=sys.stderr)
+                else:
+                    seen[key] = result[0]
+                    tqdm.write(f"FAILED {result[0]}: {result[-1]}", file=sys.stderr)
                 if options.strict:
                     raise DatasetError(f"--strict: {result[0]} failed: {result[-1]}")
             results.append(result)

@@ -6,7 +6,8 @@ A clip holds joint positions, not rotations, so the rotations are solved from th
   * the rest pose (the OFFSETs) is the clip's first frame, so every rotation is the identity
     there and a bone's length is its length in that frame;
   * a joint with several children (pelvis, chest) gets the rotation that best carries its
-    children's rest offsets onto their current ones (Kabsch, scipy's align_vectors);
+    children's rest offsets onto their current ones (Kabsch, scipy's align_vectors), unless
+    they lie on one line (a twist bone along its bone), when it is solved as one child;
   * a joint with one child gets the shortest-arc turn, from its parent's rotation, that points
     the bone at the child: no twist is invented where the positions say nothing about it;
   * a leaf (head, wrists, toes) keeps its parent's rotation, with an End Site continuing its bone.
@@ -57,6 +58,12 @@ def _shortest_arc(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return Rotation.from_rotvec(k * angle[:, None]).as_matrix()
 
 
+def _collinear(vectors: np.ndarray) -> bool:
+    """Whether (K, 3) offsets span at most a line (their rotation about it is then undefined)."""
+    sv = np.linalg.svd(np.asarray(vectors, dtype=np.float64), compute_uv=False)
+    return bool(len(sv) < 2 or sv[1] <= 1e-6 * max(sv[0], 1e-12))
+
+
 def solve_rotations(positions: np.ndarray, parents: np.ndarray = CANONICAL_PARENTS) -> tuple[np.ndarray, np.ndarray]:
     """(offsets (J, 3), world rotations (T, J, 3, 3)) reproducing (T, J, 3) positions by BVH
     forward kinematics from the first frame as rest pose (module docstring)."""
@@ -72,7 +79,9 @@ def solve_rotations(positions: np.ndarray, parents: np.ndarray = CANONICAL_PAREN
     for j, p in enumerate(parents):  # parents precede children
         parent_rot = world[:, p] if p >= 0 else np.tile(np.eye(3), (T, 1, 1))
         c = kids[j]
-        if len(c) >= 2 or (p < 0 and c):
+        if len(c) >= 2 and _collinear(offsets[c]):  # e.g. a twist bone along the bone: one direction to solve
+            c = [max(c, key=lambda k: float(np.linalg.norm(offsets[k])))]
+        if len(c) >= 2:
             current = positions[:, c] - positions[:, j : j + 1]
             for t in range(T):
                 world[t, j] = Rotation.align_vectors(current[t], offsets[c])[0].as_matrix()

@@ -111,7 +111,7 @@ def canonicalize(
     unit_m: metres per source unit, overriding the map's and the file's; when
     all are None the unit is inferred from the body height (reported in info).
     """
-    idx = skeleton_map.source_indices(motion.joint_names, motion.source_path)
+    skeleton_map.source_indices(motion.joint_names, motion.source_path)  # a clear error before any work
     dropped = leading_rest_frames(motion)
     if dropped:
         motion = replace(motion, local_quat_wxyz=motion.local_quat_wxyz[dropped:], local_pos=motion.local_pos[dropped:])
@@ -119,7 +119,7 @@ def canonicalize(
         raise MotionDataError(f"{motion.source_path}: needs at least 2 frames, has {motion.n_frames}")
     quat, pos = resample(motion, target_fps)
     world, _ = forward_kinematics(motion.parents, quat, pos)
-    p = world[:, idx]
+    p = skeleton_map.canonical_positions(world, motion.joint_names, motion.source_path)
     if skeleton_map.up == "y":
         p = y_up_to_z_up(p)
     unit_source = "override"

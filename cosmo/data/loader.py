@@ -4,11 +4,15 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from cosmo.data.asf_amc import read_asf_amc
 from cosmo.data.bvh import read_bvh
 from cosmo.data.convert import TARGET_FPS, CanonicalMotion, canonicalize
 from cosmo.data.errors import MotionDataError
 from cosmo.data.motion import SourceMotion
+from cosmo.data.automap import infer_map
+from cosmo.data.errors import SkeletonMappingError
 from cosmo.data.skeletons import SkeletonMap, detect_map
 
 SUFFIXES = (".bvh", ".amc")
@@ -32,5 +36,38 @@ def load_motion(
 ) -> CanonicalMotion:
     """Read, map and convert a motion file to canonical world motion at `fps`."""
     source = read_source(path)
-    mapping = skeleton_map if skeleton_map is not None else detect_map(source.joint_names, str(path))
-    return canonicalize(source, mapping, unit_m=unit_m, target_fps=fps)
+    mapping = skeleton_map if skeleton_map is not None else find_map(source)
+    motion = canonicalize(source, mapping, unit_m=unit_m, target_fps=fps)
+    if mapping.name == INFERRED:
+        motion.info["inferred_map"] = map_record(mapping)
+    return motion
+
+
+INFERRED = "inferred"
+
+
+def find_map(source: SourceMotion) -> SkeletonMap:
+    """The first built-in map that fits the skeleton, else one inferred from its names and
+    topology (cosmo.data.automap); a short error naming what is missing when neither works."""
+    try:
+        return detect_map(source.joint_names, source.source_path)
+    except SkeletonMappingError:
+        pass
+    try:
+        return infer_map(source, INFERRED)
+    except SkeletonMappingError as exc:
+        root = source.joint_names[int(np.flatnonzero(np.asarray(source.parents) < 0)[0])]
+        raise SkeletonMappingError(
+            f"{source.source_path}: skeleton of {len(source.joint_names)} joints (root {root!r}) fits no built-in map "
+            f"and cannot be mapped from its names: {exc}. Write a map to edit with "
+            f"`python -m cosmo.data map {source.source_path} --out map.json`, then pass --map map.json"
+        ) from None
+
+
+def map_record(mapping: SkeletonMap) -> dict:
+    """A map as the user-map file format (load_map reads it back): midpoints as [a, b] pairs."""
+    joints = {c: list(mapping.midpoints[c]) if c in mapping.midpoints else mapping.joints[c] for c in mapping.joints}
+    record: dict = {"name": mapping.name, "up": mapping.up, "joints": joints}
+    if mapping.unit_m is not None:
+        record["unit"] = mapping.unit_m
+    return record

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import json
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -63,6 +63,9 @@ class SkeletonMap:
     """Metres per source length unit; None = infer from body height."""
     up: str = "y"
     """Source up axis, one of UP_AXES."""
+    midpoints: dict[str, tuple[str, str]] = field(default_factory=dict)
+    """Canonical joints the source lacks (a rig without clavicles, with one spine joint, without
+    a neck), placed halfway between two source joints; their `joints` entry is then ignored."""
 
     def source_indices(self, source_joints: tuple[str, ...], path: str = "") -> np.ndarray:
         """Indices of the source joints in canonical order; error names any unmatched joint."""
@@ -76,6 +79,17 @@ class SkeletonMap:
                 f"Source joints on offer: {list(source_joints)}"
             )
         return np.array([lookup[self.joints[c]] for c in CANONICAL_JOINTS], dtype=np.int64)
+
+    def canonical_positions(self, world: np.ndarray, source_joints: tuple[str, ...], path: str = "") -> np.ndarray:
+        """(T, 21, 3) canonical joint positions from the source joints' world positions (T, J, 3)."""
+        out = world[:, self.source_indices(source_joints, path)]
+        if self.midpoints:
+            lookup = {n: i for i, n in enumerate(source_joints)} | {_strip_namespace(n): i for i, n in enumerate(source_joints)}
+            for c, (a, b) in self.midpoints.items():
+                if a not in lookup or b not in lookup:
+                    raise SkeletonMappingError(f"{path}: map {self.name!r} puts {c} between {a!r} and {b!r}, which the source lacks")
+                out[:, CANONICAL_JOINTS.index(c)] = 0.5 * (world[:, lookup[a]] + world[:, lookup[b]])
+        return out
 
 
 def _strip_namespace(name: str) -> str:
@@ -208,4 +222,14 @@ def load_map(path: str | Path) -> SkeletonMap:
         raise SkeletonMappingError(f"{path}: 'up' must be one of {list(UP_AXES)}, got {up!r}")
     unit = parse_unit(raw["unit"] if "unit" in raw else None, str(path))
     name = raw["name"] if "name" in raw else path.stem
-    return SkeletonMap(str(name), {c: str(joints[c]) for c in CANONICAL_JOINTS}, unit, up)
+    midpoints = {}
+    for c in CANONICAL_JOINTS:
+        value = joints[c]
+        if isinstance(value, list):
+            if len(value) != 2 or not all(isinstance(v, str) for v in value):
+                raise SkeletonMappingError(f"{path}: joint {c!r} must be a source joint name or a pair [a, b] (halfway between), got {value!r}")
+            midpoints[c] = (value[0], value[1])
+        elif not isinstance(value, str):
+            raise SkeletonMappingError(f"{path}: joint {c!r} must be a source joint name or a pair [a, b], got {value!r}")
+    names = {c: (joints[c][0] if c in midpoints else str(joints[c])) for c in CANONICAL_JOINTS}
+    return SkeletonMap(str(name), names, unit, up, midpoints)
