@@ -9,6 +9,7 @@ and parents, and names the key that is wrong.
 from __future__ import annotations
 
 import json
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -146,7 +147,7 @@ def load_clip(path: str | Path) -> Clip:
     try:
         with np.load(path, allow_pickle=False) as data:
             arrays = {k: data[k] for k in data.files}
-    except (ValueError, OSError, EOFError) as exc:
+    except (ValueError, OSError, EOFError, zipfile.BadZipFile) as exc:  # BadZipFile: a corrupted or truncated archive
         raise ClipFormatError(f"{path}: not a readable .npz clip file ({exc})") from exc
     validate_arrays(arrays, str(path))
     return Clip(

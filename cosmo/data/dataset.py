@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import difflib
 import json
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -165,7 +166,7 @@ def load_dataset(path: str | Path) -> MotionDataset:
     try:
         with np.load(path, allow_pickle=False) as data:
             arrays = {k: data[k] for k in data.files}
-    except (ValueError, OSError, EOFError) as exc:
+    except (ValueError, OSError, EOFError, zipfile.BadZipFile) as exc:  # BadZipFile: a corrupted or truncated archive
         raise DatasetError(f"{path}: not a readable dataset file ({exc})") from exc
     missing = [k for k in DATASET_KEYS if k not in arrays]
     if missing:
