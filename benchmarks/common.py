@@ -53,7 +53,7 @@ def commit() -> str:
 def header() -> dict:
     return {
         "command": " ".join([Path(sys.executable).name] + sys.argv),
-        "date": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "date": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
         "commit": commit(),
         "uncommitted_changes": uncommitted_changes(),
         "machine": machine(),
@@ -63,7 +63,7 @@ def header() -> dict:
 def write_results(name: str, record: dict, markdown: str, out_dir: Path = RESULTS) -> tuple[Path, Path]:
     """Write <name>.json and <name>.md, each atomically: an earlier result stays whole until its
     replacement is complete, and a folder that cannot be written is an error naming it."""
-    from cosmo.data.atomic import atomic_path  # noqa: PLC0415
+    from cosmo.data.atomic import atomic_path
 
     j = out_dir / f"{name}.json"
     m = out_dir / f"{name}.md"
@@ -91,7 +91,7 @@ def ensure_dataset(data: Path, mocap: Path) -> Path:
     """The dataset file, built from the Bandai mocap under `mocap` when it is not there yet."""
     if data.is_file():
         return data
-    from cosmo.data.build import BuildOptions, build_dataset  # noqa: PLC0415
+    from cosmo.data.build import BuildOptions, build_dataset
 
     source = mocap / "bandai_namco_2"
     if not source.is_dir():

@@ -25,13 +25,13 @@ import numpy as np
 import torch
 
 from benchmarks.common import REPO, RESULTS, header, write_results
+from cosmo.data.clip import load_clip
 from cosmo.data.dataset import load_dataset
 from cosmo.generate import main as generate_main
-from cosmo.data.clip import load_clip
-from cosmo.models.batches import local_inputs, window_arrays
+from cosmo.models.baselines.classical import ClassicalFill
+from cosmo.models.batches import window_arrays
 from cosmo.models.loaded import LocalModel, TransitionNet
 from cosmo.models.transition import CONTEXT
-from cosmo.models.baselines.classical import ClassicalFill
 
 START = "dataset-2_walk_normal_004:30"
 END = "dataset-2_walk_active_004:60"

@@ -36,10 +36,10 @@ import torch
 
 from benchmarks.common import REPO, RESULTS, header, write_results
 from benchmarks.generation_metrics import apd, diversity_std, jerk_mm, junctions_of, l2p, npss, seam_jerk
-from cosmo.data.dataset import MotionDataset, load_dataset
-from cosmo.generate import main as generate_main
 from cosmo.data.clip import load_clip
+from cosmo.data.dataset import MotionDataset, load_dataset
 from cosmo.data.skeletons import JOINT_INDEX
+from cosmo.generate import main as generate_main
 from cosmo.models.baselines.classical import ClassicalFill
 from cosmo.models.batches import window_arrays
 from cosmo.models.features import frame_at

@@ -21,19 +21,19 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import torch  # noqa: E402
+import matplotlib.pyplot as plt
+import torch
 
-from benchmarks.common import DEFAULT_MOCAP, RESULTS, header, write_results  # noqa: E402
-from benchmarks.ppo_settings import label, plot_curve  # noqa: E402
-from cosmo.data.clip import save_clip  # noqa: E402
-from cosmo.dataclass_cli import to_dict  # noqa: E402
-from imitation.callbacks import read_curve  # noqa: E402
-from imitation.clip_source import clip_from_motion_file  # noqa: E402
-from imitation.config import EvalConfig, TrainConfig  # noqa: E402
-from imitation.evaluate import evaluate  # noqa: E402
-from imitation.run_folder import RunFolder, read_run_config  # noqa: E402
-from imitation.train import train  # noqa: E402
+from benchmarks.common import DEFAULT_MOCAP, RESULTS, header, write_results
+from benchmarks.ppo_settings import label, plot_curve
+from cosmo.data.clip import save_clip
+from cosmo.dataclass_cli import to_dict
+from imitation.callbacks import read_curve
+from imitation.clip_source import clip_from_motion_file
+from imitation.config import EvalConfig, TrainConfig
+from imitation.evaluate import evaluate
+from imitation.run_folder import RunFolder, read_run_config
+from imitation.train import train
 
 CLIPS = {"walk": "dataset-2_walk_normal_001", "run": "dataset-2_run_normal_001"}
 TARGET_RETURN = 0.7
@@ -95,14 +95,14 @@ def run_clip(name: str, stem: str, args: argparse.Namespace) -> dict:
 def plot(results: dict[str, dict], path: Path) -> Path:
     fig, axes = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
     colours = {"walk": "tab:blue", "run": "tab:orange"}
-    for ax, key, target, label in (
+    for ax, key, target, axis_label in (
         (axes[0], "normalized_return", TARGET_RETURN, "normalized return"),
         (axes[1], "normalized_length", TARGET_LENGTH, "normalized episode length"),
     ):
         for name, res in results.items():
             plot_curve(ax, res["curve"], key, colours[name], name)
         ax.axhline(target, color="grey", ls=":", label=f"walk target {target} (within 5M samples)")
-        ax.set_ylabel(label)
+        ax.set_ylabel(axis_label)
     axes[0].legend(fontsize=7, loc="upper left")
     fig.suptitle("PPO tracking of real Bandai clips (imitation/Tracking-v0)")
     path.parent.mkdir(parents=True, exist_ok=True)

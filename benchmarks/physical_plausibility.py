@@ -41,8 +41,8 @@ QUICK_TIMESTEPS = 2048
 
 def rival_models(data: Path, quick: bool, cache: Path) -> Path:
     """A --models folder with every method's weights (trained and cached by generation_quality)."""
-    import benchmarks.generation_quality as gq  # noqa: PLC0415
-    from cosmo.data.dataset import load_dataset  # noqa: PLC0415
+    import benchmarks.generation_quality as gq
+    from cosmo.data.dataset import load_dataset
 
     gq.use_cache(quick, cache / "rivals" if quick else None)
     budget = gq.QUICK if quick else gq.FULL
@@ -51,8 +51,8 @@ def rival_models(data: Path, quick: bool, cache: Path) -> Path:
 
 def write_gifs(results: list[dict], methods: list[str], out: Path, suffix: str) -> list[dict]:
     """Side-by-side GIFs (policy | reference) of the first clip of each method in `methods`."""
-    from imitation.config import EvalConfig  # noqa: PLC0415
-    from imitation.evaluate import evaluate  # noqa: PLC0415
+    from imitation.config import EvalConfig
+    from imitation.evaluate import evaluate
 
     gifs = []
     for method in methods:

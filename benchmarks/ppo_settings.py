@@ -17,14 +17,14 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from benchmarks.common import RESULTS, header, write_results  # noqa: E402
-from cosmo.dataclass_cli import flatten, to_dict  # noqa: E402
-from imitation.callbacks import read_curve  # noqa: E402
-from imitation.config import TrainConfig  # noqa: E402
-from imitation.run_folder import RunFolder, read_run_config  # noqa: E402
+from benchmarks.common import RESULTS, header, write_results
+from cosmo.dataclass_cli import flatten, to_dict
+from imitation.callbacks import read_curve
+from imitation.config import TrainConfig
+from imitation.run_folder import RunFolder, read_run_config
 
 #: Settings that do not change what is learned (left out of the labels).
 BOOKKEEPING = {"clip", "clips", "out", "timesteps", "resume", "checkpoint_every", "eval_every", "eval_episodes",

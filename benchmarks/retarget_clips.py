@@ -75,8 +75,8 @@ def real_clips(mocap: Path, scratch: Path) -> list[tuple[str, str, Clip]]:
 
 def generated_clips(data: Path, models: Path, cache: Path, n: int) -> list[tuple[str, str, Clip]]:
     """(name, method, clip) of n COSMO and n linear-seam clips (benchmarks.plausibility.clips)."""
-    from benchmarks.plausibility.clips import make_clips  # noqa: PLC0415
-    from cosmo.data.clip import load_clip  # noqa: PLC0415
+    from benchmarks.plausibility.clips import make_clips
+    from cosmo.data.clip import load_clip
 
     specs = make_clips(["cosmo", "linear"], n, data, models, cache)
     return [(f"{s['method']}_{s['seed']}", s["method"], load_clip(s["clip"])) for s in specs if s["method"] != "mocap"]

@@ -31,23 +31,23 @@ import os
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ[_var] = "1"  # before numpy is imported: one core
 
-import argparse  # noqa: E402
-import tempfile  # noqa: E402
-import time  # noqa: E402
-from dataclasses import replace  # noqa: E402
-from pathlib import Path  # noqa: E402
+import argparse
+import tempfile
+import time
+from dataclasses import replace
+from pathlib import Path
 
-import numpy as np  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
+import numpy as np
+from matplotlib.figure import Figure
 
-from benchmarks.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, pin_to_one_cpu, write_results  # noqa: E402
-from benchmarks.retarget_clips import generated_clips, real_clips  # noqa: E402
-from sim import humanoid  # noqa: E402
-from sim.metrics import MetricsConfig, clip_metrics  # noqa: E402
-from sim.metrics.fidelity import BENDS, JUDGED_SEGMENTS, interior_angle_deg  # noqa: E402
-from sim.metrics.kinematic import joint_metrics  # noqa: E402
-from sim.retarget import RetargetConfig, retarget_clip  # noqa: E402
-from sim.retarget.kinematics import body_positions  # noqa: E402
+from benchmarks.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, pin_to_one_cpu, write_results
+from benchmarks.retarget_clips import generated_clips, real_clips
+from sim import humanoid
+from sim.metrics import MetricsConfig, clip_metrics
+from sim.metrics.fidelity import BENDS, JUDGED_SEGMENTS, interior_angle_deg
+from sim.metrics.kinematic import joint_metrics
+from sim.retarget import RetargetConfig, retarget_clip
+from sim.retarget.kinematics import body_positions
 
 RECIPES = ("humanoid", "source_ankles", "source")
 LIMITS = {"bend_deg": 3.0, "direction_deg": 3.0, "slide_extra_mm": 5.0, "penetration_extra_mm": 1.0,

@@ -27,23 +27,23 @@ import os
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ[_var] = "1"  # before numpy is imported: one core
 
-import argparse  # noqa: E402
-import tempfile  # noqa: E402
-import time  # noqa: E402
-from dataclasses import replace  # noqa: E402
-from pathlib import Path  # noqa: E402
+import argparse
+import tempfile
+import time
+from dataclasses import replace
+from pathlib import Path
 
-import numpy as np  # noqa: E402
+import numpy as np
 
-from benchmarks.common import DEFAULT_MOCAP, RESULTS, header, pin_to_one_cpu, write_results  # noqa: E402
-from benchmarks.retarget_clips import BANDAI, real_clips  # noqa: E402
-from sim import humanoid  # noqa: E402
-from sim.metrics import MetricsConfig, clip_metrics, format_table  # noqa: E402
-from sim.retarget import RetargetConfig, retarget_clip  # noqa: E402
-from sim.retarget.ik import IKSolver, IKStats  # noqa: E402
-from sim.retarget.kinematics import body_positions, rest_body_positions  # noqa: E402
-from sim.retarget.pipeline import check_positions, initial_targets  # noqa: E402
-from sim.retarget.targets import heading_yaw  # noqa: E402
+from benchmarks.common import DEFAULT_MOCAP, RESULTS, header, pin_to_one_cpu, write_results
+from benchmarks.retarget_clips import BANDAI, real_clips
+from sim import humanoid
+from sim.metrics import MetricsConfig, clip_metrics, format_table
+from sim.retarget import RetargetConfig, retarget_clip
+from sim.retarget.ik import IKSolver, IKStats
+from sim.retarget.kinematics import body_positions, rest_body_positions
+from sim.retarget.pipeline import check_positions, initial_targets
+from sim.retarget.targets import heading_yaw
 
 #: Clips whose float is judged (< 10 mm): walking content. CMU 02_01 and 12_01 are walks; 01_01
 #: jumps (pelvis up to 1.23 m), 131_01 / 131_02 crouch and kick (toes up to 0.5 m): reported only.

@@ -29,11 +29,11 @@ import numpy as np
 
 from benchmarks.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, write_results
 from cosmo.data.clip import save_clip
-from imitation.callbacks import read_curve, reached_target
+from imitation.callbacks import reached_target, read_curve
 from imitation.config import EvalConfig, TrainConfig
 from imitation.evaluate import evaluate
 from imitation.library import ClipFilter, gather_clips, retarget_all, save_library
-from imitation.run_folder import read_run_config, RunFolder
+from imitation.run_folder import RunFolder, read_run_config
 from imitation.train import train
 
 TARGET_SUCCESS = 0.8
@@ -58,7 +58,7 @@ def group_clips(data: Path, models: Path, cache: Path, cosmo_clips: int) -> dict
             clips = [clips[i] for i in np.unique(picks)]
         groups[name] = clips
     if cosmo_clips:
-        from benchmarks.retarget_clips import generated_clips  # noqa: PLC0415
+        from benchmarks.retarget_clips import generated_clips
 
         groups["COSMO clips (480 frames)"] = [(n, c) for n, kind, c in generated_clips(data, models, cache, cosmo_clips) if kind == "cosmo"]
     return {name: retarget_all(clips, workers=2) for name, clips in groups.items()}
@@ -115,7 +115,7 @@ def finetune(tracker: Path, clip_name: str, clip, budget: int, work: Path, zero_
 
 
 def plot(record: dict, path: Path) -> Path:
-    from matplotlib.figure import Figure  # noqa: PLC0415
+    from matplotlib.figure import Figure
 
     fig = Figure(figsize=(12, 4.2), constrained_layout=True)
     a, b = fig.subplots(1, 2)

@@ -23,7 +23,6 @@ from dataclasses import asdict, dataclass, field
 from typing import Protocol
 
 import numpy as np
-import torch
 
 from cosmo.models.features import Frame2D, frame_at, heading_angle, root_xy, wrap_angle
 from cosmo.models.loaded import LocalModel
@@ -80,7 +79,7 @@ class State:
         xy = root_xy(self.context_w)
         return float(np.linalg.norm(xy[-1] - xy[0]) / ((len(xy) - 1) / 30.0))
 
-    def placed(self, frame: Frame2D) -> "State":
+    def placed(self, frame: Frame2D) -> State:
         """The same state moved so its state frame sits at `frame` (origin, yaw)."""
         own = frame_at(self.context_w, -1 if self.is_start else 0)
         local = own.to_local(self.context_w)

@@ -29,9 +29,9 @@ from cosmo.data.clip import Clip, load_clip, save_clip
 from cosmo.data.contacts import foot_contacts
 from cosmo.data.dataset import MotionDataset, load_dataset
 from cosmo.data.errors import DatasetError, MotionDataError
-from cosmo.models.features import Frame2D, frame_at
 from cosmo.models.baselines.classical import ClassicalFill
 from cosmo.models.baselines.loaded import RecurrentModel
+from cosmo.models.features import Frame2D, frame_at
 from cosmo.models.loaded import MODEL_FILE, LocalModel, TransitionNet, sha256
 from cosmo.models.transition import CONTEXT
 from cosmo.routes import load_route

@@ -46,7 +46,7 @@ class ReferenceBank:
     """(N,) bool: passes the reference rules."""
 
     @classmethod
-    def build(cls, ds: MotionDataset, split: str = "ref", window: int = 120, stride: int = 5) -> "ReferenceBank":
+    def build(cls, ds: MotionDataset, split: str = "ref", window: int = 120, stride: int = 5) -> ReferenceBank:
         try:
             local, contacts, index = window_arrays(ds, split, window, stride)
         except ValueError as exc:

@@ -39,7 +39,7 @@ def load_tracking_clip(path: str | Path, retarget_config: RetargetConfig | None 
 def load_tracking_clips(path: str | Path, retarget_config: RetargetConfig | None = None) -> list[tuple[str, Clip]]:
     """(name, retargeted clip) of a clip file, or of every clip in a clip-library file
     (imitation.library)."""
-    from imitation.library import LIBRARY_KEYS, load_library  # noqa: PLC0415 (library imports this module)
+    from imitation.library import LIBRARY_KEYS, load_library
 
     path = Path(path)
     if not path.is_file():

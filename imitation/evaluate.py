@@ -21,27 +21,27 @@ import os
 # MuJoCo reads MUJOCO_GL when it is first imported, so the default must be set before that.
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-import argparse  # noqa: E402
-import dataclasses  # noqa: E402
-import json  # noqa: E402
-import pickle  # noqa: E402
-import sys  # noqa: E402
-from pathlib import Path  # noqa: E402
+import argparse
+import dataclasses
+import json
+import pickle
+import sys
+from pathlib import Path
 
-import numpy as np  # noqa: E402
-from stable_baselines3 import PPO  # noqa: E402
-from stable_baselines3.common.vec_env import VecNormalize  # noqa: E402
+import numpy as np
+from stable_baselines3 import PPO
+from stable_baselines3.common.vec_env import VecNormalize
 
-from cosmo.data.atomic import atomic_path  # noqa: E402
-from cosmo.data.errors import ClipFormatError  # noqa: E402
-from cosmo.dataclass_cli import add_arguments, from_dict, given_options, to_dict  # noqa: E402
-from imitation.config import EvalConfig  # noqa: E402
-from imitation.env import TrackingEnv  # noqa: E402
-from imitation.errors import ImitationConfigError, ImitationError, RunFolderError  # noqa: E402
-from imitation.reward import TERM_NAMES  # noqa: E402
-from imitation.run_folder import RunFolder, read_run_config  # noqa: E402
-from sim.metrics.limits import joint_limit_use  # noqa: E402
-from sim.play import RenderError  # noqa: E402
+from cosmo.data.atomic import atomic_path
+from cosmo.data.errors import ClipFormatError
+from cosmo.dataclass_cli import add_arguments, from_dict, given_options, to_dict
+from imitation.config import EvalConfig
+from imitation.env import TrackingEnv
+from imitation.errors import ImitationConfigError, ImitationError, RunFolderError
+from imitation.reward import TERM_NAMES
+from imitation.run_folder import RunFolder, read_run_config
+from sim.metrics.limits import joint_limit_use
+from sim.play import RenderError
 
 METRIC_KEYS = ("normalized_return", "normalized_length", "g_mpjpe_mm", "accel_error_mm_per_frame2", "joint_limit_fraction")
 

@@ -26,7 +26,7 @@ from imitation.run_folder import RunFolder
 
 def plot_learning_curve(csv_path: Path, png_path: Path, title: str) -> Path:
     """Return, length and success of a run's evaluations and training episodes against samples."""
-    from matplotlib.figure import Figure  # noqa: PLC0415
+    from matplotlib.figure import Figure
 
     rows = read_curve(csv_path)
     s = [r["samples"] for r in rows]

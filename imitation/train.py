@@ -19,8 +19,8 @@ import dataclasses
 import shutil
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 import gymnasium as gym
 import numpy as np
@@ -35,10 +35,10 @@ from cosmo.data.errors import ClipFormatError
 from cosmo.dataclass_cli import add_arguments, flatten, from_dict, given_options, merge, to_dict
 from imitation.callbacks import LearningCurveWriter, SaveVecNormalize, TrainingEpisodeStats, UpdateThreads, best_eval_return
 from imitation.clip_source import ensure_retargeted, file_sha256
-from imitation.library import ClipFilter, gather_clips, load_library, retarget_all, save_library
 from imitation.config import EnvConfig, TrainConfig
 from imitation.env import TrackingEnv
 from imitation.errors import ImitationConfigError, ImitationError, RunFolderError
+from imitation.library import ClipFilter, gather_clips, load_library, retarget_all, save_library
 from imitation.run_folder import RunFolder, read_run_config, write_run_config
 from imitation.vec_env import WorkerVecEnv
 from sim.retarget import RetargetError
@@ -331,7 +331,7 @@ def train(config: TrainConfig, overrides: dict | None = None) -> RunFolder:
 
 def load_policy_weights(model: PPO, path: Path) -> None:
     """The policy (and value) weights of a saved PPO model into `model`; an error if the networks differ."""
-    from stable_baselines3.common.save_util import load_from_zip_file  # noqa: PLC0415
+    from stable_baselines3.common.save_util import load_from_zip_file
 
     _, params, _ = load_from_zip_file(str(path), device="cpu")
     if params is None or "policy" not in params:

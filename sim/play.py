@@ -25,23 +25,23 @@ _GL_FROM_USER = "MUJOCO_GL" in os.environ
 if "mujoco" not in sys.modules:
     os.environ.setdefault("MUJOCO_GL", "egl")
 
-import argparse  # noqa: E402
-import threading  # noqa: E402
-import time  # noqa: E402
-from dataclasses import dataclass  # noqa: E402
-from pathlib import Path  # noqa: E402
+import argparse
+import threading
+import time
+from dataclasses import dataclass
+from pathlib import Path
 
-import mujoco  # noqa: E402
-import numpy as np  # noqa: E402
+import mujoco
+import numpy as np
 
-from cosmo.data.atomic import atomic_path  # noqa: E402
-from cosmo.data.clip import Clip, load_clip  # noqa: E402
-from cosmo.data.errors import MotionDataError  # noqa: E402
-from cosmo.data.skeletons import CANONICAL_PARENTS  # noqa: E402
-from sim import humanoid  # noqa: E402
-from sim.retarget import RetargetError, make_targets, retarget_clip  # noqa: E402
-from sim.retarget.targets import target_frame_from_meta  # noqa: E402
-from sim.retarget.kinematics import rest_body_positions  # noqa: E402
+from cosmo.data.atomic import atomic_path
+from cosmo.data.clip import Clip, load_clip
+from cosmo.data.errors import MotionDataError
+from cosmo.data.skeletons import CANONICAL_PARENTS
+from sim import humanoid
+from sim.retarget import RetargetError, make_targets, retarget_clip
+from sim.retarget.kinematics import rest_body_positions
+from sim.retarget.targets import target_frame_from_meta
 
 REF_RGBA = (0.95, 0.25, 0.2, 1.0)
 SECOND_RGBA = (0.35, 0.55, 0.95, 1.0)
@@ -182,7 +182,7 @@ def side_by_side(frames_a: list[np.ndarray], frames_b: list[np.ndarray]) -> list
 
 def write_video(path: Path, frames: list[np.ndarray], fps: float) -> Path:
     """Write .mp4 (H.264 via imageio-ffmpeg) or .gif atomically (temp file + rename)."""
-    import imageio.v2 as imageio  # noqa: PLC0415  (imageio is only needed to write videos)
+    import imageio.v2 as imageio
 
     path = Path(path)
     suffix = path.suffix.lower()
@@ -253,7 +253,7 @@ class Playback:
 
 def view(model: mujoco.MjModel, clip: Clip, ref: np.ndarray | None, ref_offset_m) -> None:
     """Interactive, looping viewer (needs a display)."""
-    import mujoco.viewer  # noqa: PLC0415  (GLFW is only needed for the interactive viewer)
+    import mujoco.viewer
 
     data = mujoco.MjData(model)
     clock = Playback(clip.n_frames, clip.fps)

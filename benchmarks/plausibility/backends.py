@@ -42,7 +42,7 @@ def _process_pool(specs: list[dict], settings: JobSettings, workers: int) -> lis
 
 def _ray(specs: list[dict], settings: JobSettings, workers: int, address: str | None) -> list[dict]:
     try:
-        import ray  # noqa: PLC0415
+        import ray
     except ImportError as exc:  # pragma: no cover - ray is a declared dependency
         raise BackendError("--backend ray needs the `ray` package (pip install 'ray>=2.40')") from exc
     started = not ray.is_initialized()

@@ -24,13 +24,13 @@ WEIGHTS = {"cosmo": ("local", "global"), "cosmo-paper": ("local", "global"), "va
 
 def make_clips(methods: list[str], n: int, data: Path, models: Path, cache: Path) -> list[dict]:
     """Job specs {method, seed, clip} of every method's clips and of the mocap row."""
-    import dataclasses  # noqa: PLC0415
-    import json  # noqa: PLC0415
+    import dataclasses
+    import json
 
-    from cosmo.cleanup import CleanupConfig  # noqa: PLC0415
-    from cosmo.data.clip import save_clip  # noqa: PLC0415
-    from cosmo.data.dataset import load_dataset  # noqa: PLC0415
-    from cosmo.generate import main as generate_main  # noqa: PLC0415
+    from cosmo.cleanup import CleanupConfig
+    from cosmo.data.clip import save_clip
+    from cosmo.data.dataset import load_dataset
+    from cosmo.generate import main as generate_main
 
     # the improved variant's clips change with the clean-up's settings and code
     cleanup_key = (json.dumps(dataclasses.asdict(CleanupConfig()), sort_keys=True),

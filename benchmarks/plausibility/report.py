@@ -8,10 +8,10 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from benchmarks.plausibility.stages import TRACKING  # noqa: E402
+from benchmarks.plausibility.stages import TRACKING
 
 RANDOM_STARTS = ("normalized_return", "normalized_length")
 KINEMATIC = ("knee_bend_error_deg", "segment_direction_error_deg", "limit_demand_fraction", "limit_demand_max_deg",

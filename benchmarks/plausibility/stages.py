@@ -62,7 +62,7 @@ def write_json(path: Path, record: dict) -> None:
 
 
 def _threads() -> None:
-    import torch  # noqa: PLC0415
+    import torch
 
     torch.set_num_threads(1)
 
@@ -70,12 +70,13 @@ def _threads() -> None:
 def retarget_stage(clip: str, settings: JobSettings) -> dict:
     """Retarget a clip onto the humanoid and measure it (sim.metrics); returns
     {"retargeted": path, "kinematic": metrics}."""
-    from cosmo.data.clip import load_clip, save_clip  # noqa: PLC0415
-    from sim.metrics.report import clip_metrics  # noqa: PLC0415
-    from sim.retarget.config import RetargetConfig  # noqa: PLC0415
-    from sim.retarget.pipeline import retarget_clip  # noqa: PLC0415
-
-    from sim.retarget.pipeline import RETARGET_VERSION  # noqa: PLC0415
+    from cosmo.data.clip import load_clip, save_clip
+    from sim.metrics.report import clip_metrics
+    from sim.retarget.config import RetargetConfig
+    from sim.retarget.pipeline import (
+        RETARGET_VERSION,
+        retarget_clip,
+    )
 
     config = RetargetConfig()
     work = Path(settings.cache) / "retarget" / digest(Path(clip), dataclasses.asdict(config), RETARGET_VERSION, METRICS_VERSION)
@@ -100,9 +101,9 @@ def train_args(settings: JobSettings, timesteps: int) -> list[str]:
 def train_stage(retarget: dict, settings: JobSettings) -> str:
     """The tracking policy of a retargeted clip (its run folder): the tracker itself, the tracker
     fine-tuned on the clip, or a policy trained (or resumed) from scratch."""
-    from cosmo.dataclass_cli import to_dict  # noqa: PLC0415
-    from imitation.config import TrainConfig  # noqa: PLC0415
-    from imitation.train import main as train_main  # noqa: PLC0415
+    from cosmo.dataclass_cli import to_dict
+    from imitation.config import TrainConfig
+    from imitation.train import main as train_main
 
     if settings.tracker is not None and settings.finetune == 0:
         return settings.tracker
@@ -132,9 +133,9 @@ def train_stage(retarget: dict, settings: JobSettings) -> str:
 def evaluate_stage(run: str, retarget: dict, settings: JobSettings) -> dict:
     """Evaluate a policy on the retargeted clip, from frame 0 and from random starts; returns the
     tracking summaries and the policy's learning curve on this clip (none for the tracker as is)."""
-    from imitation.callbacks import read_curve  # noqa: PLC0415
-    from imitation.config import EvalConfig  # noqa: PLC0415
-    from imitation.evaluate import evaluate  # noqa: PLC0415
+    from imitation.callbacks import read_curve
+    from imitation.config import EvalConfig
+    from imitation.evaluate import evaluate
 
     _threads()
     root = Path(run)

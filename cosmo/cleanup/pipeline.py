@@ -49,7 +49,7 @@ class CleanupConfig:
             raise ValueError(f"CleanupConfig.lock_speed_mps must be > 0, got {self.lock_speed_mps}")
 
     @classmethod
-    def off(cls) -> "CleanupConfig":
+    def off(cls) -> CleanupConfig:
         """Nothing runs (the paper's generator)."""
         return cls(smooth=False, seams=False, bones=False, feet=False)
 

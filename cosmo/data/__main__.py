@@ -59,10 +59,10 @@ def _parser() -> argparse.ArgumentParser:
 
 def show_map(path: Path, out: Path | None) -> str:
     """The map a file's skeleton gets, as text (and as a user-map file at `out`)."""
-    import json  # noqa: PLC0415
+    import json
 
-    from cosmo.data.atomic import atomic_path  # noqa: PLC0415
-    from cosmo.data.loader import find_map, map_record, read_source  # noqa: PLC0415
+    from cosmo.data.atomic import atomic_path
+    from cosmo.data.loader import find_map, map_record, read_source
 
     source = read_source(path)
     mapping = find_map(source)
@@ -80,7 +80,7 @@ def show_map(path: Path, out: Path | None) -> str:
 
 def write_bank(dataset: Path, out: Path) -> str:
     """The dataset's D_R clips alone (compressed), with where they came from in the meta."""
-    import hashlib  # noqa: PLC0415
+    import hashlib
 
     ds = load_dataset(dataset)
     ref = ds.indices("ref")
@@ -99,8 +99,8 @@ def write_bank(dataset: Path, out: Path) -> str:
 
 def export(source: Path, clip_name: str | None, out: Path) -> str:
     """Write a dataset clip or a clip file as BVH (.bvh) or a clip file (.npz); a line saying what."""
-    from cosmo.data.bvh_export import write_bvh  # noqa: PLC0415
-    from cosmo.data.clip import load_clip  # noqa: PLC0415
+    from cosmo.data.bvh_export import write_bvh
+    from cosmo.data.clip import load_clip
 
     suffix = out.suffix.lower()
     if suffix not in (".bvh", ".npz"):

@@ -57,7 +57,7 @@ class Frame2D:
     def to_world(self, positions: np.ndarray) -> np.ndarray:
         return positions @ rot_z(np.asarray(self.yaw)).T + np.array([self.origin_xy[0], self.origin_xy[1], 0.0])
 
-    def then(self, local: "Frame2D") -> "Frame2D":
+    def then(self, local: Frame2D) -> Frame2D:
         """The world frame of `local` expressed in this frame."""
         c, s = np.cos(self.yaw), np.sin(self.yaw)
         ox = self.origin_xy + np.array([c * local.origin_xy[0] - s * local.origin_xy[1], s * local.origin_xy[0] + c * local.origin_xy[1]])
@@ -92,7 +92,7 @@ class Normalizer:
     std: np.ndarray
 
     @classmethod
-    def fit(cls, x: np.ndarray, min_std: float = 1e-3) -> "Normalizer":
+    def fit(cls, x: np.ndarray, min_std: float = 1e-3) -> Normalizer:
         flat = x.reshape(-1, x.shape[-1]).astype(np.float64)
         return cls(flat.mean(0), np.maximum(flat.std(0), min_std))
 
@@ -110,5 +110,5 @@ class Normalizer:
         return {"mean": torch.as_tensor(self.mean), "std": torch.as_tensor(self.std)}
 
     @classmethod
-    def from_state_dict(cls, d: dict) -> "Normalizer":
+    def from_state_dict(cls, d: dict) -> Normalizer:
         return cls(d["mean"].numpy().astype(np.float64), d["std"].numpy().astype(np.float64))

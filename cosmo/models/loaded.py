@@ -30,7 +30,7 @@ class LocalModel:
     path: Path
 
     @classmethod
-    def load(cls, path: str | Path) -> "LocalModel":
+    def load(cls, path: str | Path) -> LocalModel:
         data = load_checkpoint(path, ("local",))
         net = load_weights(LocalComposer(LocalConfig(**data["config"])), data, path)
         n = data["normalizers"]
@@ -72,7 +72,7 @@ class TransitionNet:
     kind: str
 
     @classmethod
-    def load(cls, path: str | Path, kinds: tuple[str, ...] = ("global",)) -> "TransitionNet":
+    def load(cls, path: str | Path, kinds: tuple[str, ...] = ("global",)) -> TransitionNet:
         data = load_checkpoint(path, kinds)
         net = load_weights(TransitionModel(TransitionConfig(**data["config"])), data, path)
         return cls(net, Normalizer.from_state_dict(data["normalizers"]["x"]), Path(path), str(data["kind"]))

@@ -8,16 +8,15 @@ import mujoco
 import numpy as np
 
 from cosmo.data.clip import Clip
+from cosmo.data.contacts import foot_contacts
 from sim import humanoid
 from sim.metrics.dynamics import RootForceConfig, residual_root_wrench, root_force_ratios
-from cosmo.data.contacts import foot_contacts
 from sim.metrics.fidelity import fidelity, stance_slide_mm
 from sim.metrics.humanoid import foot_geom_samples, hinge_positions, ik_residual_mm, joint_limit_violation
 from sim.metrics.kinematic import HEIGHT_TOLERANCE_M, NEAR_GROUND_M, SKATE_SPEED_MPS, joint_metrics, point_metrics
-from sim.retarget.kinematics import body_positions, rest_body_positions
 from sim.metrics.limits import limit_demand
+from sim.retarget.kinematics import body_positions, rest_body_positions
 from sim.retarget.targets import make_targets, target_frame_from_meta
-
 
 #: Humanoid foot geoms are in stance when their lowest point is within this of the ground in both
 #: frames of a pair (a surface touches the ground; joints sit inside the foot, hence docs/DESIGN.md's 5 cm)...

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from benchmarks.generation_metrics import jerk_mm
 from cosmo.cleanup import CleanupConfig, clean_up
 from cosmo.cleanup.bones import bone_length_std_mm, bone_lengths, end_state_lengths, project_bone_lengths
 from cosmo.cleanup.foot_lock import LEGS, lock_feet, lock_offsets, place_toe, runs, two_bone_ik
@@ -12,7 +13,6 @@ from cosmo.cleanup.seams import decay_curve, inertialize_seam
 from cosmo.cleanup.smoothing import low_pass
 from cosmo.data.dataset import load_dataset
 from cosmo.data.skeletons import CANONICAL_PARENTS
-from benchmarks.generation_metrics import jerk_mm
 
 
 @pytest.fixture(scope="module")

@@ -8,7 +8,7 @@ import pytest
 from cosmo.data.clip import load_clip
 from cosmo.data.dataset import load_dataset
 from cosmo.generate import main
-from cosmo.models.features import heading_angle, root_xy
+from cosmo.models.features import root_xy
 
 START = "dataset-2_walk_normal_004:30"
 END = "dataset-2_walk_active_004:60"
@@ -117,8 +117,7 @@ def test_route_mode_over_1500_frames(bandai_dataset_path, models_dir, tmp_path):
     clip = load_clip(out)
     assert clip.n_frames > 1500
     # the root path follows the route: every waypoint has the character pass within 1.5 m
-    from cosmo.compose import Path2D
-    from cosmo.models.features import Frame2D, frame_at
+    from cosmo.models.features import frame_at
     from cosmo.routes import letter_route
 
     s0 = frame_at(clip.positions[:1].astype(np.float64))

@@ -22,7 +22,7 @@ class RecurrentModel:
     path: Path
 
     @classmethod
-    def load(cls, path: str | Path, kind: str) -> "RecurrentModel":
+    def load(cls, path: str | Path, kind: str) -> RecurrentModel:
         data = load_checkpoint(path, (kind,))
         cfg = RecurrentConfig(**data["config"])
         if kind == "vae":
