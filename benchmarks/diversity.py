@@ -1,0 +1,167 @@
+"""Diversity that counts only plausible variety, over many (s_0, s_L) pairs.
+
+    python benchmarks/diversity.py [--pairs 8] [--samples 4] [--models runs/generation_quality/models/full]
+
+The paper's diversity (the std of every root-relative joint coordinate) and APD reward any
+variation, including broken bodies and a character that drifts away: the VAE and GAN "win" by
+metres of drift. Here every sample is first judged by the same plausibility gate, with bounds
+taken from the real motion of this run (D_R walking takes):
+
+  * bone-length std <= 5 mm (a body that keeps its bones),
+  * foot skate <= 1.3x mocap's and penetration <= 5 mm (feet that stay on the ground),
+
+and diversity is measured over the samples that pass only, root-relative (each frame in its own
+ground frame, so drift does not count): the std of all joints (the paper's measure) and APD
+between the K samples of a pair. A method whose samples fail the gate has no plausible variety to
+show, whatever its raw numbers. Pairs: generation_quality's pair and `--pairs` drawn from held-out
+walking takes (benchmarks/cleanup_ablation.py's draw). Writes benchmarks/results/diversity.{md,json}.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from benchmarks.cleanup_ablation import BENCHMARK_PAIR, WALKS, draw_pairs
+from benchmarks.common import REPO, RESULTS, header, write_results
+from benchmarks.generation_metrics import root_relative
+from cosmo import generate
+from cosmo.cleanup.bones import bone_length_std_mm
+from cosmo.data.dataset import load_dataset
+from sim.metrics.kinematic import joint_metrics
+
+#: (row label, cosmo.generate --method, --variant)
+METHODS = (
+    ("COSMO (improved, shipped)", "cosmo", "improved"),
+    ("COSMO (paper)", "cosmo", "paper"),
+    ("Baseline3 (bi-directional, no goal)", "baseline3", "paper"),
+    ("VAE", "vae", "paper"),
+    ("GAN", "gan", "paper"),
+    ("copy-paste", "copy-paste", "paper"),
+    ("linear", "linear", "paper"),
+)
+BONE_STD_MAX_MM = 5.0
+SKATE_FACTOR = 1.3
+PENETRATION_MAX_MM = 5.0
+
+
+def plausibility(positions: np.ndarray) -> dict[str, float]:
+    m = joint_metrics(positions, 30.0)
+    return {"bone_std_mm": bone_length_std_mm(positions), "skate_mm_per_frame": m["skate_mm_per_frame"], "penetration_mm": m["penetration_mm"]}
+
+
+def passes(p: dict[str, float], skate_max: float) -> bool:
+    return p["bone_std_mm"] <= BONE_STD_MAX_MM and p["skate_mm_per_frame"] <= skate_max and p["penetration_mm"] <= PENETRATION_MAX_MM
+
+
+def apd_root_relative(seqs: list[np.ndarray]) -> float | None:
+    """Mean pairwise joint distance between root-relative sequences (m); None for fewer than two."""
+    if len(seqs) < 2:
+        return None
+    rel = [root_relative(s) for s in seqs]
+    d = [np.linalg.norm(rel[i] - rel[j], axis=-1).mean() for i in range(len(rel)) for j in range(i + 1, len(rel))]
+    return float(np.mean(d))
+
+
+def generated(data: Path, models: Path, method: str, variant: str, start: str, end: str, seed: int) -> np.ndarray:
+    args = generate.parser().parse_args(["--data", str(data), "--models", str(models), "--start", start, "--end", end,
+                                         "--method", method, "--variant", variant, "--seed", str(seed), "--out", "unused.npz"])  # fmt: skip
+    return generate.run(args).positions.astype(np.float64)
+
+
+def run(data: Path, models: Path, n_pairs: int, samples: int) -> dict:
+    ds = load_dataset(data)
+    real = [ds.clip_positions(i).astype(np.float64) for i in ds.indices("ref") if ds.content[i] in WALKS and len(ds.clip_positions(i)) >= 120]
+    real_p = [plausibility(p) for p in real]
+    skate_max = SKATE_FACTOR * float(np.mean([p["skate_mm_per_frame"] for p in real_p]))
+    pairs = [BENCHMARK_PAIR, *draw_pairs(ds, n_pairs)]
+    rows = {}
+    for label, method, variant in METHODS:
+        kept_all, apd_plausible, apd_raw, judged = [], [], [], []
+        for start, end in tqdm(pairs, desc=label):
+            seqs = [generated(data, models, method, variant, start, end, s) for s in range(samples)]
+            checks = [plausibility(s) for s in seqs]
+            ok = [s for s, c in zip(seqs, checks) if passes(c, skate_max)]
+            judged += checks
+            kept_all += ok
+            apd_raw.append(float(np.mean([np.linalg.norm(seqs[i] - seqs[j], axis=-1).mean()
+                                          for i in range(len(seqs)) for j in range(i + 1, len(seqs))])))  # fmt: skip
+            a = apd_root_relative(ok)
+            if a is not None:
+                apd_plausible.append(a)
+        pooled = np.concatenate([root_relative(s) for s in kept_all]) if kept_all else None
+        rows[label] = {
+            "samples": len(judged),
+            "plausible_fraction": len(kept_all) / len(judged),
+            "mean_bone_std_mm": float(np.mean([c["bone_std_mm"] for c in judged])),
+            "mean_skate_mm_per_frame": float(np.mean([c["skate_mm_per_frame"] for c in judged])),
+            "diversity_std_plausible_cm": None if pooled is None else float(pooled.reshape(len(pooled), -1).std(axis=0).mean() * 100),
+            "apd_root_relative_plausible_cm": float(np.mean(apd_plausible) * 100) if apd_plausible else None,
+            "pairs_with_two_plausible": len(apd_plausible),
+            "apd_raw_cm": float(np.mean(apd_raw) * 100),
+        }
+        print(f"[diversity] {label}: {rows[label]}", flush=True)
+    pooled_real = np.concatenate([root_relative(p) for p in real])
+    mocap = {"clips": len(real), "plausible_fraction": float(np.mean([passes(p, skate_max) for p in real_p])),
+             "diversity_std_cm": float(pooled_real.reshape(len(pooled_real), -1).std(axis=0).mean() * 100)}  # fmt: skip
+    return {"pairs": pairs, "samples_per_pair": samples, "gate": {"bone_std_max_mm": BONE_STD_MAX_MM, "skate_max_mm_per_frame": skate_max,
+            "penetration_max_mm": PENETRATION_MAX_MM}, "rows": rows, "mocap": mocap}  # fmt: skip
+
+
+def fmt(v: float | None, nd: int = 1) -> str:
+    return "—" if v is None else f"{v:.{nd}f}"
+
+
+def markdown(r: dict) -> str:
+    g = r["gate"]
+    lines = [
+        "# Diversity that counts only plausible variety",
+        "",
+        f"`{r['command']}` — {r['date']}, commit {r['commit']}, {r['machine']['cpu']}, {r['machine']['cores']} cores, "
+        f"wall time {r['wall_seconds'] / 60:.1f} min.",
+        "",
+        f"{len(r['pairs'])} (s_0, s_L) pairs (generation_quality's and {len(r['pairs']) - 1} from held-out walking takes) x "
+        f"{r['samples_per_pair']} samples per method. Plausibility gate, per sample: bone-length std <= {g['bone_std_max_mm']:g} mm, "
+        f"foot skate <= {g['skate_max_mm_per_frame']:.1f} mm/frame (1.3x the D_R walks'), penetration <= {g['penetration_max_mm']:g} mm. "
+        "Diversity over the samples that pass, root-relative (drift does not count); raw APD (global positions, every sample) beside it.",
+        "",
+        "| method | samples passing the gate | bone-length std (mm) | foot skate (mm/frame) | diversity std, plausible (cm) "
+        "| APD root-relative, plausible (cm) | pairs with >= 2 plausible | raw APD, all samples (cm) |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|",
+    ]
+    for name, row in r["rows"].items():
+        lines.append(
+            f"| {name} | {row['plausible_fraction'] * 100:.0f}% | {row['mean_bone_std_mm']:.1f} | {row['mean_skate_mm_per_frame']:.1f} | "
+            f"{fmt(row['diversity_std_plausible_cm'])} | {fmt(row['apd_root_relative_plausible_cm'])} | {row['pairs_with_two_plausible']} | "
+            f"{row['apd_raw_cm']:.1f} |"
+        )
+    m = r["mocap"]
+    lines += ["", f"Real motion (D_R walks, {m['clips']} clips): {m['plausible_fraction'] * 100:.0f}% pass the gate; diversity std "
+              f"{m['diversity_std_cm']:.1f} cm."]  # fmt: skip
+    return "\n".join(lines)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--data", type=Path, default=REPO / "data" / "bandai2.npz")
+    ap.add_argument("--models", type=Path, default=REPO / "runs" / "generation_quality" / "models" / "full",
+                    help="a folder with every method's weights (generation_quality trains and caches one)")
+    ap.add_argument("--pairs", type=int, default=8)
+    ap.add_argument("--samples", type=int, default=4)
+    ap.add_argument("--out", type=Path, default=RESULTS)
+    args = ap.parse_args()
+    torch.set_num_threads(1)
+    t0 = time.perf_counter()
+    record = {**header(), **run(args.data, args.models, args.pairs, args.samples)}
+    record["wall_seconds"] = time.perf_counter() - t0
+    write_results("diversity", record, markdown(record), args.out)
+    print(markdown(record))
+
+
+if __name__ == "__main__":
+    main()
