@@ -28,13 +28,13 @@ from tqdm import tqdm
 
 from benchmarks.common import REPO, RESULTS, header, write_results
 from benchmarks.generation_metrics import jerk_mm, seam_jerk
-from cosmo import generate
 from cosmo.cleanup import CleanupConfig, clean_up
 from cosmo.cleanup.bones import bone_length_std_mm
 from cosmo.compose import goal_reach
 from cosmo.data.contacts import foot_contacts
 from cosmo.data.dataset import MotionDataset, load_dataset
 from cosmo.data.skeletons import FOOT_JOINTS
+from cosmo.generate import GenerateConfig, generate
 from sim.metrics.kinematic import joint_metrics
 
 BENCHMARK_PAIR = ("dataset-2_walk_normal_004:30", "dataset-2_walk_active_004:60")  # generation_quality's
@@ -99,10 +99,8 @@ def draw_pairs(ds: MotionDataset, n: int, seed: int = 0) -> list[tuple[str, str]
 
 
 def compose_as_published(data: Path, models: Path, method: str, start: str, end: str, seed: int):
-    """One sequence by `method` without any clean-up (cosmo.generate.run, --variant paper)."""
-    args = generate.parser().parse_args(["--data", str(data), "--models", str(models), "--start", start, "--end", end,
-                                         "--method", method, "--seed", str(seed), "--out", "unused.npz", "--variant", "paper"])  # fmt: skip
-    return generate.run(args)
+    """One sequence by `method` without any clean-up (the paper variant)."""
+    return generate(GenerateConfig(start=start, end=end, data=data, models=models, method=method, seed=seed, variant="paper"))
 
 
 def summarize(rows: list[dict[str, float]]) -> dict[str, float]:

@@ -27,7 +27,7 @@ import torch
 from benchmarks.common import REPO, RESULTS, header, write_results
 from cosmo.data.clip import load_clip
 from cosmo.data.dataset import load_dataset
-from cosmo.generate import main as generate_main
+from cosmo.generate import GenerateConfig, generate
 from cosmo.models.baselines.classical import ClassicalFill
 from cosmo.models.batches import window_arrays
 from cosmo.models.loaded import LocalModel, TransitionNet
@@ -75,10 +75,10 @@ def generation_metrics(data: Path, models: Path, seeds: int, tmp: Path) -> dict:
     clips, seams_end, seams_start, times = [], [], [], []
     for s in range(seeds):
         t0 = time.perf_counter()
-        assert generate_main(["--data", str(data), "--models", str(models), "--start", START, "--end", END,
-                              "--seed", str(s), "--out", str(tmp / f"g{s}.npz")]) == 0  # fmt: skip
+        c = generate(GenerateConfig(start=START, end=END, data=data, models=models, seed=s))
         times.append(time.perf_counter() - t0)
-        c = load_clip(tmp / f"g{s}.npz")
+        if s == 0:
+            first_meta = c.meta
         clips.append(c.positions.astype(np.float64))
         seams_end.append(c.meta["goal_reach"]["end"])
         seams_start.append(c.meta["goal_reach"]["start"])
@@ -104,7 +104,7 @@ def generation_metrics(data: Path, models: Path, seeds: int, tmp: Path) -> dict:
         "end_seam_joints_mm": mean_of(seams_end, "joints_mm"),
         "end_seam_heading_deg": mean_of(seams_end, "heading_deg"),
         "start_seam_joints_mm": mean_of(seams_start, "joints_mm"),
-        "median_frame_step_mm": float(np.median([c.meta["goal_reach"]["median_frame_step_mm"] for c in [load_clip(tmp / "g0.npz")]])),
+        "median_frame_step_mm": float(first_meta["goal_reach"]["median_frame_step_mm"]),
         "apd_mm": float(apd * 1000),
         "in_process_seconds_mean": float(np.mean(times)),
         "cli_seconds_480_frames": cli480,

@@ -30,9 +30,9 @@ from tqdm import tqdm
 from benchmarks.cleanup_ablation import BENCHMARK_PAIR, WALKS, draw_pairs
 from benchmarks.common import REPO, RESULTS, header, write_results
 from benchmarks.generation_metrics import root_relative
-from cosmo import generate
 from cosmo.cleanup.bones import bone_length_std_mm
 from cosmo.data.dataset import load_dataset
+from cosmo.generate import GenerateConfig, generate
 from sim.metrics.kinematic import joint_metrics
 
 #: (row label, cosmo.generate --method, --variant)
@@ -69,9 +69,8 @@ def apd_root_relative(seqs: list[np.ndarray]) -> float | None:
 
 
 def generated(data: Path, models: Path, method: str, variant: str, start: str, end: str, seed: int) -> np.ndarray:
-    args = generate.parser().parse_args(["--data", str(data), "--models", str(models), "--start", start, "--end", end,
-                                         "--method", method, "--variant", variant, "--seed", str(seed), "--out", "unused.npz"])  # fmt: skip
-    return generate.run(args).positions.astype(np.float64)
+    config = GenerateConfig(start=start, end=end, data=data, models=models, method=method, variant=variant, seed=seed)
+    return generate(config).positions.astype(np.float64)
 
 
 def run(data: Path, models: Path, n_pairs: int, samples: int) -> dict:

@@ -36,10 +36,10 @@ import torch
 
 from benchmarks.common import REPO, RESULTS, header, write_results
 from benchmarks.generation_metrics import apd, diversity_std, jerk_mm, junctions_of, l2p, npss, seam_jerk
-from cosmo.data.clip import load_clip
 from cosmo.data.dataset import MotionDataset, load_dataset
 from cosmo.data.skeletons import JOINT_INDEX
-from cosmo.generate import main as generate_main
+from cosmo.generate import GenerateConfig
+from cosmo.generate import generate as generate_clip
 from cosmo.models.baselines.classical import ClassicalFill
 from cosmo.models.batches import window_arrays
 from cosmo.models.features import frame_at
@@ -126,10 +126,9 @@ def models_folder(name: str, files: dict[str, Path]) -> Path:
     return folder
 
 
-def generate(data: Path, models: Path, method: str, seed: int, out: Path, extra: list[str] = ()) -> dict:
-    assert generate_main(["--data", str(data), "--models", str(models), "--start", START, "--end", END, "--method", method,
-                          "--seed", str(seed), "--out", str(out), *extra]) == 0  # fmt: skip
-    c = load_clip(out)
+def generate(data: Path, models: Path, method: str, seed: int, variant: str | None = None) -> dict:
+    """One sequence between START and END (cosmo.generate.generate; the method's default variant unless given)."""
+    c = generate_clip(GenerateConfig(start=START, end=END, data=data, models=models, method=method, seed=seed, variant=variant))
     return {"positions": c.positions.astype(np.float64), "meta": c.meta}
 
 
@@ -217,7 +216,7 @@ def diversity_study(ds: MotionDataset, data: Path, budget: Budget, shipped: Path
         folder = models_folder(f"fraction_{int(f * 100)}", {"local": local, "global": shipped / "global" / "model.pt", "vae": vae, "gan": gan})
         row = {}
         for method in ("cosmo", "vae", "gan"):
-            seqs = [generate(fdata, folder, method, s, CACHE / "tmp.npz")["positions"] for s in range(budget.samples)]
+            seqs = [generate(fdata, folder, method, s)["positions"] for s in range(budget.samples)]
             row[method] = {"diversity_std_m": diversity_std(seqs), "apd_m": apd(seqs)}
         rows[f"{int(f * 100)}%"] = row
         print(f"[diversity] {int(f * 100)}%: {row}")
@@ -335,7 +334,7 @@ def plausibility_study(data: Path, folder: Path, ds: MotionDataset, samples: int
     for method in PLAUSIBILITY_METHODS:
         per = []
         for s in range(samples):
-            g = generate(data, folder, method, s, CACHE / "tmp.npz")
+            g = generate(data, folder, method, s)
             m = joint_metrics(g["positions"], 30.0)
             reach = g["meta"]["goal_reach"]["end"] if "goal_reach" in g["meta"] else {}
             m["goal_root_mm"] = reach["root_mm"] if reach else float("nan")

@@ -2,7 +2,7 @@
 
 A field `name` of a top-level config is the option `--name`; a field of a nested config held in
 field `env` is `--env.name`. Supported field types: bool
-(`--x` / `--no-x`), int, float, str, Path, Literal[...] (choices), tuple[int | float | str, ...]
+(`--x` / `--no-x`), int, float, str, Path, Literal[...] (choices), tuple[int | float | str | Literal, ...]
 (several values; `tuple[float, float]` takes exactly two), `X | None` (default None) and nested
 dataclasses. Underscores in field names are dashes in option names (`residual_scale_rad` ->
 `--env.residual-scale-rad`). A field's help is `field(metadata={"help": ...})` when given, else
@@ -106,7 +106,12 @@ def add_arguments(
         elif get_origin(tp) is tuple:
             items = get_args(tp)
             fixed = Ellipsis not in items
-            kwargs.update(type=_scalar_parser(items[0]), nargs=len(items) if fixed else "+")
+            kwargs.update(nargs=len(items) if fixed else "+")
+            if get_origin(items[0]) is Literal:  # several values, each one of the choices
+                choices = get_args(items[0])
+                kwargs.update(type=type(choices[0]), choices=choices)
+            else:
+                kwargs["type"] = _scalar_parser(items[0])
         else:
             kwargs["type"] = _scalar_parser(tp)
         if tp is not bool and get_origin(tp) is not Literal:
@@ -184,7 +189,7 @@ def _convert(tp: Any, value: Any, where: str, error: type[Exception]) -> Any:
     if get_origin(tp) is tuple:
         items = get_args(tp)
         if isinstance(value, (str, bytes)) or not hasattr(value, "__iter__"):
-            raise error(f"{where} must be a list of {items[0].__name__}, got {value!r}")
+            raise error(f"{where} must be a list of {getattr(items[0], '__name__', items[0])}, got {value!r}")
         value = list(value)
         if Ellipsis in items:
             items = (items[0],) * len(value)

@@ -19,7 +19,9 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Literal, get_args
 
 import numpy as np
 
@@ -29,6 +31,7 @@ from cosmo.data.clip import Clip, load_clip, save_clip
 from cosmo.data.contacts import foot_contacts
 from cosmo.data.dataset import MotionDataset, load_dataset
 from cosmo.data.errors import DatasetError, MotionDataError
+from cosmo.dataclass_cli import add_arguments, from_namespace
 from cosmo.models.baselines.classical import ClassicalFill
 from cosmo.models.baselines.loaded import RecurrentModel
 from cosmo.models.features import Frame2D, frame_at
@@ -46,6 +49,11 @@ PARAMETRIC = ("vae", "gan")
 METHODS = NETWORK_TRANSITIONS + RAW_TRANSITIONS + PARAMETRIC
 VARIANTS = ("improved", "paper")
 CLEANUP_PARTS = ("smooth", "seams", "bones", "feet")
+Method = Literal["cosmo", "baseline1", "baseline2", "baseline3", "linear", "slerp", "zero-velocity", "copy-paste", "vae", "gan"]
+Variant = Literal["improved", "paper"]
+CleanupPart = Literal["smooth", "seams", "bones", "feet"]
+StyleMode = Literal["bank", "own", "basis"]
+assert get_args(Method) == METHODS and get_args(Variant) == VARIANTS and get_args(CleanupPart) == CLEANUP_PARTS
 
 
 def resolve_variant(method: str, variant: str | None) -> str:
@@ -69,10 +77,10 @@ def cleanup_config(variant: str, switched_off: list[str]) -> CleanupConfig:
     return CleanupConfig(**{part: False for part in switched_off})
 
 
-def finish(positions: np.ndarray, meta: dict, args: argparse.Namespace, start: State, end_state: np.ndarray | None) -> tuple[np.ndarray, dict]:
+def finish(positions: np.ndarray, meta: dict, args: GenerateConfig, start: State, end_state: np.ndarray | None) -> tuple[np.ndarray, dict]:
     """The variant's clean-up of a generated sequence, recorded in its meta (goal reach re-measured)."""
     variant = resolve_variant(args.method, args.variant)
-    config = cleanup_config(variant, args.no_cleanup)
+    config = cleanup_config(variant, list(args.no_cleanup))
     meta = {**meta, "variant": variant}
     if variant == "paper":
         return positions, meta
@@ -124,35 +132,57 @@ def style_window(ds: MotionDataset, spec: str, window: int) -> tuple[np.ndarray,
     return to_window_frame(pos[None, s : s + window])[0], contacts[s : s + window]
 
 
+@dataclass(frozen=True)
+class GenerateConfig:
+    """What `generate` composes (each field is a `python -m cosmo.generate` option)."""
+
+    start: str
+    """Start state CLIP:FRAME: a clip of the bank (its source file's stem) or a clip .npz file."""
+    end: str | None = None
+    """End state CLIP:FRAME (route mode: default the start pose)."""
+    data: Path | None = None
+    """Dataset file whose D_R is the reference bank (default: the bank shipped beside the weights, MODELS/bank/bank.npz)."""
+    models: Path = Path("models")
+    """Folder with local/model.pt and global/model.pt (and the rivals' weights)."""
+    method: Method = "cosmo"
+    """Generator: COSMO, a global-composition rival (baseline1-3 with COSMO's local composition; linear, slerp,
+    zero-velocity, copy-paste on the raw references) or a parametric rival (vae, gan)."""
+    variant: Variant | None = None
+    """'improved': the composed motion cleaned up (cosmo.cleanup: jitter filtered, seams inertialized, bones kept
+    constant, planted feet locked); 'paper': as the paper composes it. Default: improved for cosmo, paper for every rival."""
+    no_cleanup: tuple[CleanupPart, ...] = ()
+    """With the improved variant, the clean-up parts to switch off (smooth, seams, bones, feet)."""
+    refs: int | None = None
+    """N_R references (default 3; route mode: from the route length)."""
+    seed: int = 0
+    """Seed of the layout, the retrieval and the styles."""
+    length: int | None = None
+    """Total frames, s_0 and s_L included (default: refs x 120 + (refs + 1) x transition: 480 for 3 references)."""
+    transition: int = DEFAULT_TRANSITION
+    """Frames per transition when length is not given."""
+    end_offset: str | None = None
+    """X,Y metres of the end from the start, in the start's ground frame (default: straight ahead at the distance
+    the references naturally cover)."""
+    end_heading: float = 0.0
+    """End heading, degrees from the start's."""
+    route: str | None = None
+    """Waypoints JSON file or a letter (R, S, O, L) drawn as the route."""
+    route_height: float = 12.0
+    """Height of a letter route, metres."""
+    style_from: str | None = None
+    """Give every reference the style of this CLIP (name or .npz)."""
+    style: StyleMode = "bank"
+    """Style source when style_from is absent."""
+    tolerance: float = 0.3
+    """sigma_t: reference translation tolerance, metres."""
+    jitter: float = 0.3
+    """Sideways placement jitter of references, metres."""
+
+
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m cosmo.generate", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--data", type=Path, help="dataset file whose D_R is the reference bank (default: the bank shipped "
-                   "beside the weights, MODELS/bank/bank.npz)")
-    p.add_argument("--models", type=Path, default=Path("models"), help="folder with local/model.pt and global/model.pt")
-    p.add_argument("--start", required=True, help="start state CLIP:FRAME")
-    p.add_argument("--end", help="end state CLIP:FRAME (route mode: default = the start pose)")
-    p.add_argument("--refs", type=int, help="N_R references (default 3; route mode: from the route length)")
-    p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", type=Path, required=True, help="clip file to write (.npz)")
-    p.add_argument("--length", type=int, help="total frames, s_0 and s_L included (default: refs x 120 + (refs + 1) x --transition: 480 for 3 references)")
-    p.add_argument("--transition", type=int, default=DEFAULT_TRANSITION, help="frames per transition when --length is not given")
-    p.add_argument("--end-offset", help="X,Y metres of the end from the start, in the start's frame")
-    p.add_argument("--end-heading", type=float, default=0.0, help="end heading, degrees from the start's")
-    p.add_argument("--route", help="waypoints JSON file or a letter (R, S, O, L) drawn as the route")
-    p.add_argument("--route-height", type=float, default=12.0, help="height of a letter route, metres")
-    p.add_argument("--style-from", help="give every reference the style of this CLIP (name or .npz)")
-    p.add_argument("--style", choices=("bank", "own", "basis"), default="bank", help="style source when --style-from is absent")
-    p.add_argument("--tolerance", type=float, default=0.3, help="sigma_t: reference translation tolerance, metres")
-    p.add_argument("--jitter", type=float, default=0.3, help="sideways placement jitter of references, metres")
-    p.add_argument("--variant", choices=VARIANTS,
-                   help="'improved': the composed motion cleaned up (cosmo.cleanup: jitter filtered, seams inertialized, "
-                        "bones kept constant, planted feet locked); 'paper': as the paper composes it. "
-                        "Default: improved for cosmo, paper for every rival")  # fmt: skip
-    p.add_argument("--no-cleanup", action="append", default=[], choices=CLEANUP_PARTS, metavar="PART",
-                   help=f"with --variant improved, switch off one clean-up part ({', '.join(CLEANUP_PARTS)}); repeatable")
-    p.add_argument("--method", choices=METHODS, default="cosmo",
-                   help="generator: COSMO, a global-composition rival (baseline1-3 with COSMO's local composition; "
-                        "linear, slerp, zero-velocity, copy-paste on the raw references) or a parametric rival (vae, gan)")  # fmt: skip
+    add_arguments(p, GenerateConfig, required=("start",), group=False, bool_defaults=False)
     return p
 
 
@@ -165,12 +195,12 @@ def load_method(models: Path, method: str):
     return local, TransitionNet.load(models / folder / MODEL_FILE, kinds=(folder,))
 
 
-def total_length(args: argparse.Namespace, refs: int, window: int) -> int:
+def total_length(args: GenerateConfig, refs: int, window: int) -> int:
     """--length, or refs x window + (refs + 1) x --transition (480 for 3 references)."""
     return args.length or (refs * window + (refs + 1) * args.transition)
 
 
-def end_ahead(args: argparse.Namespace, bank: ReferenceBank, s0: Frame2D, refs: int) -> Frame2D:
+def end_ahead(args: GenerateConfig, bank: ReferenceBank, s0: Frame2D, refs: int) -> Frame2D:
     """Where s_L goes: --end-offset X,Y from s_0 (its frame), else straight ahead at the distance
     `refs` references and their transitions naturally cover; turned by --end-heading."""
     if args.end_offset:
@@ -185,10 +215,10 @@ def end_ahead(args: argparse.Namespace, bank: ReferenceBank, s0: Frame2D, refs: 
     return Frame2D(end_xy, s0.yaw + np.radians(args.end_heading))
 
 
-def run(args: argparse.Namespace) -> Clip:
+def generate(config: GenerateConfig) -> Clip:
+    """Compose one sequence (module docstring); the clip, with every setting in its meta."""
     t0 = time.perf_counter()
-    if args.data is None:
-        args.data = args.models / BANK_FILE
+    args = replace(config, data=config.data if config.data is not None else config.models / BANK_FILE)
     ds = load_dataset(args.data)
     if args.method in PARAMETRIC:
         return run_parametric(args, ds, t0)
@@ -233,7 +263,7 @@ def run(args: argparse.Namespace) -> Clip:
     return Clip(positions.astype(np.float32), 30.0, args.method, meta, contacts=foot_contacts(positions, 30.0))
 
 
-def run_parametric(args: argparse.Namespace, ds: MotionDataset, t0: float) -> Clip:
+def run_parametric(args: GenerateConfig, ds: MotionDataset, t0: float) -> Clip:
     """VAE / GAN: roll forward from s_0 for the whole length (they do not see s_L)."""
     model = RecurrentModel.load(args.models / args.method / MODEL_FILE, args.method)
     start = parse_state(ds, args.start, is_start=True)
@@ -253,14 +283,18 @@ def run_parametric(args: argparse.Namespace, ds: MotionDataset, t0: float) -> Cl
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = parser().parse_args(argv)
+    p = parser()
+    ns = p.parse_args(argv)
+    if "start" not in vars(ns):
+        p.error("--start CLIP:FRAME is required")
     try:
-        clip = run(args)
-        save_clip(args.out, clip)
+        config = from_namespace(GenerateConfig, ns, "cosmo.generate", ValueError)
+        clip = generate(config)
+        save_clip(ns.out, clip)
     except (MotionDataError, FileNotFoundError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    line = f"wrote {args.out}: {clip.n_frames} frames by {clip.method}"
+    line = f"wrote {ns.out}: {clip.n_frames} frames by {clip.method}"
     if "references" in clip.meta:
         line += f", {len(clip.meta['references'])} references, path {clip.meta['path_length_m']:.1f} m"
     if "goal_reach" in clip.meta:

@@ -30,7 +30,7 @@ def make_clips(methods: list[str], n: int, data: Path, models: Path, cache: Path
     from cosmo.cleanup import CleanupConfig
     from cosmo.data.clip import save_clip
     from cosmo.data.dataset import load_dataset
-    from cosmo.generate import main as generate_main
+    from cosmo.generate import GenerateConfig, generate
 
     # the improved variant's clips change with the clean-up's settings and code
     cleanup_key = (json.dumps(dataclasses.asdict(CleanupConfig()), sort_keys=True),
@@ -50,10 +50,8 @@ def make_clips(methods: list[str], n: int, data: Path, models: Path, cache: Path
         for seed in range(n):
             path = out / f"{method}_{seed}-{digest(data_key, method, seed, START, END, *key, *weights)}.npz"
             if not path.is_file():
-                code = generate_main(["--data", str(data), "--models", str(models), "--start", START, "--end", END,
-                                      "--method", generator, "--variant", variant, "--seed", str(seed), "--out", str(path)])  # fmt: skip
-                if code != 0:
-                    raise RuntimeError(f"cosmo.generate --method {generator} --variant {variant} --seed {seed} failed (exit {code})")
+                config = GenerateConfig(start=START, end=END, data=data, models=models, method=generator, variant=variant, seed=seed)
+                save_clip(path, generate(config))
             specs.append({"method": method, "seed": seed, "clip": str(path)})
     ds = load_dataset(data)
     ref = [i for i in ds.indices("ref") if ds.content[i] == "walk"][:n]
