@@ -90,43 +90,43 @@ def retarget_stage(clip: str, settings: JobSettings) -> dict:
     return json.loads(done.read_text())
 
 
-def train_args(settings: JobSettings, timesteps: int) -> list[str]:
-    """`python -m imitation.train` options of every clip's policy (one env: a job is one process)."""
-    every = max(timesteps // settings.curve_points, 256)
-    return ["--timesteps", str(timesteps), "--envs", "1", "--seed", "0", "--eval-every", str(every),
-            "--checkpoint-every", str(max(timesteps // 4, 1024)), "--no-progress-bar", "--no-tensorboard",
-            "--torch-threads", "1"]  # fmt: skip
+def policy_options(settings: JobSettings, timesteps: int) -> dict:
+    """The imitation.train settings every clip's policy is trained with (one env: a job is one
+    process), as the options a command line would give (what --init must not replace)."""
+    return {"timesteps": timesteps, "envs": 1, "seed": 0, "eval_every": max(timesteps // settings.curve_points, 256),
+            "checkpoint_every": max(timesteps // 4, 1024), "progress_bar": False, "tensorboard": False, "torch_threads": 1}  # fmt: skip
 
 
 def train_stage(retarget: dict, settings: JobSettings) -> str:
     """The tracking policy of a retargeted clip (its run folder): the tracker itself, the tracker
-    fine-tuned on the clip, or a policy trained (or resumed) from scratch."""
+    fine-tuned on the clip, or a policy trained (or resumed) from scratch. Cached by the hash of the
+    clip, the resolved training config (and the tracker's weights when fine-tuning)."""
+    import dataclasses
+
     from cosmo.dataclass_cli import to_dict
     from imitation.config import TrainConfig
-    from imitation.train import main as train_main
+    from imitation.train import train
 
     if settings.tracker is not None and settings.finetune == 0:
         return settings.tracker
     _threads()
     timesteps = settings.finetune if settings.tracker is not None else settings.timesteps
-    args = train_args(settings, timesteps)
+    options = policy_options(settings, timesteps)
     if settings.tracker is not None:
-        tracker = Path(settings.tracker)
-        args += ["--init", str(tracker)]
-        key = digest(Path(retarget["retargeted"]), args, to_dict(TrainConfig()), tracker / "final_model.zip")
-    else:
-        key = digest(Path(retarget["retargeted"]), args, to_dict(TrainConfig()))
+        options["init"] = Path(settings.tracker)
+    config = dataclasses.replace(TrainConfig(), clip=Path(retarget["retargeted"]), **options)
+    resolved = {k: v for k, v in to_dict(config).items() if k != "out"}
+    key = digest(Path(retarget["retargeted"]), resolved, *([Path(settings.tracker) / "final_model.zip"] if settings.tracker else []))
     run = Path(settings.cache) / "policy" / key
     if (run / "final_model.zip").is_file():
         return str(run)
     if (run / "config.json").is_file():  # interrupted: continue from the latest checkpoint
-        code = train_main(["--resume", "--out", str(run), "--timesteps", str(timesteps), "--no-progress-bar"])
+        resume = {"out": run, "resume": True, "timesteps": timesteps, "progress_bar": False}
+        train(dataclasses.replace(TrainConfig(), **resume), resume)
     else:
         if run.exists():  # interrupted before its config was written: nothing to keep
             shutil.rmtree(run)
-        code = train_main(["--clip", retarget["retargeted"], "--out", str(run), *args])
-    if code != 0:
-        raise RuntimeError(f"imitation.train failed (exit {code}) for {retarget['retargeted']} in {run}")
+        train(dataclasses.replace(config, out=run), {**options, "clip": config.clip, "out": run})
     return str(run)
 
 
