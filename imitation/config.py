@@ -260,6 +260,8 @@ class EvalConfig:
     """Height of the video (pixels)."""
     json: Path | None = None
     """Write the metrics (per episode and mean) to this JSON file."""
+    simulated: Path | None = None
+    """Write the first episode's simulated motion as a clip file (.npz: qpos, qvel, the humanoid's body positions)."""
 
     def __post_init__(self) -> None:
         if self.episodes < 1:

@@ -8,7 +8,8 @@ Rolls the run's policy out on the run's clips, or on any clip or clip library gi
 --random-start, with the observation normalisation it was trained with, and reports per episode
 and on average: normalized return, normalized episode length, success rate, G-MPJPE (mm),
 acceleration error (mm/frame^2), the fraction of simulated frames with a joint at its range limit
-and the mean reward terms. --video writes the first episode, the
+and the mean reward terms. --simulated FILE.npz writes the first episode's simulated motion as a
+clip (qpos, qvel and the humanoid's body positions; `python -m sim.export` takes it to BVH). --video writes the first episode, the
 policy's humanoid (left) next to the reference humanoid over the same frames (right), rendered
 offscreen with sim.play (MUJOCO_GL=egl unless set).
 """
@@ -33,6 +34,7 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import VecNormalize
 
 from cosmo.data.atomic import atomic_path
+from cosmo.data.clip import Clip, save_clip
 from cosmo.data.errors import ClipFormatError
 from cosmo.dataclass_cli import add_arguments, from_dict, given_options, to_dict
 from imitation.config import EvalConfig
@@ -57,18 +59,27 @@ def load_obs_normalizer(path: Path) -> VecNormalize:
 
 
 def rollout(env: TrackingEnv, model: PPO, stats: VecNormalize, deterministic: bool,
-            seed: int | None, clip: int = 0) -> tuple[dict, np.ndarray]:
+            seed: int | None, clip: int = 0) -> tuple[dict, np.ndarray, np.ndarray]:
     """One episode on the env's clip `clip`; (its tracking metrics plus the joint-limit use of the
-    simulated frames, (n + 1, nq) qpos per frame)."""
+    simulated frames, (n + 1, nq) qpos and (n + 1, nv) qvel per frame)."""
     obs, _ = env.reset(seed=seed, options={"clip": clip})
-    qpos = [env.data.qpos.copy()]
+    qpos, qvel = [env.data.qpos.copy()], [env.data.qvel.copy()]
     while True:
         action, _ = model.predict(stats.normalize_obs(obs[None]), deterministic=deterministic)
         obs, _, terminated, truncated, info = env.step(action[0])
         qpos.append(env.data.qpos.copy())
+        qvel.append(env.data.qvel.copy())
         if terminated or truncated:
             qpos_arr = np.asarray(qpos)
-            return {**info["tracking"], **joint_limit_use(env.model, qpos_arr[1:])}, qpos_arr
+            return {**info["tracking"], **joint_limit_use(env.model, qpos_arr[1:])}, qpos_arr, np.asarray(qvel)
+
+
+def simulated_clip(env: TrackingEnv, qpos: np.ndarray, qvel: np.ndarray, meta: dict) -> Clip:
+    """A rollout as a clip file: the humanoid's canonical body origins (positions), qpos and qvel,
+    at the reference's frame rate (method 'simulated'); python -m sim.export takes it out as BVH."""
+    from sim.retarget.kinematics import body_positions
+
+    return Clip(body_positions(env.model, qpos).astype(np.float32), env.reference.fps, "simulated", meta, qpos=qpos, qvel=qvel)
 
 
 def write_side_by_side_video(env: TrackingEnv, qpos: np.ndarray, start_frame: int, config: EvalConfig) -> Path:
@@ -110,14 +121,14 @@ def evaluate(run_dir: Path, config: EvalConfig) -> dict:
         )
     stats = load_obs_normalizer(stats_path)
     model.set_random_seed(config.seed)
-    episodes, qpos = [], None
+    episodes, qpos, qvel = [], None, None
     for k in range(len(env.references)):
         for i in range(config.episodes):
             first = k == 0 and i == 0
-            metrics, q = rollout(env, model, stats, config.deterministic, config.seed if first else None, clip=k)
+            metrics, q, v = rollout(env, model, stats, config.deterministic, config.seed if first else None, clip=k)
             episodes.append(metrics)
             if first:
-                qpos = q
+                qpos, qvel = q, v
     per_clip = {}
     if len(env.references) > 1:
         for name in env.clip_names:
@@ -134,6 +145,10 @@ def evaluate(run_dir: Path, config: EvalConfig) -> dict:
     if config.video is not None and qpos is not None:
         env.reset(options={"clip": 0})
         result["video"] = str(write_side_by_side_video(env, qpos, episodes[0]["start_frame"], config))
+    if config.simulated is not None and qpos is not None:
+        meta = {"policy": str(model_path), "clip": env.clip_names[0], "start_frame": episodes[0]["start_frame"],
+                "termination": episodes[0]["termination"], "normalized_length": episodes[0]["normalized_length"]}  # fmt: skip
+        result["simulated"] = str(save_clip(config.simulated, simulated_clip(env, qpos, qvel, meta)))
     env.close()
     if config.json is not None:
         config.json.parent.mkdir(parents=True, exist_ok=True)
@@ -176,6 +191,8 @@ def main(argv: list[str] | None = None) -> int:
     print(format_summary(result))
     if "video" in result:
         print(f"  video              {result['video']}")
+    if "simulated" in result:
+        print(f"  simulated motion   {result['simulated']} (python -m sim.export it --out FILE.bvh)")
     return 0
 
 

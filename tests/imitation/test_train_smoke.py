@@ -8,6 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from imitation import evaluate, train
@@ -91,6 +92,23 @@ def test_evaluate_reports_the_tracking_metrics(run_dir: Path, tmp_path: Path) ->
     a = evaluate.evaluate(run_dir, EvalConfig(model="best"))["summary"]
     b = evaluate.evaluate(run_dir, EvalConfig(model="best"))["summary"]
     assert a == b
+
+
+def test_evaluate_writes_the_simulated_motion_as_a_clip_that_exports(run_dir: Path, tmp_path: Path) -> None:
+    from bvh import Bvh
+
+    from cosmo.data.clip import load_clip
+    from sim.export import main as sim_export
+
+    out = tmp_path / "sim.npz"
+    result = evaluate.evaluate(run_dir, EvalConfig(simulated=out))
+    clip = load_clip(out)
+    steps = result["episodes"][0]["n_steps"]
+    assert clip.method == "simulated" and clip.qpos is not None and clip.qvel is not None
+    assert clip.n_frames == steps + 1 and clip.positions.shape == (clip.n_frames, 21, 3)
+    assert np.isfinite(clip.positions).all() and clip.meta["start_frame"] == 0
+    assert sim_export([str(out), "--out", str(tmp_path / "sim.bvh")]) == 0
+    assert Bvh((tmp_path / "sim.bvh").read_text()).nframes == clip.n_frames
 
 
 def test_evaluate_writes_a_side_by_side_video(run_dir: Path, tmp_path: Path) -> None:
