@@ -4,8 +4,10 @@ metrics), train a PPO tracking policy, evaluate it.
 Each stage's output lives under `<cache>/<stage>/<key>/`, where the key hashes the bytes of the
 stage's input file and every setting that shapes its output (the resolved default configs
 included, so that a changed default recomputes). A stage writes its result file last and
-atomically, so an interrupted stage is redone (training resumes from its latest checkpoint) and a
-finished one is never recomputed. The functions take and return plain values (paths as strings,
+atomically and sealed with the sha256 of itself and of the files it vouches for (the retargeted
+clip, the policy's weights), so an interrupted stage is redone (training resumes from its latest
+checkpoint), a truncated or corrupted entry is detected and recomputed, never read as a result,
+and a finished one is never recomputed. The functions take and return plain values (paths as strings,
 dicts), so that both the process pool and Ray can run and chain them.
 """
 
@@ -55,10 +57,38 @@ def digest(*parts: object) -> str:
     return h.hexdigest()[:16]
 
 
-def write_json(path: Path, record: dict) -> None:
+def _file_sha256(path: Path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def write_json(path: Path, record: dict, files: tuple[Path, ...] = ()) -> None:
+    """A stage's result, written last and atomically, sealed: the sha256 of the record itself and of
+    every file it vouches for (`files`, e.g. the retargeted clip), so that read_json can tell a
+    truncated or corrupted cache entry from a finished one."""
     path.parent.mkdir(parents=True, exist_ok=True)
+    body = json.loads(json.dumps(record, default=float))
+    seal = {"record_sha256": hashlib.sha256(json.dumps(body, sort_keys=True).encode()).hexdigest(),
+            "files": {str(f): _file_sha256(f) for f in files}}  # fmt: skip
     with atomic_path(path) as tmp:
-        tmp.write_text(json.dumps(record, indent=1, default=float) + "\n")
+        tmp.write_text(json.dumps({"record": body, "seal": seal}, indent=1) + "\n")
+
+
+def read_json(path: Path) -> dict | None:
+    """A sealed stage result, or None (the stage must run again) when the file is missing, does not
+    parse, or its record or any file it vouches for no longer matches its seal."""
+    if not path.is_file():
+        return None
+    try:
+        stored = json.loads(path.read_text())
+        record, seal = stored["record"], stored["seal"]
+        if hashlib.sha256(json.dumps(record, sort_keys=True).encode()).hexdigest() != seal["record_sha256"]:
+            return None
+        for f, sha in seal["files"].items():
+            if not Path(f).is_file() or _file_sha256(Path(f)) != sha:
+                return None
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+    return record
 
 
 def _threads() -> None:
@@ -81,13 +111,17 @@ def retarget_stage(clip: str, settings: JobSettings) -> dict:
     config = RetargetConfig()
     work = Path(settings.cache) / "retarget" / digest(Path(clip), dataclasses.asdict(config), RETARGET_VERSION, METRICS_VERSION)
     done = work / "metrics.json"
-    if not done.is_file():
-        work.mkdir(parents=True, exist_ok=True)
+    result = read_json(done)
+    if result is None:  # not run, interrupted, or corrupted: redo the whole stage
+        if work.exists():
+            shutil.rmtree(work)
+        work.mkdir(parents=True)
         retargeted = work / "retargeted.npz"
-        if not retargeted.is_file():
-            save_clip(retargeted, retarget_clip(load_clip(clip), config).clip)
-        write_json(done, {"retargeted": str(retargeted), "kinematic": clip_metrics(load_clip(retargeted))["humanoid"]})
-    return json.loads(done.read_text())
+        save_clip(retargeted, retarget_clip(load_clip(clip), config).clip)
+        write_json(done, {"retargeted": str(retargeted), "kinematic": clip_metrics(load_clip(retargeted))["humanoid"]}, (retargeted,))
+        result = read_json(done)
+        assert result is not None
+    return result
 
 
 def policy_options(settings: JobSettings, timesteps: int) -> dict:
@@ -118,7 +152,13 @@ def train_stage(retarget: dict, settings: JobSettings) -> str:
     resolved = {k: v for k, v in to_dict(config).items() if k != "out"}
     key = digest(Path(retarget["retargeted"]), resolved, *([Path(settings.tracker) / "final_model.zip"] if settings.tracker else []))
     run = Path(settings.cache) / "policy" / key
-    if (run / "final_model.zip").is_file():
+    sealed = run / "policy.json"
+    if read_json(sealed) is not None:
+        return str(run)
+    if sealed.is_file():  # the policy's files no longer match their seal: train it again
+        shutil.rmtree(run)
+    elif (run / "final_model.zip").is_file():  # finished just before its seal was written
+        write_json(sealed, {"run": str(run)}, (run / "final_model.zip", run / "vecnormalize.pkl"))
         return str(run)
     if (run / "config.json").is_file():  # interrupted: continue from the latest checkpoint
         resume = {"out": run, "resume": True, "timesteps": timesteps, "progress_bar": False}
@@ -127,6 +167,7 @@ def train_stage(retarget: dict, settings: JobSettings) -> str:
         if run.exists():  # interrupted before its config was written: nothing to keep
             shutil.rmtree(run)
         train(dataclasses.replace(config, out=run), {**options, "clip": config.clip, "out": run})
+    write_json(sealed, {"run": str(run)}, (run / "final_model.zip", run / "vecnormalize.pkl"))
     return str(run)
 
 
@@ -145,14 +186,16 @@ def evaluate_stage(run: str, retarget: dict, settings: JobSettings) -> dict:
     how = [{k: v for k, v in dataclasses.asdict(c).items() if k != "clip"} for c in (from_start, random_starts)]
     key = digest(root / "final_model.zip", root / "vecnormalize.pkl", clip, how)
     out = Path(settings.cache) / "eval" / f"{key}.json"
-    if not out.is_file():
+    if read_json(out) is None:
         summaries = [evaluate(root, config)["summary"] for config in (from_start, random_starts)]
         own_curve = settings.tracker is None or settings.finetune > 0
         curve = read_curve(root / "learning_curve.csv") if own_curve and (root / "learning_curve.csv").is_file() else []
         write_json(out, {"run": run, "tracking": {k: summaries[0][k] for k in TRACKING},
                          "tracking_random_starts": {k: summaries[1][k] for k in TRACKING},
                          "curve": [{k: c[k] for k in ("samples", "eval_normalized_return", "eval_normalized_length")} for c in curve]})  # fmt: skip
-    return json.loads(out.read_text())
+    result = read_json(out)
+    assert result is not None
+    return result
 
 
 def assemble(spec: dict, retarget: dict, evaluation: dict) -> dict:

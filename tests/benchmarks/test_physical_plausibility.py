@@ -115,3 +115,17 @@ def test_missing_weights_are_named(bandai_dataset_path: Path, tmp_path: Path) ->
     with pytest.raises(FileNotFoundError, match="method 'vae' needs .*vae/model.pt"):
         main(["--quick", "--methods", "vae", "--models", str(tmp_path), "--data", str(bandai_dataset_path),
               "--cache", str(tmp_path / "cache"), "--out", str(tmp_path / "out")])
+
+
+def test_a_corrupted_cache_entry_is_recomputed_not_read(process_run, bandai_dataset_path: Path, tmp_path: Path) -> None:
+    """A retargeted clip truncated in the cache (a disk that filled, a killed copy): the seal of its
+    stage no longer matches, so the stage runs again and the table is the undisturbed run's."""
+    root, record = process_run
+    cache = tmp_path / "cache"
+    shutil.copytree(root / "cache", cache)
+    victim = sorted((cache / "retarget").glob("*/retargeted.npz"))[0]
+    size = victim.stat().st_size
+    victim.write_bytes(victim.read_bytes()[: size // 3])
+    again = quick(bandai_dataset_path, cache, tmp_path / "out")
+    assert again["table"] == record["table"]
+    assert victim.stat().st_size == size  # recomputed whole
