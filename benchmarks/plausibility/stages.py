@@ -112,10 +112,8 @@ def retarget_stage(clip: str, settings: JobSettings) -> dict:
     work = Path(settings.cache) / "retarget" / digest(Path(clip), dataclasses.asdict(config), RETARGET_VERSION, METRICS_VERSION)
     done = work / "metrics.json"
     result = read_json(done)
-    if result is None:  # not run, interrupted, or corrupted: redo the whole stage
-        if work.exists():
-            shutil.rmtree(work)
-        work.mkdir(parents=True)
+    if result is None:  # not run, interrupted, or corrupted: redo the stage (each file replaced atomically)
+        work.mkdir(parents=True, exist_ok=True)
         retargeted = work / "retargeted.npz"
         save_clip(retargeted, retarget_clip(load_clip(clip), config).clip)
         write_json(done, {"retargeted": str(retargeted), "kinematic": clip_metrics(load_clip(retargeted))["humanoid"]}, (retargeted,))
