@@ -107,10 +107,13 @@ def summarize(rows: list[dict[str, float]]) -> dict[str, float]:
     return {k: float(np.nanmean([r[k] for r in rows])) for k in METRICS} | {"n": len(rows)}
 
 
-def run(data: Path, models: Path, n_pairs: int, seeds: int) -> dict:
+CONTACT_ROWS = ("contact-trained local network, paper", "contact-trained local network, improved")
+
+
+def run(data: Path, models: Path, n_pairs: int, seeds: int, contact_models: Path | None = None) -> dict:
     ds = load_dataset(data)
     pairs = [BENCHMARK_PAIR, *draw_pairs(ds, n_pairs)]
-    per: dict[str, list[dict]] = {name: [] for name in (*VARIANTS, *RIVALS)}
+    per: dict[str, list[dict]] = {name: [] for name in (*VARIANTS, *RIVALS, *(CONTACT_ROWS if contact_models else ()))}
     cleanup_s = []
     for start, end in tqdm(pairs, desc="pairs"):
         for seed in range(seeds):
@@ -127,6 +130,12 @@ def run(data: Path, models: Path, n_pairs: int, seeds: int) -> dict:
             for method in RIVALS:
                 r = compose_as_published(data, models, method, start, end, seed)
                 per[method].append(measure(r.positions.astype(np.float64), r.meta["seams"], r.meta["goal_reach"]))
+            if contact_models is not None:  # the local network trained with the contact-consistency term
+                r = compose_as_published(data, contact_models, "cosmo", start, end, seed)
+                c = r.positions.astype(np.float64)
+                for name, config in zip(CONTACT_ROWS, (CleanupConfig.off(), CleanupConfig())):
+                    q, _ = clean_up(c, r.fps, r.meta["seams"], config)
+                    per[name].append(measure(q, r.meta["seams"], goal_reach(q, q[-2], q[-1], q[1], q[0])))
     mocap = [measure(ds.clip_positions(i).astype(np.float64), None, None) for i in ds.indices("ref")
              if ds.content[i] in WALKS and len(ds.clip_positions(i)) >= 120]  # fmt: skip
     rows = {name: summarize(r) for name, r in per.items()} | {"mocap (D_R walks)": summarize(mocap)}
@@ -157,7 +166,9 @@ def markdown(r: dict) -> str:
         f"{len(r['pairs'])} (s_0, s_L) pairs x {r['seeds']} seeds, 480 frames each: generation_quality's pair and "
         f"{len(r['pairs']) - 1} drawn from held-out D_R walking takes. Every COSMO row is the same composed motion "
         "(the shipped weights, as the paper composes it) through a different clean-up; linear and SLERP are composed "
-        f"on the same pairs and seeds, as published. Clean-up time: {r['cleanup_ms_mean']:.0f} ms per sequence.",
+        f"on the same pairs and seeds, as published. Clean-up time: {r['cleanup_ms_mean']:.0f} ms per sequence. "
+        "The contact-trained rows (when present) compose with a local network trained with the contact-consistency "
+        "term (`python -m cosmo.train local --contact-weight W`), so their motion differs from the other COSMO rows'.",
         "",
         "| variant | foot skate (mm/frame) | skating ratio | penetration (mm) | seam jerk (mm/frame³) | 99th-pct jerk (mm/frame³) "
         "| bone-length std (mm) | planted-foot slide (mm/frame) | goal root error (mm) | goal heading error (deg) |",
@@ -188,11 +199,13 @@ def main() -> None:
     ap.add_argument("--models", type=Path, default=REPO / "models")
     ap.add_argument("--pairs", type=int, default=10, help="pairs drawn from held-out takes, besides generation_quality's")
     ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--contact-models", type=Path, help="a models folder whose local network was trained with "
+                    "--contact-weight (and the shipped global one): adds its rows, paper and improved")
     ap.add_argument("--out", type=Path, default=RESULTS)
     args = ap.parse_args()
     torch.set_num_threads(1)
     t0 = time.perf_counter()
-    record = {**header(), **run(args.data, args.models, args.pairs, args.seeds)}
+    record = {**header(), **run(args.data, args.models, args.pairs, args.seeds, args.contact_models)}
     record["targets"] = targets(record["rows"])
     record["wall_seconds"] = time.perf_counter() - t0
     write_results("cleanup_ablation", record, markdown(record), args.out)
