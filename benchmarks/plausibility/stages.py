@@ -13,10 +13,13 @@ dicts), so that both the process pool and Ray can run and chain them.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import fcntl
 import hashlib
 import json
 import shutil
+from collections.abc import Iterator
 from pathlib import Path
 
 from cosmo.data.atomic import atomic_path
@@ -91,6 +94,20 @@ def read_json(path: Path) -> dict | None:
     return record
 
 
+@contextlib.contextmanager
+def stage_lock(path: Path) -> Iterator[None]:
+    """An exclusive lock on `path` (flock on `<path>.lock`, beside it) while a stage computes it:
+    a second process on the same cache waits for the first, then finds its sealed result instead
+    of computing it again (or of writing into the same run folder at the same time)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path.with_name(path.name + ".lock"), "a") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
+
+
 def _threads() -> None:
     import torch
 
@@ -112,13 +129,17 @@ def retarget_stage(clip: str, settings: JobSettings) -> dict:
     work = Path(settings.cache) / "retarget" / digest(Path(clip), dataclasses.asdict(config), RETARGET_VERSION, METRICS_VERSION)
     done = work / "metrics.json"
     result = read_json(done)
-    if result is None:  # not run, interrupted, or corrupted: redo the stage (each file replaced atomically)
-        work.mkdir(parents=True, exist_ok=True)
-        retargeted = work / "retargeted.npz"
-        save_clip(retargeted, retarget_clip(load_clip(clip), config).clip)
-        write_json(done, {"retargeted": str(retargeted), "kinematic": clip_metrics(load_clip(retargeted))["humanoid"]}, (retargeted,))
-        result = read_json(done)
-        assert result is not None
+    if result is None:
+        with stage_lock(work):
+            result = read_json(done)  # another process may have finished it meanwhile
+            if result is None:  # not run, interrupted, or corrupted: redo it (each file replaced atomically)
+                work.mkdir(parents=True, exist_ok=True)
+                retargeted = work / "retargeted.npz"
+                save_clip(retargeted, retarget_clip(load_clip(clip), config).clip)
+                record = {"retargeted": str(retargeted), "kinematic": clip_metrics(load_clip(retargeted))["humanoid"]}
+                write_json(done, record, (retargeted,))
+                result = read_json(done)
+    assert result is not None
     return result
 
 
@@ -137,7 +158,6 @@ def train_stage(retarget: dict, settings: JobSettings) -> str:
 
     from cosmo.dataclass_cli import to_dict
     from imitation.config import TrainConfig
-    from imitation.train import train
 
     if settings.tracker is not None and settings.finetune == 0:
         return settings.tracker
@@ -153,11 +173,25 @@ def train_stage(retarget: dict, settings: JobSettings) -> str:
     sealed = run / "policy.json"
     if read_json(sealed) is not None:
         return str(run)
+    with stage_lock(run):
+        _train_policy(run, sealed, config, options, timesteps)
+    return str(run)
+
+
+def _train_policy(run: Path, sealed: Path, config, options: dict, timesteps: int) -> None:
+    """train_stage's work, under its lock."""
+    import dataclasses
+
+    from imitation.config import TrainConfig
+    from imitation.train import train
+
+    if read_json(sealed) is not None:  # another process trained it meanwhile
+        return
     if sealed.is_file():  # the policy's files no longer match their seal: train it again
         shutil.rmtree(run)
     elif (run / "final_model.zip").is_file():  # finished just before its seal was written
         write_json(sealed, {"run": str(run)}, (run / "final_model.zip", run / "vecnormalize.pkl"))
-        return str(run)
+        return
     if (run / "config.json").is_file():  # interrupted: continue from the latest checkpoint
         resume = {"out": run, "resume": True, "timesteps": timesteps, "progress_bar": False}
         train(dataclasses.replace(TrainConfig(), **resume), resume)
@@ -166,7 +200,6 @@ def train_stage(retarget: dict, settings: JobSettings) -> str:
             shutil.rmtree(run)
         train(dataclasses.replace(config, out=run), {**options, "clip": config.clip, "out": run})
     write_json(sealed, {"run": str(run)}, (run / "final_model.zip", run / "vecnormalize.pkl"))
-    return str(run)
 
 
 def evaluate_stage(run: str, retarget: dict, settings: JobSettings) -> dict:
@@ -185,12 +218,14 @@ def evaluate_stage(run: str, retarget: dict, settings: JobSettings) -> dict:
     key = digest(root / "final_model.zip", root / "vecnormalize.pkl", clip, how)
     out = Path(settings.cache) / "eval" / f"{key}.json"
     if read_json(out) is None:
-        summaries = [evaluate(root, config)["summary"] for config in (from_start, random_starts)]
-        own_curve = settings.tracker is None or settings.finetune > 0
-        curve = read_curve(root / "learning_curve.csv") if own_curve and (root / "learning_curve.csv").is_file() else []
-        write_json(out, {"run": run, "tracking": {k: summaries[0][k] for k in TRACKING},
-                         "tracking_random_starts": {k: summaries[1][k] for k in TRACKING},
-                         "curve": [{k: c[k] for k in ("samples", "eval_normalized_return", "eval_normalized_length")} for c in curve]})  # fmt: skip
+        with stage_lock(out):
+            if read_json(out) is None:
+                summaries = [evaluate(root, config)["summary"] for config in (from_start, random_starts)]
+                own_curve = settings.tracker is None or settings.finetune > 0
+                curve = read_curve(root / "learning_curve.csv") if own_curve and (root / "learning_curve.csv").is_file() else []
+                write_json(out, {"run": run, "tracking": {k: summaries[0][k] for k in TRACKING},
+                                 "tracking_random_starts": {k: summaries[1][k] for k in TRACKING},
+                                 "curve": [{k: c[k] for k in ("samples", "eval_normalized_return", "eval_normalized_length")} for c in curve]})  # fmt: skip
     result = read_json(out)
     assert result is not None
     return result

@@ -129,3 +129,26 @@ def test_a_corrupted_cache_entry_is_recomputed_not_read(process_run, bandai_data
     again = quick(bandai_dataset_path, cache, tmp_path / "out")
     assert again["table"] == record["table"]
     assert victim.stat().st_size == size  # recomputed whole
+
+
+def test_two_runs_at_once_on_one_cache_agree(process_run, bandai_dataset_path: Path, tmp_path: Path) -> None:
+    """Two benchmark processes started together on one --cache: each stage is computed under a lock
+    by one of them and read by the other; both tables are the undisturbed run's."""
+    import subprocess
+    import sys
+
+    root, record = process_run
+    cache = tmp_path / "cache"
+    cache.mkdir()
+    for shared in ("clips", "rivals"):
+        shutil.copytree(root / "cache" / shared, cache / shared)
+    repo = Path(__file__).resolve().parents[2]
+    cmd = [sys.executable, "benchmarks/physical_plausibility.py", "--quick", "--workers", "1", "--data", str(bandai_dataset_path), "--cache", str(cache)]
+    procs = [subprocess.Popen([*cmd, "--out", str(tmp_path / f"out{k}")], cwd=repo, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE) for k in range(2)]
+    for p in procs:
+        _, err = p.communicate(timeout=900)
+        assert p.returncode == 0, err.decode()[-2000:]
+    for k in range(2):
+        table = json.loads((tmp_path / f"out{k}" / "physical_plausibility_quick.json").read_text())["table"]
+        assert table == record["table"]
+    assert len(list((cache / "retarget").glob("*/metrics.json"))) == len(record["results"])
