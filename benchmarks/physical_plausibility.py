@@ -75,6 +75,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="parallel clip jobs (processes, or Ray CPUs)")
     ap.add_argument("--backend", choices=BACKENDS, default="process", help="process pool on this machine, or Ray")
     ap.add_argument("--address", help="Ray cluster address HOST:PORT (default: start a local Ray instance)")
+    ap.add_argument("--max-retries", type=int, default=3, help="times a job (or Ray task) whose worker dies is run again")
     ap.add_argument("--data", type=Path, default=REPO / "data" / "bandai2.npz", help="dataset (built from --mocap if missing)")
     ap.add_argument("--mocap", type=Path, default=DEFAULT_MOCAP, help="real mocap root (bandai_namco_2/ inside)")
     ap.add_argument("--models", type=Path, help="a --models folder with every method's weights (default: train/cache the rivals)")
@@ -119,7 +120,7 @@ def main(argv: list[str] | None = None) -> int:
     settings = JobSettings(cache=str(args.cache.resolve()), timesteps=args.timesteps, eval_episodes=args.eval_episodes,
                            tracker=str(args.tracker.resolve()) if args.tracker else None, finetune=args.finetune)  # fmt: skip
     try:
-        results = run_jobs(specs, settings, args.backend, args.workers, args.address)
+        results = run_jobs(specs, settings, args.backend, args.workers, args.address, args.max_retries)
     except BackendError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -6,6 +6,7 @@ results and share finished work."""
 from __future__ import annotations
 
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
 
 from tqdm import tqdm
 
@@ -18,29 +19,50 @@ class BackendError(ValueError):
     """An unknown backend, or options that do not fit it."""
 
 
-def run_jobs(specs: list[dict], settings: JobSettings, backend: str, workers: int, address: str | None = None) -> list[dict]:
-    """Results of every clip job, in the order of `specs`."""
+def run_jobs(specs: list[dict], settings: JobSettings, backend: str, workers: int, address: str | None = None,
+             max_retries: int = 3) -> list[dict]:  # fmt: skip
+    """Results of every clip job, in the order of `specs`. A job whose worker process dies (killed,
+    out of memory, a lost node) is run again, at most `max_retries` times; its finished stages
+    come from the cache, so only the unfinished work is redone."""
     if backend not in BACKENDS:
         raise BackendError(f"unknown backend {backend!r}; choose one of {list(BACKENDS)}")
     if address is not None and backend != "ray":
         raise BackendError("--address is the Ray cluster's address; it needs --backend ray")
     if workers < 1:
         raise BackendError(f"--workers must be >= 1, got {workers}")
+    if max_retries < 0:
+        raise BackendError(f"--max-retries must be >= 0, got {max_retries}")
     if backend == "process":
-        return _process_pool(specs, settings, workers)
-    return _ray(specs, settings, workers, address)
+        return _process_pool(specs, settings, workers, max_retries)
+    return _ray(specs, settings, workers, address, max_retries)
 
 
-def _process_pool(specs: list[dict], settings: JobSettings, workers: int) -> list[dict]:
+def _process_pool(specs: list[dict], settings: JobSettings, workers: int, max_retries: int) -> list[dict]:
     results: list[dict | None] = [None] * len(specs)
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        futures = {pool.submit(clip_job, spec, settings): i for i, spec in enumerate(specs)}
-        for fut in tqdm(as_completed(futures), total=len(futures), desc="clips (process pool)", unit="clip"):
-            results[futures[fut]] = fut.result()
+    attempts = [0] * len(specs)
+    todo = list(range(len(specs)))
+    with tqdm(total=len(specs), desc="clips (process pool)", unit="clip") as bar:
+        while todo:
+            broken: list[int] = []
+            with ProcessPoolExecutor(max_workers=workers) as pool:
+                futures = {pool.submit(clip_job, specs[i], settings): i for i in todo}
+                for fut in as_completed(futures):
+                    i = futures[fut]
+                    try:
+                        results[i] = fut.result()
+                        bar.update()
+                    except BrokenProcessPool:  # a worker died: this job (and the pool's others) run again
+                        broken.append(i)
+            for i in broken:
+                attempts[i] += 1
+                if attempts[i] > max_retries:
+                    raise BackendError(f"the job of {specs[i]['clip']} lost its worker process {attempts[i]} time(s); "
+                                       f"--max-retries {max_retries} exhausted")  # fmt: skip
+            todo = broken
     return results  # type: ignore[return-value]
 
 
-def _ray(specs: list[dict], settings: JobSettings, workers: int, address: str | None) -> list[dict]:
+def _ray(specs: list[dict], settings: JobSettings, workers: int, address: str | None, max_retries: int) -> list[dict]:
     try:
         import ray
     except ImportError as exc:  # pragma: no cover - ray is a declared dependency
@@ -52,9 +74,10 @@ def _ray(specs: list[dict], settings: JobSettings, workers: int, address: str | 
         else:
             ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
     try:
-        retarget = ray.remote(num_cpus=1)(retarget_stage)
-        train = ray.remote(num_cpus=1)(train_stage)
-        evaluate = ray.remote(num_cpus=1)(evaluate_stage)
+        # max_retries: Ray runs a task again when its worker process or node dies
+        retarget = ray.remote(num_cpus=1, max_retries=max_retries)(retarget_stage)
+        train = ray.remote(num_cpus=1, max_retries=max_retries)(train_stage)
+        evaluate = ray.remote(num_cpus=1, max_retries=max_retries)(evaluate_stage)
         join = ray.remote(num_cpus=0)(assemble)
         refs = []
         for spec in specs:

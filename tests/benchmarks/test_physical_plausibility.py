@@ -152,3 +152,29 @@ def test_two_runs_at_once_on_one_cache_agree(process_run, bandai_dataset_path: P
         table = json.loads((tmp_path / f"out{k}" / "physical_plausibility_quick.json").read_text())["table"]
         assert table == record["table"]
     assert len(list((cache / "retarget").glob("*/metrics.json"))) == len(record["results"])
+
+
+def _dies_once(spec: dict, settings) -> dict:
+    """A clip job whose worker process is killed (SIGKILL) the first time it runs."""
+    import os
+    import signal
+
+    marker = Path(spec["clip"]).with_suffix(".attempted")
+    if not marker.exists():
+        marker.write_text("1")
+        os.kill(os.getpid(), signal.SIGKILL)
+    return {"clip": spec["clip"], "ok": True}
+
+
+def test_a_killed_worker_process_is_retried(tmp_path: Path, monkeypatch) -> None:
+    import benchmarks.plausibility.backends as backends
+
+    monkeypatch.setattr(backends, "clip_job", _dies_once)  # the pool's workers are forked: they see it
+    settings = JobSettings(cache=str(tmp_path), timesteps=256)
+    specs = [{"clip": str(tmp_path / f"c{k}.npz"), "method": "m", "seed": k} for k in range(3)]
+    results = run_jobs(specs, settings, "process", workers=2, max_retries=2)
+    assert [r["clip"] for r in results] == [s["clip"] for s in specs] and all(r["ok"] for r in results)
+    for p in tmp_path.glob("*.attempted"):
+        p.unlink()
+    with pytest.raises(BackendError, match="lost its worker process 1 time.*--max-retries 0 exhausted"):
+        run_jobs(specs, settings, "process", workers=1, max_retries=0)
