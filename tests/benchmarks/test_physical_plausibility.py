@@ -178,3 +178,33 @@ def test_a_killed_worker_process_is_retried(tmp_path: Path, monkeypatch) -> None
         p.unlink()
     with pytest.raises(BackendError, match="lost its worker process 1 time.*--max-retries 0 exhausted"):
         run_jobs(specs, settings, "process", workers=1, max_retries=0)
+
+
+def test_killed_halfway_then_rerun_gives_the_same_table(process_run, bandai_dataset_path: Path, tmp_path: Path) -> None:
+    """SIGKILL the benchmark (and its workers) once some stages are done, run the same command
+    again: the table is the undisturbed run's and no finished stage is computed again."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    root, record = process_run
+    cache = tmp_path / "cache"
+    cache.mkdir()
+    for shared in ("clips", "rivals"):
+        shutil.copytree(root / "cache" / shared, cache / shared)
+    repo = Path(__file__).resolve().parents[2]
+    cmd = [sys.executable, "benchmarks/physical_plausibility.py", "--quick", "--workers", "2", "--data", str(bandai_dataset_path),
+           "--cache", str(cache), "--out", str(tmp_path / "out")]  # fmt: skip
+    proc = subprocess.Popen(cmd, cwd=repo, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    deadline = time.time() + 600
+    while len(list((cache / "retarget").glob("*/metrics.json"))) < 3 and time.time() < deadline and proc.poll() is None:
+        time.sleep(0.2)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    done = {p: p.stat().st_mtime_ns for p in cache.rglob("*.json") if "clips" not in p.parts}
+    assert done, "nothing had finished when the benchmark was killed"
+    again = quick(bandai_dataset_path, cache, tmp_path / "out")
+    assert again["table"] == record["table"]
+    assert all(p.stat().st_mtime_ns == t for p, t in done.items()), "a finished stage was computed again"
