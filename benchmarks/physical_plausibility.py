@@ -23,9 +23,14 @@ The methods' weights: --models, else the rivals of benchmarks/generation_quality
 
 from __future__ import annotations
 
+import os
+
+# The GIFs render offscreen; MuJoCo reads MUJOCO_GL when it is first imported (the rivals' and the
+# clips' modules import it), so the headless default must be set before any of them.
+os.environ.setdefault("MUJOCO_GL", "egl")
+
 import argparse
 import dataclasses
-import os
 import sys
 import time
 from pathlib import Path
