@@ -96,11 +96,13 @@ def read_json(path: Path) -> dict | None:
 
 @contextlib.contextmanager
 def stage_lock(path: Path) -> Iterator[None]:
-    """An exclusive lock on `path` (flock on `<path>.lock`, beside it) while a stage computes it:
-    a second process on the same cache waits for the first, then finds its sealed result instead
-    of computing it again (or of writing into the same run folder at the same time)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path.with_name(path.name + ".lock"), "a") as fh:
+    """An exclusive lock on the cache entry `path` (<cache>/<stage>/<key>) while a stage computes it
+    (flock on <cache>/locks/<stage>-<key>.lock): a second process on the same cache waits for the
+    first, then finds its sealed result instead of computing it again (or of writing into the same
+    run folder at the same time)."""
+    locks = path.parent.parent / "locks"
+    locks.mkdir(parents=True, exist_ok=True)
+    with open(locks / f"{path.parent.name}-{path.name}.lock", "a") as fh:
         fcntl.flock(fh, fcntl.LOCK_EX)
         try:
             yield
