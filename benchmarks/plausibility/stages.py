@@ -71,9 +71,17 @@ def write_json(path: Path, record: dict, files: tuple[Path, ...] = ()) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     body = json.loads(json.dumps(record, default=float))
     seal = {"record_sha256": hashlib.sha256(json.dumps(body, sort_keys=True).encode()).hexdigest(),
-            "files": {str(f): _file_sha256(f) for f in files}}  # fmt: skip
+            "files": {_relative(Path(f), path.parent): _file_sha256(Path(f)) for f in files}}  # fmt: skip
     with atomic_path(path) as tmp:
         tmp.write_text(json.dumps({"record": body, "seal": seal}, indent=1) + "\n")
+
+
+def _relative(f: Path, folder: Path) -> str:
+    """`f` relative to `folder` when inside it (so a copied or moved cache still checks), else absolute."""
+    try:
+        return str(f.resolve().relative_to(folder.resolve()))
+    except ValueError:
+        return str(f.resolve())
 
 
 def read_json(path: Path) -> dict | None:
@@ -87,7 +95,8 @@ def read_json(path: Path) -> dict | None:
         if hashlib.sha256(json.dumps(record, sort_keys=True).encode()).hexdigest() != seal["record_sha256"]:
             return None
         for f, sha in seal["files"].items():
-            if not Path(f).is_file() or _file_sha256(Path(f)) != sha:
+            target = path.parent / f  # relative to the entry (an absolute path stays absolute)
+            if not target.is_file() or _file_sha256(target) != sha:
                 return None
     except (OSError, ValueError, KeyError, TypeError):
         return None
@@ -142,7 +151,7 @@ def retarget_stage(clip: str, settings: JobSettings) -> dict:
                 write_json(done, record, (retargeted,))
                 result = read_json(done)
     assert result is not None
-    return result
+    return {**result, "retargeted": str(work / "retargeted.npz")}  # this cache's copy, wherever the cache now lives
 
 
 def policy_options(settings: JobSettings, timesteps: int) -> dict:

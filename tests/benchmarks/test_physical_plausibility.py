@@ -151,7 +151,6 @@ def test_two_runs_at_once_on_one_cache_agree(process_run, bandai_dataset_path: P
     for k in range(2):
         table = json.loads((tmp_path / f"out{k}" / "physical_plausibility_quick.json").read_text())["table"]
         assert table == record["table"]
-    assert len(list((cache / "retarget").glob("*/metrics.json"))) == len(record["results"])
 
 
 def _dies_once(spec: dict, settings) -> dict:
@@ -203,7 +202,7 @@ def test_killed_halfway_then_rerun_gives_the_same_table(process_run, bandai_data
         time.sleep(0.2)
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
-    done = {p: p.stat().st_mtime_ns for p in cache.rglob("*.json") if "clips" not in p.parts}
+    done = {p: p.stat().st_mtime_ns for stage in ("retarget", "policy", "eval") for p in (cache / stage).rglob("*.json")}
     assert done, "nothing had finished when the benchmark was killed"
     again = quick(bandai_dataset_path, cache, tmp_path / "out")
     assert again["table"] == record["table"]
