@@ -3,9 +3,11 @@ with each part switched off, on the same composed motion, against real motion.
 
     python benchmarks/cleanup_ablation.py [--pairs 10] [--seeds 3]
 
-Every (s_0, s_L) pair is composed once per seed by the paper-faithful generator (the shipped
-COSMO weights, `--variant paper`), and every variant is that same motion through its clean-up
-(cosmo.cleanup), so the rows differ by the clean-up alone. Pairs: the generation_quality pair,
+Every (s_0, s_L) pair is composed twice per seed with the shipped COSMO weights, the layout,
+references and styles the same: once with the paper's style transfer (the local network's
+decode, `--variant paper`) and once with the improved variant's residual style transfer
+(ComposeConfig.style_transfer). Every row is one of these two compositions through a clean-up
+(cosmo.cleanup), so the rows differ by the style transfer and the clean-up alone. Pairs: the generation_quality pair,
 then `--pairs` more drawn (seeded) from held-out D_R walking takes, start and end from
 different takes. Real motion: the D_R walking takes themselves. Rival rows (linear, SLERP seams,
 as published) are composed on the same pairs and seeds.
@@ -34,19 +36,23 @@ from cosmo.compose import goal_reach
 from cosmo.data.contacts import foot_contacts
 from cosmo.data.dataset import MotionDataset, load_dataset
 from cosmo.data.skeletons import FOOT_JOINTS
-from cosmo.generate import GenerateConfig, generate
+from cosmo.generate import CLEANUP_PARTS, GenerateConfig, generate
 from sim.metrics.kinematic import joint_metrics
 
 BENCHMARK_PAIR = ("dataset-2_walk_normal_004:30", "dataset-2_walk_active_004:60")  # generation_quality's
 WALKS = ("walk", "walk-turn-left", "walk-turn-right")
-VARIANTS: dict[str, CleanupConfig] = {
-    "paper (no clean-up)": CleanupConfig.off(),
-    "improved (default)": CleanupConfig(),
-    "improved - low-pass": CleanupConfig(smooth=False),
-    "improved - seam inertialization": CleanupConfig(seams=False),
-    "improved - bone projection": CleanupConfig(bones=False),
-    "improved - foot locking": CleanupConfig(feet=False),
-    "improved - swing clearance": CleanupConfig(clearance_m=0.0),
+#: name -> (style transfer of the composition, clean-up)
+VARIANTS: dict[str, tuple[str, CleanupConfig]] = {
+    "paper (no clean-up)": ("decode", CleanupConfig.off()),
+    "improved (default)": ("residual", CleanupConfig()),
+    "improved - residual style transfer": ("decode", CleanupConfig()),
+    "improved - transition warp": ("residual", CleanupConfig(warp=False)),
+    "improved - low-pass": ("residual", CleanupConfig(smooth=False)),
+    "improved - seam inertialization": ("residual", CleanupConfig(seams=False)),
+    "improved - bone projection": ("residual", CleanupConfig(bones=False)),
+    "improved - foot locking": ("residual", CleanupConfig(feet=False)),
+    "improved - swing clearance": ("residual", CleanupConfig(clearance_m=0.0)),
+    "residual style transfer, no clean-up": ("residual", CleanupConfig.off()),
 }
 RIVALS = ("linear", "slerp")
 METRICS = ("skate_mm_per_frame", "skating_ratio", "penetration_mm", "seam_jerk_mm", "jerk_p99_mm", "bone_std_mm",
@@ -103,6 +109,12 @@ def compose_as_published(data: Path, models: Path, method: str, start: str, end:
     return generate(GenerateConfig(start=start, end=end, data=data, models=models, method=method, seed=seed, variant="paper"))
 
 
+def compose_residual(data: Path, models: Path, start: str, end: str, seed: int):
+    """COSMO's improved composition (residual style transfer) before its clean-up."""
+    return generate(GenerateConfig(start=start, end=end, data=data, models=models, method="cosmo", seed=seed,
+                                   variant="improved", no_cleanup=CLEANUP_PARTS))  # fmt: skip
+
+
 def summarize(rows: list[dict[str, float]]) -> dict[str, float]:
     return {k: float(np.nanmean([r[k] for r in rows])) for k in METRICS} | {"n": len(rows)}
 
@@ -117,10 +129,12 @@ def run(data: Path, models: Path, n_pairs: int, seeds: int, contact_models: Path
     cleanup_s = []
     for start, end in tqdm(pairs, desc="pairs"):
         for seed in range(seeds):
-            clip = compose_as_published(data, models, "cosmo", start, end, seed)
-            p = clip.positions.astype(np.float64)
-            seams = clip.meta["seams"]
-            for name, config in VARIANTS.items():
+            composed = {"decode": compose_as_published(data, models, "cosmo", start, end, seed),
+                        "residual": compose_residual(data, models, start, end, seed)}  # fmt: skip
+            assert composed["decode"].meta["seams"] == composed["residual"].meta["seams"]
+            for name, (transfer, config) in VARIANTS.items():
+                clip = composed[transfer]
+                p, seams = clip.positions.astype(np.float64), clip.meta["seams"]
                 t = time.perf_counter()
                 q, _ = clean_up(p, clip.fps, seams, config)
                 cleanup_s.append(time.perf_counter() - t)
@@ -131,10 +145,10 @@ def run(data: Path, models: Path, n_pairs: int, seeds: int, contact_models: Path
                 r = compose_as_published(data, models, method, start, end, seed)
                 per[method].append(measure(r.positions.astype(np.float64), r.meta["seams"], r.meta["goal_reach"]))
             if contact_models is not None:  # the local network trained with the contact-consistency term
-                r = compose_as_published(data, contact_models, "cosmo", start, end, seed)
-                c = r.positions.astype(np.float64)
-                for name, config in zip(CONTACT_ROWS, (CleanupConfig.off(), CleanupConfig())):
-                    q, _ = clean_up(c, r.fps, r.meta["seams"], config)
+                paper = compose_as_published(data, contact_models, "cosmo", start, end, seed)
+                improved = compose_residual(data, contact_models, start, end, seed)
+                for name, r, config in zip(CONTACT_ROWS, (paper, improved), (CleanupConfig.off(), CleanupConfig())):
+                    q, _ = clean_up(r.positions.astype(np.float64), r.fps, r.meta["seams"], config)
                     per[name].append(measure(q, r.meta["seams"], goal_reach(q, q[-2], q[-1], q[1], q[0])))
     mocap = [measure(ds.clip_positions(i).astype(np.float64), None, None) for i in ds.indices("ref")
              if ds.content[i] in WALKS and len(ds.clip_positions(i)) >= 120]  # fmt: skip
@@ -164,8 +178,9 @@ def markdown(r: dict) -> str:
         f"wall time {r['wall_seconds'] / 60:.1f} min.",
         "",
         f"{len(r['pairs'])} (s_0, s_L) pairs x {r['seeds']} seeds, 480 frames each: generation_quality's pair and "
-        f"{len(r['pairs']) - 1} drawn from held-out D_R walking takes. Every COSMO row is the same composed motion "
-        "(the shipped weights, as the paper composes it) through a different clean-up; linear and SLERP are composed "
+        f"{len(r['pairs']) - 1} drawn from held-out D_R walking takes. Every COSMO row is one of two compositions "
+        "of the same layout, references and styles (the shipped weights; the references re-styled by the network's decode, as the "
+        "paper does, or by the improved variant's residual style transfer) through a different clean-up; linear and SLERP are composed "
         f"on the same pairs and seeds, as published. Clean-up time: {r['cleanup_ms_mean']:.0f} ms per sequence. "
         "The contact-trained rows (when present) compose with a local network trained with the contact-consistency "
         "term (`python -m cosmo.train local --contact-weight W`), so their motion differs from the other COSMO rows'.",
@@ -175,6 +190,7 @@ def markdown(r: dict) -> str:
         "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for name, row in r["rows"].items():
+        name = name if name != "improved - residual style transfer" else "improved - residual style transfer (the decode instead)"
         cells = [f"{row['skate_mm_per_frame']:.1f}", f"{row['skating_ratio']:.3f}", f"{row['penetration_mm']:.2f}",
                  f"{row['seam_jerk_mm']:.1f}", f"{row['jerk_p99_mm']:.1f}", f"{row['bone_std_mm']:.1f}",
                  f"{row['planted_slide_mm']:.1f}", f"{row['goal_root_mm']:.0f}", f"{row['goal_heading_deg']:.1f}"]  # fmt: skip

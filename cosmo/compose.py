@@ -30,6 +30,7 @@ from cosmo.models.transition import CONTEXT
 from cosmo.search import ReferenceBank, UnreachableError
 
 STYLE_MODES = ("bank", "own", "basis")
+STYLE_TRANSFERS = ("decode", "residual")
 
 
 @dataclass(frozen=True)
@@ -49,6 +50,11 @@ class ComposeConfig:
     style; 'basis': a new style sampled on the simplex of the style bases."""
     style_concentration: float = 0.3
     """Dirichlet concentration for 'basis' styles."""
+    style_transfer: str = "decode"
+    """How a reference takes its new style. 'decode': the local network's output under the new style
+    (the paper). 'residual': the reference as recorded plus the style's change, decode(new style) -
+    decode(own style); the network's reconstruction error (its frame-to-frame jitter and drift)
+    cancels, and the recorded motion's detail is kept (the improved variant)."""
     max_tries: int = 200
     """Attempts at sampling a feasible layout before giving up."""
     fps: float = 30.0
@@ -56,6 +62,8 @@ class ComposeConfig:
     def __post_init__(self) -> None:
         if self.style not in STYLE_MODES:
             raise ValueError(f"style must be one of {STYLE_MODES}, got {self.style!r}")
+        if self.style_transfer not in STYLE_TRANSFERS:
+            raise ValueError(f"style_transfer must be one of {STYLE_TRANSFERS}, got {self.style_transfer!r}")
         if self.refs < 1:
             raise ValueError(f"refs must be at least 1, got {self.refs}")
 
@@ -267,7 +275,12 @@ def compose(
         donors = rng.choice(np.flatnonzero(bank.valid), size=n)
         coeffs = local.style_coefficients(bank.local[donors], bank.contacts[donors])
         style_info = [bank.describe(int(k)) for k in donors]
-    restyled = placed_local if local is None else local.restyle(placed_local, contacts, coeffs)
+    if local is None:
+        restyled = placed_local
+    elif cfg.style_transfer == "residual":
+        restyled = placed_local + (local.restyle(placed_local, contacts, coeffs) - local.reconstruct(placed_local, contacts))
+    else:
+        restyled = local.restyle(placed_local, contacts, coeffs)
     pieces = [f.to_world(p) for f, p in zip(frames, restyled)]
 
     # Step 3: transitions between consecutive pieces

@@ -48,10 +48,10 @@ RAW_TRANSITIONS = ("linear", "slerp", "zero-velocity", COPY_PASTE)
 PARAMETRIC = ("vae", "gan")
 METHODS = NETWORK_TRANSITIONS + RAW_TRANSITIONS + PARAMETRIC
 VARIANTS = ("improved", "paper")
-CLEANUP_PARTS = ("smooth", "seams", "bones", "feet")
+CLEANUP_PARTS = ("warp", "smooth", "seams", "bones", "feet")
 Method = Literal["cosmo", "baseline1", "baseline2", "baseline3", "linear", "slerp", "zero-velocity", "copy-paste", "vae", "gan"]
 Variant = Literal["improved", "paper"]
-CleanupPart = Literal["smooth", "seams", "bones", "feet"]
+CleanupPart = Literal["warp", "smooth", "seams", "bones", "feet"]
 StyleMode = Literal["bank", "own", "basis"]
 assert get_args(Method) == METHODS and get_args(Variant) == VARIANTS and get_args(CleanupPart) == CLEANUP_PARTS
 
@@ -148,10 +148,11 @@ class GenerateConfig:
     """Generator: COSMO, a global-composition rival (baseline1-3 with COSMO's local composition; linear, slerp,
     zero-velocity, copy-paste on the raw references) or a parametric rival (vae, gan)."""
     variant: Variant | None = None
-    """'improved': the composed motion cleaned up (cosmo.cleanup: jitter filtered, seams inertialized, bones kept
-    constant, planted feet locked); 'paper': as the paper composes it. Default: improved for cosmo, paper for every rival."""
+    """'improved': the references re-styled by the style's change alone (residual style transfer) and the composed
+    motion cleaned up (cosmo.cleanup: transitions warped to meet their neighbours, jitter filtered, seams inertialized,
+    bones kept constant, planted feet locked); 'paper': as the paper composes it. Default: improved for cosmo, paper for every rival."""
     no_cleanup: tuple[CleanupPart, ...] = ()
-    """With the improved variant, the clean-up parts to switch off (smooth, seams, bones, feet)."""
+    """With the improved variant, the clean-up parts to switch off (warp, smooth, seams, bones, feet)."""
     refs: int | None = None
     """N_R references (default 3; route mode: from the route length)."""
     seed: int = 0
@@ -239,7 +240,9 @@ def generate(config: GenerateConfig) -> Clip:
         end_frame = end_ahead(args, bank, s0, refs)
         path = Path2D(np.stack([s0.origin_xy, end_frame.origin_xy]))
     length = total_length(args, refs, bank.window)
-    cfg = ComposeConfig(refs=refs, length=length, tolerance_m=args.tolerance, lateral_jitter_m=args.jitter, style=args.style)
+    improved = resolve_variant(args.method, args.variant) == "improved"
+    cfg = ComposeConfig(refs=refs, length=length, tolerance_m=args.tolerance, lateral_jitter_m=args.jitter, style=args.style,
+                        style_transfer="residual" if improved else "decode")  # fmt: skip
     sw = style_window(ds, args.style_from, bank.window) if args.style_from and local is not None else None
     result = compose(start, end.placed(end_frame), path, bank, local, transition, cfg, args.seed, sw)
     meta = {

@@ -10,12 +10,16 @@ from cosmo.cleanup.bones import bone_length_std_mm, end_state_lengths, project_b
 from cosmo.cleanup.foot_lock import lock_feet
 from cosmo.cleanup.seams import inertialize_seams
 from cosmo.cleanup.smoothing import low_pass
+from cosmo.cleanup.warp import transition_spans, warp_transitions
 
 
 @dataclass(frozen=True)
 class CleanupConfig:
     """Which clean-up parts run, and their settings."""
 
+    warp: bool = True
+    """Turn and shift every transition, blended across it, so that it meets the pieces either side
+    (cosmo.cleanup.warp): the global network does not always reach its goal's heading."""
     smooth: bool = True
     """Low-pass every joint trajectory (zero-phase Butterworth, the end frames kept): first, against
     the local network's frame-to-frame jitter, and again last, to round off the foot locks'
@@ -23,7 +27,8 @@ class CleanupConfig:
     cutoff_hz: float = 6.0
     """Cut-off of the low-pass (Hz)."""
     seams: bool = True
-    """Inertialize every junction between composed pieces (position and velocity made continuous)."""
+    """Inertialize every junction between composed pieces (position and velocity made continuous),
+    each into the transition beside it."""
     seam_blend_frames: int = 10
     """Frames over which a seam's offset decays to zero."""
     bones: bool = True
@@ -51,7 +56,7 @@ class CleanupConfig:
     @classmethod
     def off(cls) -> CleanupConfig:
         """Nothing runs (the paper's generator)."""
-        return cls(smooth=False, seams=False, bones=False, feet=False)
+        return cls(warp=False, smooth=False, seams=False, bones=False, feet=False)
 
 
 def clean_up(positions: np.ndarray, fps: float, seams: list[int], config: CleanupConfig) -> tuple[np.ndarray, dict]:
@@ -60,10 +65,13 @@ def clean_up(positions: np.ndarray, fps: float, seams: list[int], config: Cleanu
     seams: the first frame of every piece after the first (frames k-1 | k meet)."""
     out = np.asarray(positions, dtype=np.float64)
     record: dict = {"config": asdict(config), "bone_length_std_mm_before": bone_length_std_mm(out)}
+    if config.warp:
+        out = warp_transitions(out, seams)
     if config.smooth:
         out = low_pass(out, fps, config.cutoff_hz)
     if config.seams:
-        out = inertialize_seams(out, seams, config.seam_blend_frames)
+        into_transitions = {end for _, end in transition_spans(seams, len(out))}
+        out = inertialize_seams(out, seams, config.seam_blend_frames, backwards_at=into_transitions)
     if config.bones:
         out = project_bone_lengths(out, end_state_lengths(out))
     if config.feet:

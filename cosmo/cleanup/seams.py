@@ -10,7 +10,9 @@ velocity and both pieces are exact beyond the blend.
 
 A seam next to the end state decays backwards instead (the offset is added to the piece before
 the seam, moving towards the seam), so that the last frame, s_L, is never moved; the first
-frame, s_0, is never moved either (a forward blend starts after it).
+frame, s_0, is never moved either (a forward blend starts after it). The clean-up pipeline blends
+every seam into the transition beside it (forward at a transition's start, backwards at its end),
+so that the references keep their frames.
 """
 
 from __future__ import annotations
@@ -59,10 +61,13 @@ def inertialize_seam(positions: np.ndarray, seam: int, blend_frames: int, backwa
     return out
 
 
-def inertialize_seams(positions: np.ndarray, seams: list[int], blend_frames: int, end_seams: int = 1) -> np.ndarray:
-    """All seams in order; the last `end_seams` of them (those next to s_L) blend backwards."""
+def inertialize_seams(positions: np.ndarray, seams: list[int], blend_frames: int, end_seams: int = 1,
+                      backwards_at: set[int] | None = None) -> np.ndarray:
+    """All seams in order; those in `backwards_at` blend backwards, or when it is None the last
+    `end_seams` of them (those next to s_L)."""
     out = np.asarray(positions, dtype=np.float64)
     ordered = sorted(set(int(s) for s in seams))
     for k, seam in enumerate(ordered):
-        out = inertialize_seam(out, seam, blend_frames, backwards=k >= len(ordered) - end_seams)
+        backwards = (seam in backwards_at) if backwards_at is not None else k >= len(ordered) - end_seams
+        out = inertialize_seam(out, seam, blend_frames, backwards=backwards)
     return out

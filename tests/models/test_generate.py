@@ -181,3 +181,24 @@ def test_the_shipped_bank_generates_without_any_mocap(two_seeds, models_dir, tmp
     bank = load_dataset(models_dir / "bank" / "bank.npz")
     assert set(bank.split) == {"ref"} and bank.n_clips > 50
     assert (models_dir / "bank" / "bank.npz").stat().st_size < 8e6
+
+
+def test_residual_style_transfer_keeps_the_recorded_motion(bandai_dataset_path, models_dir):
+    """The improved variant re-styles a reference by the style's change alone: in its own style a
+    reference comes out as recorded (as smooth as mocap), and in a bank style it jitters far less
+    than the network's decode (the paper's style transfer) of the same reference."""
+    from benchmarks.generation_metrics import jerk_mm
+    from cosmo.generate import CLEANUP_PARTS, GenerateConfig, generate
+
+    def composed(variant, style="bank"):
+        return generate(GenerateConfig(start=START, end=END, data=bandai_dataset_path, models=models_dir, variant=variant,
+                                       style=style, no_cleanup=CLEANUP_PARTS if variant == "improved" else ()))  # fmt: skip
+
+    paper, residual, own = composed("paper"), composed("improved"), composed("improved", "own")
+    assert paper.meta["config"]["style_transfer"] == "decode" and residual.meta["config"]["style_transfer"] == "residual"
+    assert paper.meta["references"] == residual.meta["references"]  # the same layout and references
+    a, b = paper.meta["seams"][1:3]  # R_1
+    jerk = {name: float(jerk_mm(c.positions[a:b].astype(np.float64)).mean()) for name, c in
+            (("paper", paper), ("residual", residual), ("own", own))}  # fmt: skip
+    assert jerk["own"] < 6.0, jerk  # mocap's own jerk is about 4 mm/frame^3
+    assert jerk["residual"] < 0.7 * jerk["paper"], jerk
