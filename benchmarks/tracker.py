@@ -7,13 +7,14 @@
    clip without early termination, mean body distance <= 0.5 m), normalized return, normalized
    length, G-MPJPE and the fraction of simulated frames at a joint limit. Targets on the D_R
    walks: success >= 80 %, normalized return >= 0.65.
-2. Fine-tuning (--finetune-budget > 0): on one held-out D_R walk, `imitation.train --init
+2. Fine-tuning (--finetune-budget > 0): on one held-out D_R walk (--finetune-clip; default the
+   walk with the median zero-shot return), `imitation.train --init
    models/tracker` against training from scratch, side by side in this run, both stopping at the
    single-clip target (normalized return >= 0.7 with the whole clip tracked from frame 0): the
    samples each needs. Target: fine-tuning needs <= 1/5 of scratch's samples.
 
     python benchmarks/tracker.py [--tracker models/tracker] [--data data/bandai2.npz] [--models models]
-        [--cosmo-clips 3] [--finetune-budget 1000000] [--out benchmarks/results]
+        [--cosmo-clips 3] [--finetune-budget 1000000] [--finetune-clip median] [--out benchmarks/results]
 """
 
 from __future__ import annotations
@@ -85,6 +86,19 @@ def zero_shot(tracker: Path, groups: dict[str, list], work: Path) -> dict[str, d
 def samples_to_target(run: Path) -> int | None:
     rows = read_curve(RunFolder(run).learning_curve)
     return next((int(r["samples"]) for r in rows if reached_target(r, SINGLE_CLIP_TARGET)), None)
+
+
+def pick_finetune_clip(walks: list, per_clip: dict, choice: str) -> tuple:
+    """The held-out walk of the fine-tuning study: 'median', the walk whose zero-shot return is the
+    median of the D_R walks' (a typical clip, neither the tracker's easiest nor its hardest), or a
+    clip name."""
+    names = [n for n, _ in walks]
+    if choice == "median":
+        ranked = sorted(names, key=lambda n: per_clip[n]["normalized_return"])
+        choice = ranked[len(ranked) // 2]
+    if choice not in names:
+        raise SystemExit(f"--finetune-clip {choice!r} is not a held-out D_R walk; choose 'median' or one of {names}")
+    return walks[names.index(choice)]
 
 
 def finetune(tracker: Path, clip_name: str, clip, budget: int, work: Path, zero_shot_row: dict) -> dict:
@@ -178,6 +192,7 @@ def markdown(record: dict) -> str:
             "",
             f"## Fine-tuning on a held-out walk (`{ft['clip']}`, {ft['frames']} frames; budget {ft['budget']:,} samples each)",
             "",
+            "The clip is the held-out walk with the median zero-shot return (a typical clip) unless `--finetune-clip` names one. "
             f"Single-clip target: normalized return >= {SINGLE_CLIP_TARGET} with the whole clip tracked from frame 0. "
             f"Zero-shot the tracker scores {ft['zero_shot']['normalized_return']:.3f} (length {ft['zero_shot']['normalized_length']:.3f}).",
             "",
@@ -211,6 +226,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--models", type=Path, default=REPO / "models")
     ap.add_argument("--cosmo-clips", type=int, default=3)
     ap.add_argument("--finetune-budget", type=int, default=1_000_000, help="samples per run (0: skip the fine-tuning study)")
+    ap.add_argument("--finetune-clip", default="median", help="the held-out walk to fine-tune on: 'median' (the walk "
+                    "with the median zero-shot return) or a D_R walk's name")
     ap.add_argument("--work", type=Path, default=REPO / "runs" / "tracker_benchmark")
     ap.add_argument("--out", type=Path, default=RESULTS)
     ap.add_argument("--render", type=Path, help="only rewrite the page from this results JSON (no evaluation)")
@@ -229,8 +246,10 @@ def main(argv: list[str] | None = None) -> int:
               "tracker_samples": int(curve[-1]["samples"]) if curve else 0, "tracker_wall_h": (curve[-1]["wall_s"] / 3600) if curve else 0.0,
               "tracker_curve": curve, "zero_shot": zero_shot(args.tracker, groups, args.work)}  # fmt: skip
     if args.finetune_budget:
-        name, clip = groups["D_R walks (held out)"][0]
-        row = record["zero_shot"]["D_R walks (held out)"]["per_clip"][name]
+        walks = groups["D_R walks (held out)"]
+        per_clip = record["zero_shot"]["D_R walks (held out)"]["per_clip"]
+        name, clip = pick_finetune_clip(walks, per_clip, args.finetune_clip)
+        row = per_clip[name]
         record["finetune"] = finetune(args.tracker, name, clip, args.finetune_budget, args.work, row)
     args.out.mkdir(parents=True, exist_ok=True)
     record["plot"] = plot(record, args.out / "tracker.png").name
