@@ -86,11 +86,16 @@ def _ray(specs: list[dict], settings: JobSettings, workers: int, address: str | 
         index = {ref: i for i, ref in enumerate(refs)}
         results: list[dict | None] = [None] * len(specs)
         pending = list(refs)
+        lost = (ray.exceptions.WorkerCrashedError, ray.exceptions.NodeDiedError)
         with tqdm(total=len(refs), desc="clips (ray)", unit="clip") as bar:
             while pending:
                 ready, pending = ray.wait(pending, num_returns=1)
                 for ref in ready:
-                    results[index[ref]] = ray.get(ref)
+                    try:
+                        results[index[ref]] = ray.get(ref)
+                    except lost as exc:  # Ray retried the stage max_retries times already
+                        raise BackendError(f"a stage of the job of {specs[index[ref]]['clip']} lost its Ray worker or node "
+                                           f"{max_retries + 1} time(s); --max-retries {max_retries} exhausted") from exc  # fmt: skip
                     bar.update(1)
         return results  # type: ignore[return-value]
     finally:

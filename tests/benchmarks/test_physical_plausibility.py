@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import shutil
 from pathlib import Path
 
@@ -65,16 +66,66 @@ def test_quick_run_measures_every_method_and_mocap(process_run) -> None:
     assert "Where COSMO stands" in (root / "out" / "physical_plausibility_quick.md").read_text()
 
 
-def test_ray_backend_gives_the_same_table(process_run, bandai_dataset_path: Path, tmp_path: Path) -> None:
+def _retarget_killed_first(clip: str, settings):
+    """The retarget stage, whose Ray worker process is killed (SIGKILL) the first time any clip's
+    stage runs (one marker file per cache, created atomically)."""
+    import os
+    import signal
+
+    from benchmarks.plausibility.stages import retarget_stage
+
+    try:
+        fd = os.open(Path(settings.cache) / "killed-worker.pid", os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+    except FileExistsError:
+        return retarget_stage(clip, settings)
+    os.write(fd, str(os.getpid()).encode())
+    os.close(fd)
+    os.kill(os.getpid(), signal.SIGKILL)
+
+
+def _retarget_always_killed(clip: str, settings):
+    import os
+    import signal
+
+    os.kill(os.getpid(), signal.SIGKILL)
+
+
+def ship_to_ray_workers(monkeypatch, stage) -> None:
+    """Ray's workers are processes of their own, not forks of this one: send `stage` by value as
+    the backend's retarget stage."""
+    import sys
+
+    import ray.cloudpickle
+
+    import benchmarks.plausibility.backends as backends
+
+    ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])
+    monkeypatch.setattr(backends, "retarget_stage", stage)
+
+
+def test_ray_backend_gives_the_same_table_with_a_worker_killed(process_run, bandai_dataset_path: Path, tmp_path: Path,
+                                                               monkeypatch) -> None:  # fmt: skip
+    """Every stage on Ray, and the Ray worker of the first retarget stage killed while it runs: Ray
+    runs the task again (--max-retries) and the table is the process backend's."""
     root, record = process_run
     cache = tmp_path / "cache"
     cache.mkdir()
     for shared in ("clips", "rivals"):  # the same inputs; every retarget / train / evaluate stage is redone
         shutil.copytree(root / "cache" / shared, cache / shared)
+    ship_to_ray_workers(monkeypatch, _retarget_killed_first)
     ray_record = quick(bandai_dataset_path, cache, tmp_path / "out", "--backend", "ray")
+    killed = int((cache / "killed-worker.pid").read_text())
+    assert killed != os.getpid()  # a Ray worker was killed, not this process
     assert ray_record["backend"] == "ray"
     assert not (cache / "policy").exists() or any((cache / "policy").iterdir())
     assert ray_record["table"] == record["table"]
+
+
+def test_a_ray_stage_that_keeps_losing_its_worker_is_a_clear_error(tmp_path: Path, monkeypatch) -> None:
+    ship_to_ray_workers(monkeypatch, _retarget_always_killed)
+    specs = [{"clip": str(tmp_path / "c0.npz"), "method": "m", "seed": 0}]
+    with pytest.raises(BackendError, match="c0.npz lost its Ray worker or node 2 time.*--max-retries 1 exhausted"):
+        run_jobs(specs, JobSettings(cache=str(tmp_path), timesteps=256), "ray", workers=1, max_retries=1)
 
 
 def test_fine_tuned_policies_have_their_own_curves(finetune_run) -> None:

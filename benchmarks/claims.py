@@ -1,0 +1,218 @@
+"""The paper's claim on global composition, put to the test with confidence intervals: does
+COSMO's transition network (bi-directional and goal-conditioned) beat its ablations, Baseline1
+(forward only), Baseline2 (forward + goal) and Baseline3 (bi-directional, no goal)?
+
+    python benchmarks/claims.py [--models runs/generation_quality/models/full] [--pairs 10] [--seeds 3]
+
+1. Held-out transition error: every gap of P frames (P = 30, what the composer meets, and 40, the
+   paper's) between two 5-frame contexts of the held-out takes (D_R, stride 10), filled by each
+   network and compared with the recorded frames (mean joint error, mm).
+2. Goal reach in composition: on generation_quality's (s_0, s_L) pair and `--pairs` more drawn
+   from held-out walking takes (cleanup_ablation's pairs), x `--seeds` seeds, the same layout,
+   references and styles composed with each transition network (the paper variant: no clean-up),
+   and at the end of every transition the error of where it was going (its last frame moved on by
+   its last velocity) against the next piece's first frame: the pelvis' ground position (mm) and
+   heading (deg). Here, unlike in 1, the two sides come from different takes and the goal is
+   placed by the composer: this is what goal conditioning is for.
+
+Confidence intervals: 95 %, by bootstrap over takes (1: all gaps of a resampled take together, so
+overlapping gaps do not count as independent) or over (pair, seed) sequences (2), with the
+differences to COSMO paired. One training seed per network (the weights shipped and cached): the
+intervals cover the data, not the training runs. Writes benchmarks/results/claims.{md,json}.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from benchmarks.cleanup_ablation import BENCHMARK_PAIR, draw_pairs
+from benchmarks.common import REPO, RESULTS, header, write_results
+from cosmo.data.dataset import MotionDataset, load_dataset
+from cosmo.generate import GenerateConfig, generate
+from cosmo.models.baselines.classical import ClassicalFill
+from cosmo.models.batches import window_arrays
+from cosmo.models.features import heading_angle, root_xy, wrap_angle
+from cosmo.models.loaded import MODEL_FILE, TransitionNet
+from cosmo.models.transition import CONTEXT
+
+NETWORKS = {"cosmo": "global", "baseline1": "baseline1", "baseline2": "baseline2", "baseline3": "baseline3"}
+LABELS = {"cosmo": "COSMO (bi-directional + goal)", "baseline1": "Baseline1 (forward)", "baseline2": "Baseline2 (forward + goal)",
+          "baseline3": "Baseline3 (bi-directional, no goal)", "linear": "linear"}  # fmt: skip
+GAPS = (30, 40)
+
+
+def bootstrap_ci(values: np.ndarray, groups: np.ndarray, n_boot: int, seed: int = 0) -> tuple[float, float]:
+    """95 % interval of the mean of `values` by resampling whole groups with replacement."""
+    rng = np.random.default_rng(seed)
+    ids = np.unique(groups)
+    members = [np.flatnonzero(groups == g) for g in ids]
+    sums = np.array([values[m].sum() for m in members])
+    counts = np.array([len(m) for m in members])
+    draws = rng.integers(0, len(ids), size=(n_boot, len(ids)))
+    means = sums[draws].sum(axis=1) / counts[draws].sum(axis=1)
+    lo, hi = np.percentile(means, [2.5, 97.5])
+    return float(lo), float(hi)
+
+
+def summarize(per_item: dict[str, np.ndarray], groups: np.ndarray, n_boot: int) -> dict:
+    """Mean and interval per method, and each rival's paired difference to COSMO (rival - COSMO)."""
+    rows = {}
+    for name, v in per_item.items():
+        row = {"mean": float(v.mean()), "ci": bootstrap_ci(v, groups, n_boot)}
+        if name != "cosmo":
+            d = v - per_item["cosmo"]
+            row["minus_cosmo"] = {"mean": float(d.mean()), "ci": bootstrap_ci(d, groups, n_boot)}
+        rows[name] = row
+    return rows
+
+
+def held_out_errors(ds: MotionDataset, fillers: dict, gap: int, stride: int = 10) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    """Per gap and method: mean joint error (mm) against the recorded frames; and each gap's take."""
+    win, _, index = window_arrays(ds, "ref", 2 * CONTEXT + gap, stride=stride)
+    truth = win[:, CONTEXT : CONTEXT + gap]
+    out = {}
+    for name, filler in fillers.items():
+        pred = filler.fill_many(win[:, :CONTEXT], win[:, CONTEXT + gap :], gap)
+        out[name] = np.linalg.norm(pred - truth, axis=-1).mean(axis=(1, 2)) * 1000
+    return out, index[:, 0]
+
+
+def seam_errors(positions: np.ndarray, seams: list[int]) -> tuple[np.ndarray, np.ndarray]:
+    """At the end of every transition (s_0 | T_1 | R_1 | ... | T_N+1 | s_L): root (mm) and heading
+    (deg) error of the transition's last frame moved on by its last velocity against the next
+    piece's first frame."""
+    ends = sorted(set(seams))[1::2]  # the first frame after each transition
+    pos_mm, head_deg = [], []
+    for k in ends:
+        going = 2.0 * positions[k - 1] - positions[k - 2]
+        pos_mm.append(np.linalg.norm(root_xy(going) - root_xy(positions[k])) * 1000)
+        head_deg.append(abs(np.degrees(wrap_angle(heading_angle(going) - heading_angle(positions[k])))))
+    return np.array(pos_mm), np.array(head_deg)
+
+
+def composition_errors(data: Path, models: Path, pairs: list[tuple[str, str]], seeds: int) -> tuple[dict, dict, np.ndarray]:
+    """Per transition and method: the seam's root and heading errors; each transition's sequence."""
+    root: dict[str, list] = {m: [] for m in LABELS}
+    head: dict[str, list] = {m: [] for m in LABELS}
+    seq = []
+    for p, (start, end) in enumerate(tqdm(pairs, desc="pairs")):
+        for seed in range(seeds):
+            layouts = []
+            for method in LABELS:
+                clip = generate(GenerateConfig(start=start, end=end, data=data, models=models, method=method, seed=seed, variant="paper"))
+                layouts.append([r["clip"] for r in clip.meta["references"]])
+                r, h = seam_errors(clip.positions.astype(np.float64), clip.meta["seams"])
+                root[method].append(r)
+                head[method].append(h)
+            assert all(lay == layouts[0] for lay in layouts), "the methods composed different references"
+            seq += [p * seeds + seed] * len(r)
+    cat = {m: np.concatenate(v) for m, v in root.items()}
+    return cat, {m: np.concatenate(v) for m, v in head.items()}, np.array(seq)
+
+
+def run(data: Path, models: Path, n_pairs: int, seeds: int, n_boot: int) -> dict:
+    ds = load_dataset(data)
+    fillers = {m: TransitionNet.load(models / folder / MODEL_FILE, kinds=(folder,)) for m, folder in NETWORKS.items()}
+    fillers["linear"] = ClassicalFill("linear")
+    held_out = {}
+    for gap in GAPS:
+        errors, takes = held_out_errors(ds, fillers, gap)
+        held_out[str(gap)] = {"gaps": int(len(takes)), "takes": int(len(np.unique(takes))), "rows": summarize(errors, takes, n_boot)}
+    pairs = [BENCHMARK_PAIR, *draw_pairs(ds, n_pairs)]
+    root, head, seq = composition_errors(data, models, pairs, seeds)
+    return {"models": str(models), "pairs": pairs, "seeds": seeds, "bootstrap": n_boot, "held_out": held_out,
+            "composition": {"transitions": int(len(seq)), "sequences": int(len(np.unique(seq))),
+                            "root_mm": summarize(root, seq, n_boot), "heading_deg": summarize(head, seq, n_boot)}}  # fmt: skip
+
+
+def _cell(row: dict, digits: int = 1) -> str:
+    lo, hi = row["ci"]
+    return f"{row['mean']:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
+
+
+def _diff(row: dict, digits: int = 1) -> str:
+    if "minus_cosmo" not in row:
+        return "—"
+    d = row["minus_cosmo"]
+    lo, hi = d["ci"]
+    verdict = "COSMO better" if lo > 0 else ("COSMO worse" if hi < 0 else "no difference shown")
+    return f"{d['mean']:+.{digits}f} [{lo:+.{digits}f}, {hi:+.{digits}f}]: {verdict}"
+
+
+def verdicts(r: dict) -> list[str]:
+    """The claims in plain words, read off the intervals."""
+    out = []
+    for gap, g in r["held_out"].items():
+        rows = g["rows"]
+        beaten = [LABELS[m] for m in ("baseline1", "baseline2", "baseline3") if rows[m]["minus_cosmo"]["ci"][0] > 0]
+        out.append(f"- Held-out gaps of {gap} frames: COSMO's error is below "
+                   + (", ".join(beaten) if beaten else "none of its ablations") + " beyond the 95 % interval.")  # fmt: skip
+    comp = r["composition"]
+    for key, unit in (("heading_deg", "heading"), ("root_mm", "root position")):
+        rows = comp[key]
+        beaten = [LABELS[m] for m in ("baseline1", "baseline2", "baseline3") if rows[m]["minus_cosmo"]["ci"][0] > 0]
+        out.append(f"- Reaching the next piece in composition ({unit}): COSMO is closer than "
+                   + (", ".join(beaten) if beaten else "none of its ablations") + " beyond the 95 % interval.")  # fmt: skip
+    return out
+
+
+def markdown(r: dict) -> str:
+    lines = [
+        "# The paper's global-composition claim, with confidence intervals",
+        "",
+        f"`{r['command']}` — {r['date']}, commit {r['commit']}, {r['machine']['cpu']}, {r['machine']['cores']} cores, "
+        f"wall time {r['wall_seconds'] / 60:.1f} min. Weights: `{r['models']}` (one training seed each). "
+        f"95 % intervals by bootstrap ({r['bootstrap']} resamples) over takes (held-out gaps) or sequences (composition); "
+        "differences are paired, rival minus COSMO (positive: COSMO better).",
+        "",
+    ]
+    for gap, g in r["held_out"].items():
+        lines += [f"## Held-out transition error, P = {gap} ({g['gaps']} gaps from {g['takes']} D_R takes)", "",
+                  "| method | mean joint error (mm) [95 % CI] | minus COSMO (mm) [95 % CI] |", "|---|---|---|"]  # fmt: skip
+        for m, row in g["rows"].items():
+            lines.append(f"| {LABELS[m]} | {_cell(row)} | {_diff(row)} |")
+        lines.append("")
+    c = r["composition"]
+    lines += [
+        f"## Goal reach in composition ({c['transitions']} transitions in {c['sequences']} sequences: {len(r['pairs'])} pairs x "
+        f"{r['seeds']} seeds, paper variant)",
+        "",
+        "| method | seam heading error (deg) [95 % CI] | minus COSMO | seam root error (mm) [95 % CI] | minus COSMO |",
+        "|---|---|---|---|---|",
+    ]
+    for m in c["heading_deg"]:
+        h, p = c["heading_deg"][m], c["root_mm"][m]
+        lines.append(f"| {LABELS[m]} | {_cell(h)} | {_diff(h)} | {_cell(p, 0)} | {_diff(p, 0)} |")
+    lines += ["", "## What holds", "", *verdicts(r)]
+    return "\n".join(lines)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--data", type=Path, default=REPO / "data" / "bandai2.npz")
+    ap.add_argument("--models", type=Path, default=REPO / "runs" / "generation_quality" / "models" / "full",
+                    help="a --models folder with global, baseline1-3 and local (generation_quality trains and caches them)")
+    ap.add_argument("--pairs", type=int, default=10)
+    ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--bootstrap", type=int, default=2000)
+    ap.add_argument("--out", type=Path, default=RESULTS)
+    args = ap.parse_args()
+    missing = [str(args.models / f / MODEL_FILE) for f in ("local", *NETWORKS.values()) if not (args.models / f / MODEL_FILE).is_file()]
+    if missing:
+        raise SystemExit(f"--models {args.models} lacks {missing}; run `python benchmarks/generation_quality.py` to train them")
+    torch.set_num_threads(1)
+    t0 = time.perf_counter()
+    record = {**header(), **run(args.data, args.models, args.pairs, args.seeds, args.bootstrap)}
+    record["wall_seconds"] = time.perf_counter() - t0
+    write_results("claims", record, markdown(record), args.out)
+    print(markdown(record))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,45 @@
+"""The claims benchmark's statistics and seam measure (benchmarks/claims.py), without the networks."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from benchmarks.claims import bootstrap_ci, seam_errors, summarize
+from cosmo.data.dataset import load_dataset
+from cosmo.models.features import root_xy
+
+
+def test_bootstrap_resamples_whole_groups() -> None:
+    rng = np.random.default_rng(1)
+    groups = np.repeat(np.arange(40), 5)
+    values = rng.normal(size=40)[groups] + 0.01 * rng.normal(size=200)  # the groups carry the variance
+    lo, hi = bootstrap_ci(values, groups, 2000)
+    assert lo < values.mean() < hi
+    # five copies of each group's value are one observation, not five: the interval is that of 40 values
+    se_groups = values.reshape(40, 5).mean(1).std() / np.sqrt(40)
+    assert 0.7 * 3.92 * se_groups < hi - lo < 1.3 * 3.92 * se_groups
+    assert bootstrap_ci(np.full(10, 2.5), np.arange(10), 100) == (2.5, 2.5)
+
+
+def test_paired_differences_see_a_small_consistent_gain() -> None:
+    rng = np.random.default_rng(2)
+    base = rng.normal(50, 10, size=300)  # large spread between items, the same for both methods
+    rows = summarize({"cosmo": base, "rival": base + 1.0 + 0.1 * rng.normal(size=300)}, np.arange(300), 1000)
+    lo, hi = rows["rival"]["minus_cosmo"]["ci"]
+    assert 0.9 < lo < 1.0 < hi < 1.1  # paired: the 1 mm gain is resolved although the means' intervals overlap
+    assert rows["rival"]["ci"][0] < rows["cosmo"]["ci"][1]
+
+
+def test_seam_errors_measure_a_transition_that_misses_its_goal(small_dataset_path) -> None:
+    ds = load_dataset(small_dataset_path)
+    walk = ds.clip_positions(0).astype(np.float64)[:100]
+    seams = [1, 30, 60, 90]  # s_0 | T_1 (1..29) | R_1 (30..59) | T_2 (60..89) | s_L...
+    root_mm, head_deg = seam_errors(walk, seams)
+    assert len(root_mm) == 2 and root_mm.max() < 60 and head_deg.max() < 10  # real motion leads on
+    moved = walk.copy()
+    moved[30:] += np.array([0.4, 0.0, 0.0])  # R_1 and after placed 40 cm away
+    moved_mm, _ = seam_errors(moved, seams)
+    own = 2 * root_xy(walk[29]) - root_xy(walk[28]) - root_xy(walk[30])  # the real motion's own residual
+    expected = np.linalg.norm(own - np.array([0.4, 0.0])) * 1000
+    np.testing.assert_allclose(moved_mm[0], expected, rtol=1e-9)
+    assert moved_mm[0] > 340 and moved_mm[1] == root_mm[1]  # only the moved seam changes
