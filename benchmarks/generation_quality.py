@@ -13,7 +13,7 @@ Sections (all in one run, one machine):
   5. kinematic plausibility of whole generated sequences (480 frames, 3 references;
      the same s_0, s_L and seeds for every method): foot skate, skating ratio,
      penetration, float, goal reach, seam jerk, with held-out mocap as the reference row.
-Trained models are cached under runs/generation_quality/ (keyed by their command line);
+Trained models are cached under runs/generation_quality/ (keyed by their resolved training config);
 the shipped COSMO weights are used as they are.
 """
 
@@ -38,6 +38,7 @@ from benchmarks.common import REPO, RESULTS, header, write_results
 from benchmarks.generation_metrics import apd, diversity_std, jerk_mm, junctions_of, l2p, npss, seam_jerk
 from cosmo.data.dataset import MotionDataset, load_dataset
 from cosmo.data.skeletons import JOINT_INDEX
+from cosmo.dataclass_cli import from_dict
 from cosmo.generate import GenerateConfig
 from cosmo.generate import generate as generate_clip
 from cosmo.models.baselines.classical import ClassicalFill
@@ -45,15 +46,17 @@ from cosmo.models.batches import window_arrays
 from cosmo.models.features import frame_at
 from cosmo.models.loaded import LocalModel, TransitionNet
 from cosmo.models.transition import CONTEXT
-from cosmo.train import main as train_main
+from cosmo.train import TrainRun, settings, train_network
+from cosmo.training.config import TrainConfig
+from cosmo.training.local_task import LocalTrainConfig
+from cosmo.training.recurrent_task import RecurrentTrainConfig
+from cosmo.training.transition_task import BASELINE_SWITCHES, TransitionTrainConfig, baseline_options
 from sim.metrics.kinematic import joint_metrics
 
 START = "dataset-2_walk_normal_004:30"
 END = "dataset-2_walk_active_004:60"
-CACHE = REPO / "runs" / "generation_quality"
 FRACTIONS = (0.1, 0.3, 0.5, 1.0)
 TRANSITION_METHODS = ("cosmo", "baseline1", "baseline2", "baseline3")
-BASELINE_FLAGS = {"baseline1": ["--no-use-goal", "--no-bidirectional"], "baseline2": ["--no-bidirectional"], "baseline3": ["--no-use-goal"]}
 PLAUSIBILITY_METHODS = ("cosmo", "vae", "gan", "baseline1", "baseline2", "baseline3", "copy-paste", "linear", "slerp", "zero-velocity")
 
 
@@ -86,39 +89,59 @@ TRANSITION_SETTINGS = ("epochs", "lr", "beta1", "beta2", "batch_size", "stride",
                        "feature_dim", "hidden", "coefficient", "train_split", "data_fraction")  # fmt: skip
 
 
-def transition_rival_args(shipped_global: Path, budget: Budget) -> list[str]:
-    """Command-line options that train a global-composition rival with the shipped COSMO model's
-    own training settings (its config.json); budget.transition_epochs > 0 overrides the epochs
-    (the quick run)."""
+def transition_rival(shipped_global: Path, data: Path, name: str, budget: Budget) -> TrainRun:
+    """The training of global-composition rival `name` (a BASELINE_SWITCHES key) with the shipped
+    COSMO model's own training settings (its config.json); budget.transition_epochs > 0 overrides
+    the epochs (the quick run)."""
     config = json.loads((shipped_global / "config.json").read_text())
-    args = []
-    for key in TRANSITION_SETTINGS:
-        if key not in config:
+    shipped = {k: config[k] for k in TRANSITION_SETTINGS if k in config}
+    train_fields = {f.name for f in dataclasses.fields(TrainConfig)}
+    train = from_dict(TrainConfig, {k: v for k, v in shipped.items() if k in train_fields})
+    arch = from_dict(TransitionTrainConfig, {k: v for k, v in shipped.items() if k not in train_fields})
+    train = dataclasses.replace(train, data=data, max_steps=budget.max_steps, epochs=budget.transition_epochs or train.epochs)
+    return TrainRun("global", train, baseline_options(name, arch))
+
+
+def cache_key(run: TrainRun) -> str:
+    """12 hex digits of the hash of what `run` trains (its network and resolved settings)."""
+    return hashlib.sha256(json.dumps({"network": run.network, **settings(run)}, sort_keys=True).encode()).hexdigest()[:12]
+
+
+def earlier_run(cache: Path, name: str, run: TrainRun) -> Path | None:
+    """A finished run folder <name>-* in `cache` whose config.json records what `run` trains,
+    whatever its key: the runs cached under their command line's hash before the cache keyed
+    resolved configs stay valid. A setting the recorded config.json predates counts as equal when
+    `run` leaves it at its default; `kind` is then the model file's."""
+    wanted = settings(run)
+    defaults = settings(TrainRun(run.network, TrainConfig(), type(run.arch)()))
+    for folder in sorted(cache.glob(f"{name}-*")):
+        model, config = folder / "model.pt", folder / "config.json"
+        if not model.is_file() or not config.is_file():
             continue
-        flag = "--" + key.replace("_", "-")
-        value = config[key]
-        if key == "epochs" and budget.transition_epochs:
-            value = budget.transition_epochs
-        if isinstance(value, bool):
-            args.append(flag if value else "--no-" + key.replace("_", "-"))
-        else:
-            args += [flag, str(value)]
-    return args + (["--max-steps", str(budget.max_steps)] if budget.max_steps else [])
+        recorded = json.loads(config.read_text())
+        if "kind" in wanted and "kind" not in recorded:
+            recorded["kind"] = torch.load(model, map_location="cpu", weights_only=True)["kind"]
+        if all(recorded[k] == v if k in recorded else v == defaults[k] for k, v in wanted.items()):
+            return folder
+    return None
 
 
-def train_cached(network: str, data: Path, name: str, args: list[str]) -> Path:
-    """Train once per (network, data, args); returns the model file."""
-    key = hashlib.sha256(json.dumps([network, str(data), args]).encode()).hexdigest()[:12]
-    out = CACHE / f"{name}-{key}"
+def train_cached(cache: Path, run: TrainRun, name: str) -> Path:
+    """Train once per resolved config (cache_key) into the folder <name>-<key> of `cache`, unless an
+    earlier run trained the same (earlier_run); returns the model file."""
+    out = cache / f"{name}-{cache_key(run)}"
     if not (out / "model.pt").is_file():
-        print(f"[train] {network} {name} {' '.join(args)}")
-        assert train_main([network, "--data", str(data), "--out", str(out), "--no-progress", *args]) == 0
+        earlier = earlier_run(cache, name, run)
+        if earlier is not None:
+            return earlier / "model.pt"
+        print(f"[train] {run.network} {name} {settings(run)}")
+        train_network(dataclasses.replace(run, train=dataclasses.replace(run.train, out=out, progress=False)))
     return out / "model.pt"
 
 
-def models_folder(name: str, files: dict[str, Path]) -> Path:
-    """A --models folder for cosmo.generate with the given <method>/model.pt files."""
-    folder = CACHE / "models" / name
+def models_folder(cache: Path, name: str, files: dict[str, Path]) -> Path:
+    """A --models folder <cache>/models/<name> for cosmo.generate with the given <method>/model.pt files."""
+    folder = cache / "models" / name
     for method, f in files.items():
         (folder / method).mkdir(parents=True, exist_ok=True)
         shutil.copyfile(f, folder / method / "model.pt")
@@ -151,31 +174,31 @@ def fraction_dataset(ds: MotionDataset, fraction: float, path: Path) -> Path:
 
 
 # -- 1. diversity ------------------------------------------------------------------------
-def fraction_models(ds: MotionDataset, f: float, budget: Budget) -> tuple[Path, Path, Path, Path]:
+def fraction_models(cache: Path, ds: MotionDataset, f: float, budget: Budget) -> tuple[Path, Path, Path, Path]:
     """(dataset, local, VAE, GAN model files) trained (cached) on a fraction `f` of the data, with
     the same number of optimisation steps at every fraction (epochs scaled by 1 / f)."""
-    fdata = fraction_dataset(ds, f, CACHE / f"data_{int(f * 100)}.npz")
-    common = ["--max-steps", str(budget.max_steps)] if budget.max_steps else []
-    local_epochs = str(int(np.ceil(budget.local_epochs / f)))
-    rec_epochs = str(int(np.ceil(budget.recurrent_epochs / f)))
-    local = train_cached("local", fdata, f"local_{int(f * 100)}", ["--epochs", local_epochs, *common])
-    vae = train_cached("vae", fdata, f"vae_{int(f * 100)}", ["--epochs", rec_epochs, "--train-split", "all", "--batch-size", "64", *common])
-    gan = train_cached("gan", fdata, f"gan_{int(f * 100)}", ["--epochs", rec_epochs, "--train-split", "all", "--batch-size", "64", "--lr", "5e-5", *common])
+    fdata = fraction_dataset(ds, f, cache / f"data_{int(f * 100)}.npz")
+    base = TrainConfig(data=fdata, max_steps=budget.max_steps)
+    local_epochs = int(np.ceil(budget.local_epochs / f))
+    recurrent = dataclasses.replace(base, epochs=int(np.ceil(budget.recurrent_epochs / f)), train_split="all", batch_size=64)
+    local = train_cached(cache, TrainRun("local", dataclasses.replace(base, epochs=local_epochs), LocalTrainConfig()), f"local_{int(f * 100)}")
+    vae = train_cached(cache, TrainRun("vae", recurrent, RecurrentTrainConfig()), f"vae_{int(f * 100)}")
+    gan = train_cached(cache, TrainRun("gan", dataclasses.replace(recurrent, lr=5e-5), RecurrentTrainConfig()), f"gan_{int(f * 100)}")
     return fdata, local, vae, gan
 
 
-def transition_rivals(data: Path, shipped: Path, budget: Budget) -> dict[str, Path]:
+def transition_rivals(cache: Path, data: Path, shipped: Path, budget: Budget) -> dict[str, Path]:
     """Baseline1-3 model files, trained (cached) with the shipped COSMO model's settings."""
-    rival_args = transition_rival_args(shipped / "global", budget)
-    return {name: train_cached("global", data, name, [*rival_args, "--kind", name, *flags]) for name, flags in BASELINE_FLAGS.items()}
+    return {name: train_cached(cache, transition_rival(shipped / "global", data, name, budget), name) for name in BASELINE_SWITCHES}
 
 
-def rival_models(ds: MotionDataset, data: Path, shipped: Path, budget: Budget) -> Path:
+def rival_models(cache: Path, ds: MotionDataset, data: Path, shipped: Path, budget: Budget) -> Path:
     """A --models folder for cosmo.generate holding every method's weights: the shipped COSMO
     local and global models, Baseline1-3, and the VAE and GAN trained on all the data."""
-    baselines = transition_rivals(data, shipped, budget)
-    _, _, vae, gan = fraction_models(ds, 1.0, budget)
-    return models_folder("full", {"local": shipped / "local" / "model.pt", "global": shipped / "global" / "model.pt",
+    cache.mkdir(parents=True, exist_ok=True)
+    baselines = transition_rivals(cache, data, shipped, budget)
+    _, _, vae, gan = fraction_models(cache, ds, 1.0, budget)
+    return models_folder(cache, "full", {"local": shipped / "local" / "model.pt", "global": shipped / "global" / "model.pt",
                                   **baselines, "vae": vae, "gan": gan})  # fmt: skip
 
 
@@ -199,21 +222,18 @@ def training_summary(models: Path) -> dict[str, dict]:
     return rows
 
 
-def use_cache(quick: bool, root: Path | None = None) -> Path:
-    """Point the model cache at `root` (default runs/generation_quality, or ..._quick for --quick runs)."""
-    global CACHE
-    CACHE = root if root is not None else REPO / "runs" / ("generation_quality_quick" if quick else "generation_quality")
-    CACHE.mkdir(parents=True, exist_ok=True)
-    return CACHE
+def default_cache(quick: bool) -> Path:
+    """Where trained rivals are cached by default: runs/generation_quality, or ..._quick for --quick runs."""
+    return REPO / "runs" / ("generation_quality_quick" if quick else "generation_quality")
 
 
-def diversity_study(ds: MotionDataset, data: Path, budget: Budget, shipped: Path) -> dict:
+def diversity_study(cache: Path, ds: MotionDataset, data: Path, budget: Budget, shipped: Path) -> dict:
     """Every model gets the same number of optimisation steps at every fraction (epochs scaled
     by 1 / fraction, fraction_models), so that smaller data is not also less training."""
     rows = {}
     for f in budget.fractions:
-        fdata, local, vae, gan = fraction_models(ds, f, budget)
-        folder = models_folder(f"fraction_{int(f * 100)}", {"local": local, "global": shipped / "global" / "model.pt", "vae": vae, "gan": gan})
+        fdata, local, vae, gan = fraction_models(cache, ds, f, budget)
+        folder = models_folder(cache, f"fraction_{int(f * 100)}", {"local": local, "global": shipped / "global" / "model.pt", "vae": vae, "gan": gan})
         row = {}
         for method in ("cosmo", "vae", "gan"):
             seqs = [generate(fdata, folder, method, s)["positions"] for s in range(budget.samples)]
@@ -366,6 +386,7 @@ def main() -> None:
     ap.add_argument("--data", type=Path, default=REPO / "data" / "bandai2.npz")
     ap.add_argument("--models", type=Path, default=REPO / "models", help="the shipped COSMO weights")
     ap.add_argument("--out", type=Path, help="results folder (default benchmarks/results; runs/results_quick for --quick: CI-size runs are not results)")
+    ap.add_argument("--cache", type=Path, help="trained-model cache (default runs/generation_quality, or ..._quick for --quick)")
     ap.add_argument("--fractions", type=float, nargs="+", help="override the data fractions of the diversity study")
     args = ap.parse_args()
     if args.out is None:
@@ -373,7 +394,8 @@ def main() -> None:
     budget = QUICK if args.quick else FULL
     if args.fractions:
         budget = dataclasses.replace(budget, fractions=tuple(args.fractions))
-    use_cache(args.quick)
+    args.cache = args.cache or default_cache(args.quick)
+    args.cache.mkdir(parents=True, exist_ok=True)
     args.out.mkdir(parents=True, exist_ok=True)  # the plots are written before the tables
     torch.set_num_threads(1)
     t0 = time.perf_counter()
@@ -382,7 +404,7 @@ def main() -> None:
     cosmo_net = TransitionNet.load(args.models / "global" / "model.pt")
 
     # global-composition rivals, trained with COSMO's settings
-    baselines = transition_rivals(args.data, args.models, budget)
+    baselines = transition_rivals(args.cache, args.data, args.models, budget)
     nets = {"COSMO (shipped)": cosmo_net}
     for k, p in baselines.items():  # labelled by what each run recorded it trained for
         epochs = json.loads((p.parent / "config.json").read_text())["epochs"]
@@ -401,11 +423,11 @@ def main() -> None:
     record["style_space"] = style_space_study(ds, local, budget.tsne_points, args.out / f"generation_quality{suffix}_style_tsne.png")
     timing["nonlinearity_and_style"] = time.perf_counter() - t
     t = time.perf_counter()
-    record["diversity"] = diversity_study(ds, args.data, budget, args.models)
+    record["diversity"] = diversity_study(args.cache, ds, args.data, budget, args.models)
     plot_diversity(record["diversity"], args.out / f"generation_quality{suffix}_diversity.png")
     timing["diversity"] = time.perf_counter() - t
     t = time.perf_counter()
-    full_folder = rival_models(ds, args.data, args.models, budget)
+    full_folder = rival_models(args.cache, ds, args.data, args.models, budget)
     record["plausibility"] = plausibility_study(args.data, full_folder, ds, budget.samples)
     record["training"] = training_summary(full_folder)
     timing["plausibility"] = time.perf_counter() - t

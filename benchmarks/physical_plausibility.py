@@ -49,9 +49,8 @@ def rival_models(data: Path, quick: bool, cache: Path) -> Path:
     import benchmarks.generation_quality as gq
     from cosmo.data.dataset import load_dataset
 
-    gq.use_cache(quick, cache / "rivals" if quick else None)
     budget = gq.QUICK if quick else gq.FULL
-    return gq.rival_models(load_dataset(data), data, REPO / "models", budget)
+    return gq.rival_models(cache / "rivals" if quick else gq.default_cache(quick), load_dataset(data), data, REPO / "models", budget)
 
 
 def write_gifs(results: list[dict], methods: list[str], out: Path, suffix: str) -> list[dict]:

@@ -6,7 +6,7 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 from cosmo.dataclass_cli import to_dict
 
@@ -16,7 +16,7 @@ def doc(text: str, **kw: Any) -> Any:
     return field(metadata={"help": text}, **kw)
 
 
-@dataclass
+@dataclass(frozen=True)
 class TrainConfig:
     """Settings shared by every COSMO training run."""
 
@@ -33,9 +33,13 @@ class TrainConfig:
     resume: bool = doc("continue from out/checkpoint.pt if it exists", default=False)
     max_steps: int = doc("stop after this many optimisation steps (0 = no cap; for smoke tests)", default=0)
     threads: int = doc("torch CPU threads (0 = torch's default)", default=0)
-    train_split: str = doc("clips that train the model: 'train' (D_T) or 'all' (D_T and D_R)", default="train")
+    train_split: Literal["train", "all"] = doc("clips that train the model: 'train' (D_T) or 'all' (D_T and D_R)", default="train")
     data_fraction: float = doc("fraction of the training clips used (chosen by seed)", default=1.0)
     progress: bool = doc("show progress bars", default=True)
+
+
+#: TrainConfig fields that say where a run is written and how it reports, not what it trains.
+RUN_PLACE_FIELDS = ("out", "resume", "progress")
 
 
 def to_json(*configs: Any) -> str:

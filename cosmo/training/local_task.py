@@ -17,7 +17,7 @@ from cosmo.training.config import TrainConfig, doc
 from cosmo.training.loop import Task
 
 
-@dataclass
+@dataclass(frozen=True)
 class LocalTrainConfig:
     """Architecture options of `cosmo.train local`."""
 

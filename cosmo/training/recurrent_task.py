@@ -22,7 +22,7 @@ from cosmo.training.local_task import train_clip_mask, with_split
 from cosmo.training.loop import Task
 
 
-@dataclass
+@dataclass(frozen=True)
 class RecurrentTrainConfig:
     """Options of `cosmo.train vae` and `cosmo.train gan`."""
 

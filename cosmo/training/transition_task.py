@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 import torch
@@ -17,7 +19,7 @@ from cosmo.training.local_task import train_clip_mask, with_split
 from cosmo.training.loop import Task
 
 
-@dataclass
+@dataclass(frozen=True)
 class TransitionTrainConfig:
     """Architecture and gap options of `cosmo.train global`."""
 
@@ -25,13 +27,27 @@ class TransitionTrainConfig:
     gap_min: int = doc("shortest gap drawn per batch (P = gap for the paper's fixed setting)", default=30)
     feature_dim: int = doc("lifted state dimension (paper: 256)", default=256)
     hidden: int = doc("predictor convolution channels", default=128)
-    coefficient: str = doc("blend coefficient: 'convex' or 'paper'", default="convex")
+    coefficient: Literal["convex", "paper"] = doc("blend coefficient: 'convex' or 'paper'", default="convex")
     use_goal: bool = doc("goal-conditioned predictors (False: Baseline1/3)", default=True)
     bidirectional: bool = doc("blend forward and backward predictions (False: Baseline1/2)", default=True)
     kind: str = doc("name stored in the model file ('global' for COSMO; baseline names otherwise)", default="global")
 
     def model_config(self) -> TransitionConfig:
         return TransitionConfig(self.feature_dim, self.hidden, self.gap, self.coefficient, self.use_goal, self.bidirectional)
+
+
+#: The switches each of the paper's Baseline1-3 turns off in COSMO's global network.
+BASELINE_SWITCHES: dict[str, dict[str, bool]] = {
+    "baseline1": {"use_goal": False, "bidirectional": False},
+    "baseline2": {"bidirectional": False},
+    "baseline3": {"use_goal": False},
+}
+
+
+def baseline_options(name: str, arch: TransitionTrainConfig | None = None) -> TransitionTrainConfig:
+    """`arch` (default: COSMO's options) with Baseline `name`'s switches off (BASELINE_SWITCHES),
+    stored in its model file as kind `name`."""
+    return dataclasses.replace(arch or TransitionTrainConfig(), kind=name, **BASELINE_SWITCHES[name])
 
 
 def split_context(clips: torch.Tensor, gap: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:

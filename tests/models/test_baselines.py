@@ -85,14 +85,15 @@ def test_parametric_rivals_generate_deterministically(small_dataset_path, tmp_pa
 
 def test_transition_baselines_train_with_cosmos_settings(small_dataset_path, tmp_path):
     from cosmo.models.loaded import TransitionNet
+    from cosmo.train import TrainRun, train_network
+    from cosmo.training.transition_task import BASELINE_SWITCHES, baseline_options
 
-    for kind, flags in (("baseline1", ["--no-use-goal", "--no-bidirectional"]), ("baseline2", ["--no-bidirectional"]),
-                        ("baseline3", ["--no-use-goal"])):  # fmt: skip
+    for kind, off in BASELINE_SWITCHES.items():
         out = tmp_path / kind
-        assert train_main(["global", "--data", str(small_dataset_path), "--out", str(out), "--epochs", "1", "--max-steps", "2",
-                           "--stride", "40", "--no-progress", "--kind", kind, *flags]) == 0  # fmt: skip
+        train = TrainConfig(data=small_dataset_path, out=out, epochs=1, max_steps=2, stride=40, progress=False)
+        train_network(TrainRun("global", train, baseline_options(kind)))
         net = TransitionNet.load(out / "model.pt", kinds=(kind,))
-        assert net.net.cfg.use_goal == ("use-goal" not in " ".join(flags))
-        assert net.net.cfg.bidirectional == ("bidirectional" not in " ".join(flags))
+        assert net.net.cfg.use_goal == ("use_goal" not in off)
+        assert net.net.cfg.bidirectional == ("bidirectional" not in off)
         ctx = np.zeros((5, 21, 3))
         assert net.fill(ctx, ctx + 0.1, 12).shape == (12, 21, 3)

@@ -93,3 +93,25 @@ def test_local_training_with_the_contact_term_reports_planted_slide(small_datase
     assert json.loads((out / "config.json").read_text())["contact_weight"] == 1.0
     header = (out / "loss.csv").read_text().splitlines()[0]
     assert "val_planted_slide_cm2" in header
+
+
+def test_training_is_a_function_over_a_typed_config(small_dataset_path, tmp_path):
+    import dataclasses
+
+    from cosmo.train import TrainRun, settings, train_network
+    from cosmo.training.config import TrainConfig
+    from cosmo.training.local_task import LocalTrainConfig
+    from cosmo.training.transition_task import TransitionTrainConfig
+
+    train = TrainConfig(data=small_dataset_path, out=tmp_path / "f", epochs=1, max_steps=2, stride=40, progress=False, threads=1)
+    run = TrainRun("global", train, TransitionTrainConfig(kind="baseline2", bidirectional=False))
+    last = train_network(run)
+    assert last["step"] == 2 and TransitionNet.load(tmp_path / "f" / "model.pt", kinds=("baseline2",)).net.cfg.bidirectional is False
+    recorded = json.loads((tmp_path / "f" / "config.json").read_text())
+    assert all(recorded[k] == v for k, v in settings(run).items())  # config.json records every setting
+    # where a run goes and how it reports are not settings
+    moved = dataclasses.replace(run, train=dataclasses.replace(train, out=tmp_path / "g", progress=True, resume=True))
+    assert settings(moved) == settings(run) and "out" not in settings(run)
+    with pytest.raises(ValueError, match="the local network takes LocalTrainConfig options"):
+        TrainRun("local", train, TransitionTrainConfig())
+    assert TrainRun("local", train, LocalTrainConfig()).arch.window == 120
