@@ -27,12 +27,9 @@ import shutil
 import time
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 import torch
+from matplotlib.figure import Figure
 
 from benchmarks.common import REPO, RESULTS, header, write_results
 from benchmarks.generation_metrics import apd, diversity_std, jerk_mm, junctions_of, l2p, npss, seam_jerk
@@ -249,7 +246,8 @@ def diversity_study(cache: Path, ds: MotionDataset, data: Path, budget: Budget, 
 def plot_diversity(rows: dict, path: Path) -> None:
     fracs = [k for k in rows if k.endswith("%")]
     x = [int(k[:-1]) for k in fracs]
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
+    fig = Figure(figsize=(10, 3.6))
+    axes = fig.subplots(1, 2)
     for method in ("cosmo", "vae", "gan"):
         axes[0].plot(x, [rows[k][method]["diversity_std_m"] * 100 for k in fracs], marker="o", label=method.upper())
         axes[1].plot(x, [rows[k][method]["apd_m"] * 100 for k in fracs], marker="o", label=method.upper())
@@ -263,7 +261,6 @@ def plot_diversity(rows: dict, path: Path) -> None:
         ax.legend()
     fig.tight_layout()
     fig.savefig(path, dpi=90)
-    plt.close(fig)
 
 
 # -- 2. transitions -----------------------------------------------------------------------
@@ -290,7 +287,8 @@ def nonlinearity_study(ds: MotionDataset, net: TransitionNet, path: Path, gap: i
     before = a[-CONTEXT:]
     anchor = frame_at(a, len(a) - 1)
     r_foot = JOINT_INDEX["r_ankle"]
-    fig, ax = plt.subplots(figsize=(7, 3.5))
+    fig = Figure(figsize=(7, 3.5))
+    ax = fig.subplots()
     out = {}
     for deg in (0, 45, 90, 135, 180):
         # place b after a as the next piece: start where a ends (plus its speed), turned by deg
@@ -309,7 +307,6 @@ def nonlinearity_study(ds: MotionDataset, net: TransitionNet, path: Path, gap: i
     ax.grid(alpha=0.3)
     fig.tight_layout()
     fig.savefig(path, dpi=90)
-    plt.close(fig)
     return out
 
 
@@ -329,7 +326,8 @@ def style_space_study(ds: MotionDataset, local: LocalModel, points: int, path: P
     x = np.concatenate(feats)
     emb = TSNE(n_components=2, perplexity=30, init="pca", random_state=0).fit_transform(x)
     labels = np.array(labels)
-    fig, ax = plt.subplots(figsize=(5, 5))
+    fig = Figure(figsize=(5, 5))
+    ax = fig.subplots()
     for split, color, name in (("train", "tab:purple", "D_T (training)"), ("ref", "tab:green", "D_R (held-out bank)")):
         m = labels == split
         ax.scatter(emb[m, 0], emb[m, 1], s=4, c=color, label=name, alpha=0.6)
@@ -337,7 +335,6 @@ def style_space_study(ds: MotionDataset, local: LocalModel, points: int, path: P
     ax.set_title("t-SNE of style features")
     fig.tight_layout()
     fig.savefig(path, dpi=90)
-    plt.close(fig)
     # how well D_T covers D_R: mean distance from each D_R point to its nearest D_T point,
     # relative to the same within D_T
     from scipy.spatial import cKDTree

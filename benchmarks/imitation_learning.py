@@ -18,11 +18,8 @@ import shutil
 import time
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import torch
+from matplotlib.figure import Figure
 
 from benchmarks.common import DEFAULT_MOCAP, RESULTS, header, write_results
 from benchmarks.ppo_settings import label, plot_curve
@@ -93,7 +90,8 @@ def run_clip(name: str, stem: str, args: argparse.Namespace) -> dict:
 
 
 def plot(results: dict[str, dict], path: Path) -> Path:
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
+    fig = Figure(figsize=(11, 4), constrained_layout=True)
+    axes = fig.subplots(1, 2)
     colours = {"walk": "tab:blue", "run": "tab:orange"}
     for ax, key, target, axis_label in (
         (axes[0], "normalized_return", TARGET_RETURN, "normalized return"),
@@ -107,7 +105,6 @@ def plot(results: dict[str, dict], path: Path) -> Path:
     fig.suptitle("PPO tracking of real Bandai clips (imitation/Tracking-v0)")
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
-    plt.close(fig)
     return path
 
 

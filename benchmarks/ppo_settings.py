@@ -14,11 +14,8 @@ import argparse
 import dataclasses
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
 
 from benchmarks.common import RESULTS, header, write_results
 from cosmo.dataclass_cli import flatten, to_dict
@@ -73,14 +70,14 @@ def plot_curve(ax, curve: list[dict], key: str, colour: str, name: str) -> None:
 
 
 def plot(runs: list[dict], path: Path) -> None:
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.2), constrained_layout=True)
+    fig = Figure(figsize=(12, 4.2), constrained_layout=True)
+    axes = fig.subplots(1, 2)
     for k, r in enumerate(runs):
         for ax, key in zip(axes, ("normalized_return", "normalized_length")):
             plot_curve(ax, r["curve"], key, f"C{k}", r["label"])
     axes[0].legend(fontsize=7, loc="upper left")
     fig.suptitle("PPO settings on the same clip")
     fig.savefig(path, dpi=100)
-    plt.close(fig)
 
 
 def main(argv: list[str] | None = None) -> int:

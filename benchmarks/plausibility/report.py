@@ -5,11 +5,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
 
 from benchmarks.plausibility.stages import TRACKING
 
@@ -66,7 +63,8 @@ def plot_bars(rows: dict[str, dict], path: Path) -> Path:
     metrics = COLUMNS
     methods = list(rows)
     colours = ["black" if m == "mocap" else ("tab:red" if m == "cosmo" else "tab:blue") for m in methods]
-    fig, axes = plt.subplots(4, 5, figsize=(19, 13), constrained_layout=True)
+    fig = Figure(figsize=(19, 13), constrained_layout=True)
+    axes = fig.subplots(4, 5)
     for ax, key in zip(axes.flat, metrics):
         mean = [rows[m][key][0] for m in methods]
         std = [rows[m][key][1] for m in methods]
@@ -79,12 +77,12 @@ def plot_bars(rows: dict[str, dict], path: Path) -> Path:
     fig.suptitle("Physical plausibility per method (mean ± std over clips; black: real mocap, red: COSMO)")
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=90)
-    plt.close(fig)
     return path
 
 
 def plot_curves(curves: dict[str, dict], path: Path) -> Path:
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.2), constrained_layout=True)
+    fig = Figure(figsize=(12, 4.2), constrained_layout=True)
+    axes = fig.subplots(1, 2)
     for method, c in curves.items():
         style = {"color": "black", "lw": 2.5} if method == "mocap" else ({"color": "tab:red", "lw": 2.5} if method == "cosmo" else {"lw": 1.2})
         for ax, key in zip(axes, ("normalized_return", "normalized_length")):
@@ -97,7 +95,6 @@ def plot_curves(curves: dict[str, dict], path: Path) -> Path:
     axes[1].legend(fontsize=8, ncol=2)
     fig.suptitle("Tracking learning curves per method (mean over clips)")
     fig.savefig(path, dpi=90)
-    plt.close(fig)
     return path
 
 

@@ -10,12 +10,9 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 import torch
+from matplotlib.figure import Figure
 from tqdm import tqdm
 
 from cosmo.models.checkpoint import load_checkpoint, save_checkpoint
@@ -106,7 +103,8 @@ def write_log(out: Path, history: list[dict]) -> None:
         w.writeheader()
         w.writerows(history)
     metrics = [k for k in keys if k not in ("epoch", "step", "seconds")]
-    fig, axes = plt.subplots(1, len(metrics), figsize=(4 * len(metrics), 3), squeeze=False)
+    fig = Figure(figsize=(4 * len(metrics), 3))
+    axes = fig.subplots(1, len(metrics), squeeze=False)
     for ax, k in zip(axes[0], metrics):
         ax.plot([h["epoch"] for h in history], [h[k] for h in history], marker="o")
         ax.set_xlabel("epoch")
@@ -114,4 +112,3 @@ def write_log(out: Path, history: list[dict]) -> None:
         ax.grid(alpha=0.3)
     fig.tight_layout()
     fig.savefig(out / "loss.png", dpi=80)
-    plt.close(fig)
