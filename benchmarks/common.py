@@ -1,9 +1,11 @@
-"""Shared bits of the benchmark scripts: where results go and what machine made them."""
+"""Shared bits of the benchmark scripts: where results go, what machine made them, and the pieces of
+every report (the provenance line, markdown tables, numbers, learning curves)."""
 
 from __future__ import annotations
 
 import datetime as _dt
 import json
+import math
 import os
 import platform
 import subprocess
@@ -58,6 +60,33 @@ def header() -> dict:
         "uncommitted_changes": uncommitted_changes(),
         "machine": machine(),
     }
+
+
+def provenance(record: dict) -> str:
+    """The report line that says what made a record (its header()): command, date, commit, CPU and cores."""
+    return f"`{record['command']}` — {record['date']}, commit {record['commit']}, {record['machine']['cpu']}, {record['machine']['cores']} cores"
+
+
+def table_head(*columns: str) -> list[str]:
+    """The first two lines of a markdown table with these column titles."""
+    return ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
+
+
+def fmt(v: float, nd: int = 1) -> str:
+    """`v` with `nd` decimals for a table cell; a dash where it is not a finite number."""
+    return "—" if not math.isfinite(v) else f"{v:.{nd}f}"
+
+
+def plot_learning_curve(ax, curve: list[dict], key: str, colour: str, name: str) -> None:
+    """One PPO learning curve on `ax`: the frame-0 evaluation (solid) and the random-start training
+    episodes (dashed) of `key` ("normalized_return" or "normalized_length"), on a 0-1 axis."""
+    s = [c["samples"] for c in curve]
+    ax.plot(s, [c[f"eval_{key}"] for c in curve], color=colour, label=f"{name}: from frame 0")
+    ax.plot(s, [c[f"train_{key}"] for c in curve], color=colour, ls="--", alpha=0.7, label=f"{name}: training (random starts)")
+    ax.set_xlabel("samples")
+    ax.set_ylabel(key.replace("_", " "))
+    ax.set_ylim(0, 1)
+    ax.grid(alpha=0.3)
 
 
 def write_results(name: str, record: dict, markdown: str, out_dir: Path = RESULTS) -> tuple[Path, Path]:

@@ -21,8 +21,8 @@ from pathlib import Path
 import torch
 from matplotlib.figure import Figure
 
-from benchmarks.common import DEFAULT_MOCAP, RESULTS, header, write_results
-from benchmarks.ppo_settings import label, plot_curve
+from benchmarks.common import DEFAULT_MOCAP, RESULTS, header, plot_learning_curve, write_results
+from benchmarks.ppo_settings import label
 from cosmo.data.clip import save_clip
 from cosmo.dataclass_cli import to_dict
 from imitation.callbacks import read_curve
@@ -98,7 +98,7 @@ def plot(results: dict[str, dict], path: Path) -> Path:
         (axes[1], "normalized_length", TARGET_LENGTH, "normalized episode length"),
     ):
         for name, res in results.items():
-            plot_curve(ax, res["curve"], key, colours[name], name)
+            plot_learning_curve(ax, res["curve"], key, colours[name], name)
         ax.axhline(target, color="grey", ls=":", label=f"walk target {target} (within 5M samples)")
         ax.set_ylabel(axis_label)
     axes[0].legend(fontsize=7, loc="upper left")

@@ -46,11 +46,12 @@ QUICK_TIMESTEPS = 2048
 
 def rival_models(data: Path, quick: bool, cache: Path) -> Path:
     """A --models folder with every method's weights (trained and cached by generation_quality)."""
-    import benchmarks.generation_quality as gq
+    from benchmarks.generation.budget import FULL, QUICK
+    from benchmarks.generation.cache import default_cache
+    from benchmarks.generation.rivals import rival_models as train_rivals
     from cosmo.data.dataset import load_dataset
 
-    budget = gq.QUICK if quick else gq.FULL
-    return gq.rival_models(cache / "rivals" if quick else gq.default_cache(quick), load_dataset(data), data, REPO / "models", budget)
+    return train_rivals(cache / "rivals" if quick else default_cache(quick), load_dataset(data), data, REPO / "models", QUICK if quick else FULL)
 
 
 def write_gifs(results: list[dict], methods: list[str], out: Path, suffix: str) -> list[dict]:

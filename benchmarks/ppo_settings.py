@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from benchmarks.common import RESULTS, header, write_results
+from benchmarks.common import RESULTS, header, plot_learning_curve, provenance, write_results
 from cosmo.dataclass_cli import flatten, to_dict
 from imitation.callbacks import read_curve
 from imitation.config import TrainConfig
@@ -57,24 +57,12 @@ def summarize(run: Path, up_to: int) -> dict:
     }  # fmt: skip
 
 
-def plot_curve(ax, curve: list[dict], key: str, colour: str, name: str) -> None:
-    """One learning curve on `ax`: the frame-0 evaluation (solid) and the random-start training
-    episodes (dashed) of `key` ("normalized_return" or "normalized_length"), on a 0-1 axis."""
-    s = [c["samples"] for c in curve]
-    ax.plot(s, [c[f"eval_{key}"] for c in curve], color=colour, label=f"{name}: from frame 0")
-    ax.plot(s, [c[f"train_{key}"] for c in curve], color=colour, ls="--", alpha=0.7, label=f"{name}: training (random starts)")
-    ax.set_xlabel("samples")
-    ax.set_ylabel(key.replace("_", " "))
-    ax.set_ylim(0, 1)
-    ax.grid(alpha=0.3)
-
-
 def plot(runs: list[dict], path: Path) -> None:
     fig = Figure(figsize=(12, 4.2), constrained_layout=True)
     axes = fig.subplots(1, 2)
     for k, r in enumerate(runs):
         for ax, key in zip(axes, ("normalized_return", "normalized_length")):
-            plot_curve(ax, r["curve"], key, f"C{k}", r["label"])
+            plot_learning_curve(ax, r["curve"], key, f"C{k}", r["label"])
     axes[0].legend(fontsize=7, loc="upper left")
     fig.suptitle("PPO settings on the same clip")
     fig.savefig(path, dpi=100)
@@ -96,8 +84,7 @@ def main(argv: list[str] | None = None) -> int:
     record = {**header(), "up_to": args.up_to, "runs": runs, "plot": png.name}
     lines = [
         "# PPO settings compared on one clip", "",
-        f"`{record['command']}` — {record['date']}, commit {record['commit']}, {record['machine']['cpu']}, "
-        f"{record['machine']['cores']} cores. Curves up to {args.up_to} samples; \"last 5\": the mean of the last five",
+        f"{provenance(record)}. Curves up to {args.up_to} samples; \"last 5\": the mean of the last five",
         "learning-curve points (less noisy than one deterministic episode).", "",
         "| settings | samples | wall (min) | best frame-0 return | best frame-0 length | last 5: frame-0 return | length | training return | length |",
         "|---|---|---|---|---|---|---|---|---|",

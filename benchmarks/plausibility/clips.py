@@ -9,10 +9,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from benchmarks.generation.sequences import END, START
 from benchmarks.plausibility.stages import digest
 
-START = "dataset-2_walk_normal_004:30"
-END = "dataset-2_walk_active_004:60"
 METHODS = ("cosmo", "cosmo-paper", "vae", "gan", "baseline1", "baseline2", "baseline3", "copy-paste", "linear", "slerp")
 #: (cosmo.generate --method, --variant) of each method name.
 GENERATOR = {m: (m, "paper") for m in METHODS} | {"cosmo": ("cosmo", "improved"), "cosmo-paper": ("cosmo", "paper")}

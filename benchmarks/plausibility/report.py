@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
+from benchmarks.common import provenance
 from benchmarks.plausibility.stages import TRACKING
 
 RANDOM_STARTS = ("normalized_return", "normalized_length")
@@ -130,8 +131,7 @@ def markdown(record: dict) -> str:
     lines = [
         "# Physical plausibility: can a simulated humanoid perform it?" + (" (quick run)" if record["quick"] else ""),
         "",
-        f"`{record['command']}` — {record['date']}, commit {record['commit']}, {record['machine']['cpu']}, "
-        f"{record['machine']['cores']} cores, backend {record['backend']} ({record['workers']} workers), wall time "
+        f"{provenance(record)}, backend {record['backend']} ({record['workers']} workers), wall time "
         f"{record['wall_seconds'] / 60:.1f} min; tracking policy: {policy_words(record)}; mean ± std over clips.",
         "",
         "| method | clips | " + " | ".join(LABELS[k] for k in COLUMNS) + " |",

@@ -6,7 +6,7 @@ import dataclasses
 import json
 from pathlib import Path
 
-from benchmarks.generation_quality import cache_key, train_cached
+from benchmarks.generation.cache import cache_key, train_cached
 from cosmo.train import TrainRun
 from cosmo.training.config import TrainConfig
 from cosmo.training.local_task import LocalTrainConfig

@@ -1,0 +1,33 @@
+"""How much a generation-quality run trains and samples."""
+
+from __future__ import annotations
+
+import dataclasses
+
+FRACTIONS = (0.1, 0.3, 0.5, 1.0)
+
+
+@dataclasses.dataclass(frozen=True)
+class Budget:
+    """How much training and sampling a run does."""
+
+    local_epochs: int
+    """Epochs of the local network at 100 % of the data (diversity study; scaled by 1 / fraction)."""
+    recurrent_epochs: int
+    """Epochs of the VAE and GAN at 100 % of the data (scaled by 1 / fraction)."""
+    transition_epochs: int
+    """Epochs of Baseline1-3; 0 = the shipped COSMO global model's own (its config.json)."""
+    max_steps: int
+    """Cap on optimisation steps per training (0 = none; the quick run's smoke budget)."""
+    samples: int
+    """Generated sequences per method (seeds 0..samples-1)."""
+    fractions: tuple[float, ...]
+    """Fractions of the training data in the diversity study."""
+    tsne_points: int
+    """Style windows per split in the t-SNE."""
+    gap_stride: int
+    """Frames between the held-out transition gaps."""
+
+
+FULL = Budget(local_epochs=10, recurrent_epochs=10, transition_epochs=0, max_steps=0, samples=10, fractions=FRACTIONS, tsne_points=1500, gap_stride=20)
+QUICK = Budget(local_epochs=1, recurrent_epochs=1, transition_epochs=1, max_steps=15, samples=3, fractions=(0.3, 1.0), tsne_points=200, gap_stride=60)

@@ -1,0 +1,43 @@
+"""Study 5: kinematic plausibility of whole generated sequences, with held-out mocap as the reference row."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from benchmarks.generation.sequences import generate
+from benchmarks.generation_metrics import jerk_mm, junctions_of, seam_jerk
+from cosmo.data.dataset import MotionDataset
+from sim.metrics.kinematic import joint_metrics
+
+PLAUSIBILITY_METHODS = ("cosmo", "vae", "gan", "baseline1", "baseline2", "baseline3", "copy-paste", "linear", "slerp", "zero-velocity")
+
+
+def kinematic_study(data: Path, folder: Path, ds: MotionDataset, samples: int) -> dict:
+    """Per method of PLAUSIBILITY_METHODS (weights from --models `folder`): the mean and std over
+    `samples` seeds of the kinematic metrics, goal reach and seam jerk; held-out mocap last."""
+    rows = {}
+    for method in PLAUSIBILITY_METHODS:
+        per = []
+        for s in range(samples):
+            g = generate(data, folder, method, s)
+            m = joint_metrics(g["positions"], 30.0)
+            reach = g["meta"]["goal_reach"]["end"] if "goal_reach" in g["meta"] else {}
+            m["goal_root_mm"] = reach["root_mm"] if reach else float("nan")
+            m["goal_heading_deg"] = reach["heading_deg"] if reach else float("nan")
+            m["seam_jerk_mm"] = seam_jerk(g["positions"], junctions_of(g["meta"], len(g["positions"])))
+            per.append(m)
+        rows[method] = {k: float(np.mean([p[k] for p in per])) for k in per[0]} | {k + "_std": float(np.std([p[k] for p in per])) for k in per[0]}
+        print(f"[plausibility] {method}: {rows[method]}")
+    real = []
+    for i in ds.indices("ref"):
+        p = ds.clip_positions(i).astype(np.float64)
+        if len(p) < 120:
+            continue
+        m = joint_metrics(p, 30.0)
+        m["goal_root_mm"] = m["goal_heading_deg"] = float("nan")
+        m["seam_jerk_mm"] = float(jerk_mm(p).mean())
+        real.append(m)
+    rows["mocap (D_R)"] = {k: float(np.mean([p[k] for p in real])) for k in real[0]} | {k + "_std": float(np.std([p[k] for p in real])) for k in real[0]}
+    return rows

@@ -1,0 +1,100 @@
+"""The generation-quality results as markdown: one function per table, `markdown` for the page."""
+
+from __future__ import annotations
+
+from benchmarks.common import fmt, provenance, table_head
+
+DIVERSITY_METHODS = ("cosmo", "vae", "gan")
+
+
+def transition_table(tr: dict) -> list[str]:
+    """Study 2's table, the lowest mean joint error marked."""
+    lines = table_head("method", "mean joint error (mm)", "L2P", "NPSS")
+    best = min(tr["rows"], key=lambda k: tr["rows"][k]["mean_joint_error_mm"])
+    for name, row in tr["rows"].items():
+        mark = " **(best)**" if name == best else ""
+        lines.append(f"| {name}{mark} | {row['mean_joint_error_mm']:.1f} | {row['l2p']:.3f} | {row['npss']:.4f} |")
+    return lines
+
+
+def diversity_table(rows: dict) -> list[str]:
+    """Study 1's table: std and APD (cm) per data fraction, the training data's std below."""
+    lines = table_head("data", *(f"{m.upper()} {what} (cm)" for what in ("std", "APD") for m in DIVERSITY_METHODS))
+    for k, row in rows.items():
+        if "mocap" in row:
+            lines.append(f"| {k} | {row['mocap']['diversity_std_m'] * 100:.1f} (mocap) | | | | | |")
+            continue
+        cells = [f"{row[m]['diversity_std_m'] * 100:.1f}" for m in DIVERSITY_METHODS] + [f"{row[m]['apd_m'] * 100:.1f}" for m in DIVERSITY_METHODS]
+        lines.append(f"| {k} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def kinematics_table(rows: dict) -> list[str]:
+    """Study 5's table, one row per method and the mocap reference."""
+    lines = table_head("method", "foot skate (mm/frame)", "skating ratio", "penetration (mm)", "float (mm)", "goal root error (mm)",
+                       "goal heading error (deg)", "seam jerk (mm/frame³)")  # fmt: skip
+    for name, row in rows.items():
+        lines.append(
+            f"| {name} | {fmt(row['skate_mm_per_frame'], 2)} | {fmt(row['skating_ratio'], 3)} | {fmt(row['penetration_mm'], 1)} | "
+            f"{fmt(row['float_mm'], 1)} | {fmt(row['goal_root_mm'], 0)} | {fmt(row['goal_heading_deg'], 1)} | {fmt(row['seam_jerk_mm'], 2)} |"
+        )
+    return lines
+
+
+def training_table(training: dict) -> list[str]:
+    """How far each model of the rivals' --models folder was trained (rivals.training_summary)."""
+    lines = table_head("model", "data", "epochs", "steps", "window stride", "training (min)", "final validation (mm)")
+    for name, t in training.items():
+        split = "D_T + D_R" if t["train_split"] == "all" else "D_T"
+        val = ", ".join(f"{k.removeprefix('val_')} {v}" for k, v in t["final_validation"].items())
+        lines.append(f"| {name} | {split} | {t['epochs']} | {t['steps']} | {t['stride']} | {t.get('train_minutes', float('nan')):.1f} | {val} |")
+    return lines
+
+
+def markdown(r: dict) -> str:
+    """The results page of a run's record (run.run_studies)."""
+    tr = r["transition"]
+    sfx = "_quick" if r["quick"] else ""
+    ss = r["style_space"]
+    lines = [
+        "# Generation quality: COSMO against its rivals" + (" (quick run)" if r["quick"] else ""),
+        "",
+        f"{provenance(r)}, wall time {r['wall_seconds'] / 60:.1f} min. Budget: {r['budget']}.",
+        "",
+        f"## Transition error on held-out D_R gaps (P = {tr['P']}, {tr['gaps']} gaps)",
+        *transition_table(tr),
+        "",
+        "## Diversity against the fraction of training data (K samples sharing s_0, s_L)",
+        *diversity_table(r["diversity"]),
+        "",
+        f"![diversity](generation_quality{sfx}_diversity.png)",
+        "",
+        "## Kinematic plausibility of whole sequences (480 frames, 3 references, same s_0, s_L, seeds)",
+        *kinematics_table(r["plausibility"]),
+        "",
+        "## How each model was trained",
+        "",
+        "COSMO's local and global networks and Baseline1-3 train on D_T only (D_R is the held-out bank the studies use);",
+        "the VAE and GAN train on D_T and D_R, as the paper did for fairness (they have no memory bank to draw D_R from).",
+        "Baseline1-3 copy the shipped COSMO global model's training settings (epochs, stride, batch, lr, gap).",
+        "",
+        "Training time: this machine, from each run's loss.csv (models are cached between benchmark runs, so the",
+        "wall time above does not include it); the machine was shared with other jobs while they trained, so these",
+        "are upper bounds.",
+        "",
+        *training_table(r.get("training", {})),
+        "",
+        "Goal errors: the last generated frame against s_L (the clip then ends on s_L itself); the VAE and GAN do not see",
+        "s_L (as in the paper), so their error is how far free-running generation ends from it. Seam jerk: at the junctions",
+        "of composed pieces (chunk boundaries for VAE/GAN); for mocap, over all frames.",
+        "",
+        "## Non-linearity of transitions (right ankle height, second clip rotated)",
+        f"![nonlinearity](generation_quality{sfx}_nonlinearity.png)",
+        "",
+        "## Style space",
+        f"t-SNE of style features, {ss['points']['train']} D_T and {ss['points']['ref']} D_R windows. Mean nearest-D_T distance of a "
+        f"D_R feature: {ss['ref_to_train_nn']:.3f} (D_T to D_T: {ss['train_to_train_nn']:.3f}).",
+        "",
+        f"![style t-SNE](generation_quality{sfx}_style_tsne.png)",
+    ]
+    return "\n".join(lines)

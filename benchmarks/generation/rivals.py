@@ -1,0 +1,104 @@
+"""What the rivals train on and with: Baseline1-3 with the shipped COSMO global model's settings,
+the local network, VAE and GAN on fractions of the data; the --models folders cosmo.generate reads."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+import numpy as np
+
+from benchmarks.generation.budget import Budget
+from benchmarks.generation.cache import models_folder, train_cached
+from benchmarks.generation.sequences import END, START
+from cosmo.data.dataset import MotionDataset
+from cosmo.dataclass_cli import from_dict
+from cosmo.train import TrainRun
+from cosmo.training.config import TrainConfig
+from cosmo.training.local_task import LocalTrainConfig
+from cosmo.training.recurrent_task import RecurrentTrainConfig
+from cosmo.training.transition_task import BASELINE_SWITCHES, TransitionTrainConfig, baseline_options
+
+#: Settings of the shipped COSMO global model (its config.json) that the Baseline1-3 runs copy.
+TRANSITION_SETTINGS = ("epochs", "lr", "beta1", "beta2", "batch_size", "stride", "mirror", "seed", "gap", "gap_min",
+                       "feature_dim", "hidden", "coefficient", "train_split", "data_fraction")  # fmt: skip
+
+
+def transition_rival(shipped_global: Path, data: Path, name: str, budget: Budget) -> TrainRun:
+    """The training of global-composition rival `name` (a BASELINE_SWITCHES key) with the shipped
+    COSMO model's own training settings (its config.json); budget.transition_epochs > 0 overrides
+    the epochs (the quick run)."""
+    config = json.loads((shipped_global / "config.json").read_text())
+    shipped = {k: config[k] for k in TRANSITION_SETTINGS if k in config}
+    train_fields = {f.name for f in dataclasses.fields(TrainConfig)}
+    train = from_dict(TrainConfig, {k: v for k, v in shipped.items() if k in train_fields})
+    arch = from_dict(TransitionTrainConfig, {k: v for k, v in shipped.items() if k not in train_fields})
+    train = dataclasses.replace(train, data=data, max_steps=budget.max_steps, epochs=budget.transition_epochs or train.epochs)
+    return TrainRun("global", train, baseline_options(name, arch))
+
+
+def fraction_dataset(ds: MotionDataset, fraction: float, path: Path) -> Path:
+    """The dataset with only a seeded `fraction` of each split's clips (D_T and D_R alike)."""
+    rng = np.random.default_rng(0)
+    keep = np.zeros(ds.n_clips, bool)
+    for split in ("train", "ref"):
+        idx = ds.indices(split)
+        keep[rng.choice(idx, size=max(1, int(round(fraction * len(idx)))), replace=False)] = True
+    for spec in (START, END):  # the shared states stay available
+        keep[ds.clip_index(spec.split(":")[0])] = True
+    idx = np.flatnonzero(keep)
+    lengths = ds.clip_lengths()[idx]
+    frames = np.concatenate([np.arange(ds.clip_starts[i], ds.clip_starts[i + 1]) for i in idx])
+    sub = MotionDataset(ds.positions[frames], ds.contacts[frames], np.concatenate([[0], np.cumsum(lengths)]),
+                        ds.names[idx], ds.content[idx], ds.style[idx], ds.split[idx], ds.fps,
+                        {**ds.meta, "clips": [ds.meta["clips"][i] for i in idx], "fraction": fraction})  # fmt: skip
+    return sub.save(path)
+
+
+def fraction_models(cache: Path, ds: MotionDataset, f: float, budget: Budget) -> tuple[Path, Path, Path, Path]:
+    """(dataset, local, VAE, GAN model files) trained (cached) on a fraction `f` of the data, with
+    the same number of optimisation steps at every fraction (epochs scaled by 1 / f)."""
+    fdata = fraction_dataset(ds, f, cache / f"data_{int(f * 100)}.npz")
+    base = TrainConfig(data=fdata, max_steps=budget.max_steps)
+    local_epochs = int(np.ceil(budget.local_epochs / f))
+    recurrent = dataclasses.replace(base, epochs=int(np.ceil(budget.recurrent_epochs / f)), train_split="all", batch_size=64)
+    local = train_cached(cache, TrainRun("local", dataclasses.replace(base, epochs=local_epochs), LocalTrainConfig()), f"local_{int(f * 100)}")
+    vae = train_cached(cache, TrainRun("vae", recurrent, RecurrentTrainConfig()), f"vae_{int(f * 100)}")
+    gan = train_cached(cache, TrainRun("gan", dataclasses.replace(recurrent, lr=5e-5), RecurrentTrainConfig()), f"gan_{int(f * 100)}")
+    return fdata, local, vae, gan
+
+
+def transition_rivals(cache: Path, data: Path, shipped: Path, budget: Budget) -> dict[str, Path]:
+    """Baseline1-3 model files, trained (cached) with the shipped COSMO model's settings."""
+    return {name: train_cached(cache, transition_rival(shipped / "global", data, name, budget), name) for name in BASELINE_SWITCHES}
+
+
+def rival_models(cache: Path, ds: MotionDataset, data: Path, shipped: Path, budget: Budget) -> Path:
+    """A --models folder for cosmo.generate holding every method's weights: the shipped COSMO
+    local and global models, Baseline1-3, and the VAE and GAN trained on all the data."""
+    cache.mkdir(parents=True, exist_ok=True)
+    baselines = transition_rivals(cache, data, shipped, budget)
+    _, _, vae, gan = fraction_models(cache, ds, 1.0, budget)
+    return models_folder(cache, "full", {"local": shipped / "local" / "model.pt", "global": shipped / "global" / "model.pt",
+                                  **baselines, "vae": vae, "gan": gan})  # fmt: skip
+
+
+def training_summary(models: Path) -> dict[str, dict]:
+    """Per model of a --models folder: what it was trained on and how far (from the config.json
+    and loss.csv beside its model file, where the run left them)."""
+    rows = {}
+    for method in sorted(p.name for p in models.iterdir() if (p / "model.pt").is_file()):
+        source = (models / method / "model.pt").resolve()
+        run = json.loads((models / method / "source.json").read_text())["run"] if (models / method / "source.json").is_file() else str(source.parent)
+        config_path, loss_path = Path(run) / "config.json", Path(run) / "loss.csv"
+        if not config_path.is_file() or not loss_path.is_file():
+            continue
+        config = json.loads(config_path.read_text())
+        lines = loss_path.read_text().strip().splitlines()
+        last = dict(zip(lines[0].split(","), lines[-1].split(",")))
+        val = {k: round(float(v), 1) for k, v in last.items() if k.startswith("val_")}
+        seconds = sum(float(dict(zip(lines[0].split(","), line.split(",")))["seconds"]) for line in lines[1:])
+        rows[method] = {"epochs": config["epochs"], "steps": int(last["step"]), "train_split": config["train_split"],
+                        "stride": config["stride"], "final_validation": val, "train_minutes": seconds / 60}  # fmt: skip
+    return rows

@@ -1,0 +1,68 @@
+"""Every generation-quality study in one run, on one machine: the results record and its plots."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import time
+from pathlib import Path
+
+import torch
+
+from benchmarks.common import header
+from benchmarks.generation.budget import Budget
+from benchmarks.generation.diversity import diversity_study, plot_diversity
+from benchmarks.generation.kinematics import kinematic_study
+from benchmarks.generation.nonlinearity import nonlinearity_study
+from benchmarks.generation.rivals import rival_models, training_summary, transition_rivals
+from benchmarks.generation.sequences import END, START
+from benchmarks.generation.style_space import style_space_study
+from benchmarks.generation.transitions import transition_study
+from cosmo.data.dataset import load_dataset
+from cosmo.models.baselines.classical import ClassicalFill
+from cosmo.models.loaded import LocalModel, TransitionNet
+
+
+def run_studies(data: Path, models: Path, out: Path, cache: Path, budget: Budget, quick: bool) -> dict:
+    """Run the five studies with the shipped COSMO weights in `models` against the rivals (trained
+    into, or taken from, `cache`); the plots go into `out`, named generation_quality[_quick]_*.png.
+    Returns the results record (header() included)."""
+    cache.mkdir(parents=True, exist_ok=True)
+    out.mkdir(parents=True, exist_ok=True)  # the plots are written before the tables
+    torch.set_num_threads(1)
+    t0 = time.perf_counter()
+    ds = load_dataset(data)
+    local = LocalModel.load(models / "local" / "model.pt")
+    cosmo_net = TransitionNet.load(models / "global" / "model.pt")
+
+    # global-composition rivals, trained with COSMO's settings
+    baselines = transition_rivals(cache, data, models, budget)
+    nets = {"COSMO (shipped)": cosmo_net}
+    for k, p in baselines.items():  # labelled by what each run recorded it trained for
+        epochs = json.loads((p.parent / "config.json").read_text())["epochs"]
+        nets[f"Baseline{k[-1]} ({epochs} epochs, COSMO's settings)"] = TransitionNet.load(p, kinds=(k,))
+    nets.update({"linear": ClassicalFill("linear"), "SLERP": ClassicalFill("slerp"), "zero-velocity": ClassicalFill("zero-velocity")})
+
+    record = {**header(), "quick": quick, "budget": dataclasses.asdict(budget), "start": START, "end": END}
+    suffix = "_quick" if quick else ""
+    timing = {}
+    t = time.perf_counter()
+    record["transition"] = transition_study(ds, nets, budget.gap_stride)
+    print("[transition]", record["transition"]["rows"])
+    timing["transition"] = time.perf_counter() - t
+    t = time.perf_counter()
+    record["nonlinearity_r_ankle_cm"] = nonlinearity_study(ds, cosmo_net, out / f"generation_quality{suffix}_nonlinearity.png")
+    record["style_space"] = style_space_study(ds, local, budget.tsne_points, out / f"generation_quality{suffix}_style_tsne.png")
+    timing["nonlinearity_and_style"] = time.perf_counter() - t
+    t = time.perf_counter()
+    record["diversity"] = diversity_study(cache, ds, data, budget, models)
+    plot_diversity(record["diversity"], out / f"generation_quality{suffix}_diversity.png")
+    timing["diversity"] = time.perf_counter() - t
+    t = time.perf_counter()
+    full_folder = rival_models(cache, ds, data, models, budget)
+    record["plausibility"] = kinematic_study(data, full_folder, ds, budget.samples)
+    record["training"] = training_summary(full_folder)
+    timing["plausibility"] = time.perf_counter() - t
+    record["section_seconds"] = timing
+    record["wall_seconds"] = time.perf_counter() - t0
+    return record
