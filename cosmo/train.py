@@ -77,6 +77,7 @@ def parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """The command line: 0 after training, 2 (and the reason on stderr) for bad inputs."""
     ns = parser().parse_args(argv)
     run = TrainRun(ns.network, from_namespace(TrainConfig, ns), from_namespace(ARCHS[ns.network], ns))
     try:

@@ -33,10 +33,13 @@ class LocalTrainConfig:
     )
 
     def model_config(self) -> LocalConfig:
+        """The network's architecture (what its model file records)."""
         return LocalConfig(self.window, self.style_channels, self.style_bases, self.content_channels, self.decoder_channels)
 
 
 def train_clip_mask(ds: MotionDataset, cfg: TrainConfig) -> np.ndarray:
+    """Which clips train the model (bool per clip): D_T or every clip (cfg.train_split), then a
+    seeded cfg.data_fraction of those. ValueError for a split or fraction out of range."""
     if cfg.train_split not in ("train", "all"):
         raise ValueError(f"train_split must be 'train' or 'all', got {cfg.train_split!r}")
     if not 0.0 < cfg.data_fraction <= 1.0:
@@ -69,6 +72,8 @@ def contact_slide_loss(positions: torch.Tensor, contacts: torch.Tensor) -> torch
 
 
 def local_task(ds: MotionDataset, cfg: TrainConfig, arch: LocalTrainConfig) -> tuple[Task, LocalConfig]:
+    """The local network's training (reconstruction of T-frame windows of the training clips, plus
+    the contact term when arch.contact_weight > 0; validated on D_R) and its architecture."""
     mcfg = arch.model_config()
     train_ds = with_split(ds, train_clip_mask(ds, cfg))
     local, contacts, _ = window_arrays(train_ds, "train", mcfg.window, cfg.stride, with_mirror=cfg.mirror)

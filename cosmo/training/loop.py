@@ -97,6 +97,7 @@ def train(task: Task, cfg: TrainConfig, model_config: object, options: object | 
 
 
 def write_log(out: Path, history: list[dict]) -> None:
+    """Write the epochs' log rows to out/loss.csv and plot each metric against the epoch into out/loss.png."""
     keys = list(history[0])
     with open(out / "loss.csv", "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=keys)

@@ -36,6 +36,7 @@ class RecurrentTrainConfig:
     critic_steps: int = doc("GAN: critic updates per generator update", default=2)
 
     def model_config(self) -> RecurrentConfig:
+        """The rival's architecture (what its model file records)."""
         return RecurrentConfig(self.history, self.future, self.hidden, self.latent)
 
 
@@ -59,6 +60,8 @@ def _data(ds: MotionDataset, cfg: TrainConfig, rc: RecurrentConfig):
 
 
 def vae_task(ds: MotionDataset, cfg: TrainConfig, arch: RecurrentTrainConfig) -> tuple[Task, RecurrentConfig]:
+    """The VAE's training (future reconstruction + arch.kl_weight x KL on H + F chunks; validated on
+    D_R) and its architecture."""
     rc = arch.model_config()
     xt, vt, norm, val = _data(ds, cfg, rc)
     model = MotionVAE(rc)
@@ -89,6 +92,8 @@ class _GAN(torch.nn.Module):
 
 
 def gan_task(ds: MotionDataset, cfg: TrainConfig, arch: RecurrentTrainConfig) -> tuple[Task, RecurrentConfig]:
+    """The GAN's training (WGAN-GP: arch.critic_steps critic updates, then a generator update with the
+    bone-length loss; the loop's Adam moves the generator only) and its architecture."""
     rc = arch.model_config()
     xt, vt, norm, val = _data(ds, cfg, rc)
     model = _GAN(rc)

@@ -33,6 +33,7 @@ class TransitionTrainConfig:
     kind: str = doc("name stored in the model file ('global' for COSMO; baseline names otherwise)", default="global")
 
     def model_config(self) -> TransitionConfig:
+        """The network's architecture (what its model file records)."""
         return TransitionConfig(self.feature_dim, self.hidden, self.gap, self.coefficient, self.use_goal, self.bidirectional)
 
 
@@ -56,6 +57,9 @@ def split_context(clips: torch.Tensor, gap: int) -> tuple[torch.Tensor, torch.Te
 
 
 def transition_task(ds: MotionDataset, cfg: TrainConfig, arch: TransitionTrainConfig) -> tuple[Task, TransitionConfig]:
+    """The global network's training (gaps of gap_min..gap frames between 5-frame contexts, plus the
+    context autoencoding; validated on D_R gaps of `gap` against linear fills) and its architecture.
+    ValueError when gap_min is outside [1, gap]."""
     mcfg = arch.model_config()
     if not 1 <= arch.gap_min <= arch.gap:
         raise ValueError(f"gap_min must be in [1, gap={arch.gap}], got {arch.gap_min}")
