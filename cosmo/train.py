@@ -57,7 +57,10 @@ def settings(run: TrainRun) -> dict:
 def train_network(run: TrainRun) -> dict[str, float]:
     """Train (or, with run.train.resume, continue) one network into run.train.out; returns the
     last epoch's log row. Raises MotionDataError / FileNotFoundError / ValueError for bad inputs."""
+    import torch
+
     ds = load_dataset(run.train.data)
+    torch.manual_seed(run.train.seed)  # the network's initial weights are drawn when the task is built
     task, model_config = BUILDERS[run.network](ds, run.train, run.arch)
     print(f"training {task.kind} on {task.n_train} samples; run folder {run.train.out}")
     return train(task, run.train, model_config, run.arch)

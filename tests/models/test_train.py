@@ -115,3 +115,19 @@ def test_training_is_a_function_over_a_typed_config(small_dataset_path, tmp_path
     with pytest.raises(ValueError, match="the local network takes LocalTrainConfig options"):
         TrainRun("local", train, TransitionTrainConfig())
     assert TrainRun("local", train, LocalTrainConfig()).arch.window == 120
+
+
+def test_the_same_run_twice_in_one_process_trains_the_same_weights(small_dataset_path, tmp_path):
+    """The initial weights come from the run's seed, not from the process's torch state."""
+    from cosmo.train import TrainRun, train_network
+    from cosmo.training.config import TrainConfig
+    from cosmo.training.transition_task import TransitionTrainConfig
+
+    weights = []
+    for k in range(2):
+        torch.manual_seed(100 + k)  # whatever the process did before
+        train = TrainConfig(data=small_dataset_path, out=tmp_path / f"r{k}", epochs=1, max_steps=2, stride=40, progress=False, threads=1)
+        train_network(TrainRun("global", train, TransitionTrainConfig()))
+        weights.append(load_checkpoint(tmp_path / f"r{k}" / "model.pt", ("global",))["state_dict"])
+    assert weights[0].keys() == weights[1].keys()
+    assert all(torch.equal(weights[0][k], weights[1][k]) for k in weights[0])
