@@ -33,6 +33,7 @@ from benchmarks.generation_metrics import jerk_mm, seam_jerk
 from cosmo.cleanup import CleanupConfig, clean_up
 from cosmo.cleanup.bones import bone_length_std_mm
 from cosmo.compose import goal_reach
+from cosmo.data.clip import Clip
 from cosmo.data.contacts import foot_contacts
 from cosmo.data.dataset import MotionDataset, load_dataset
 from cosmo.data.skeletons import FOOT_JOINTS
@@ -52,6 +53,8 @@ VARIANTS: dict[str, tuple[str, CleanupConfig]] = {
     "improved - bone projection": ("residual", CleanupConfig(bones=False)),
     "improved - foot locking": ("residual", CleanupConfig(feet=False)),
     "improved - swing clearance": ("residual", CleanupConfig(clearance_m=0.0)),
+    "improved, feet locked below 0.5 m/s": ("residual", CleanupConfig(lock_speed_mps=0.5)),
+    "improved, feet locked below 4 m/s (the first default)": ("residual", CleanupConfig(lock_speed_mps=4.0)),
     "residual style transfer, no clean-up": ("residual", CleanupConfig.off()),
 }
 RIVALS = ("linear", "slerp")
@@ -122,10 +125,17 @@ def summarize(rows: list[dict[str, float]]) -> dict[str, float]:
 CONTACT_ROWS = ("contact-trained local network, paper", "contact-trained local network, improved")
 
 
-def run(data: Path, models: Path, n_pairs: int, seeds: int, contact_models: Path | None = None) -> dict:
+def as_clip(positions: np.ndarray, method: str, fps: float = 30.0) -> Clip:
+    return Clip(positions.astype(np.float32), fps, method, {}, contacts=foot_contacts(positions, fps))
+
+
+def run(data: Path, models: Path, n_pairs: int, seeds: int, contact_models: Path | None = None,
+        tracker: Path | None = None) -> dict:  # fmt: skip
     ds = load_dataset(data)
     pairs = [BENCHMARK_PAIR, *draw_pairs(ds, n_pairs)]
     per: dict[str, list[dict]] = {name: [] for name in (*VARIANTS, *RIVALS, *(CONTACT_ROWS if contact_models else ()))}
+    # the physics probe's clips: seed 0 of every pair, per row (name, clip, seams)
+    physics: dict[str, list[tuple[str, Clip, list[int] | None]]] = {name: [] for name in per}
     cleanup_s = []
     for start, end in tqdm(pairs, desc="pairs"):
         for seed in range(seeds):
@@ -141,9 +151,13 @@ def run(data: Path, models: Path, n_pairs: int, seeds: int, contact_models: Path
                 reach = goal_reach(q, q[-2], q[-1], q[1], q[0])
                 assert np.abs(q[[0, -1]] - p[[0, -1]]).max() < 1e-4, f"{name} moved an end state"
                 per[name].append(measure(q, seams, reach))
+                if seed == 0:
+                    physics[name].append((f"pair{len(physics[name])}", as_clip(q, "cosmo"), seams))
             for method in RIVALS:
                 r = compose_as_published(data, models, method, start, end, seed)
                 per[method].append(measure(r.positions.astype(np.float64), r.meta["seams"], r.meta["goal_reach"]))
+                if seed == 0:
+                    physics[method].append((f"pair{len(physics[method])}", r, r.meta["seams"]))
             if contact_models is not None:  # the local network trained with the contact-consistency term
                 paper = compose_as_published(data, contact_models, "cosmo", start, end, seed)
                 improved = compose_residual(data, contact_models, start, end, seed)
@@ -153,7 +167,17 @@ def run(data: Path, models: Path, n_pairs: int, seeds: int, contact_models: Path
     mocap = [measure(ds.clip_positions(i).astype(np.float64), None, None) for i in ds.indices("ref")
              if ds.content[i] in WALKS and len(ds.clip_positions(i)) >= 120]  # fmt: skip
     rows = {name: summarize(r) for name, r in per.items()} | {"mocap (D_R walks)": summarize(mocap)}
-    return {"pairs": pairs, "seeds": seeds, "rows": rows, "cleanup_ms_mean": 1e3 * float(np.mean(cleanup_s)),
+    probes = {}
+    if tracker is not None:
+        from benchmarks.physics_probe import probe
+
+        walks = [i for i in ds.indices("ref") if ds.content[i] in WALKS and len(ds.clip_positions(i)) >= 120][: len(pairs)]
+        physics["mocap (D_R walks)"] = [(str(ds.names[i]), as_clip(ds.clip_positions(i).astype(np.float64), "mocap"), None) for i in walks]
+        for name, clips in tqdm(physics.items(), desc="physics probe"):
+            if clips:
+                probes[name] = probe(clips, tracker)
+    return {"physics": probes, "tracker": None if tracker is None else str(tracker),
+            "pairs": pairs, "seeds": seeds, "rows": rows, "cleanup_ms_mean": 1e3 * float(np.mean(cleanup_s)),
             "cleanup_config": dataclasses.asdict(CleanupConfig())}  # fmt: skip
 
 
@@ -186,15 +210,18 @@ def markdown(r: dict) -> str:
         "term (`python -m cosmo.train local --contact-weight W`), so their motion differs from the other COSMO rows'.",
         "",
         "| variant | foot skate (mm/frame) | skating ratio | penetration (mm) | seam jerk (mm/frame³) | 99th-pct jerk (mm/frame³) "
-        "| bone-length std (mm) | planted-foot slide (mm/frame) | goal root error (mm) | goal heading error (deg) |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+        "| bone-length std (mm) | planted-foot slide (mm/frame) | goal root error (mm) | goal heading error (deg) "
+        "| humanoid root force (m·g) | pieces tracked 2 s |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for name, row in r["rows"].items():
+        ph = r.get("physics", {}).get(name)
+        physics_cells = [f"{ph['root_force_ratio']:.2f}", f"{ph['survival']:.0%}"] if ph else ["—", "—"]
         name = name if name != "improved - residual style transfer" else "improved - residual style transfer (the decode instead)"
         cells = [f"{row['skate_mm_per_frame']:.1f}", f"{row['skating_ratio']:.3f}", f"{row['penetration_mm']:.2f}",
                  f"{row['seam_jerk_mm']:.1f}", f"{row['jerk_p99_mm']:.1f}", f"{row['bone_std_mm']:.1f}",
                  f"{row['planted_slide_mm']:.1f}", f"{row['goal_root_mm']:.0f}", f"{row['goal_heading_deg']:.1f}"]  # fmt: skip
-        cells = [c.replace("nan", "—") for c in cells]
+        cells = [c.replace("nan", "—") for c in cells] + physics_cells
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
     lines += ["", "Targets for the improved default (issue 13), against the mocap row of this run:", "",
               "| target | value | bound | met |", "|---|---:|---:|---|"]  # fmt: skip
@@ -203,6 +230,11 @@ def markdown(r: dict) -> str:
     lines += [
         "",
         "Seam jerk: the mean joint jerk within 2 frames of every junction of composed pieces (for mocap, over all frames).",
+        "Physics (benchmarks/physics_probe.py; seed 0 of every pair, and as many D_R walks for mocap): each clip retargeted onto",
+        "the humanoid; root force: the mean residual root force its motion needs beyond the ground contacts, in body weights;",
+        "pieces tracked 2 s: the shipped tracker (models/tracker, zero-shot) started at the first frame of every piece after s_0",
+        "and at the middle of every reference (mocap: every 60 frames), and the fraction of starts it tracks for 60 frames",
+        "without early termination.",
         "Planted-foot slide: the slower foot joint's horizontal motion over the frames the motion's own contact labels",
         "call planted. Goal errors: the last generated frame against s_L (the sequence then ends on s_L itself).",
     ]
@@ -217,11 +249,15 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--contact-models", type=Path, help="a models folder whose local network was trained with "
                     "--contact-weight (and the shipped global one): adds its rows, paper and improved")
+    ap.add_argument("--tracker", type=Path, default=REPO / "models" / "tracker",
+                    help="the tracking policy of the physics columns (benchmarks/physics_probe.py)")
+    ap.add_argument("--no-physics", action="store_true", help="skip the physics columns (kinematic metrics only)")
     ap.add_argument("--out", type=Path, default=RESULTS)
     args = ap.parse_args()
     torch.set_num_threads(1)
     t0 = time.perf_counter()
-    record = {**header(), **run(args.data, args.models, args.pairs, args.seeds, args.contact_models)}
+    tracker = None if args.no_physics else args.tracker
+    record = {**header(), **run(args.data, args.models, args.pairs, args.seeds, args.contact_models, tracker)}
     record["targets"] = targets(record["rows"])
     record["wall_seconds"] = time.perf_counter() - t0
     write_results("cleanup_ablation", record, markdown(record), args.out)

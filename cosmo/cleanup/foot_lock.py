@@ -183,7 +183,7 @@ def place_toe(ankle: np.ndarray, goal: np.ndarray, length: np.ndarray, min_z: np
     return toe
 
 
-def lock_feet(positions: np.ndarray, fps: float, blend_frames: int = 4, lock_speed_mps: float = 4.0, min_frames: int = 3,
+def lock_feet(positions: np.ndarray, fps: float, blend_frames: int = 4, lock_speed_mps: float = 1.5, min_frames: int = 3,
               clearance_m: float = 0.0, max_step_s: float = 1.0, max_foot_turn_rad: float = np.radians(20.0)) -> tuple[np.ndarray, dict]:  # fmt: skip
     """Positions (T, 21, 3) with footprints held and swings re-aimed (module docstring), no foot
     joint below the floor (z = 0, or the end state's own height where that is lower), and, with

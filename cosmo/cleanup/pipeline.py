@@ -40,9 +40,12 @@ class CleanupConfig:
     """Frames of smoothstep blend into and out of a foot lock."""
     clearance_m: float = 0.06
     """Least toe height at mid-swing between two locks (0: no lift)."""
-    lock_speed_mps: float = 4.0
-    """A low joint slower than this counts as planted for locking (generated planted feet drift
-    fast: at 1-3 m/s a low toe is still a foot on the floor that slides)."""
+    lock_speed_mps: float = 1.5
+    """A low joint slower than this counts as planted for locking (generated planted feet drift:
+    at 1 m/s a low toe is still a foot on the floor that slides). Faster thresholds skate less by
+    the kinematic measure but hold lifting and landing feet too, which the humanoid cannot follow:
+    at 4 m/s (the first default) the shipped tracker performed 2 % of the composed pieces for 2 s,
+    at 1.5 m/s 10 % (benchmarks/results/cleanup_ablation.md)."""
     min_lock_frames: int = 3
     """Shorter runs of planted frames are not locked."""
 

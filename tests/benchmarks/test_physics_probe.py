@@ -1,0 +1,31 @@
+"""The physics probe (benchmarks/physics_probe.py): the shipped tracker started at every piece."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from benchmarks.cleanup_ablation import as_clip
+from benchmarks.physics_probe import probe, probe_starts
+from cosmo.data.dataset import load_dataset
+
+
+def test_probe_starts_are_the_pieces_and_the_references_middles() -> None:
+    seams = [1, 31, 151, 181, 301, 330, 450, 479]  # s_0 | T_1 | R_1 | T_2 | R_2 | T_3 | R_3 | T_4 | s_L
+    assert probe_starts(seams, 480) == [1, 31, 91, 151, 181, 241, 301, 330, 390, 450]
+    assert probe_starts(None, 200) == [0, 60, 120] and probe_starts(None, 50) == [0]
+    assert probe_starts([1, 5], 6) == [1]
+
+
+def test_real_walks_survive_and_pieces_that_jump_do_not(small_dataset_path, models_dir) -> None:
+    ds = load_dataset(small_dataset_path)
+    i = next(i for i in ds.indices("ref") if ds.content[i] == "walk" and len(ds.clip_positions(i)) >= 180)
+    walk = ds.clip_positions(i).astype(np.float64)[:180]
+    jumping = walk.copy()
+    seams = list(range(30, 180, 30))
+    for k, seam in enumerate(seams):  # every 30-frame piece placed 60 cm to the side of the last
+        jumping[seam:] += np.array([0.0, 0.6 if k % 2 == 0 else -0.6, 0.0])
+    result = probe([("walk", as_clip(walk, "mocap"), None), ("jumping", as_clip(jumping, "cosmo"), seams)], models_dir / "tracker")
+    real, bad = result["per_clip"]["walk"], result["per_clip"]["jumping"]
+    assert real["survival"] == 1.0 and real["starts"] == 2  # frames 0 and 60 (a whole 2 s after each)
+    assert bad["survival"] <= 0.25 and bad["tracked_frames"] < 45
+    assert bad["root_force_ratio"] > 2 * real["root_force_ratio"]
