@@ -74,7 +74,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--quick", action="store_true", help=f"1 clip per method, quick rivals, {QUICK_TIMESTEPS} PPO samples when training (CI)")
     ap.add_argument("--methods", nargs="+", default=list(METHODS), choices=list(METHODS), help="generators to test (mocap is always added)")
-    ap.add_argument("--clips", type=int, default=3, help="clips per method (seeds 0..N-1)")
+    ap.add_argument("--clips", type=int, default=10, help="clips per method (seeds 0..N-1; mocap: N held-out walks spread over the styles)")
     ap.add_argument("--timesteps", type=int, default=200_000, help="--from-scratch: PPO samples per clip")
     ap.add_argument("--eval-episodes", type=int, default=3, help="deterministic evaluation episodes per policy")
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="parallel clip jobs (processes, or Ray CPUs)")

@@ -1,6 +1,6 @@
 """The clips under test: N generated clips per method between the same held-out s_0 and s_L
-(480 frames, 3 references, seeds 0..N-1), and N held-out real walks of D_R (`mocap`).
-`cosmo` is COSMO as it ships (the improved variant, cleaned up), `cosmo-paper` the paper-faithful
+(480 frames, 3 references, seeds 0..N-1), and N held-out real walks of D_R (`mocap`), spread
+evenly over them (they are ordered by style). `cosmo` is COSMO as it ships (the improved variant, cleaned up), `cosmo-paper` the paper-faithful
 generator (`--variant paper`); the rivals run as published. Generated clips are cached by the hash
 of the dataset, the method's weights, the method, its variant and clean-up settings, the seed and
 the end states."""
@@ -8,6 +8,8 @@ the end states."""
 from __future__ import annotations
 
 from pathlib import Path
+
+import numpy as np
 
 from benchmarks.generation.sequences import END, START
 from benchmarks.plausibility.stages import digest
@@ -54,9 +56,11 @@ def make_clips(methods: list[str], n: int, data: Path, models: Path, cache: Path
                 save_clip(path, generate(config))
             specs.append({"method": method, "seed": seed, "clip": str(path)})
     ds = load_dataset(data)
-    ref = [i for i in ds.indices("ref") if ds.content[i] == "walk"][:n]
-    if len(ref) < n:
-        raise ValueError(f"{data} has {len(ref)} held-out (D_R) walks; --clips {n} needs {n}")
+    walks = [i for i in ds.indices("ref") if ds.content[i] == "walk"]
+    if len(walks) < n:
+        raise ValueError(f"{data} has {len(walks)} held-out (D_R) walks; --clips {n} needs {n}")
+    # spread evenly over the held-out walks, which are ordered by style: every style, not the first one's takes
+    ref = [walks[k] for k in np.linspace(0, len(walks) - 1, n).round().astype(int)]
     for k, i in enumerate(ref):
         path = out / f"mocap_{k}-{digest(data_key, str(ds.names[i]))}.npz"
         if not path.is_file():
