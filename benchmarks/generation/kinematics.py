@@ -11,7 +11,10 @@ from benchmarks.generation_metrics import jerk_mm, junctions_of, seam_jerk
 from cosmo.data.dataset import MotionDataset
 from sim.metrics.kinematic import joint_metrics
 
-PLAUSIBILITY_METHODS = ("cosmo", "vae", "gan", "baseline1", "baseline2", "baseline3", "copy-paste", "linear", "slerp", "zero-velocity")
+PLAUSIBILITY_METHODS = ("cosmo", "cosmo-paper", "vae", "gan", "baseline1", "baseline2", "baseline3", "copy-paste", "linear", "slerp",
+                        "zero-velocity")  # fmt: skip
+#: (cosmo.generate method, variant) of a row; every other row is its method at its default variant
+ROW_GENERATOR = {"cosmo": ("cosmo", "improved"), "cosmo-paper": ("cosmo", "paper")}
 
 
 def kinematic_study(data: Path, folder: Path, ds: MotionDataset, samples: int) -> dict:
@@ -21,7 +24,8 @@ def kinematic_study(data: Path, folder: Path, ds: MotionDataset, samples: int) -
     for method in PLAUSIBILITY_METHODS:
         per = []
         for s in range(samples):
-            g = generate(data, folder, method, s)
+            generator, variant = ROW_GENERATOR.get(method, (method, None))
+            g = generate(data, folder, generator, s, variant)
             m = joint_metrics(g["positions"], 30.0)
             reach = g["meta"]["goal_reach"]["end"] if "goal_reach" in g["meta"] else {}
             m["goal_root_mm"] = reach["root_mm"] if reach else float("nan")
