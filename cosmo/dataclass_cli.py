@@ -1,7 +1,10 @@
 """Typed dataclass configs <-> command-line options and JSON: the one helper every command line uses.
 
 A field `name` of a top-level config is the option `--name`; a field of a nested config held in
-field `env` is `--env.name`. Supported field types: bool
+field `env` is `--env.name`, unless `env` is an `inline(...)` field: its config's fields are then
+options and dict keys beside the parent's own (`--name`; `to_dict` and `from_dict` flat alike), so
+that a training config can hold its model's config without the command line or the recorded
+config.json changing. Supported field types: bool
 (`--x` / `--no-x`), int, float, str, Path, Literal[...] (choices), tuple[int | float | str | Literal, ...]
 (several values; `tuple[float, float]` takes exactly two), `X | None` (default None) and nested
 dataclasses. Underscores in field names are dashes in option names (`residual_scale_rad` ->
@@ -18,10 +21,43 @@ import inspect
 import textwrap
 import types
 import typing
+from dataclasses import field
 from pathlib import Path
 from typing import Any, Literal, TypeVar, get_args, get_origin, get_type_hints
 
 T = TypeVar("T")
+INLINE = "inline"
+
+
+def inline(default: Any, help: str = "") -> Any:
+    """A field holding a nested dataclass config whose fields stand beside the parent's own: options
+    `--name` (not `--field.name`), keys of `to_dict` / `from_dict` at the parent's level. The names
+    must not clash with the parent's other fields (TypeError)."""
+    return field(default=default, metadata={INLINE: True, **({"help": help} if help else {})})
+
+
+def is_inline(f: dataclasses.Field) -> bool:
+    """Whether dataclass field `f` was declared with `inline(...)`."""
+    return INLINE in f.metadata
+
+
+def _inline_type(cls: type, f: dataclasses.Field) -> type:
+    tp = get_type_hints(cls)[f.name]
+    if not dataclasses.is_dataclass(tp):
+        raise TypeError(f"inline field {cls.__name__}.{f.name} must hold a dataclass, not {tp}")
+    return tp  # type: ignore[return-value]
+
+
+def keys(cls: type) -> list[str]:
+    """The keys of `to_dict` / `from_dict` of dataclass `cls`: its field names, an inline field's
+    replaced by its config's keys. TypeError when two of them clash."""
+    out: list[str] = []
+    for f in dataclasses.fields(cls):  # type: ignore[arg-type]
+        for k in keys(_inline_type(cls, f)) if is_inline(f) else [f.name]:
+            if k in out:
+                raise TypeError(f"{cls.__name__}: key {k!r} of an inline field clashes with another field")
+            out.append(k)
+    return out
 
 
 class ConfigError(ValueError):
@@ -83,18 +119,30 @@ def add_arguments(
     (`given_options`, `from_namespace`). `group=False` puts the top-level options straight into
     `parser`'s options section instead of an untitled group of their own; `bool_defaults=False`
     leaves "(default: ...)" off the help of `--x` / `--no-x` options."""
-    hints = get_type_hints(cls)
-    helps = field_help(cls)
     title = (cls.__doc__ or "").strip().splitlines()[0] if prefix else None
     target = parser.add_argument_group(prefix.rstrip(".") or None, title) if group or prefix else parser
+    keys(cls)  # no clashing inline names
+    _add_fields(parser, target, cls, prefix, required, bool_defaults)
+
+
+def _add_fields(
+    parser: argparse.ArgumentParser, target: Any, cls: type, prefix: str, required: tuple[str, ...], bool_defaults: bool, defaults: Any = None
+) -> None:
+    """The options of `cls`'s fields into `target` (an inline field's into the same `target`, with
+    the field's default config's values as the defaults shown: `defaults`)."""
+    hints = get_type_hints(cls)
+    helps = field_help(cls)
     for f in dataclasses.fields(cls):
         tp, optional = _strip_optional(hints[f.name])
         dest = prefix + f.name
+        default = _default(f) if defaults is None else getattr(defaults, f.name)
+        if is_inline(f):
+            _add_fields(parser, target, _inline_type(cls, f), prefix, required, bool_defaults, default)
+            continue
         if dataclasses.is_dataclass(tp):
             add_arguments(parser, tp, prefix=dest + ".", bool_defaults=bool_defaults)
             continue
         flags = [f"--{dest.replace('_', '-')}"]
-        default = _default(f)
         help_text = helps.get(f.name, "")
         kwargs: dict[str, Any] = {"dest": dest, "default": argparse.SUPPRESS}
         shown = "required" if f.name in required else f"default: {_show(default)}"
@@ -153,22 +201,29 @@ def from_namespace(cls: type[T], namespace: argparse.Namespace, where: str = "co
     """Dataclass `cls` from a namespace parsed with `add_arguments(parser, cls)`: the options given,
     defaults for the rest; the namespace's other entries (other configs' fields) are ignored."""
     given = given_options(namespace)
-    names = {f.name for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
+    names = set(keys(cls))
     return from_dict(cls, {k: v for k, v in given.items() if k in names}, where, error)
 
 
 def from_dict(cls: type[T], values: dict[str, Any], where: str = "config", error: type[Exception] = ConfigError) -> T:
     """Build dataclass `cls` from a (nested) dict of JSON-able values; missing fields take their
-    defaults, unknown keys are an error that lists the valid ones. Errors are raised as `error`."""
+    defaults, unknown keys are an error that lists the valid ones (an inline field's keys stand
+    beside the others, `keys`). Errors are raised as `error`."""
     if not isinstance(values, dict):
         raise error(f"{where} must be a mapping of field names, got {type(values).__name__}")
     hints = get_type_hints(cls)
-    names = [f.name for f in dataclasses.fields(cls)]  # type: ignore[arg-type]
+    names = keys(cls)
     unknown = sorted(set(values) - set(names))
     if unknown:
         raise error(f"unknown {where} key(s) {unknown}; valid keys are {names}")
     kwargs: dict[str, Any] = {}
     for f in dataclasses.fields(cls):  # type: ignore[arg-type]
+        if is_inline(f):
+            sub = _inline_type(cls, f)
+            given = {k: values[k] for k in keys(sub) if k in values}
+            if given:  # over the field's default config, not the sub-config's defaults
+                kwargs[f.name] = from_dict(sub, {**to_dict(_default(f)), **given}, where, error)
+            continue
         if f.name not in values:
             continue
         kwargs[f.name] = _convert(hints[f.name], values[f.name], f"{where}.{f.name}", error)
@@ -216,11 +271,16 @@ def _convert(tp: Any, value: Any, where: str, error: type[Exception]) -> Any:
 
 
 def to_dict(config: Any) -> dict[str, Any]:
-    """JSON-able nested dict of a dataclass config (Paths as strings, tuples as lists)."""
+    """JSON-able nested dict of a dataclass config (Paths as strings, tuples as lists; an inline
+    field's keys beside the others)."""
 
     def plain(v: Any) -> Any:
         if dataclasses.is_dataclass(v):
-            return {f.name: plain(getattr(v, f.name)) for f in dataclasses.fields(v)}
+            out: dict[str, Any] = {}
+            for f in dataclasses.fields(v):
+                value = plain(getattr(v, f.name))
+                out.update(value if is_inline(f) else {f.name: value})
+            return out
         if isinstance(v, (tuple, list)):
             return [plain(x) for x in v]
         if isinstance(v, Path):

@@ -8,7 +8,7 @@ from typing import Literal
 
 import pytest
 
-from cosmo.dataclass_cli import ConfigError, add_arguments, field_help, from_dict, from_namespace
+from cosmo.dataclass_cli import ConfigError, add_arguments, field_help, from_dict, from_namespace, inline, to_dict
 
 
 @dataclass
@@ -72,3 +72,50 @@ def test_fixed_length_tuples_and_the_error_type() -> None:
         from_dict(DocstringDocumented, {"span": [1, 2, 3]})
     with pytest.raises(KeyError, match="unknown config key"):
         from_dict(DocstringDocumented, {"spam": 1}, error=KeyError)
+
+
+@dataclass(frozen=True)
+class Architecture:
+    """A model's config."""
+
+    width: int = 4
+    """channels per layer"""
+    depth: int = 2
+    """layers"""
+
+
+@dataclass(frozen=True)
+class Training:
+    """A training config holding its model's config."""
+
+    model: Architecture = inline(Architecture(depth=3), "the architecture")
+    weight: float = 0.5
+    """loss weight"""
+
+
+def test_an_inline_config_is_flat_on_the_command_line_and_in_dicts() -> None:
+    text = _help(Training, group=False)
+    assert "--width WIDTH channels per layer (default: 4)" in text and "--depth DEPTH layers (default: 3)" in text
+    assert "--model" not in text and "--weight WEIGHT loss weight (default: 0.5)" in text
+    parser = argparse.ArgumentParser()
+    add_arguments(parser, Training, group=False)
+    ns = parser.parse_args(["--width", "8", "--weight", "1"])
+    config = from_namespace(Training, ns)
+    assert config == Training(model=Architecture(width=8, depth=3), weight=1.0)  # the field's default, not Architecture()'s
+    assert to_dict(config) == {"width": 8, "depth": 3, "weight": 1.0}
+    assert from_dict(Training, to_dict(config)) == config and from_dict(Training, {}) == Training()
+    with pytest.raises(ConfigError, match="unknown config key.*'model'"):
+        from_dict(Training, {"model": {"width": 8}})
+
+
+def test_inline_names_must_not_clash() -> None:
+    @dataclass(frozen=True)
+    class Clash:
+        """Two fields named width."""
+
+        model: Architecture = inline(Architecture())
+        width: int = 1
+        """also a width"""
+
+    with pytest.raises(TypeError, match="clashes"):
+        from_dict(Clash, {})

@@ -14,11 +14,12 @@ from benchmarks.generation.cache import models_folder, train_cached
 from benchmarks.generation.sequences import END, START
 from cosmo.data.dataset import MotionDataset
 from cosmo.dataclass_cli import from_dict
+from cosmo.models.transition import BASELINE_SWITCHES
 from cosmo.train import TrainRun
 from cosmo.training.config import TrainConfig
 from cosmo.training.local_task import LocalTrainConfig
 from cosmo.training.recurrent_task import RecurrentTrainConfig
-from cosmo.training.transition_task import BASELINE_SWITCHES, TransitionTrainConfig, baseline_options
+from cosmo.training.transition_task import TransitionTrainConfig, baseline_options
 
 #: Settings of the shipped COSMO global model (its config.json) that the Baseline1-3 runs copy.
 TRANSITION_SETTINGS = ("epochs", "lr", "beta1", "beta2", "batch_size", "stride", "mirror", "seed", "gap", "gap_min",

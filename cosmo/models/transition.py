@@ -23,6 +23,7 @@ paper's baselines by switches: `use_goal=False` (Baseline1 / Baseline3) and
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
+from typing import Literal
 
 import torch
 from torch import nn
@@ -42,8 +43,8 @@ class TransitionConfig:
     hidden: int = 128
     """Channels of the predictors' temporal convolutions."""
     gap: int = 40
-    """P: frames predicted between the two context windows during training."""
-    coefficient: str = "convex"
+    """P: frames predicted between the two context windows during training (the paper's 40); the longest gap trained."""
+    coefficient: Literal["convex", "paper"] = "convex"
     """Blend coefficient formula: 'convex' (default, stays in (0, 1)) or 'paper'."""
     use_goal: bool = True
     """Condition each predictor on the other side's 5 frames (False: Baseline1/3)."""
@@ -56,6 +57,14 @@ class TransitionConfig:
 
     def to_dict(self) -> dict:
         return asdict(self)
+
+
+#: The switches each of the paper's Baseline1-3 turns off in COSMO's global network.
+BASELINE_SWITCHES: dict[str, dict[str, bool]] = {
+    "baseline1": {"use_goal": False, "bidirectional": False},
+    "baseline2": {"bidirectional": False},
+    "baseline3": {"use_goal": False},
+}
 
 
 class Predictor(nn.Module):

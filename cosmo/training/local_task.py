@@ -10,6 +10,7 @@ import torch
 
 from cosmo.data.dataset import MotionDataset
 from cosmo.data.skeletons import FOOT_JOINTS
+from cosmo.dataclass_cli import inline
 from cosmo.models.batches import local_inputs, window_arrays
 from cosmo.models.features import Normalizer
 from cosmo.models.local import LocalComposer, LocalConfig
@@ -19,22 +20,14 @@ from cosmo.training.loop import Task
 
 @dataclass(frozen=True)
 class LocalTrainConfig:
-    """Architecture options of `cosmo.train local`."""
+    """Options of `cosmo.train local`: the network's architecture and the loss."""
 
-    window: int = doc("T: frames per window", default=120)
-    style_channels: int = doc("C_s: style feature channels", default=64)
-    style_bases: int = doc("M: number of style bases", default=16)
-    content_channels: int = doc("channels of the content convolution (paper: 5)", default=5)
-    decoder_channels: int = doc("hidden channels of the decoder", default=256)
+    model: LocalConfig = inline(LocalConfig(), "the network's architecture (what its model file records)")
     contact_weight: float = doc(
         "weight of the contact-consistency term: the squared slide (per 1 cm/frame) of each foot's slower joint "
         "(ankle or toe) in the reconstruction, over the frames the content labels that foot planted (0: the paper's loss)",
         default=0.0,
     )
-
-    def model_config(self) -> LocalConfig:
-        """The network's architecture (what its model file records)."""
-        return LocalConfig(self.window, self.style_channels, self.style_bases, self.content_channels, self.decoder_channels)
 
 
 def train_clip_mask(ds: MotionDataset, cfg: TrainConfig) -> np.ndarray:
@@ -74,7 +67,7 @@ def contact_slide_loss(positions: torch.Tensor, contacts: torch.Tensor) -> torch
 def local_task(ds: MotionDataset, cfg: TrainConfig, arch: LocalTrainConfig) -> tuple[Task, LocalConfig]:
     """The local network's training (reconstruction of T-frame windows of the training clips, plus
     the contact term when arch.contact_weight > 0; validated on D_R) and its architecture."""
-    mcfg = arch.model_config()
+    mcfg = arch.model
     train_ds = with_split(ds, train_clip_mask(ds, cfg))
     local, contacts, _ = window_arrays(train_ds, "train", mcfg.window, cfg.stride, with_mirror=cfg.mirror)
     x, aux = local_inputs(local, contacts)

@@ -12,6 +12,7 @@ import numpy as np
 import torch
 
 from cosmo.data.dataset import MotionDataset
+from cosmo.dataclass_cli import inline
 from cosmo.models.baselines.gan import Critic, MotionGenerator, bone_lengths_t, gradient_penalty
 from cosmo.models.baselines.recurrent import RecurrentConfig, chunk_frames
 from cosmo.models.baselines.vae import MotionVAE, kl_divergence
@@ -24,20 +25,13 @@ from cosmo.training.loop import Task
 
 @dataclass(frozen=True)
 class RecurrentTrainConfig:
-    """Options of `cosmo.train vae` and `cosmo.train gan`."""
+    """Options of `cosmo.train vae` and `cosmo.train gan`: the rival's architecture and its losses."""
 
-    history: int = doc("H: history frames per chunk", default=5)
-    future: int = doc("F: frames generated per chunk", default=30)
-    hidden: int = doc("GRU hidden size", default=256)
-    latent: int = doc("latent / noise dimension", default=32)
+    model: RecurrentConfig = inline(RecurrentConfig(), "the rival's architecture (what its model file records)")
     kl_weight: float = doc("VAE: weight of the KL term", default=0.01)
     gp_weight: float = doc("GAN: WGAN-GP gradient-penalty weight", default=10.0)
     bone_weight: float = doc("GAN: weight of the bone-length consistency loss (HP-GAN)", default=1.0)
     critic_steps: int = doc("GAN: critic updates per generator update", default=2)
-
-    def model_config(self) -> RecurrentConfig:
-        """The rival's architecture (what its model file records)."""
-        return RecurrentConfig(self.history, self.future, self.hidden, self.latent)
 
 
 def _chunks(ds: MotionDataset, cfg: TrainConfig, rc: RecurrentConfig, split: str, stride: int, with_mirror: bool) -> np.ndarray:
@@ -62,7 +56,7 @@ def _data(ds: MotionDataset, cfg: TrainConfig, rc: RecurrentConfig):
 def vae_task(ds: MotionDataset, cfg: TrainConfig, arch: RecurrentTrainConfig) -> tuple[Task, RecurrentConfig]:
     """The VAE's training (future reconstruction + arch.kl_weight x KL on H + F chunks; validated on
     D_R) and its architecture."""
-    rc = arch.model_config()
+    rc = arch.model
     xt, vt, norm, val = _data(ds, cfg, rc)
     model = MotionVAE(rc)
     H = rc.history
@@ -94,7 +88,7 @@ class _GAN(torch.nn.Module):
 def gan_task(ds: MotionDataset, cfg: TrainConfig, arch: RecurrentTrainConfig) -> tuple[Task, RecurrentConfig]:
     """The GAN's training (WGAN-GP: arch.critic_steps critic updates, then a generator update with the
     bone-length loss; the loop's Adam moves the generator only) and its architecture."""
-    rc = arch.model_config()
+    rc = arch.model
     xt, vt, norm, val = _data(ds, cfg, rc)
     model = _GAN(rc)
     H = rc.history

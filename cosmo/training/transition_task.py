@@ -4,16 +4,16 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
-from typing import Literal
 
 import numpy as np
 import torch
 
 from cosmo.data.dataset import MotionDataset
+from cosmo.dataclass_cli import inline
 from cosmo.models.baselines.classical import linear_fill
 from cosmo.models.batches import window_arrays
 from cosmo.models.features import Normalizer
-from cosmo.models.transition import CONTEXT, TransitionConfig, TransitionModel
+from cosmo.models.transition import BASELINE_SWITCHES, CONTEXT, TransitionConfig, TransitionModel
 from cosmo.training.config import TrainConfig, doc
 from cosmo.training.local_task import train_clip_mask, with_split
 from cosmo.training.loop import Task
@@ -21,34 +21,18 @@ from cosmo.training.loop import Task
 
 @dataclass(frozen=True)
 class TransitionTrainConfig:
-    """Architecture and gap options of `cosmo.train global`."""
+    """Options of `cosmo.train global`: the network's architecture, the gaps trained and the name stored."""
 
-    gap: int = doc("P: frames to predict between the contexts (paper: 40); the longest gap trained", default=40)
+    model: TransitionConfig = inline(TransitionConfig(), "the network's architecture (what its model file records)")
     gap_min: int = doc("shortest gap drawn per batch (P = gap for the paper's fixed setting)", default=30)
-    feature_dim: int = doc("lifted state dimension (paper: 256)", default=256)
-    hidden: int = doc("predictor convolution channels", default=128)
-    coefficient: Literal["convex", "paper"] = doc("blend coefficient: 'convex' or 'paper'", default="convex")
-    use_goal: bool = doc("goal-conditioned predictors (False: Baseline1/3)", default=True)
-    bidirectional: bool = doc("blend forward and backward predictions (False: Baseline1/2)", default=True)
     kind: str = doc("name stored in the model file ('global' for COSMO; baseline names otherwise)", default="global")
-
-    def model_config(self) -> TransitionConfig:
-        """The network's architecture (what its model file records)."""
-        return TransitionConfig(self.feature_dim, self.hidden, self.gap, self.coefficient, self.use_goal, self.bidirectional)
-
-
-#: The switches each of the paper's Baseline1-3 turns off in COSMO's global network.
-BASELINE_SWITCHES: dict[str, dict[str, bool]] = {
-    "baseline1": {"use_goal": False, "bidirectional": False},
-    "baseline2": {"bidirectional": False},
-    "baseline3": {"use_goal": False},
-}
 
 
 def baseline_options(name: str, arch: TransitionTrainConfig | None = None) -> TransitionTrainConfig:
     """`arch` (default: COSMO's options) with Baseline `name`'s switches off (BASELINE_SWITCHES),
     stored in its model file as kind `name`."""
-    return dataclasses.replace(arch or TransitionTrainConfig(), kind=name, **BASELINE_SWITCHES[name])
+    arch = arch or TransitionTrainConfig()
+    return dataclasses.replace(arch, model=dataclasses.replace(arch.model, **BASELINE_SWITCHES[name]), kind=name)
 
 
 def split_context(clips: torch.Tensor, gap: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
@@ -60,22 +44,22 @@ def transition_task(ds: MotionDataset, cfg: TrainConfig, arch: TransitionTrainCo
     """The global network's training (gaps of gap_min..gap frames between 5-frame contexts, plus the
     context autoencoding; validated on D_R gaps of `gap` against linear fills) and its architecture.
     ValueError when gap_min is outside [1, gap]."""
-    mcfg = arch.model_config()
-    if not 1 <= arch.gap_min <= arch.gap:
-        raise ValueError(f"gap_min must be in [1, gap={arch.gap}], got {arch.gap_min}")
-    length = 2 * CONTEXT + arch.gap
+    mcfg = arch.model
+    if not 1 <= arch.gap_min <= mcfg.gap:
+        raise ValueError(f"gap_min must be in [1, gap={mcfg.gap}], got {arch.gap_min}")
+    length = 2 * CONTEXT + mcfg.gap
     train_ds = with_split(ds, train_clip_mask(ds, cfg))
     local, _, _ = window_arrays(train_ds, "train", length, cfg.stride, with_mirror=cfg.mirror)
     x = local.reshape(len(local), length, 63)
     norm = Normalizer.fit(x)
     xt = torch.as_tensor(norm.encode(x), dtype=torch.float32).transpose(1, 2).contiguous()
-    vl, _, _ = window_arrays(ds, "ref", 2 * CONTEXT + arch.gap, stride=20)
+    vl, _, _ = window_arrays(ds, "ref", 2 * CONTEXT + mcfg.gap, stride=20)
     vx = vl.reshape(len(vl), -1, 63)
     vxt = torch.as_tensor(norm.encode(vx), dtype=torch.float32).transpose(1, 2)
     model = TransitionModel(mcfg)
 
     def loss(idx: np.ndarray, rng: np.random.Generator) -> torch.Tensor:
-        gap = int(rng.integers(arch.gap_min, arch.gap + 1))
+        gap = int(rng.integers(arch.gap_min, mcfg.gap + 1))
         clips = xt[idx]
         # the gap's frames and the 5 after it, taken from the start of the window
         before, target, after = split_context(clips, gap)
@@ -85,11 +69,11 @@ def transition_task(ds: MotionDataset, cfg: TrainConfig, arch: TransitionTrainCo
 
     @torch.no_grad()
     def validate() -> dict[str, float]:
-        before, target, after = split_context(vxt, arch.gap)
-        pred = norm.decode(model(before, after, arch.gap)["states"].transpose(1, 2).numpy())
-        truth = vx[:, CONTEXT : CONTEXT + arch.gap]
+        before, target, after = split_context(vxt, mcfg.gap)
+        pred = norm.decode(model(before, after, mcfg.gap)["states"].transpose(1, 2).numpy())
+        truth = vx[:, CONTEXT : CONTEXT + mcfg.gap]
         err = np.linalg.norm((pred - truth).reshape(*truth.shape[:2], 21, 3), axis=-1).mean()
-        lin = linear_fill(vx[:, CONTEXT - 1], vx[:, CONTEXT + arch.gap], arch.gap).transpose(1, 0, 2)
+        lin = linear_fill(vx[:, CONTEXT - 1], vx[:, CONTEXT + mcfg.gap], mcfg.gap).transpose(1, 0, 2)
         lin_err = np.linalg.norm((lin - truth).reshape(*truth.shape[:2], 21, 3), axis=-1).mean()
         return {"val_transition_mm": float(err * 1000), "val_linear_mm": float(lin_err * 1000)}
 

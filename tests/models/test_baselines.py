@@ -85,8 +85,9 @@ def test_parametric_rivals_generate_deterministically(small_dataset_path, tmp_pa
 
 def test_transition_baselines_train_with_cosmos_settings(small_dataset_path, tmp_path):
     from cosmo.models.loaded import TransitionNet
+    from cosmo.models.transition import BASELINE_SWITCHES
     from cosmo.train import TrainRun, train_network
-    from cosmo.training.transition_task import BASELINE_SWITCHES, baseline_options
+    from cosmo.training.transition_task import baseline_options
 
     for kind, off in BASELINE_SWITCHES.items():
         out = tmp_path / kind

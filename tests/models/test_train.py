@@ -98,23 +98,25 @@ def test_local_training_with_the_contact_term_reports_planted_slide(small_datase
 def test_training_is_a_function_over_a_typed_config(small_dataset_path, tmp_path):
     import dataclasses
 
+    from cosmo.models.transition import TransitionConfig
     from cosmo.train import TrainRun, settings, train_network
     from cosmo.training.config import TrainConfig
     from cosmo.training.local_task import LocalTrainConfig
     from cosmo.training.transition_task import TransitionTrainConfig
 
     train = TrainConfig(data=small_dataset_path, out=tmp_path / "f", epochs=1, max_steps=2, stride=40, progress=False, threads=1)
-    run = TrainRun("global", train, TransitionTrainConfig(kind="baseline2", bidirectional=False))
+    run = TrainRun("global", train, TransitionTrainConfig(model=TransitionConfig(bidirectional=False), kind="baseline2"))
     last = train_network(run)
     assert last["step"] == 2 and TransitionNet.load(tmp_path / "f" / "model.pt", kinds=("baseline2",)).net.cfg.bidirectional is False
     recorded = json.loads((tmp_path / "f" / "config.json").read_text())
     assert all(recorded[k] == v for k, v in settings(run).items())  # config.json records every setting
+    assert "model" not in recorded and recorded["bidirectional"] is False  # the model config's fields, flat
     # where a run goes and how it reports are not settings
     moved = dataclasses.replace(run, train=dataclasses.replace(train, out=tmp_path / "g", progress=True, resume=True))
     assert settings(moved) == settings(run) and "out" not in settings(run)
     with pytest.raises(ValueError, match="the local network takes LocalTrainConfig options"):
         TrainRun("local", train, TransitionTrainConfig())
-    assert TrainRun("local", train, LocalTrainConfig()).arch.window == 120
+    assert TrainRun("local", train, LocalTrainConfig()).arch.model.window == 120
 
 
 def test_the_same_run_twice_in_one_process_trains_the_same_weights(small_dataset_path, tmp_path):
