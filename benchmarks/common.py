@@ -90,18 +90,19 @@ def plot_learning_curve(ax, curve: list[dict], key: str, colour: str, name: str)
 
 
 def write_results(name: str, record: dict, markdown: str, out_dir: Path = RESULTS) -> tuple[Path, Path]:
-    """Write <name>.json and <name>.md, each atomically: an earlier result stays whole until its
-    replacement is complete, and a folder that cannot be written is an error naming it."""
-    from cosmo.data.atomic import atomic_path
+    """Write <name>.json and <name>.md together atomically: the earlier pair stays whole until both
+    replacements are complete (a full disk or a read-only folder part-way leaves it as it was),
+    and a folder that cannot be written is an error naming it and the reason."""
+    from cosmo.data.atomic import atomic_paths
 
     j = out_dir / f"{name}.json"
     m = out_dir / f"{name}.md"
     text = json.dumps(record, indent=2, default=str) + "\n"
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
-        for path, body in ((j, text), (m, markdown.rstrip() + "\n")):
-            with atomic_path(path) as tmp:
-                tmp.write_text(body)
+        with atomic_paths([j, m]) as (tj, tm):
+            tj.write_text(text)
+            tm.write_text(markdown.rstrip() + "\n")
     except OSError as exc:
         raise OSError(f"cannot write the results of {name} into {out_dir}: {exc.strerror or exc}") from exc
     return j, m

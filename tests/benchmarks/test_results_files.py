@@ -31,3 +31,37 @@ def test_an_unwritable_results_folder_is_a_clear_error(tmp_path: Path) -> None:
     with pytest.raises(OSError, match=f"cannot write the results of study into {blocker}"):
         write_results("study", {"x": 2}, "# new", blocker)
     assert blocker.read_text() == "a file where the folder should be"
+
+
+@pytest.mark.parametrize("failure", ["disk full on the second file", "read-only folder at the rename"])
+def test_a_full_disk_or_a_read_only_folder_leaves_the_earlier_pair_whole(tmp_path: Path, monkeypatch, failure) -> None:
+    """Running as root, chmod cannot make a folder read-only here, so the OS errors are injected
+    where a full disk (ENOSPC while writing) or a read-only file system (EROFS at the rename) meets
+    the writer."""
+    import errno
+    import os
+
+    write_results("study", {"x": 1}, "# old", tmp_path)
+    if failure.startswith("disk full"):
+        real_write = Path.write_text
+
+        def write_text(self, data, *args, **kwargs):
+            if self.name.startswith(".study.") and data.startswith("# new"):
+                real_write(self, data[:3])  # part of it, then the disk is full
+                raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+            return real_write(self, data, *args, **kwargs)
+
+        monkeypatch.setattr(Path, "write_text", write_text)
+        reason = "No space left on device"
+    else:
+        def replace(src, dst):
+            raise OSError(errno.EROFS, os.strerror(errno.EROFS))
+
+        monkeypatch.setattr(os, "replace", replace)
+        reason = "Read-only file system"
+    with pytest.raises(OSError, match=f"cannot write the results of study into {tmp_path}: {reason}"):
+        write_results("study", {"x": 2}, "# new", tmp_path)
+    monkeypatch.undo()
+    assert json.loads((tmp_path / "study.json").read_text()) == {"x": 1}  # neither file replaced
+    assert (tmp_path / "study.md").read_text() == "# old\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["study.json", "study.md"]  # no temporaries left
