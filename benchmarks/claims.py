@@ -35,15 +35,17 @@ from benchmarks.cleanup_ablation import BENCHMARK_PAIR, draw_pairs
 from benchmarks.common import REPO, RESULTS, header, write_results
 from cosmo.data.dataset import MotionDataset, load_dataset
 from cosmo.generate import GenerateConfig, generate
+from cosmo.methods import LOCAL, METHODS, names
 from cosmo.models.baselines.classical import ClassicalFill
 from cosmo.models.batches import window_arrays
 from cosmo.models.features import heading_angle, root_xy, wrap_angle
 from cosmo.models.loaded import MODEL_FILE, TransitionNet
 from cosmo.models.transition import CONTEXT
 
-NETWORKS = {"cosmo": "global", "baseline1": "baseline1", "baseline2": "baseline2", "baseline3": "baseline3"}
-LABELS = {"cosmo": "COSMO (bi-directional + goal)", "baseline1": "Baseline1 (forward)", "baseline2": "Baseline2 (forward + goal)",
-          "baseline3": "Baseline3 (bi-directional, no goal)", "linear": "linear"}  # fmt: skip
+#: The transition network's model folder of each composition method (COSMO and Baseline1-3).
+NETWORKS = {m: METHODS[m].model for m in names("composition")}
+#: The compared methods, with the linear fill as the reference.
+LABELS = {m: METHODS[m].label for m in (*NETWORKS, "linear")}
 GAPS = (30, 40)
 
 
@@ -203,7 +205,7 @@ def main() -> None:
     ap.add_argument("--bootstrap", type=int, default=2000)
     ap.add_argument("--out", type=Path, default=RESULTS)
     args = ap.parse_args()
-    missing = [str(args.models / f / MODEL_FILE) for f in ("local", *NETWORKS.values()) if not (args.models / f / MODEL_FILE).is_file()]
+    missing = [str(args.models / f / MODEL_FILE) for f in (LOCAL, *NETWORKS.values()) if not (args.models / f / MODEL_FILE).is_file()]
     if missing:
         raise SystemExit(f"--models {args.models} lacks {missing}; run `python benchmarks/generation_quality.py` to train them")
     torch.set_num_threads(1)

@@ -30,21 +30,14 @@ from tqdm import tqdm
 from benchmarks.cleanup_ablation import BENCHMARK_PAIR, WALKS, draw_pairs
 from benchmarks.common import REPO, RESULTS, header, write_results
 from benchmarks.generation_metrics import root_relative
+from benchmarks.rows import named_rows
 from cosmo.cleanup.bones import bone_length_std_mm
 from cosmo.data.dataset import load_dataset
 from cosmo.generate import GenerateConfig, generate
 from sim.metrics.kinematic import joint_metrics
 
-#: (row label, cosmo.generate --method, --variant)
-METHODS = (
-    ("COSMO (improved, shipped)", "cosmo", "improved"),
-    ("COSMO (paper)", "cosmo", "paper"),
-    ("Baseline3 (bi-directional, no goal)", "baseline3", "paper"),
-    ("VAE", "vae", "paper"),
-    ("GAN", "gan", "paper"),
-    ("copy-paste", "copy-paste", "paper"),
-    ("linear", "linear", "paper"),
-)
+#: The compared generators (benchmarks.rows), labelled by their table labels.
+ROWS = named_rows("cosmo", "cosmo-paper", "baseline3", "vae", "gan", "copy-paste", "linear")
 BONE_STD_MAX_MM = 5.0
 SKATE_FACTOR = 1.3
 PENETRATION_MAX_MM = 5.0
@@ -80,7 +73,8 @@ def run(data: Path, models: Path, n_pairs: int, samples: int) -> dict:
     skate_max = SKATE_FACTOR * float(np.mean([p["skate_mm_per_frame"] for p in real_p]))
     pairs = [BENCHMARK_PAIR, *draw_pairs(ds, n_pairs)]
     rows = {}
-    for label, method, variant in METHODS:
+    for row in ROWS:
+        label, method, variant = row.label, row.method, row.variant
         kept_all, apd_plausible, apd_raw, judged = [], [], [], []
         for start, end in tqdm(pairs, desc=label):
             seqs = [generated(data, models, method, variant, start, end, s) for s in range(samples)]

@@ -32,6 +32,7 @@ from cosmo.data.contacts import foot_contacts
 from cosmo.data.dataset import MotionDataset, load_dataset
 from cosmo.data.errors import DatasetError, MotionDataError
 from cosmo.dataclass_cli import add_arguments, from_namespace
+from cosmo.methods import LOCAL, METHODS, MethodName, Variant, method
 from cosmo.models.baselines.classical import ClassicalFill
 from cosmo.models.baselines.loaded import RecurrentModel
 from cosmo.models.features import Frame2D, frame_at
@@ -43,23 +44,18 @@ from cosmo.search import ReferenceBank
 DEFAULT_TRANSITION = 30
 #: The reference bank shipped beside the weights (python -m cosmo.data bank), relative to --models.
 BANK_FILE = Path("bank") / "bank.npz"
-NETWORK_TRANSITIONS = ("cosmo", "baseline1", "baseline2", "baseline3")
-RAW_TRANSITIONS = ("linear", "slerp", "zero-velocity", COPY_PASTE)
-PARAMETRIC = ("vae", "gan")
-METHODS = NETWORK_TRANSITIONS + RAW_TRANSITIONS + PARAMETRIC
-VARIANTS = ("improved", "paper")
+VARIANTS = get_args(Variant)
 CLEANUP_PARTS = ("warp", "smooth", "seams", "bones", "feet")
-Method = Literal["cosmo", "baseline1", "baseline2", "baseline3", "linear", "slerp", "zero-velocity", "copy-paste", "vae", "gan"]
-Variant = Literal["improved", "paper"]
 CleanupPart = Literal["warp", "smooth", "seams", "bones", "feet"]
 StyleMode = Literal["bank", "own", "basis"]
-assert get_args(Method) == METHODS and get_args(Variant) == VARIANTS and get_args(CleanupPart) == CLEANUP_PARTS
+assert get_args(CleanupPart) == CLEANUP_PARTS and COPY_PASTE in METHODS
 
 
-def resolve_variant(method: str, variant: str | None) -> str:
-    """The variant a method runs as: as asked, else improved for COSMO and paper for its rivals."""
+def resolve_variant(name: str, variant: str | None) -> str:
+    """The variant a method runs as: as asked, else its default (cosmo.methods: improved for COSMO,
+    paper for its rivals)."""
     if variant is None:
-        return "improved" if method == "cosmo" else "paper"
+        return method(name).default_variant
     if variant not in VARIANTS:
         raise ValueError(f"variant must be one of {VARIANTS}, got {variant!r}")
     return variant
@@ -144,7 +140,7 @@ class GenerateConfig:
     """Dataset file whose D_R is the reference bank (default: the bank shipped beside the weights, MODELS/bank/bank.npz)."""
     models: Path = Path("models")
     """Folder with local/model.pt and global/model.pt (and the rivals' weights)."""
-    method: Method = "cosmo"
+    method: MethodName = "cosmo"
     """Generator: COSMO, a global-composition rival (baseline1-3 with COSMO's local composition; linear, slerp,
     zero-velocity, copy-paste on the raw references) or a parametric rival (vae, gan)."""
     variant: Variant | None = None
@@ -187,13 +183,13 @@ def parser() -> argparse.ArgumentParser:
     return p
 
 
-def load_method(models: Path, method: str):
-    """(local network or None, transition filler) of a composition method."""
-    if method in RAW_TRANSITIONS:
-        return None, (COPY_PASTE if method == COPY_PASTE else ClassicalFill(method))
-    local = LocalModel.load(models / "local" / MODEL_FILE)
-    folder = "global" if method == "cosmo" else method
-    return local, TransitionNet.load(models / folder / MODEL_FILE, kinds=(folder,))
+def load_method(models: Path, name: str):
+    """(local network or None, transition filler) of a composition or raw-transition method."""
+    spec = method(name)
+    if spec.kind == "raw-transition":
+        return None, (COPY_PASTE if name == COPY_PASTE else ClassicalFill(name))
+    local = LocalModel.load(models / LOCAL / MODEL_FILE)
+    return local, TransitionNet.load(models / spec.model / MODEL_FILE, kinds=(spec.model,))
 
 
 def total_length(args: GenerateConfig, refs: int, window: int) -> int:
@@ -221,7 +217,7 @@ def generate(config: GenerateConfig) -> Clip:
     t0 = time.perf_counter()
     args = replace(config, data=config.data if config.data is not None else config.models / BANK_FILE)
     ds = load_dataset(args.data)
-    if args.method in PARAMETRIC:
+    if method(args.method).kind == "parametric":
         return run_parametric(args, ds, t0)
     local, transition = load_method(args.models, args.method)
     bank = ReferenceBank.build(ds, "ref", window=120 if local is None else local.net.cfg.window)
@@ -268,7 +264,7 @@ def generate(config: GenerateConfig) -> Clip:
 
 def run_parametric(args: GenerateConfig, ds: MotionDataset, t0: float) -> Clip:
     """VAE / GAN: roll forward from s_0 for the whole length (they do not see s_L)."""
-    model = RecurrentModel.load(args.models / args.method / MODEL_FILE, args.method)
+    model = RecurrentModel.load(args.models / method(args.method).model / MODEL_FILE, args.method)
     start = parse_state(ds, args.start, is_start=True)
     refs = args.refs or 3
     length = total_length(args, refs, 120)

@@ -13,6 +13,10 @@ from benchmarks.generation.rivals import fraction_models
 from benchmarks.generation.sequences import generate
 from benchmarks.generation_metrics import apd, diversity_std
 from cosmo.data.dataset import MotionDataset
+from cosmo.methods import names
+
+#: COSMO and the parametric rivals, whose diversity the study compares.
+DIVERSITY_METHODS = ("cosmo", *names("parametric"))
 
 
 def diversity_study(cache: Path, ds: MotionDataset, data: Path, budget: Budget, shipped: Path) -> dict:
@@ -23,7 +27,7 @@ def diversity_study(cache: Path, ds: MotionDataset, data: Path, budget: Budget, 
         fdata, local, vae, gan = fraction_models(cache, ds, f, budget)
         folder = models_folder(cache, f"fraction_{int(f * 100)}", {"local": local, "global": shipped / "global" / "model.pt", "vae": vae, "gan": gan})
         row = {}
-        for method in ("cosmo", "vae", "gan"):
+        for method in DIVERSITY_METHODS:
             seqs = [generate(fdata, folder, method, s)["positions"] for s in range(budget.samples)]
             row[method] = {"diversity_std_m": diversity_std(seqs), "apd_m": apd(seqs)}
         rows[f"{int(f * 100)}%"] = row
@@ -40,7 +44,7 @@ def plot_diversity(rows: dict, path: Path) -> None:
     x = [int(k[:-1]) for k in fracs]
     fig = Figure(figsize=(10, 3.6))
     axes = fig.subplots(1, 2)
-    for method in ("cosmo", "vae", "gan"):
+    for method in DIVERSITY_METHODS:
         axes[0].plot(x, [rows[k][method]["diversity_std_m"] * 100 for k in fracs], marker="o", label=method.upper())
         axes[1].plot(x, [rows[k][method]["apd_m"] * 100 for k in fracs], marker="o", label=method.upper())
     d_t = rows["training data (D_T)"]["mocap"]["diversity_std_m"] * 100

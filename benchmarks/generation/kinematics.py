@@ -8,32 +8,27 @@ import numpy as np
 
 from benchmarks.generation.sequences import generate
 from benchmarks.generation_metrics import jerk_mm, junctions_of, seam_jerk
+from benchmarks.rows import method_rows
 from cosmo.data.dataset import MotionDataset
 from sim.metrics.kinematic import joint_metrics
 
-PLAUSIBILITY_METHODS = ("cosmo", "cosmo-paper", "vae", "gan", "baseline1", "baseline2", "baseline3", "copy-paste", "linear", "slerp",
-                        "zero-velocity")  # fmt: skip
-#: (cosmo.generate method, variant) of a row; every other row is its method at its default variant
-ROW_GENERATOR = {"cosmo": ("cosmo", "improved"), "cosmo-paper": ("cosmo", "paper")}
-
 
 def kinematic_study(data: Path, folder: Path, ds: MotionDataset, samples: int) -> dict:
-    """Per method of PLAUSIBILITY_METHODS (weights from --models `folder`): the mean and std over
+    """Per method row (benchmarks.rows; weights from --models `folder`): the mean and std over
     `samples` seeds of the kinematic metrics, goal reach and seam jerk; held-out mocap last."""
     rows = {}
-    for method in PLAUSIBILITY_METHODS:
+    for row in method_rows():
         per = []
         for s in range(samples):
-            generator, variant = ROW_GENERATOR.get(method, (method, None))
-            g = generate(data, folder, generator, s, variant)
+            g = generate(data, folder, row.method, s, row.variant)
             m = joint_metrics(g["positions"], 30.0)
             reach = g["meta"]["goal_reach"]["end"] if "goal_reach" in g["meta"] else {}
             m["goal_root_mm"] = reach["root_mm"] if reach else float("nan")
             m["goal_heading_deg"] = reach["heading_deg"] if reach else float("nan")
             m["seam_jerk_mm"] = seam_jerk(g["positions"], junctions_of(g["meta"], len(g["positions"])))
             per.append(m)
-        rows[method] = {k: float(np.mean([p[k] for p in per])) for k in per[0]} | {k + "_std": float(np.std([p[k] for p in per])) for k in per[0]}
-        print(f"[plausibility] {method}: {rows[method]}")
+        rows[row.name] = {k: float(np.mean([p[k] for p in per])) for k in per[0]} | {k + "_std": float(np.std([p[k] for p in per])) for k in per[0]}
+        print(f"[plausibility] {row.name}: {rows[row.name]}")
     real = []
     for i in ds.indices("ref"):
         p = ds.clip_positions(i).astype(np.float64)

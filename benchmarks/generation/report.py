@@ -3,8 +3,7 @@
 from __future__ import annotations
 
 from benchmarks.common import fmt, provenance, table_head
-
-DIVERSITY_METHODS = ("cosmo", "vae", "gan")
+from benchmarks.generation.diversity import DIVERSITY_METHODS
 
 
 def transition_table(tr: dict) -> list[str]:

@@ -19,7 +19,8 @@ from benchmarks.generation.sequences import END, START
 from benchmarks.generation.style_space import style_space_study
 from benchmarks.generation.transitions import transition_study
 from cosmo.data.dataset import load_dataset
-from cosmo.models.baselines.classical import ClassicalFill
+from cosmo.methods import METHODS
+from cosmo.models.baselines.classical import FILLS, ClassicalFill
 from cosmo.models.loaded import LocalModel, TransitionNet
 
 
@@ -41,7 +42,7 @@ def run_studies(data: Path, models: Path, out: Path, cache: Path, budget: Budget
     for k, p in baselines.items():  # labelled by what each run recorded it trained for
         epochs = json.loads((p.parent / "config.json").read_text())["epochs"]
         nets[f"Baseline{k[-1]} ({epochs} epochs, COSMO's settings)"] = TransitionNet.load(p, kinds=(k,))
-    nets.update({"linear": ClassicalFill("linear"), "SLERP": ClassicalFill("slerp"), "zero-velocity": ClassicalFill("zero-velocity")})
+    nets.update({METHODS[m].label: ClassicalFill(m) for m in FILLS})  # linear, SLERP, zero-velocity
 
     record = {**header(), "quick": quick, "budget": dataclasses.asdict(budget), "start": START, "end": END}
     suffix = "_quick" if quick else ""

@@ -13,14 +13,10 @@ import numpy as np
 
 from benchmarks.generation.sequences import END, START
 from benchmarks.plausibility.stages import digest
+from benchmarks.rows import ROWS
 
-METHODS = ("cosmo", "cosmo-paper", "vae", "gan", "baseline1", "baseline2", "baseline3", "copy-paste", "linear", "slerp")
-#: (cosmo.generate --method, --variant) of each method name.
-GENERATOR = {m: (m, "paper") for m in METHODS} | {"cosmo": ("cosmo", "improved"), "cosmo-paper": ("cosmo", "paper")}
-#: Which model folders (under --models) a method's generation reads.
-WEIGHTS = {"cosmo": ("local", "global"), "cosmo-paper": ("local", "global"), "vae": ("vae",), "gan": ("gan",), "baseline1": ("local", "baseline1"),
-           "baseline2": ("local", "baseline2"), "baseline3": ("local", "baseline3"), "copy-paste": (),
-           "linear": (), "slerp": ()}  # fmt: skip
+#: The generators under test (benchmarks.rows): every method row but zero-velocity.
+METHODS = tuple(name for name in ROWS if name != "zero-velocity")
 
 
 def make_clips(methods: list[str], n: int, data: Path, models: Path, cache: Path) -> list[dict]:
@@ -43,11 +39,12 @@ def make_clips(methods: list[str], n: int, data: Path, models: Path, cache: Path
     data_key = digest(data)
     specs = []
     for method in methods:
-        weights = [models / w / "model.pt" for w in WEIGHTS[method]]
+        row = ROWS[method]
+        weights = [models / w / "model.pt" for w in row.weights]
         missing = [str(w) for w in weights if not w.is_file()]
         if missing:
             raise FileNotFoundError(f"method {method!r} needs {missing} in --models {models}")
-        generator, variant = GENERATOR[method]
+        generator, variant = row.method, row.variant
         key = (variant, *cleanup_key) if variant == "improved" else (variant,)
         for seed in range(n):
             path = out / f"{method}_{seed}-{digest(data_key, method, seed, START, END, *key, *weights)}.npz"

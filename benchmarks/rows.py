@@ -1,0 +1,52 @@
+"""The method rows of the benchmarks' tables, built from the registry (cosmo.methods): every method
+at its default variant and, beside a method shipped improved (COSMO), its paper variant
+(`cosmo-paper`). The held-out mocap rows are each study's own."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from cosmo.methods import REGISTRY, Variant, method
+
+
+@dataclass(frozen=True)
+class Row:
+    """One generator of a benchmark's tables: a registered method at one variant."""
+
+    name: str
+    """The row's name in the results: the method's, or <method>-paper for a shipped method's paper variant."""
+    method: str
+    """The cosmo.generate method."""
+    variant: Variant
+    """The variant it runs as."""
+    label: str
+    """How tables name it (the registry's label; for an improved method's two rows, which variant)."""
+
+    @property
+    def weights(self) -> tuple[str, ...]:
+        """The model folders (under --models) its generation reads."""
+        return method(self.method).weights
+
+
+def method_rows() -> tuple[Row, ...]:
+    """Every registered method at its default variant, in the registry's order; a method whose
+    default is the improved variant is followed by its paper variant."""
+    rows: list[Row] = []
+    for m in REGISTRY:
+        if m.default_variant == "improved":  # the shipped generator, and the paper's beside it
+            rows.append(Row(m.name, m.name, "improved", f"{m.name.upper()} (improved, shipped)"))
+            rows.append(Row(f"{m.name}-paper", m.name, "paper", f"{m.name.upper()} (paper)"))
+        else:
+            rows.append(Row(m.name, m.name, m.default_variant, m.label))
+    return tuple(rows)
+
+
+ROWS: dict[str, Row] = {r.name: r for r in method_rows()}
+
+
+def named_rows(*names: str) -> tuple[Row, ...]:
+    """The rows `names`, in that order; KeyError for a name that is no row."""
+    unknown = [n for n in names if n not in ROWS]
+    if unknown:
+        raise KeyError(f"no method row {unknown}; rows: {list(ROWS)}")
+    return tuple(ROWS[n] for n in names)

@@ -1,0 +1,28 @@
+"""cosmo.methods: the method registry, and the benchmarks' method rows built from it."""
+
+from __future__ import annotations
+
+import pytest
+
+from benchmarks.rows import ROWS, method_rows, named_rows
+from cosmo.methods import METHODS, Method, method, names
+
+
+def test_each_kind_reads_its_model_folders() -> None:
+    assert method("cosmo").weights == ("local", "global") and method("baseline2").weights == ("local", "baseline2")
+    assert method("vae").weights == ("vae",) and method("slerp").weights == ()
+    assert names("parametric") == ("vae", "gan")
+    with pytest.raises(ValueError, match="unknown method 'bogus'"):
+        method("bogus")
+    with pytest.raises(ValueError, match="model folder"):
+        Method("linear", "raw-transition", "linear", "linear")
+
+
+def test_rows_are_the_methods_at_their_default_variant_and_cosmo_as_the_paper_composes_it() -> None:
+    assert [r.name for r in method_rows()] == ["cosmo", "cosmo-paper", *list(METHODS)[1:]]
+    paper = ROWS["cosmo-paper"]
+    assert (paper.method, paper.variant, paper.weights) == ("cosmo", "paper", ("local", "global"))
+    assert all(ROWS[m].variant == "paper" for m in METHODS if m != "cosmo") and ROWS["cosmo"].variant == "improved"
+    assert [r.label for r in named_rows("cosmo-paper", "vae")] == ["COSMO (paper)", "VAE"]
+    with pytest.raises(KeyError, match="no method row"):
+        named_rows("mocap")
