@@ -20,9 +20,32 @@ def default_cache(quick: bool) -> Path:
     return REPO / "runs" / ("generation_quality_quick" if quick else "generation_quality")
 
 
+def file_digest(path: str | Path) -> str | None:
+    """sha256 of a file's bytes, or None where there is no such file."""
+    p = Path(path)
+    return hashlib.sha256(p.read_bytes()).hexdigest() if p.is_file() else None
+
+
 def cache_key(run: TrainRun) -> str:
-    """12 hex digits of the hash of what `run` trains (its network and resolved settings)."""
-    return hashlib.sha256(json.dumps({"network": run.network, **settings(run)}, sort_keys=True).encode()).hexdigest()[:12]
+    """12 hex digits of the hash of what `run` trains: its network and resolved settings, the
+    dataset by its content, not its path (a cache copied or moved with the dataset inside it, as
+    the rivals' fraction datasets are, keeps its keys)."""
+    keyed = {"network": run.network, **settings(run)}
+    keyed["data"] = file_digest(run.train.data) or str(run.train.data)
+    return hashlib.sha256(json.dumps(keyed, sort_keys=True).encode()).hexdigest()[:12]
+
+
+DATA_DIGEST = "data.sha256"
+
+
+def same_data(folder: Path, recorded: dict, data: str | Path) -> bool:
+    """Whether the run in `folder` trained on `data`: by content where the folder records its
+    dataset's digest (DATA_DIGEST, written by train_cached), so that a copied or moved cache finds
+    it; else by the recorded path (runs cached before digests were recorded)."""
+    digest_file = folder / DATA_DIGEST
+    if digest_file.is_file():
+        return digest_file.read_text().strip() == file_digest(data)
+    return str(recorded["data"]) == str(data)
 
 
 def earlier_run(cache: Path, name: str, run: TrainRun) -> Path | None:
@@ -39,7 +62,8 @@ def earlier_run(cache: Path, name: str, run: TrainRun) -> Path | None:
         recorded = json.loads(config.read_text())
         if "kind" in wanted and "kind" not in recorded:
             recorded["kind"] = torch.load(model, map_location="cpu", weights_only=True)["kind"]
-        if all(recorded[k] == v if k in recorded else v == defaults[k] for k, v in wanted.items()):
+        rest = {k: v for k, v in wanted.items() if k != "data"}
+        if same_data(folder, recorded, wanted["data"]) and all(recorded[k] == v if k in recorded else v == defaults[k] for k, v in rest.items()):
             return folder
     return None
 
@@ -54,6 +78,9 @@ def train_cached(cache: Path, run: TrainRun, name: str) -> Path:
             return earlier / "model.pt"
         print(f"[train] {run.network} {name} {settings(run)}")
         train_network(dataclasses.replace(run, train=dataclasses.replace(run.train, out=out, progress=False)))
+        digest = file_digest(run.train.data)
+        if digest is not None:
+            (out / DATA_DIGEST).write_text(digest + "\n")
     return out / "model.pt"
 
 

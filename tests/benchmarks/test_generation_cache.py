@@ -6,6 +6,8 @@ import dataclasses
 import json
 from pathlib import Path
 
+import pytest
+
 from benchmarks.generation.cache import cache_key, train_cached
 from cosmo.train import TrainRun
 from cosmo.training.config import TrainConfig
@@ -34,3 +36,33 @@ def test_a_run_trains_once_per_resolved_config(small_dataset_path: Path, tmp_pat
     other = dataclasses.replace(run, arch=LocalTrainConfig(contact_weight=1.0))
     assert train_cached(cache, other, "local") == cache / f"local-{cache_key(other)}" / "model.pt" != legacy / "model.pt"
     assert json.loads((cache / f"local-{cache_key(other)}" / "config.json").read_text())["contact_weight"] == 1.0
+
+
+def test_a_copied_cache_with_its_dataset_inside_keeps_its_models(small_dataset_path: Path, tmp_path: Path, monkeypatch) -> None:
+    """The rivals train on fraction datasets kept inside the cache: a copy of the cache (a test's,
+    a cluster node's, a moved folder) finds its models by the dataset's content, not its path."""
+    import shutil
+
+    import benchmarks.generation.cache as cache_module
+
+    first = tmp_path / "first"
+    first.mkdir()
+    shutil.copyfile(small_dataset_path, first / "data.npz")
+    train = TrainConfig(data=first / "data.npz", epochs=1, max_steps=2, stride=40, threads=1)
+    model = train_cached(first, TrainRun("local", train, LocalTrainConfig()), "local")
+    shutil.copytree(first, tmp_path / "copy")
+    moved = TrainRun("local", dataclasses.replace(train, data=tmp_path / "copy" / "data.npz"), LocalTrainConfig())
+
+    def no_training(run):
+        raise AssertionError(f"trained again: {run}")
+
+    monkeypatch.setattr(cache_module, "train_network", no_training)
+    assert train_cached(tmp_path / "copy", moved, "local") == tmp_path / "copy" / model.parent.name / "model.pt"
+    shutil.rmtree(first)  # the original gone too: the recorded path is read relative to the cache it was in
+    for folder in (tmp_path / "copy").glob("local-*"):
+        folder.rename(folder.with_name("local-0123456789ab"))  # and under an older key: found by its config.json
+    assert train_cached(tmp_path / "copy", moved, "local") == tmp_path / "copy" / "local-0123456789ab" / "model.pt"
+    # another dataset is another model
+    (tmp_path / "copy" / "data.npz").write_bytes(b"not the same dataset")
+    with pytest.raises(AssertionError, match="trained again"):
+        train_cached(tmp_path / "copy", moved, "local")
