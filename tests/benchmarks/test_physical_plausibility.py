@@ -8,6 +8,7 @@ import os
 import shutil
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from benchmarks.physical_plausibility import main
@@ -174,12 +175,16 @@ def test_a_corrupted_cache_entry_is_recomputed_not_read(process_run, bandai_data
     root, record = process_run
     cache = tmp_path / "cache"
     shutil.copytree(root / "cache", cache)
+    from cosmo.data.clip import load_clip
+
     victim = sorted((cache / "retarget").glob("*/retargeted.npz"))[0]
-    size = victim.stat().st_size
-    victim.write_bytes(victim.read_bytes()[: size // 3])
+    before = load_clip(victim)
+    victim.write_bytes(victim.read_bytes()[: victim.stat().st_size // 3])
     again = quick(bandai_dataset_path, cache, tmp_path / "out")
     assert again["table"] == record["table"]
-    assert victim.stat().st_size == size  # recomputed whole
+    after = load_clip(victim)  # recomputed whole: it reads, and holds the same motion (its meta names this cache)
+    np.testing.assert_array_equal(after.qpos, before.qpos)
+    np.testing.assert_array_equal(after.positions, before.positions)
 
 
 def test_two_runs_at_once_on_one_cache_agree(process_run, bandai_dataset_path: Path, tmp_path: Path) -> None:
