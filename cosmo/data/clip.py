@@ -9,14 +9,13 @@ and parents, and names the key that is wrong.
 from __future__ import annotations
 
 import json
-import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from cosmo.data.atomic import atomic_path
-from cosmo.data.errors import ClipFormatError
+from cosmo.data.errors import NPZ_READ_ERRORS, ClipFormatError
 from cosmo.data.skeletons import CANONICAL_JOINTS, CANONICAL_PARENTS, N_JOINTS
 
 REQUIRED_KEYS = ("positions", "fps", "joint_names", "parents", "method", "meta")
@@ -147,7 +146,7 @@ def load_clip(path: str | Path) -> Clip:
     try:
         with np.load(path, allow_pickle=False) as data:
             arrays = {k: data[k] for k in data.files}
-    except (ValueError, OSError, EOFError, zipfile.BadZipFile) as exc:  # BadZipFile: a corrupted or truncated archive
+    except NPZ_READ_ERRORS as exc:  # a corrupted or truncated archive
         raise ClipFormatError(f"{path}: not a readable .npz clip file ({exc})") from exc
     validate_arrays(arrays, str(path))
     return Clip(

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import difflib
 import json
-import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -21,7 +20,7 @@ import numpy as np
 
 from cosmo.data.atomic import atomic_path
 from cosmo.data.clip import Clip
-from cosmo.data.errors import DatasetError
+from cosmo.data.errors import NPZ_READ_ERRORS, DatasetError
 from cosmo.data.skeletons import N_JOINTS
 from cosmo.data.split import SPLITS
 
@@ -166,7 +165,7 @@ def load_dataset(path: str | Path) -> MotionDataset:
     try:
         with np.load(path, allow_pickle=False) as data:
             arrays = {k: data[k] for k in data.files}
-    except (ValueError, OSError, EOFError, zipfile.BadZipFile) as exc:  # BadZipFile: a corrupted or truncated archive
+    except NPZ_READ_ERRORS as exc:  # a corrupted or truncated archive
         raise DatasetError(f"{path}: not a readable dataset file ({exc})") from exc
     missing = [k for k in DATASET_KEYS if k not in arrays]
     if missing:

@@ -7,6 +7,17 @@ is a finite set of valid choices, lists them.
 
 from __future__ import annotations
 
+import struct
+import zipfile
+import zlib
+
+#: What numpy's .npz reader (zipfile underneath) raises on a corrupted or truncated archive: a bad
+#: header or size (BadZipFile, ValueError, EOFError, struct.error), a flipped compression method
+#: (NotImplementedError) or encryption flag (RuntimeError), a damaged stream (zlib.error), a
+#: mangled member name (UnicodeDecodeError, a ValueError; KeyError). The loaders turn these into their named error.
+NPZ_READ_ERRORS = (ValueError, OSError, EOFError, zipfile.BadZipFile, NotImplementedError, RuntimeError, zlib.error,
+                   struct.error, KeyError)  # fmt: skip
+
 
 class MotionDataError(Exception):
     """Base class for every bad-input error of the motion data layer."""

@@ -14,7 +14,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from cosmo.data.clip import load_clip, save_clip
-from cosmo.data.errors import MotionDataError
+from cosmo.data.errors import ClipFormatError, MotionDataError
 from cosmo.data.loader import load_motion
 from cosmo.data.skeletons import load_map
 
@@ -122,3 +122,27 @@ def test_map_reader_fuzz(tmp_path_factory, doc) -> None:
     path = tmp_path_factory.mktemp("fuzz_map") / "m.json"
     path.write_text(json.dumps({"name": "x", "joints": doc}))
     only_named_errors(lambda: load_map(path), path.parent)
+
+
+@pytest.mark.parametrize("method_field", [256, 8, 99])  # unknown, deflate on stored bytes, unsupported
+def test_a_clip_archive_with_a_flipped_compression_method_is_a_named_error(small_dataset_path: Path, tmp_path: Path,
+                                                                          method_field: int) -> None:  # fmt: skip
+    """Found by the fuzzer on a fresh clone: zipfile raised NotImplementedError for an unknown
+    compression method (and zlib.error for a stored member declared deflated)."""
+    import struct
+
+    from cosmo.data.dataset import load_dataset
+    from cosmo.data.errors import DatasetError
+
+    good = save_clip(tmp_path / "good.npz", load_dataset(small_dataset_path).to_clip(0))
+    data = bytearray(good.read_bytes())
+    at = data.find(b"PK\x01\x02")  # the first central-directory entry: its compression method at +10
+    data[at + 10 : at + 12] = struct.pack("<H", method_field)
+    bad = tmp_path / "bad.npz"
+    bad.write_bytes(bytes(data))
+    with pytest.raises(ClipFormatError, match="bad.npz: not a readable .npz clip file"):
+        load_clip(bad)
+    bad_ds = tmp_path / "bad_ds.npz"
+    bad_ds.write_bytes(bytes(data))
+    with pytest.raises(DatasetError, match="not a readable dataset file"):
+        load_dataset(bad_ds)
