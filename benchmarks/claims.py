@@ -24,6 +24,7 @@ intervals cover the data, not the training runs. Writes benchmarks/results/claim
 from __future__ import annotations
 
 import argparse
+import shutil
 import time
 from pathlib import Path
 
@@ -47,6 +48,9 @@ NETWORKS = {m: METHODS[m].model for m in names("composition")}
 #: The compared methods, with the linear fill as the reference.
 LABELS = {m: METHODS[m].label for m in (*NETWORKS, "linear")}
 GAPS = (30, 40)
+#: The optional row of COSMO's transition network trained with the paper's coefficient formula.
+PAPER_COEFFICIENT = "cosmo-paper-coefficient"
+PAPER_COEFFICIENT_LABEL = "COSMO, the paper's coefficient (c = p + 0.1 sigmoid)"
 
 
 def bootstrap_ci(values: np.ndarray, groups: np.ndarray, n_boot: int, seed: int = 0) -> tuple[float, float]:
@@ -98,37 +102,49 @@ def seam_errors(positions: np.ndarray, seams: list[int]) -> tuple[np.ndarray, np
     return np.array(pos_mm), np.array(head_deg)
 
 
-def composition_errors(data: Path, models: Path, pairs: list[tuple[str, str]], seeds: int) -> tuple[dict, dict, np.ndarray]:
-    """Per transition and method: the seam's root and heading errors; each transition's sequence."""
-    root: dict[str, list] = {m: [] for m in LABELS}
-    head: dict[str, list] = {m: [] for m in LABELS}
+def composition_errors(data: Path, rows: dict[str, tuple[str, Path]], pairs: list[tuple[str, str]], seeds: int) -> tuple[dict, dict, np.ndarray]:
+    """Per transition and row (name -> (cosmo.generate method, --models folder)): the seam's root
+    and heading errors; each transition's sequence."""
+    root: dict[str, list] = {m: [] for m in rows}
+    head: dict[str, list] = {m: [] for m in rows}
     seq = []
     for p, (start, end) in enumerate(tqdm(pairs, desc="pairs")):
         for seed in range(seeds):
             layouts = []
-            for method in LABELS:
+            for name, (method, models) in rows.items():
                 clip = generate(GenerateConfig(start=start, end=end, data=data, models=models, method=method, seed=seed, variant="paper"))
                 layouts.append([r["clip"] for r in clip.meta["references"]])
                 r, h = seam_errors(clip.positions.astype(np.float64), clip.meta["seams"])
-                root[method].append(r)
-                head[method].append(h)
+                root[name].append(r)
+                head[name].append(h)
             assert all(lay == layouts[0] for lay in layouts), "the methods composed different references"
             seq += [p * seeds + seed] * len(r)
     cat = {m: np.concatenate(v) for m, v in root.items()}
     return cat, {m: np.concatenate(v) for m, v in head.items()}, np.array(seq)
 
 
-def run(data: Path, models: Path, n_pairs: int, seeds: int, n_boot: int) -> dict:
+def run(data: Path, models: Path, n_pairs: int, seeds: int, n_boot: int, paper_coefficient: Path | None = None) -> dict:
     ds = load_dataset(data)
     fillers = {m: TransitionNet.load(models / folder / MODEL_FILE, kinds=(folder,)) for m, folder in NETWORKS.items()}
+    rows = {m: (m, models) for m in LABELS}
+    labels = dict(LABELS)
+    if paper_coefficient is not None:  # COSMO's network trained with the paper's formula, beside the shipped convex one
+        fillers[PAPER_COEFFICIENT] = TransitionNet.load(paper_coefficient / MODEL_FILE)
+        folder = paper_coefficient / "models"  # a --models folder: the shared local network and this global one
+        for name, source in ((LOCAL, models / LOCAL / MODEL_FILE), ("global", paper_coefficient / MODEL_FILE)):
+            (folder / name).mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(source, folder / name / MODEL_FILE)
+        rows[PAPER_COEFFICIENT] = ("cosmo", folder)
+        labels[PAPER_COEFFICIENT] = PAPER_COEFFICIENT_LABEL
     fillers["linear"] = ClassicalFill("linear")
     held_out = {}
     for gap in GAPS:
         errors, takes = held_out_errors(ds, fillers, gap)
         held_out[str(gap)] = {"gaps": int(len(takes)), "takes": int(len(np.unique(takes))), "rows": summarize(errors, takes, n_boot)}
     pairs = [BENCHMARK_PAIR, *draw_pairs(ds, n_pairs)]
-    root, head, seq = composition_errors(data, models, pairs, seeds)
-    return {"models": str(models), "pairs": pairs, "seeds": seeds, "bootstrap": n_boot, "held_out": held_out,
+    root, head, seq = composition_errors(data, rows, pairs, seeds)
+    return {"models": str(models), "paper_coefficient": None if paper_coefficient is None else str(paper_coefficient),
+            "labels": labels, "pairs": pairs, "seeds": seeds, "bootstrap": n_boot, "held_out": held_out,
             "composition": {"transitions": int(len(seq)), "sequences": int(len(np.unique(seq))),
                             "root_mm": summarize(root, seq, n_boot), "heading_deg": summarize(head, seq, n_boot)}}  # fmt: skip
 
@@ -152,15 +168,21 @@ def verdicts(r: dict) -> list[str]:
     out = []
     for gap, g in r["held_out"].items():
         rows = g["rows"]
-        beaten = [LABELS[m] for m in ("baseline1", "baseline2", "baseline3") if rows[m]["minus_cosmo"]["ci"][0] > 0]
+        beaten = [r["labels"][m] for m in ("baseline1", "baseline2", "baseline3") if rows[m]["minus_cosmo"]["ci"][0] > 0]
         out.append(f"- Held-out gaps of {gap} frames: COSMO's error is below "
                    + (", ".join(beaten) if beaten else "none of its ablations") + " beyond the 95 % interval.")  # fmt: skip
     comp = r["composition"]
     for key, unit in (("heading_deg", "heading"), ("root_mm", "root position")):
         rows = comp[key]
-        beaten = [LABELS[m] for m in ("baseline1", "baseline2", "baseline3") if rows[m]["minus_cosmo"]["ci"][0] > 0]
+        beaten = [r["labels"][m] for m in ("baseline1", "baseline2", "baseline3") if rows[m]["minus_cosmo"]["ci"][0] > 0]
         out.append(f"- Reaching the next piece in composition ({unit}): COSMO is closer than "
                    + (", ".join(beaten) if beaten else "none of its ablations") + " beyond the 95 % interval.")  # fmt: skip
+    if PAPER_COEFFICIENT in r["labels"]:
+        for gap, g in r["held_out"].items():
+            lo, hi = g["rows"][PAPER_COEFFICIENT]["minus_cosmo"]["ci"]
+            word = "worse than" if lo > 0 else ("better than" if hi < 0 else "not shown different from")
+            out.append(f"- The paper's coefficient formula at the same budget, held-out gaps of {gap} frames: {word} the shipped "
+                       f"convex one (difference [{lo:+.1f}, {hi:+.1f}] mm).")  # fmt: skip
     return out
 
 
@@ -178,7 +200,7 @@ def markdown(r: dict) -> str:
         lines += [f"## Held-out transition error, P = {gap} ({g['gaps']} gaps from {g['takes']} D_R takes)", "",
                   "| method | mean joint error (mm) [95 % CI] | minus COSMO (mm) [95 % CI] |", "|---|---|---|"]  # fmt: skip
         for m, row in g["rows"].items():
-            lines.append(f"| {LABELS[m]} | {_cell(row)} | {_diff(row)} |")
+            lines.append(f"| {r['labels'][m]} | {_cell(row)} | {_diff(row)} |")
         lines.append("")
     c = r["composition"]
     lines += [
@@ -190,7 +212,7 @@ def markdown(r: dict) -> str:
     ]
     for m in c["heading_deg"]:
         h, p = c["heading_deg"][m], c["root_mm"][m]
-        lines.append(f"| {LABELS[m]} | {_cell(h)} | {_diff(h)} | {_cell(p, 0)} | {_diff(p, 0)} |")
+        lines.append(f"| {r['labels'][m]} | {_cell(h)} | {_diff(h)} | {_cell(p, 0)} | {_diff(p, 0)} |")
     lines += ["", "## What holds", "", *verdicts(r)]
     return "\n".join(lines)
 
@@ -203,6 +225,8 @@ def main() -> None:
     ap.add_argument("--pairs", type=int, default=10)
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--bootstrap", type=int, default=2000)
+    ap.add_argument("--paper-coefficient", type=Path, help="a run folder of COSMO's global network trained with "
+                    "`--coefficient paper` (python -m cosmo.train global ... --coefficient paper): adds its row")
     ap.add_argument("--out", type=Path, default=RESULTS)
     args = ap.parse_args()
     missing = [str(args.models / f / MODEL_FILE) for f in (LOCAL, *NETWORKS.values()) if not (args.models / f / MODEL_FILE).is_file()]
@@ -210,7 +234,7 @@ def main() -> None:
         raise SystemExit(f"--models {args.models} lacks {missing}; run `python benchmarks/generation_quality.py` to train them")
     torch.set_num_threads(1)
     t0 = time.perf_counter()
-    record = {**header(), **run(args.data, args.models, args.pairs, args.seeds, args.bootstrap)}
+    record = {**header(), **run(args.data, args.models, args.pairs, args.seeds, args.bootstrap, args.paper_coefficient)}
     record["wall_seconds"] = time.perf_counter() - t0
     write_results("claims", record, markdown(record), args.out)
     print(markdown(record))
