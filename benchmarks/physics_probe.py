@@ -39,12 +39,10 @@ def probe_starts(seams: list[int] | None, n_frames: int, horizon: int = HORIZON_
     return [s for s in starts if s <= n_frames - 3]
 
 
-def root_force_ratio(clip: Clip) -> float:
-    """Mean |residual root force| / (m g) of a retarget's qpos/qvel (sim.metrics.dynamics)."""
-    from sim.humanoid import load_model
+def root_force_ratio(clip: Clip, model) -> float:
+    """Mean |residual root force| / (m g) of a retarget's qpos/qvel on the humanoid `model` (sim.metrics.dynamics)."""
     from sim.metrics.dynamics import residual_root_wrench, root_force_ratios
 
-    model = load_model()
     return root_force_ratios(residual_root_wrench(model, clip.qpos, clip.qvel, clip.fps), model)[0]
 
 
@@ -93,9 +91,12 @@ def probe(clips: list[tuple[str, Clip, list[int] | None]], tracker: Path, worker
     with tempfile.TemporaryDirectory() as tmp:
         library = save_library(Path(tmp) / "probe.npz", retargeted)
         tracked = track_starts(library, tracker, starts, horizon)
+    from sim.humanoid import load_model
+
+    model = load_model()
     per_clip = {}
     for (name, clip), t in zip(retargeted, tracked):
-        per_clip[name] = {"root_force_ratio": root_force_ratio(clip), "survival": float(np.mean(np.array(t) >= horizon)),
+        per_clip[name] = {"root_force_ratio": root_force_ratio(clip, model), "survival": float(np.mean(np.array(t) >= horizon)),
                           "tracked_frames": float(np.mean(t)), "starts": len(t)}  # fmt: skip
     all_t = np.concatenate([np.array(t) for t in tracked])
     return {

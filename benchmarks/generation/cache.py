@@ -38,13 +38,14 @@ def cache_key(run: TrainRun) -> str:
 DATA_DIGEST = "data.sha256"
 
 
-def same_data(folder: Path, recorded: dict, data: str | Path) -> bool:
-    """Whether the run in `folder` trained on `data`: by content where the folder records its
-    dataset's digest (DATA_DIGEST, written by train_cached), so that a copied or moved cache finds
-    it; else by the recorded path (runs cached before digests were recorded)."""
+def same_data(folder: Path, recorded: dict, data: str | Path, digest: str | None) -> bool:
+    """Whether the run in `folder` trained on `data` (whose file_digest is `digest`): by content
+    where the folder records its dataset's digest (DATA_DIGEST, written by train_cached), so that a
+    copied or moved cache finds it; else by the recorded path (runs cached before digests were
+    recorded)."""
     digest_file = folder / DATA_DIGEST
     if digest_file.is_file():
-        return digest_file.read_text().strip() == file_digest(data)
+        return digest_file.read_text().strip() == digest
     return str(recorded["data"]) == str(data)
 
 
@@ -54,6 +55,7 @@ def earlier_run(cache: Path, name: str, run: TrainRun) -> Path | None:
     resolved configs stay valid. A setting the recorded config.json predates counts as equal when
     `run` leaves it at its default; `kind` is then the model file's."""
     wanted = settings(run)
+    digest = file_digest(run.train.data)  # once, not per cached folder
     defaults = settings(TrainRun(run.network, TrainConfig(), type(run.arch)()))
     for folder in sorted(cache.glob(f"{name}-*")):
         model, config = folder / "model.pt", folder / "config.json"
@@ -63,7 +65,7 @@ def earlier_run(cache: Path, name: str, run: TrainRun) -> Path | None:
         if "kind" in wanted and "kind" not in recorded:
             recorded["kind"] = torch.load(model, map_location="cpu", weights_only=True)["kind"]
         rest = {k: v for k, v in wanted.items() if k != "data"}
-        if same_data(folder, recorded, wanted["data"]) and all(recorded[k] == v if k in recorded else v == defaults[k] for k, v in rest.items()):
+        if same_data(folder, recorded, wanted["data"], digest) and all(recorded[k] == v if k in recorded else v == defaults[k] for k, v in rest.items()):
             return folder
     return None
 
