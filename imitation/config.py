@@ -190,6 +190,10 @@ class TrainConfig:
     in-process when 1)."""
     workers: int = 2
     """Processes that step the environments (each holds envs / workers of them, pinned to a CPU)."""
+    env_groups: int = 2
+    """Groups of environments stepped in turn (imitation.pipelined_ppo): the policy acts on one
+    group's observations while the workers step the other, so neither waits for the other.
+    1: stable-baselines3's synchronous collection. Capped at the environments of one worker."""
     seed: int = 0
     """Seed of PPO, the environments (env i gets seed + i) and the evaluation environment."""
     resume: bool = False
@@ -214,8 +218,9 @@ class TrainConfig:
     """PPO settings."""
 
     def __post_init__(self) -> None:
-        if self.timesteps < 1 or self.envs < 1 or self.workers < 1:
-            raise ImitationConfigError(f"timesteps, envs and workers must be >= 1, got {self.timesteps}, {self.envs}, {self.workers}")
+        if self.timesteps < 1 or self.envs < 1 or self.workers < 1 or self.env_groups < 1:
+            raise ImitationConfigError(f"timesteps, envs, workers and env_groups must be >= 1, got {self.timesteps}, {self.envs}, "
+                                       f"{self.workers}, {self.env_groups}")  # fmt: skip
         if self.checkpoint_every < 1 or self.eval_every < 1 or self.eval_episodes < 1:
             raise ImitationConfigError("checkpoint_every, eval_every and eval_episodes must be >= 1")
         if self.torch_threads < 1:

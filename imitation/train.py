@@ -39,6 +39,7 @@ from imitation.config import EnvConfig, TrainConfig
 from imitation.env import TrackingEnv
 from imitation.errors import ImitationConfigError, ImitationError, RunFolderError
 from imitation.library import ClipFilter, gather_clips, load_library, retarget_all, save_library
+from imitation.pipelined_ppo import PipelinedPPO
 from imitation.run_folder import RunFolder, read_run_config, write_run_config
 from imitation.vec_env import WorkerVecEnv
 from sim.retarget import RetargetError
@@ -50,7 +51,7 @@ ACTIVATIONS: dict[str, type[torch.nn.Module]] = {
     "silu": torch.nn.SiLU,
 }
 #: What --resume may change of a run's saved config (the rest defines the run).
-RESUMABLE_FIELDS = ("timesteps", "target_return", "envs", "workers", "checkpoint_every", "eval_every", "eval_episodes", "torch_threads",
+RESUMABLE_FIELDS = ("timesteps", "target_return", "envs", "workers", "env_groups", "checkpoint_every", "eval_every", "eval_episodes", "torch_threads",
                     "progress_bar", "tensorboard", "resume", "out", "retarget_workers")  # fmt: skip
 
 
@@ -64,10 +65,13 @@ def make_env_fn(clip_path: Path, config: EnvConfig, monitor: bool = True) -> Cal
     return make
 
 
-def make_vec_env(clip_path: Path, config: EnvConfig, n_envs: int, workers: int = 2) -> VecEnv:
-    """n_envs environments: in-process for one, else over `workers` pinned processes."""
+def make_vec_env(clip_path: Path, config: EnvConfig, n_envs: int, workers: int = 2, groups: int = 1) -> VecEnv:
+    """n_envs environments: in-process for one, else over `workers` pinned processes, in `groups`
+    groups (PipelinedPPO steps one while it acts on the other; at most the envs of one worker)."""
     fns = [make_env_fn(clip_path, config) for _ in range(n_envs)]
-    return DummyVecEnv(fns) if n_envs == 1 else WorkerVecEnv(fns, workers, pin=True)
+    if n_envs == 1:
+        return DummyVecEnv(fns)
+    return WorkerVecEnv(fns, workers, pin=True, groups=min(groups, n_envs // min(workers, n_envs)))
 
 
 class LinearSchedule:
@@ -80,12 +84,12 @@ class LinearSchedule:
         return self.initial * max(progress_remaining, 0.0)
 
 
-def build_ppo(config: TrainConfig, env: VecEnv, run: RunFolder) -> PPO:
+def build_ppo(config: TrainConfig, env: VecEnv, run: RunFolder) -> PipelinedPPO:
     p = config.ppo
     rollout = p.n_steps * config.envs
     if rollout % p.batch_size != 0 and rollout > p.batch_size:
         print(f"note: rollout {rollout} is not a multiple of batch_size {p.batch_size}", file=sys.stderr)
-    return PPO(
+    return PipelinedPPO(
         "MlpPolicy",
         env,
         learning_rate=LinearSchedule(p.learning_rate) if p.learning_rate_schedule == "linear" else p.learning_rate,
@@ -237,7 +241,7 @@ def train(config: TrainConfig, overrides: dict | None = None) -> RunFolder:
     torch.set_num_threads(config.torch_threads)
     eval_path, eval_episodes, eval_steps = _eval_possible_steps(run, config)
 
-    venv = make_vec_env(run.tracking_clips, config.env, config.envs, config.workers)
+    venv = make_vec_env(run.tracking_clips, config.env, config.envs, config.workers, config.env_groups)
     eval_env_config = dataclasses.replace(config.env, random_start=False)
     eval_venv = VecNormalize(
         DummyVecEnv([make_env_fn(eval_path, eval_env_config)]),
@@ -251,7 +255,7 @@ def train(config: TrainConfig, overrides: dict | None = None) -> RunFolder:
         model_path, stats_path, _ = latest
         venv = VecNormalize.load(str(stats_path), venv)
         venv.training = True
-        model = PPO.load(str(model_path), env=venv, device="cpu")
+        model = PipelinedPPO.load(str(model_path), env=venv, device="cpu")
         if config.tensorboard:
             model.tensorboard_log = str(run.tensorboard)
     else:

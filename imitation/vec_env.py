@@ -8,12 +8,20 @@ its share of the environments and steps them in turn, so a vector step is one me
 exactly what a DummyVecEnv would give them (auto-reset, "terminal_observation",
 "TimeLimit.truncated", seeds and options once per reset), so training is the same as with
 SubprocVecEnv, only faster when there are more environments than workers.
+
+Groups (double-buffered sampling, as Sample Factory and EnvPool's async mode do it): with
+`groups=2` each worker's share is split in two halves, and `step_group_async(g, actions)` /
+`step_group_wait(g)` step one group alone. A learner that computes group B's actions while the
+workers step group A (imitation.pipelined_ppo.PipelinedPPO) keeps both the CPUs and itself busy
+instead of taking turns. Groups are stepped first in, first out; `step` still steps every
+environment at once (and refuses while a group is in flight).
 """
 
 from __future__ import annotations
 
 import multiprocessing as mp
 import os
+from collections import deque
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -31,16 +39,26 @@ class _SendingDummyVecEnv(DummyVecEnv):
     is not surprised by the next step) are not needed, and cost as much as a quarter of the env's
     own Python time. Otherwise DummyVecEnv.step_wait as in stable-baselines3 2.x."""
 
+    def _step_one(self, i: int, action: np.ndarray) -> None:
+        obs, self.buf_rews[i], terminated, truncated, self.buf_infos[i] = self.envs[i].step(action)
+        self.buf_dones[i] = terminated or truncated
+        self.buf_infos[i]["TimeLimit.truncated"] = truncated and not terminated
+        if self.buf_dones[i]:
+            self.buf_infos[i]["terminal_observation"] = obs
+            obs, self.reset_infos[i] = self.envs[i].reset()
+        self._save_obs(i, obs)
+
     def step_wait(self) -> VecEnvStepReturn:
-        for i, env in enumerate(self.envs):
-            obs, self.buf_rews[i], terminated, truncated, self.buf_infos[i] = env.step(self.actions[i])
-            self.buf_dones[i] = terminated or truncated
-            self.buf_infos[i]["TimeLimit.truncated"] = truncated and not terminated
-            if self.buf_dones[i]:
-                self.buf_infos[i]["terminal_observation"] = obs
-                obs, self.reset_infos[i] = env.reset()
-            self._save_obs(i, obs)
+        for i in range(self.num_envs):
+            self._step_one(i, self.actions[i])
         return dict_to_obs(self.observation_space, self.buf_obs), self.buf_rews, self.buf_dones, self.buf_infos
+
+    def step_some(self, ids: list[int], actions: np.ndarray) -> VecEnvStepReturn:
+        """Step only the environments `ids` (local indices, in order) with `actions`; their results."""
+        for i, action in zip(ids, actions):
+            self._step_one(i, action)
+        obs = dict_to_obs(self.observation_space, self.buf_obs)
+        return obs[ids], self.buf_rews[ids], self.buf_dones[ids], [self.buf_infos[i] for i in ids]
 
 
 def _worker(remote, parent_remote, fns_wrapper: CloudpickleWrapper, cpu: int | None) -> None:
@@ -55,6 +73,8 @@ def _worker(remote, parent_remote, fns_wrapper: CloudpickleWrapper, cpu: int | N
             break
         if cmd == "step":
             remote.send(envs.step(data))
+        elif cmd == "step_some":
+            remote.send(envs.step_some(data[0], data[1]))
         elif cmd == "reset":
             envs._seeds, envs._options = list(data[0]), list(data[1])
             obs = envs.reset()
@@ -80,14 +100,33 @@ def _worker(remote, parent_remote, fns_wrapper: CloudpickleWrapper, cpu: int | N
 class WorkerVecEnv(VecEnv):
     """`len(env_fns)` environments spread over `workers` processes (module docstring)."""
 
-    def __init__(self, env_fns: list[Callable[[], gym.Env]], workers: int, start_method: str | None = None, pin: bool = False):
+    def __init__(self, env_fns: list[Callable[[], gym.Env]], workers: int, start_method: str | None = None, pin: bool = False,
+                 groups: int = 1, shares: Sequence[int] | None = None):  # fmt: skip
         if not env_fns:
             raise ValueError("WorkerVecEnv needs at least one environment")
         if workers < 1:
             raise ValueError(f"WorkerVecEnv needs workers >= 1, got {workers}")
         workers = min(workers, len(env_fns))
-        bounds = np.linspace(0, len(env_fns), workers + 1).round().astype(int)
+        if shares is None:
+            bounds = np.linspace(0, len(env_fns), workers + 1).round().astype(int)
+        else:
+            if len(shares) != workers or min(shares) < 1 or sum(shares) != len(env_fns):
+                raise ValueError(f"WorkerVecEnv shares must be {workers} counts >= 1 adding up to {len(env_fns)}, got {list(shares)}")
+            bounds = np.concatenate([[0], np.cumsum(shares)])
         self._slices = [slice(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:])]
+        smallest = min(part.stop - part.start for part in self._slices)
+        if not 1 <= groups <= smallest:
+            raise ValueError(f"WorkerVecEnv groups must be in [1, {smallest}] (the environments of the smallest worker), got {groups}")
+        #: per group: (worker index, local indices in that worker) and the group's global env indices
+        self._group_routes: list[list[tuple[int, list[int]]]] = [[] for _ in range(groups)]
+        for w, part in enumerate(self._slices):
+            cuts = np.linspace(0, part.stop - part.start, groups + 1).round().astype(int)
+            for g in range(groups):
+                self._group_routes[g].append((w, list(range(int(cuts[g]), int(cuts[g + 1])))))
+        self.group_ids: list[np.ndarray] = [
+            np.array([self._slices[w].start + i for w, local in routes for i in local], dtype=int) for routes in self._group_routes
+        ]
+        self._in_flight: deque[int] = deque()
         if start_method is None:
             start_method = "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
         ctx = mp.get_context(start_method)
@@ -107,10 +146,42 @@ class WorkerVecEnv(VecEnv):
         super().__init__(len(env_fns), observation_space, action_space)
 
     # -- stepping --------------------------------------------------------------------------------
+    @property
+    def n_groups(self) -> int:
+        return len(self.group_ids)
+
     def step_async(self, actions: np.ndarray) -> None:
+        if self._in_flight:
+            raise RuntimeError(f"WorkerVecEnv.step_async while groups {list(self._in_flight)} are in flight: wait for them first")
         for remote, part in zip(self.remotes, self._slices):
             remote.send(("step", actions[part]))
         self.waiting = True
+
+    def step_group_async(self, group: int, actions: np.ndarray) -> None:
+        """Step group `group`'s environments (self.group_ids[group], in that order) with `actions`."""
+        if self.waiting or group in self._in_flight:
+            raise RuntimeError(f"WorkerVecEnv.step_group_async({group}): that group or a full step is already in flight")
+        if len(actions) != len(self.group_ids[group]):
+            raise ValueError(f"group {group} has {len(self.group_ids[group])} environments, got {len(actions)} actions")
+        k = 0
+        for w, local in self._group_routes[group]:
+            if local:
+                self.remotes[w].send(("step_some", (local, actions[k : k + len(local)])))
+                k += len(local)
+        self._in_flight.append(group)
+
+    def step_group_wait(self, group: int) -> VecEnvStepReturn:
+        """The results of group `group`'s step, in self.group_ids[group] order; groups are waited
+        for in the order they were stepped."""
+        if not self._in_flight or self._in_flight[0] != group:
+            raise RuntimeError(f"WorkerVecEnv.step_group_wait({group}): groups in flight, oldest first: {list(self._in_flight)}")
+        self._in_flight.popleft()
+        results = [self.remotes[w].recv() for w, local in self._group_routes[group] if local]
+        obs = np.concatenate([r[0] for r in results])
+        rewards = np.concatenate([r[1] for r in results])
+        dones = np.concatenate([r[2] for r in results])
+        infos = [info for r in results for info in r[3]]
+        return obs, rewards, dones, infos
 
     def step_wait(self) -> VecEnvStepReturn:
         results = [remote.recv() for remote in self.remotes]
@@ -121,7 +192,12 @@ class WorkerVecEnv(VecEnv):
         infos = [info for r in results for info in r[3]]
         return obs, rewards, dones, infos
 
+    def _refuse_in_flight(self, what: str) -> None:
+        if self._in_flight or self.waiting:
+            raise RuntimeError(f"WorkerVecEnv.{what} while a step is in flight (groups {list(self._in_flight)}): wait for it first")
+
     def reset(self):
+        self._refuse_in_flight("reset")
         for remote, part in zip(self.remotes, self._slices):
             remote.send(("reset", (self._seeds[part], self._options[part])))
         results = [remote.recv() for remote in self.remotes]
@@ -133,6 +209,8 @@ class WorkerVecEnv(VecEnv):
     def close(self) -> None:
         if self.closed:
             return
+        while self._in_flight:
+            self.step_group_wait(self._in_flight[0])
         if self.waiting:
             for remote in self.remotes:
                 remote.recv()
@@ -147,6 +225,7 @@ class WorkerVecEnv(VecEnv):
     # -- attributes and methods, routed to the worker that holds each environment -----------------
     def _route(self, indices: VecEnvIndices) -> list[tuple[Any, list[int]]]:
         """(remote, local indices) per worker holding some of `indices`, in worker order."""
+        self._refuse_in_flight("get_attr / set_attr / env_method / env_is_wrapped")
         wanted = self._get_indices(indices)
         out = []
         for remote, part in zip(self.remotes, self._slices):
