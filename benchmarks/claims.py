@@ -2,7 +2,7 @@
 COSMO's transition network (bi-directional and goal-conditioned) beat its ablations, Baseline1
 (forward only), Baseline2 (forward + goal) and Baseline3 (bi-directional, no goal)?
 
-    python benchmarks/claims.py [--models runs/generation_quality/models/full] [--pairs 10] [--seeds 3]
+    python benchmarks/claims.py [--models runs/generation_quality/models/full] [--pairs 10] [--seeds 3] [--seed-runs runs/seeds]
 
 1. Held-out transition error: every gap of P frames (P = 30, what the composer meets, and 40, the
    paper's) between two 5-frame contexts of the held-out takes (D_R, stride 10), filled by each
@@ -17,13 +17,16 @@ COSMO's transition network (bi-directional and goal-conditioned) beat its ablati
 
 Confidence intervals: 95 %, by bootstrap over takes (1: all gaps of a resampled take together, so
 overlapping gaps do not count as independent) or over (pair, seed) sequences (2), with the
-differences to COSMO paired. One training seed per network (the weights shipped and cached): the
-intervals cover the data, not the training runs. Writes benchmarks/results/claims.{md,json}.
+differences to COSMO paired. The weights of --models are training seed 0 of each network (the
+shipped and cached ones); with --seed-runs, networks trained again with other seeds add a
+section of held-out errors over training seeds, whose intervals resample the seeds as well as the
+takes. Writes benchmarks/results/claims.{md,json}.
 """
 
 from __future__ import annotations
 
 import argparse
+import re
 import shutil
 import time
 from pathlib import Path
@@ -78,6 +81,52 @@ def summarize(per_item: dict[str, np.ndarray], groups: np.ndarray, n_boot: int) 
     return rows
 
 
+def seed_bootstrap(per_seed: dict[str, np.ndarray], groups: np.ndarray, n_boot: int, seed: int = 0) -> dict:
+    """Over training seeds and takes: per method (errors of shape seeds x items) the mean over its
+    seeds with a 95 % interval that resamples both the takes (shared by the methods, so the
+    differences stay paired) and each method's seeds (independently: they are separate training
+    runs); each rival's difference to COSMO the same way."""
+    rng = np.random.default_rng(seed)
+    ids = np.unique(groups)
+    members = [np.flatnonzero(groups == g) for g in ids]
+    counts = np.array([len(m) for m in members])
+    take_draws = rng.integers(0, len(ids), size=(n_boot, len(ids)))
+    denominators = counts[take_draws].sum(axis=1)
+    boot = {}
+    for name, errors in per_seed.items():
+        sums = np.stack([[row[m].sum() for m in members] for row in errors])  # seeds x takes
+        per_seed_means = sums[:, take_draws].sum(axis=-1) / denominators  # seeds x n_boot
+        seed_draws = rng.integers(0, len(errors), size=(n_boot, len(errors)))
+        boot[name] = per_seed_means[seed_draws, np.arange(n_boot)[:, None]].mean(axis=1)
+    rows = {}
+    for name, errors in per_seed.items():
+        row = {"seeds": int(len(errors)), "mean": float(errors.mean()), "per_seed": [float(e.mean()) for e in errors],
+               "ci": tuple(float(x) for x in np.percentile(boot[name], [2.5, 97.5]))}  # fmt: skip
+        if name != "cosmo":
+            d = boot[name] - boot["cosmo"]
+            row["minus_cosmo"] = {"mean": float(errors.mean() - per_seed["cosmo"].mean()),
+                                  "ci": tuple(float(x) for x in np.percentile(d, [2.5, 97.5]))}  # fmt: skip
+        rows[name] = row
+    return rows
+
+
+def seed_networks(models: Path, seed_runs: Path | None) -> dict[str, list[Path]]:
+    """Per composition method, its transition networks' model files: seed 0 from --models, then
+    every `<folder>_s<k>/model.pt` of --seed-runs (python -m cosmo.train global --seed k ...)."""
+    out = {}
+    for m, folder in NETWORKS.items():
+        files = [models / folder / MODEL_FILE]
+        if seed_runs is not None:
+            seeded = {}
+            for f in seed_runs.glob(f"{folder}_s*/{MODEL_FILE}"):
+                match = re.fullmatch(rf"{folder}_s(\d+)", f.parent.name)
+                if match:
+                    seeded[int(match.group(1))] = f
+            files += [seeded[k] for k in sorted(seeded)]
+        out[m] = files
+    return out
+
+
 def held_out_errors(ds: MotionDataset, fillers: dict, gap: int, stride: int = 10) -> tuple[dict[str, np.ndarray], np.ndarray]:
     """Per gap and method: mean joint error (mm) against the recorded frames; and each gap's take."""
     win, _, index = window_arrays(ds, "ref", 2 * CONTEXT + gap, stride=stride)
@@ -123,7 +172,25 @@ def composition_errors(data: Path, rows: dict[str, tuple[str, Path]], pairs: lis
     return cat, {m: np.concatenate(v) for m, v in head.items()}, np.array(seq)
 
 
-def run(data: Path, models: Path, n_pairs: int, seeds: int, n_boot: int, paper_coefficient: Path | None = None) -> dict:
+def training_seed_rows(ds: MotionDataset, networks: dict[str, list[Path]], n_boot: int) -> dict:
+    """Held-out gap errors of every training seed of every network, summarised over seeds and takes."""
+    out = {}
+    for gap in GAPS:
+        per_seed, takes = {}, None
+        for m, files in networks.items():
+            rows = []
+            for f in files:
+                errors, takes = held_out_errors(ds, {m: TransitionNet.load(f, kinds=(NETWORKS[m],))}, gap)
+                rows.append(errors[m])
+            per_seed[m] = np.stack(rows)
+        assert takes is not None
+        out[str(gap)] = {"gaps": int(len(takes)), "takes": int(len(np.unique(takes))), "rows": seed_bootstrap(per_seed, takes, n_boot),
+                         "files": {m: [str(f) for f in files] for m, files in networks.items()}}  # fmt: skip
+    return out
+
+
+def run(data: Path, models: Path, n_pairs: int, seeds: int, n_boot: int, paper_coefficient: Path | None = None,
+        seed_runs: Path | None = None) -> dict:  # fmt: skip
     ds = load_dataset(data)
     fillers = {m: TransitionNet.load(models / folder / MODEL_FILE, kinds=(folder,)) for m, folder in NETWORKS.items()}
     rows = {m: (m, models) for m in LABELS}
@@ -141,9 +208,12 @@ def run(data: Path, models: Path, n_pairs: int, seeds: int, n_boot: int, paper_c
     for gap in GAPS:
         errors, takes = held_out_errors(ds, fillers, gap)
         held_out[str(gap)] = {"gaps": int(len(takes)), "takes": int(len(np.unique(takes))), "rows": summarize(errors, takes, n_boot)}
+    networks = seed_networks(models, seed_runs)
+    training_seeds = training_seed_rows(ds, networks, n_boot) if max(len(f) for f in networks.values()) > 1 else None
     pairs = [BENCHMARK_PAIR, *draw_pairs(ds, n_pairs)]
     root, head, seq = composition_errors(data, rows, pairs, seeds)
     return {"models": str(models), "paper_coefficient": None if paper_coefficient is None else str(paper_coefficient),
+            "seed_runs": None if seed_runs is None else str(seed_runs), "training_seeds": training_seeds,
             "labels": labels, "pairs": pairs, "seeds": seeds, "bootstrap": n_boot, "held_out": held_out,
             "composition": {"transitions": int(len(seq)), "sequences": int(len(np.unique(seq))),
                             "root_mm": summarize(root, seq, n_boot), "heading_deg": summarize(head, seq, n_boot)}}  # fmt: skip
@@ -177,6 +247,12 @@ def verdicts(r: dict) -> list[str]:
         beaten = [r["labels"][m] for m in ("baseline1", "baseline2", "baseline3") if rows[m]["minus_cosmo"]["ci"][0] > 0]
         out.append(f"- Reaching the next piece in composition ({unit}): COSMO is closer than "
                    + (", ".join(beaten) if beaten else "none of its ablations") + " beyond the 95 % interval.")  # fmt: skip
+    for gap, g in (r.get("training_seeds") or {}).items():
+        rows = g["rows"]
+        beaten = [f"{r['labels'][m]} ({rows[m]['seeds']} seeds)" for m in ("baseline1", "baseline2", "baseline3")
+                  if rows[m]["minus_cosmo"]["ci"][0] > 0]  # fmt: skip
+        out.append(f"- Over training seeds ({rows['cosmo']['seeds']} of COSMO), held-out gaps of {gap} frames: COSMO's error is below "
+                   + (", ".join(beaten) if beaten else "none of its ablations") + " beyond the 95 % interval.")  # fmt: skip
     if PAPER_COEFFICIENT in r["labels"]:
         for gap, g in r["held_out"].items():
             lo, hi = g["rows"][PAPER_COEFFICIENT]["minus_cosmo"]["ci"]
@@ -191,7 +267,7 @@ def markdown(r: dict) -> str:
         "# The paper's global-composition claim, with confidence intervals",
         "",
         f"`{r['command']}` — {r['date']}, commit {r['commit']}, {r['machine']['cpu']}, {r['machine']['cores']} cores, "
-        f"wall time {r['wall_seconds'] / 60:.1f} min. Weights: `{r['models']}` (one training seed each). "
+        f"wall time {r['wall_seconds'] / 60:.1f} min. Weights: `{r['models']}` (training seed 0; other seeds in their own section). "
         f"95 % intervals by bootstrap ({r['bootstrap']} resamples) over takes (held-out gaps) or sequences (composition); "
         "differences are paired, rival minus COSMO (positive: COSMO better).",
         "",
@@ -202,6 +278,18 @@ def markdown(r: dict) -> str:
         for m, row in g["rows"].items():
             lines.append(f"| {r['labels'][m]} | {_cell(row)} | {_diff(row)} |")
         lines.append("")
+    if r.get("training_seeds"):
+        for gap, g in r["training_seeds"].items():
+            lines += [f"## Over training seeds: held-out transition error, P = {gap} ({g['gaps']} gaps from {g['takes']} D_R takes)", "",
+                      "Each network trained again with other seeds (same data, epochs and batch; `--seed-runs "
+                      f"{r['seed_runs']}`); the mean over its seeds, with a 95 % interval that resamples the takes and "
+                      "each method's seeds.", "",
+                      "| method | seeds | mean over seeds (mm) [95 % CI] | per seed (mm) | minus COSMO (mm) [95 % CI] |",
+                      "|---|---:|---|---|---|"]  # fmt: skip
+            for m, row in g["rows"].items():
+                per = ", ".join(f"{x:.1f}" for x in row["per_seed"])
+                lines.append(f"| {r['labels'][m]} | {row['seeds']} | {_cell(row)} | {per} | {_diff(row)} |")
+            lines.append("")
     c = r["composition"]
     lines += [
         f"## Goal reach in composition ({c['transitions']} transitions in {c['sequences']} sequences: {len(r['pairs'])} pairs x "
@@ -227,6 +315,9 @@ def main() -> None:
     ap.add_argument("--bootstrap", type=int, default=2000)
     ap.add_argument("--paper-coefficient", type=Path, help="a run folder of COSMO's global network trained with "
                     "`--coefficient paper` (python -m cosmo.train global ... --coefficient paper): adds its row")
+    ap.add_argument("--seed-runs", type=Path, help="a folder of transition networks trained with other seeds, "
+                    "<global|baseline1|baseline2|baseline3>_s<k>/model.pt (python -m cosmo.train global --seed k --out ...): "
+                    "adds the held-out errors over training seeds")
     ap.add_argument("--out", type=Path, default=RESULTS)
     args = ap.parse_args()
     missing = [str(args.models / f / MODEL_FILE) for f in (LOCAL, *NETWORKS.values()) if not (args.models / f / MODEL_FILE).is_file()]
@@ -234,7 +325,8 @@ def main() -> None:
         raise SystemExit(f"--models {args.models} lacks {missing}; run `python benchmarks/generation_quality.py` to train them")
     torch.set_num_threads(1)
     t0 = time.perf_counter()
-    record = {**header(), **run(args.data, args.models, args.pairs, args.seeds, args.bootstrap, args.paper_coefficient)}
+    record = {**header(), **run(args.data, args.models, args.pairs, args.seeds, args.bootstrap, args.paper_coefficient,
+                                   args.seed_runs)}
     record["wall_seconds"] = time.perf_counter() - t0
     write_results("claims", record, markdown(record), args.out)
     print(markdown(record))

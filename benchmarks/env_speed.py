@@ -21,7 +21,9 @@ from pathlib import Path
 
 import gymnasium as gym
 import mujoco
+import numpy as np
 import torch
+from stable_baselines3 import PPO
 
 from benchmarks.common import DEFAULT_MOCAP, RESULTS, header, write_results
 from cosmo.data.clip import save_clip
@@ -29,6 +31,7 @@ from imitation.callbacks import UpdateThreads
 from imitation.clip_source import clip_from_motion_file, ensure_retargeted
 from imitation.config import EnvConfig, PPOConfig, TrainConfig
 from imitation.env import TrackingEnv
+from imitation.pipelined_ppo import PipelinedPPO
 from imitation.run_folder import RunFolder
 from imitation.train import build_ppo, make_env_fn, make_vec_env
 
@@ -67,10 +70,12 @@ class Lever:
     config: TrainConfig
     subproc: bool = False
     """SB3's SubprocVecEnv (one process per env, the previous default) instead of WorkerVecEnv."""
+    sb3_collection: bool = False
+    """stable-baselines3's PPO.collect_rollouts instead of PipelinedPPO's (rollout actor, groups)."""
 
 
 #: The lever row that is today's defaults (the rows after it were measured and not taken).
-DEFAULTS_ROW = 3
+DEFAULTS_ROW = 5
 
 
 def levers(clip_path: Path) -> list[Lever]:
@@ -78,21 +83,25 @@ def levers(clip_path: Path) -> list[Lever]:
     measured and not taken."""
     old_env = EnvConfig(physics_hz=300, contact_check="substep")
     old_ppo = dataclasses.replace(PPOConfig(), n_steps=1024, n_epochs=10)
-    base = TrainConfig(clip=clip_path, envs=2, torch_threads=1, tensorboard=False, progress_bar=False, env=old_env, ppo=old_ppo)
+    base = TrainConfig(clip=clip_path, envs=2, torch_threads=1, tensorboard=False, progress_bar=False, env=old_env, ppo=old_ppo, env_groups=1)
     R = dataclasses.replace
     today = R(TrainConfig(), clip=clip_path, tensorboard=False, progress_bar=False)
     hz150 = R(today.env, physics_hz=150)
     steps = [
-        Lever("before: 2 envs (SubprocVecEnv), 300 Hz, contact check per substep, 10 epochs, torch 1 thread", base, subproc=True),
-        Lever("+ torch 2 threads during the update", R(base, torch_threads=2), subproc=True),
-        Lever("+ 16 envs in 2 pinned worker processes (WorkerVecEnv), 128 steps each", R(base, torch_threads=2, envs=16, ppo=R(old_ppo, n_steps=128))),
-        Lever("+ contact check per control step (substeps in C) = today's defaults", today),
+        Lever("before: 2 envs (SubprocVecEnv), 300 Hz, contact check per substep, 10 epochs, torch 1 thread", base, subproc=True, sb3_collection=True),
+        Lever("+ torch 2 threads during the update", R(base, torch_threads=2), subproc=True, sb3_collection=True),
+        Lever("+ 16 envs in 2 pinned worker processes (WorkerVecEnv), 128 steps each",
+              R(base, torch_threads=2, envs=16, ppo=R(old_ppo, n_steps=128)), sb3_collection=True),
+        Lever("+ contact check per control step (substeps in C)", R(today, env_groups=1), sb3_collection=True),
+        Lever("+ the rollout actor (the policy's forward pass in fused ops)", R(today, env_groups=1)),
+        Lever("+ double-buffered collection (2 env groups, one stepped while the policy acts on the other) = today's defaults", today),
         # measured and not taken: little speed, or learning per sample lost (env_speed_curves.md)
         Lever("(not taken) + physics 150 Hz", R(today, env=hz150)),
         Lever("(not taken) + physics 150 Hz + 5 epochs", R(today, env=hz150, ppo=R(today.ppo, n_epochs=5))),
     ]
     defaults = steps[DEFAULTS_ROW].config
     assert defaults.ppo == PPOConfig() and defaults.env == EnvConfig() and defaults.envs == TrainConfig().envs
+    assert defaults.env_groups == TrainConfig().env_groups and not steps[DEFAULTS_ROW].sb3_collection
     return steps
 
 
@@ -106,11 +115,11 @@ def ppo_samples_per_second(lever: Lever, run: RunFolder, n_samples: int) -> dict
     if lever.subproc:
         inner = SubprocVecEnv([make_env_fn(clip_path, config.env) for _ in range(config.envs)])
     else:
-        inner = make_vec_env(clip_path, config.env, config.envs, config.workers)
+        inner = make_vec_env(clip_path, config.env, config.envs, config.workers, config.env_groups)
     venv = VecNormalize(inner, norm_reward=False)
     try:
         torch.set_num_threads(config.torch_threads)
-        model = build_ppo(config, venv, run)
+        model = build_ppo(config, venv, run, algorithm=PPO if lever.sb3_collection else PipelinedPPO)
         timer = CollectUpdateTimer(config.torch_threads)
         model.learn(total_timesteps=config.ppo.n_steps * config.envs, callback=UpdateThreads(config.torch_threads))  # warm-up
         t0 = time.perf_counter()
@@ -120,8 +129,15 @@ def ppo_samples_per_second(lever: Lever, run: RunFolder, n_samples: int) -> dict
     finally:
         venv.close()
     return {"lever": lever.name, "samples_per_s": n_samples / wall, "collect_s": timer.collect_s, "update_s": timer.update_s,
-            "envs": config.envs, "n_steps": config.ppo.n_steps, "n_epochs": config.ppo.n_epochs,
+            "envs": config.envs, "env_groups": config.env_groups, "sb3_collection": lever.sb3_collection,
+            "n_steps": config.ppo.n_steps, "n_epochs": config.ppo.n_epochs,
             "physics_hz": config.env.physics_hz, "contact_check": config.env.contact_check, "torch_threads": config.torch_threads}  # fmt: skip
+
+
+def median_measurement(runs: list[dict]) -> dict:
+    """The run with the median samples/s of one lever's runs, with every run's samples/s beside it."""
+    ordered = sorted(runs, key=lambda r: r["samples_per_s"])
+    return {**ordered[(len(ordered) - 1) // 2], "samples_per_s_all": [r["samples_per_s"] for r in runs]}
 
 
 class CollectUpdateTimer(UpdateThreads):
@@ -151,6 +167,7 @@ def main() -> None:
     ap.add_argument("--mocap", type=Path, default=DEFAULT_MOCAP)
     ap.add_argument("--steps", type=int, default=5000, help="environment steps per env-speed measurement")
     ap.add_argument("--ppo-samples", type=int, default=8192, help="PPO samples per throughput measurement")
+    ap.add_argument("--repeats", type=int, default=3, help="rounds of the PPO measurements (the table gives each lever's median)")
     ap.add_argument("--out", type=Path, default=RESULTS)
     ap.add_argument("--work", type=Path, default=Path("/tmp/cosmo_env_speed"), help="scratch folder for the clip")
     args = ap.parse_args()
@@ -174,8 +191,12 @@ def main() -> None:
     humanoid.close()
 
     run = RunFolder(args.work / "run")
-    ppo = [ppo_samples_per_second(lever, run, args.ppo_samples) for lever in levers(clip_path)]
-    speedup = ppo[DEFAULTS_ROW]["samples_per_s"] / ppo[0]["samples_per_s"]
+    lever_list = levers(clip_path)
+    # rounds of every lever in turn, so that a slow spell of the machine hits all of them alike
+    rounds = [[ppo_samples_per_second(lever, run, args.ppo_samples) for lever in lever_list] for _ in range(args.repeats)]
+    ppo = [median_measurement([r[i] for r in rounds]) for i in range(len(lever_list))]
+    round_speedups = [r[DEFAULTS_ROW]["samples_per_s"] / r[0]["samples_per_s"] for r in rounds]
+    speedup = float(np.median(round_speedups))
     defaults = PPOConfig()
     record = {
         **header(),
@@ -202,6 +223,8 @@ def main() -> None:
         "env_steps_per_s_before": before_sps,
         "ppo_levers": ppo,
         "ppo_speedup": speedup,
+        "ppo_speedup_per_round": round_speedups,
+        "ppo_rounds": rounds,
         "ppo_config": {"n_steps": defaults.n_steps, "batch_size": defaults.batch_size, "n_epochs": defaults.n_epochs,
                        "policy_layers": list(defaults.policy_layers)},  # fmt: skip
         "ppo_samples": args.ppo_samples,
@@ -228,13 +251,14 @@ Python (kinematics refresh, contact check, reward, {t['observation_size']}-d obs
 Before (300 Hz, the ground contact checked after every substep in Python): {before_sps:.0f} steps/s; now
 ({ours.config.physics_hz} Hz, checked once per control step, the substeps in C): {ours_sps:.0f} steps/s.
 
-## PPO samples/s, lever by lever (one run, {args.ppo_samples} samples each after one warm-up rollout)
+## PPO samples/s, lever by lever ({args.repeats} rounds of every lever in turn, {args.ppo_samples} samples each after one warm-up rollout; the median round)
 
-| setting | samples/s | x before | collection s | update s |
-|---|---:|---:|---:|---:|
-""" + "\n".join(f"| {p['lever']} | {p['samples_per_s']:.0f} | {p['samples_per_s'] / ppo[0]['samples_per_s']:.2f} | {p['collect_s']:.1f} | {p['update_s']:.1f} |" for p in ppo) + f"""
+| setting | samples/s | x before | collection s | update s | every round |
+|---|---:|---:|---:|---:|---|
+""" + "\n".join(f"| {p['lever']} | {p['samples_per_s']:.0f} | {p['samples_per_s'] / ppo[0]['samples_per_s']:.2f} | {p['collect_s']:.1f} | {p['update_s']:.1f} | {', '.join(f'{x:.0f}' for x in p['samples_per_s_all'])} |" for p in ppo) + f"""
 
-**Today's defaults: {speedup:.2f}x the samples/s of the previous ones** (rollout 2048 samples either way:
+**Today's defaults: {speedup:.2f}x the samples/s of the previous ones** (the median of the {args.repeats} rounds' ratios, each measured
+within one round: {', '.join(f'{x:.2f}' for x in round_speedups)}; rollout 2048 samples either way:
 16 envs x 128 steps instead of 2 x 1024; minibatch {defaults.batch_size}; MLP {list(defaults.policy_layers)}).
 At {ppo[DEFAULTS_ROW]['samples_per_s']:.0f} samples/s, 5M samples take {5e6 / ppo[DEFAULTS_ROW]['samples_per_s'] / 3600:.1f} h on this machine.
 The rows marked "not taken" are faster but were measured to cost learning: on the same walk at 400k samples,

@@ -84,12 +84,14 @@ class LinearSchedule:
         return self.initial * max(progress_remaining, 0.0)
 
 
-def build_ppo(config: TrainConfig, env: VecEnv, run: RunFolder) -> PipelinedPPO:
+def build_ppo(config: TrainConfig, env: VecEnv, run: RunFolder, algorithm: type[PPO] = PipelinedPPO) -> PPO:
+    """The PPO of a config on `env` (PipelinedPPO, which pipelines a grouped WorkerVecEnv's
+    collection; `algorithm=PPO` for stable-baselines3's own, as the throughput benchmark compares)."""
     p = config.ppo
     rollout = p.n_steps * config.envs
     if rollout % p.batch_size != 0 and rollout > p.batch_size:
         print(f"note: rollout {rollout} is not a multiple of batch_size {p.batch_size}", file=sys.stderr)
-    return PipelinedPPO(
+    return algorithm(
         "MlpPolicy",
         env,
         learning_rate=LinearSchedule(p.learning_rate) if p.learning_rate_schedule == "linear" else p.learning_rate,

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from benchmarks.claims import bootstrap_ci, seam_errors, summarize
+from benchmarks.claims import bootstrap_ci, seam_errors, seed_bootstrap, seed_networks, summarize
 from cosmo.data.dataset import load_dataset
 from cosmo.models.features import root_xy
 
@@ -43,3 +43,32 @@ def test_seam_errors_measure_a_transition_that_misses_its_goal(small_dataset_pat
     expected = np.linalg.norm(own - np.array([0.4, 0.0])) * 1000
     np.testing.assert_allclose(moved_mm[0], expected, rtol=1e-9)
     assert moved_mm[0] > 340 and moved_mm[1] == root_mm[1]  # only the moved seam changes
+
+
+def test_training_seed_intervals_count_the_spread_between_seeds() -> None:
+    """A rival 1 mm worse in every seed is resolved; one whose seeds scatter by +-3 mm is not,
+    although each of its seeds alone would be told apart from COSMO by the take bootstrap."""
+    rng = np.random.default_rng(3)
+    base = rng.normal(50, 10, size=300)
+    takes = np.arange(300) // 3
+    cosmo = np.stack([base + 0.05 * rng.normal(size=300) for _ in range(3)])
+    steady = np.stack([base + 1.0 + 0.05 * rng.normal(size=300) for _ in range(3)])
+    scattered = np.stack([base + shift + 0.05 * rng.normal(size=300) for shift in (-2.0, 1.0, 4.0)])
+    rows = seed_bootstrap({"cosmo": cosmo, "steady": steady, "scattered": scattered}, takes, 2000)
+    assert rows["steady"]["minus_cosmo"]["ci"][0] > 0.5
+    lo, hi = rows["scattered"]["minus_cosmo"]["ci"]
+    assert lo < 0 < hi and abs(rows["scattered"]["minus_cosmo"]["mean"] - 1.0) < 0.05
+    assert rows["scattered"]["seeds"] == 3 and len(rows["scattered"]["per_seed"]) == 3
+    one = summarize({"cosmo": cosmo[0], "scattered": scattered[2]}, takes, 500)["scattered"]["minus_cosmo"]["ci"]
+    assert one[0] > 3.0  # a single seed's interval says nothing of the other seeds
+
+
+def test_seed_networks_are_found_by_folder_and_seed(tmp_path) -> None:
+    for name in ("global_s2", "global_s10", "baseline3_s1", "baseline3_x", "baseline3_sx"):
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "model.pt").write_bytes(b"")
+    found = seed_networks(tmp_path / "models", tmp_path)
+    assert [f.parent.name for f in found["cosmo"]] == ["global", "global_s2", "global_s10"]
+    assert [f.parent.name for f in found["baseline3"]] == ["baseline3", "baseline3_s1"]
+    assert len(found["baseline1"]) == 1
+    assert all(len(v) == 1 for v in seed_networks(tmp_path / "models", None).values())

@@ -16,3 +16,9 @@ def test_the_defaults_row_is_todays_defaults_and_the_rest_are_marked_not_taken()
     assert first.envs * first.ppo.n_steps == defaults.envs * defaults.ppo.n_steps  # same rollout size
     assert all(r.name.startswith("(not taken)") for r in rows[DEFAULTS_ROW + 1 :])
     assert not any(r.name.startswith("(not taken)") for r in rows[: DEFAULTS_ROW + 1])
+
+
+def test_the_previous_defaults_collect_as_stable_baselines3_does_and_todays_pipeline() -> None:
+    rows = levers(Path("clip.npz"))
+    assert rows[0].sb3_collection and rows[0].config.env_groups == 1
+    assert not rows[DEFAULTS_ROW].sb3_collection and rows[DEFAULTS_ROW].config.env_groups == TrainConfig().env_groups >= 2
