@@ -75,7 +75,7 @@ class Lever:
 
 
 #: The lever row that is today's defaults (the rows after it were measured and not taken).
-DEFAULTS_ROW = 5
+DEFAULTS_ROW = 4
 
 
 def levers(clip_path: Path) -> list[Lever]:
@@ -92,9 +92,9 @@ def levers(clip_path: Path) -> list[Lever]:
         Lever("+ torch 2 threads during the update", R(base, torch_threads=2), subproc=True, sb3_collection=True),
         Lever("+ 16 envs in 2 pinned worker processes (WorkerVecEnv), 128 steps each",
               R(base, torch_threads=2, envs=16, ppo=R(old_ppo, n_steps=128)), sb3_collection=True),
-        Lever("+ contact check per control step (substeps in C)", R(today, env_groups=1), sb3_collection=True),
-        Lever("+ the rollout actor (the policy's forward pass in fused ops)", R(today, env_groups=1)),
-        Lever("+ double-buffered collection (2 env groups, one stepped while the policy acts on the other) = today's defaults", today),
+        Lever("+ contact check per control step (substeps in C)", today, sb3_collection=True),
+        Lever("+ the rollout actor (the policy's forward pass in fused ops) = today's defaults", today),
+        Lever("(not taken) + double-buffered collection (2 env groups, one stepped while the policy acts on the other)", R(today, env_groups=2)),
         # measured and not taken: little speed, or learning per sample lost (env_speed_curves.md)
         Lever("(not taken) + physics 150 Hz", R(today, env=hz150)),
         Lever("(not taken) + physics 150 Hz + 5 epochs", R(today, env=hz150, ppo=R(today.ppo, n_epochs=5))),
@@ -261,10 +261,14 @@ Before (300 Hz, the ground contact checked after every substep in Python): {befo
 within one round: {', '.join(f'{x:.2f}' for x in round_speedups)}; rollout 2048 samples either way:
 16 envs x 128 steps instead of 2 x 1024; minibatch {defaults.batch_size}; MLP {list(defaults.policy_layers)}).
 At {ppo[DEFAULTS_ROW]['samples_per_s']:.0f} samples/s, 5M samples take {5e6 / ppo[DEFAULTS_ROW]['samples_per_s'] / 3600:.1f} h on this machine.
-The rows marked "not taken" are faster but were measured to cost learning: on the same walk at 400k samples,
-5 epochs with 150 Hz reach a training return of 0.19 against 0.30 for today's defaults (frame-0 return 0.14
-against 0.24); 150 Hz alone saves little time (`benchmarks/results/env_speed_curves.md`:
-learning curves by samples of the previous settings, today's defaults and the faster variant, 400k samples each).
+The rows marked "not taken" were measured and not made the default (`benchmarks/results/env_speed_curves.md`:
+learning curves by samples on the same walk, 400k samples each). 5 epochs with 150 Hz reach a training return
+of 0.19 against 0.30 for the synchronous defaults (frame-0 return 0.14 against 0.24); 150 Hz alone saves little
+time. The double-buffered collection (`--env-groups 2`) computes the same rollouts (tested equal to
+stable-baselines3's collection) but on 2 cores the learner takes its CPU from the worker that shares its core:
+over eight paired runs it was 2 % faster on average (from -15 % to +21 %), and its one 400k curve ended at a
+frame-0 return of 0.21 against 0.24 (training return 0.28 against 0.30), one seed each. The rollout actor saves
+about 0.2 ms of the policy's 0.9 ms per collection step (1 % of the time per sample), below what one run resolves.
 """
     j, m = write_results("env_speed", record, md, args.out)
     print(md)

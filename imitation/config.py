@@ -190,10 +190,12 @@ class TrainConfig:
     in-process when 1)."""
     workers: int = 2
     """Processes that step the environments (each holds envs / workers of them, pinned to a CPU)."""
-    env_groups: int = 2
-    """Groups of environments stepped in turn (imitation.pipelined_ppo): the policy acts on one
-    group's observations while the workers step the other, so neither waits for the other.
-    1: stable-baselines3's synchronous collection. Capped at the environments of one worker."""
+    env_groups: int = 1
+    """Groups of environments stepped in turn (imitation.pipelined_ppo, double-buffered sampling):
+    with 2 the policy acts on one group's observations while the workers step the other. 1: the
+    synchronous collection of stable-baselines3. Not the default: on 2 cores it was 2 % faster on
+    average over eight paired runs (from -15 % to +21 %; benchmarks/results/env_speed.md), because
+    the learner then takes its CPU from a worker. Capped at the environments of one worker."""
     seed: int = 0
     """Seed of PPO, the environments (env i gets seed + i) and the evaluation environment."""
     resume: bool = False

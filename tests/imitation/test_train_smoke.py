@@ -156,7 +156,10 @@ def test_a_version_1_run_config_reads_as_it_ran(run_dir: Path, tmp_path: Path) -
     old = tmp_path / "old_run"
     shutil.copytree(run_dir, old)
     record = json.loads((old / "config.json").read_text())
-    assert record["version"] == 4 and record["train"]["env_groups"] == 2
+    assert record["version"] == 4 and record["train"]["env_groups"] == 1
+    record["train"]["env_groups"] = 2
+    (old / "config.json").write_text(json.dumps(record))
+    assert read_run_config(RunFolder(old))[0].env_groups == 2
     del record["train"]["env_groups"]
     record["version"] = 3  # version 3 predates env_groups: its runs collected synchronously
     (old / "config.json").write_text(json.dumps(record))
