@@ -184,9 +184,16 @@ def training_seed_rows(ds: MotionDataset, networks: dict[str, list[Path]], n_boo
                 rows.append(errors[m])
             per_seed[m] = np.stack(rows)
         assert takes is not None
-        out[str(gap)] = {"gaps": int(len(takes)), "takes": int(len(np.unique(takes))), "rows": seed_bootstrap(per_seed, takes, n_boot),
-                         "files": {m: [str(f) for f in files] for m, files in networks.items()}}  # fmt: skip
-    return out
+        out[str(gap)] = {"gaps": int(len(takes)), "takes": int(len(np.unique(takes))), "rows": seed_bootstrap(per_seed, takes, n_boot)}
+    return {"held_out": out, "files": {m: [str(f) for f in files] for m, files in networks.items()}}
+
+
+def models_folder(folder: Path, local_file: Path, network_folder: str, network_file: Path) -> Path:
+    """A --models folder for cosmo.generate: the shared local network and one transition network."""
+    for name, source in ((LOCAL, local_file), (network_folder, network_file)):
+        (folder / name).mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(source, folder / name / MODEL_FILE)
+    return folder
 
 
 def run(data: Path, models: Path, n_pairs: int, seeds: int, n_boot: int, paper_coefficient: Path | None = None,
@@ -197,11 +204,8 @@ def run(data: Path, models: Path, n_pairs: int, seeds: int, n_boot: int, paper_c
     labels = dict(LABELS)
     if paper_coefficient is not None:  # COSMO's network trained with the paper's formula, beside the shipped convex one
         fillers[PAPER_COEFFICIENT] = TransitionNet.load(paper_coefficient / MODEL_FILE)
-        folder = paper_coefficient / "models"  # a --models folder: the shared local network and this global one
-        for name, source in ((LOCAL, models / LOCAL / MODEL_FILE), ("global", paper_coefficient / MODEL_FILE)):
-            (folder / name).mkdir(parents=True, exist_ok=True)
-            shutil.copyfile(source, folder / name / MODEL_FILE)
-        rows[PAPER_COEFFICIENT] = ("cosmo", folder)
+        rows[PAPER_COEFFICIENT] = ("cosmo", models_folder(paper_coefficient / "models", models / LOCAL / MODEL_FILE, "global",
+                                                          paper_coefficient / MODEL_FILE))  # fmt: skip
         labels[PAPER_COEFFICIENT] = PAPER_COEFFICIENT_LABEL
     fillers["linear"] = ClassicalFill("linear")
     held_out = {}
@@ -210,8 +214,23 @@ def run(data: Path, models: Path, n_pairs: int, seeds: int, n_boot: int, paper_c
         held_out[str(gap)] = {"gaps": int(len(takes)), "takes": int(len(np.unique(takes))), "rows": summarize(errors, takes, n_boot)}
     networks = seed_networks(models, seed_runs)
     training_seeds = training_seed_rows(ds, networks, n_boot) if max(len(f) for f in networks.values()) > 1 else None
+    seed_rows = {}  # the other training seeds' networks, composed like seed 0's
+    if training_seeds is not None:
+        assert seed_runs is not None
+        for m, files in networks.items():
+            for k, f in enumerate(files[1:], start=1):
+                folder = models_folder(seed_runs / "models" / f"{m}_{k}", models / LOCAL / MODEL_FILE, NETWORKS[m], f)
+                seed_rows[f"{m}@{k}"] = (m, folder)
     pairs = [BENCHMARK_PAIR, *draw_pairs(ds, n_pairs)]
-    root, head, seq = composition_errors(data, rows, pairs, seeds)
+    root, head, seq = composition_errors(data, {**rows, **seed_rows}, pairs, seeds)
+    if training_seeds is not None:
+        training_seeds["composition"] = {
+            key: seed_bootstrap({m: np.stack([errors[m]] + [errors[f"{m}@{k}"] for k in range(1, len(networks[m]))]) for m in networks},
+                                seq, n_boot)
+            for key, errors in (("heading_deg", head), ("root_mm", root))
+        }  # fmt: skip
+    root = {m: v for m, v in root.items() if m in rows}
+    head = {m: v for m, v in head.items() if m in rows}
     return {"models": str(models), "paper_coefficient": None if paper_coefficient is None else str(paper_coefficient),
             "seed_runs": None if seed_runs is None else str(seed_runs), "training_seeds": training_seeds,
             "labels": labels, "pairs": pairs, "seeds": seeds, "bootstrap": n_boot, "held_out": held_out,
@@ -247,12 +266,20 @@ def verdicts(r: dict) -> list[str]:
         beaten = [r["labels"][m] for m in ("baseline1", "baseline2", "baseline3") if rows[m]["minus_cosmo"]["ci"][0] > 0]
         out.append(f"- Reaching the next piece in composition ({unit}): COSMO is closer than "
                    + (", ".join(beaten) if beaten else "none of its ablations") + " beyond the 95 % interval.")  # fmt: skip
-    for gap, g in (r.get("training_seeds") or {}).items():
+    for gap, g in (r["training_seeds"]["held_out"] if r.get("training_seeds") else {}).items():
         rows = g["rows"]
-        beaten = [f"{r['labels'][m]} ({rows[m]['seeds']} seeds)" for m in ("baseline1", "baseline2", "baseline3")
+        beaten = [f"{r['labels'][m]} ({rows[m]['seeds']} seed{'s' * (rows[m]['seeds'] > 1)})" for m in ("baseline1", "baseline2", "baseline3")
                   if rows[m]["minus_cosmo"]["ci"][0] > 0]  # fmt: skip
         out.append(f"- Over training seeds ({rows['cosmo']['seeds']} of COSMO), held-out gaps of {gap} frames: COSMO's error is below "
                    + (", ".join(beaten) if beaten else "none of its ablations") + " beyond the 95 % interval.")  # fmt: skip
+    if r.get("training_seeds"):
+        comp = r["training_seeds"]["composition"]
+        for key, unit in (("heading_deg", "heading"), ("root_mm", "root position")):
+            rows = comp[key]
+            beaten = [f"{r['labels'][m]} ({rows[m]['seeds']} seed{'s' * (rows[m]['seeds'] > 1)})" for m in ("baseline1", "baseline2", "baseline3")
+                      if rows[m]["minus_cosmo"]["ci"][0] > 0]  # fmt: skip
+            out.append(f"- Over training seeds, reaching the next piece in composition ({unit}): COSMO is closer than "
+                       + (", ".join(beaten) if beaten else "none of its ablations") + " beyond the 95 % interval.")  # fmt: skip
     if PAPER_COEFFICIENT in r["labels"]:
         for gap, g in r["held_out"].items():
             lo, hi = g["rows"][PAPER_COEFFICIENT]["minus_cosmo"]["ci"]
@@ -279,7 +306,7 @@ def markdown(r: dict) -> str:
             lines.append(f"| {r['labels'][m]} | {_cell(row)} | {_diff(row)} |")
         lines.append("")
     if r.get("training_seeds"):
-        for gap, g in r["training_seeds"].items():
+        for gap, g in r["training_seeds"]["held_out"].items():
             lines += [f"## Over training seeds: held-out transition error, P = {gap} ({g['gaps']} gaps from {g['takes']} D_R takes)", "",
                       "Each network trained again with other seeds (same data, epochs and batch; `--seed-runs "
                       f"{r['seed_runs']}`); the mean over its seeds, with a 95 % interval that resamples the takes and "
@@ -290,6 +317,15 @@ def markdown(r: dict) -> str:
                 per = ", ".join(f"{x:.1f}" for x in row["per_seed"])
                 lines.append(f"| {r['labels'][m]} | {row['seeds']} | {_cell(row)} | {per} | {_diff(row)} |")
             lines.append("")
+        comp = r["training_seeds"]["composition"]
+        lines += ["## Over training seeds: goal reach in composition (the sequences below, each network's seeds)", "",
+                  "| method | seeds | seam heading error (deg) [95 % CI] | per seed | minus COSMO | seam root error (mm) [95 % CI] | minus COSMO |",
+                  "|---|---:|---|---|---|---|---|"]  # fmt: skip
+        for m, h in comp["heading_deg"].items():
+            p = comp["root_mm"][m]
+            per = ", ".join(f"{x:.1f}" for x in h["per_seed"])
+            lines.append(f"| {r['labels'][m]} | {h['seeds']} | {_cell(h)} | {per} | {_diff(h)} | {_cell(p, 0)} | {_diff(p, 0)} |")
+        lines.append("")
     c = r["composition"]
     lines += [
         f"## Goal reach in composition ({c['transitions']} transitions in {c['sequences']} sequences: {len(r['pairs'])} pairs x "
