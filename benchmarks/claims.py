@@ -26,6 +26,8 @@ takes. Writes benchmarks/results/claims.{md,json}.
 from __future__ import annotations
 
 import argparse
+import csv
+import json
 import re
 import shutil
 import time
@@ -110,6 +112,19 @@ def seed_bootstrap(per_seed: dict[str, np.ndarray], groups: np.ndarray, n_boot: 
     return rows
 
 
+def require_finished(run: Path) -> None:
+    """A ValueError unless the training run folder logged all the epochs its config.json asks for
+    (model.pt is written after every epoch, so a run in progress has one too)."""
+    try:
+        epochs = int(json.loads((run / "config.json").read_text())["epochs"])
+        with (run / "loss.csv").open(newline="") as fh:
+            done = sum(1 for _ in csv.DictReader(fh))
+    except (OSError, KeyError, ValueError) as exc:
+        raise ValueError(f"{run}: not a finished training run (config.json with epochs and loss.csv needed): {exc}") from exc
+    if done < epochs:
+        raise ValueError(f"{run}: training not finished ({done} of {epochs} epochs logged); wait for it or move it out of --seed-runs")
+
+
 def seed_networks(models: Path, seed_runs: Path | None) -> dict[str, list[Path]]:
     """Per composition method, its transition networks' model files: seed 0 from --models, then
     every `<folder>_s<k>/model.pt` of --seed-runs (python -m cosmo.train global --seed k ...)."""
@@ -121,6 +136,7 @@ def seed_networks(models: Path, seed_runs: Path | None) -> dict[str, list[Path]]
             for f in seed_runs.glob(f"{folder}_s*/{MODEL_FILE}"):
                 match = re.fullmatch(rf"{folder}_s(\d+)", f.parent.name)
                 if match:
+                    require_finished(f.parent)
                     seeded[int(match.group(1))] = f
             files += [seeded[k] for k in sorted(seeded)]
         out[m] = files

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from benchmarks.claims import bootstrap_ci, seam_errors, seed_bootstrap, seed_networks, summarize
 from cosmo.data.dataset import load_dataset
@@ -67,8 +68,17 @@ def test_seed_networks_are_found_by_folder_and_seed(tmp_path) -> None:
     for name in ("global_s2", "global_s10", "baseline3_s1", "baseline3_x", "baseline3_sx"):
         (tmp_path / name).mkdir()
         (tmp_path / name / "model.pt").write_bytes(b"")
+        (tmp_path / name / "config.json").write_text('{"epochs": 2}')
+        (tmp_path / name / "loss.csv").write_text("epoch,train_loss\n1,0.5\n2,0.4\n")
     found = seed_networks(tmp_path / "models", tmp_path)
     assert [f.parent.name for f in found["cosmo"]] == ["global", "global_s2", "global_s10"]
     assert [f.parent.name for f in found["baseline3"]] == ["baseline3", "baseline3_s1"]
     assert len(found["baseline1"]) == 1
     assert all(len(v) == 1 for v in seed_networks(tmp_path / "models", None).values())
+
+    (tmp_path / "global_s3").mkdir()  # a run still training: model.pt after each epoch, not all epochs logged
+    (tmp_path / "global_s3" / "model.pt").write_bytes(b"")
+    (tmp_path / "global_s3" / "config.json").write_text('{"epochs": 30}')
+    (tmp_path / "global_s3" / "loss.csv").write_text("epoch,train_loss\n1,0.5\n")
+    with pytest.raises(ValueError, match=r"global_s3: training not finished \(1 of 30 epochs logged\)"):
+        seed_networks(tmp_path / "models", tmp_path)
