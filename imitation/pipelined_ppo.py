@@ -16,8 +16,9 @@ first few steps is a difference in the fifth digit). The order in which the poli
 numbers are drawn differs too. Each action still comes from the current policy. The rollout
 actor is imitation.rollout_actor.RolloutActor (the same forward pass, less overhead).
 
-Anything else (one environment, another VecEnv, one group, gSDE, non-Box actions) falls back to
-SB3's `collect_rollouts`.
+With one group (the default) the same loop is synchronous, as SB3's, with the rollout actor.
+Anything else (one environment, another VecEnv, gSDE, non-Box actions) falls back to SB3's
+`collect_rollouts`.
 """
 
 from __future__ import annotations
@@ -57,11 +58,20 @@ def normalize_part(norm: VecNormalize, ids: np.ndarray, obs: np.ndarray, rewards
     return obs, rewards
 
 
+def receive(inner: WorkerVecEnv, norm: VecNormalize | None, group: int, ids: np.ndarray) -> tuple:
+    """Group `group`'s step results (its environments `ids`), normalised when there is a VecNormalize."""
+    obs, rewards, dones, infos = inner.step_group_wait(group)
+    if norm is not None:
+        obs, rewards = normalize_part(norm, ids, obs, rewards, dones, infos)
+    return obs, rewards, dones, infos
+
+
 class PipelinedPPO(PPO):
-    """PPO with double-buffered collection over a (VecNormalize of a) WorkerVecEnv with >= 2 groups."""
+    """PPO whose collection over a (VecNormalize of a) WorkerVecEnv uses the rollout actor and, with
+    >= 2 groups, is double-buffered."""
 
     def _pipeline(self, env: VecEnv) -> tuple[WorkerVecEnv, VecNormalize | None] | None:
-        """(the grouped worker env, its VecNormalize or None) when collection can be pipelined."""
+        """(the worker env, its VecNormalize or None) when this class's collection applies."""
         norm = env if isinstance(env, VecNormalize) else None
         inner = env.venv if norm is not None else env
         if not isinstance(inner, WorkerVecEnv):
@@ -119,9 +129,7 @@ class PipelinedPPO(PPO):
             infos: list[dict] = [{} for _ in range(n_envs)]
             for g, ids in enumerate(groups):
                 actions[ids], values[ids], log_probs[ids] = pending[g]
-                obs_g, rew_g, done_g, info_g = inner.step_group_wait(g)
-                if norm is not None:
-                    obs_g, rew_g = normalize_part(norm, ids, obs_g, rew_g, done_g, info_g)
+                obs_g, rew_g, done_g, info_g = receive(inner, norm, g, ids)
                 new_obs[ids], rewards[ids], dones[ids] = obs_g, rew_g, done_g
                 for k, i in enumerate(ids):
                     infos[i] = info_g[k]
@@ -158,8 +166,6 @@ class PipelinedPPO(PPO):
             return
         obs, starts = new_obs.copy(), dones.copy()
         for g, ids in enumerate(groups):
-            obs_g, rew_g, done_g, info_g = inner.step_group_wait(g)
-            if norm is not None:
-                obs_g, _ = normalize_part(norm, ids, obs_g, rew_g, done_g, info_g)
+            obs_g, _, done_g, _ = receive(inner, norm, g, ids)
             obs[ids], starts[ids] = obs_g, done_g
         self._last_obs, self._last_episode_starts = obs, starts

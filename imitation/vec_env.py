@@ -97,6 +97,14 @@ def _worker(remote, parent_remote, fns_wrapper: CloudpickleWrapper, cpu: int | N
             raise NotImplementedError(f"WorkerVecEnv worker: unknown command {cmd!r}")
 
 
+def _gather(results: list[VecEnvStepReturn]) -> VecEnvStepReturn:
+    """The workers' step results (in worker order) as one vector step."""
+    obs = np.concatenate([r[0] for r in results])
+    rewards = np.concatenate([r[1] for r in results])
+    dones = np.concatenate([r[2] for r in results])
+    return obs, rewards, dones, [info for r in results for info in r[3]]
+
+
 class WorkerVecEnv(VecEnv):
     """`len(env_fns)` environments spread over `workers` processes (module docstring)."""
 
@@ -146,10 +154,6 @@ class WorkerVecEnv(VecEnv):
         super().__init__(len(env_fns), observation_space, action_space)
 
     # -- stepping --------------------------------------------------------------------------------
-    @property
-    def n_groups(self) -> int:
-        return len(self.group_ids)
-
     def step_async(self, actions: np.ndarray) -> None:
         if self._in_flight:
             raise RuntimeError(f"WorkerVecEnv.step_async while groups {list(self._in_flight)} are in flight: wait for them first")
@@ -164,10 +168,9 @@ class WorkerVecEnv(VecEnv):
         if len(actions) != len(self.group_ids[group]):
             raise ValueError(f"group {group} has {len(self.group_ids[group])} environments, got {len(actions)} actions")
         k = 0
-        for w, local in self._group_routes[group]:
-            if local:
-                self.remotes[w].send(("step_some", (local, actions[k : k + len(local)])))
-                k += len(local)
+        for w, local in self._group_routes[group]:  # every worker holds >= 1 env of every group
+            self.remotes[w].send(("step_some", (local, actions[k : k + len(local)])))
+            k += len(local)
         self._in_flight.append(group)
 
     def step_group_wait(self, group: int) -> VecEnvStepReturn:
@@ -176,21 +179,12 @@ class WorkerVecEnv(VecEnv):
         if not self._in_flight or self._in_flight[0] != group:
             raise RuntimeError(f"WorkerVecEnv.step_group_wait({group}): groups in flight, oldest first: {list(self._in_flight)}")
         self._in_flight.popleft()
-        results = [self.remotes[w].recv() for w, local in self._group_routes[group] if local]
-        obs = np.concatenate([r[0] for r in results])
-        rewards = np.concatenate([r[1] for r in results])
-        dones = np.concatenate([r[2] for r in results])
-        infos = [info for r in results for info in r[3]]
-        return obs, rewards, dones, infos
+        return _gather([self.remotes[w].recv() for w, _ in self._group_routes[group]])
 
     def step_wait(self) -> VecEnvStepReturn:
         results = [remote.recv() for remote in self.remotes]
         self.waiting = False
-        obs = np.concatenate([r[0] for r in results])
-        rewards = np.concatenate([r[1] for r in results])
-        dones = np.concatenate([r[2] for r in results])
-        infos = [info for r in results for info in r[3]]
-        return obs, rewards, dones, infos
+        return _gather(results)
 
     def _refuse_in_flight(self, what: str) -> None:
         if self._in_flight or self.waiting:
