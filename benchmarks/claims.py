@@ -188,19 +188,28 @@ def composition_errors(data: Path, rows: dict[str, tuple[str, Path]], pairs: lis
     return cat, {m: np.concatenate(v) for m, v in head.items()}, np.array(seq)
 
 
-def training_seed_rows(ds: MotionDataset, networks: dict[str, list[Path]], n_boot: int) -> dict:
-    """Held-out gap errors of every training seed of every network, summarised over seeds and takes."""
+def seed_key(method: str, k: int) -> str:
+    """The row name of a method's training seed k >= 1 (seed 0 is the method's own name)."""
+    return f"{method}@{k}"
+
+
+def stack_seeds(errors: dict[str, np.ndarray], networks: dict[str, list[Path]]) -> dict[str, np.ndarray]:
+    """Per method, its rows' errors stacked seeds x items: seed 0 under the method's name, the
+    others under seed_key."""
+    return {m: np.stack([errors[m]] + [errors[seed_key(m, k)] for k in range(1, len(files))]) for m, files in networks.items()}
+
+
+def training_seed_rows(ds: MotionDataset, networks: dict[str, list[Path]], seed0: dict[int, dict[str, np.ndarray]],
+                       takes: dict[int, np.ndarray], n_boot: int) -> dict:  # fmt: skip
+    """Held-out gap errors of every training seed of every network (`seed0`: per gap, the seed-0
+    networks' errors, already computed), summarised over seeds and takes."""
+    others = {seed_key(m, k): TransitionNet.load(f, kinds=(NETWORKS[m],)) for m, files in networks.items() for k, f in enumerate(files[1:], start=1)}
     out = {}
     for gap in GAPS:
-        per_seed, takes = {}, None
-        for m, files in networks.items():
-            rows = []
-            for f in files:
-                errors, takes = held_out_errors(ds, {m: TransitionNet.load(f, kinds=(NETWORKS[m],))}, gap)
-                rows.append(errors[m])
-            per_seed[m] = np.stack(rows)
-        assert takes is not None
-        out[str(gap)] = {"gaps": int(len(takes)), "takes": int(len(np.unique(takes))), "rows": seed_bootstrap(per_seed, takes, n_boot)}
+        errors, gap_takes = held_out_errors(ds, others, gap)
+        assert np.array_equal(gap_takes, takes[gap])
+        per_seed = stack_seeds({**seed0[gap], **errors}, networks)
+        out[str(gap)] = {"gaps": int(len(gap_takes)), "takes": int(len(np.unique(gap_takes))), "rows": seed_bootstrap(per_seed, gap_takes, n_boot)}
     return {"held_out": out, "files": {m: [str(f) for f in files] for m, files in networks.items()}}
 
 
@@ -224,27 +233,25 @@ def run(data: Path, models: Path, n_pairs: int, seeds: int, n_boot: int, paper_c
                                                           paper_coefficient / MODEL_FILE))  # fmt: skip
         labels[PAPER_COEFFICIENT] = PAPER_COEFFICIENT_LABEL
     fillers["linear"] = ClassicalFill("linear")
-    held_out = {}
+    held_out, seed0, takes = {}, {}, {}
     for gap in GAPS:
-        errors, takes = held_out_errors(ds, fillers, gap)
-        held_out[str(gap)] = {"gaps": int(len(takes)), "takes": int(len(np.unique(takes))), "rows": summarize(errors, takes, n_boot)}
+        seed0[gap], takes[gap] = held_out_errors(ds, fillers, gap)
+        held_out[str(gap)] = {"gaps": int(len(takes[gap])), "takes": int(len(np.unique(takes[gap]))),
+                              "rows": summarize(seed0[gap], takes[gap], n_boot)}  # fmt: skip
     networks = seed_networks(models, seed_runs)
-    training_seeds = training_seed_rows(ds, networks, n_boot) if max(len(f) for f in networks.values()) > 1 else None
+    training_seeds = training_seed_rows(ds, networks, seed0, takes, n_boot) if max(len(f) for f in networks.values()) > 1 else None
     seed_rows = {}  # the other training seeds' networks, composed like seed 0's
     if training_seeds is not None:
         assert seed_runs is not None
         for m, files in networks.items():
             for k, f in enumerate(files[1:], start=1):
                 folder = models_folder(seed_runs / "models" / f"{m}_{k}", models / LOCAL / MODEL_FILE, NETWORKS[m], f)
-                seed_rows[f"{m}@{k}"] = (m, folder)
+                seed_rows[seed_key(m, k)] = (m, folder)
     pairs = [BENCHMARK_PAIR, *draw_pairs(ds, n_pairs)]
     root, head, seq = composition_errors(data, {**rows, **seed_rows}, pairs, seeds)
     if training_seeds is not None:
-        training_seeds["composition"] = {
-            key: seed_bootstrap({m: np.stack([errors[m]] + [errors[f"{m}@{k}"] for k in range(1, len(networks[m]))]) for m in networks},
-                                seq, n_boot)
-            for key, errors in (("heading_deg", head), ("root_mm", root))
-        }  # fmt: skip
+        training_seeds["composition"] = {key: seed_bootstrap(stack_seeds(errors, networks), seq, n_boot)
+                                         for key, errors in (("heading_deg", head), ("root_mm", root))}  # fmt: skip
     root = {m: v for m, v in root.items() if m in rows}
     head = {m: v for m, v in head.items() if m in rows}
     return {"models": str(models), "paper_coefficient": None if paper_coefficient is None else str(paper_coefficient),
@@ -268,34 +275,32 @@ def _diff(row: dict, digits: int = 1) -> str:
     return f"{d['mean']:+.{digits}f} [{lo:+.{digits}f}, {hi:+.{digits}f}]: {verdict}"
 
 
+def _beaten(r: dict, rows: dict, count_seeds: bool = False) -> str:
+    """The ablations COSMO beats beyond the 95 % interval in `rows`, in words."""
+    names = []
+    for m in ("baseline1", "baseline2", "baseline3"):
+        if rows[m]["minus_cosmo"]["ci"][0] > 0:
+            n = rows[m].get("seeds", 1)
+            names.append(f"{r['labels'][m]} ({n} seed{'s' * (n > 1)})" if count_seeds else r["labels"][m])
+    return ", ".join(names) if names else "none of its ablations"
+
+
 def verdicts(r: dict) -> list[str]:
     """The claims in plain words, read off the intervals."""
     out = []
     for gap, g in r["held_out"].items():
-        rows = g["rows"]
-        beaten = [r["labels"][m] for m in ("baseline1", "baseline2", "baseline3") if rows[m]["minus_cosmo"]["ci"][0] > 0]
-        out.append(f"- Held-out gaps of {gap} frames: COSMO's error is below "
-                   + (", ".join(beaten) if beaten else "none of its ablations") + " beyond the 95 % interval.")  # fmt: skip
+        out.append(f"- Held-out gaps of {gap} frames: COSMO's error is below {_beaten(r, g['rows'])} beyond the 95 % interval.")
     comp = r["composition"]
     for key, unit in (("heading_deg", "heading"), ("root_mm", "root position")):
-        rows = comp[key]
-        beaten = [r["labels"][m] for m in ("baseline1", "baseline2", "baseline3") if rows[m]["minus_cosmo"]["ci"][0] > 0]
-        out.append(f"- Reaching the next piece in composition ({unit}): COSMO is closer than "
-                   + (", ".join(beaten) if beaten else "none of its ablations") + " beyond the 95 % interval.")  # fmt: skip
-    for gap, g in (r["training_seeds"]["held_out"] if r.get("training_seeds") else {}).items():
-        rows = g["rows"]
-        beaten = [f"{r['labels'][m]} ({rows[m]['seeds']} seed{'s' * (rows[m]['seeds'] > 1)})" for m in ("baseline1", "baseline2", "baseline3")
-                  if rows[m]["minus_cosmo"]["ci"][0] > 0]  # fmt: skip
-        out.append(f"- Over training seeds ({rows['cosmo']['seeds']} of COSMO), held-out gaps of {gap} frames: COSMO's error is below "
-                   + (", ".join(beaten) if beaten else "none of its ablations") + " beyond the 95 % interval.")  # fmt: skip
+        out.append(f"- Reaching the next piece in composition ({unit}): COSMO is closer than {_beaten(r, comp[key])} beyond the 95 % interval.")
     if r.get("training_seeds"):
+        for gap, g in r["training_seeds"]["held_out"].items():
+            out.append(f"- Over training seeds ({g['rows']['cosmo']['seeds']} of COSMO), held-out gaps of {gap} frames: COSMO's error is "
+                       f"below {_beaten(r, g['rows'], True)} beyond the 95 % interval.")  # fmt: skip
         comp = r["training_seeds"]["composition"]
         for key, unit in (("heading_deg", "heading"), ("root_mm", "root position")):
-            rows = comp[key]
-            beaten = [f"{r['labels'][m]} ({rows[m]['seeds']} seed{'s' * (rows[m]['seeds'] > 1)})" for m in ("baseline1", "baseline2", "baseline3")
-                      if rows[m]["minus_cosmo"]["ci"][0] > 0]  # fmt: skip
             out.append(f"- Over training seeds, reaching the next piece in composition ({unit}): COSMO is closer than "
-                       + (", ".join(beaten) if beaten else "none of its ablations") + " beyond the 95 % interval.")  # fmt: skip
+                       f"{_beaten(r, comp[key], True)} beyond the 95 % interval.")  # fmt: skip
     if PAPER_COEFFICIENT in r["labels"]:
         for gap, g in r["held_out"].items():
             lo, hi = g["rows"][PAPER_COEFFICIENT]["minus_cosmo"]["ci"]
