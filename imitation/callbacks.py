@@ -149,6 +149,29 @@ class UpdateThreads(BaseCallback):
         return True
 
 
+class WallClockLimit(BaseCallback):
+    """Stops training once `limit_s` seconds of wall time have passed since training started (the
+    check runs every environment step, so it stops within one step of the limit)."""
+
+    def __init__(self, limit_s: float, clock=time.perf_counter) -> None:
+        super().__init__()
+        if not limit_s > 0:
+            raise ValueError(f"the wall-clock limit must be > 0 s, got {limit_s}")
+        self.limit_s = float(limit_s)
+        self.clock = clock
+        self.start_s: float | None = None
+        self.stopped = False
+
+    def _on_training_start(self) -> None:
+        self.start_s = self.clock()
+
+    def _on_step(self) -> bool:
+        if self.clock() - self.start_s >= self.limit_s:
+            self.stopped = True
+            return False
+        return True
+
+
 class SaveVecNormalize(BaseCallback):
     """Saves the training VecNormalize statistics (use as EvalCallback's callback_on_new_best, so
     best/best_model.zip gets the observation normalisation it was evaluated with)."""

@@ -185,6 +185,10 @@ class TrainConfig:
     """Run folder (default: runs/<clip stem> under the current directory)."""
     timesteps: int = 5_000_000
     """Total environment samples to train for (with --resume: the total, counting earlier ones)."""
+    max_wall_s: float | None = None
+    """Stop training after this many seconds of wall time in this process, even before --timesteps
+    (the final model, statistics and checkpoint are written as at the end; --resume continues from
+    there). None: no limit. The learning-rate schedule still runs over --timesteps."""
     envs: int = 16
     """Parallel environments (imitation.vec_env.WorkerVecEnv over --workers processes; DummyVecEnv
     in-process when 1)."""
@@ -225,6 +229,8 @@ class TrainConfig:
                                        f"{self.workers}, {self.env_groups}")  # fmt: skip
         if self.checkpoint_every < 1 or self.eval_every < 1 or self.eval_episodes < 1:
             raise ImitationConfigError("checkpoint_every, eval_every and eval_episodes must be >= 1")
+        if self.max_wall_s is not None and not self.max_wall_s > 0:
+            raise ImitationConfigError(f"max_wall_s must be > 0 seconds (or none), got {self.max_wall_s}")
         if self.torch_threads < 1:
             raise ImitationConfigError(f"torch_threads must be >= 1, got {self.torch_threads}")
         if self.clip is not None and self.clips:

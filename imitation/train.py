@@ -33,7 +33,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecNormalize
 from cosmo.data.clip import load_clip, save_clip
 from cosmo.data.errors import ClipFormatError
 from cosmo.dataclass_cli import add_arguments, flatten, from_dict, given_options, merge, to_dict
-from imitation.callbacks import LearningCurveWriter, SaveVecNormalize, TrainingEpisodeStats, UpdateThreads, best_eval_return
+from imitation.callbacks import LearningCurveWriter, SaveVecNormalize, TrainingEpisodeStats, UpdateThreads, WallClockLimit, best_eval_return
 from imitation.clip_source import ensure_retargeted, file_sha256
 from imitation.config import EnvConfig, TrainConfig
 from imitation.env import TrackingEnv
@@ -306,9 +306,11 @@ def train(config: TrainConfig, overrides: dict | None = None) -> RunFolder:
                 save_vecnormalize=True,
             ),
             eval_callback,
+            *([WallClockLimit(config.max_wall_s)] if config.max_wall_s is not None else []),
         ]
     )
     remaining = config.timesteps - model.num_timesteps
+    start_samples = model.num_timesteps
     t0 = time.perf_counter()
     try:
         if remaining > 0:
@@ -331,7 +333,9 @@ def train(config: TrainConfig, overrides: dict | None = None) -> RunFolder:
         venv.close()
         eval_venv.close()
     wall = time.perf_counter() - t0
-    print(f"trained {max(remaining, 0)} samples in {wall:.1f} s ({max(remaining, 0) / max(wall, 1e-9):.0f} samples/s); run: {run.root}")
+    trained = model.num_timesteps - start_samples
+    limit = f", stopped at the {config.max_wall_s:.0f} s wall-clock limit" if model.num_timesteps < config.timesteps else ""
+    print(f"trained {trained} samples in {wall:.1f} s ({trained / max(wall, 1e-9):.0f} samples/s{limit}); run: {run.root}")
     return run
 
 

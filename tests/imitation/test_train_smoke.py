@@ -13,8 +13,8 @@ import pytest
 
 from imitation import evaluate, train
 from imitation.callbacks import read_curve
-from imitation.config import EvalConfig
-from imitation.errors import RunFolderError
+from imitation.config import EvalConfig, TrainConfig
+from imitation.errors import ImitationConfigError, RunFolderError
 from imitation.run_folder import RunFolder, read_run_config
 
 REPO = Path(__file__).resolve().parents[2]
@@ -156,14 +156,15 @@ def test_a_version_1_run_config_reads_as_it_ran(run_dir: Path, tmp_path: Path) -
     old = tmp_path / "old_run"
     shutil.copytree(run_dir, old)
     record = json.loads((old / "config.json").read_text())
-    assert record["version"] == 4 and record["train"]["env_groups"] == 1
+    assert record["version"] == 5 and record["train"]["env_groups"] == 1 and record["train"]["max_wall_s"] is None
     record["train"]["env_groups"] = 2
     (old / "config.json").write_text(json.dumps(record))
     assert read_run_config(RunFolder(old))[0].env_groups == 2
-    del record["train"]["env_groups"]
+    del record["train"]["env_groups"], record["train"]["max_wall_s"]
     record["version"] = 3  # version 3 predates env_groups: its runs collected synchronously
     (old / "config.json").write_text(json.dumps(record))
     assert read_run_config(RunFolder(old))[0].env_groups == 1
+    assert read_run_config(RunFolder(old))[0].max_wall_s is None  # version 4 predates the wall-clock limit
     record["version"] = 1
     del record["train"]["ppo"]["learning_rate_schedule"]
     del record["train"]["env"]["physics_hz"], record["train"]["env"]["contact_check"]
@@ -181,3 +182,32 @@ def test_a_version_1_run_config_reads_as_it_ran(run_dir: Path, tmp_path: Path) -
     (old / "config.json").write_text(json.dumps(record))
     with pytest.raises(RunFolderError, match="config version 99"):
         read_run_config(RunFolder(old))
+
+
+def test_the_wall_clock_limit_stops_training_at_its_limit() -> None:
+    from imitation.callbacks import WallClockLimit
+
+    now = [100.0]
+    limit = WallClockLimit(5.0, clock=lambda: now[0])
+    limit._on_training_start()
+    now[0] = 104.9
+    assert limit._on_step() and not limit.stopped
+    now[0] = 105.0
+    assert not limit._on_step() and limit.stopped
+    with pytest.raises(ValueError, match="> 0"):
+        WallClockLimit(0.0)
+    with pytest.raises(ImitationConfigError, match="max_wall_s"):
+        TrainConfig(clip=Path("x.npz"), max_wall_s=-1.0)
+
+
+def test_a_run_stopped_by_its_wall_clock_limit_is_complete_and_resumes(walk_raw_clip_path: Path, tmp_path: Path) -> None:
+    out = tmp_path / "limited"
+    argv = ["--clip", str(walk_raw_clip_path), "--out", str(out), "--timesteps", "1000000", "--envs", "2", "--workers", "1",
+            "--max-wall-s", "2", "--eval-every", "256", "--checkpoint-every", "256", "--no-progress-bar", "--no-tensorboard", *SMALL]  # fmt: skip
+    assert train.main(argv) == 0
+    run = RunFolder(out)
+    assert run.final_model.is_file() and run.final_vecnormalize.is_file()
+    stopped_at = run.latest_checkpoint()[2]
+    assert 0 < stopped_at < 1_000_000  # stopped by the limit, not by --timesteps
+    assert train.main(["--out", str(out), "--resume", "--timesteps", str(stopped_at + 256), "--no-progress-bar"]) == 0
+    assert run.latest_checkpoint()[2] >= stopped_at + 256
