@@ -4,12 +4,8 @@
 
 The paper's diversity (the std of every root-relative joint coordinate) and APD reward any
 variation, including broken bodies and a character that drifts away: the VAE and GAN "win" by
-metres of drift. Here every sample is first judged by the same plausibility gate, with bounds
-taken from the real motion of this run (D_R walking takes):
-
-  * bone-length std <= 5 mm (a body that keeps its bones),
-  * foot skate <= 1.3x mocap's and penetration <= 5 mm (feet that stay on the ground),
-
+metres of drift. Here every sample is first judged by the same plausibility gate
+(benchmarks.generation.gate), with bounds taken from the real motion of this run (D_R walking takes),
 and diversity is measured over the samples that pass only, root-relative (each frame in its own
 ground frame, so drift does not count): the std of all joints (the paper's measure) and APD
 between the K samples of a pair. A method whose samples fail the gate has no plausible variety to
@@ -29,36 +25,14 @@ from tqdm import tqdm
 
 from benchmarks.cleanup_ablation import BENCHMARK_PAIR, WALKS, draw_pairs
 from benchmarks.common import REPO, RESULTS, header, write_results
-from benchmarks.generation_metrics import root_relative
+from benchmarks.generation.gate import Gate, gated_diversity, plausibility
+from benchmarks.generation_metrics import apd, root_relative
 from benchmarks.rows import named_rows
-from cosmo.cleanup.bones import bone_length_std_mm
 from cosmo.data.dataset import load_dataset
 from cosmo.generate import GenerateConfig, generate
-from sim.metrics.kinematic import joint_metrics
 
 #: The compared generators (benchmarks.rows), labelled by their table labels.
 ROWS = named_rows("cosmo", "cosmo-paper", "baseline3", "vae", "gan", "copy-paste", "linear")
-BONE_STD_MAX_MM = 5.0
-SKATE_FACTOR = 1.3
-PENETRATION_MAX_MM = 5.0
-
-
-def plausibility(positions: np.ndarray) -> dict[str, float]:
-    m = joint_metrics(positions, 30.0)
-    return {"bone_std_mm": bone_length_std_mm(positions), "skate_mm_per_frame": m["skate_mm_per_frame"], "penetration_mm": m["penetration_mm"]}
-
-
-def passes(p: dict[str, float], skate_max: float) -> bool:
-    return p["bone_std_mm"] <= BONE_STD_MAX_MM and p["skate_mm_per_frame"] <= skate_max and p["penetration_mm"] <= PENETRATION_MAX_MM
-
-
-def apd_root_relative(seqs: list[np.ndarray]) -> float | None:
-    """Mean pairwise joint distance between root-relative sequences (m); None for fewer than two."""
-    if len(seqs) < 2:
-        return None
-    rel = [root_relative(s) for s in seqs]
-    d = [np.linalg.norm(rel[i] - rel[j], axis=-1).mean() for i in range(len(rel)) for j in range(i + 1, len(rel))]
-    return float(np.mean(d))
 
 
 def generated(data: Path, models: Path, method: str, variant: str, start: str, end: str, seed: int) -> np.ndarray:
@@ -69,41 +43,19 @@ def generated(data: Path, models: Path, method: str, variant: str, start: str, e
 def run(data: Path, models: Path, n_pairs: int, samples: int) -> dict:
     ds = load_dataset(data)
     real = [ds.clip_positions(i).astype(np.float64) for i in ds.indices("ref") if ds.content[i] in WALKS and len(ds.clip_positions(i)) >= 120]
-    real_p = [plausibility(p) for p in real]
-    skate_max = SKATE_FACTOR * float(np.mean([p["skate_mm_per_frame"] for p in real_p]))
+    gate = Gate.from_real(real)
     pairs = [BENCHMARK_PAIR, *draw_pairs(ds, n_pairs)]
     rows = {}
     for row in ROWS:
-        label, method, variant = row.label, row.method, row.variant
-        kept_all, apd_plausible, apd_raw, judged = [], [], [], []
-        for start, end in tqdm(pairs, desc=label):
-            seqs = [generated(data, models, method, variant, start, end, s) for s in range(samples)]
-            checks = [plausibility(s) for s in seqs]
-            ok = [s for s, c in zip(seqs, checks) if passes(c, skate_max)]
-            judged += checks
-            kept_all += ok
-            apd_raw.append(float(np.mean([np.linalg.norm(seqs[i] - seqs[j], axis=-1).mean()
-                                          for i in range(len(seqs)) for j in range(i + 1, len(seqs))])))  # fmt: skip
-            a = apd_root_relative(ok)
-            if a is not None:
-                apd_plausible.append(a)
-        pooled = np.concatenate([root_relative(s) for s in kept_all]) if kept_all else None
-        rows[label] = {
-            "samples": len(judged),
-            "plausible_fraction": len(kept_all) / len(judged),
-            "mean_bone_std_mm": float(np.mean([c["bone_std_mm"] for c in judged])),
-            "mean_skate_mm_per_frame": float(np.mean([c["skate_mm_per_frame"] for c in judged])),
-            "diversity_std_plausible_cm": None if pooled is None else float(pooled.reshape(len(pooled), -1).std(axis=0).mean() * 100),
-            "apd_root_relative_plausible_cm": float(np.mean(apd_plausible) * 100) if apd_plausible else None,
-            "pairs_with_two_plausible": len(apd_plausible),
-            "apd_raw_cm": float(np.mean(apd_raw) * 100),
-        }
-        print(f"[diversity] {label}: {rows[label]}", flush=True)
+        by_pair = [[generated(data, models, row.method, row.variant, start, end, s) for s in range(samples)]
+                   for start, end in tqdm(pairs, desc=row.label)]  # fmt: skip
+        rows[row.label] = gated_diversity(by_pair, gate)
+        rows[row.label]["apd_raw_cm"] = float(np.mean([apd(seqs) for seqs in by_pair]) * 100)
+        print(f"[diversity] {row.label}: {rows[row.label]}", flush=True)
     pooled_real = np.concatenate([root_relative(p) for p in real])
-    mocap = {"clips": len(real), "plausible_fraction": float(np.mean([passes(p, skate_max) for p in real_p])),
+    mocap = {"clips": len(real), "plausible_fraction": float(np.mean([gate.passes(plausibility(p)) for p in real])),
              "diversity_std_cm": float(pooled_real.reshape(len(pooled_real), -1).std(axis=0).mean() * 100)}  # fmt: skip
-    return {"pairs": pairs, "samples_per_pair": samples, "gate": {"bone_std_max_mm": BONE_STD_MAX_MM, "skate_max_mm_per_frame": skate_max,
-            "penetration_max_mm": PENETRATION_MAX_MM}, "rows": rows, "mocap": mocap}  # fmt: skip
+    return {"pairs": pairs, "samples_per_pair": samples, "gate": gate.as_dict(), "rows": rows, "mocap": mocap}
 
 
 def fmt(v: float | None, nd: int = 1) -> str:

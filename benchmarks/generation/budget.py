@@ -20,14 +20,18 @@ class Budget:
     max_steps: int
     """Cap on optimisation steps per training (0 = none; the quick run's smoke budget)."""
     samples: int
-    """Generated sequences per method (seeds 0..samples-1)."""
+    """Generated sequences per method and (s_0, s_L) pair (seeds 0..samples-1)."""
+    pairs: int
+    """(s_0, s_L) pairs of the diversity study (generation_quality's and pairs from held-out walking takes)."""
     fractions: tuple[float, ...]
-    """Fractions of the training data in the diversity study."""
+    """Fractions of the networks' training data, and of the bank, in the diversity study."""
+    unseen_styles: tuple[str, ...]
+    """Styles left out of D_T one at a time in the unseen-style study (none: every style of the held-out walks)."""
     tsne_points: int
     """Style windows per split in the t-SNE."""
     gap_stride: int
     """Frames between the held-out transition gaps."""
 
 
-FULL = Budget(local_epochs=10, recurrent_epochs=10, transition_epochs=0, max_steps=0, samples=10, fractions=FRACTIONS, tsne_points=1500, gap_stride=20)
-QUICK = Budget(local_epochs=1, recurrent_epochs=1, transition_epochs=1, max_steps=15, samples=3, fractions=(0.3, 1.0), tsne_points=200, gap_stride=60)
+FULL = Budget(local_epochs=10, recurrent_epochs=10, transition_epochs=0, max_steps=0, samples=10, pairs=4, fractions=FRACTIONS, unseen_styles=(), tsne_points=1500, gap_stride=20)
+QUICK = Budget(local_epochs=1, recurrent_epochs=1, transition_epochs=1, max_steps=15, samples=3, pairs=2, fractions=(0.3, 1.0), unseen_styles=("elderly",), tsne_points=200, gap_stride=60)

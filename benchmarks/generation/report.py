@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from benchmarks.common import fmt, provenance, table_head
-from benchmarks.generation.diversity import DIVERSITY_METHODS
+from benchmarks.generation.diversity import SWEEP_METHODS
 
 
 def transition_table(tr: dict) -> list[str]:
@@ -16,15 +16,41 @@ def transition_table(tr: dict) -> list[str]:
     return lines
 
 
-def diversity_table(rows: dict) -> list[str]:
-    """Study 1's table: std and APD (cm) per data fraction, the training data's std below."""
-    lines = table_head("data", *(f"{m.upper()} {what} (cm)" for what in ("std", "APD") for m in DIVERSITY_METHODS))
-    for k, row in rows.items():
-        if "mocap" in row:
-            lines.append(f"| {k} | {row['mocap']['diversity_std_m'] * 100:.1f} (mocap) | | | | | |")
-            continue
-        cells = [f"{row[m]['diversity_std_m'] * 100:.1f}" for m in DIVERSITY_METHODS] + [f"{row[m]['apd_m'] * 100:.1f}" for m in DIVERSITY_METHODS]
-        lines.append(f"| {k} | " + " | ".join(cells) + " |")
+def _cm(v: float | None) -> str:
+    """A diversity cell: a dash where too few samples passed the gate to measure it."""
+    return fmt(float("nan") if v is None else v, 1)
+
+
+def diversity_table(d: dict) -> list[str]:
+    """Study 1's tables: per sweep, fraction and method the share of samples passing the plausibility
+    gate and the diversity of those that pass (std and APD, cm)."""
+    lines = []
+    for sweep, rows in d["sweeps"].items():
+        methods = SWEEP_METHODS[sweep]
+        what = "the networks' training data (bank whole)" if sweep == "networks" else "the bank D_R (shipped networks)"
+        lines += ["", f"Fraction of {what}:", ""]
+        lines += table_head("fraction", *(f"{m.upper()} {col}" for m in methods for col in ("plausible", "std (cm)", "APD (cm)")))
+        for pct, row in rows.items():
+            cells = [c for m in methods for c in (f"{row[m]['plausible_fraction'] * 100:.0f}%", _cm(row[m]["diversity_std_plausible_cm"]),
+                                                    _cm(row[m]["apd_root_relative_plausible_cm"]))]  # fmt: skip
+            lines.append(f"| {pct} | " + " | ".join(cells) + " |")
+    m, g = d["mocap"], d["gate"]
+    lines += ["", f"Real motion: the {m['clips']} D_R walking takes have diversity std {m['diversity_std_cm']:.1f} cm "
+              f"({m['plausible_fraction'] * 100:.0f}% pass the gate); the training data D_T {m['training_data_std_cm']:.1f} cm. "
+              f"Gate per sample: bone-length std <= {g['bone_std_max_mm']:g} mm, foot skate <= {g['skate_max_mm_per_frame']:.1f} mm/frame, "
+              f"penetration <= {g['penetration_max_mm']:g} mm. {len(d['pairs'])} (s_0, s_L) pairs x {d['samples_per_pair']} seeds per cell."]  # fmt: skip
+    return lines
+
+
+def unseen_style_table(u: dict) -> list[str]:
+    """Study 6's table: per left-out style, the share of sequences the judge calls that style and its
+    mean probability, under each condition."""
+    lines = table_head("style X", *(f"{c}: judged X / p(X)" for c in u["conditions"]))
+    for style, row in u["rows"].items():
+        lines.append(f"| {style} | " + " | ".join(f"{row[c]['judged_x'] * 100:.0f}% / {row[c]['p_x']:.2f}" for c in u["conditions"]) + " |")
+    acc = u["judge_accuracy_d_r"]
+    lines += ["", f"The judge calls {acc['overall'] * 100:.0f}% of the held-out D_R walking takes by their own style "
+              f"({', '.join(f'{k} {v * 100:.0f}%' for k, v in acc['per_style'].items())})."]  # fmt: skip
     return lines
 
 
@@ -63,10 +89,17 @@ def markdown(r: dict) -> str:
         f"## Transition error on held-out D_R gaps (P = {tr['P']}, {tr['gaps']} gaps)",
         *transition_table(tr),
         "",
-        "## Diversity against the fraction of training data (K samples sharing s_0, s_L)",
+        "## Plausible diversity against the fraction of data (networks' training data, and the bank separately)",
         *diversity_table(r["diversity"]),
         "",
         f"![diversity](generation_quality{sfx}_diversity.png)",
+        "",
+        "## A style the networks never saw (leave-style-out), judged by a style classifier of real motion",
+        "",
+        "Per style X: the local network trained without X's D_T takes, every reference given the style of a held-out take of X;",
+        "beside it the same generation with the network that saw X (same budget), and the references in their own styles.",
+        "",
+        *unseen_style_table(r["unseen_style"]),
         "",
         "## Kinematic plausibility of whole sequences (480 frames, 3 references, same s_0, s_L, seeds)",
         *kinematics_table(r["plausibility"]),

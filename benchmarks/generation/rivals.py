@@ -39,35 +39,46 @@ def transition_rival(shipped_global: Path, data: Path, name: str, budget: Budget
     return TrainRun("global", train, baseline_options(name, arch))
 
 
-def fraction_dataset(ds: MotionDataset, fraction: float, path: Path) -> Path:
-    """The dataset with only a seeded `fraction` of each split's clips (D_T and D_R alike)."""
+def fraction_dataset(ds: MotionDataset, fraction: float, path: Path, splits: tuple[str, ...] = ("train", "ref"),
+                     keep: tuple[str, ...] = (START, END)) -> Path:
+    """The dataset with only a seeded `fraction` of the clips of each split in `splits` (the other
+    split whole), plus the takes of the states in `keep` (CLIP:FRAME specs)."""
+    if not 0.0 < fraction <= 1.0:
+        raise ValueError(f"a data fraction must be in (0, 1], got {fraction}")
+    unknown = sorted(set(splits) - {"train", "ref"})
+    if unknown:
+        raise ValueError(f"unknown split(s) {unknown}; the splits are 'train' (D_T) and 'ref' (D_R)")
     rng = np.random.default_rng(0)
-    keep = np.zeros(ds.n_clips, bool)
+    keep_mask = np.zeros(ds.n_clips, bool)
     for split in ("train", "ref"):
         idx = ds.indices(split)
-        keep[rng.choice(idx, size=max(1, int(round(fraction * len(idx)))), replace=False)] = True
-    for spec in (START, END):  # the shared states stay available
-        keep[ds.clip_index(spec.split(":")[0])] = True
-    idx = np.flatnonzero(keep)
-    lengths = ds.clip_lengths()[idx]
-    frames = np.concatenate([np.arange(ds.clip_starts[i], ds.clip_starts[i + 1]) for i in idx])
-    sub = MotionDataset(ds.positions[frames], ds.contacts[frames], np.concatenate([[0], np.cumsum(lengths)]),
-                        ds.names[idx], ds.content[idx], ds.style[idx], ds.split[idx], ds.fps,
-                        {**ds.meta, "clips": [ds.meta["clips"][i] for i in idx], "fraction": fraction})  # fmt: skip
-    return sub.save(path)
+        if split in splits:
+            keep_mask[rng.choice(idx, size=max(1, int(round(fraction * len(idx)))), replace=False)] = True
+        else:
+            keep_mask[idx] = True
+    for spec in keep:  # the shared states stay available
+        keep_mask[ds.clip_index(spec.split(":")[0])] = True
+    idx = np.flatnonzero(keep_mask)
+    meta = {**ds.meta, "fraction": fraction, **({} if set(splits) == {"train", "ref"} else {"fraction_of": list(splits)})}
+    return ds.subset(idx, meta).save(path)
 
 
-def fraction_models(cache: Path, ds: MotionDataset, f: float, budget: Budget) -> tuple[Path, Path, Path, Path]:
-    """(dataset, local, VAE, GAN model files) trained (cached) on a fraction `f` of the data, with
-    the same number of optimisation steps at every fraction (epochs scaled by 1 / f)."""
+def local_model(cache: Path, data: Path, f: float, budget: Budget) -> Path:
+    """The local network trained (cached) on `data`, a fraction `f` of the training data, with
+    budget.local_epochs / f epochs (the same optimisation steps at every fraction)."""
+    train = TrainConfig(data=data, max_steps=budget.max_steps, epochs=int(np.ceil(budget.local_epochs / f)))
+    return train_cached(cache, TrainRun("local", train, LocalTrainConfig()), f"local_{Path(data).stem.removeprefix('data_')}")
+
+
+def fraction_models(cache: Path, ds: MotionDataset, f: float, budget: Budget) -> tuple[Path, Path, Path]:
+    """(dataset, VAE, GAN model files) trained (cached) on a fraction `f` of their training data (D_T
+    and D_R), with the same number of optimisation steps at every fraction (epochs scaled by 1 / f)."""
     fdata = fraction_dataset(ds, f, cache / f"data_{int(f * 100)}.npz")
     base = TrainConfig(data=fdata, max_steps=budget.max_steps)
-    local_epochs = int(np.ceil(budget.local_epochs / f))
     recurrent = dataclasses.replace(base, epochs=int(np.ceil(budget.recurrent_epochs / f)), train_split="all", batch_size=64)
-    local = train_cached(cache, TrainRun("local", dataclasses.replace(base, epochs=local_epochs), LocalTrainConfig()), f"local_{int(f * 100)}")
     vae = train_cached(cache, TrainRun("vae", recurrent, RecurrentTrainConfig()), f"vae_{int(f * 100)}")
     gan = train_cached(cache, TrainRun("gan", dataclasses.replace(recurrent, lr=5e-5), RecurrentTrainConfig()), f"gan_{int(f * 100)}")
-    return fdata, local, vae, gan
+    return fdata, vae, gan
 
 
 def transition_rivals(cache: Path, data: Path, shipped: Path, budget: Budget) -> dict[str, Path]:
@@ -80,7 +91,7 @@ def rival_models(cache: Path, ds: MotionDataset, data: Path, shipped: Path, budg
     local and global models, Baseline1-3, and the VAE and GAN trained on all the data."""
     cache.mkdir(parents=True, exist_ok=True)
     baselines = transition_rivals(cache, data, shipped, budget)
-    _, _, vae, gan = fraction_models(cache, ds, 1.0, budget)
+    _, vae, gan = fraction_models(cache, ds, 1.0, budget)
     return models_folder(cache, "full", {"local": shipped / "local" / "model.pt", "global": shipped / "global" / "model.pt",
                                   **baselines, "vae": vae, "gan": gan})  # fmt: skip
 

@@ -14,10 +14,11 @@ from benchmarks.generation.budget import Budget
 from benchmarks.generation.diversity import diversity_study, plot_diversity
 from benchmarks.generation.kinematics import kinematic_study
 from benchmarks.generation.nonlinearity import nonlinearity_study
-from benchmarks.generation.rivals import rival_models, training_summary, transition_rivals
+from benchmarks.generation.rivals import fraction_dataset, local_model, rival_models, training_summary, transition_rivals
 from benchmarks.generation.sequences import END, START
 from benchmarks.generation.style_space import style_space_study
 from benchmarks.generation.transitions import transition_study
+from benchmarks.generation.unseen_style import unseen_style_study
 from cosmo.data.dataset import load_dataset
 from cosmo.methods import METHODS
 from cosmo.models.baselines.classical import FILLS, ClassicalFill
@@ -25,7 +26,7 @@ from cosmo.models.loaded import LocalModel, TransitionNet
 
 
 def run_studies(data: Path, models: Path, out: Path, cache: Path, budget: Budget, quick: bool) -> dict:
-    """Run the five studies with the shipped COSMO weights in `models` against the rivals (trained
+    """Run the six studies with the shipped COSMO weights in `models` against the rivals (trained
     into, or taken from, `cache`); the plots go into `out`, named generation_quality[_quick]_*.png.
     Returns the results record (header() included)."""
     cache.mkdir(parents=True, exist_ok=True)
@@ -59,6 +60,10 @@ def run_studies(data: Path, models: Path, out: Path, cache: Path, budget: Budget
     record["diversity"] = diversity_study(cache, ds, data, budget, models)
     plot_diversity(record["diversity"], out / f"generation_quality{suffix}_diversity.png")
     timing["diversity"] = time.perf_counter() - t
+    t = time.perf_counter()
+    seen_local = local_model(cache, fraction_dataset(ds, 1.0, cache / "data_train_100.npz", splits=("train",), keep=()), 1.0, budget)
+    record["unseen_style"] = unseen_style_study(cache, ds, budget, models, record["diversity"]["pairs"], seen_local, data)
+    timing["unseen_style"] = time.perf_counter() - t
     t = time.perf_counter()
     full_folder = rival_models(cache, ds, data, models, budget)
     record["plausibility"] = kinematic_study(data, full_folder, ds, budget.samples)

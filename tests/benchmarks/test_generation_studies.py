@@ -1,0 +1,112 @@
+"""The generation-quality studies' data protocols on real data: fractions of the training data and of
+the bank applied separately, the leave-style-out split, the style judge and the plausibility gate."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from benchmarks.cleanup_ablation import WALKS
+from benchmarks.generation.budget import QUICK
+from benchmarks.generation.gate import Gate, gated_diversity, plausibility
+from benchmarks.generation.rivals import fraction_dataset
+from benchmarks.generation.style_judge import StyleJudge, window_features
+from benchmarks.generation.unseen_style import style_source, unseen_style_study, without_training_style
+from cosmo.data.dataset import load_dataset
+from cosmo.data.errors import DatasetError
+
+
+@pytest.fixture(scope="module")
+def small(small_dataset_path: Path):
+    return load_dataset(small_dataset_path)
+
+
+def counts(ds) -> tuple[int, int]:
+    return int(np.sum(ds.split == "train")), int(np.sum(ds.split == "ref"))
+
+
+def test_the_fraction_of_the_bank_and_of_the_training_data_are_applied_separately(small, tmp_path: Path) -> None:
+    n_train, n_ref = counts(small)
+    bank = load_dataset(fraction_dataset(small, 0.5, tmp_path / "bank.npz", splits=("ref",), keep=()))
+    assert counts(bank) == (n_train, round(0.5 * n_ref))  # the networks' data whole, half the bank
+    train = load_dataset(fraction_dataset(small, 0.5, tmp_path / "train.npz", splits=("train",), keep=()))
+    assert counts(train) == (round(0.5 * n_train), n_ref)
+    assert set(train.names[train.split == "ref"]) == set(small.names[small.split == "ref"])
+    with pytest.raises(ValueError, match="unknown split.*'train' \\(D_T\\) and 'ref' \\(D_R\\)"):
+        fraction_dataset(small, 0.5, tmp_path / "x.npz", splits=("test",))
+    with pytest.raises(ValueError, match=r"\(0, 1\]"):
+        fraction_dataset(small, 0.0, tmp_path / "x.npz")
+    assert not (tmp_path / "x.npz").exists()
+
+
+def test_leaving_a_style_out_removes_its_training_takes_only(small, tmp_path: Path) -> None:
+    path, kept = without_training_style(small, "elderly", tmp_path / "no_elderly.npz")
+    out = load_dataset(path)
+    assert "elderly" not in set(out.style[out.split == "train"])
+    assert set(out.names[out.split == "ref"]) == set(small.names[small.split == "ref"])  # the bank keeps the style
+    n_train = counts(small)[0]
+    assert kept == pytest.approx(counts(out)[0] / n_train) and 0 < kept < 1
+    with pytest.raises(DatasetError, match="'martian'.*D_T styles are \\['active', 'elderly'"):
+        without_training_style(small, "martian", tmp_path / "bad.npz")
+    assert not (tmp_path / "bad.npz").exists()
+
+
+def test_the_style_judge_tells_real_styles_apart_on_takes_it_never_saw(small) -> None:
+    def takes(split):
+        idx = [i for i in small.indices(split) if small.content[i] in WALKS]
+        return [small.clip_positions(i) for i in idx], [str(small.style[i]) for i in idx]
+
+    judge = StyleJudge.fit(*takes("train"))
+    assert len(judge.styles) == 7
+    accuracy = judge.accuracy(*takes("ref"))
+    assert accuracy["overall"] >= 0.6  # chance is 1/7
+    with pytest.raises(ValueError, match="at least two styles"):
+        StyleJudge.fit(*[x[:1] for x in takes("train")])
+
+
+def test_the_judge_sees_style_not_where_or_how_big_the_body_is(small) -> None:
+    p = small.clip_positions(int(small.indices("train")[0])).astype(np.float64)
+    yaw = np.deg2rad(70.0)
+    rot = np.array([[np.cos(yaw), -np.sin(yaw), 0.0], [np.sin(yaw), np.cos(yaw), 0.0], [0.0, 0.0, 1.0]])
+    moved = p @ rot.T + np.array([3.0, -2.0, 0.0])
+    np.testing.assert_allclose(window_features(moved), window_features(p), atol=1e-6)
+    np.testing.assert_allclose(window_features(1.25 * p), window_features(p), atol=1e-6)  # a taller actor, the same walk
+    assert not np.allclose(window_features(p[::2]), window_features(p[: len(p[::2])]), atol=1e-3)  # twice as fast is not
+    with pytest.raises(ValueError, match=r"\(T, 21, 3\)"):
+        window_features(p[:, :20])
+
+
+def test_the_gate_fails_a_stretching_body_and_counts_only_what_passes(small) -> None:
+    real = [small.clip_positions(i).astype(np.float64) for i in small.indices("ref") if small.content[i] in WALKS]
+    gate = Gate.from_real(real)
+    good = min(real, key=lambda p: plausibility(p)["skate_mm_per_frame"])
+    assert gate.passes(plausibility(good))
+    stretched = good.copy()
+    stretched[::2, 1:] += 0.1 * (stretched[::2, 1:] - stretched[::2, :1])  # limbs 10 % longer every other frame
+    assert plausibility(stretched)["bone_std_mm"] > gate.bone_std_max_mm and not gate.passes(plausibility(stretched))
+    shifted = good + np.array([0.0, 0.3, 0.0])
+    d = gated_diversity([[good, shifted, stretched]], gate)
+    assert d["plausible_fraction"] == pytest.approx(2 / 3) and d["pairs_with_two_plausible"] == 1
+    assert d["apd_root_relative_plausible_cm"] == pytest.approx(0.0, abs=1e-6)  # a sideways shift is no variety
+    nothing = gated_diversity([[stretched]], gate)
+    assert nothing["diversity_std_plausible_cm"] is None and nothing["apd_root_relative_plausible_cm"] is None
+    with pytest.raises(ValueError, match="real motion"):
+        Gate.from_real([])
+
+
+def test_the_unseen_style_study_runs_end_to_end(small, small_dataset_path: Path, models_dir: Path, tmp_path: Path) -> None:
+    """A smoke run of the whole leave-style-out study at a tiny budget: wiring, not quality."""
+    from benchmarks.generation.rivals import local_model
+
+    budget = dataclasses.replace(QUICK, max_steps=2, samples=1, unseen_styles=("elderly",))
+    ref_walks = [str(small.names[i]) for i in small.indices("ref") if small.content[i] == "walk"]
+    pairs = [(f"{ref_walks[0]}:30", f"{ref_walks[1]}:40")]
+    seen = local_model(tmp_path, small_dataset_path, 1.0, budget)
+    out = unseen_style_study(tmp_path, small, budget, models_dir, pairs, seen, small_dataset_path)
+    row = out["rows"]["elderly"]
+    assert row["style_from"] == style_source(small, "elderly", pairs) and small.style[small.clip_index(row["style_from"])] == "elderly"
+    for condition in out["conditions"]:
+        assert row[condition]["sequences"] == 1 and 0.0 <= row[condition]["p_x"] <= 1.0
