@@ -25,6 +25,10 @@ class TransitionTrainConfig:
 
     model: TransitionConfig = inline(TransitionConfig(), "the network's architecture (what its model file records)")
     gap_min: int = doc("shortest gap drawn per batch (P = gap for the paper's fixed setting)", default=30)
+    goal_jitter_deg: float = doc("goal placement jitter: the 5 goal frames turned about their pelvis by up to this many degrees "
+                                 "(uniform), the gap's ground truth warped onto them (0: the paper's training)", default=0.0)
+    goal_jitter_m: float = doc("goal placement jitter: the goal frames shifted on the ground by this std in metres "
+                               "(0: the paper's training)", default=0.0)
     kind: str = doc("name stored in the model file ('global' for COSMO; baseline names otherwise)", default="global")
 
 
@@ -33,6 +37,33 @@ def baseline_options(name: str, arch: TransitionTrainConfig | None = None) -> Tr
     stored in its model file as kind `name`."""
     arch = arch or TransitionTrainConfig()
     return dataclasses.replace(arch, model=dataclasses.replace(arch.model, **BASELINE_SWITCHES[name]), kind=name)
+
+
+def smootherstep_t(u: torch.Tensor) -> torch.Tensor:
+    """6u^5 - 15u^4 + 10u^3 on [0, 1] (cosmo.cleanup.warp.smootherstep for tensors)."""
+    u = u.clamp(0.0, 1.0)
+    return u**3 * (u * (u * 6.0 - 15.0) + 10.0)
+
+
+def jitter_goal(raw: torch.Tensor, gap: int, yaw: torch.Tensor, shift_xy: torch.Tensor) -> torch.Tensor:
+    """Training windows (B, 10 + P', 21, 3), in the past context's ground frame, with their goal
+    placed elsewhere: the 5 frames after the first `gap` of the gap turned by `yaw` (B,) about the
+    vertical through each frame's pelvis and moved by `shift_xy` (B, 2); the gap's frames by the
+    same, blended in with a quintic smoothstep from nothing after the past context to all of it at
+    the goal (the transition warp of cosmo.cleanup.warp, applied to the ground truth), so that the
+    target is a motion that starts from the past and ends at the moved goal. The past context is
+    untouched and every frame is only turned and shifted, so bone lengths are kept."""
+    n = raw.shape[1]
+    t = torch.arange(n, dtype=raw.dtype)
+    w = smootherstep_t((t - (CONTEXT - 1)) / (gap + 1))  # 0 over the past context, 1 from the goal on
+    w = torch.where(t >= CONTEXT + gap, torch.ones_like(w), w)
+    a = yaw[:, None] * w[None, :]  # (B, n)
+    c, s = torch.cos(a), torch.sin(a)
+    pivot = raw[:, :, :1, :2]  # (B, n, 1, 2) pelvis ground projection
+    xy = raw[..., :2] - pivot
+    turned = torch.stack([c[..., None] * xy[..., 0] - s[..., None] * xy[..., 1], s[..., None] * xy[..., 0] + c[..., None] * xy[..., 1]], -1)
+    moved_xy = turned + pivot + (shift_xy[:, None, None, :] * w[None, :, None, None])
+    return torch.cat([moved_xy, raw[..., 2:]], dim=-1)
 
 
 def split_context(clips: torch.Tensor, gap: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
@@ -47,6 +78,8 @@ def transition_task(ds: MotionDataset, cfg: TrainConfig, arch: TransitionTrainCo
     mcfg = arch.model
     if not 1 <= arch.gap_min <= mcfg.gap:
         raise ValueError(f"gap_min must be in [1, gap={mcfg.gap}], got {arch.gap_min}")
+    if not (0.0 <= arch.goal_jitter_deg <= 180.0 and arch.goal_jitter_m >= 0.0):
+        raise ValueError(f"goal_jitter_deg must be in [0, 180] and goal_jitter_m >= 0, got {arch.goal_jitter_deg}, {arch.goal_jitter_m}")
     length = 2 * CONTEXT + mcfg.gap
     train_ds = with_split(ds, train_clip_mask(ds, cfg))
     local, _, _ = window_arrays(train_ds, "train", length, cfg.stride, with_mirror=cfg.mirror)
@@ -61,6 +94,12 @@ def transition_task(ds: MotionDataset, cfg: TrainConfig, arch: TransitionTrainCo
     def loss(idx: np.ndarray, rng: np.random.Generator) -> torch.Tensor:
         gap = int(rng.integers(arch.gap_min, mcfg.gap + 1))
         clips = xt[idx]
+        if arch.goal_jitter_deg > 0 or arch.goal_jitter_m > 0:  # the goal placed off its natural continuation
+            b = len(idx)
+            yaw = torch.as_tensor(rng.uniform(-1.0, 1.0, b) * np.deg2rad(arch.goal_jitter_deg), dtype=torch.float32)
+            shift = torch.as_tensor(rng.normal(0.0, 1.0, (b, 2)) * arch.goal_jitter_m, dtype=torch.float32)
+            raw = norm.decode(clips.transpose(1, 2)).reshape(b, length, 21, 3)
+            clips = norm.encode(jitter_goal(raw, gap, yaw, shift).reshape(b, length, 63)).transpose(1, 2)
         # the gap's frames and the 5 after it, taken from the start of the window
         before, target, after = split_context(clips, gap)
         out = model(before, after, gap)
@@ -83,6 +122,7 @@ def transition_task(ds: MotionDataset, cfg: TrainConfig, arch: TransitionTrainCo
             "normalizers": {"x": norm.state_dict()},
             "train_clips_of_10_plus_p": int(len(xt)),
             "gap_min": arch.gap_min,
+            "goal_jitter": {"deg": arch.goal_jitter_deg, "m": arch.goal_jitter_m},
         }
 
     return Task(arch.kind, model, len(xt), loss, validate, payload), mcfg

@@ -133,3 +133,39 @@ def test_the_same_run_twice_in_one_process_trains_the_same_weights(small_dataset
         weights.append(load_checkpoint(tmp_path / f"r{k}" / "model.pt", ("global",))["state_dict"])
     assert weights[0].keys() == weights[1].keys()
     assert all(torch.equal(weights[0][k], weights[1][k]) for k in weights[0])
+
+
+def test_goal_jitter_moves_the_goal_rigidly_and_leaves_the_past_alone(small_dataset_path) -> None:
+    from cosmo.cleanup.warp import smootherstep
+    from cosmo.data.dataset import load_dataset
+    from cosmo.models.features import heading_angle, root_xy
+    from cosmo.models.transition import CONTEXT
+    from cosmo.training.transition_task import jitter_goal, smootherstep_t
+
+    u = np.linspace(-0.2, 1.2, 15)
+    np.testing.assert_allclose(smootherstep_t(torch.as_tensor(u)).numpy(), smootherstep(u), atol=1e-12)
+    ds = load_dataset(small_dataset_path)
+    gap = 20
+    window = ds.clip_positions(int(ds.indices("train")[0]))[: 2 * CONTEXT + 40].astype(np.float64)
+    raw = torch.as_tensor(np.stack([window, window]))
+    yaw, shift = torch.tensor([0.5, 0.0]), torch.tensor([[0.2, -0.1], [0.0, 0.0]])
+    out = jitter_goal(raw, gap, yaw, shift).numpy()
+    np.testing.assert_allclose(out[1], window, atol=1e-12)  # no jitter, no change
+    np.testing.assert_allclose(out[0, :CONTEXT], window[:CONTEXT], atol=1e-12)  # the past context untouched
+    goal = slice(CONTEXT + gap, 2 * CONTEXT + gap)
+    turned = np.angle(np.exp(1j * (heading_angle(out[0, goal]) - heading_angle(window[goal]))))
+    np.testing.assert_allclose(turned, 0.5, atol=1e-9)  # the goal turned by the yaw...
+    np.testing.assert_allclose(root_xy(out[0, goal]) - root_xy(window[goal]), np.tile([0.2, -0.1], (CONTEXT, 1)), atol=1e-9)  # ...and moved
+    mid = heading_angle(out[0, CONTEXT + gap // 2]) - heading_angle(window[CONTEXT + gap // 2])
+    assert 0.1 < np.angle(np.exp(1j * mid)) < 0.4  # the gap's frames blend in between
+    pairwise = lambda f: np.linalg.norm(f[:, :, None] - f[:, None, :], axis=-1)  # noqa: E731
+    np.testing.assert_allclose(pairwise(out[0]), pairwise(window), atol=1e-9)  # every frame rigid: bones kept
+
+
+def test_global_training_with_goal_jitter_smoke(small_dataset_path, tmp_path) -> None:
+    out = tmp_path / "jitter"
+    assert run("global", small_dataset_path, out, "--epochs", "1", "--max-steps", "3", "--stride", "40",
+               "--goal-jitter-deg", "30", "--goal-jitter-m", "0.15") == 0  # fmt: skip
+    cfg = json.loads((out / "config.json").read_text())
+    assert cfg["goal_jitter_deg"] == 30.0 and cfg["goal_jitter_m"] == 0.15
+    assert run("global", small_dataset_path, tmp_path / "bad", "--goal-jitter-deg", "-5", "--max-steps", "1") == 2
