@@ -24,6 +24,8 @@ from typing import Protocol
 
 import numpy as np
 
+from scipy.ndimage import gaussian_filter1d
+
 from cosmo.models.features import Frame2D, frame_at, heading_angle, root_xy, wrap_angle
 from cosmo.models.loaded import LocalModel
 from cosmo.models.transition import CONTEXT
@@ -31,6 +33,14 @@ from cosmo.search import ReferenceBank, UnreachableError
 
 STYLE_MODES = ("bank", "own", "basis")
 STYLE_TRANSFERS = ("decode", "residual")
+
+
+def low_passed(change: np.ndarray, sigma_frames: float) -> np.ndarray:
+    """(N, T, 21, 3) per-window changes smoothed along time by a Gaussian of std `sigma_frames`
+    (edges held); unchanged for 0."""
+    if sigma_frames <= 0:
+        return change
+    return gaussian_filter1d(change, sigma_frames, axis=1, mode="nearest")
 
 
 @dataclass(frozen=True)
@@ -55,6 +65,11 @@ class ComposeConfig:
     (the paper). 'residual': the reference as recorded plus the style's change, decode(new style) -
     decode(own style); the network's reconstruction error (its frame-to-frame jitter and drift)
     cancels, and the recorded motion's detail is kept (the improved variant)."""
+    style_change_sigma_frames: float = 0.0
+    """Residual transfer only: the style's change, decode(new style) - decode(own style), low-passed
+    in time (Gaussian std, frames) before it is added. A style changes posture and timing; the
+    change's frame-to-frame part is the network's jitter, which the humanoid would need non-physical
+    root force to follow. 0: the change as decoded."""
     max_tries: int = 200
     """Attempts at sampling a feasible layout before giving up."""
     fps: float = 30.0
@@ -62,6 +77,8 @@ class ComposeConfig:
     def __post_init__(self) -> None:
         if self.style not in STYLE_MODES:
             raise ValueError(f"style must be one of {STYLE_MODES}, got {self.style!r}")
+        if self.style_change_sigma_frames < 0:
+            raise ValueError(f"style_change_sigma_frames must be >= 0, got {self.style_change_sigma_frames}")
         if self.style_transfer not in STYLE_TRANSFERS:
             raise ValueError(f"style_transfer must be one of {STYLE_TRANSFERS}, got {self.style_transfer!r}")
         if self.refs < 1:
@@ -278,7 +295,8 @@ def compose(
     if local is None:
         restyled = placed_local
     elif cfg.style_transfer == "residual":
-        restyled = placed_local + (local.restyle(placed_local, contacts, coeffs) - local.reconstruct(placed_local, contacts))
+        change = local.restyle(placed_local, contacts, coeffs) - local.reconstruct(placed_local, contacts)
+        restyled = placed_local + low_passed(change, cfg.style_change_sigma_frames)
     else:
         restyled = local.restyle(placed_local, contacts, coeffs)
     pieces = [f.to_world(p) for f, p in zip(frames, restyled)]

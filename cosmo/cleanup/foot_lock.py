@@ -26,10 +26,13 @@ from cosmo.data.skeletons import CANONICAL_JOINTS, JOINT_INDEX
 LEGS = tuple(tuple(JOINT_INDEX[f"{s}_{j}"] for j in ("hip", "knee", "ankle", "toe")) for s in ("l", "r"))
 
 
-def planted(positions: np.ndarray, fps: float, joint: int, speed_mps: float, height_margin_m: float = HEIGHT_MARGIN_M) -> np.ndarray:
-    """(T,) bool: the joint is low (within the margin of its 5th-percentile height) and slow."""
+def planted(positions: np.ndarray, fps: float, joint: int, speed_mps: float, height_margin_m: float = HEIGHT_MARGIN_M,
+            trusted: np.ndarray | None = None) -> np.ndarray:  # fmt: skip
+    """(T,) bool: the joint is low (within the margin of its 5th-percentile height over the
+    `trusted` frames, default all) and slow."""
     z = positions[:, joint, 2]
-    return (z < np.percentile(z, 5.0) + height_margin_m) & (joint_speed(positions[:, [joint]], fps)[:, 0] < speed_mps)
+    ground = np.percentile(z if trusted is None or not trusted.any() else z[trusted], 5.0)
+    return (z < ground + height_margin_m) & (joint_speed(positions[:, [joint]], fps)[:, 0] < speed_mps)
 
 
 def runs(mask: np.ndarray) -> list[tuple[int, int]]:
@@ -184,26 +187,32 @@ def place_toe(ankle: np.ndarray, goal: np.ndarray, length: np.ndarray, min_z: np
 
 
 def lock_feet(positions: np.ndarray, fps: float, blend_frames: int = 4, lock_speed_mps: float = 1.5, min_frames: int = 3,
-              clearance_m: float = 0.0, max_step_s: float = 1.0, max_foot_turn_rad: float = np.radians(20.0)) -> tuple[np.ndarray, dict]:  # fmt: skip
+              clearance_m: float = 0.0, max_step_s: float = 1.0, max_foot_turn_rad: float = np.radians(20.0),
+              trusted: np.ndarray | None = None) -> tuple[np.ndarray, dict]:  # fmt: skip
     """Positions (T, 21, 3) with footprints held and swings re-aimed (module docstring), no foot
     joint below the floor (z = 0, or the end state's own height where that is lower), and, with
     `clearance_m`, toes at least that high at mid-swing between two footprints (swing_clearance).
     The foot turns at most `max_foot_turn_rad` from its generated angle to the shank (place_toe),
     so the ankle is asked little more than the generated motion asks of it. Frames 0 and T-1 are
-    never moved. The summary counts the locked frames per joint."""
+    never moved. The summary counts the locked frames per joint. `trusted` (T,) bool: the frames
+    whose feet are known to meet the ground as recorded (a composition's reference pieces), from
+    which a planted foot's heights are taken; default all. Generated frames can have feet below
+    the floor or stuck to it, and a percentile over them would move every other frame's idea of
+    the ground."""
     out = np.asarray(positions, dtype=np.float64).copy()
     max_gap = int(round(max_step_s * fps))
     summary = {}
     for hip, knee, ankle, toe in LEGS:
-        ankle_planted = planted(out, fps, ankle, lock_speed_mps)
-        toe_planted = planted(out, fps, toe, lock_speed_mps)
+        ankle_planted = planted(out, fps, ankle, lock_speed_mps, trusted=trusted)
+        toe_planted = planted(out, fps, toe, lock_speed_mps, trusted=trusted)
         a_off, a_locked = lock_offsets(out[:, ankle], ankle_planted, blend_frames, min_frames, max_gap)
         t_off, t_locked = lock_offsets(out[:, toe], toe_planted, blend_frames, min_frames, max_gap)
         summary[CANONICAL_JOINTS[ankle]] = int(a_locked.sum())
         summary[CANONICAL_JOINTS[toe]] = int(t_locked.sum())
         floor_z = min(0.0, out[0, toe, 2], out[-1, toe, 2])
         # the ankle of a foot flat on the floor sits above it by the foot's own planted heights
-        ankle_floor_z = floor_z + max(np.percentile(out[:, ankle, 2], 5.0) - np.percentile(out[:, toe, 2], 5.0), 0.0)
+        heights = out if trusted is None or not trusted.any() else out[trusted]
+        ankle_floor_z = floor_z + max(np.percentile(heights[:, ankle, 2], 5.0) - np.percentile(heights[:, toe, 2], 5.0), 0.0)
         ankle_floor_z = min(ankle_floor_z, out[0, ankle, 2], out[-1, ankle, 2])
         lift = np.full(len(out), floor_z)
         if clearance_m > 0:

@@ -78,7 +78,11 @@ def clean_up(positions: np.ndarray, fps: float, seams: list[int], config: Cleanu
     if config.bones:
         out = project_bone_lengths(out, end_state_lengths(out))
     if config.feet:
-        out, locked = lock_feet(out, fps, config.foot_blend_frames, config.lock_speed_mps, config.min_lock_frames, config.clearance_m)
+        trusted = np.ones(len(out), dtype=bool)  # the reference pieces: every frame outside the transitions
+        for first, end in transition_spans(seams, len(out)):
+            trusted[first:end] = False
+        out, locked = lock_feet(out, fps, config.foot_blend_frames, config.lock_speed_mps, config.min_lock_frames, config.clearance_m,
+                                trusted=trusted)  # fmt: skip
         record["locked_frames"] = locked
     if config.smooth:
         out = low_pass(out, fps, config.cutoff_hz)

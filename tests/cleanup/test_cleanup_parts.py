@@ -166,3 +166,25 @@ def test_rotate_like_takes_one_direction_to_the_other() -> None:
     out = rotate_like(a, b, a)
     np.testing.assert_allclose(out / np.linalg.norm(out, axis=-1, keepdims=True), b / np.linalg.norm(b, axis=-1, keepdims=True), atol=1e-9)
     np.testing.assert_allclose(np.linalg.norm(rotate_like(a, b, v), axis=-1), np.linalg.norm(v, axis=-1), atol=1e-12)
+
+
+def test_planted_feet_are_found_from_the_trusted_frames_not_from_a_sunk_transition(walk) -> None:
+    """Generated frames can put a foot below the floor; the planted height then comes from the
+    recorded (trusted) frames, so the recorded stance is still found planted (with a percentile over
+    every frame only the sunk frames would count as on the ground)."""
+    from cosmo.cleanup.foot_lock import planted
+
+    toe = LEGS[0][3]
+    clean = walk[:200].copy()
+    sunk = clean.copy()
+    sunk[10:40, :, 2] -= 0.08  # a "transition" 8 cm into the floor
+    trusted = np.ones(len(sunk), dtype=bool)
+    trusted[10:40] = False
+    recorded = slice(60, 200)
+    expected = planted(clean, 30.0, toe, 1.5)[recorded]
+    assert expected.sum() > 20
+    np.testing.assert_array_equal(planted(sunk, 30.0, toe, 1.5, trusted=trusted)[recorded], expected)
+    assert planted(sunk, 30.0, toe, 1.5)[recorded].sum() < 0.5 * expected.sum()  # the percentile of every frame loses the stance
+    _, with_trust = lock_feet(sunk, 30.0, clearance_m=0.0, trusted=trusted)
+    _, without = lock_feet(sunk, 30.0, clearance_m=0.0)
+    assert with_trust["l_toe"] > without["l_toe"]  # the recorded footprints are held too, not only the sunk frames

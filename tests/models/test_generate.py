@@ -202,3 +202,21 @@ def test_residual_style_transfer_keeps_the_recorded_motion(bandai_dataset_path, 
             (("paper", paper), ("residual", residual), ("own", own))}  # fmt: skip
     assert jerk["own"] < 6.0, jerk  # mocap's own jerk is about 4 mm/frame^3
     assert jerk["residual"] < 0.7 * jerk["paper"], jerk
+    assert residual.meta["config"]["style_change_sigma_frames"] == 3.0 and paper.meta["config"]["style_change_sigma_frames"] == 0.0
+
+
+def test_the_style_change_is_low_passed_not_dropped() -> None:
+    """The improved variant's style change keeps its slow part (posture, timing) and loses its
+    frame-to-frame part (the network's jitter)."""
+    from cosmo.compose import ComposeConfig, low_passed
+
+    t = np.arange(120, dtype=np.float64)
+    slow = 0.03 * np.sin(2 * np.pi * t / 60.0)  # a 2 s sway: style
+    jitter = 0.01 * (-1.0) ** t  # frame-to-frame: noise
+    change = np.broadcast_to((slow + jitter)[None, :, None, None], (2, 120, 21, 3)).copy()
+    out = low_passed(change, 3.0)
+    np.testing.assert_allclose(out[0, 10:-10, 0, 0], slow[10:-10], atol=2e-3)  # the sway kept (within 2 mm)...
+    assert np.abs(np.diff(out[0, :, 0, 0], 2)).max() < 0.05 * np.abs(np.diff(change[0, :, 0, 0], 2)).max()  # ...the jitter gone
+    assert low_passed(change, 0.0) is change
+    with pytest.raises(ValueError, match="style_change_sigma_frames"):
+        ComposeConfig(style_change_sigma_frames=-1.0)
