@@ -23,7 +23,6 @@ from dataclasses import asdict, dataclass, field
 from typing import Protocol
 
 import numpy as np
-
 from scipy.ndimage import gaussian_filter1d
 
 from cosmo.models.features import Frame2D, frame_at, heading_angle, root_xy, wrap_angle
