@@ -13,7 +13,7 @@ from cosmo.data.errors import MotionDataError
 from cosmo.data.motion import SourceMotion
 from cosmo.data.automap import infer_map
 from cosmo.data.errors import SkeletonMappingError
-from cosmo.data.skeletons import SkeletonMap, detect_map
+from cosmo.data.skeletons import CANONICAL_JOINTS, SkeletonMap, detect_map
 
 SUFFIXES = (".bvh", ".amc")
 
@@ -38,12 +38,28 @@ def load_motion(
     source = read_source(path)
     mapping = skeleton_map if skeleton_map is not None else find_map(source)
     motion = canonicalize(source, mapping, unit_m=unit_m, target_fps=fps)
+    check_converted(motion.positions, path)
     if mapping.name == INFERRED:
         motion.info["inferred_map"] = map_record(mapping)
     return motion
 
 
 INFERRED = "inferred"
+#: No joint of human motion is this far from the origin (m); beyond it a value overflowed or is garbage.
+MAX_ABS_POSITION_M = 1.0e4
+
+
+def check_converted(positions: np.ndarray, path: str | Path) -> None:
+    """MotionDataError naming the first bad frame and joint where converted positions are not
+    finite or are beyond MAX_ABS_POSITION_M (finite channel values such as 1e308 can overflow in
+    the unit scaling, the forward kinematics or the resampling)."""
+    bad = ~np.isfinite(positions) | (np.abs(np.nan_to_num(positions, nan=0.0)) > MAX_ABS_POSITION_M)
+    if bad.any():
+        frame, joint, _ = np.argwhere(bad)[0]
+        raise MotionDataError(
+            f"{path}: joint {CANONICAL_JOINTS[joint]!r} at frame {frame} is {positions[frame, joint].tolist()} m after conversion "
+            f"(not finite or beyond {MAX_ABS_POSITION_M:g} m): the file holds a channel value too large to be motion"
+        )
 
 
 def find_map(source: SourceMotion) -> SkeletonMap:

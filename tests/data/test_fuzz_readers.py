@@ -146,3 +146,18 @@ def test_a_clip_archive_with_a_flipped_compression_method_is_a_named_error(small
     bad_ds.write_bytes(bytes(data))
     with pytest.raises(DatasetError, match="not a readable dataset file"):
         load_dataset(bad_ds)
+
+
+def test_a_channel_value_that_overflows_in_conversion_is_a_named_error(seeds, tmp_path: Path) -> None:
+    """1e308 is a finite number, so the reader takes it, but the unit scaling and the forward
+    kinematics turn it into inf: the loader names the joint and frame (Hypothesis found this)."""
+    data = seeds["bvh"]
+    lines = data.split(b"\n")
+    first = lines.index(next(line for line in lines if line.startswith(b"Frame Time"))) + 1
+    values = lines[first].split()
+    values[7] = b"1e308"  # the hips' Y position channel of frame 0
+    lines[first] = b" ".join(values)
+    path = tmp_path / "overflow.bvh"
+    path.write_bytes(b"\n".join(lines))
+    with pytest.raises(MotionDataError, match=r"at frame \d+ is .* after conversion \(not finite or beyond 10000 m\)"):
+        load_motion(path)
