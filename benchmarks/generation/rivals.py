@@ -63,10 +63,12 @@ def fraction_dataset(ds: MotionDataset, fraction: float, path: Path, splits: tup
     return ds.subset(idx, meta).save(path)
 
 
-def local_model(cache: Path, data: Path, f: float, budget: Budget) -> Path:
+def local_model(cache: Path, data: Path, f: float, budget: Budget, epochs_at_full: int | None = None) -> Path:
     """The local network trained (cached) on `data`, a fraction `f` of the training data, with
-    budget.local_epochs / f epochs (the same optimisation steps at every fraction)."""
-    train = TrainConfig(data=data, max_steps=budget.max_steps, epochs=int(np.ceil(budget.local_epochs / f)))
+    `epochs_at_full` (default budget.local_epochs) / f epochs: the same optimisation steps at every
+    fraction."""
+    epochs = epochs_at_full if epochs_at_full is not None else budget.local_epochs
+    train = TrainConfig(data=data, max_steps=budget.max_steps, epochs=int(np.ceil(epochs / f)))
     return train_cached(cache, TrainRun("local", train, LocalTrainConfig()), f"local_{Path(data).stem.removeprefix('data_')}")
 
 

@@ -14,7 +14,7 @@ from benchmarks.generation.budget import Budget
 from benchmarks.generation.diversity import diversity_study, plot_diversity
 from benchmarks.generation.kinematics import kinematic_study
 from benchmarks.generation.nonlinearity import nonlinearity_study
-from benchmarks.generation.rivals import fraction_dataset, local_model, rival_models, training_summary, transition_rivals
+from benchmarks.generation.rivals import rival_models, training_summary, transition_rivals
 from benchmarks.generation.sequences import END, START
 from benchmarks.generation.style_space import style_space_study
 from benchmarks.generation.transitions import transition_study
@@ -61,8 +61,7 @@ def run_studies(data: Path, models: Path, out: Path, cache: Path, budget: Budget
     plot_diversity(record["diversity"], out / f"generation_quality{suffix}_diversity.png")
     timing["diversity"] = time.perf_counter() - t
     t = time.perf_counter()
-    seen_local = local_model(cache, fraction_dataset(ds, 1.0, cache / "data_train_100.npz", splits=("train",), keep=()), 1.0, budget)
-    record["unseen_style"] = unseen_style_study(cache, ds, budget, models, record["diversity"]["pairs"], seen_local, data)
+    record["unseen_style"] = unseen_style_study(cache, ds, budget, models, record["diversity"]["pairs"], data)
     timing["unseen_style"] = time.perf_counter() - t
     t = time.perf_counter()
     full_folder = rival_models(cache, ds, data, models, budget)

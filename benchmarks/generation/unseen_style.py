@@ -4,12 +4,14 @@ Every D_R style also occurs in D_T, so the paper's "new styles from the memory b
 tested by the ordinary split. Here, for each style X (budget.unseen_styles; none named: every style
 of the held-out walking takes):
 
-  * the local network trains on D_T without X's takes (budget.local_epochs / the kept fraction of
-    D_T, so the same optimisation steps as the network that saw X); the bank D_R keeps X's takes;
+  * the local network trains on D_T without X's takes (the shipped local network's epochs / the
+    kept fraction of D_T, so the same optimisation steps as the network that saw X, trained here
+    on all of D_T with the shipped epochs); the bank D_R keeps X's takes;
   * COSMO generates between the diversity study's (s_0, s_L) pairs, every reference given the
-    style of a held-out walking take of X (`--style-from`), seeds 0..budget.samples-1;
-  * the same with the local network trained on all of D_T at the same budget ("X seen"), and with
-    no re-styling at all (the references in their own styles: how often X comes out by chance).
+    style of a held-out walking take of X (`--style-from`), seeds 0..budget.samples-1, in both
+    variants (the improved one adds the style's change, the paper's decodes the new style);
+  * the same with the local network that saw X ("X seen"), and with no re-styling at all (the
+    references in their own styles: how often X comes out by chance).
 
 The style judge (style_judge.py), fitted on the real walking takes of D_T, X's included (it is the
 examiner, not the model), tells the share of sequences judged X and X's mean probability; its
@@ -26,14 +28,22 @@ import numpy as np
 from benchmarks.cleanup_ablation import WALKS
 from benchmarks.generation.budget import Budget
 from benchmarks.generation.cache import models_folder
-from benchmarks.generation.rivals import local_model
+from benchmarks.generation.rivals import fraction_dataset, local_model
 from benchmarks.generation.style_judge import StyleJudge
 from cosmo.data.dataset import MotionDataset
 from cosmo.data.errors import DatasetError
 from cosmo.generate import GenerateConfig
 from cosmo.generate import generate as generate_clip
 
-CONDITIONS = ("X unseen (leave-style-out)", "X seen (all of D_T)", "no re-styling")
+#: (label, local network, re-styled, variant): the improved variant adds the style's change to the
+#: recorded reference, the paper variant decodes the reference in the new style.
+CONDITIONS = (
+    ("X unseen, improved", "unseen", True, "improved"),
+    ("X seen, improved", "seen", True, "improved"),
+    ("X unseen, paper (decoded)", "unseen", True, "paper"),
+    ("X seen, paper (decoded)", "seen", True, "paper"),
+    ("no re-styling", "seen", False, "improved"),
+)
 
 
 def walking_takes(ds: MotionDataset, split: str) -> list[int]:
@@ -62,33 +72,35 @@ def style_source(ds: MotionDataset, style: str, pairs: list[tuple[str, str]]) ->
     return takes[0]
 
 
-def unseen_style_study(cache: Path, ds: MotionDataset, budget: Budget, shipped: Path, pairs: list[tuple[str, str]], seen_local: Path,
-                       data: Path) -> dict:  # fmt: skip
-    """Per style X: the judge's verdict on the sequences of the three CONDITIONS; the judge's own
-    accuracy on D_R. `seen_local`: the local network trained on all of D_T at this budget; `data`:
-    the full dataset file."""
+def unseen_style_study(cache: Path, ds: MotionDataset, budget: Budget, shipped: Path, pairs: list[tuple[str, str]], data: Path) -> dict:
+    """Per style X: the judge's verdict on the sequences of every CONDITION; the judge's own accuracy
+    on D_R. `data`: the full dataset file; `shipped`: the --models folder whose local network's
+    epochs the study trains with and whose global network it composes with."""
+    import json
+
     train_takes, ref_takes = walking_takes(ds, "train"), walking_takes(ds, "ref")
     judge = StyleJudge.fit([ds.clip_positions(i) for i in train_takes], [str(ds.style[i]) for i in train_takes])
     judge_accuracy = judge.accuracy([ds.clip_positions(i) for i in ref_takes], [str(ds.style[i]) for i in ref_takes])
     styles = budget.unseen_styles or tuple(sorted(set(ds.style[ref_takes].tolist())))
+    epochs = int(json.loads((shipped / "local" / "config.json").read_text())["epochs"])
+    seen_data = fraction_dataset(ds, 1.0, cache / "data_train_100.npz", splits=("train",), keep=())
+    seen = models_folder(cache, f"seen_styles_{epochs}", {"local": local_model(cache, seen_data, 1.0, budget, epochs), "global": shipped / "global" / "model.pt"})
     rows = {}
     for style in styles:
         left_out, kept = without_training_style(ds, style, cache / f"data_without_{style}.npz")
-        unseen_local = local_model(cache, left_out, kept, budget)
+        unseen = models_folder(cache, f"without_{style}_{epochs}", {"local": local_model(cache, left_out, kept, budget, epochs),
+                                                                     "global": shipped / "global" / "model.pt"})  # fmt: skip
         source = style_source(ds, style, pairs)
-        folders = {
-            CONDITIONS[0]: (left_out, models_folder(cache, f"without_{style}", {"local": unseen_local, "global": shipped / "global" / "model.pt"}), source),
-            CONDITIONS[1]: (data, models_folder(cache, "seen_styles", {"local": seen_local, "global": shipped / "global" / "model.pt"}), source),
-            CONDITIONS[2]: (data, models_folder(cache, "seen_styles", {"local": seen_local, "global": shipped / "global" / "model.pt"}), None),
-        }
         k = judge.styles.index(style)
         row = {"style_from": source}
-        for name, (d, models, style_from) in folders.items():
-            probs = [judge.probabilities(generate_clip(GenerateConfig(start=s0, end=sl, data=d, models=models, seed=seed, style_from=style_from,
-                                                                      style="own" if style_from is None else "bank")).positions)  # fmt: skip
+        for label, network, restyled, variant in CONDITIONS:
+            models, d = (unseen, left_out) if network == "unseen" else (seen, data)
+            probs = [judge.probabilities(generate_clip(GenerateConfig(start=s0, end=sl, data=d, models=models, seed=seed, variant=variant,
+                                                                      style_from=source if restyled else None,
+                                                                      style="bank" if restyled else "own")).positions)  # fmt: skip
                      for s0, sl in pairs for seed in range(budget.samples)]  # fmt: skip
-            row[name] = {"judged_x": float(np.mean([int(np.argmax(p)) == k for p in probs])), "p_x": float(np.mean([p[k] for p in probs])),
-                         "sequences": len(probs)}  # fmt: skip
+            row[label] = {"judged_x": float(np.mean([int(np.argmax(p)) == k for p in probs])), "p_x": float(np.mean([p[k] for p in probs])),
+                          "sequences": len(probs)}  # fmt: skip
         rows[style] = row
         print(f"[unseen style] {style}: {row}", flush=True)
-    return {"judge_accuracy_d_r": judge_accuracy, "rows": rows, "conditions": list(CONDITIONS)}
+    return {"judge_accuracy_d_r": judge_accuracy, "rows": rows, "conditions": [c[0] for c in CONDITIONS], "local_epochs": epochs}

@@ -99,13 +99,11 @@ def test_the_gate_fails_a_stretching_body_and_counts_only_what_passes(small) -> 
 
 def test_the_unseen_style_study_runs_end_to_end(small, small_dataset_path: Path, models_dir: Path, tmp_path: Path) -> None:
     """A smoke run of the whole leave-style-out study at a tiny budget: wiring, not quality."""
-    from benchmarks.generation.rivals import local_model
-
     budget = dataclasses.replace(QUICK, max_steps=2, samples=1, unseen_styles=("elderly",))
     ref_walks = [str(small.names[i]) for i in small.indices("ref") if small.content[i] == "walk"]
     pairs = [(f"{ref_walks[0]}:30", f"{ref_walks[1]}:40")]
-    seen = local_model(tmp_path, small_dataset_path, 1.0, budget)
-    out = unseen_style_study(tmp_path, small, budget, models_dir, pairs, seen, small_dataset_path)
+    out = unseen_style_study(tmp_path, small, budget, models_dir, pairs, small_dataset_path)
+    assert out["local_epochs"] == 30 and len(out["conditions"]) == 5
     row = out["rows"]["elderly"]
     assert row["style_from"] == style_source(small, "elderly", pairs) and small.style[small.clip_index(row["style_from"])] == "elderly"
     for condition in out["conditions"]:
