@@ -74,6 +74,7 @@ def diversity_study(cache: Path, ds: MotionDataset, data: Path, budget: Budget, 
     gate = Gate.from_real(real)
     pairs = pair_files(ds, budget.pairs, cache / "diversity_pairs")
     sweeps: dict[str, dict] = {"networks": {}, "bank": {}}
+    shipped_folder = models_folder(cache, "shipped", {"local": shipped / "local" / "model.pt", "global": shipped / "global" / "model.pt"})
     for f in budget.fractions:
         pct = f"{int(round(f * 100))}%"
         # networks: local on f of D_T (whole bank); VAE and GAN on f of D_T and D_R
@@ -84,8 +85,7 @@ def diversity_study(cache: Path, ds: MotionDataset, data: Path, budget: Budget, 
         sweeps["networks"][pct] = {m: gated_diversity(samples_for(tdata, folder, m, pairs, budget.samples), gate) for m in SWEEP_METHODS["networks"]}
         # bank: the shipped networks, f of D_R
         bdata = fraction_dataset(ds, f, cache / f"data_bank_{pct[:-1]}.npz", splits=("ref",), keep=())
-        folder = models_folder(cache, "shipped", {"local": shipped / "local" / "model.pt", "global": shipped / "global" / "model.pt"})
-        sweeps["bank"][pct] = {m: gated_diversity(samples_for(bdata, folder, m, pairs, budget.samples), gate) for m in SWEEP_METHODS["bank"]}
+        sweeps["bank"][pct] = {m: gated_diversity(samples_for(bdata, shipped_folder, m, pairs, budget.samples), gate) for m in SWEEP_METHODS["bank"]}
         print(f"[diversity] {pct}: networks {sweeps['networks'][pct]}; bank {sweeps['bank'][pct]}", flush=True)
     return {
         "pairs": pairs,

@@ -21,6 +21,7 @@ one (it saw X): it fills the gaps between restyled references and starts no styl
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -76,8 +77,6 @@ def unseen_style_study(cache: Path, ds: MotionDataset, budget: Budget, shipped: 
     """Per style X: the judge's verdict on the sequences of every CONDITION; the judge's own accuracy
     on D_R. `data`: the full dataset file; `shipped`: the --models folder whose local network's
     epochs the study trains with and whose global network it composes with."""
-    import json
-
     train_takes, ref_takes = walking_takes(ds, "train"), walking_takes(ds, "ref")
     judge = StyleJudge.fit([ds.clip_positions(i) for i in train_takes], [str(ds.style[i]) for i in train_takes])
     judge_accuracy = judge.accuracy([ds.clip_positions(i) for i in ref_takes], [str(ds.style[i]) for i in ref_takes])

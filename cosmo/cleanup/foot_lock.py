@@ -26,12 +26,17 @@ from cosmo.data.skeletons import CANONICAL_JOINTS, JOINT_INDEX
 LEGS = tuple(tuple(JOINT_INDEX[f"{s}_{j}"] for j in ("hip", "knee", "ankle", "toe")) for s in ("l", "r"))
 
 
+def trusted_rows(values: np.ndarray, trusted: np.ndarray | None) -> np.ndarray:
+    """The rows of `values` (per frame) on the `trusted` frames; every row where none is given or none is trusted."""
+    return values if trusted is None or not trusted.any() else values[trusted]
+
+
 def planted(positions: np.ndarray, fps: float, joint: int, speed_mps: float, height_margin_m: float = HEIGHT_MARGIN_M,
             trusted: np.ndarray | None = None) -> np.ndarray:  # fmt: skip
     """(T,) bool: the joint is low (within the margin of its 5th-percentile height over the
     `trusted` frames, default all) and slow."""
     z = positions[:, joint, 2]
-    ground = np.percentile(z if trusted is None or not trusted.any() else z[trusted], 5.0)
+    ground = np.percentile(trusted_rows(z, trusted), 5.0)
     return (z < ground + height_margin_m) & (joint_speed(positions[:, [joint]], fps)[:, 0] < speed_mps)
 
 
@@ -211,7 +216,7 @@ def lock_feet(positions: np.ndarray, fps: float, blend_frames: int = 4, lock_spe
         summary[CANONICAL_JOINTS[toe]] = int(t_locked.sum())
         floor_z = min(0.0, out[0, toe, 2], out[-1, toe, 2])
         # the ankle of a foot flat on the floor sits above it by the foot's own planted heights
-        heights = out if trusted is None or not trusted.any() else out[trusted]
+        heights = trusted_rows(out, trusted)
         ankle_floor_z = floor_z + max(np.percentile(heights[:, ankle, 2], 5.0) - np.percentile(heights[:, toe, 2], 5.0), 0.0)
         ankle_floor_z = min(ankle_floor_z, out[0, ankle, 2], out[-1, ankle, 2])
         lift = np.full(len(out), floor_z)
