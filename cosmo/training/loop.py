@@ -89,11 +89,15 @@ def train(task: Task, cfg: TrainConfig, model_config: object, options: object | 
         tqdm.write(f"{task.kind} epoch {epoch + 1}: " + ", ".join(f"{k} {v:.4g}" for k, v in row.items() if k not in ("epoch",)))
         payload = {"kind": task.kind, "state_dict": task.model.state_dict(), **task.payload(), "history": history}
         save_checkpoint(ckpt_path, {**payload, "optimizer": opt.state_dict(), "epoch": epoch + 1, "step": step})
-        save_checkpoint(out / "model.pt", payload)
         write_log(out, history)
         if cfg.max_steps and step >= cfg.max_steps:
             break
-    return history[-1] if history else {}
+    if not history:
+        return {}
+    # model.pt only once the run has finished (a resumed finished run writes it again, from its
+    # checkpoint): an interrupted run leaves checkpoint.pt, never a model.pt that reads as final.
+    save_checkpoint(out / "model.pt", {"kind": task.kind, "state_dict": task.model.state_dict(), **task.payload(), "history": history})
+    return history[-1]
 
 
 def write_log(out: Path, history: list[dict]) -> None:

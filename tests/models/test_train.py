@@ -30,6 +30,28 @@ def test_local_training_smoke_and_resume(small_dataset_path, tmp_path):
     assert [h["epoch"] for h in history] == [1, 2]
 
 
+def test_an_interrupted_run_leaves_a_checkpoint_and_no_model(small_dataset_path, tmp_path, monkeypatch):
+    """model.pt means finished: a run killed after epoch 1 of 2 has only its checkpoint, and
+    --resume finishes it and writes model.pt."""
+    import cosmo.training.loop as loop
+
+    out = tmp_path / "local"
+    real_write_log, calls = loop.write_log, []
+
+    def killed_after_epoch_1(folder, history):
+        real_write_log(folder, history)
+        calls.append(len(history))
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(loop, "write_log", killed_after_epoch_1)
+    with pytest.raises(KeyboardInterrupt):
+        run("local", small_dataset_path, out, "--epochs", "2", "--stride", "30", "--max-steps", "0")
+    assert calls == [1] and (out / "checkpoint.pt").is_file() and not (out / "model.pt").exists()
+    monkeypatch.setattr(loop, "write_log", real_write_log)
+    assert run("local", small_dataset_path, out, "--epochs", "2", "--stride", "30", "--resume") == 0
+    assert [h["epoch"] for h in load_checkpoint(out / "model.pt", ("local",))["history"]] == [1, 2]
+
+
 def test_a_few_steps_reduce_the_loss(small_dataset_path, tmp_path):
     from cosmo.data.dataset import load_dataset
     from cosmo.training.config import TrainConfig
