@@ -63,12 +63,24 @@ def fraction_dataset(ds: MotionDataset, fraction: float, path: Path, splits: tup
     return ds.subset(idx, meta).save(path)
 
 
+VALIDATIONS = 10
+"""About how many times a study's training validates (val_every = epochs // VALIDATIONS): a run on
+10 % of the data has 10x the epochs of one on all of it, and validating after each of them would
+cost more than the training (a local network's validation takes ~13 s, its 10 %-epoch ~1 s)."""
+
+
+def val_every(epochs: int) -> int:
+    """Epochs between a study training's validations (1 up to 2 * VALIDATIONS - 1 epochs)."""
+    return max(1, epochs // VALIDATIONS)
+
+
 def local_model(cache: Path, data: Path, f: float, budget: Budget, epochs_at_full: int | None = None) -> Path:
     """The local network trained (cached) on `data`, a fraction `f` of the training data, with
     `epochs_at_full` (default budget.local_epochs) / f epochs: the same optimisation steps at every
     fraction."""
     epochs = epochs_at_full if epochs_at_full is not None else budget.local_epochs
-    train = TrainConfig(data=data, max_steps=budget.max_steps, epochs=int(np.ceil(epochs / f)))
+    epochs = int(np.ceil(epochs / f))
+    train = TrainConfig(data=data, max_steps=budget.max_steps, epochs=epochs, val_every=val_every(epochs))
     return train_cached(cache, TrainRun("local", train, LocalTrainConfig()), f"local_{Path(data).stem.removeprefix('data_')}")
 
 
@@ -77,7 +89,8 @@ def fraction_models(cache: Path, ds: MotionDataset, f: float, budget: Budget) ->
     and D_R), with the same number of optimisation steps at every fraction (epochs scaled by 1 / f)."""
     fdata = fraction_dataset(ds, f, cache / f"data_{int(f * 100)}.npz")
     base = TrainConfig(data=fdata, max_steps=budget.max_steps)
-    recurrent = dataclasses.replace(base, epochs=int(np.ceil(budget.recurrent_epochs / f)), train_split="all", batch_size=64)
+    epochs = int(np.ceil(budget.recurrent_epochs / f))
+    recurrent = dataclasses.replace(base, epochs=epochs, val_every=val_every(epochs), train_split="all", batch_size=64)
     vae = train_cached(cache, TrainRun("vae", recurrent, RecurrentTrainConfig()), f"vae_{int(f * 100)}")
     gan = train_cached(cache, TrainRun("gan", dataclasses.replace(recurrent, lr=5e-5), RecurrentTrainConfig()), f"gan_{int(f * 100)}")
     return fdata, vae, gan

@@ -36,6 +36,7 @@ class TrainConfig:
     train_split: Literal["train", "all"] = doc("clips that train the model: 'train' (D_T) or 'all' (D_T and D_R)", default="train")
     data_fraction: float = doc("fraction of the training clips used (chosen by seed)", default=1.0)
     progress: bool = doc("show progress bars", default=True)
+    val_every: int = doc("validate after every this many epochs (and after the first and the last; the epochs between log NaN)", default=1)
 
 
 #: TrainConfig fields that say where a run is written and how it reports, not what it trains.

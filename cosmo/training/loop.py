@@ -42,6 +42,8 @@ class Task:
 def train(task: Task, cfg: TrainConfig, model_config: object, options: object | None = None) -> dict:
     """Run (or resume) a task's training; config.json gets the training config, the network's
     command-line options (`options`, e.g. loss weights) and the model config, merged."""
+    if cfg.val_every < 1:
+        raise ValueError(f"val_every must be >= 1 (epochs between validations), got {cfg.val_every}")
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "config.json").write_text(to_json(cfg, *([options] if options is not None else []), model_config) + "\n")
@@ -82,8 +84,12 @@ def train(task: Task, cfg: TrainConfig, model_config: object, options: object | 
             if cfg.max_steps and step >= cfg.max_steps:
                 break
         task.model.eval()
-        with torch.no_grad():
-            val = task.validate()
+        last = epoch + 1 == cfg.epochs or bool(cfg.max_steps and step >= cfg.max_steps)
+        if not history or last or (epoch + 1) % cfg.val_every == 0:
+            with torch.no_grad():
+                val = task.validate()
+        else:  # the same columns as the validated epochs, NaN
+            val = {k: float("nan") for k in history[0] if k not in ("epoch", "step", "train_loss", "seconds")}
         row = {"epoch": epoch + 1, "step": step, "train_loss": float(np.mean(losses)), **val, "seconds": time.perf_counter() - t0}
         history.append(row)
         tqdm.write(f"{task.kind} epoch {epoch + 1}: " + ", ".join(f"{k} {v:.4g}" for k, v in row.items() if k not in ("epoch",)))

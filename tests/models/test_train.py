@@ -52,6 +52,16 @@ def test_an_interrupted_run_leaves_a_checkpoint_and_no_model(small_dataset_path,
     assert [h["epoch"] for h in load_checkpoint(out / "model.pt", ("local",))["history"]] == [1, 2]
 
 
+def test_val_every_validates_the_first_every_kth_and_the_last_epoch(small_dataset_path, tmp_path, capsys):
+    out = tmp_path / "local"
+    assert run("local", small_dataset_path, out, "--epochs", "4", "--val-every", "3", "--stride", "60") == 0
+    history = load_checkpoint(out / "model.pt", ("local",))["history"]
+    validated = [h["epoch"] for h in history if np.isfinite(h["val_recon_mm"])]
+    assert validated == [1, 3, 4] and np.isnan(history[1]["val_planted_slide_cm2"])
+    assert run("local", small_dataset_path, tmp_path / "bad", "--val-every", "0") == 2
+    assert "val_every must be >= 1" in capsys.readouterr().err
+
+
 def test_a_few_steps_reduce_the_loss(small_dataset_path, tmp_path):
     from cosmo.data.dataset import load_dataset
     from cosmo.training.config import TrainConfig
