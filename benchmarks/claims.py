@@ -56,6 +56,16 @@ GAPS = (30, 40)
 #: The optional row of COSMO's transition network trained with the paper's coefficient formula.
 PAPER_COEFFICIENT = "cosmo-paper-coefficient"
 PAPER_COEFFICIENT_LABEL = "COSMO, the paper's coefficient (c = p + 0.1 sigmoid)"
+#: The optional row of COSMO's transition network trained with its goals jittered off their natural continuation.
+GOAL_JITTER = "cosmo-goal-jitter"
+
+
+def goal_jitter_label(run: Path) -> str:
+    """The goal-jitter row's label, with the jitter its run recorded in config.json."""
+    cfg = json.loads((run / "config.json").read_text())
+    if not cfg.get("goal_jitter_deg") and not cfg.get("goal_jitter_m"):
+        raise ValueError(f"{run}: config.json records no goal jitter (train with --goal-jitter-deg / --goal-jitter-m)")
+    return f"COSMO trained with goal jitter ({cfg['goal_jitter_deg']:g} deg, {cfg['goal_jitter_m']:g} m)"
 
 
 def bootstrap_ci(values: np.ndarray, groups: np.ndarray, n_boot: int, seed: int = 0) -> tuple[float, float]:
@@ -222,16 +232,21 @@ def models_folder(folder: Path, local_file: Path, network_folder: str, network_f
 
 
 def run(data: Path, models: Path, n_pairs: int, seeds: int, n_boot: int, paper_coefficient: Path | None = None,
-        seed_runs: Path | None = None) -> dict:  # fmt: skip
+        seed_runs: Path | None = None, goal_jitter: Path | None = None) -> dict:  # fmt: skip
     ds = load_dataset(data)
     fillers = {m: TransitionNet.load(models / folder / MODEL_FILE, kinds=(folder,)) for m, folder in NETWORKS.items()}
     rows = {m: (m, models) for m in LABELS}
     labels = dict(LABELS)
-    if paper_coefficient is not None:  # COSMO's network trained with the paper's formula, beside the shipped convex one
-        fillers[PAPER_COEFFICIENT] = TransitionNet.load(paper_coefficient / MODEL_FILE)
-        rows[PAPER_COEFFICIENT] = ("cosmo", models_folder(paper_coefficient / "models", models / LOCAL / MODEL_FILE, "global",
-                                                          paper_coefficient / MODEL_FILE))  # fmt: skip
-        labels[PAPER_COEFFICIENT] = PAPER_COEFFICIENT_LABEL
+    variants = {}  # COSMO's network trained otherwise, beside the shipped one
+    if paper_coefficient is not None:
+        variants[PAPER_COEFFICIENT] = (paper_coefficient, PAPER_COEFFICIENT_LABEL)
+    if goal_jitter is not None:
+        variants[GOAL_JITTER] = (goal_jitter, goal_jitter_label(goal_jitter))
+    for key, (folder, label) in variants.items():
+        require_finished(folder)
+        fillers[key] = TransitionNet.load(folder / MODEL_FILE)
+        rows[key] = ("cosmo", models_folder(folder / "models", models / LOCAL / MODEL_FILE, "global", folder / MODEL_FILE))
+        labels[key] = label
     fillers["linear"] = ClassicalFill("linear")
     held_out, seed0, takes = {}, {}, {}
     for gap in GAPS:
@@ -255,6 +270,7 @@ def run(data: Path, models: Path, n_pairs: int, seeds: int, n_boot: int, paper_c
     root = {m: v for m, v in root.items() if m in rows}
     head = {m: v for m, v in head.items() if m in rows}
     return {"models": str(models), "paper_coefficient": None if paper_coefficient is None else str(paper_coefficient),
+            "goal_jitter": None if goal_jitter is None else str(goal_jitter),
             "seed_runs": None if seed_runs is None else str(seed_runs), "training_seeds": training_seeds,
             "labels": labels, "pairs": pairs, "seeds": seeds, "bootstrap": n_boot, "held_out": held_out,
             "composition": {"transitions": int(len(seq)), "sequences": int(len(np.unique(seq))),
@@ -307,6 +323,18 @@ def verdicts(r: dict) -> list[str]:
             word = "worse than" if lo > 0 else ("better than" if hi < 0 else "not shown different from")
             out.append(f"- The paper's coefficient formula at the same budget, held-out gaps of {gap} frames: {word} the shipped "
                        f"convex one (difference [{lo:+.1f}, {hi:+.1f}] mm).")  # fmt: skip
+    if GOAL_JITTER in r["labels"]:
+        comp = r["composition"]
+        for key, unit, digits in (("heading_deg", "deg", 1), ("root_mm", "mm", 0)):
+            lo, hi = comp[key][GOAL_JITTER]["minus_cosmo"]["ci"]
+            word = "further from" if lo > 0 else ("closer to" if hi < 0 else "not shown different from")
+            out.append(f"- Training with goal jitter, reaching the next piece in composition: {word} it than the shipped COSMO "
+                       f"(difference [{lo:+.{digits}f}, {hi:+.{digits}f}] {unit}).")  # fmt: skip
+        for gap, g in r["held_out"].items():
+            lo, hi = g["rows"][GOAL_JITTER]["minus_cosmo"]["ci"]
+            word = "worse than" if lo > 0 else ("better than" if hi < 0 else "not shown different from")
+            out.append(f"- Training with goal jitter, held-out gaps of {gap} frames (goals in their natural place): {word} the shipped COSMO "
+                       f"(difference [{lo:+.1f}, {hi:+.1f}] mm).")  # fmt: skip
     return out
 
 
@@ -372,6 +400,8 @@ def main() -> None:
     ap.add_argument("--bootstrap", type=int, default=2000)
     ap.add_argument("--paper-coefficient", type=Path, help="a run folder of COSMO's global network trained with "
                     "`--coefficient paper` (python -m cosmo.train global ... --coefficient paper): adds its row")
+    ap.add_argument("--goal-jitter", type=Path, help="a run folder of COSMO's global network trained with "
+                    "--goal-jitter-deg / --goal-jitter-m: adds its row")
     ap.add_argument("--seed-runs", type=Path, help="a folder of transition networks trained with other seeds, "
                     "<global|baseline1|baseline2|baseline3>_s<k>/model.pt (python -m cosmo.train global --seed k --out ...): "
                     "adds the held-out errors over training seeds")
@@ -383,7 +413,7 @@ def main() -> None:
     torch.set_num_threads(1)
     t0 = time.perf_counter()
     record = {**header(), **run(args.data, args.models, args.pairs, args.seeds, args.bootstrap, args.paper_coefficient,
-                                   args.seed_runs)}
+                                   args.seed_runs, args.goal_jitter)}
     record["wall_seconds"] = time.perf_counter() - t0
     write_results("claims", record, markdown(record), args.out)
     print(markdown(record))

@@ -82,3 +82,30 @@ def test_seed_networks_are_found_by_folder_and_seed(tmp_path) -> None:
     (tmp_path / "global_s3" / "loss.csv").write_text("epoch,train_loss\n1,0.5\n")
     with pytest.raises(ValueError, match=r"global_s3: training not finished \(1 of 30 epochs logged\)"):
         seed_networks(tmp_path / "models", tmp_path)
+
+
+def test_goal_jitter_row_is_labelled_from_its_run_and_judged_in_words(tmp_path) -> None:
+    import json
+
+    from benchmarks.claims import GOAL_JITTER, goal_jitter_label, verdicts
+
+    run = tmp_path / "jitter"
+    run.mkdir()
+    (run / "config.json").write_text(json.dumps({"goal_jitter_deg": 30.0, "goal_jitter_m": 0.15}))
+    assert goal_jitter_label(run) == "COSMO trained with goal jitter (30 deg, 0.15 m)"
+    (run / "config.json").write_text(json.dumps({"goal_jitter_deg": 0.0, "goal_jitter_m": 0.0}))
+    with pytest.raises(ValueError, match="records no goal jitter"):
+        goal_jitter_label(run)
+
+    rng = np.random.default_rng(3)
+    base = rng.normal(10, 3, size=60)
+    comp = {k: summarize({"cosmo": base, "baseline1": base + 5, "baseline2": base + 5, "baseline3": base + 5, GOAL_JITTER: base - 2},
+                         np.arange(60), 500) for k in ("heading_deg", "root_mm")}  # fmt: skip
+    held = summarize({"cosmo": base, "baseline1": base + 5, "baseline2": base + 5, "baseline3": base + 5, GOAL_JITTER: base + 3},
+                     np.arange(60), 500)  # fmt: skip
+    r = {"labels": {m: m for m in ("cosmo", "baseline1", "baseline2", "baseline3", GOAL_JITTER)},
+         "held_out": {"40": {"rows": held}}, "composition": comp}  # fmt: skip
+    words = [v for v in verdicts(r) if "goal jitter" in v]
+    assert len(words) == 3
+    assert "closer to it than the shipped COSMO" in words[0] and "[-2, -2] mm" in words[1]
+    assert "worse than the shipped COSMO" in words[2]
