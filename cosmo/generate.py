@@ -42,10 +42,15 @@ from cosmo.routes import load_route
 from cosmo.search import ReferenceBank
 
 DEFAULT_TRANSITION = 30
-#: The improved variant's low-pass of the style's change (ComposeConfig.style_change_sigma_frames): on
-#: re-styled reference frames it cut the residual root force from 0.34 to 0.21 m·g, while the style
-#: judge of benchmarks/generation/style_judge.py found the target style 0.24 probable against 0.26.
-IMPROVED_STYLE_CHANGE_SIGMA_FRAMES = 3.0
+#: The improved variant's low-pass of the style's change (ComposeConfig.style_change_sigma_frames).
+#: 3 frames first cut the re-styled reference frames' residual root force from 0.34 to 0.21 m·g.
+#: 5 frames, with the path kept (ComposeConfig.style_keeps_path), the legs projected onto the
+#: generated feet (CleanupConfig.bones_keep_feet) and the references' own lock speed
+#: (CleanupConfig.reference_lock_speed_mps), took the physical benchmark's 10 sequences from 0.288
+#: to 0.237 m·g (linear seams 0.249); over the 7 styles of the held-out walks, the style judge
+#: (benchmarks/generation/style_judge.py) found the target style 0.160 probable against 0.166 with
+#: 3 frames alone (no re-styling: 0.143, chance 1/7).
+IMPROVED_STYLE_CHANGE_SIGMA_FRAMES = 5.0
 #: The reference bank shipped beside the weights (python -m cosmo.data bank), relative to --models.
 BANK_FILE = Path("bank") / "bank.npz"
 VARIANTS = get_args(Variant)
@@ -243,7 +248,8 @@ def generate(config: GenerateConfig) -> Clip:
     improved = resolve_variant(args.method, args.variant) == "improved"
     cfg = ComposeConfig(refs=refs, length=length, tolerance_m=args.tolerance, lateral_jitter_m=args.jitter, style=args.style,
                         style_transfer="residual" if improved else "decode",
-                        style_change_sigma_frames=IMPROVED_STYLE_CHANGE_SIGMA_FRAMES if improved else 0.0)  # fmt: skip
+                        style_change_sigma_frames=IMPROVED_STYLE_CHANGE_SIGMA_FRAMES if improved else 0.0,
+                        style_keeps_path=improved)  # fmt: skip
     sw = style_window(ds, args.style_from, bank.window) if args.style_from and local is not None else None
     result = compose(start, end.placed(end_frame), path, bank, local, transition, cfg, args.seed, sw)
     meta = {

@@ -4,6 +4,10 @@ The networks output joint positions, not rotations, so nothing keeps a bone's le
 changing from frame to frame. `project_bone_lengths` walks the canonical tree from the pelvis and
 places every joint at its target bone length from its (already placed) parent, in the direction
 the generated motion gives it: the motion's joint directions are kept, the bones stop stretching.
+Walking down a leg moves the foot by the leg's change in length, so a reference taken from a
+performer with other proportions would have its planted feet sink or float and slide;
+`project_keeping_feet` places the knee by two-bone IK instead, so that the ankle stays where the
+motion has it (where the leg reaches), and the toe at its length towards its generated place.
 """
 
 from __future__ import annotations
@@ -55,4 +59,32 @@ def project_bone_lengths(
         norm = np.linalg.norm(bone, axis=-1, keepdims=True)
         unit = np.divide(bone, norm, out=np.zeros_like(bone), where=norm > 1e-9)
         out[:, j] = out[:, p] + lengths[:, j, None] * unit
+    return out
+
+
+def project_keeping_feet(
+    positions: np.ndarray, lengths: np.ndarray, parents: np.ndarray = CANONICAL_PARENTS
+) -> np.ndarray:
+    """project_bone_lengths, but each leg (canonical skeleton) re-solved by two-bone IK from its
+    projected hip to its generated ankle (as near as the leg reaches), the knee on the generated
+    knee's side, and the toe at its bone length in the generated foot's direction. A leg whose
+    bones the projection leaves as they are (lengths as generated) is not touched."""
+    from cosmo.cleanup.foot_lock import LEGS, two_bone_ik, unit
+
+    positions = np.asarray(positions, dtype=np.float64)
+    lengths = np.broadcast_to(np.asarray(lengths, dtype=np.float64), positions.shape[:2])
+    out = project_bone_lengths(positions, lengths, parents)
+    if not np.array_equal(parents, CANONICAL_PARENTS):
+        raise ValueError("project_keeping_feet needs the canonical skeleton's legs")
+    lateral = out[:, LEGS[0][0]] - out[:, LEGS[1][0]]  # right hip -> left hip
+    forward = np.cross(lateral, [0.0, 0.0, 1.0])
+    for hip, knee, ankle, toe in LEGS:
+        # the frames whose bones the projection changed (the others, e.g. s_0 and s_L, stay as they are)
+        rows = np.flatnonzero(np.linalg.norm(out[:, [ankle, toe]] - positions[:, [ankle, toe]], axis=-1).max(axis=1) > 1e-9)
+        if not len(rows):
+            continue
+        pole = out[rows, hip] + positions[rows, knee] - positions[rows, hip]
+        out[rows, knee], out[rows, ankle] = two_bone_ik(out[rows, hip], pole, positions[rows, ankle], lengths[rows, knee].copy(),
+                                                        lengths[rows, ankle].copy(), forward[rows])  # fmt: skip
+        out[rows, toe] = out[rows, ankle] + lengths[rows, toe, None] * unit(positions[rows, toe] - positions[rows, ankle])
     return out

@@ -31,10 +31,10 @@ def trusted_rows(values: np.ndarray, trusted: np.ndarray | None) -> np.ndarray:
     return values if trusted is None or not trusted.any() else values[trusted]
 
 
-def planted(positions: np.ndarray, fps: float, joint: int, speed_mps: float, height_margin_m: float = HEIGHT_MARGIN_M,
+def planted(positions: np.ndarray, fps: float, joint: int, speed_mps: float | np.ndarray, height_margin_m: float = HEIGHT_MARGIN_M,
             trusted: np.ndarray | None = None) -> np.ndarray:  # fmt: skip
     """(T,) bool: the joint is low (within the margin of its 5th-percentile height over the
-    `trusted` frames, default all) and slow."""
+    `trusted` frames, default all) and slower than `speed_mps` (a number, or one per frame)."""
     z = positions[:, joint, 2]
     ground = np.percentile(trusted_rows(z, trusted), 5.0)
     return (z < ground + height_margin_m) & (joint_speed(positions[:, [joint]], fps)[:, 0] < speed_mps)
@@ -129,7 +129,8 @@ def two_bone_ik(hip: np.ndarray, knee: np.ndarray, target: np.ndarray, l1: np.nd
     return hip + x * u + r * v, hip + reach * u
 
 
-def _unit(v: np.ndarray) -> np.ndarray:
+def unit(v: np.ndarray) -> np.ndarray:
+    """Rows of `v` scaled to length 1 (zero rows stay zero)."""
     n = np.linalg.norm(v, axis=-1, keepdims=True)
     return np.divide(v, n, out=np.zeros_like(v), where=n > 1e-9)
 
@@ -143,12 +144,12 @@ def turn_towards(a: np.ndarray, b: np.ndarray, max_rad: float) -> np.ndarray:
     small = sin < 1e-6
     wa = np.where(small, 1.0 - t, np.sin((1.0 - t) * angle[:, None]) / np.where(small, 1.0, sin))
     wb = np.where(small, t, np.sin(t * angle[:, None]) / np.where(small, 1.0, sin))
-    return _unit(wa * a + wb * b)
+    return unit(wa * a + wb * b)
 
 
 def rotate_like(a: np.ndarray, b: np.ndarray, v: np.ndarray) -> np.ndarray:
     """(N, 3) `v` turned by the shortest rotation that takes direction `a` to direction `b`."""
-    a, b = _unit(a), _unit(b)
+    a, b = unit(a), unit(b)
     axis = np.cross(a, b)
     sin = np.linalg.norm(axis, axis=-1, keepdims=True)
     cos = np.sum(a * b, axis=-1, keepdims=True)
@@ -160,7 +161,7 @@ def clamp_angle_to(axis: np.ndarray, v: np.ndarray, lo_rad: float, hi_rad: float
     """(N, 3) unit `v` turned, in its plane with unit `axis`, into [lo_rad, hi_rad] from `axis`."""
     angle = np.arccos(np.clip(np.sum(axis * v, axis=-1), -1.0, 1.0))
     target = np.clip(angle, lo_rad, hi_rad)
-    perp = _unit(v - np.sum(axis * v, axis=-1, keepdims=True) * axis)
+    perp = unit(v - np.sum(axis * v, axis=-1, keepdims=True) * axis)
     out = np.cos(target)[:, None] * axis + np.sin(target)[:, None] * perp
     return np.where((angle != target)[:, None], out, v)
 
@@ -174,11 +175,11 @@ def place_toe(ankle: np.ndarray, goal: np.ndarray, length: np.ndarray, min_z: np
     foot kept in `ankle_range_rad`, and no lower than `min_z` (the foot pitched up just enough
     where the direction would put the toe below it; the floor wins over the range)."""
     d = goal - ankle
-    direction = _unit(d)
+    direction = unit(d)
     if original_dir is not None:
-        direction = turn_towards(_unit(original_dir), direction, max_turn_rad)
+        direction = turn_towards(unit(original_dir), direction, max_turn_rad)
     if shank is not None:
-        direction = clamp_angle_to(_unit(shank), direction, *ankle_range_rad)
+        direction = clamp_angle_to(unit(shank), direction, *ankle_range_rad)
     toe = ankle + length[:, None] * direction
     low = toe[:, 2] < min_z
     if low.any():
@@ -193,7 +194,7 @@ def place_toe(ankle: np.ndarray, goal: np.ndarray, length: np.ndarray, min_z: np
 
 def lock_feet(positions: np.ndarray, fps: float, blend_frames: int = 4, lock_speed_mps: float = 1.5, min_frames: int = 3,
               clearance_m: float = 0.0, max_step_s: float = 1.0, max_foot_turn_rad: float = np.radians(20.0),
-              trusted: np.ndarray | None = None) -> tuple[np.ndarray, dict]:  # fmt: skip
+              trusted: np.ndarray | None = None, trusted_lock_speed_mps: float | None = None) -> tuple[np.ndarray, dict]:  # fmt: skip
     """Positions (T, 21, 3) with footprints held and swings re-aimed (module docstring), no foot
     joint below the floor (z = 0, or the end state's own height where that is lower), and, with
     `clearance_m`, toes at least that high at mid-swing between two footprints (swing_clearance).
@@ -203,13 +204,18 @@ def lock_feet(positions: np.ndarray, fps: float, blend_frames: int = 4, lock_spe
     whose feet are known to meet the ground as recorded (a composition's reference pieces), from
     which a planted foot's heights are taken; default all. Generated frames can have feet below
     the floor or stuck to it, and a percentile over them would move every other frame's idea of
-    the ground."""
+    the ground. `trusted_lock_speed_mps`: on the trusted frames, a foot counts as planted only
+    below this speed (default `lock_speed_mps` everywhere): recorded feet do not drift, and
+    holding a lifting or landing foot there asks the humanoid for force."""
     out = np.asarray(positions, dtype=np.float64).copy()
     max_gap = int(round(max_step_s * fps))
     summary = {}
+    speed = lock_speed_mps
+    if trusted_lock_speed_mps is not None and trusted is not None:
+        speed = np.where(trusted, trusted_lock_speed_mps, lock_speed_mps)
     for hip, knee, ankle, toe in LEGS:
-        ankle_planted = planted(out, fps, ankle, lock_speed_mps, trusted=trusted)
-        toe_planted = planted(out, fps, toe, lock_speed_mps, trusted=trusted)
+        ankle_planted = planted(out, fps, ankle, speed, trusted=trusted)
+        toe_planted = planted(out, fps, toe, speed, trusted=trusted)
         a_off, a_locked = lock_offsets(out[:, ankle], ankle_planted, blend_frames, min_frames, max_gap)
         t_off, t_locked = lock_offsets(out[:, toe], toe_planted, blend_frames, min_frames, max_gap)
         summary[CANONICAL_JOINTS[ankle]] = int(a_locked.sum())
@@ -233,7 +239,7 @@ def lock_feet(positions: np.ndarray, fps: float, blend_frames: int = 4, lock_spe
             continue
         idx = np.flatnonzero(moved)
         # the ankle bends no further than the generated motion bends it anywhere
-        generated = np.arccos(np.clip(np.sum(_unit(out[:, ankle] - out[:, knee]) * _unit(out[:, toe] - out[:, ankle]), axis=-1), -1.0, 1.0))
+        generated = np.arccos(np.clip(np.sum(unit(out[:, ankle] - out[:, knee]) * unit(out[:, toe] - out[:, ankle]), axis=-1), -1.0, 1.0))
         ankle_range = (float(np.percentile(generated, 1.0)), float(np.percentile(generated, 99.0)))
         l1 = np.linalg.norm(out[idx, knee] - out[idx, hip], axis=-1)
         l2 = np.linalg.norm(out[idx, ankle] - out[idx, knee], axis=-1)

@@ -6,7 +6,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from cosmo.cleanup.bones import bone_length_std_mm, end_state_lengths, project_bone_lengths
+from cosmo.cleanup.bones import bone_length_std_mm, end_state_lengths, project_bone_lengths, project_keeping_feet
 from cosmo.cleanup.foot_lock import lock_feet
 from cosmo.cleanup.seams import inertialize_seams
 from cosmo.cleanup.smoothing import low_pass
@@ -34,6 +34,11 @@ class CleanupConfig:
     bones: bool = True
     """Project every frame onto one skeleton (the start state's bone lengths, moving to the end
     state's when they differ)."""
+    bones_keep_feet: bool = True
+    """With bones: place each leg by two-bone IK onto its generated ankle (bones.project_keeping_feet)
+    instead of walking down from the pelvis, which moves the feet of a reference whose performer's
+    legs differ from the start state's. In the physical benchmark it cut COSMO's residual root force
+    from 0.288 to 0.275 m·g on its own."""
     feet: bool = True
     """Hold planted ankles and toes still and re-solve the legs by two-bone IK."""
     foot_blend_frames: int = 4
@@ -46,6 +51,10 @@ class CleanupConfig:
     the kinematic measure but hold lifting and landing feet too, which the humanoid cannot follow:
     at 4 m/s (the first default) the shipped tracker performed 2 % of the composed pieces for 2 s,
     at 1.5 m/s 10 % (benchmarks/results/cleanup_ablation.md)."""
+    reference_lock_speed_mps: float = 0.5
+    """On the reference pieces (recorded motion, re-styled), a low joint counts as planted only
+    below this speed (lock_speed_mps on the transitions): their feet meet the floor as recorded, and
+    a lifting or landing foot held there asks the humanoid for force its feet cannot give."""
     min_lock_frames: int = 3
     """Shorter runs of planted frames are not locked."""
 
@@ -53,8 +62,9 @@ class CleanupConfig:
         for name in ("seam_blend_frames", "foot_blend_frames", "min_lock_frames"):
             if getattr(self, name) < 1:
                 raise ValueError(f"CleanupConfig.{name} must be >= 1, got {getattr(self, name)}")
-        if not self.lock_speed_mps > 0:
-            raise ValueError(f"CleanupConfig.lock_speed_mps must be > 0, got {self.lock_speed_mps}")
+        for name in ("lock_speed_mps", "reference_lock_speed_mps"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"CleanupConfig.{name} must be > 0, got {getattr(self, name)}")
 
     @classmethod
     def off(cls) -> CleanupConfig:
@@ -75,18 +85,19 @@ def clean_up(positions: np.ndarray, fps: float, seams: list[int], config: Cleanu
     if config.seams:
         into_transitions = {end for _, end in transition_spans(seams, len(out))}
         out = inertialize_seams(out, seams, config.seam_blend_frames, backwards_at=into_transitions)
+    project = project_keeping_feet if config.bones_keep_feet else project_bone_lengths
     if config.bones:
-        out = project_bone_lengths(out, end_state_lengths(out))
+        out = project(out, end_state_lengths(out))
     if config.feet:
         trusted = np.ones(len(out), dtype=bool)  # the reference pieces: every frame outside the transitions
         for first, end in transition_spans(seams, len(out)):
             trusted[first:end] = False
         out, locked = lock_feet(out, fps, config.foot_blend_frames, config.lock_speed_mps, config.min_lock_frames, config.clearance_m,
-                                trusted=trusted)  # fmt: skip
+                                trusted=trusted, trusted_lock_speed_mps=config.reference_lock_speed_mps)  # fmt: skip
         record["locked_frames"] = locked
     if config.smooth:
         out = low_pass(out, fps, config.cutoff_hz)
         if config.bones:  # the filter is not length-preserving: back onto the skeleton
-            out = project_bone_lengths(out, end_state_lengths(out))
+            out = project(out, end_state_lengths(out))
     record["bone_length_std_mm_after"] = bone_length_std_mm(out)
     return out, record

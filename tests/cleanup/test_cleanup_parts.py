@@ -188,3 +188,43 @@ def test_planted_feet_are_found_from_the_trusted_frames_not_from_a_sunk_transiti
     _, with_trust = lock_feet(sunk, 30.0, clearance_m=0.0, trusted=trusted)
     _, without = lock_feet(sunk, 30.0, clearance_m=0.0)
     assert with_trust["l_toe"] > without["l_toe"]  # the recorded footprints are held too, not only the sunk frames
+
+
+def test_bone_projection_keeping_feet_leaves_planted_feet_where_they_were(walk) -> None:
+    """A walk projected onto a skeleton with 4 cm longer shanks: walking down from the pelvis
+    pushes every ankle 4 cm down the shank (into the floor at stance); the leg-IK projection keeps
+    the ankles where the motion has them, with the new lengths, and the end frames untouched."""
+    from cosmo.cleanup.bones import project_keeping_feet
+
+    lengths = end_state_lengths(walk)
+    lengths[1:-1, [LEGS[0][2], LEGS[1][2]]] += 0.04  # the shank: the bone into the ankle
+    walked = project_bone_lengths(walk, lengths)
+    kept = project_keeping_feet(walk, lengths)
+    for hip, knee, ankle, toe in LEGS:
+        moved = np.linalg.norm(walked[1:-1, ankle] - walk[1:-1, ankle], axis=-1)
+        assert moved.min() > 0.035  # the shank's change, along the shank
+        np.testing.assert_allclose(kept[:, ankle], walk[:, ankle], atol=1e-6)  # the knee bends a little more instead
+        for a, b in ((hip, knee), (knee, ankle), (ankle, toe)):
+            np.testing.assert_allclose(np.linalg.norm(kept[:, b] - kept[:, a], axis=-1), lengths[:, b], atol=1e-9)
+        d_in, d_out = walk[:, toe] - walk[:, ankle], kept[:, toe] - kept[:, ankle]  # the foot keeps its direction
+        cos = np.sum(d_in * d_out, axis=-1) / np.linalg.norm(d_in, axis=-1) / np.linalg.norm(d_out, axis=-1)
+        assert cos.min() > 1 - 1e-9
+    np.testing.assert_allclose(kept[[0, -1]], walk[[0, -1]], atol=1e-12)
+    np.testing.assert_allclose(kept[:, :13], walked[:, :13], atol=1e-12)  # above the legs the same as the plain projection
+
+
+def test_references_lock_only_their_slow_feet(walk) -> None:
+    """On trusted (recorded) frames a foot counts as planted below the references' own lock speed;
+    the same frames untrusted are locked up to the looser speed of generated motion."""
+    from cosmo.cleanup.foot_lock import planted
+
+    toe = LEGS[0][3]
+    trusted = np.ones(len(walk), dtype=bool)
+    loose, strict = planted(walk, 30.0, toe, 1.5), planted(walk, 30.0, toe, np.where(trusted, 0.5, 1.5))
+    assert strict.sum() < loose.sum() and not (strict & ~loose).any()
+    _, everywhere = lock_feet(walk, 30.0, lock_speed_mps=1.5, trusted=trusted)
+    _, own_speed = lock_feet(walk, 30.0, lock_speed_mps=1.5, trusted=trusted, trusted_lock_speed_mps=0.5)
+    _, untrusted = lock_feet(walk, 30.0, lock_speed_mps=1.5, trusted=~trusted, trusted_lock_speed_mps=0.5)
+    assert own_speed["l_toe"] < everywhere["l_toe"] and untrusted["l_toe"] == everywhere["l_toe"]
+    with pytest.raises(ValueError, match="reference_lock_speed_mps"):
+        CleanupConfig(reference_lock_speed_mps=0.0)

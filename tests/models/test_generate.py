@@ -202,7 +202,24 @@ def test_residual_style_transfer_keeps_the_recorded_motion(bandai_dataset_path, 
             (("paper", paper), ("residual", residual), ("own", own))}  # fmt: skip
     assert jerk["own"] < 6.0, jerk  # mocap's own jerk is about 4 mm/frame^3
     assert jerk["residual"] < 0.7 * jerk["paper"], jerk
-    assert residual.meta["config"]["style_change_sigma_frames"] == 3.0 and paper.meta["config"]["style_change_sigma_frames"] == 0.0
+    from cosmo.generate import IMPROVED_STYLE_CHANGE_SIGMA_FRAMES
+
+    assert residual.meta["config"]["style_change_sigma_frames"] == IMPROVED_STYLE_CHANGE_SIGMA_FRAMES > 0
+    assert paper.meta["config"]["style_change_sigma_frames"] == 0.0
+    assert residual.meta["config"]["style_keeps_path"] is True and paper.meta["config"]["style_keeps_path"] is False
+
+
+def test_a_path_kept_style_change_moves_the_body_about_the_recorded_path() -> None:
+    from cosmo.compose import path_kept
+
+    rng = np.random.default_rng(4)
+    change = rng.normal(0.0, 0.02, (2, 60, 21, 3))
+    out = path_kept(change)
+    root_xy = out[:, :, 0, :2]
+    np.testing.assert_allclose(root_xy, np.broadcast_to(change[:, :, 0, :2].mean(axis=1, keepdims=True), root_xy.shape), atol=1e-12)
+    # the pose's change about the pelvis and every vertical change stay
+    np.testing.assert_allclose(out - out[:, :, :1], change - change[:, :, :1], atol=1e-12)
+    np.testing.assert_array_equal(out[..., 2], change[..., 2])
 
 
 def test_the_style_change_is_low_passed_not_dropped() -> None:
