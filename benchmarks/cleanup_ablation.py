@@ -51,10 +51,12 @@ VARIANTS: dict[str, tuple[str, CleanupConfig]] = {
     "improved - low-pass": ("residual", CleanupConfig(smooth=False)),
     "improved - seam inertialization": ("residual", CleanupConfig(seams=False)),
     "improved - bone projection": ("residual", CleanupConfig(bones=False)),
+    "improved, bones walked down from the pelvis (legs not kept on the feet)": ("residual", CleanupConfig(bones_keep_feet=False)),
     "improved - foot locking": ("residual", CleanupConfig(feet=False)),
     "improved - swing clearance": ("residual", CleanupConfig(clearance_m=0.0)),
-    "improved, feet locked below 0.5 m/s": ("residual", CleanupConfig(lock_speed_mps=0.5)),
-    "improved, feet locked below 4 m/s (the first default)": ("residual", CleanupConfig(lock_speed_mps=4.0)),
+    "improved, references' feet locked below 1.5 m/s (as the transitions')": ("residual", CleanupConfig(reference_lock_speed_mps=1.5)),
+    "improved, every foot locked below 0.5 m/s": ("residual", CleanupConfig(lock_speed_mps=0.5)),
+    "improved, transitions' feet locked below 4 m/s (the first default)": ("residual", CleanupConfig(lock_speed_mps=4.0)),
     "residual style transfer, no clean-up": ("residual", CleanupConfig.off()),
 }
 RIVALS = ("linear", "slerp")
