@@ -1,7 +1,7 @@
 """COSMO against its rivals on held-out real motion (issue: Baselines, paper section 4).
 
     python benchmarks/generation_quality.py [--quick] [--data data/bandai2.npz] [--out benchmarks/results]
-        [--cache runs/generation_quality] [--fractions F ...]
+        [--cache runs/generation_quality] [--fractions F ...] [--unseen-styles STYLE ...]
 
 Sections (all in one run, one machine):
   1. diversity against the fraction of training data (10/30/50/100 %) for COSMO, VAE
@@ -39,7 +39,15 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     ap.add_argument("--out", type=Path, help="results folder (default benchmarks/results; runs/results_quick for --quick: CI-size runs are not results)")
     ap.add_argument("--cache", type=Path, help="trained-model cache (default runs/generation_quality, or ..._quick for --quick)")
     ap.add_argument("--fractions", type=float, nargs="+", help="override the data fractions of the diversity study")
+    ap.add_argument("--unseen-styles", nargs="+", help="override the styles left out one at a time in the unseen-style study (default: every style of the held-out walks)")
     args = ap.parse_args(argv)
+    if args.unseen_styles:  # checked here, not after the hours of study before the unseen-style one
+        from cosmo.data.dataset import load_dataset
+
+        known = sorted(set(load_dataset(args.data).style.tolist()))
+        unknown = [x for x in args.unseen_styles if x not in known]
+        if unknown:
+            ap.error(f"--unseen-styles {unknown}: not styles of {args.data}; its styles are {known}")
     if args.out is None:
         args.out = REPO / "runs" / "results_quick" if args.quick else RESULTS
     if args.cache is None:
@@ -52,6 +60,8 @@ def main(argv: list[str] | None = None) -> None:
     budget = QUICK if args.quick else FULL
     if args.fractions:
         budget = dataclasses.replace(budget, fractions=tuple(args.fractions))
+    if args.unseen_styles:
+        budget = dataclasses.replace(budget, unseen_styles=tuple(args.unseen_styles))
     record = run_studies(args.data, args.models, args.out, args.cache, budget, args.quick)
     write_results("generation_quality" + ("_quick" if args.quick else ""), record, markdown(record), args.out)
     print(markdown(record))

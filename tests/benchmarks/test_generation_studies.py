@@ -108,3 +108,15 @@ def test_the_unseen_style_study_runs_end_to_end(small, small_dataset_path: Path,
     assert row["style_from"] == style_source(small, "elderly", pairs) and small.style[small.clip_index(row["style_from"])] == "elderly"
     for condition in out["conditions"]:
         assert row[condition]["sequences"] == 1 and 0.0 <= row[condition]["p_x"] <= 1.0
+
+
+def test_generation_quality_checks_unseen_styles_before_running(small_dataset_path, capsys) -> None:
+    from benchmarks.generation_quality import parse_args
+    from cosmo.data.dataset import load_dataset
+
+    style = sorted(set(load_dataset(small_dataset_path).style.tolist()))[0]
+    assert parse_args(["--data", str(small_dataset_path), "--unseen-styles", style]).unseen_styles == [style]
+    with pytest.raises(SystemExit):
+        parse_args(["--data", str(small_dataset_path), "--unseen-styles", style, "sleepy"])
+    err = capsys.readouterr().err
+    assert "['sleepy']: not styles of" in err and repr(style) in err
