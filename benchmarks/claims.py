@@ -327,8 +327,9 @@ def verdicts(r: dict) -> list[str]:
         comp = r["composition"]
         for key, unit, digits in (("heading_deg", "deg", 1), ("root_mm", "mm", 0)):
             lo, hi = comp[key][GOAL_JITTER]["minus_cosmo"]["ci"]
-            word = "further from" if lo > 0 else ("closer to" if hi < 0 else "not shown different from")
-            out.append(f"- Training with goal jitter, reaching the next piece in composition: {word} it than the shipped COSMO "
+            word = "further from it than" if lo > 0 else ("closer to it than" if hi < 0 else "neither closer nor further shown than")
+            what = "heading" if key == "heading_deg" else "root position"
+            out.append(f"- Training with goal jitter, reaching the next piece in composition ({what}): {word} the shipped COSMO "
                        f"(difference [{lo:+.{digits}f}, {hi:+.{digits}f}] {unit}).")  # fmt: skip
         for gap, g in r["held_out"].items():
             lo, hi = g["rows"][GOAL_JITTER]["minus_cosmo"]["ci"]
