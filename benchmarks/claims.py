@@ -124,7 +124,7 @@ def seed_bootstrap(per_seed: dict[str, np.ndarray], groups: np.ndarray, n_boot: 
 
 def require_finished(run: Path) -> None:
     """A ValueError unless the training run folder logged all the epochs its config.json asks for
-    (model.pt is written after every epoch, so a run in progress has one too)."""
+    (runs trained before cosmo.train wrote model.pt only at the end have one after every epoch)."""
     try:
         epochs = int(json.loads((run / "config.json").read_text())["epochs"])
         with (run / "loss.csv").open(newline="") as fh:
@@ -318,11 +318,7 @@ def verdicts(r: dict) -> list[str]:
             out.append(f"- Over training seeds, reaching the next piece in composition ({unit}): COSMO is closer than "
                        f"{_beaten(r, comp[key], True)} beyond the 95 % interval.")  # fmt: skip
     if PAPER_COEFFICIENT in r["labels"]:
-        for gap, g in r["held_out"].items():
-            lo, hi = g["rows"][PAPER_COEFFICIENT]["minus_cosmo"]["ci"]
-            word = "worse than" if lo > 0 else ("better than" if hi < 0 else "not shown different from")
-            out.append(f"- The paper's coefficient formula at the same budget, held-out gaps of {gap} frames: {word} the shipped "
-                       f"convex one (difference [{lo:+.1f}, {hi:+.1f}] mm).")  # fmt: skip
+        out += held_out_verdicts(r, PAPER_COEFFICIENT, "The paper's coefficient formula at the same budget", "", "convex one")
     if GOAL_JITTER in r["labels"]:
         comp = r["composition"]
         for key, unit, digits in (("heading_deg", "deg", 1), ("root_mm", "mm", 0)):
@@ -331,11 +327,17 @@ def verdicts(r: dict) -> list[str]:
             what = "heading" if key == "heading_deg" else "root position"
             out.append(f"- Training with goal jitter, reaching the next piece in composition ({what}): {word} the shipped COSMO "
                        f"(difference [{lo:+.{digits}f}, {hi:+.{digits}f}] {unit}).")  # fmt: skip
-        for gap, g in r["held_out"].items():
-            lo, hi = g["rows"][GOAL_JITTER]["minus_cosmo"]["ci"]
-            word = "worse than" if lo > 0 else ("better than" if hi < 0 else "not shown different from")
-            out.append(f"- Training with goal jitter, held-out gaps of {gap} frames (goals in their natural place): {word} the shipped COSMO "
-                       f"(difference [{lo:+.1f}, {hi:+.1f}] mm).")  # fmt: skip
+        out += held_out_verdicts(r, GOAL_JITTER, "Training with goal jitter", " (goals in their natural place)", "COSMO")
+    return out
+
+
+def held_out_verdicts(r: dict, key: str, what: str, where: str, shipped: str) -> list[str]:
+    """A COSMO variant's held-out error against the shipped network's, in words, per gap length."""
+    out = []
+    for gap, g in r["held_out"].items():
+        lo, hi = g["rows"][key]["minus_cosmo"]["ci"]
+        word = "worse than" if lo > 0 else ("better than" if hi < 0 else "not shown different from")
+        out.append(f"- {what}, held-out gaps of {gap} frames{where}: {word} the shipped {shipped} (difference [{lo:+.1f}, {hi:+.1f}] mm).")
     return out
 
 

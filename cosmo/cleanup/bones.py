@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from cosmo.cleanup.foot_lock import LEGS, body_forward, two_bone_ik, unit
 from cosmo.data.skeletons import CANONICAL_PARENTS
 
 
@@ -55,10 +56,7 @@ def project_bone_lengths(
             continue
         if p >= j:
             raise ValueError(f"joint {j}'s parent {p} does not precede it; parents must be in topological order")
-        bone = positions[:, j] - positions[:, p]
-        norm = np.linalg.norm(bone, axis=-1, keepdims=True)
-        unit = np.divide(bone, norm, out=np.zeros_like(bone), where=norm > 1e-9)
-        out[:, j] = out[:, p] + lengths[:, j, None] * unit
+        out[:, j] = out[:, p] + lengths[:, j, None] * unit(positions[:, j] - positions[:, p])
     return out
 
 
@@ -69,15 +67,12 @@ def project_keeping_feet(
     projected hip to its generated ankle (as near as the leg reaches), the knee on the generated
     knee's side, and the toe at its bone length in the generated foot's direction. A leg whose
     bones the projection leaves as they are (lengths as generated) is not touched."""
-    from cosmo.cleanup.foot_lock import LEGS, two_bone_ik, unit
-
+    if not np.array_equal(parents, CANONICAL_PARENTS):
+        raise ValueError("project_keeping_feet needs the canonical skeleton's legs")
     positions = np.asarray(positions, dtype=np.float64)
     lengths = np.broadcast_to(np.asarray(lengths, dtype=np.float64), positions.shape[:2])
     out = project_bone_lengths(positions, lengths, parents)
-    if not np.array_equal(parents, CANONICAL_PARENTS):
-        raise ValueError("project_keeping_feet needs the canonical skeleton's legs")
-    lateral = out[:, LEGS[0][0]] - out[:, LEGS[1][0]]  # right hip -> left hip
-    forward = np.cross(lateral, [0.0, 0.0, 1.0])
+    forward = body_forward(out)
     for hip, knee, ankle, toe in LEGS:
         # the frames whose bones the projection changed (the others, e.g. s_0 and s_L, stay as they are)
         rows = np.flatnonzero(np.linalg.norm(out[:, [ankle, toe]] - positions[:, [ankle, toe]], axis=-1).max(axis=1) > 1e-9)

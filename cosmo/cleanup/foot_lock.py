@@ -129,6 +129,11 @@ def two_bone_ik(hip: np.ndarray, knee: np.ndarray, target: np.ndarray, l1: np.nd
     return hip + x * u + r * v, hip + reach * u
 
 
+def body_forward(positions: np.ndarray) -> np.ndarray:
+    """(T, 3) the body's horizontal forward direction per frame (not normalised): up x (right hip -> left hip)."""
+    return np.cross(positions[:, LEGS[0][0]] - positions[:, LEGS[1][0]], [0.0, 0.0, 1.0])
+
+
 def unit(v: np.ndarray) -> np.ndarray:
     """Rows of `v` scaled to length 1 (zero rows stay zero)."""
     n = np.linalg.norm(v, axis=-1, keepdims=True)
@@ -244,8 +249,7 @@ def lock_feet(positions: np.ndarray, fps: float, blend_frames: int = 4, lock_spe
         l1 = np.linalg.norm(out[idx, knee] - out[idx, hip], axis=-1)
         l2 = np.linalg.norm(out[idx, ankle] - out[idx, knee], axis=-1)
         l3 = np.linalg.norm(out[idx, toe] - out[idx, ankle], axis=-1)
-        lateral = out[idx, LEGS[0][0]] - out[idx, LEGS[1][0]]  # right hip -> left hip
-        forward = np.cross(lateral, [0.0, 0.0, 1.0])
+        forward = body_forward(out[idx])
         floor = np.full(len(idx), floor_z)
         goal = goal_ankle[idx]
         for _ in range(2):  # where the foot, at its angle, would put the toe below the floor: lift the ankle

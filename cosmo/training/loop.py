@@ -84,8 +84,8 @@ def train(task: Task, cfg: TrainConfig, model_config: object, options: object | 
             if cfg.max_steps and step >= cfg.max_steps:
                 break
         task.model.eval()
-        last = epoch + 1 == cfg.epochs or bool(cfg.max_steps and step >= cfg.max_steps)
-        if not history or last or (epoch + 1) % cfg.val_every == 0:
+        capped = bool(cfg.max_steps and step >= cfg.max_steps)
+        if not history or capped or epoch + 1 == cfg.epochs or (epoch + 1) % cfg.val_every == 0:
             with torch.no_grad():
                 val = task.validate()
         else:  # the same columns as the validated epochs, NaN
@@ -93,17 +93,21 @@ def train(task: Task, cfg: TrainConfig, model_config: object, options: object | 
         row = {"epoch": epoch + 1, "step": step, "train_loss": float(np.mean(losses)), **val, "seconds": time.perf_counter() - t0}
         history.append(row)
         tqdm.write(f"{task.kind} epoch {epoch + 1}: " + ", ".join(f"{k} {v:.4g}" for k, v in row.items() if k not in ("epoch",)))
-        payload = {"kind": task.kind, "state_dict": task.model.state_dict(), **task.payload(), "history": history}
-        save_checkpoint(ckpt_path, {**payload, "optimizer": opt.state_dict(), "epoch": epoch + 1, "step": step})
+        save_checkpoint(ckpt_path, {**model_payload(task, history), "optimizer": opt.state_dict(), "epoch": epoch + 1, "step": step})
         write_log(out, history)
-        if cfg.max_steps and step >= cfg.max_steps:
+        if capped:
             break
     if not history:
         return {}
     # model.pt only once the run has finished (a resumed finished run writes it again, from its
     # checkpoint): an interrupted run leaves checkpoint.pt, never a model.pt that reads as final.
-    save_checkpoint(out / "model.pt", {"kind": task.kind, "state_dict": task.model.state_dict(), **task.payload(), "history": history})
+    save_checkpoint(out / "model.pt", model_payload(task, history))
     return history[-1]
+
+
+def model_payload(task: Task, history: list[dict]) -> dict:
+    """What model.pt holds (and the checkpoint besides its optimizer state): the weights, the task's payload and the epochs' log."""
+    return {"kind": task.kind, "state_dict": task.model.state_dict(), **task.payload(), "history": history}
 
 
 def write_log(out: Path, history: list[dict]) -> None:
