@@ -32,6 +32,7 @@ from benchmarks.common import REPO, RESULTS, header, write_results
 from benchmarks.generation_metrics import jerk_mm, seam_jerk
 from cosmo.cleanup import CleanupConfig, clean_up
 from cosmo.cleanup.bones import bone_length_std_mm
+from cosmo.cleanup.pipeline import state_context
 from cosmo.compose import goal_reach
 from cosmo.data.clip import Clip
 from cosmo.data.contacts import foot_contacts
@@ -48,8 +49,10 @@ VARIANTS: dict[str, tuple[str, CleanupConfig]] = {
     "improved (default)": ("residual", CleanupConfig()),
     "improved - residual style transfer": ("decode", CleanupConfig()),
     "improved - transition warp": ("residual", CleanupConfig(warp=False)),
+    "improved - trunk interpolation": ("residual", CleanupConfig(trunk=False)),
     "improved - low-pass": ("residual", CleanupConfig(smooth=False)),
     "improved - seam inertialization": ("residual", CleanupConfig(seams=False)),
+    "improved, s_0 and s_L's seams not inertialized (no recorded context)": ("residual", CleanupConfig(seam_state_context=False)),
     "improved - bone projection": ("residual", CleanupConfig(bones=False)),
     "improved, bones walked down from the pelvis (legs not kept on the feet)": ("residual", CleanupConfig(bones_keep_feet=False)),
     "improved - foot locking": ("residual", CleanupConfig(feet=False)),
@@ -148,7 +151,7 @@ def run(data: Path, models: Path, n_pairs: int, seeds: int, contact_models: Path
                 clip = composed[transfer]
                 p, seams = clip.positions.astype(np.float64), clip.meta["seams"]
                 t = time.perf_counter()
-                q, _ = clean_up(p, clip.fps, seams, config)
+                q, _ = clean_up(p, clip.fps, seams, config, state_context(clip.meta))
                 cleanup_s.append(time.perf_counter() - t)
                 reach = goal_reach(q, q[-2], q[-1], q[1], q[0])
                 assert np.abs(q[[0, -1]] - p[[0, -1]]).max() < 1e-4, f"{name} moved an end state"
@@ -164,7 +167,7 @@ def run(data: Path, models: Path, n_pairs: int, seeds: int, contact_models: Path
                 paper = compose_as_published(data, contact_models, "cosmo", start, end, seed)
                 improved = compose_residual(data, contact_models, start, end, seed)
                 for name, r, config in zip(CONTACT_ROWS, (paper, improved), (CleanupConfig.off(), CleanupConfig())):
-                    q, _ = clean_up(r.positions.astype(np.float64), r.fps, r.meta["seams"], config)
+                    q, _ = clean_up(r.positions.astype(np.float64), r.fps, r.meta["seams"], config, state_context(r.meta))
                     per[name].append(measure(q, r.meta["seams"], goal_reach(q, q[-2], q[-1], q[1], q[0])))
     mocap = [measure(ds.clip_positions(i).astype(np.float64), None, None) for i in ds.indices("ref")
              if ds.content[i] in WALKS and len(ds.clip_positions(i)) >= 120]  # fmt: skip

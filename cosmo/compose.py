@@ -85,6 +85,12 @@ class ComposeConfig:
     over planted feet needs horizontal force that the feet cannot give: in the physical benchmark
     keeping the path cut COSMO's residual root force by about 0.01-0.02 m·g, while the style
     judge's p(target style) stayed within 0.001."""
+    heading_tolerance_deg: float | None = None
+    """Retrieval (step 2) also by heading: among the windows within tolerance_m of a target
+    length, only those whose start and end headings, placed on their span, are within this many
+    degrees of the path's direction there (the closest in heading when none is). None: by length
+    alone (the paper). A turning window on a straight path starts facing away from it, and the
+    transition before it has to make the turn."""
     max_tries: int = 200
     """Attempts at sampling a feasible layout before giving up."""
     fps: float = 30.0
@@ -96,6 +102,8 @@ class ComposeConfig:
             raise ValueError(f"style_change_sigma_frames must be >= 0, got {self.style_change_sigma_frames}")
         if self.style_transfer not in STYLE_TRANSFERS:
             raise ValueError(f"style_transfer must be one of {STYLE_TRANSFERS}, got {self.style_transfer!r}")
+        if self.heading_tolerance_deg is not None and not self.heading_tolerance_deg > 0:
+            raise ValueError(f"heading_tolerance_deg must be > 0 or None, got {self.heading_tolerance_deg}")
         if self.refs < 1:
             raise ValueError(f"refs must be at least 1, got {self.refs}")
 
@@ -207,30 +215,67 @@ def sample_layout(path: Path2D, bank: ReferenceBank, gaps: list[int], v0: float,
             f"(the bank's range) with transitions of {gaps} frames; feasible about "
             f"{feasible[0]:.2f}-{feasible[1]:.2f} m. Change --refs, --length or the end placement."
         )
+    heading_cost = None
+    if cfg.heading_tolerance_deg is not None:
+        approx = _spans(path.length, d, gaps, v0, v1, window, cfg.fps)
+        heading_cost = [_heading_mismatch_deg(bank, path, s0, s1) for s0, s1 in approx]
     chosen, notes = [], []
-    for target in d:
+    for k, target in enumerate(d):
         cand = bank.candidates(float(target), cfg.tolerance_m)
-        if cand.size:
+        if cand.size and heading_cost is not None:
+            fits = cand[heading_cost[k][cand] <= cfg.heading_tolerance_deg]
+            if fits.size:
+                chosen.append(int(rng.choice(fits)))
+                notes.append("within tolerance, heading within tolerance")
+            else:
+                chosen.append(int(cand[np.argmin(heading_cost[k][cand])]))
+                notes.append(f"within tolerance; no heading within {cfg.heading_tolerance_deg:g} deg: the closest heading used")
+        elif cand.size:
             chosen.append(int(rng.choice(cand)))
             notes.append("within tolerance")
         else:
             chosen.append(bank.closest(float(target)))
             notes.append(f"no window within {cfg.tolerance_m} m: closest used")
-    actual = bank.distance[chosen]
-    speeds = actual / (window / cfg.fps)
-    est_gaps = [gaps[0] / cfg.fps * (v0 + speeds[0]) / 2]
-    est_gaps += [gaps[k] / cfg.fps * (speeds[k - 1] + speeds[k]) / 2 for k in range(1, n)]
-    est_gaps += [gaps[-1] / cfg.fps * (speeds[-1] + v1) / 2]
+    spans = _spans(path.length, bank.distance[chosen], gaps, v0, v1, window, cfg.fps)
+    return chosen, d, spans, notes
+
+
+def _spans(path_length_m: float, distances: np.ndarray, gaps: list[int], v0: float, v1: float, window: int, fps: float) -> list[tuple[float, float]]:
+    """Arc-length spans of references covering `distances`, the slack shared among the gaps by
+    their expected coverage (each gap at its neighbours' mean speed)."""
+    n = len(distances)
+    speeds = distances / (window / fps)
+    est_gaps = [gaps[0] / fps * (v0 + speeds[0]) / 2]
+    est_gaps += [gaps[k] / fps * (speeds[k - 1] + speeds[k]) / 2 for k in range(1, n)]
+    est_gaps += [gaps[-1] / fps * (speeds[-1] + v1) / 2]
     est_gaps = np.array(est_gaps)
-    slack = path.length - actual.sum()
+    slack = path_length_m - float(np.sum(distances))
     scaled = est_gaps * (slack / est_gaps.sum()) if est_gaps.sum() > 1e-9 else np.full(len(gaps), slack / len(gaps))
     scaled = np.maximum(scaled, 0.0)
     pos, spans = 0.0, []
     for i in range(n):
         pos += scaled[i]
-        spans.append((pos, pos + actual[i]))
-        pos += actual[i]
-    return chosen, d, spans, notes
+        spans.append((pos, pos + float(distances[i])))
+        pos += float(distances[i])
+    return spans
+
+
+def _heading_mismatch_deg(bank: ReferenceBank, path: Path2D, s0: float, s1: float) -> np.ndarray:
+    """(N,) for every bank window placed on the arc span [s0, s1] (its chord along the path's):
+    the larger of its start heading's and its end heading's angle to the path's direction there
+    (degrees). A window that starts facing 60 deg off the path leaves the transition before it a
+    60-deg turn in one second, which the global network does not make (the warp then spins the
+    whole body, planted feet included)."""
+    a, b = path.at(s0), path.at(s1)
+    chord = float(np.arctan2(*(b - a)[::-1]))
+    tau = np.arctan2(bank.translation[:, 1], bank.translation[:, 0])
+    placed_start = chord + heading_angle(bank.local[:, 0]) - tau
+    placed_end = chord + heading_angle(bank.local[:, -1]) - tau
+    ds, de = path.direction(s0), path.direction(s1)
+    err_s = np.abs(wrap_angle(placed_start - np.arctan2(ds[1], ds[0])))
+    err_e = np.abs(wrap_angle(placed_end - np.arctan2(de[1], de[0])))
+    moving = bank.distance > 0.2  # a standing window is placed facing along the path (compose)
+    return np.where(moving, np.degrees(np.maximum(err_s, err_e)), 0.0)
 
 
 class Filler(Protocol):
@@ -350,6 +395,7 @@ def compose(
         "config": asdict(cfg),
         "seed": seed,
         "goal_reach": goal_reach(positions, transitions[-1][-1], end.state, transitions[0][0], start.state),
+        "state_context_w": {"before_s0": np.round(start.context_w[:-1], 6).tolist(), "after_sL": np.round(end.context_w[1:], 6).tolist()},
     }
     return Composition(positions, meta)
 

@@ -26,6 +26,7 @@ from typing import Literal, get_args
 import numpy as np
 
 from cosmo.cleanup import CleanupConfig, clean_up
+from cosmo.cleanup.pipeline import state_context
 from cosmo.compose import COPY_PASTE, ComposeConfig, Path2D, State, compose, goal_reach, natural_distance, refs_for_length
 from cosmo.data.clip import Clip, load_clip, save_clip
 from cosmo.data.contacts import foot_contacts
@@ -54,8 +55,8 @@ IMPROVED_STYLE_CHANGE_SIGMA_FRAMES = 5.0
 #: The reference bank shipped beside the weights (python -m cosmo.data bank), relative to --models.
 BANK_FILE = Path("bank") / "bank.npz"
 VARIANTS = get_args(Variant)
-CLEANUP_PARTS = ("warp", "smooth", "seams", "bones", "feet")
-CleanupPart = Literal["warp", "smooth", "seams", "bones", "feet"]
+CLEANUP_PARTS = ("warp", "trunk", "smooth", "seams", "bones", "feet")
+CleanupPart = Literal["warp", "trunk", "smooth", "seams", "bones", "feet"]
 StyleMode = Literal["bank", "own", "basis"]
 assert get_args(CleanupPart) == CLEANUP_PARTS and COPY_PASTE in METHODS
 
@@ -89,7 +90,7 @@ def finish(positions: np.ndarray, meta: dict, args: GenerateConfig, start: State
     meta = {**meta, "variant": variant}
     if variant == "paper":
         return positions, meta
-    cleaned, record = clean_up(positions, 30.0, meta.get("seams", []), config)
+    cleaned, record = clean_up(positions, 30.0, meta.get("seams", []), config, state_context(meta))
     meta["cleanup"] = record
     if end_state is not None:
         meta["goal_reach"] = goal_reach(cleaned, cleaned[-2], end_state, cleaned[1], start.state)
@@ -154,10 +155,10 @@ class GenerateConfig:
     zero-velocity, copy-paste on the raw references) or a parametric rival (vae, gan)."""
     variant: Variant | None = None
     """'improved': the references re-styled by the style's change alone (residual style transfer) and the composed
-    motion cleaned up (cosmo.cleanup: transitions warped to meet their neighbours, jitter filtered, seams inertialized,
+    motion cleaned up (cosmo.cleanup: transitions warped to meet their neighbours, their trunks interpolated, jitter filtered, seams inertialized,
     bones kept constant, planted feet locked); 'paper': as the paper composes it. Default: improved for cosmo, paper for every rival."""
     no_cleanup: tuple[CleanupPart, ...] = ()
-    """With the improved variant, the clean-up parts to switch off (warp, smooth, seams, bones, feet)."""
+    """With the improved variant, the clean-up parts to switch off (warp, trunk, smooth, seams, bones, feet)."""
     refs: int | None = None
     """N_R references (default 3; route mode: from the route length)."""
     seed: int = 0
@@ -183,6 +184,11 @@ class GenerateConfig:
     """sigma_t: reference translation tolerance, metres."""
     jitter: float = 0.3
     """Sideways placement jitter of references, metres."""
+    heading_tolerance: float | None = None
+    """Retrieve references by heading as well as length: only windows whose start and end headings, placed on
+    their span, are within this many degrees of the path (ComposeConfig.heading_tolerance_deg). Default: by
+    length alone. At 20 deg it removed the 50-90 deg turns that turning references left their transitions on the
+    demo's straight path, but the shipped tracker fell as early as before, so it is not the default."""
 
 
 def parser() -> argparse.ArgumentParser:
@@ -249,7 +255,8 @@ def generate(config: GenerateConfig) -> Clip:
     cfg = ComposeConfig(refs=refs, length=length, tolerance_m=args.tolerance, lateral_jitter_m=args.jitter, style=args.style,
                         style_transfer="residual" if improved else "decode",
                         style_change_sigma_frames=IMPROVED_STYLE_CHANGE_SIGMA_FRAMES if improved else 0.0,
-                        style_keeps_path=improved)  # fmt: skip
+                        style_keeps_path=improved,
+                        heading_tolerance_deg=args.heading_tolerance)  # fmt: skip
     sw = style_window(ds, args.style_from, bank.window) if args.style_from and local is not None else None
     result = compose(start, end.placed(end_frame), path, bank, local, transition, cfg, args.seed, sw)
     meta = {

@@ -10,6 +10,7 @@ from cosmo.cleanup.bones import bone_length_std_mm, end_state_lengths, project_b
 from cosmo.cleanup.foot_lock import lock_feet
 from cosmo.cleanup.seams import inertialize_seams
 from cosmo.cleanup.smoothing import low_pass
+from cosmo.cleanup.trunk import interpolate_trunks
 from cosmo.cleanup.warp import transition_spans, warp_transitions
 
 
@@ -20,6 +21,12 @@ class CleanupConfig:
     warp: bool = True
     """Turn and shift every transition, blended across it, so that it meets the pieces either side
     (cosmo.cleanup.warp): the global network does not always reach its goal's heading."""
+    trunk: bool = True
+    """Interpolate each transition's trunk (the spine, chest, neck and head directions in the
+    pelvis' heading frame) between the pieces either side (cosmo.cleanup.trunk): the global
+    network's independent per-joint error bends the trunk's short segments by tens of degrees
+    (its head droops up to 70 deg and straightens within a second), which a simulated humanoid
+    cannot follow."""
     smooth: bool = True
     """Low-pass every joint trajectory (zero-phase Butterworth, the end frames kept): first, against
     the local network's frame-to-frame jitter, and again last, to round off the foot locks'
@@ -29,6 +36,11 @@ class CleanupConfig:
     seams: bool = True
     """Inertialize every junction between composed pieces (position and velocity made continuous),
     each into the transition beside it."""
+    seam_state_context: bool = True
+    """With seams: also inertialize s_0 | T_1 and T_N+1 | s_L, from the recorded frames before s_0 and
+    after s_L (when the composition's meta has them, state_context), so that T_1 sets off at s_0's
+    recorded velocity. Without it those two seams are left as composed: one frame of s_0 has no
+    velocity, and T_1's first step moved the hips at 0.41 m/s after s_0's 0.77."""
     seam_blend_frames: int = 10
     """Frames over which a seam's offset decays to zero."""
     bones: bool = True
@@ -69,22 +81,47 @@ class CleanupConfig:
     @classmethod
     def off(cls) -> CleanupConfig:
         """Nothing runs (the paper's generator)."""
-        return cls(warp=False, smooth=False, seams=False, bones=False, feet=False)
+        return cls(warp=False, trunk=False, smooth=False, seams=False, bones=False, feet=False)
 
 
-def clean_up(positions: np.ndarray, fps: float, seams: list[int], config: CleanupConfig) -> tuple[np.ndarray, dict]:
+def state_context(meta: dict) -> tuple[np.ndarray, np.ndarray] | None:
+    """The recorded frames before s_0 and after s_L that a composition's meta keeps (compose), or
+    None when it has none."""
+    ctx = meta.get("state_context_w")
+    if ctx is None:
+        return None
+    return np.asarray(ctx["before_s0"], dtype=np.float64), np.asarray(ctx["after_sL"], dtype=np.float64)
+
+
+def inertialize_with_context(positions: np.ndarray, seams: list[int], blend_frames: int, context_w: tuple[np.ndarray, np.ndarray] | None) -> np.ndarray:
+    """Every seam inertialized into the transition beside it. With `context_w` (the recorded frames
+    before s_0 and after s_L) the seams s_0 | T_1 and T_N+1 | s_L are too: T_1 then continues s_0's
+    recorded velocity (and T_N+1 arrives at s_L's), which one frame of s_0 alone cannot give."""
+    before, after = context_w if context_w is not None else (positions[:0], positions[:0])
+    padded = np.concatenate([before, positions, after])
+    k = len(before)
+    shifted = [s + k for s in seams]
+    into_transitions = {end + k for _, end in transition_spans(seams, len(positions))}
+    out = inertialize_seams(padded, shifted, blend_frames, backwards_at=into_transitions)
+    return out[k : k + len(positions)]
+
+
+def clean_up(positions: np.ndarray, fps: float, seams: list[int], config: CleanupConfig,
+             context_w: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, dict]:  # fmt: skip
     """(T, 21, 3) composed positions -> cleaned positions and a record for the clip's meta.
 
-    seams: the first frame of every piece after the first (frames k-1 | k meet)."""
+    seams: the first frame of every piece after the first (frames k-1 | k meet). context_w: the
+    recorded frames before s_0 and after s_L (state_context), for the seams next to them."""
     out = np.asarray(positions, dtype=np.float64)
     record: dict = {"config": asdict(config), "bone_length_std_mm_before": bone_length_std_mm(out)}
     if config.warp:
         out = warp_transitions(out, seams)
+    if config.trunk:
+        out = interpolate_trunks(out, seams)
     if config.smooth:
         out = low_pass(out, fps, config.cutoff_hz)
     if config.seams:
-        into_transitions = {end for _, end in transition_spans(seams, len(out))}
-        out = inertialize_seams(out, seams, config.seam_blend_frames, backwards_at=into_transitions)
+        out = inertialize_with_context(out, seams, config.seam_blend_frames, context_w if config.seam_state_context else None)
     project = project_keeping_feet if config.bones_keep_feet else project_bone_lengths
     if config.bones:
         out = project(out, end_state_lengths(out))

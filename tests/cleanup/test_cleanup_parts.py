@@ -228,3 +228,24 @@ def test_references_lock_only_their_slow_feet(walk) -> None:
     assert own_speed["l_toe"] < everywhere["l_toe"] and untrusted["l_toe"] == everywhere["l_toe"]
     with pytest.raises(ValueError, match="reference_lock_speed_mps"):
         CleanupConfig(reference_lock_speed_mps=0.0)
+
+
+def test_the_states_seams_continue_their_recorded_velocity(walk) -> None:
+    from cosmo.cleanup.pipeline import inertialize_with_context
+
+    # s_0 is walk[10] with its 4 recorded frames before; T_1 (frames 1..30) starts 6 cm behind
+    # where s_0 was going, as the global network's first frames can; s_L is the last frame, with 4 after
+    before, clip, after = walk[6:10], walk[10:110].copy(), walk[110:114]
+    clip[1:31] -= np.array([0.06, 0.0, 0.0]) * np.linspace(1, 0, 30)[:, None, None]
+    clip[-31:-1] += np.array([0.0, 0.05, 0.0]) * np.linspace(0, 1, 30)[:, None, None]
+    seams = [1, 31, 69, 99]
+    recorded_v0 = walk[10] - walk[9]
+    recorded_vl = walk[110] - walk[109]
+    with_ctx = inertialize_with_context(clip, seams, 10, (before, after))
+    without = inertialize_with_context(clip, seams, 10, None)
+    np.testing.assert_array_equal(with_ctx[[0, -1]], clip[[0, -1]])  # s_0 and s_L never move
+    # with the context, T_1's first step is s_0's recorded one (to 5 mm); without, it keeps the jump
+    assert np.abs((with_ctx[1] - with_ctx[0]) - recorded_v0).max() < 0.005
+    assert np.abs((without[1] - without[0]) - recorded_v0).max() > 0.03
+    assert np.abs((with_ctx[-1] - with_ctx[-2]) - recorded_vl).max() < 0.005
+    np.testing.assert_array_equal(with_ctx[31:69], clip[31:69])  # the reference between is kept

@@ -237,3 +237,26 @@ def test_the_style_change_is_low_passed_not_dropped() -> None:
     assert low_passed(change, 0.0) is change
     with pytest.raises(ValueError, match="style_change_sigma_frames"):
         ComposeConfig(style_change_sigma_frames=-1.0)
+
+
+def test_retrieval_by_heading_places_references_facing_along_the_path(bandai_dataset_path, models_dir):
+    """--heading-tolerance: every reference starts and ends facing within the tolerance of the
+    (straight) path; by length alone some do not (the bank holds turns)."""
+    from cosmo.cleanup.trunk import hip_heading
+    from cosmo.generate import GenerateConfig, generate
+
+    worst = {}
+    for tol in (None, 20.0):
+        mismatch = []
+        for seed in range(4):
+            clip = generate(GenerateConfig(start=START, end=END, data=bandai_dataset_path, models=models_dir, seed=seed,
+                                           heading_tolerance=tol, no_cleanup=("warp",)))  # fmt: skip
+            assert clip.meta["config"]["heading_tolerance_deg"] == tol
+            p = clip.positions.astype(np.float64)
+            path = np.arctan2(*(p[-1, 0, :2] - p[0, 0, :2])[::-1])
+            seams = clip.meta["seams"]
+            ends = [f for a, b in zip(seams[1::2], seams[2::2]) for f in (a, b - 1)]  # each reference's first and last frame
+            mismatch.extend(np.degrees(np.abs(np.angle(np.exp(1j * (hip_heading(p[ends]) - path))))))
+        worst[tol] = max(mismatch)
+    assert worst[20.0] < 20.0 + 15.0  # the tolerance, plus the gait's and the style change's sway
+    assert worst[None] > worst[20.0] + 10.0
