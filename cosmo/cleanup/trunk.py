@@ -3,9 +3,9 @@
 The global network predicts every joint's position independently, with an error of 30-35 mm on
 each trunk joint about the pelvis (held-out 30-frame gaps of the bank's walks). On the trunk's
 short segments (pelvis-spine-chest-neck-head, 10-20 cm each) that error is a direction error of
-tens of degrees, and it is biased forward: mid-gap, the neck-to-head segment leans 30 deg from
-vertical against 12 deg in the recorded motion, and the head and chest of a generated transition
-droop (up to 70 deg) and straighten again within one second. A simulated humanoid cannot follow
+tens of degrees: mid-gap, the neck-to-head segment leans 30 deg from vertical against 12 deg in
+the recorded motion, and the head and chest of a generated transition bend (up to 70 deg) and
+straighten again within one second. A simulated humanoid cannot follow
 that without falling, and a trunk changes little across one second of walking: here each trunk
 segment's direction, in the frame of the pelvis' heading (from the hips), is interpolated along
 the transition (spherical, smootherstep weights) from the frame before it to the frame after it.
@@ -17,8 +17,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from cosmo.cleanup.foot_lock import unit
 from cosmo.cleanup.warp import smootherstep, transition_spans
 from cosmo.data.skeletons import CANONICAL_PARENTS, JOINT_INDEX
+from cosmo.models.features import rot_z
 
 #: The trunk's joints in chain order, each the child of the one before (the pelvis first).
 TRUNK = tuple(JOINT_INDEX[n] for n in ("pelvis", "spine", "chest", "neck", "head"))
@@ -49,38 +51,29 @@ def hip_heading(positions: np.ndarray) -> np.ndarray:
     return np.arctan2(-left[..., 0], left[..., 1])
 
 
-def _to_heading(vectors: np.ndarray, yaw: np.ndarray) -> np.ndarray:
-    """(n, k, 3) world vectors -> the frame turned by yaw (n,) about z."""
-    c, s = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
-    x, y = vectors[..., 0], vectors[..., 1]
-    return np.stack([c * x + s * y, -s * x + c * y, vectors[..., 2]], axis=-1)
-
-
-def _from_heading(vectors: np.ndarray, yaw: np.ndarray) -> np.ndarray:
-    return _to_heading(vectors, -yaw)
+def _turned(vectors: np.ndarray, yaw: np.ndarray) -> np.ndarray:
+    """(n, k, 3) vectors, those of frame i turned by yaw[i] about z."""
+    return np.einsum("nij,nkj->nki", rot_z(yaw), vectors)
 
 
 def slerp_directions(a: np.ndarray, b: np.ndarray, w: np.ndarray) -> np.ndarray:
     """Unit vectors a (k, 3) -> b (k, 3) at fractions w (n,): (n, k, 3) along the great circle
     (a straight blend, renormalised, where a and b are (anti)parallel)."""
-    a = a / np.linalg.norm(a, axis=-1, keepdims=True)
-    b = b / np.linalg.norm(b, axis=-1, keepdims=True)
+    a, b = unit(a), unit(b)
     omega = np.arccos(np.clip(np.sum(a * b, axis=-1), -1.0, 1.0))[None, :, None]
     w = np.asarray(w, dtype=np.float64)[:, None, None]
     sin_o = np.sin(omega)
     safe = sin_o > 1e-6
     ca = np.where(safe, np.sin((1 - w) * omega) / np.where(safe, sin_o, 1.0), 1 - w)
     cb = np.where(safe, np.sin(w * omega) / np.where(safe, sin_o, 1.0), w)
-    out = ca * a[None] + cb * b[None]
-    return out / np.linalg.norm(out, axis=-1, keepdims=True)
+    return unit(ca * a[None] + cb * b[None])
 
 
 def trunk_directions(positions: np.ndarray) -> np.ndarray:
     """(T, 4, 3) unit directions of the trunk's segments (pelvis->spine ... neck->head) in each
     frame's hip-heading frame."""
-    seg = positions[:, list(TRUNK[1:])] - positions[:, list(TRUNK[:-1])]
-    seg = seg / np.linalg.norm(seg, axis=-1, keepdims=True)
-    return _to_heading(seg, hip_heading(positions))
+    seg = unit(positions[:, list(TRUNK[1:])] - positions[:, list(TRUNK[:-1])])
+    return _turned(seg, -hip_heading(positions))
 
 
 def interpolate_trunk(positions: np.ndarray, first: int, end: int) -> np.ndarray:
@@ -93,7 +86,7 @@ def interpolate_trunk(positions: np.ndarray, first: int, end: int) -> np.ndarray
     ends = trunk_directions(out[[first - 1, end]])
     w = smootherstep(np.arange(1, n + 1) / (n + 1))
     seg = out[first:end]
-    dirs_w = _from_heading(slerp_directions(ends[0], ends[1], w), hip_heading(seg))
+    dirs_w = _turned(slerp_directions(ends[0], ends[1], w), hip_heading(seg))
     lengths = np.linalg.norm(seg[:, list(TRUNK[1:])] - seg[:, list(TRUNK[:-1])], axis=-1)
     new = seg.copy()
     for k, (parent, child) in enumerate(zip(TRUNK[:-1], TRUNK[1:])):
