@@ -25,7 +25,7 @@ class CleanupConfig:
     """Interpolate each transition's trunk (the spine, chest, neck and head directions in the
     pelvis' heading frame) between the pieces either side (cosmo.cleanup.trunk): the global
     network's independent per-joint error bends the trunk's short segments by tens of degrees
-    (its head droops up to 70 deg and straightens within a second), which a simulated humanoid
+    (its neck-to-head segment tilts up to 70 deg from vertical and straightens within a second), which a simulated humanoid
     cannot follow."""
     smooth: bool = True
     """Low-pass every joint trajectory (zero-phase Butterworth, the end frames kept): first, against
