@@ -14,7 +14,8 @@
    samples each needs. Target: fine-tuning needs <= 1/5 of scratch's samples.
 
     python benchmarks/tracker.py [--tracker models/tracker] [--data data/bandai2.npz] [--models models]
-        [--cosmo-clips 3] [--finetune-budget 1000000] [--finetune-clip median] [--out benchmarks/results]
+        [--cosmo-clips 3] [--finetune-budget 1000000] [--finetune-clip median] [--scratch-from OLD.json]
+        [--out benchmarks/results]
 """
 
 from __future__ import annotations
@@ -101,11 +102,39 @@ def pick_finetune_clip(walks: list, per_clip: dict, choice: str) -> tuple:
     return walks[names.index(choice)]
 
 
-def finetune(tracker: Path, clip_name: str, clip, budget: int, work: Path, zero_shot_row: dict) -> dict:
-    """Scratch vs --init on one clip, each until the single-clip target or the budget."""
+def reusable_scratch(previous: Path, clip_name: str, frames: int, budget: int) -> dict:
+    """The from-scratch run of an earlier results JSON (`--scratch-from`), refused unless it
+    trained on the same clip with the same budget and today's default PPO settings. Training from
+    scratch does not depend on the tracker, and its figure is a sample count, which the machine's
+    load does not move; only its wall time is from the earlier run."""
+    if not previous.exists():
+        raise SystemExit(f"--scratch-from {previous}: no such file")
+    old = json.loads(previous.read_text()).get("finetune")
+    if not old or "from scratch" not in old.get("runs", {}):
+        raise SystemExit(f"--scratch-from {previous}: it has no fine-tuning study with a from-scratch run")
+    want = {"clip": clip_name, "frames": frames, "budget": budget}
+    have = {k: old.get(k) for k in want}
+    if have != want:
+        raise SystemExit(f"--scratch-from {previous}: its study was {have}, this one is {want}; run the scratch baseline again")
+    run = dict(old["runs"]["from scratch"])
+    if run["config"] != json.loads(json.dumps(dataclasses.asdict(TrainConfig().ppo))):
+        raise SystemExit(f"--scratch-from {previous}: its scratch run used other PPO settings than today's defaults; run it again")
+    record = json.loads(previous.read_text())
+    run["reused_from"] = {k: record.get(k) for k in ("command", "date", "commit", "machine")}
+    return run
+
+
+def finetune(tracker: Path, clip_name: str, clip, budget: int, work: Path, zero_shot_row: dict,
+             scratch_from: Path | None = None) -> dict:  # fmt: skip
+    """Scratch vs --init on one clip, each until the single-clip target or the budget (the
+    scratch run taken from `scratch_from` when given: reusable_scratch)."""
     path = save_clip(work / f"{clip_name}.npz", clip)
     out = {"clip": clip_name, "frames": clip.n_frames, "budget": budget, "runs": {}}
+    if scratch_from is not None:
+        out["runs"]["from scratch"] = reusable_scratch(scratch_from, clip_name, clip.n_frames, budget)
     for label, init in (("from scratch", None), ("fine-tuned from the tracker", tracker)):
+        if label in out["runs"]:
+            continue
         run = work / ("scratch" if init is None else "finetune")
         if run.exists():
             shutil.rmtree(run)
@@ -228,6 +257,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--finetune-budget", type=int, default=1_000_000, help="samples per run (0: skip the fine-tuning study)")
     ap.add_argument("--finetune-clip", default="median", help="the held-out walk to fine-tune on: 'median' (the walk "
                     "with the median zero-shot return) or a D_R walk's name")
+    ap.add_argument("--scratch-from", type=Path, help="reuse the from-scratch run of this earlier tracker.json (same clip, "
+                    "budget and PPO settings, else refused): only the fine-tune from the tracker is trained")
     ap.add_argument("--work", type=Path, default=REPO / "runs" / "tracker_benchmark")
     ap.add_argument("--out", type=Path, default=RESULTS)
     ap.add_argument("--render", type=Path, help="only rewrite the page from this results JSON (no evaluation)")
@@ -250,7 +281,7 @@ def main(argv: list[str] | None = None) -> int:
         per_clip = record["zero_shot"]["D_R walks (held out)"]["per_clip"]
         name, clip = pick_finetune_clip(walks, per_clip, args.finetune_clip)
         row = per_clip[name]
-        record["finetune"] = finetune(args.tracker, name, clip, args.finetune_budget, args.work, row)
+        record["finetune"] = finetune(args.tracker, name, clip, args.finetune_budget, args.work, row, args.scratch_from)
     args.out.mkdir(parents=True, exist_ok=True)
     record["plot"] = plot(record, args.out / "tracker.png").name
     j, m = write_results("tracker", record, markdown(record), args.out)
