@@ -25,6 +25,7 @@ from typing import Protocol
 import numpy as np
 from scipy.ndimage import gaussian_filter1d
 
+from cosmo.gait_phase import continuation, phase_cost
 from cosmo.models.features import Frame2D, frame_at, heading_angle, root_xy, wrap_angle
 from cosmo.models.loaded import LocalModel
 from cosmo.models.transition import CONTEXT
@@ -91,6 +92,14 @@ class ComposeConfig:
     degrees of the path's direction there (the closest in heading when none is). None: by length
     alone (the paper). A turning window on a straight path starts facing away from it, and the
     transition before it has to make the turn."""
+    phase_match: int | None = None
+    """Retrieval (step 2) also by gait phase (cosmo.gait_phase): each reference is drawn among the
+    `phase_match` windows (of those within the length and heading tolerances) whose first frames
+    best match the frame where the recorded take of the piece before the gap would be when the
+    reference starts (for the last reference, also whose last frames match the take of s_L that
+    many frames before it), so that the transition need not re-time the steps. None: no phase
+    preference (the paper). Where no recording goes on far enough, that reference is drawn as
+    without it (its search note says so)."""
     max_tries: int = 200
     """Attempts at sampling a feasible layout before giving up."""
     fps: float = 30.0
@@ -104,6 +113,8 @@ class ComposeConfig:
             raise ValueError(f"style_transfer must be one of {STYLE_TRANSFERS}, got {self.style_transfer!r}")
         if self.heading_tolerance_deg is not None and not self.heading_tolerance_deg > 0:
             raise ValueError(f"heading_tolerance_deg must be > 0 or None, got {self.heading_tolerance_deg}")
+        if self.phase_match is not None and self.phase_match < 1:
+            raise ValueError(f"phase_match must be >= 1 or None, got {self.phase_match}")
         if self.refs < 1:
             raise ValueError(f"refs must be at least 1, got {self.refs}")
 
@@ -117,6 +128,10 @@ class State:
     label: str
     """Where it came from, e.g. 'dataset-2_walk_normal_001:40'."""
     is_start: bool
+    beyond_w: np.ndarray | None = None
+    """(M, 21, 3) the recorded frames beyond the context, in time order: after s_0 for a start,
+    before s_L (ending just before it) for an end; None when unknown. Gait-phase retrieval
+    (ComposeConfig.phase_match) reads the take's continuation from them."""
 
     @property
     def state(self) -> np.ndarray:
@@ -130,8 +145,8 @@ class State:
     def placed(self, frame: Frame2D) -> State:
         """The same state moved so its state frame sits at `frame` (origin, yaw)."""
         own = frame_at(self.context_w, -1 if self.is_start else 0)
-        local = own.to_local(self.context_w)
-        return State(frame.to_world(local), self.label, self.is_start)
+        beyond = None if self.beyond_w is None else frame.to_world(own.to_local(self.beyond_w))
+        return State(frame.to_world(own.to_local(self.context_w)), self.label, self.is_start, beyond)
 
 
 @dataclass
@@ -195,8 +210,10 @@ def _gap_coefficients(weights: np.ndarray, gaps: list[int], window: int, v0: flo
     return a, b
 
 
-def sample_layout(path: Path2D, bank: ReferenceBank, gaps: list[int], v0: float, v1: float, cfg: ComposeConfig, rng: np.random.Generator):
-    """Step 1 + 2: target lengths, retrieved references and their arc positions."""
+def sample_layout(path: Path2D, bank: ReferenceBank, gaps: list[int], v0: float, v1: float, cfg: ComposeConfig, rng: np.random.Generator,
+                  start_beyond_w: np.ndarray | None = None, end_beyond_w: np.ndarray | None = None):  # fmt: skip
+    """Step 1 + 2: target lengths, retrieved references and their arc positions. start_beyond_w /
+    end_beyond_w: the recordings after s_0 and before s_L (State.beyond_w), for phase_match."""
     n = cfg.refs
     t_min, t_max = bank.distance_range()
     window = bank.window
@@ -225,11 +242,18 @@ def sample_layout(path: Path2D, bank: ReferenceBank, gaps: list[int], v0: float,
         if cand.size and heading_cost is not None:
             fits = cand[heading_cost[k][cand] <= cfg.heading_tolerance_deg]
             if fits.size:
+                note = ""
+                if cfg.phase_match is not None:
+                    fits, note = _phase_matched(bank, fits, cfg.phase_match, gaps, k, len(d), chosen, start_beyond_w, end_beyond_w, cfg.fps)
                 chosen.append(int(rng.choice(fits)))
-                notes.append("within tolerance, heading within tolerance")
+                notes.append("within tolerance, heading within tolerance" + note)
             else:
                 chosen.append(int(cand[np.argmin(heading_cost[k][cand])]))
                 notes.append(f"within tolerance; no heading within {cfg.heading_tolerance_deg:g} deg: the closest heading used")
+        elif cand.size and cfg.phase_match is not None:
+            cand, note = _phase_matched(bank, cand, cfg.phase_match, gaps, k, len(d), chosen, start_beyond_w, end_beyond_w, cfg.fps)
+            chosen.append(int(rng.choice(cand)))
+            notes.append("within tolerance" + note)
         elif cand.size:
             chosen.append(int(rng.choice(cand)))
             notes.append("within tolerance")
@@ -238,6 +262,32 @@ def sample_layout(path: Path2D, bank: ReferenceBank, gaps: list[int], v0: float,
             notes.append(f"no window within {cfg.tolerance_m} m: closest used")
     spans = _spans(path.length, bank.distance[chosen], gaps, v0, v1, window, cfg.fps)
     return chosen, d, spans, notes
+
+
+def _phase_matched(bank: ReferenceBank, cand: np.ndarray, keep: int, gaps: list[int], k: int, n: int, chosen: list[int],
+                   start_beyond_w: np.ndarray | None, end_beyond_w: np.ndarray | None, fps: float) -> tuple[np.ndarray, str]:  # fmt: skip
+    """The `keep` candidates for reference k whose gait phase best matches the recorded motion
+    either side (ComposeConfig.phase_match), and a note for its search record."""
+    if k == 0:
+        before = continuation(start_beyond_w, gaps[0])
+    else:
+        clip, first = (int(v) for v in bank.index[chosen[-1]])
+        recorded = bank.ds.clip_positions(clip).astype(np.float64)
+        before = continuation(recorded, first + bank.window + gaps[k])
+    after = None
+    if k == n - 1 and end_beyond_w is not None:
+        after = continuation(end_beyond_w, len(end_beyond_w) - gaps[k + 1] - 2)
+    cost = np.zeros(len(cand))
+    sides = []
+    if before is not None:
+        cost += phase_cost(bank.local[cand, :2], before, fps)
+        sides.append("start")
+    if after is not None:
+        cost += phase_cost(bank.local[cand, -2:], after, fps)
+        sides.append("end")
+    if not sides:
+        return cand, "; no recording goes on past the gap: no phase match"
+    return cand[np.argsort(cost, kind="stable")[:keep]], f", gait phase matched at its {' and '.join(sides)}"
 
 
 def _spans(path_length_m: float, distances: np.ndarray, gaps: list[int], v0: float, v1: float, window: int, fps: float) -> list[tuple[float, float]]:
@@ -313,7 +363,7 @@ def compose(
             f"use --length of at least {n * T + 2 + 2 * (n + 1)} or fewer --refs"
         )
     gaps = split_lengths(gap_total, n + 1)
-    chosen, targets, spans, notes = sample_layout(path, bank, gaps, start.speed_mps, end.speed_mps, cfg, rng)
+    chosen, targets, spans, notes = sample_layout(path, bank, gaps, start.speed_mps, end.speed_mps, cfg, rng, start.beyond_w, end.beyond_w)
 
     # Step 2: place each reference on its span, with a sideways jitter
     placed_local, frames, contacts = [], [], []

@@ -107,6 +107,10 @@ def clip_frames(ds: MotionDataset, name: str) -> tuple[np.ndarray, np.ndarray, s
     return ds.clip_positions(i).astype(np.float64), ds.clip_contacts(i), name
 
 
+BEYOND_FRAMES = 150
+"""Recorded frames kept past a start state (before an end state) for gait-phase retrieval."""
+
+
 def parse_state(ds: MotionDataset, spec: str, is_start: bool) -> State:
     name, sep, frame_s = spec.rpartition(":")
     if not sep or not name:
@@ -125,7 +129,8 @@ def parse_state(ds: MotionDataset, spec: str, is_start: bool) -> State:
             f"state needs {CONTEXT - 1} frames {'before' if is_start else 'after'} it (valid: {lo}..{hi})"
         )
     ctx = pos[frame - CONTEXT + 1 : frame + 1] if is_start else pos[frame : frame + CONTEXT]
-    return State(ctx, spec, is_start)
+    beyond = pos[frame + 1 : frame + 1 + BEYOND_FRAMES] if is_start else pos[max(0, frame - BEYOND_FRAMES) : frame]
+    return State(ctx, spec, is_start, beyond if len(beyond) else None)
 
 
 def style_window(ds: MotionDataset, spec: str, window: int) -> tuple[np.ndarray, np.ndarray]:
@@ -189,6 +194,9 @@ class GenerateConfig:
     their span, are within this many degrees of the path (ComposeConfig.heading_tolerance_deg). Default: by
     length alone. At 20 deg it removed the 50-90 deg turns that turning references left their transitions on the
     demo's straight path, but the shipped tracker fell as early as before, so it is not the default."""
+    phase_match: int | None = None
+    """Retrieve references by gait phase too: each among this many windows whose first frames best match where the
+    recorded take before the gap would be by then (ComposeConfig.phase_match). Default: no phase preference."""
 
 
 def parser() -> argparse.ArgumentParser:
@@ -256,7 +264,7 @@ def generate(config: GenerateConfig) -> Clip:
                         style_transfer="residual" if improved else "decode",
                         style_change_sigma_frames=IMPROVED_STYLE_CHANGE_SIGMA_FRAMES if improved else 0.0,
                         style_keeps_path=improved,
-                        heading_tolerance_deg=args.heading_tolerance)  # fmt: skip
+                        heading_tolerance_deg=args.heading_tolerance, phase_match=args.phase_match)  # fmt: skip
     sw = style_window(ds, args.style_from, bank.window) if args.style_from and local is not None else None
     result = compose(start, end.placed(end_frame), path, bank, local, transition, cfg, args.seed, sw)
     meta = {
