@@ -52,6 +52,12 @@ DEFAULT_TRANSITION = 30
 #: (benchmarks/generation/style_judge.py) found the target style 0.160 probable against 0.166 with
 #: 3 frames alone (no re-styling: 0.143, chance 1/7).
 IMPROVED_STYLE_CHANGE_SIGMA_FRAMES = 5.0
+#: The improved variant retrieves each reference among the 3 windows whose gait phase best matches
+#: the recorded take before its gap (ComposeConfig.phase_match). Over 6 held-out walk pairs x 3
+#: seeds the shipped tracker performed 42 % of the transitions' first frames for 2 s against 25 %
+#: by length alone, 54 % of all probe starts against 45 %, and the residual root force fell from
+#: 0.234 to 0.209 m·g (README, "Gait-phase retrieval").
+IMPROVED_PHASE_MATCH = 3
 #: The reference bank shipped beside the weights (python -m cosmo.data bank), relative to --models.
 BANK_FILE = Path("bank") / "bank.npz"
 VARIANTS = get_args(Variant)
@@ -196,7 +202,8 @@ class GenerateConfig:
     demo's straight path, but the shipped tracker fell as early as before, so it is not the default."""
     phase_match: int | None = None
     """Retrieve references by gait phase too: each among this many windows whose first frames best match where the
-    recorded take before the gap would be by then (ComposeConfig.phase_match). Default: no phase preference."""
+    recorded take before the gap would be by then (ComposeConfig.phase_match); 0: by length alone. Default: 3 with
+    the improved variant, by length alone with the paper variant (as published)."""
 
 
 def parser() -> argparse.ArgumentParser:
@@ -235,6 +242,14 @@ def end_ahead(args: GenerateConfig, bank: ReferenceBank, s0: Frame2D, refs: int)
     return Frame2D(end_xy, s0.yaw + np.radians(args.end_heading))
 
 
+def resolve_phase_match(given: int | None, improved: bool) -> int | None:
+    """ComposeConfig.phase_match from --phase-match: the variant's default when not given, None for 0."""
+    if given is not None and given < 0:
+        raise ValueError(f"--phase-match must be >= 0 (0: by length alone), got {given}")
+    value = given if given is not None else (IMPROVED_PHASE_MATCH if improved else 0)
+    return value or None
+
+
 def generate(config: GenerateConfig) -> Clip:
     """Compose one sequence (module docstring); the clip, with every setting in its meta."""
     t0 = time.perf_counter()
@@ -264,7 +279,7 @@ def generate(config: GenerateConfig) -> Clip:
                         style_transfer="residual" if improved else "decode",
                         style_change_sigma_frames=IMPROVED_STYLE_CHANGE_SIGMA_FRAMES if improved else 0.0,
                         style_keeps_path=improved,
-                        heading_tolerance_deg=args.heading_tolerance, phase_match=args.phase_match)  # fmt: skip
+                        heading_tolerance_deg=args.heading_tolerance, phase_match=resolve_phase_match(args.phase_match, improved))  # fmt: skip
     sw = style_window(ds, args.style_from, bank.window) if args.style_from and local is not None else None
     result = compose(start, end.placed(end_frame), path, bank, local, transition, cfg, args.seed, sw)
     meta = {

@@ -260,3 +260,34 @@ def test_retrieval_by_heading_places_references_facing_along_the_path(bandai_dat
         worst[tol] = max(mismatch)
     assert worst[20.0] < 20.0 + 15.0  # the tolerance, plus the gait's and the style change's sway
     assert worst[None] > worst[20.0] + 10.0
+
+
+def test_the_improved_variant_retrieves_by_gait_phase_and_the_paper_variant_does_not(bandai_dataset_path, models_dir):
+    """The default (improved) draws each reference among the 3 best phase matches to the recorded
+    take before its gap: its first reference's phase is nearer that take's continuation than by
+    length alone (--phase-match 0), which the paper variant keeps."""
+    from cosmo.compose import ComposeConfig
+    from cosmo.data.dataset import load_dataset
+    from cosmo.gait_phase import continuation, phase_cost
+    from cosmo.generate import GenerateConfig, generate, parse_state
+
+    ds = load_dataset(bandai_dataset_path)
+    start = parse_state(ds, START, is_start=True)
+    costs = {}
+    for label, extra in (("default", {}), ("off", {"phase_match": 0})):
+        costs[label] = []
+        for seed in range(3):
+            clip = generate(GenerateConfig(start=START, end=END, data=bandai_dataset_path, models=models_dir, seed=seed, **extra))
+            meta = clip.meta
+            assert meta["config"]["phase_match"] == (3 if label == "default" else None)
+            assert ("gait phase matched" in meta["references"][0]["search"]) == (label == "default")
+            ref = meta["references"][0]
+            recorded = ds.clip_positions(ds.clip_index(ref["clip"])).astype(np.float64)
+            first = recorded[ref["start_frame"] : ref["start_frame"] + 2]
+            costs[label].append(phase_cost(first[None], continuation(start.beyond_w, meta["transition_frames"][0]), 30.0)[0])
+    assert np.mean(costs["default"]) < np.mean(costs["off"])
+    paper = generate(GenerateConfig(start=START, end=END, data=bandai_dataset_path, models=models_dir, variant="paper"))
+    assert paper.meta["config"]["phase_match"] is None
+    with pytest.raises(ValueError, match="phase-match must be >= 0"):
+        generate(GenerateConfig(start=START, end=END, data=bandai_dataset_path, models=models_dir, phase_match=-1))
+    assert ComposeConfig().phase_match is None  # the composition itself defaults to the paper's retrieval
