@@ -1,0 +1,115 @@
+"""Does retrieving references by gait phase make COSMO's transitions performable?
+
+COSMO (improved variant) composed with and without gait-phase retrieval (ComposeConfig.
+phase_match: each reference among the N windows whose first frames best match the recorded take
+before its gap), on the same (start, end) pairs of held-out walks and the same seeds. Each clip
+is retargeted and probed as benchmarks/physics_probe does: the shipped tracker, zero-shot and
+deterministic, started at every seam and in the middle of every reference, performs the start if
+it tracks 2 s without early termination. Reported by the kind of start (a transition's first
+frame, a reference's first frame, the middle of a reference), with the residual root force.
+
+    python benchmarks/phase_retrieval.py [--pairs 6] [--seeds 3] [--pair-seed 1] [--phase-match 3]
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from benchmarks.cleanup_ablation import draw_pairs
+from benchmarks.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, write_results
+from benchmarks.physics_probe import HORIZON_FRAMES, probe_starts, root_force_ratio, track_starts
+from cosmo.data.dataset import load_dataset
+from cosmo.generate import GenerateConfig, generate
+from imitation.library import retarget_all, save_library
+
+KINDS = ("transition start", "reference start", "mid-reference")
+
+
+def start_kind(start: int, seams: list[int]) -> str:
+    """Which piece a probe start opens: seams alternate transition, reference, ... (s_0 | T_1 | R_1 | ...)."""
+    bounds = sorted(set(int(s) for s in seams))
+    if start in bounds[0::2]:
+        return KINDS[0]
+    return KINDS[1] if start in bounds[1::2] else KINDS[2]
+
+
+def run_variant(pairs: list[tuple[str, str]], seeds: int, phase_match: int, data: Path, models: Path, tracker: Path) -> dict:
+    from sim.humanoid import load_model
+
+    clips = []
+    for p, (s, e) in enumerate(pairs):
+        for seed in range(seeds):
+            c = generate(GenerateConfig(start=s, end=e, data=data, models=models, seed=seed, phase_match=phase_match))
+            clips.append((f"pair{p}_seed{seed}", c, c.meta["seams"]))
+    retargeted = retarget_all([(n, c) for n, c, _ in clips], workers=2)
+    starts = [probe_starts(seams, c.n_frames) for _, c, seams in clips]
+    with tempfile.TemporaryDirectory() as tmp:
+        tracked = track_starts(save_library(Path(tmp) / "probe.npz", retargeted), tracker, starts)
+    performed: dict[str, list[bool]] = {k: [] for k in KINDS}
+    for (_, _, seams), clip_starts, clip_tracked in zip(clips, starts, tracked):
+        for s, t in zip(clip_starts, clip_tracked):
+            performed[start_kind(s, seams)].append(bool(t >= HORIZON_FRAMES))
+    model = load_model()
+    forces = [root_force_ratio(c, model) for _, c in retargeted]
+    return {
+        "phase_match": phase_match,
+        "performed": {k: {"rate": float(np.mean(v)), "starts": len(v)} for k, v in performed.items()},
+        "performed_all": float(np.mean([x for v in performed.values() for x in v])),
+        "root_force_ratio": float(np.mean(forces)),
+        "root_force_per_clip": forces,
+    }
+
+
+def markdown(r: dict) -> str:
+    lines = [
+        "# Gait-phase retrieval and the tracker",
+        "",
+        f"`{r['command']}` — {r['date']}, commit {r['commit']}, {r['machine']['cpu']} ({r['machine']['cores']} cores).",
+        f"COSMO (improved variant), {len(r['pairs'])} pairs of held-out walk states (`draw_pairs`, seed {r['pair_seed']}) x "
+        f"{r['seeds']} seeds, the same pairs and seeds for both rows. The shipped tracker (`{r['tracker']}`), zero-shot, "
+        f"performs a start if it tracks {HORIZON_FRAMES} frames (2 s) without early termination.",
+        "",
+        "| retrieval | transition starts | reference starts | mid-reference | all starts | root force (m·g) |",
+        "|---|---:|---:|---:|---:|---:|",
+    ]
+    for label, v in r["rows"].items():
+        cells = " | ".join(f"{v['performed'][k]['rate']:.0%} (of {v['performed'][k]['starts']})" for k in KINDS)
+        lines.append(f"| {label} | {cells} | {v['performed_all']:.0%} | {v['root_force_ratio']:.3f} |")
+    lines += ["", f"Seconds: {r['seconds']:.0f}."]
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--data", type=Path, default=REPO / "data" / "bandai2.npz")
+    ap.add_argument("--mocap", type=Path, default=DEFAULT_MOCAP)
+    ap.add_argument("--models", type=Path, default=REPO / "models")
+    ap.add_argument("--tracker", type=Path, default=REPO / "models" / "tracker")
+    ap.add_argument("--pairs", type=int, default=6)
+    ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--pair-seed", type=int, default=1, help="seed of the pair draw")
+    ap.add_argument("--phase-match", type=int, default=3, help="the phase-matched row's N")
+    ap.add_argument("--out", type=Path, default=RESULTS)
+    args = ap.parse_args(argv)
+    t0 = time.perf_counter()
+    ensure_dataset(args.data, args.mocap)
+    pairs = draw_pairs(load_dataset(args.data), args.pairs, seed=args.pair_seed)
+    rows = {}
+    for label, n in (("by length alone (the paper; --phase-match 0)", 0), (f"by gait phase too (--phase-match {args.phase_match})", args.phase_match)):
+        rows[label] = run_variant(pairs, args.seeds, n, args.data, args.models, args.tracker)
+        print(label, rows[label]["performed"], f"root force {rows[label]['root_force_ratio']:.3f}", flush=True)
+    record = {**header(), "pairs": pairs, "pair_seed": args.pair_seed, "seeds": args.seeds, "tracker": str(args.tracker),
+              "rows": rows, "seconds": time.perf_counter() - t0}  # fmt: skip
+    j, m = write_results("phase_retrieval", record, markdown(record), args.out)
+    print(markdown(record))
+    print(f"wrote {j} and {m}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
