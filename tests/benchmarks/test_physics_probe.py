@@ -29,3 +29,12 @@ def test_real_walks_survive_and_pieces_that_jump_do_not(small_dataset_path, mode
     assert real["survival"] == 1.0 and real["starts"] == 2  # frames 0 and 60 (a whole 2 s after each)
     assert bad["survival"] <= 0.25 and bad["tracked_frames"] < 45
     assert bad["root_force_ratio"] > 2 * real["root_force_ratio"]
+
+
+def test_probe_starts_are_told_apart_by_the_piece_they_open() -> None:
+    from benchmarks.phase_retrieval import start_kind
+
+    seams = [1, 31, 151, 181, 301, 330, 450, 479]  # s_0 | T_1 | R_1 | T_2 | R_2 | T_3 | R_3 | T_4 | s_L
+    assert [start_kind(s, seams) for s in (1, 151, 301, 450)] == ["transition start"] * 4
+    assert [start_kind(s, seams) for s in (31, 181, 330)] == ["reference start"] * 3
+    assert start_kind(91, seams) == "mid-reference"
