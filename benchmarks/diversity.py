@@ -35,8 +35,15 @@ from cosmo.generate import GenerateConfig, generate
 ROWS = named_rows("cosmo", "cosmo-paper", "baseline3", "vae", "gan", "copy-paste", "linear")
 
 
-def generated(data: Path, models: Path, method: str, variant: str, start: str, end: str, seed: int) -> np.ndarray:
-    config = GenerateConfig(start=start, end=end, data=data, models=models, method=method, variant=variant, seed=seed)
+#: Beside the shipped COSMO, the same with retrieval by length alone (--phase-match 0): what the
+#: gait-phase retrieval's narrower draw costs in variety.
+LENGTH_ALONE = "COSMO (improved, retrieval by length alone: --phase-match 0)"
+
+
+def generated(data: Path, models: Path, method: str, variant: str, start: str, end: str, seed: int,
+              phase_match: int | None = None) -> np.ndarray:  # fmt: skip
+    config = GenerateConfig(start=start, end=end, data=data, models=models, method=method, variant=variant, seed=seed,
+                            phase_match=phase_match)  # fmt: skip
     return generate(config).positions.astype(np.float64)
 
 
@@ -46,12 +53,14 @@ def run(data: Path, models: Path, n_pairs: int, samples: int) -> dict:
     gate = Gate.from_real(real)
     pairs = [BENCHMARK_PAIR, *draw_pairs(ds, n_pairs)]
     rows = {}
-    for row in ROWS:
-        by_pair = [[generated(data, models, row.method, row.variant, start, end, s) for s in range(samples)]
-                   for start, end in tqdm(pairs, desc=row.label)]  # fmt: skip
-        rows[row.label] = gated_diversity(by_pair, gate)
-        rows[row.label]["apd_raw_cm"] = float(np.mean([apd(seqs) for seqs in by_pair]) * 100)
-        print(f"[diversity] {row.label}: {rows[row.label]}", flush=True)
+    runs = [(row.label, row.method, row.variant, None) for row in ROWS]
+    runs.insert(1, (LENGTH_ALONE, "cosmo", "improved", 0))
+    for label, method_name, variant, phase_match in runs:
+        by_pair = [[generated(data, models, method_name, variant, start, end, s, phase_match) for s in range(samples)]
+                   for start, end in tqdm(pairs, desc=label)]  # fmt: skip
+        rows[label] = gated_diversity(by_pair, gate)
+        rows[label]["apd_raw_cm"] = float(np.mean([apd(seqs) for seqs in by_pair]) * 100)
+        print(f"[diversity] {label}: {rows[label]}", flush=True)
     pooled_real = np.concatenate([root_relative(p) for p in real])
     mocap = {"clips": len(real), "plausible_fraction": float(np.mean([gate.passes(plausibility(p)) for p in real])),
              "diversity_std_cm": float(pooled_real.reshape(len(pooled_real), -1).std(axis=0).mean() * 100)}  # fmt: skip
