@@ -29,11 +29,12 @@ def make_clips(methods: list[str], n: int, data: Path, models: Path, cache: Path
     from cosmo.data.dataset import load_dataset
     from cosmo.generate import GenerateConfig, generate
 
-    # the improved variant's clips change with the clean-up's settings and code, and with its style
-    # transfer (compose.py) and the settings generate.py gives it
+    # the improved variant's clips change with the clean-up's settings and code, with its style
+    # transfer and retrieval (compose.py, gait_phase.py) and the settings generate.py gives it
     cosmo_dir = Path(__file__).resolve().parents[2] / "cosmo"
     cleanup_key = (json.dumps(dataclasses.asdict(CleanupConfig()), sort_keys=True),
-                   *sorted((cosmo_dir / "cleanup").glob("*.py")), cosmo_dir / "compose.py", cosmo_dir / "generate.py")  # fmt: skip
+                   *sorted((cosmo_dir / "cleanup").glob("*.py")), cosmo_dir / "compose.py", cosmo_dir / "gait_phase.py",
+                   cosmo_dir / "generate.py")  # fmt: skip
 
     out = cache / "clips"
     out.mkdir(parents=True, exist_ok=True)
