@@ -295,6 +295,7 @@ def train(config: TrainConfig, overrides: dict | None = None) -> RunFolder:
     )
     if latest is not None:  # a resumed run keeps its best model unless an evaluation beats it
         eval_callback.best_mean_reward = best_eval_return(run.learning_curve, eval_steps)
+    clock = WallClockLimit(config.max_wall_s) if config.max_wall_s is not None else None
     callbacks = CallbackList(
         [
             UpdateThreads(config.torch_threads),
@@ -306,7 +307,7 @@ def train(config: TrainConfig, overrides: dict | None = None) -> RunFolder:
                 save_vecnormalize=True,
             ),
             eval_callback,
-            *([WallClockLimit(config.max_wall_s)] if config.max_wall_s is not None else []),
+            *([clock] if clock is not None else []),
         ]
     )
     remaining = config.timesteps - model.num_timesteps
@@ -334,9 +335,19 @@ def train(config: TrainConfig, overrides: dict | None = None) -> RunFolder:
         eval_venv.close()
     wall = time.perf_counter() - t0
     trained = model.num_timesteps - start_samples
-    limit = f", stopped at the {config.max_wall_s:.0f} s wall-clock limit" if model.num_timesteps < config.timesteps else ""
+    limit = stop_reason(config, model.num_timesteps, clock is not None and clock.stopped)
     print(f"trained {trained} samples in {wall:.1f} s ({trained / max(wall, 1e-9):.0f} samples/s{limit}); run: {run.root}")
     return run
+
+
+def stop_reason(config: TrainConfig, samples: int, wall_clock_stopped: bool) -> str:
+    """How a training that ended after `samples` stopped, for its last line: "" when it ran its
+    --timesteps, else the wall-clock limit or the target return that stopped it early."""
+    if samples >= config.timesteps:
+        return ""
+    if wall_clock_stopped:
+        return f", stopped at the {config.max_wall_s:.0f} s wall-clock limit"
+    return f", stopped at the target return {config.target_return}"
 
 
 def load_policy_weights(model: PPO, path: Path) -> None:

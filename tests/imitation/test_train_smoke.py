@@ -200,6 +200,19 @@ def test_the_wall_clock_limit_stops_training_at_its_limit() -> None:
         TrainConfig(clip=Path("x.npz"), max_wall_s=-1.0)
 
 
+def test_the_last_line_says_what_stopped_a_training_early() -> None:
+    """A run stopped at its target return without a wall-clock limit once crashed formatting the
+    limit it did not have (benchmarks/tracker.py's fine-tuning study)."""
+    from imitation.train import stop_reason
+
+    at_target = TrainConfig(clip=Path("x.npz"), timesteps=1000, target_return=0.7)
+    assert stop_reason(at_target, 1000, False) == ""
+    assert stop_reason(at_target, 400, False) == ", stopped at the target return 0.7"
+    limited = TrainConfig(clip=Path("x.npz"), timesteps=1000, max_wall_s=60.0, target_return=0.7)
+    assert stop_reason(limited, 400, True) == ", stopped at the 60 s wall-clock limit"
+    assert stop_reason(limited, 400, False) == ", stopped at the target return 0.7"
+
+
 def test_a_run_stopped_by_its_wall_clock_limit_is_complete_and_resumes(walk_raw_clip_path: Path, tmp_path: Path) -> None:
     out = tmp_path / "limited"
     argv = ["--clip", str(walk_raw_clip_path), "--out", str(out), "--timesteps", "1000000", "--envs", "2", "--workers", "1",
