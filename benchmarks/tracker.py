@@ -231,6 +231,9 @@ def markdown(record: dict) -> str:
             f"| fine-tuned from the tracker | {st['finetune'] if st['finetune'] is not None else 'not within the budget'} | "
             f"{ft['runs']['fine-tuned from the tracker']['wall_s']:.0f} |",
             "",
+            *([f"The from-scratch run is reused from `{reused['command']}` ({reused['date']}, commit {reused['commit']}): it does "
+               "not depend on the tracker, and its sample count does not depend on the machine's load.", ""]
+              if (reused := ft["runs"]["from scratch"].get("reused_from")) else []),
             f"Ratio fine-tune / scratch: **{ft['ratio']:.2f}**" if ft["ratio"] is not None else "Ratio: not measurable (a run missed the target within the budget).",
             "",
             "A lower bar, from the same curves: the first evaluation that tracks the whole clip (normalized length 1), and the best",
