@@ -109,7 +109,8 @@ def reusable_scratch(previous: Path, clip_name: str, frames: int, budget: int) -
     load does not move; only its wall time is from the earlier run."""
     if not previous.exists():
         raise SystemExit(f"--scratch-from {previous}: no such file")
-    old = json.loads(previous.read_text()).get("finetune")
+    record = json.loads(previous.read_text())
+    old = record.get("finetune")
     if not old or "from scratch" not in old.get("runs", {}):
         raise SystemExit(f"--scratch-from {previous}: it has no fine-tuning study with a from-scratch run")
     want = {"clip": clip_name, "frames": frames, "budget": budget}
@@ -119,7 +120,6 @@ def reusable_scratch(previous: Path, clip_name: str, frames: int, budget: int) -
     run = dict(old["runs"]["from scratch"])
     if run["config"] != json.loads(json.dumps(dataclasses.asdict(TrainConfig().ppo))):
         raise SystemExit(f"--scratch-from {previous}: its scratch run used other PPO settings than today's defaults; run it again")
-    record = json.loads(previous.read_text())
     run["reused_from"] = {k: record.get(k) for k in ("command", "date", "commit", "machine")}
     return run
 

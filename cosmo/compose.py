@@ -238,28 +238,24 @@ def sample_layout(path: Path2D, bank: ReferenceBank, gaps: list[int], v0: float,
         heading_cost = [_heading_mismatch_deg(bank, path, s0, s1) for s0, s1 in approx]
     chosen, notes = [], []
     for k, target in enumerate(d):
-        cand = bank.candidates(float(target), cfg.tolerance_m)
-        if cand.size and heading_cost is not None:
-            fits = cand[heading_cost[k][cand] <= cfg.heading_tolerance_deg]
-            if fits.size:
-                note = ""
-                if cfg.phase_match is not None:
-                    fits, note = _phase_matched(bank, fits, cfg.phase_match, gaps, k, len(d), chosen, start_beyond_w, end_beyond_w, cfg.fps)
-                chosen.append(int(rng.choice(fits)))
-                notes.append("within tolerance, heading within tolerance" + note)
-            else:
-                chosen.append(int(cand[np.argmin(heading_cost[k][cand])]))
-                notes.append(f"within tolerance; no heading within {cfg.heading_tolerance_deg:g} deg: the closest heading used")
-        elif cand.size and cfg.phase_match is not None:
-            cand, note = _phase_matched(bank, cand, cfg.phase_match, gaps, k, len(d), chosen, start_beyond_w, end_beyond_w, cfg.fps)
-            chosen.append(int(rng.choice(cand)))
-            notes.append("within tolerance" + note)
-        elif cand.size:
-            chosen.append(int(rng.choice(cand)))
-            notes.append("within tolerance")
-        else:
+        pool = bank.candidates(float(target), cfg.tolerance_m)
+        if not pool.size:
             chosen.append(bank.closest(float(target)))
             notes.append(f"no window within {cfg.tolerance_m} m: closest used")
+            continue
+        note = "within tolerance"
+        if heading_cost is not None:
+            fits = pool[heading_cost[k][pool] <= cfg.heading_tolerance_deg]
+            if not fits.size:
+                chosen.append(int(pool[np.argmin(heading_cost[k][pool])]))
+                notes.append(f"within tolerance; no heading within {cfg.heading_tolerance_deg:g} deg: the closest heading used")
+                continue
+            pool, note = fits, note + ", heading within tolerance"
+        if cfg.phase_match is not None:
+            pool, matched = _phase_matched(bank, pool, cfg.phase_match, gaps, k, len(d), chosen, start_beyond_w, end_beyond_w, cfg.fps)
+            note += matched
+        chosen.append(int(rng.choice(pool)))
+        notes.append(note)
     spans = _spans(path.length, bank.distance[chosen], gaps, v0, v1, window, cfg.fps)
     return chosen, d, spans, notes
 
@@ -272,8 +268,7 @@ def _phase_matched(bank: ReferenceBank, cand: np.ndarray, keep: int, gaps: list[
         before = continuation(start_beyond_w, gaps[0])
     else:
         clip, first = (int(v) for v in bank.index[chosen[-1]])
-        recorded = bank.ds.clip_positions(clip).astype(np.float64)
-        before = continuation(recorded, first + bank.window + gaps[k])
+        before = continuation(bank.ds.clip_positions(clip), first + bank.window + gaps[k])
     after = None
     if k == n - 1 and end_beyond_w is not None:
         after = continuation(end_beyond_w, len(end_beyond_w) - gaps[k + 1] - 2)
