@@ -38,13 +38,17 @@ def start_kind(start: int, seams: list[int]) -> str:
     return KINDS[1] if start in bounds[1::2] else KINDS[2]
 
 
-def run_variant(pairs: list[tuple[str, str]], seeds: int, phase_match: int, data: Path, models: Path, tracker: Path) -> dict:
+def run_variant(pairs: list[tuple[str, str]], seeds: int, phase_match: int, data: Path, models: Path, tracker: Path,
+                foot_min_swing_s: float | None = None) -> dict:  # fmt: skip
+    """COSMO's clips of every pair and seed, probed with the tracker (module docstring); the clean-up's
+    CleanupConfig.min_swing_s = `foot_min_swing_s` when given."""
     from sim.humanoid import load_model
 
     clips = []
     for p, (s, e) in enumerate(pairs):
         for seed in range(seeds):
-            c = generate(GenerateConfig(start=s, end=e, data=data, models=models, seed=seed, phase_match=phase_match))
+            c = generate(GenerateConfig(start=s, end=e, data=data, models=models, seed=seed, phase_match=phase_match,
+                                        foot_min_swing_s=foot_min_swing_s))  # fmt: skip
             clips.append((f"pair{p}_seed{seed}", c, c.meta["seams"]))
     retargeted = retarget_all([(n, c) for n, c, _ in clips], workers=2)
     starts = [probe_starts(seams, c.n_frames) for _, c, seams in clips]

@@ -77,22 +77,26 @@ def resolve_variant(name: str, variant: str | None) -> str:
     return variant
 
 
-def cleanup_config(variant: str, switched_off: list[str]) -> CleanupConfig:
-    """The clean-up of a variant: none for 'paper'; every part but `switched_off` for 'improved'."""
+def cleanup_config(variant: str, switched_off: list[str], foot_min_swing_s: float | None = None) -> CleanupConfig:
+    """The clean-up of a variant: none for 'paper'; every part but `switched_off` for 'improved'
+    (with CleanupConfig.min_swing_s = `foot_min_swing_s` when given)."""
     unknown = sorted(set(switched_off) - set(CLEANUP_PARTS))
     if unknown:
         raise ValueError(f"unknown clean-up part(s) {unknown}; valid: {list(CLEANUP_PARTS)}")
     if variant == "paper":
         if switched_off:
             raise ValueError("--no-cleanup needs --variant improved (the paper variant has no clean-up)")
+        if foot_min_swing_s is not None:
+            raise ValueError("--foot-min-swing-s needs --variant improved (the paper variant has no clean-up)")
         return CleanupConfig.off()
-    return CleanupConfig(**{part: False for part in switched_off})
+    swing = {} if foot_min_swing_s is None else {"min_swing_s": foot_min_swing_s}
+    return CleanupConfig(**{part: False for part in switched_off}, **swing)
 
 
 def finish(positions: np.ndarray, meta: dict, args: GenerateConfig, start: State, end_state: np.ndarray | None) -> tuple[np.ndarray, dict]:
     """The variant's clean-up of a generated sequence, recorded in its meta (goal reach re-measured)."""
     variant = resolve_variant(args.method, args.variant)
-    config = cleanup_config(variant, list(args.no_cleanup))
+    config = cleanup_config(variant, list(args.no_cleanup), args.foot_min_swing_s)
     meta = {**meta, "variant": variant}
     if variant == "paper":
         return positions, meta
@@ -170,6 +174,10 @@ class GenerateConfig:
     bones kept constant, planted feet locked); 'paper': as the paper composes it. Default: improved for cosmo, paper for every rival."""
     no_cleanup: tuple[CleanupPart, ...] = ()
     """With the improved variant, the clean-up parts to switch off (warp, trunk, smooth, seams, bones, feet)."""
+    foot_min_swing_s: float | None = None
+    """With the improved variant's foot locking: a foot lifted for less than this (s) between two planted runs
+    beside a transition slid rather than stepped, and is held as one footprint (CleanupConfig.min_swing_s; default
+    0.2; 0: every gap is a step, as before 2026-12-17)."""
     refs: int | None = None
     """N_R references (default 3; route mode: from the route length)."""
     seed: int = 0

@@ -47,14 +47,31 @@ def runs(mask: np.ndarray) -> list[tuple[int, int]]:
     return [(int(a), int(b) - 1) for a, b in zip(edges[::2], edges[1::2])]
 
 
+def bridge_short_gaps(mask: np.ndarray, max_gap: int, where: np.ndarray | None = None) -> np.ndarray:
+    """(T,) `mask` with every gap of at most `max_gap` False frames between two True runs filled:
+    a foot that lifts for less than a real swing takes did not step, it slid, and its two runs are
+    one footprint. `where` (T,) bool: only gaps with such a frame in them or at their edges (the
+    generated frames: a recorded foot that pivots or lifts briefly is left as recorded)."""
+    out = np.asarray(mask, dtype=bool).copy()
+    if max_gap < 1:
+        return out
+    found = runs(out)
+    for (_, b), (a, _) in zip(found[:-1], found[1:]):
+        if a - b - 1 <= max_gap and (where is None or where[b : a + 1].any()):
+            out[b + 1 : a] = True
+    return out
+
+
 def _smoothstep(u: np.ndarray) -> np.ndarray:
     return u * u * (3.0 - 2.0 * u)
 
 
-def lock_offsets(track: np.ndarray, mask: np.ndarray, blend_frames: int, min_frames: int, max_gap: int) -> tuple[np.ndarray, np.ndarray]:
+def lock_offsets(track: np.ndarray, mask: np.ndarray, blend_frames: int, min_frames: int, max_gap: int,
+                 anchor: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
     """(offsets (T, 3), locked (T,) bool) for one joint's track (T, 3): track + offsets holds every
     run of at least `min_frames` planted frames at its footprint and re-aims the swings between
-    them (module docstring). Frames 0 and T-1 get a zero offset."""
+    them (module docstring). Frames 0 and T-1 get a zero offset. `anchor` (T,) bool: where a run
+    has anchored frames (recorded ones), its footprint is their mean, not the whole run's."""
     T = len(track)
     kept = [(a, b) for a, b in runs(mask) if b - a + 1 >= min_frames]
     off = np.zeros_like(track)
@@ -62,7 +79,10 @@ def lock_offsets(track: np.ndarray, mask: np.ndarray, blend_frames: int, min_fra
     ramp = _smoothstep(1.0 - np.arange(1, blend_frames + 1) / (blend_frames + 1))  # ramp[k-1]: k frames away
     locks = []
     for a, b in kept:
-        lock = track[0] if a == 0 else track[-1] if b == T - 1 else track[a : b + 1].mean(axis=0)
+        inside = np.arange(a, b + 1)
+        if anchor is not None and anchor[a : b + 1].any():
+            inside = inside[anchor[a : b + 1]]
+        lock = track[0] if a == 0 else track[-1] if b == T - 1 else track[inside].mean(axis=0)
         locks.append(lock)
         off[a : b + 1] = lock - track[a : b + 1]
         locked[a : b + 1] = True
@@ -199,7 +219,8 @@ def place_toe(ankle: np.ndarray, goal: np.ndarray, length: np.ndarray, min_z: np
 
 def lock_feet(positions: np.ndarray, fps: float, blend_frames: int = 4, lock_speed_mps: float = 1.5, min_frames: int = 3,
               clearance_m: float = 0.0, max_step_s: float = 1.0, max_foot_turn_rad: float = np.radians(20.0),
-              trusted: np.ndarray | None = None, trusted_lock_speed_mps: float | None = None) -> tuple[np.ndarray, dict]:  # fmt: skip
+              trusted: np.ndarray | None = None, trusted_lock_speed_mps: float | None = None,
+              min_swing_s: float = 0.0) -> tuple[np.ndarray, dict]:  # fmt: skip
     """Positions (T, 21, 3) with footprints held and swings re-aimed (module docstring), no foot
     joint below the floor (z = 0, or the end state's own height where that is lower), and, with
     `clearance_m`, toes at least that high at mid-swing between two footprints (swing_clearance).
@@ -211,7 +232,12 @@ def lock_feet(positions: np.ndarray, fps: float, blend_frames: int = 4, lock_spe
     the floor or stuck to it, and a percentile over them would move every other frame's idea of
     the ground. `trusted_lock_speed_mps`: on the trusted frames, a foot counts as planted only
     below this speed (default `lock_speed_mps` everywhere): recorded feet do not drift, and
-    holding a lifting or landing foot there asks the humanoid for force."""
+    holding a lifting or landing foot there asks the humanoid for force. `min_swing_s`: a foot
+    unplanted for less than this between two planted runs slid rather than stepped (where a seam
+    joins a transition's footprint to a reference's a few centimetres away, the blend drags the
+    planted foot across); the two runs are held as one footprint, at the trusted frames' position
+    where it has some, instead of a hop between them (0: every gap is a step). Gaps within the
+    trusted frames are left as recorded."""
     out = np.asarray(positions, dtype=np.float64).copy()
     max_gap = int(round(max_step_s * fps))
     summary = {}
@@ -219,10 +245,12 @@ def lock_feet(positions: np.ndarray, fps: float, blend_frames: int = 4, lock_spe
     if trusted_lock_speed_mps is not None and trusted is not None:
         speed = np.where(trusted, trusted_lock_speed_mps, lock_speed_mps)
     for hip, knee, ankle, toe in LEGS:
-        ankle_planted = planted(out, fps, ankle, speed, trusted=trusted)
-        toe_planted = planted(out, fps, toe, speed, trusted=trusted)
-        a_off, a_locked = lock_offsets(out[:, ankle], ankle_planted, blend_frames, min_frames, max_gap)
-        t_off, t_locked = lock_offsets(out[:, toe], toe_planted, blend_frames, min_frames, max_gap)
+        bridge = int(np.ceil(min_swing_s * fps)) - 1  # gaps of fewer frames than a swing takes
+        bridgeable = None if trusted is None else ~trusted
+        ankle_planted = bridge_short_gaps(planted(out, fps, ankle, speed, trusted=trusted), bridge, bridgeable)
+        toe_planted = bridge_short_gaps(planted(out, fps, toe, speed, trusted=trusted), bridge, bridgeable)
+        a_off, a_locked = lock_offsets(out[:, ankle], ankle_planted, blend_frames, min_frames, max_gap, anchor=trusted)
+        t_off, t_locked = lock_offsets(out[:, toe], toe_planted, blend_frames, min_frames, max_gap, anchor=trusted)
         summary[CANONICAL_JOINTS[ankle]] = int(a_locked.sum())
         summary[CANONICAL_JOINTS[toe]] = int(t_locked.sum())
         floor_z = min(0.0, out[0, toe, 2], out[-1, toe, 2])

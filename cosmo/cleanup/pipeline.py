@@ -69,11 +69,19 @@ class CleanupConfig:
     a lifting or landing foot held there asks the humanoid for force its feet cannot give."""
     min_lock_frames: int = 3
     """Shorter runs of planted frames are not locked."""
+    min_swing_s: float = 0.2
+    """A foot lifted for less than this between two planted runs slid, it did not step: the two runs
+    are locked as one footprint (at the reference's, where one run is a reference's) instead of a
+    hop between them. Where a seam joins a transition's footprint to the next reference's a few
+    centimetres away, the seam's blend drags the planted foot across, and locked as two footprints
+    the foot hopped between them (a real walk's swing takes 0.35-0.45 s). 0: every gap is a step."""
 
     def __post_init__(self) -> None:
         for name in ("seam_blend_frames", "foot_blend_frames", "min_lock_frames"):
             if getattr(self, name) < 1:
                 raise ValueError(f"CleanupConfig.{name} must be >= 1, got {getattr(self, name)}")
+        if self.min_swing_s < 0:
+            raise ValueError(f"CleanupConfig.min_swing_s must be >= 0, got {self.min_swing_s}")
         for name in ("lock_speed_mps", "reference_lock_speed_mps"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"CleanupConfig.{name} must be > 0, got {getattr(self, name)}")
@@ -130,7 +138,8 @@ def clean_up(positions: np.ndarray, fps: float, seams: list[int], config: Cleanu
         for first, end in transition_spans(seams, len(out)):
             trusted[first:end] = False
         out, locked = lock_feet(out, fps, config.foot_blend_frames, config.lock_speed_mps, config.min_lock_frames, config.clearance_m,
-                                trusted=trusted, trusted_lock_speed_mps=config.reference_lock_speed_mps)  # fmt: skip
+                                trusted=trusted, trusted_lock_speed_mps=config.reference_lock_speed_mps,
+                                min_swing_s=config.min_swing_s)  # fmt: skip
         record["locked_frames"] = locked
     if config.smooth:
         out = low_pass(out, fps, config.cutoff_hz)

@@ -8,7 +8,7 @@ import pytest
 from benchmarks.generation_metrics import jerk_mm
 from cosmo.cleanup import CleanupConfig, clean_up
 from cosmo.cleanup.bones import bone_length_std_mm, bone_lengths, end_state_lengths, project_bone_lengths
-from cosmo.cleanup.foot_lock import LEGS, lock_feet, lock_offsets, place_toe, runs, two_bone_ik
+from cosmo.cleanup.foot_lock import LEGS, bridge_short_gaps, lock_feet, lock_offsets, place_toe, runs, swing_clearance, two_bone_ik
 from cosmo.cleanup.seams import decay_curve, inertialize_seam
 from cosmo.cleanup.smoothing import low_pass
 from cosmo.data.dataset import load_dataset
@@ -104,6 +104,60 @@ def test_lock_offsets_hold_each_footprint_and_re_aim_the_swing() -> None:
     np.testing.assert_array_equal(off[[0, -1]], 0.0)
     np.testing.assert_array_equal(off[38:], 0.0)
     assert np.all(np.abs(off[33:37, 0]) > 0)
+
+
+def test_short_gaps_are_bridged_and_long_ones_are_steps() -> None:
+    mask = np.zeros(40, dtype=bool)
+    mask[2:10] = mask[14:20] = mask[32:38] = True  # a 4-frame gap (a slide), then a 12-frame one (a swing)
+    bridged = bridge_short_gaps(mask, 5)
+    assert runs(bridged) == [(2, 19), (32, 37)]
+    np.testing.assert_array_equal(bridge_short_gaps(mask, 0), mask)
+    np.testing.assert_array_equal(bridge_short_gaps(mask, 3), mask)  # 4 frames is more than 3
+    recorded = np.ones(40, dtype=bool)
+    np.testing.assert_array_equal(bridge_short_gaps(mask, 5, where=~recorded), mask)  # recorded gaps kept
+    recorded[9] = False  # the gap's edge is generated
+    assert runs(bridge_short_gaps(mask, 5, where=~recorded)) == [(2, 19), (32, 37)]
+    # the bridged runs get no swing bump between them; the real swing keeps its own
+    assert swing_clearance(bridged, 3, 0.06, 30)[10:14].max() == 0.0
+    assert swing_clearance(mask, 3, 0.06, 30)[10:14].max() > 0.0
+
+
+def test_a_footprint_with_trusted_frames_is_held_where_they_put_it() -> None:
+    """A transition's footprint that runs on into a reference's (one bridged run): held at the
+    recorded (anchored) frames' position, not the mean that the generated frames would pull."""
+    T = 40
+    track = np.zeros((T, 3))
+    track[:20, 0] = 0.08  # the transition put the foot 8 cm off where the reference has it
+    mask = np.zeros(T, dtype=bool)
+    mask[10:30] = True
+    anchor = np.zeros(T, dtype=bool)
+    anchor[20:] = True
+    off, locked = lock_offsets(track, mask, blend_frames=4, min_frames=3, max_gap=30, anchor=anchor)
+    np.testing.assert_allclose((track + off)[10:30, 0], 0.0, atol=1e-12)
+    off_mean, _ = lock_offsets(track, mask, blend_frames=4, min_frames=3, max_gap=30)
+    np.testing.assert_allclose((track + off_mean)[10:30, 0], 0.04, atol=1e-12)
+
+
+def test_a_foot_that_slides_across_a_seam_is_held_not_hopped(walk) -> None:
+    """A real walk's stance foot that slides 8 cm in 3 frames mid-stance (what a seam's blend did
+    between two footprints): with min_swing_s the stance is one footprint, without it the foot
+    swings over to a second one with a lift between them."""
+    from cosmo.cleanup.foot_lock import planted
+
+    _, _, ankle, toe = LEGS[1]
+    stance = runs(planted(walk, 30.0, toe, 0.5))
+    a, b = max(stance, key=lambda r: r[1] - r[0])
+    assert b - a >= 12
+    mid = (a + b) // 2
+    slid = walk.copy()
+    slid[mid : b + 1, [ankle, toe], 0] += 0.08
+    slid[mid - 3 : mid, [ankle, toe], 0] += np.array([0.02, 0.04, 0.06])[:, None]
+    held, _ = lock_feet(slid, 30.0, lock_speed_mps=0.5, clearance_m=0.06, min_swing_s=0.2)
+    hopped, _ = lock_feet(slid, 30.0, lock_speed_mps=0.5, clearance_m=0.06, min_swing_s=0.0)
+    frames = slice(a + 1, b)
+    assert np.ptp(held[frames, toe, 0]) < 0.005, np.ptp(held[frames, toe, 0])  # one footprint
+    assert held[frames, toe, 2].max() - walk[frames, toe, 2].max() < 0.005
+    assert hopped[frames, toe, 2].max() - walk[frames, toe, 2].max() > 0.03  # lifted between two
 
 
 def test_foot_lock_stops_a_sliding_stance_foot(walk) -> None:

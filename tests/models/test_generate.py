@@ -294,3 +294,14 @@ def test_the_improved_variant_retrieves_by_gait_phase_and_the_paper_variant_does
     with pytest.raises(ValueError, match="phase-match must be >= 0"):
         generate(GenerateConfig(start=START, end=END, data=bandai_dataset_path, models=models_dir, phase_match=-1))
     assert ComposeConfig().phase_match is None  # the composition itself defaults to the paper's retrieval
+
+
+def test_foot_min_swing_reaches_the_clean_up_and_needs_the_improved_variant(bandai_dataset_path, models_dir):
+    from cosmo.generate import GenerateConfig, cleanup_config, generate
+
+    assert cleanup_config("improved", []).min_swing_s == 0.2
+    assert cleanup_config("improved", [], 0.0).min_swing_s == 0.0
+    with pytest.raises(ValueError, match="--foot-min-swing-s needs --variant improved"):
+        cleanup_config("paper", [], 0.1)
+    clip = generate(GenerateConfig(start=START, end=END, data=bandai_dataset_path, models=models_dir, foot_min_swing_s=0.0))
+    assert clip.meta["cleanup"]["config"]["min_swing_s"] == 0.0

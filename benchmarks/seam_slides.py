@@ -1,0 +1,78 @@
+"""Does holding a foot that slides across a seam as one footprint (instead of a hop) help the tracker?
+
+Where a seam joins a transition's footprint to the next reference's a few centimetres away, the
+seam's blend drags the planted foot across, and the foot lock held it as two footprints with a
+hop between them (a lift of 2 cm and a slide at about 1 m/s, for 3-4 frames, while the other foot
+swings: no foot on the floor). CleanupConfig.min_swing_s holds such a foot as one footprint, at the
+reference's position. COSMO (improved variant, gait-phase retrieval) with min_swing_s 0 and the
+default, on the same pairs and seeds as benchmarks/phase_retrieval.py, probed the same way: the
+shipped tracker, zero-shot, performs a start (every seam and every reference's middle) if it tracks
+2 s without early termination; with the residual root force.
+
+    python benchmarks/seam_slides.py [--pairs 6] [--seeds 3] [--pair-seed 1] [--min-swing-s 0.2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+from benchmarks.cleanup_ablation import draw_pairs
+from benchmarks.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, write_results
+from benchmarks.phase_retrieval import KINDS, run_variant
+from benchmarks.physics_probe import HORIZON_FRAMES
+from cosmo.data.dataset import load_dataset
+from cosmo.generate import IMPROVED_PHASE_MATCH
+
+
+def markdown(r: dict) -> str:
+    lines = [
+        "# Feet that slide across a seam: one footprint or a hop",
+        "",
+        f"`{r['command']}` — {r['date']}, commit {r['commit']}, {r['machine']['cpu']} ({r['machine']['cores']} cores).",
+        f"COSMO (improved variant, gait-phase retrieval N = {r['phase_match']}), {len(r['pairs'])} pairs of held-out walk "
+        f"states (`draw_pairs`, seed {r['pair_seed']}) x {r['seeds']} seeds, the same for both rows. The shipped tracker "
+        f"(`{r['tracker']}`), zero-shot, performs a start if it tracks {HORIZON_FRAMES} frames (2 s) without early termination.",
+        "",
+        "| foot lock | transition starts | reference starts | mid-reference | all starts | root force (m·g) |",
+        "|---|---:|---:|---:|---:|---:|",
+    ]
+    for label, v in r["rows"].items():
+        cells = " | ".join(f"{v['performed'][k]['rate']:.0%} (of {v['performed'][k]['starts']})" for k in KINDS)
+        lines.append(f"| {label} | {cells} | {v['performed_all']:.0%} | {v['root_force_ratio']:.3f} |")
+    lines += ["", f"Seconds: {r['seconds']:.0f}."]
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--data", type=Path, default=REPO / "data" / "bandai2.npz")
+    ap.add_argument("--mocap", type=Path, default=DEFAULT_MOCAP)
+    ap.add_argument("--models", type=Path, default=REPO / "models")
+    ap.add_argument("--tracker", type=Path, default=REPO / "models" / "tracker")
+    ap.add_argument("--pairs", type=int, default=6)
+    ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--pair-seed", type=int, default=1, help="seed of the pair draw")
+    ap.add_argument("--min-swing-s", type=float, default=0.2, help="the second row's CleanupConfig.min_swing_s")
+    ap.add_argument("--out", type=Path, default=RESULTS)
+    args = ap.parse_args(argv)
+    t0 = time.perf_counter()
+    ensure_dataset(args.data, args.mocap)
+    pairs = draw_pairs(load_dataset(args.data), args.pairs, seed=args.pair_seed)
+    rows = {}
+    variants = (("every gap a step, a hop between two footprints (min_swing_s 0)", 0.0),
+                (f"a gap under {args.min_swing_s:g} s is one footprint (min_swing_s {args.min_swing_s:g})", args.min_swing_s))  # fmt: skip
+    for label, swing in variants:
+        rows[label] = run_variant(pairs, args.seeds, IMPROVED_PHASE_MATCH, args.data, args.models, args.tracker, foot_min_swing_s=swing)
+        print(label, rows[label]["performed"], f"root force {rows[label]['root_force_ratio']:.3f}", flush=True)
+    record = {**header(), "pairs": pairs, "pair_seed": args.pair_seed, "seeds": args.seeds, "tracker": str(args.tracker),
+              "phase_match": IMPROVED_PHASE_MATCH, "rows": rows, "seconds": time.perf_counter() - t0}  # fmt: skip
+    j, m = write_results("seam_slides", record, markdown(record), args.out)
+    print(markdown(record))
+    print(f"wrote {j} and {m}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
