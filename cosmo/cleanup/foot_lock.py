@@ -244,9 +244,9 @@ def lock_feet(positions: np.ndarray, fps: float, blend_frames: int = 4, lock_spe
     speed = lock_speed_mps
     if trusted_lock_speed_mps is not None and trusted is not None:
         speed = np.where(trusted, trusted_lock_speed_mps, lock_speed_mps)
+    bridge = int(np.ceil(min_swing_s * fps)) - 1  # gaps of fewer frames than a swing takes
+    bridgeable = None if trusted is None else ~trusted
     for hip, knee, ankle, toe in LEGS:
-        bridge = int(np.ceil(min_swing_s * fps)) - 1  # gaps of fewer frames than a swing takes
-        bridgeable = None if trusted is None else ~trusted
         ankle_planted = bridge_short_gaps(planted(out, fps, ankle, speed, trusted=trusted), bridge, bridgeable)
         toe_planted = bridge_short_gaps(planted(out, fps, toe, speed, trusted=trusted), bridge, bridgeable)
         a_off, a_locked = lock_offsets(out[:, ankle], ankle_planted, blend_frames, min_frames, max_gap, anchor=trusted)
