@@ -69,6 +69,18 @@ def run_variant(pairs: list[tuple[str, str]], seeds: int, phase_match: int, data
     }
 
 
+def probe_table(rows: dict, first_column: str) -> list[str]:
+    """The markdown table of probed variants (run_variant's records by label): performed starts by kind, root force."""
+    lines = [
+        f"| {first_column} | transition starts | reference starts | mid-reference | all starts | root force (m·g) |",
+        "|---|---:|---:|---:|---:|---:|",
+    ]
+    for label, v in rows.items():
+        cells = " | ".join(f"{v['performed'][k]['rate']:.0%} (of {v['performed'][k]['starts']})" for k in KINDS)
+        lines.append(f"| {label} | {cells} | {v['performed_all']:.0%} | {v['root_force_ratio']:.3f} |")
+    return lines
+
+
 def markdown(r: dict) -> str:
     lines = [
         "# Gait-phase retrieval and the tracker",
@@ -78,18 +90,16 @@ def markdown(r: dict) -> str:
         f"{r['seeds']} seeds, the same pairs and seeds for both rows. The shipped tracker (`{r['tracker']}`), zero-shot, "
         f"performs a start if it tracks {HORIZON_FRAMES} frames (2 s) without early termination.",
         "",
-        "| retrieval | transition starts | reference starts | mid-reference | all starts | root force (m·g) |",
-        "|---|---:|---:|---:|---:|---:|",
+        *probe_table(r["rows"], "retrieval"),
+        "",
+        f"Seconds: {r['seconds']:.0f}.",
     ]
-    for label, v in r["rows"].items():
-        cells = " | ".join(f"{v['performed'][k]['rate']:.0%} (of {v['performed'][k]['starts']})" for k in KINDS)
-        lines.append(f"| {label} | {cells} | {v['performed_all']:.0%} | {v['root_force_ratio']:.3f} |")
-    lines += ["", f"Seconds: {r['seconds']:.0f}."]
     return "\n".join(lines)
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+def probe_arguments(description: str) -> argparse.ArgumentParser:
+    """The command line shared by the probe studies: data, weights, tracker, which pairs and seeds, the results folder."""
+    ap = argparse.ArgumentParser(description=description, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--data", type=Path, default=REPO / "data" / "bandai2.npz")
     ap.add_argument("--mocap", type=Path, default=DEFAULT_MOCAP)
     ap.add_argument("--models", type=Path, default=REPO / "models")
@@ -97,8 +107,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--pairs", type=int, default=6)
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--pair-seed", type=int, default=1, help="seed of the pair draw")
-    ap.add_argument("--phase-match", type=int, default=3, help="the phase-matched row's N")
     ap.add_argument("--out", type=Path, default=RESULTS)
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = probe_arguments(__doc__)
+    ap.add_argument("--phase-match", type=int, default=3, help="the phase-matched row's N")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
     ensure_dataset(args.data, args.mocap)

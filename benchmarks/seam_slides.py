@@ -14,13 +14,11 @@ shipped tracker, zero-shot, performs a start (every seam and every reference's m
 
 from __future__ import annotations
 
-import argparse
 import time
-from pathlib import Path
 
 from benchmarks.cleanup_ablation import draw_pairs
-from benchmarks.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, write_results
-from benchmarks.phase_retrieval import KINDS, run_variant
+from benchmarks.common import ensure_dataset, header, write_results
+from benchmarks.phase_retrieval import probe_arguments, probe_table, run_variant
 from benchmarks.physics_probe import HORIZON_FRAMES
 from cosmo.data.dataset import load_dataset
 from cosmo.generate import IMPROVED_PHASE_MATCH
@@ -35,27 +33,16 @@ def markdown(r: dict) -> str:
         f"states (`draw_pairs`, seed {r['pair_seed']}) x {r['seeds']} seeds, the same for both rows. The shipped tracker "
         f"(`{r['tracker']}`), zero-shot, performs a start if it tracks {HORIZON_FRAMES} frames (2 s) without early termination.",
         "",
-        "| foot lock | transition starts | reference starts | mid-reference | all starts | root force (m·g) |",
-        "|---|---:|---:|---:|---:|---:|",
+        *probe_table(r["rows"], "foot lock"),
+        "",
+        f"Seconds: {r['seconds']:.0f}.",
     ]
-    for label, v in r["rows"].items():
-        cells = " | ".join(f"{v['performed'][k]['rate']:.0%} (of {v['performed'][k]['starts']})" for k in KINDS)
-        lines.append(f"| {label} | {cells} | {v['performed_all']:.0%} | {v['root_force_ratio']:.3f} |")
-    lines += ["", f"Seconds: {r['seconds']:.0f}."]
     return "\n".join(lines)
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--data", type=Path, default=REPO / "data" / "bandai2.npz")
-    ap.add_argument("--mocap", type=Path, default=DEFAULT_MOCAP)
-    ap.add_argument("--models", type=Path, default=REPO / "models")
-    ap.add_argument("--tracker", type=Path, default=REPO / "models" / "tracker")
-    ap.add_argument("--pairs", type=int, default=6)
-    ap.add_argument("--seeds", type=int, default=3)
-    ap.add_argument("--pair-seed", type=int, default=1, help="seed of the pair draw")
+    ap = probe_arguments(__doc__)
     ap.add_argument("--min-swing-s", type=float, default=0.2, help="the second row's CleanupConfig.min_swing_s")
-    ap.add_argument("--out", type=Path, default=RESULTS)
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
     ensure_dataset(args.data, args.mocap)

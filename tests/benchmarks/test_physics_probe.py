@@ -38,3 +38,15 @@ def test_probe_starts_are_told_apart_by_the_piece_they_open() -> None:
     assert [start_kind(s, seams) for s in (1, 151, 301, 450)] == ["transition start"] * 4
     assert [start_kind(s, seams) for s in (31, 181, 330)] == ["reference start"] * 3
     assert start_kind(91, seams) == "mid-reference"
+
+
+def test_the_probe_table_has_a_row_per_variant_and_a_cell_per_kind() -> None:
+    from benchmarks.phase_retrieval import KINDS, probe_arguments, probe_table
+
+    row = {"performed": {k: {"rate": r, "starts": n} for k, r, n in zip(KINDS, (0.25, 0.5, 1.0), (4, 2, 1))},
+           "performed_all": 3 / 7, "root_force_ratio": 0.2}  # fmt: skip
+    lines = probe_table({"a": row, "b": row}, "foot lock")
+    assert lines[0].startswith("| foot lock | transition starts |") and len(lines) == 4
+    assert lines[2] == "| a | 25% (of 4) | 50% (of 2) | 100% (of 1) | 43% | 0.200 |"
+    args = probe_arguments("d").parse_args(["--pairs", "2"])
+    assert args.pairs == 2 and args.seeds == 3 and args.pair_seed == 1
