@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -38,17 +39,15 @@ def start_kind(start: int, seams: list[int]) -> str:
     return KINDS[1] if start in bounds[1::2] else KINDS[2]
 
 
-def run_variant(pairs: list[tuple[str, str]], seeds: int, phase_match: int, data: Path, models: Path, tracker: Path,
-                foot_min_swing_s: float | None = None) -> dict:  # fmt: skip
-    """COSMO's clips of every pair and seed, probed with the tracker (module docstring); the clean-up's
-    CleanupConfig.min_swing_s = `foot_min_swing_s` when given."""
+def run_variant(pairs: list[tuple[str, str]], seeds: int, data: Path, models: Path, tracker: Path, **settings) -> dict:
+    """COSMO's clips of every pair and seed with the GenerateConfig `settings` (phase_match, content, ...),
+    probed with the tracker (module docstring)."""
     from sim.humanoid import load_model
 
     clips = []
     for p, (s, e) in enumerate(pairs):
         for seed in range(seeds):
-            c = generate(GenerateConfig(start=s, end=e, data=data, models=models, seed=seed, phase_match=phase_match,
-                                        foot_min_swing_s=foot_min_swing_s))  # fmt: skip
+            c = generate(GenerateConfig(start=s, end=e, data=data, models=models, seed=seed, **settings))
             clips.append((f"pair{p}_seed{seed}", c, c.meta["seams"]))
     retargeted = retarget_all([(n, c) for n, c, _ in clips], workers=2)
     starts = [probe_starts(seams, c.n_frames) for _, c, seams in clips]
@@ -61,7 +60,7 @@ def run_variant(pairs: list[tuple[str, str]], seeds: int, phase_match: int, data
     model = load_model()
     forces = [root_force_ratio(c, model) for _, c in retargeted]
     return {
-        "phase_match": phase_match,
+        **settings,
         "performed": {k: {"rate": float(np.mean(v)), "starts": len(v)} for k, v in performed.items()},
         "performed_all": float(np.mean([x for v in performed.values() for x in v])),
         "root_force_ratio": float(np.mean(forces)),
@@ -111,23 +110,32 @@ def probe_arguments(description: str) -> argparse.ArgumentParser:
     return ap
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = probe_arguments(__doc__)
-    ap.add_argument("--phase-match", type=int, default=3, help="the phase-matched row's N")
-    args = ap.parse_args(argv)
+def probe_study(name: str, args: argparse.Namespace, variants: list[tuple[str, dict]], render: Callable[[dict], str],
+                **extra) -> int:  # fmt: skip
+    """Probe every (label, GenerateConfig settings) variant on the same pairs and seeds, and write <name>.md / .json
+    (rendered by `render` from the record; `extra` goes into the record)."""
     t0 = time.perf_counter()
     ensure_dataset(args.data, args.mocap)
     pairs = draw_pairs(load_dataset(args.data), args.pairs, seed=args.pair_seed)
     rows = {}
-    for label, n in (("by length alone (the paper; --phase-match 0)", 0), (f"by gait phase too (--phase-match {args.phase_match})", args.phase_match)):
-        rows[label] = run_variant(pairs, args.seeds, n, args.data, args.models, args.tracker)
+    for label, settings in variants:
+        rows[label] = run_variant(pairs, args.seeds, args.data, args.models, args.tracker, **settings)
         print(label, rows[label]["performed"], f"root force {rows[label]['root_force_ratio']:.3f}", flush=True)
     record = {**header(), "pairs": pairs, "pair_seed": args.pair_seed, "seeds": args.seeds, "tracker": str(args.tracker),
-              "rows": rows, "seconds": time.perf_counter() - t0}  # fmt: skip
-    j, m = write_results("phase_retrieval", record, markdown(record), args.out)
-    print(markdown(record))
+              **extra, "rows": rows, "seconds": time.perf_counter() - t0}  # fmt: skip
+    j, m = write_results(name, record, render(record), args.out)
+    print(render(record))
     print(f"wrote {j} and {m}")
     return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = probe_arguments(__doc__)
+    ap.add_argument("--phase-match", type=int, default=3, help="the phase-matched row's N")
+    args = ap.parse_args(argv)
+    variants = [("by length alone (the paper; --phase-match 0)", {"phase_match": 0}),
+                (f"by gait phase too (--phase-match {args.phase_match})", {"phase_match": args.phase_match})]  # fmt: skip
+    return probe_study("phase_retrieval", args, variants, markdown)
 
 
 if __name__ == "__main__":

@@ -14,13 +14,8 @@ shipped tracker, zero-shot, performs a start (every seam and every reference's m
 
 from __future__ import annotations
 
-import time
-
-from benchmarks.cleanup_ablation import draw_pairs
-from benchmarks.common import ensure_dataset, header, write_results
-from benchmarks.phase_retrieval import probe_arguments, probe_table, run_variant
+from benchmarks.phase_retrieval import probe_arguments, probe_study, probe_table
 from benchmarks.physics_probe import HORIZON_FRAMES
-from cosmo.data.dataset import load_dataset
 from cosmo.generate import IMPROVED_PHASE_MATCH
 
 
@@ -44,21 +39,11 @@ def main(argv: list[str] | None = None) -> int:
     ap = probe_arguments(__doc__)
     ap.add_argument("--min-swing-s", type=float, default=0.2, help="the second row's CleanupConfig.min_swing_s")
     args = ap.parse_args(argv)
-    t0 = time.perf_counter()
-    ensure_dataset(args.data, args.mocap)
-    pairs = draw_pairs(load_dataset(args.data), args.pairs, seed=args.pair_seed)
-    rows = {}
-    variants = (("every gap a step, a hop between two footprints (min_swing_s 0)", 0.0),
-                (f"a gap under {args.min_swing_s:g} s is one footprint (min_swing_s {args.min_swing_s:g})", args.min_swing_s))  # fmt: skip
-    for label, swing in variants:
-        rows[label] = run_variant(pairs, args.seeds, IMPROVED_PHASE_MATCH, args.data, args.models, args.tracker, foot_min_swing_s=swing)
-        print(label, rows[label]["performed"], f"root force {rows[label]['root_force_ratio']:.3f}", flush=True)
-    record = {**header(), "pairs": pairs, "pair_seed": args.pair_seed, "seeds": args.seeds, "tracker": str(args.tracker),
-              "phase_match": IMPROVED_PHASE_MATCH, "rows": rows, "seconds": time.perf_counter() - t0}  # fmt: skip
-    j, m = write_results("seam_slides", record, markdown(record), args.out)
-    print(markdown(record))
-    print(f"wrote {j} and {m}")
-    return 0
+    phase = {"phase_match": IMPROVED_PHASE_MATCH}
+    variants = [("every gap a step, a hop between two footprints (min_swing_s 0)", {**phase, "foot_min_swing_s": 0.0}),
+                (f"a gap under {args.min_swing_s:g} s is one footprint (min_swing_s {args.min_swing_s:g})",
+                 {**phase, "foot_min_swing_s": args.min_swing_s})]  # fmt: skip
+    return probe_study("seam_slides", args, variants, markdown, phase_match=IMPROVED_PHASE_MATCH)
 
 
 if __name__ == "__main__":

@@ -208,6 +208,10 @@ class GenerateConfig:
     their span, are within this many degrees of the path (ComposeConfig.heading_tolerance_deg). Default: by
     length alone. At 20 deg it removed the 50-90 deg turns that turning references left their transitions on the
     demo's straight path, but the shipped tracker fell as early as before, so it is not the default."""
+    content: str | None = None
+    """Retrieve references (and 'bank' style donors) of these contents only, comma-separated (e.g.
+    walk,walk-turn-left,walk-turn-right); default: any content that covers the distance (the paper), runs for a
+    walk included."""
     phase_match: int | None = None
     """Retrieve references by gait phase too: each among this many windows whose first frames best match where the
     recorded take before the gap would be by then (ComposeConfig.phase_match); 0: by length alone. Default: 3 with
@@ -264,9 +268,13 @@ def generate(config: GenerateConfig) -> Clip:
     args = replace(config, data=config.data if config.data is not None else config.models / BANK_FILE)
     ds = load_dataset(args.data)
     if method(args.method).kind == "parametric":
+        if args.content is not None:
+            raise ValueError(f"--content chooses the references retrieved; the {args.method} retrieves none")
         return run_parametric(args, ds, t0)
     local, transition = load_method(args.models, args.method)
     bank = ReferenceBank.build(ds, "ref", window=120 if local is None else local.net.cfg.window)
+    if args.content is not None:
+        bank = bank.of_contents([c.strip() for c in args.content.split(",") if c.strip()])
     start = parse_state(ds, args.start, is_start=True)
     end = parse_state(ds, args.end if args.end else f"{args.start.rpartition(':')[0]}:0", is_start=False)
     s0 = frame_at(start.context_w, -1)
@@ -298,6 +306,7 @@ def generate(config: GenerateConfig) -> Clip:
         "route": args.route,
         "style_from": args.style_from,
         "dataset": str(args.data),
+        "content": args.content,
         "models": {
             "local": None if local is None else f"{local.path} sha256:{sha256(local.path)}",
             "transition": transition if isinstance(transition, str) else getattr(transition, "path", transition.kind),

@@ -54,6 +54,19 @@ class ReferenceBank:
         translation = root_xy(local[:, -1])
         return cls(ds, index, local, contacts, translation, valid_references(local, contacts))
 
+    def of_contents(self, contents: list[str]) -> ReferenceBank:
+        """The bank with only the windows of clips of these contents valid (e.g. walks for a walk):
+        retrieval by length alone draws any motion that covers the distance, runs for a walk
+        included. An error names an unknown content and the bank's own."""
+        known = sorted(set(str(c) for c in self.ds.content[np.unique(self.index[:, 0])]))
+        unknown = sorted(set(contents) - set(known))
+        if unknown or not contents:
+            raise MotionDataError(f"unknown reference content(s) {unknown or contents}; the bank has {known}")
+        keep = np.isin(self.ds.content[self.index[:, 0]].astype(str), list(contents))
+        if not (self.valid & keep).any():
+            raise MotionDataError(f"no valid reference window of content(s) {sorted(contents)} in the bank")
+        return ReferenceBank(self.ds, self.index, self.local, self.contacts, self.translation, self.valid & keep)
+
     @property
     def window(self) -> int:
         return int(self.local.shape[1])

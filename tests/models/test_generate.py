@@ -305,3 +305,22 @@ def test_foot_min_swing_reaches_the_clean_up_and_needs_the_improved_variant(band
         cleanup_config("paper", [], 0.1)
     clip = generate(GenerateConfig(start=START, end=END, data=bandai_dataset_path, models=models_dir, foot_min_swing_s=0.0))
     assert clip.meta["cleanup"]["config"]["min_swing_s"] == 0.0
+
+
+def test_content_restricts_retrieval_and_names_a_bad_content(bandai_dataset_path, models_dir):
+    from cosmo.data.errors import MotionDataError
+    from cosmo.generate import GenerateConfig, generate
+
+    walks = "walk,walk-turn-left,walk-turn-right"
+    drawn = set()
+    for seed in range(4):
+        clip = generate(GenerateConfig(start=START, end=END, data=bandai_dataset_path, models=models_dir, seed=seed, content=walks))
+        assert clip.meta["content"] == walks
+        drawn |= {r["content"] for r in clip.meta["references"]}
+    assert drawn <= set(walks.split(",")) and drawn
+    only_walk = generate(GenerateConfig(start=START, end=END, data=bandai_dataset_path, models=models_dir, content="walk"))
+    assert {r["content"] for r in only_walk.meta["references"]} == {"walk"}
+    with pytest.raises(MotionDataError, match=r"unknown reference content\(s\) \['wakl'\]; the bank has \[.*'walk'"):
+        generate(GenerateConfig(start=START, end=END, data=bandai_dataset_path, models=models_dir, content="walk,wakl"))
+    with pytest.raises(ValueError, match="the vae retrieves none"):
+        generate(GenerateConfig(start=START, end=END, data=bandai_dataset_path, models=models_dir, method="vae", content="walk"))
