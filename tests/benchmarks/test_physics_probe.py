@@ -50,3 +50,19 @@ def test_the_probe_table_has_a_row_per_variant_and_a_cell_per_kind() -> None:
     assert lines[2] == "| a | 25% (of 4) | 50% (of 2) | 100% (of 1) | 43% | 0.200 |"
     args = probe_arguments("d").parse_args(["--pairs", "2"])
     assert args.pairs == 2 and args.seeds == 3 and args.pair_seed == 1
+
+
+def test_a_probe_study_writes_one_row_per_variant_from_the_same_pairs(bandai_dataset_path, models_dir, tmp_path) -> None:
+    import json
+
+    from benchmarks.phase_retrieval import markdown, probe_arguments, probe_study
+
+    args = probe_arguments("d").parse_args(["--data", str(bandai_dataset_path), "--pairs", "1", "--seeds", "1", "--out", str(tmp_path)])
+    variants = [("walks", {"content": "walk"}), ("any", {})]
+    assert probe_study("study", args, variants, markdown) == 0
+    record = json.loads((tmp_path / "study.json").read_text())
+    assert list(record["rows"]) == ["walks", "any"] and record["rows"]["walks"]["content"] == "walk"
+    for row in record["rows"].values():
+        assert sum(v["starts"] for v in row["performed"].values()) == 10  # every seam and reference middle of 480 frames
+        assert 0.0 < row["root_force_ratio"] < 2.0
+    assert "| walks |" in (tmp_path / "study.md").read_text()
