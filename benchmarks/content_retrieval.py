@@ -12,26 +12,19 @@ early termination; with the residual root force.
 
 from __future__ import annotations
 
-from benchmarks.phase_retrieval import probe_arguments, probe_study, probe_table
-from benchmarks.physics_probe import HORIZON_FRAMES
+from benchmarks.phase_retrieval import probe_arguments, probe_page, probe_study
 
 WALKS = "walk,walk-turn-left,walk-turn-right"
 
 
 def markdown(r: dict) -> str:
-    lines = [
-        "# Retrieval by content: references of the start's kind of motion",
-        "",
-        f"`{r['command']}` — {r['date']}, commit {r['commit']}, {r['machine']['cpu']} ({r['machine']['cores']} cores).",
-        f"COSMO (improved variant, its defaults otherwise), {len(r['pairs'])} pairs of held-out walk states (`draw_pairs`, "
-        f"seed {r['pair_seed']}) x {r['seeds']} seeds, the same for every row. The shipped tracker (`{r['tracker']}`), "
-        f"zero-shot, performs a start if it tracks {HORIZON_FRAMES} frames (2 s) without early termination.",
-        "",
-        *probe_table(r["rows"], "references"),
-        "",
-        f"Seconds: {r['seconds']:.0f}.",
-    ]
-    return "\n".join(lines)
+    return probe_page(
+        r,
+        "Retrieval by content: references of the start's kind of motion",
+        "COSMO (improved variant, its defaults otherwise)",
+        "the same for every row",
+        "references",
+    )
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -80,20 +80,27 @@ def probe_table(rows: dict, first_column: str) -> list[str]:
     return lines
 
 
-def markdown(r: dict) -> str:
+def probe_page(r: dict, title: str, generator: str, same: str, first_column: str) -> str:
+    """A probe study's page: the title, provenance, what was probed (`generator`, on the record's pairs and seeds,
+    `same` for every row), the table (probe_table) and the run's seconds."""
     lines = [
-        "# Gait-phase retrieval and the tracker",
+        f"# {title}",
         "",
         f"`{r['command']}` — {r['date']}, commit {r['commit']}, {r['machine']['cpu']} ({r['machine']['cores']} cores).",
-        f"COSMO (improved variant), {len(r['pairs'])} pairs of held-out walk states (`draw_pairs`, seed {r['pair_seed']}) x "
-        f"{r['seeds']} seeds, the same pairs and seeds for both rows. The shipped tracker (`{r['tracker']}`), zero-shot, "
+        f"{generator}, {len(r['pairs'])} pairs of held-out walk states (`draw_pairs`, seed {r['pair_seed']}) x "
+        f"{r['seeds']} seeds, {same}. The shipped tracker (`{r['tracker']}`), zero-shot, "
         f"performs a start if it tracks {HORIZON_FRAMES} frames (2 s) without early termination.",
         "",
-        *probe_table(r["rows"], "retrieval"),
+        *probe_table(r["rows"], first_column),
         "",
         f"Seconds: {r['seconds']:.0f}.",
     ]
     return "\n".join(lines)
+
+
+def markdown(r: dict) -> str:
+    return probe_page(r, "Gait-phase retrieval and the tracker", "COSMO (improved variant)", "the same pairs and seeds for both rows",
+                      "retrieval")  # fmt: skip
 
 
 def probe_arguments(description: str) -> argparse.ArgumentParser:

@@ -14,25 +14,18 @@ shipped tracker, zero-shot, performs a start (every seam and every reference's m
 
 from __future__ import annotations
 
-from benchmarks.phase_retrieval import probe_arguments, probe_study, probe_table
-from benchmarks.physics_probe import HORIZON_FRAMES
+from benchmarks.phase_retrieval import probe_arguments, probe_page, probe_study
 from cosmo.generate import IMPROVED_PHASE_MATCH
 
 
 def markdown(r: dict) -> str:
-    lines = [
-        "# Feet that slide across a seam: one footprint or a hop",
-        "",
-        f"`{r['command']}` — {r['date']}, commit {r['commit']}, {r['machine']['cpu']} ({r['machine']['cores']} cores).",
-        f"COSMO (improved variant, gait-phase retrieval N = {r['phase_match']}), {len(r['pairs'])} pairs of held-out walk "
-        f"states (`draw_pairs`, seed {r['pair_seed']}) x {r['seeds']} seeds, the same for both rows. The shipped tracker "
-        f"(`{r['tracker']}`), zero-shot, performs a start if it tracks {HORIZON_FRAMES} frames (2 s) without early termination.",
-        "",
-        *probe_table(r["rows"], "foot lock"),
-        "",
-        f"Seconds: {r['seconds']:.0f}.",
-    ]
-    return "\n".join(lines)
+    return probe_page(
+        r,
+        "Feet that slide across a seam: one footprint or a hop",
+        f"COSMO (improved variant, gait-phase retrieval N = {r['phase_match']})",
+        "the same for both rows",
+        "foot lock",
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
