@@ -12,7 +12,7 @@ t_min / t_max are the extreme |tau| of the valid windows (appendix step 0).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -58,14 +58,15 @@ class ReferenceBank:
         """The bank with only the windows of clips of these contents valid (e.g. walks for a walk):
         retrieval by length alone draws any motion that covers the distance, runs for a walk
         included. An error names an unknown content and the bank's own."""
-        known = sorted(set(str(c) for c in self.ds.content[np.unique(self.index[:, 0])]))
+        window_content = self.ds.content[self.index[:, 0]].astype(str)
+        known = sorted(set(window_content))
         unknown = sorted(set(contents) - set(known))
         if unknown or not contents:
             raise MotionDataError(f"unknown reference content(s) {unknown or contents}; the bank has {known}")
-        keep = np.isin(self.ds.content[self.index[:, 0]].astype(str), list(contents))
-        if not (self.valid & keep).any():
+        valid = self.valid & np.isin(window_content, list(contents))
+        if not valid.any():
             raise MotionDataError(f"no valid reference window of content(s) {sorted(contents)} in the bank")
-        return ReferenceBank(self.ds, self.index, self.local, self.contacts, self.translation, self.valid & keep)
+        return replace(self, valid=valid)
 
     @property
     def window(self) -> int:
