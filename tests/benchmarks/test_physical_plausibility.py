@@ -24,6 +24,23 @@ def quick(data: Path, cache: Path, out: Path, *extra: str) -> dict:
     return json.loads((out / "physical_plausibility_quick.json").read_text())
 
 
+def assert_same_table(table: dict, expected: dict) -> None:
+    """The same rows, columns and counts, and every figure equal to 1e-4 relative. Not bitwise: the
+    same clip retargeted in another process has once differed by 1e-5 relative (a CI run; the IK's
+    limit demand 45.10114 against 45.10067 deg), which every figure computed from it inherits. A
+    stage's result mixed up with another clip's differs far more: the two COSMO rows' knee-bend
+    errors differ by 7e-3 relative."""
+    assert list(table) == list(expected)
+    for method, row in expected.items():
+        assert list(table[method]) == list(row), method
+        for key, value in row.items():
+            got = table[method][key]
+            if isinstance(value, list):
+                assert got == pytest.approx(value, rel=1e-4, abs=1e-9), (method, key)
+            else:
+                assert got == value, (method, key)
+
+
 @pytest.fixture(scope="module")
 def process_run(bandai_dataset_path: Path, tmp_path_factory) -> tuple[Path, dict]:
     """The quick run with the shipped tracker, zero-shot (what the benchmark does by default)."""
@@ -119,7 +136,7 @@ def test_ray_backend_gives_the_same_table_with_a_worker_killed(process_run, band
     assert killed != os.getpid()  # a Ray worker was killed, not this process
     assert ray_record["backend"] == "ray"
     assert not (cache / "policy").exists() or any((cache / "policy").iterdir())
-    assert ray_record["table"] == record["table"]
+    assert_same_table(ray_record["table"], record["table"])
 
 
 def test_a_ray_stage_that_keeps_losing_its_worker_is_a_clear_error(tmp_path: Path, monkeypatch) -> None:
@@ -181,7 +198,7 @@ def test_a_corrupted_cache_entry_is_recomputed_not_read(process_run, bandai_data
     before = load_clip(victim)
     victim.write_bytes(victim.read_bytes()[: victim.stat().st_size // 3])
     again = quick(bandai_dataset_path, cache, tmp_path / "out")
-    assert again["table"] == record["table"]
+    assert_same_table(again["table"], record["table"])
     after = load_clip(victim)  # recomputed whole: it reads, and holds the same motion (its meta names this cache)
     np.testing.assert_array_equal(after.qpos, before.qpos)
     np.testing.assert_array_equal(after.positions, before.positions)
@@ -206,7 +223,7 @@ def test_two_runs_at_once_on_one_cache_agree(process_run, bandai_dataset_path: P
         assert p.returncode == 0, err.decode()[-2000:]
     for k in range(2):
         table = json.loads((tmp_path / f"out{k}" / "physical_plausibility_quick.json").read_text())["table"]
-        assert table == record["table"]
+        assert_same_table(table, record["table"])
 
 
 def _dies_once(spec: dict, settings) -> dict:
@@ -261,5 +278,5 @@ def test_killed_halfway_then_rerun_gives_the_same_table(process_run, bandai_data
     done = {p: p.stat().st_mtime_ns for stage in ("retarget", "policy", "eval") for p in (cache / stage).rglob("*.json")}
     assert done, "nothing had finished when the benchmark was killed"
     again = quick(bandai_dataset_path, cache, tmp_path / "out")
-    assert again["table"] == record["table"]
+    assert_same_table(again["table"], record["table"])
     assert all(p.stat().st_mtime_ns == t for p, t in done.items()), "a finished stage was computed again"
