@@ -23,6 +23,7 @@ from dataclasses import asdict, dataclass, field
 from typing import Protocol
 
 import numpy as np
+from scipy.interpolate import PchipInterpolator
 from scipy.ndimage import gaussian_filter1d
 
 from cosmo.gait_phase import continuation, phase_cost
@@ -33,6 +34,7 @@ from cosmo.search import ReferenceBank, UnreachableError
 
 STYLE_MODES = ("bank", "own", "basis")
 STYLE_TRANSFERS = ("decode", "residual")
+JITTER_PATHS = ("offset", "smooth")
 
 
 def path_kept(change: np.ndarray) -> np.ndarray:
@@ -64,6 +66,13 @@ class ComposeConfig:
     """sigma_t: how far a reference's translation may be from its target length."""
     lateral_jitter_m: float = 0.3
     """Std of the seeded sideways offset of each reference's placement."""
+    jitter_path: str = "offset"
+    """How the sideways offsets place the references. 'offset': each reference shifted sideways by its
+    own draw (the paper); two neighbours' draws differ by 0.42 m std (at the default jitter), which the
+    transition between them must cover sideways in about a second, a lurch no walker makes. 'smooth':
+    the path bent through the draws (lateral_offsets: a monotone cubic along the arc length through
+    each reference's draw at its middle, zero at s_0 and s_L); each reference is placed on the bent
+    path (its ends on it, facing along its chord), so its transitions walk on along the curve."""
     style: str = "bank"
     """'bank': the style of another random bank window; 'own': keep each reference's
     style; 'basis': a new style sampled on the simplex of the style bases."""
@@ -109,6 +118,8 @@ class ComposeConfig:
             raise ValueError(f"style must be one of {STYLE_MODES}, got {self.style!r}")
         if self.style_change_sigma_frames < 0:
             raise ValueError(f"style_change_sigma_frames must be >= 0, got {self.style_change_sigma_frames}")
+        if self.jitter_path not in JITTER_PATHS:
+            raise ValueError(f"jitter_path must be one of {JITTER_PATHS}, got {self.jitter_path!r}")
         if self.style_transfer not in STYLE_TRANSFERS:
             raise ValueError(f"style_transfer must be one of {STYLE_TRANSFERS}, got {self.style_transfer!r}")
         if self.heading_tolerance_deg is not None and not self.heading_tolerance_deg > 0:
@@ -154,6 +165,21 @@ class Composition:
     positions: np.ndarray
     """(L, 21, 3) world positions."""
     meta: dict = field(default_factory=dict)
+
+
+def _normal(direction: np.ndarray) -> np.ndarray:
+    """The ground-plane unit vector 90 degrees to the left of `direction`."""
+    return np.array([-direction[1], direction[0]])
+
+
+def lateral_offsets(spans: list[tuple[float, float]], jitters: list[float], path_length_m: float) -> PchipInterpolator:
+    """The sideways offset of a bent path along the arc length s (ComposeConfig.jitter_path 'smooth'):
+    a monotone cubic (PCHIP: no overshoot beyond the draws) through 0 at s = 0, each reference's draw
+    at its span's middle, and 0 at the path's end."""
+    knots = [0.0, *[(s0 + s1) / 2 for s0, s1 in spans], path_length_m]
+    if np.any(np.diff(knots) <= 0):
+        raise ValueError(f"reference spans must lie in order strictly inside the path (0, {path_length_m:.3f} m), got {spans}")
+    return PchipInterpolator(knots, [0.0, *jitters, 0.0])
 
 
 def split_lengths(total: int, parts: int) -> list[int]:
@@ -361,13 +387,15 @@ def compose(
     chosen, targets, spans, notes = sample_layout(path, bank, gaps, start.speed_mps, end.speed_mps, cfg, rng, start.beyond_w, end.beyond_w)
 
     # Step 2: place each reference on its span, with a sideways jitter
+    jitters = [float(np.clip(rng.normal(0.0, cfg.lateral_jitter_m), -2 * cfg.lateral_jitter_m, 2 * cfg.lateral_jitter_m)) for _ in chosen]
+    offset = lateral_offsets(spans, jitters, path.length) if cfg.jitter_path == "smooth" else None
     placed_local, frames, contacts = [], [], []
-    for i, (s0, s1) in zip(chosen, spans):
-        a, b = path.at(s0), path.at(s1)
+    for i, (s0, s1), jitter in zip(chosen, spans, jitters):
         side = path.direction((s0 + s1) / 2)
-        normal = np.array([-side[1], side[0]])
-        jitter = float(np.clip(rng.normal(0.0, cfg.lateral_jitter_m), -2 * cfg.lateral_jitter_m, 2 * cfg.lateral_jitter_m))
-        a, b = a + jitter * normal, b + jitter * normal
+        if offset is not None:
+            a, b = path.at(s0) + offset(s0) * _normal(path.direction(s0)), path.at(s1) + offset(s1) * _normal(path.direction(s1))
+        else:
+            a, b = path.at(s0) + jitter * _normal(side), path.at(s1) + jitter * _normal(side)
         tau = bank.translation[i]
         chord = b - a
         if np.linalg.norm(tau) > 0.2 and np.linalg.norm(chord) > 0.2:
