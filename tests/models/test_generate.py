@@ -324,3 +324,41 @@ def test_content_restricts_retrieval_and_names_a_bad_content(bandai_dataset_path
         generate(GenerateConfig(start=START, end=END, data=bandai_dataset_path, models=models_dir, content="walk,wakl"))
     with pytest.raises(ValueError, match="the vae retrieves none"):
         generate(GenerateConfig(start=START, end=END, data=bandai_dataset_path, models=models_dir, method="vae", content="walk"))
+
+
+def sideways_speed_in_transitions(clip) -> float:
+    """The largest sideways speed (m/s, across the pelvis' heading, both smoothed over about a
+    step) over the clip's transitions."""
+    from scipy.ndimage import gaussian_filter1d
+
+    from cosmo.cleanup.trunk import hip_heading
+
+    p = clip.positions.astype(np.float64)
+    heading = gaussian_filter1d(np.unwrap(hip_heading(p)), 8.0)
+    v = np.gradient(gaussian_filter1d(p[:, 0, :2], 8.0, axis=0), axis=0) * clip.fps
+    side = -np.sin(heading) * v[:, 0] + np.cos(heading) * v[:, 1]
+    seams = clip.meta["seams"]
+    return max(float(np.abs(side[a:b]).max()) for a, b in zip(seams[0::2], seams[1::2]))
+
+
+def test_a_bent_path_makes_the_transitions_sidestep_less(bandai_dataset_path, models_dir):
+    """--jitter-path smooth bends the path through the references' sideways draws; shifting each
+    reference by its own draw (the paper's 'offset', the default) leaves the transitions to sidestep
+    the difference. Same seeds, same references; the transitions' sideways speed is lower."""
+    from cosmo.generate import GenerateConfig, generate
+
+    speeds = {}
+    for mode in ("offset", "smooth"):
+        speeds[mode] = []
+        for seed in range(4):
+            clip = generate(GenerateConfig(start=START, end=END, data=bandai_dataset_path, models=models_dir, seed=seed, jitter_path=mode))
+            assert clip.meta["config"]["jitter_path"] == mode
+            speeds[mode].append(sideways_speed_in_transitions(clip))
+            refs = [(r["clip"], r["start_frame"]) for r in clip.meta["references"]]
+            if mode == "offset":
+                speeds.setdefault("refs", []).append(refs)
+            else:
+                assert refs == speeds["refs"][seed]  # the same retrieval: only the placement differs
+    assert np.mean(speeds["smooth"]) < 0.8 * np.mean(speeds["offset"])
+    default = generate(GenerateConfig(start=START, end=END, data=bandai_dataset_path, models=models_dir))
+    assert default.meta["config"]["jitter_path"] == "offset"  # the tracker fell no less on the bent path (jitter_path.md)

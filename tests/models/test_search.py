@@ -73,3 +73,21 @@ def test_path_and_routes(tmp_path):
 
 def test_refs_for_length_grows_with_the_route(bank):
     assert refs_for_length(10.0, bank, 30) < refs_for_length(60.0, bank, 30)
+
+
+def test_lateral_offsets_pass_through_the_draws_without_overshoot():
+    """The bent path's sideways offset (ComposeConfig.jitter_path 'smooth'): 0 at both ends, each
+    reference's draw at its span's middle, never beyond the draws in between, and continuous."""
+    from cosmo.compose import lateral_offsets
+
+    spans, draws = [(1.0, 5.0), (6.0, 10.0), (11.0, 15.0)], [0.4, -0.3, 0.1]
+    off = lateral_offsets(spans, draws, 16.0)
+    assert off(0.0) == pytest.approx(0.0) and off(16.0) == pytest.approx(0.0)
+    assert [float(off(3.0)), float(off(8.0)), float(off(13.0))] == pytest.approx(draws)
+    s = np.linspace(0.0, 16.0, 1601)
+    assert off(s).max() <= 0.4 + 1e-12 and off(s).min() >= -0.3 - 1e-12
+    assert np.abs(np.diff(off(s))).max() < 0.01  # 1 cm steps: no jump anywhere along the path
+    with pytest.raises(ValueError, match="strictly inside the path"):
+        lateral_offsets([(6.0, 10.0), (1.0, 5.0)], [0.1, 0.2], 16.0)
+    with pytest.raises(ValueError, match="jitter_path must be one of \\('offset', 'smooth'\\)"):
+        ComposeConfig(jitter_path="wiggly")
