@@ -1,0 +1,42 @@
+"""Which parts of COSMO's clean-up help the tracker, and which hurt it? The physics probe of
+benchmarks/phase_retrieval.py (6 held-out walk pairs x 3 seeds; the shipped tracker, zero-shot,
+performs a start, every seam and every reference's middle, if it tracks 2 s without early
+termination; the residual root force) on COSMO's improved variant with every clean-up part, then
+with one part switched off at a time (GenerateConfig.no_cleanup; the same layouts, references and
+styles in every row). benchmarks/cleanup_ablation.py measures the same parts kinematically, on
+seed 0 of its pairs only in its physics column.
+
+    python benchmarks/cleanup_probe.py [--pairs 6] [--seeds 3] [--pair-seed 1] [--parts warp,trunk,smooth,seams]
+"""
+
+from __future__ import annotations
+
+from benchmarks.phase_retrieval import probe_arguments, probe_page, probe_study
+from cosmo.generate import CLEANUP_PARTS, IMPROVED_PHASE_MATCH
+
+
+def markdown(r: dict) -> str:
+    return probe_page(
+        r,
+        "COSMO's clean-up, part by part, in physics",
+        f"COSMO (improved variant, gait-phase retrieval N = {r['phase_match']})",
+        "the same layouts, references and styles for every row",
+        "clean-up",
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = probe_arguments(__doc__)
+    ap.add_argument("--parts", default="warp,trunk,smooth,seams", help=f"the parts switched off one at a time, of {CLEANUP_PARTS}")
+    args = ap.parse_args(argv)
+    parts = [p.strip() for p in args.parts.split(",") if p.strip()]
+    unknown = sorted(set(parts) - set(CLEANUP_PARTS))
+    if unknown:
+        ap.error(f"unknown clean-up part(s) {unknown}; choose from {list(CLEANUP_PARTS)}")
+    phase = {"phase_match": IMPROVED_PHASE_MATCH}
+    variants = [("every part (the default)", phase)] + [(f"without {p}", {**phase, "no_cleanup": (p,)}) for p in parts]
+    return probe_study("cleanup_probe", args, variants, markdown, phase_match=IMPROVED_PHASE_MATCH)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
