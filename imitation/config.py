@@ -30,6 +30,7 @@ ModelChoice = Literal["final", "best", "latest"]
 Split = Literal["train", "ref", "all"]
 LearningRateSchedule = Literal["constant", "linear"]
 ClipSampling = Literal["length", "failure"]
+StartSampling = Literal["uniform", "failure"]
 ContactCheck = Literal["substep", "control_step"]
 
 
@@ -69,6 +70,18 @@ class EnvConfig:
     """"failure" sampling: added to every clip's failure rate, so mastered clips keep being drawn."""
     failure_ema: float = 0.05
     """"failure" sampling: weight of the newest episode in a clip's running failure rate."""
+    start_sampling: StartSampling = "uniform"
+    """With random starts, how an episode's start frame is drawn within its clip: "uniform", or
+    "failure": the clip cut into bins of start_bin_frames, each drawn in proportion to its frames
+    times (failure_floor + its running rate of episodes started in it that terminated early within
+    start_horizon_frames; EMA weight failure_ema), then a frame uniformly within it. The stretches
+    the policy falls in are practised more: a 480-frame clip that it always falls in 30 frames
+    into is otherwise started there on 6 % of the episodes."""
+    start_bin_frames: int = 30
+    """"failure" start sampling: frames per bin."""
+    start_horizon_frames: int = 60
+    """"failure" start sampling: an episode counts as a failure of its start bin if it terminates
+    early within this many frames of its start."""
     reward: RewardConfig = field(default_factory=RewardConfig)
     """DeepMimic reward weights and scales."""
 
@@ -79,6 +92,11 @@ class EnvConfig:
             raise ImitationConfigError(f"env contact_check must be 'substep' or 'control_step', got {self.contact_check!r}")
         if self.clip_sampling not in ("length", "failure"):
             raise ImitationConfigError(f"env clip_sampling must be 'length' or 'failure', got {self.clip_sampling!r}")
+        if self.start_sampling not in ("uniform", "failure"):
+            raise ImitationConfigError(f"env start_sampling must be 'uniform' or 'failure', got {self.start_sampling!r}")
+        if self.start_bin_frames < 1 or self.start_horizon_frames < 1:
+            raise ImitationConfigError(f"env start_bin_frames and start_horizon_frames must be >= 1, got "
+                                       f"{self.start_bin_frames} and {self.start_horizon_frames}")  # fmt: skip
         if not self.failure_floor > 0 or not 0 < self.failure_ema <= 1:
             raise ImitationConfigError("env failure_floor must be > 0 and failure_ema in (0, 1]")
         if not self.future_frames or min(self.future_frames) < 1:

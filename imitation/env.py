@@ -142,6 +142,8 @@ class TrackingEnv(gym.Env):
         #: starting frames per clip (all but the last): the length weight of clip sampling
         self._starts = np.array([r.n_frames - 1 for r in self.references], dtype=np.float64)
         self._failure = np.zeros(len(self.references))  # running failure rate per clip (EMA)
+        bin_frames = self.config.start_bin_frames  # running early-failure rate per start bin of each clip (EMA)
+        self._start_failure = [np.zeros(-(-int(n) // bin_frames)) for n in self._starts]
         self._episodes = 0
         self.floor_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, FLOOR_GEOM)
         if self.floor_id < 0:
@@ -178,6 +180,8 @@ class TrackingEnv(gym.Env):
             start = int(options["start_frame"])
             if not 0 <= start < last:
                 raise ImitationError(f"start_frame must be in [0, {last - 1}] for this {last + 1}-frame clip, got {start}")
+        elif self.config.random_start and self.config.start_sampling == "failure":
+            start = self._draw_start(last)
         elif self.config.random_start:
             start = int(self.np_random.integers(0, last))
         else:
@@ -223,9 +227,28 @@ class TrackingEnv(gym.Env):
             weights *= self.config.failure_floor + self._failure
         return weights / weights.sum()
 
+    def start_probabilities(self, clip: int = 0) -> np.ndarray:
+        """(B,) the draw probabilities of clip `clip`'s start bins (EnvConfig.start_sampling "failure"):
+        each bin's starting frames times its running early-failure rate plus failure_floor."""
+        bin_frames = self.config.start_bin_frames
+        n = int(self._starts[clip])
+        frames = np.minimum(bin_frames, n - bin_frames * np.arange(len(self._start_failure[clip])))
+        weights = frames * (self.config.failure_floor + self._start_failure[clip])
+        return weights / weights.sum()
+
+    def _draw_start(self, last: int) -> int:
+        """A start frame in [0, last): a bin by start_probabilities, then a frame within it."""
+        b = int(self.np_random.choice(len(self._start_failure[self.clip_index]), p=self.start_probabilities(self.clip_index)))
+        lo = b * self.config.start_bin_frames
+        return int(self.np_random.integers(lo, min(lo + self.config.start_bin_frames, last)))
+
     def _record_outcome(self, failed: bool) -> None:
         rate = self.config.failure_ema
         self._failure[self.clip_index] = (1.0 - rate) * self._failure[self.clip_index] + rate * float(failed)
+        failed_soon = failed and self.frame - self.start_frame < self.config.start_horizon_frames
+        bins = self._start_failure[self.clip_index]
+        b = self.start_frame // self.config.start_bin_frames
+        bins[b] = (1.0 - rate) * bins[b] + rate * float(failed_soon)
 
     def step(self, action):
         if self._sim_state is None:

@@ -118,6 +118,40 @@ def test_clip_sampling_covers_every_clip(library) -> None:
     assert order[:3] != order[1:4] and sorted(order[:3]) == sorted(fixed.clip_names) and order[:3] == order[3:]
 
 
+def test_start_sampling_by_failure_practises_where_the_policy_falls(library) -> None:
+    """EnvConfig.start_sampling "failure": a start bin whose episodes terminate early within the
+    horizon is drawn more often; an episode that lasts beyond the horizon, or a bin never failed, is
+    drawn by its frames (failure_floor); every bin stays drawable; "uniform" draws ignore failures."""
+    config = EnvConfig(start_sampling="failure", start_bin_frames=10, start_horizon_frames=15)
+    env = TrackingEnv(clip_path=library, config=config)
+    env.reset(seed=0, options={"clip": 0})
+    n = int(env._starts[0])
+    p0 = env.start_probabilities(0)
+    bins = -(-n // 10)
+    assert p0.shape == (bins,) and p0.sum() == pytest.approx(1.0)
+    np.testing.assert_allclose(p0, np.minimum(10, n - 10 * np.arange(bins)) / n)  # no failures yet: by frames
+    for _ in range(20):  # episodes started in bin 1 that fall 5 frames in
+        env.reset(options={"clip": 0, "start_frame": 15})
+        env.frame = 20
+        env._record_outcome(failed=True)
+    env.reset(options={"clip": 0, "start_frame": 25})  # one that falls after the horizon: bin 2 no failure
+    env.frame = 25 + 16
+    env._record_outcome(failed=True)
+    p = env.start_probabilities(0)
+    assert np.argmax(p) == 1 and p[1] > 3 * p0[1] and p[2] == pytest.approx(p[0]) and p.min() > 0
+    starts = []
+    for _ in range(300):  # resets alone: no outcome recorded meanwhile
+        env.reset(options={"clip": 0})
+        starts.append(env.start_frame)
+    starts = np.array(starts)
+    assert np.mean((starts >= 10) & (starts < 20)) > 0.4 and set(starts // 10) == set(range(bins))
+    assert starts.max() < n
+    with pytest.raises(ImitationConfigError, match="start_sampling must be 'uniform' or 'failure', got 'worst'"):
+        EnvConfig(start_sampling="worst")
+    with pytest.raises(ImitationConfigError, match="start_bin_frames and start_horizon_frames must be >= 1"):
+        EnvConfig(start_bin_frames=0)
+
+
 def test_train_on_three_clips_evaluate_resume_and_fine_tune(small_dataset_path: Path, three, tmp_path: Path) -> None:
     out = tmp_path / "tracker"
     argv = ["--clips", str(small_dataset_path), "--content", "walk", "--style", "normal", "--split", "train",
