@@ -85,6 +85,12 @@ def parallel_physics(clip_path: Path, processes: int, n_states: int, repeats: in
     return times
 
 
+def ceiling_samples_per_s(physics_s_per_step: float, parallel_speedup: float, update_s_per_sample: float) -> float:
+    """Samples/s of an env that costs nothing but its physics (spread over the cores at the measured
+    parallel speed-up), followed by the PPO update: 1 / (physics / speed-up + update)."""
+    return 1.0 / (physics_s_per_step / parallel_speedup + update_s_per_sample)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--mocap", type=Path, default=DEFAULT_MOCAP)
@@ -115,7 +121,7 @@ def main() -> None:
         ppo_today = ppo_samples_per_second(today, run, args.ppo_samples)
         parallel = sum(one / t for t in each)  # steps/s of all the processes together, in single-process steps/s
         update_s = ppo_today["update_s"] / args.ppo_samples
-        ceiling = 1.0 / (one / parallel + update_s)
+        ceiling = ceiling_samples_per_s(one, parallel, update_s)
         rounds.append({"physics_ms_per_step": 1e3 * one, "physics_ms_per_step_parallel": [1e3 * t for t in each],
                        "parallel_speedup": parallel, "update_ms_per_sample": 1e3 * update_s,
                        "physics_ms_per_sample": 1e3 * one / parallel, "ceiling_samples_per_s": ceiling,
