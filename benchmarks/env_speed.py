@@ -26,7 +26,7 @@ import torch
 from stable_baselines3 import PPO
 
 from benchmarks.common import DEFAULT_MOCAP, RESULTS, header, write_results
-from cosmo.data.clip import save_clip
+from cosmo.data.clip import Clip, save_clip
 from imitation.callbacks import UpdateThreads
 from imitation.clip_source import clip_from_motion_file, ensure_retargeted
 from imitation.config import EnvConfig, PPOConfig, TrainConfig
@@ -36,6 +36,25 @@ from imitation.run_folder import RunFolder
 from imitation.train import build_ppo, make_env_fn, make_vec_env
 
 WALK = "dataset-2_walk_normal_001"
+
+
+def speed_arguments(description: str, work: Path) -> argparse.ArgumentParser:
+    """The command line shared with benchmarks/throughput_ceiling.py: mocap, PPO samples and rounds,
+    the results folder and a scratch folder (default `work`) for the walk."""
+    ap = argparse.ArgumentParser(description=description, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--mocap", type=Path, default=DEFAULT_MOCAP)
+    ap.add_argument("--ppo-samples", type=int, default=8192, help="PPO samples per throughput measurement")
+    ap.add_argument("--repeats", type=int, default=3, help="rounds of the measurements (the table gives each one's median)")
+    ap.add_argument("--out", type=Path, default=RESULTS)
+    ap.add_argument("--work", type=Path, default=work, help="scratch folder for the clip")
+    return ap
+
+
+def retargeted_walk(mocap: Path, work: Path) -> tuple[Clip, Path]:
+    """The benchmark walk (WALK of mocap's Bandai-2 folder) retargeted, and the file it is saved to in `work`."""
+    clip = ensure_retargeted(clip_from_motion_file(mocap / "bandai_namco_2" / f"{WALK}.bvh"))
+    work.mkdir(parents=True, exist_ok=True)
+    return clip, save_clip(work / f"{WALK}.npz", clip)
 
 
 def steps_per_second(env: gym.Env, n_steps: int, seed: int) -> tuple[float, int]:
@@ -163,19 +182,12 @@ class CollectUpdateTimer(UpdateThreads):
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--mocap", type=Path, default=DEFAULT_MOCAP)
+    ap = speed_arguments(__doc__, Path("/tmp/cosmo_env_speed"))
     ap.add_argument("--steps", type=int, default=5000, help="environment steps per env-speed measurement")
-    ap.add_argument("--ppo-samples", type=int, default=8192, help="PPO samples per throughput measurement")
-    ap.add_argument("--repeats", type=int, default=3, help="rounds of the PPO measurements (the table gives each lever's median)")
-    ap.add_argument("--out", type=Path, default=RESULTS)
-    ap.add_argument("--work", type=Path, default=Path("/tmp/cosmo_env_speed"), help="scratch folder for the clip")
     args = ap.parse_args()
     torch.set_num_threads(1)
 
-    clip = ensure_retargeted(clip_from_motion_file(args.mocap / "bandai_namco_2" / f"{WALK}.bvh"))
-    args.work.mkdir(parents=True, exist_ok=True)
-    clip_path = save_clip(args.work / f"{WALK}.npz", clip)
+    clip, clip_path = retargeted_walk(args.mocap, args.work)
 
     before = TrackingEnv(clip_path=clip_path, config=EnvConfig(physics_hz=300, contact_check="substep"))
     before_sps, _ = steps_per_second(before, args.steps, seed=0)

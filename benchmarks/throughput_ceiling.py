@@ -19,7 +19,6 @@ epochs, minibatch 512, MLP [512, 256]: what "equal learning per sample" keeps fi
 
 from __future__ import annotations
 
-import argparse
 import multiprocessing as mp
 import os
 import time
@@ -29,10 +28,8 @@ import mujoco
 import numpy as np
 import torch
 
-from benchmarks.common import DEFAULT_MOCAP, RESULTS, header, write_results
-from benchmarks.env_speed import DEFAULTS_ROW, WALK, levers, median_measurement, ppo_samples_per_second
-from cosmo.data.clip import save_clip
-from imitation.clip_source import clip_from_motion_file, ensure_retargeted
+from benchmarks.common import header, write_results
+from benchmarks.env_speed import DEFAULTS_ROW, WALK, levers, median_measurement, ppo_samples_per_second, retargeted_walk, speed_arguments
 from imitation.env import TrackingEnv
 from imitation.run_folder import RunFolder
 
@@ -92,21 +89,14 @@ def ceiling_samples_per_s(physics_s_per_step: float, parallel_speedup: float, up
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--mocap", type=Path, default=DEFAULT_MOCAP)
+    ap = speed_arguments(__doc__, Path("/tmp/cosmo_throughput_ceiling"))
     ap.add_argument("--states", type=int, default=300, help="reference states the physics is stepped from")
     ap.add_argument("--physics-repeats", type=int, default=10, help="passes over the states per physics measurement")
-    ap.add_argument("--ppo-samples", type=int, default=8192, help="PPO samples per throughput measurement")
-    ap.add_argument("--repeats", type=int, default=3, help="rounds of the measurements (the table gives medians)")
-    ap.add_argument("--out", type=Path, default=RESULTS)
-    ap.add_argument("--work", type=Path, default=Path("/tmp/cosmo_throughput_ceiling"), help="scratch folder for the clip")
     args = ap.parse_args()
     torch.set_num_threads(1)
     cores = len(os.sched_getaffinity(0))
 
-    clip = ensure_retargeted(clip_from_motion_file(args.mocap / "bandai_namco_2" / f"{WALK}.bvh"))
-    args.work.mkdir(parents=True, exist_ok=True)
-    clip_path = save_clip(args.work / f"{WALK}.npz", clip)
+    _, clip_path = retargeted_walk(args.mocap, args.work)
     env = TrackingEnv(clip_path=clip_path)
     states = reference_states(env, args.states)
     lever_list = levers(clip_path)
