@@ -1,0 +1,41 @@
+"""What in COSMO's composition does the tracker fail on: the transition network or the re-styled
+references? The physics probe of benchmarks/phase_retrieval.py (6 held-out walk pairs x 3 seeds; the
+shipped tracker, zero-shot, performs a start, every seam and every reference's middle, if it tracks
+2 s without early termination; the residual root force), every row with gait-phase retrieval and the
+improved variant's clean-up:
+  - COSMO as shipped: references re-styled by a donor's style, transitions by the global network;
+  - COSMO with each reference keeping its own style (--style own): the references as recorded (the
+    residual style transfer adds nothing), the same transitions;
+  - linear: the references as recorded, the transitions linear interpolations (a rival).
+
+    python benchmarks/transition_sources.py [--pairs 6] [--seeds 3] [--pair-seed 1]
+"""
+
+from __future__ import annotations
+
+from benchmarks.phase_retrieval import probe_arguments, probe_page, probe_study
+from cosmo.generate import IMPROVED_PHASE_MATCH
+
+
+def markdown(r: dict) -> str:
+    return probe_page(
+        r,
+        "The transition network or the re-styled references: what the tracker fails on",
+        f"Compositions with gait-phase retrieval N = {r['phase_match']} and the improved variant's clean-up",
+        "the same pairs and seeds for every row",
+        "composition",
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = probe_arguments(__doc__)
+    args = ap.parse_args(argv)
+    common = {"phase_match": IMPROVED_PHASE_MATCH, "variant": "improved"}
+    variants = [("COSMO: re-styled references, network transitions (default)", common),
+                ("COSMO, own styles: recorded references, network transitions", {**common, "style": "own"}),
+                ("linear: recorded references, linear transitions", {**common, "method": "linear"})]  # fmt: skip
+    return probe_study("transition_sources", args, variants, markdown, phase_match=IMPROVED_PHASE_MATCH)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
