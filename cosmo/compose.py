@@ -35,6 +35,7 @@ from cosmo.search import ReferenceBank, UnreachableError
 STYLE_MODES = ("bank", "own", "basis")
 STYLE_TRANSFERS = ("decode", "residual")
 JITTER_PATHS = ("offset", "smooth")
+STYLE_DONORS = ("any", "same-content")
 
 
 def path_kept(change: np.ndarray) -> np.ndarray:
@@ -76,6 +77,10 @@ class ComposeConfig:
     style: str = "bank"
     """'bank': the style of another random bank window; 'own': keep each reference's
     style; 'basis': a new style sampled on the simplex of the style bases."""
+    style_donors: str = "any"
+    """With style 'bank', which windows may give a reference its style: 'any' valid bank window (the
+    paper; a walk may take the style of a clip of raising both hands), or 'same-content': only
+    windows of clips of the reference's own content (a walk's style from another walk)."""
     style_concentration: float = 0.3
     """Dirichlet concentration for 'basis' styles."""
     style_transfer: str = "decode"
@@ -118,6 +123,8 @@ class ComposeConfig:
             raise ValueError(f"style must be one of {STYLE_MODES}, got {self.style!r}")
         if self.style_change_sigma_frames < 0:
             raise ValueError(f"style_change_sigma_frames must be >= 0, got {self.style_change_sigma_frames}")
+        if self.style_donors not in STYLE_DONORS:
+            raise ValueError(f"style_donors must be one of {STYLE_DONORS}, got {self.style_donors!r}")
         if self.jitter_path not in JITTER_PATHS:
             raise ValueError(f"jitter_path must be one of {JITTER_PATHS}, got {self.jitter_path!r}")
         if self.style_transfer not in STYLE_TRANSFERS:
@@ -180,6 +187,16 @@ def lateral_offsets(spans: list[tuple[float, float]], jitters: list[float], path
     if np.any(np.diff(knots) <= 0):
         raise ValueError(f"reference spans must lie in order strictly inside the path (0, {path_length_m:.3f} m), got {spans}")
     return PchipInterpolator(knots, [0.0, *jitters, 0.0])
+
+
+def style_donors(bank: ReferenceBank, chosen: list[int], which: str, rng: np.random.Generator) -> np.ndarray:
+    """(N,) the bank windows whose styles the chosen references take (ComposeConfig.style_donors):
+    any valid window, or one of the reference's own content."""
+    valid = np.flatnonzero(bank.valid)
+    if which == "any":
+        return rng.choice(valid, size=len(chosen))
+    content = bank.ds.content[bank.index[valid, 0]]
+    return np.array([rng.choice(valid[content == bank.ds.content[bank.index[i, 0]]]) for i in chosen])
 
 
 def split_lengths(total: int, parts: int) -> list[int]:
@@ -422,7 +439,7 @@ def compose(
         coeffs = local.net.sample_coefficients(n, rng, cfg.style_concentration)
         style_info = ["basis sample"] * n
     else:
-        donors = rng.choice(np.flatnonzero(bank.valid), size=n)
+        donors = style_donors(bank, chosen, cfg.style_donors, rng)
         coeffs = local.style_coefficients(bank.local[donors], bank.contacts[donors])
         style_info = [bank.describe(int(k)) for k in donors]
     if local is None:

@@ -65,6 +65,7 @@ CLEANUP_PARTS = ("warp", "trunk", "smooth", "seams", "bones", "feet")
 CleanupPart = Literal["warp", "trunk", "smooth", "seams", "bones", "feet"]
 StyleMode = Literal["bank", "own", "basis"]
 JitterPath = Literal["offset", "smooth"]
+StyleDonors = Literal["any", "same-content"]
 assert get_args(CleanupPart) == CLEANUP_PARTS and COPY_PASTE in METHODS
 
 
@@ -200,6 +201,9 @@ class GenerateConfig:
     """Give every reference the style of this CLIP (name or .npz)."""
     style: StyleMode = "bank"
     """Style source when style_from is absent."""
+    style_donors: StyleDonors = "any"
+    """With --style bank, which windows give the references their styles (ComposeConfig.style_donors): 'any'
+    valid window of the bank (the paper), or 'same-content': a window of the reference's own content."""
     tolerance: float = 0.3
     """sigma_t: reference translation tolerance, metres."""
     jitter: float = 0.3
@@ -302,7 +306,7 @@ def generate(config: GenerateConfig) -> Clip:
                         style_transfer="residual" if improved else "decode",
                         style_change_sigma_frames=IMPROVED_STYLE_CHANGE_SIGMA_FRAMES if improved else 0.0,
                         style_keeps_path=improved,
-                        jitter_path=args.jitter_path or "offset",
+                        jitter_path=args.jitter_path or "offset", style_donors=args.style_donors,
                         heading_tolerance_deg=args.heading_tolerance, phase_match=resolve_phase_match(args.phase_match, improved))  # fmt: skip
     sw = style_window(ds, args.style_from, bank.window) if args.style_from and local is not None else None
     result = compose(start, end.placed(end_frame), path, bank, local, transition, cfg, args.seed, sw)
