@@ -362,3 +362,21 @@ def test_a_bent_path_makes_the_transitions_sidestep_less(bandai_dataset_path, mo
     assert np.mean(speeds["smooth"]) < 0.8 * np.mean(speeds["offset"])
     default = generate(GenerateConfig(start=START, end=END, data=bandai_dataset_path, models=models_dir))
     assert default.meta["config"]["jitter_path"] == "offset"  # the tracker fell no less on the bent path (jitter_path.md)
+
+
+def test_style_donors_of_the_same_content(bandai_dataset_path, models_dir):
+    """--style-donors same-content: every reference takes its style from a window of its own content;
+    the default draws from the whole bank (seed 0 gives a walk the style of raising both hands)."""
+    from cosmo.compose import ComposeConfig
+    from cosmo.generate import GenerateConfig, generate
+
+    for seed in range(3):
+        clip = generate(GenerateConfig(start=START, end=END, data=bandai_dataset_path, models=models_dir, seed=seed,
+                                       style_donors="same-content"))  # fmt: skip
+        assert clip.meta["config"]["style_donors"] == "same-content"
+        assert [s["content"] for s in clip.meta["styles"]] == [r["content"] for r in clip.meta["references"]]
+    paper = generate(GenerateConfig(start=START, end=END, data=bandai_dataset_path, models=models_dir, seed=0))
+    assert paper.meta["config"]["style_donors"] == "any"
+    assert [s["content"] for s in paper.meta["styles"]] != [r["content"] for r in paper.meta["references"]]
+    with pytest.raises(ValueError, match=r"style_donors must be one of \('any', 'same-content'\), got 'same'"):
+        ComposeConfig(style_donors="same")
