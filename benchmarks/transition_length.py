@@ -1,0 +1,41 @@
+"""Do longer transitions help the tracker through them? Each of COSMO's transitions has
+--transition frames (30 by default, 1 s) to take the body from one piece's state to the next's; the
+references keep their 120 frames, so the sequence grows by (N + 1) x the change and s_L moves to where
+the references and transitions naturally reach. COSMO (improved variant, gait-phase retrieval) with
+20, 30 and 45-frame transitions, on the same pairs and seeds as benchmarks/phase_retrieval.py, probed
+the same way: the shipped tracker, zero-shot, performs a start (every seam and every reference's
+middle) if it tracks 2 s without early termination; with the residual root force.
+
+    python benchmarks/transition_length.py [--pairs 6] [--seeds 3] [--pair-seed 1] [--frames 20,30,45]
+"""
+
+from __future__ import annotations
+
+from benchmarks.phase_retrieval import probe_arguments, probe_page, probe_study
+from cosmo.generate import DEFAULT_TRANSITION, IMPROVED_PHASE_MATCH
+
+
+def markdown(r: dict) -> str:
+    return probe_page(
+        r,
+        "Transition length and the tracker",
+        f"COSMO (improved variant, gait-phase retrieval N = {r['phase_match']})",
+        "the same pairs and seeds for every row (the layouts differ with the length)",
+        "frames per transition",
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = probe_arguments(__doc__)
+    ap.add_argument("--frames", default="20,30,45", help="the transition lengths, in frames")
+    args = ap.parse_args(argv)
+    lengths = [int(f) for f in args.frames.split(",") if f.strip()]
+    if any(n < 2 for n in lengths):
+        ap.error(f"--frames must be >= 2 each, got {lengths}")
+    phase = {"phase_match": IMPROVED_PHASE_MATCH}
+    variants = [(f"{n}{' (default)' if n == DEFAULT_TRANSITION else ''}", {**phase, "transition": n}) for n in lengths]
+    return probe_study("transition_length", args, variants, markdown, phase_match=IMPROVED_PHASE_MATCH)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
