@@ -11,31 +11,27 @@ seed 0 of its pairs only in its physics column.
 
 from __future__ import annotations
 
-from benchmarks.phase_retrieval import probe_arguments, probe_page, probe_study
+from benchmarks.phase_retrieval import probe_main
 from cosmo.generate import CLEANUP_PARTS, IMPROVED_PHASE_MATCH
 
-
-def markdown(r: dict) -> str:
-    return probe_page(
-        r,
-        "COSMO's clean-up, part by part, in physics",
-        f"COSMO (improved variant, gait-phase retrieval N = {r['phase_match']})",
-        "the same layouts, references and styles for every row",
-        "clean-up",
-    )
+PAGE = ("COSMO's clean-up, part by part, in physics", f"COSMO (improved variant, gait-phase retrieval N = {IMPROVED_PHASE_MATCH})",
+        "the same layouts, references and styles for every row", "clean-up")  # fmt: skip
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = probe_arguments(__doc__)
-    ap.add_argument("--parts", default="warp,trunk,smooth,seams", help=f"the parts switched off one at a time, of {CLEANUP_PARTS}")
-    args = ap.parse_args(argv)
+def variants(args) -> list[tuple[str, dict]]:
     parts = [p.strip() for p in args.parts.split(",") if p.strip()]
     unknown = sorted(set(parts) - set(CLEANUP_PARTS))
     if unknown:
-        ap.error(f"unknown clean-up part(s) {unknown}; choose from {list(CLEANUP_PARTS)}")
+        raise ValueError(f"unknown clean-up part(s) {unknown}; choose from {list(CLEANUP_PARTS)}")
     phase = {"phase_match": IMPROVED_PHASE_MATCH}
-    variants = [("every part (the default)", phase)] + [(f"without {p}", {**phase, "no_cleanup": (p,)}) for p in parts]
-    return probe_study("cleanup_probe", args, variants, markdown, phase_match=IMPROVED_PHASE_MATCH)
+    return [("every part (the default)", phase)] + [(f"without {p}", {**phase, "no_cleanup": (p,)}) for p in parts]
+
+
+def main(argv: list[str] | None = None) -> int:
+    def arguments(ap) -> None:
+        ap.add_argument("--parts", default="warp,trunk,smooth,seams", help=f"the parts switched off one at a time, of {CLEANUP_PARTS}")
+
+    return probe_main("cleanup_probe", __doc__, PAGE, variants, argv, arguments, phase_match=IMPROVED_PHASE_MATCH)
 
 
 if __name__ == "__main__":

@@ -12,25 +12,19 @@ early termination; with the residual root force.
 
 from __future__ import annotations
 
-from benchmarks.phase_retrieval import probe_arguments, probe_page, probe_study
+from benchmarks.phase_retrieval import probe_main
 
 WALKS = "walk,walk-turn-left,walk-turn-right"
+PAGE = ("Retrieval by content: references of the start's kind of motion", "COSMO (improved variant, its defaults otherwise)",
+        "the same for every row", "references")  # fmt: skip
 
 
-def markdown(r: dict) -> str:
-    return probe_page(
-        r,
-        "Retrieval by content: references of the start's kind of motion",
-        "COSMO (improved variant, its defaults otherwise)",
-        "the same for every row",
-        "references",
-    )
+def variants(_) -> list[tuple[str, dict]]:
+    return [("any content (the paper's bank)", {}), (f"--content {WALKS}", {"content": WALKS}), ("--content walk", {"content": "walk"})]
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = probe_arguments(__doc__).parse_args(argv)
-    variants = [("any content (the paper's bank)", {}), (f"--content {WALKS}", {"content": WALKS}), ("--content walk", {"content": "walk"})]
-    return probe_study("content_retrieval", args, variants, markdown)
+    return probe_main("content_retrieval", __doc__, PAGE, variants, argv)
 
 
 if __name__ == "__main__":

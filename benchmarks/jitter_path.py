@@ -15,28 +15,22 @@ early termination; with the residual root force.
 
 from __future__ import annotations
 
-from benchmarks.phase_retrieval import probe_arguments, probe_page, probe_study
+from benchmarks.phase_retrieval import probe_main
 from cosmo.generate import IMPROVED_PHASE_MATCH
 
+PAGE = ("Sideways jitter: each reference shifted, or the path bent", f"COSMO (improved variant, gait-phase retrieval N = {IMPROVED_PHASE_MATCH})",
+        "the same draws for every row (jitter 0.3 m std but in the last row)", "placement")  # fmt: skip
 
-def markdown(r: dict) -> str:
-    return probe_page(
-        r,
-        "Sideways jitter: each reference shifted, or the path bent",
-        f"COSMO (improved variant, gait-phase retrieval N = {r['phase_match']})",
-        "the same draws for every row (jitter 0.3 m std but in the last row)",
-        "placement",
-    )
+
+def variants(_) -> list[tuple[str, dict]]:
+    phase = {"phase_match": IMPROVED_PHASE_MATCH}
+    return [("each reference shifted by its draw (the paper; jitter_path offset)", {**phase, "jitter_path": "offset"}),
+            ("the path bent through the draws (jitter_path smooth)", {**phase, "jitter_path": "smooth"}),
+            ("no jitter (jitter 0)", {**phase, "jitter": 0.0, "jitter_path": "smooth"})]  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = probe_arguments(__doc__)
-    args = ap.parse_args(argv)
-    phase = {"phase_match": IMPROVED_PHASE_MATCH}
-    variants = [("each reference shifted by its draw (the paper; jitter_path offset)", {**phase, "jitter_path": "offset"}),
-                ("the path bent through the draws (jitter_path smooth)", {**phase, "jitter_path": "smooth"}),
-                ("no jitter (jitter 0)", {**phase, "jitter": 0.0, "jitter_path": "smooth"})]  # fmt: skip
-    return probe_study("jitter_path", args, variants, markdown, phase_match=IMPROVED_PHASE_MATCH)
+    return probe_main("jitter_path", __doc__, PAGE, variants, argv, phase_match=IMPROVED_PHASE_MATCH)
 
 
 if __name__ == "__main__":

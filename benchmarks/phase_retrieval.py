@@ -136,6 +136,24 @@ def probe_study(name: str, args: argparse.Namespace, variants: list[tuple[str, d
     return 0
 
 
+def probe_main(name: str, description: str, page: tuple[str, str, str, str],
+               variants: Callable[[argparse.Namespace], list[tuple[str, dict]]], argv: list[str] | None = None,
+               add_arguments: Callable[[argparse.ArgumentParser], None] | None = None, **extra) -> int:  # fmt: skip
+    """A probe study's whole command line: probe_arguments (plus `add_arguments`), the (label, GenerateConfig settings)
+    rows `variants` makes of the parsed arguments (a ValueError it raises is a usage error), and
+    probe_study writing <name>.md / .json, the page rendered by probe_page with `page` = (title, generator, same,
+    first column); `extra` goes into the record."""
+    ap = probe_arguments(description)
+    if add_arguments is not None:
+        add_arguments(ap)
+    args = ap.parse_args(argv)
+    try:
+        rows = variants(args)
+    except ValueError as exc:
+        ap.error(str(exc))
+    return probe_study(name, args, rows, lambda r: probe_page(r, *page), **extra)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = probe_arguments(__doc__)
     ap.add_argument("--phase-match", type=int, default=3, help="the phase-matched row's N")

@@ -14,29 +14,24 @@ shipped tracker, zero-shot, performs a start (every seam and every reference's m
 
 from __future__ import annotations
 
-from benchmarks.phase_retrieval import probe_arguments, probe_page, probe_study
+from benchmarks.phase_retrieval import probe_main
 from cosmo.generate import IMPROVED_PHASE_MATCH
 
+PAGE = ("Feet that slide across a seam: one footprint or a hop", f"COSMO (improved variant, gait-phase retrieval N = {IMPROVED_PHASE_MATCH})", "the same for both rows", "foot lock")
 
-def markdown(r: dict) -> str:
-    return probe_page(
-        r,
-        "Feet that slide across a seam: one footprint or a hop",
-        f"COSMO (improved variant, gait-phase retrieval N = {r['phase_match']})",
-        "the same for both rows",
-        "foot lock",
-    )
+
+def variants(args) -> list[tuple[str, dict]]:
+    phase = {"phase_match": IMPROVED_PHASE_MATCH}
+    return [("every gap a step, a hop between two footprints (min_swing_s 0)", {**phase, "foot_min_swing_s": 0.0}),
+            (f"a gap under {args.min_swing_s:g} s is one footprint (min_swing_s {args.min_swing_s:g})",
+             {**phase, "foot_min_swing_s": args.min_swing_s})]  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = probe_arguments(__doc__)
-    ap.add_argument("--min-swing-s", type=float, default=0.2, help="the second row's CleanupConfig.min_swing_s")
-    args = ap.parse_args(argv)
-    phase = {"phase_match": IMPROVED_PHASE_MATCH}
-    variants = [("every gap a step, a hop between two footprints (min_swing_s 0)", {**phase, "foot_min_swing_s": 0.0}),
-                (f"a gap under {args.min_swing_s:g} s is one footprint (min_swing_s {args.min_swing_s:g})",
-                 {**phase, "foot_min_swing_s": args.min_swing_s})]  # fmt: skip
-    return probe_study("seam_slides", args, variants, markdown, phase_match=IMPROVED_PHASE_MATCH)
+    def arguments(ap) -> None:
+        ap.add_argument("--min-swing-s", type=float, default=0.2, help="the second row's CleanupConfig.min_swing_s")
+
+    return probe_main("seam_slides", __doc__, PAGE, variants, argv, arguments, phase_match=IMPROVED_PHASE_MATCH)
 
 
 if __name__ == "__main__":

@@ -11,27 +11,21 @@ shipped tracker, zero-shot, performs a start (every seam and every reference's m
 
 from __future__ import annotations
 
-from benchmarks.phase_retrieval import probe_arguments, probe_page, probe_study
+from benchmarks.phase_retrieval import probe_main
 from cosmo.generate import IMPROVED_PHASE_MATCH
 
+PAGE = ("Style donors: any window, or one of the reference's own content", f"COSMO (improved variant, gait-phase retrieval N = {IMPROVED_PHASE_MATCH})",
+        "the same layouts and references for both rows (the donors differ)", "style donors")  # fmt: skip
 
-def markdown(r: dict) -> str:
-    return probe_page(
-        r,
-        "Style donors: any window, or one of the reference's own content",
-        f"COSMO (improved variant, gait-phase retrieval N = {r['phase_match']})",
-        "the same layouts and references for both rows (the donors differ)",
-        "style donors",
-    )
+
+def variants(_) -> list[tuple[str, dict]]:
+    phase = {"phase_match": IMPROVED_PHASE_MATCH}
+    return [("any bank window (the paper, default)", {**phase, "style_donors": "any"}),
+            ("a window of the reference's own content", {**phase, "style_donors": "same-content"})]  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = probe_arguments(__doc__)
-    args = ap.parse_args(argv)
-    phase = {"phase_match": IMPROVED_PHASE_MATCH}
-    variants = [("any bank window (the paper, default)", {**phase, "style_donors": "any"}),
-                ("a window of the reference's own content", {**phase, "style_donors": "same-content"})]  # fmt: skip
-    return probe_study("style_donors", args, variants, markdown, phase_match=IMPROVED_PHASE_MATCH)
+    return probe_main("style_donors", __doc__, PAGE, variants, argv, phase_match=IMPROVED_PHASE_MATCH)
 
 
 if __name__ == "__main__":

@@ -11,30 +11,26 @@ middle) if it tracks 2 s without early termination; with the residual root force
 
 from __future__ import annotations
 
-from benchmarks.phase_retrieval import probe_arguments, probe_page, probe_study
+from benchmarks.phase_retrieval import probe_main
 from cosmo.generate import DEFAULT_TRANSITION, IMPROVED_PHASE_MATCH
 
+PAGE = ("Transition length and the tracker", f"COSMO (improved variant, gait-phase retrieval N = {IMPROVED_PHASE_MATCH})",
+        "the same pairs and seeds for every row (the layouts differ with the length)", "frames per transition")  # fmt: skip
 
-def markdown(r: dict) -> str:
-    return probe_page(
-        r,
-        "Transition length and the tracker",
-        f"COSMO (improved variant, gait-phase retrieval N = {r['phase_match']})",
-        "the same pairs and seeds for every row (the layouts differ with the length)",
-        "frames per transition",
-    )
+
+def variants(args) -> list[tuple[str, dict]]:
+    lengths = [int(f) for f in args.frames.split(",") if f.strip()]
+    if any(n < 2 for n in lengths):
+        raise ValueError(f"--frames must be >= 2 each, got {lengths}")
+    phase = {"phase_match": IMPROVED_PHASE_MATCH}
+    return [(f"{n}{' (default)' if n == DEFAULT_TRANSITION else ''}", {**phase, "transition": n}) for n in lengths]
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = probe_arguments(__doc__)
-    ap.add_argument("--frames", default="20,30,45", help="the transition lengths, in frames")
-    args = ap.parse_args(argv)
-    lengths = [int(f) for f in args.frames.split(",") if f.strip()]
-    if any(n < 2 for n in lengths):
-        ap.error(f"--frames must be >= 2 each, got {lengths}")
-    phase = {"phase_match": IMPROVED_PHASE_MATCH}
-    variants = [(f"{n}{' (default)' if n == DEFAULT_TRANSITION else ''}", {**phase, "transition": n}) for n in lengths]
-    return probe_study("transition_length", args, variants, markdown, phase_match=IMPROVED_PHASE_MATCH)
+    def arguments(ap) -> None:
+        ap.add_argument("--frames", default="20,30,45", help="the transition lengths, in frames")
+
+    return probe_main("transition_length", __doc__, PAGE, variants, argv, arguments, phase_match=IMPROVED_PHASE_MATCH)
 
 
 if __name__ == "__main__":

@@ -13,28 +13,23 @@ improved variant's clean-up:
 
 from __future__ import annotations
 
-from benchmarks.phase_retrieval import probe_arguments, probe_page, probe_study
+from benchmarks.phase_retrieval import probe_main
 from cosmo.generate import IMPROVED_PHASE_MATCH
 
+PAGE = ("The transition network or the re-styled references: what the tracker fails on",
+        f"Compositions with gait-phase retrieval N = {IMPROVED_PHASE_MATCH} and the improved variant's clean-up",
+        "the same pairs and seeds for every row", "composition")  # fmt: skip
 
-def markdown(r: dict) -> str:
-    return probe_page(
-        r,
-        "The transition network or the re-styled references: what the tracker fails on",
-        f"Compositions with gait-phase retrieval N = {r['phase_match']} and the improved variant's clean-up",
-        "the same pairs and seeds for every row",
-        "composition",
-    )
+
+def variants(_) -> list[tuple[str, dict]]:
+    common = {"phase_match": IMPROVED_PHASE_MATCH, "variant": "improved"}
+    return [("COSMO: re-styled references, network transitions (default)", common),
+            ("COSMO, own styles: recorded references, network transitions", {**common, "style": "own"}),
+            ("linear: recorded references, linear transitions", {**common, "method": "linear"})]  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = probe_arguments(__doc__)
-    args = ap.parse_args(argv)
-    common = {"phase_match": IMPROVED_PHASE_MATCH, "variant": "improved"}
-    variants = [("COSMO: re-styled references, network transitions (default)", common),
-                ("COSMO, own styles: recorded references, network transitions", {**common, "style": "own"}),
-                ("linear: recorded references, linear transitions", {**common, "method": "linear"})]  # fmt: skip
-    return probe_study("transition_sources", args, variants, markdown, phase_match=IMPROVED_PHASE_MATCH)
+    return probe_main("transition_sources", __doc__, PAGE, variants, argv, phase_match=IMPROVED_PHASE_MATCH)
 
 
 if __name__ == "__main__":
