@@ -2,11 +2,12 @@
 --transition frames (30 by default, 1 s) to take the body from one piece's state to the next's; the
 references keep their 120 frames, so the sequence grows by (N + 1) x the change and s_L moves to where
 the references and transitions naturally reach. COSMO (improved variant, gait-phase retrieval) with
-20, 30 and 45-frame transitions, on the same pairs and seeds as benchmarks/phase_retrieval.py, probed
+20, 30 and 40-frame transitions (40: the longest gap the global network was trained on; generation
+refuses longer ones since a first run of this study performed 6 % of 45-frame transition starts), on the same pairs and seeds as benchmarks/phase_retrieval.py, probed
 the same way: the shipped tracker, zero-shot, performs a start (every seam and every reference's
 middle) if it tracks 2 s without early termination; with the residual root force.
 
-    python benchmarks/transition_length.py [--pairs 6] [--seeds 3] [--pair-seed 1] [--frames 20,30,45]
+    python benchmarks/transition_length.py [--pairs 6] [--seeds 3] [--pair-seed 1] [--frames 20,30,40]
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ def variants(args) -> list[tuple[str, dict]]:
 
 def main(argv: list[str] | None = None) -> int:
     def arguments(ap) -> None:
-        ap.add_argument("--frames", default="20,30,45", help="the transition lengths, in frames")
+        ap.add_argument("--frames", default="20,30,40", help="the transition lengths, in frames")
 
     return probe_main("transition_length", __doc__, PAGE, variants, argv, arguments, phase_match=IMPROVED_PHASE_MATCH)
 

@@ -368,6 +368,8 @@ def _heading_mismatch_deg(bank: ReferenceBank, path: Path2D, s0: float, s1: floa
 
 class Filler(Protocol):
     kind: str
+    max_gap: int | None
+    """The longest gap it fills (a network: the longest it was trained on); None: any."""
 
     def fill(self, before_w: np.ndarray, after_w: np.ndarray, steps: int) -> np.ndarray: ...
 
@@ -401,6 +403,13 @@ def compose(
             f"use --length of at least {n * T + 2 + 2 * (n + 1)} or fewer --refs"
         )
     gaps = split_lengths(gap_total, n + 1)
+    limit = None if isinstance(transition, str) else transition.max_gap
+    if limit is not None and max(gaps) > limit:
+        raise UnreachableError(
+            f"length {cfg.length} with {n} references leaves transitions of up to {max(gaps)} frames, beyond the "
+            f"{transition.kind} network's longest trained gap of {limit}; use a --length of at most "
+            f"{n * T + 2 + (n + 1) * limit}, a --transition of at most {limit} or more --refs"
+        )
     chosen, targets, spans, notes = sample_layout(path, bank, gaps, start.speed_mps, end.speed_mps, cfg, rng, start.beyond_w, end.beyond_w)
 
     # Step 2: place each reference on its span, with a sideways jitter

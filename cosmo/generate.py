@@ -187,7 +187,9 @@ class GenerateConfig:
     length: int | None = None
     """Total frames, s_0 and s_L included (default: refs x 120 + (refs + 1) x transition: 480 for 3 references)."""
     transition: int = DEFAULT_TRANSITION
-    """Frames per transition when length is not given."""
+    """Frames per transition when length is not given. A transition network fills gaps up to the longest it was
+    trained on (40 frames for the shipped weights); a longer one is an error (45-frame fills performed 6 % of their
+    starts in physics against 36 % at 30: benchmarks/results/transition_length.md)."""
     end_offset: str | None = None
     """X,Y metres of the end from the start, in the start's ground frame (default: straight ahead at the distance
     the references naturally cover)."""

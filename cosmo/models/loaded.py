@@ -77,6 +77,11 @@ class TransitionNet:
         net = load_weights(TransitionModel(TransitionConfig(**data["config"])), data, path)
         return cls(net, Normalizer.from_state_dict(data["normalizers"]["x"]), Path(path), str(data["kind"]))
 
+    @property
+    def max_gap(self) -> int:
+        """The longest gap (frames) the network was trained to fill (TransitionConfig.gap)."""
+        return int(self.net.cfg.gap)
+
     def fill(self, before_w: np.ndarray, after_w: np.ndarray, steps: int) -> np.ndarray:
         """World context frames (5, 21, 3) each side -> (steps, 21, 3) world frames between."""
         return self.fill_many(before_w[None], after_w[None], steps)[0]

@@ -78,6 +78,7 @@ class ClassicalFill:
             raise ValueError(f"unknown classical transition {name!r}; choices: {sorted(FILLS)}")
         self.name = name
         self.kind = name
+        self.max_gap: int | None = None  # an interpolation fills a gap of any length
 
     def fill(self, before_w: np.ndarray, after_w: np.ndarray, steps: int) -> np.ndarray:
         return FILLS[self.name](before_w[-1], after_w[0], steps)
