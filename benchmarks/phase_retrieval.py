@@ -98,9 +98,11 @@ def probe_page(r: dict, title: str, generator: str, same: str, first_column: str
     return "\n".join(lines)
 
 
+PAGE = ("Gait-phase retrieval and the tracker", "COSMO (improved variant)", "the same pairs and seeds for both rows", "retrieval")
+
+
 def markdown(r: dict) -> str:
-    return probe_page(r, "Gait-phase retrieval and the tracker", "COSMO (improved variant)", "the same pairs and seeds for both rows",
-                      "retrieval")  # fmt: skip
+    return probe_page(r, *PAGE)
 
 
 def probe_arguments(description: str) -> argparse.ArgumentParser:
@@ -154,13 +156,16 @@ def probe_main(name: str, description: str, page: tuple[str, str, str, str],
     return probe_study(name, args, rows, lambda r: probe_page(r, *page), **extra)
 
 
+def variants(args: argparse.Namespace) -> list[tuple[str, dict]]:
+    return [("by length alone (the paper; --phase-match 0)", {"phase_match": 0}),
+            (f"by gait phase too (--phase-match {args.phase_match})", {"phase_match": args.phase_match})]  # fmt: skip
+
+
 def main(argv: list[str] | None = None) -> int:
-    ap = probe_arguments(__doc__)
-    ap.add_argument("--phase-match", type=int, default=3, help="the phase-matched row's N")
-    args = ap.parse_args(argv)
-    variants = [("by length alone (the paper; --phase-match 0)", {"phase_match": 0}),
-                (f"by gait phase too (--phase-match {args.phase_match})", {"phase_match": args.phase_match})]  # fmt: skip
-    return probe_study("phase_retrieval", args, variants, markdown)
+    def arguments(ap: argparse.ArgumentParser) -> None:
+        ap.add_argument("--phase-match", type=int, default=3, help="the phase-matched row's N")
+
+    return probe_main("phase_retrieval", __doc__, PAGE, variants, argv, arguments)
 
 
 if __name__ == "__main__":

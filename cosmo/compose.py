@@ -195,8 +195,8 @@ def style_donors(bank: ReferenceBank, chosen: list[int], which: str, rng: np.ran
     valid = np.flatnonzero(bank.valid)
     if which == "any":
         return rng.choice(valid, size=len(chosen))
-    content = bank.ds.content[bank.index[valid, 0]]
-    return np.array([rng.choice(valid[content == bank.ds.content[bank.index[i, 0]]]) for i in chosen])
+    content = bank.window_content
+    return np.array([rng.choice(valid[content[valid] == content[i]]) for i in chosen])
 
 
 def split_lengths(total: int, parts: int) -> list[int]:

@@ -210,10 +210,10 @@ class GenerateConfig:
     """sigma_t: reference translation tolerance, metres."""
     jitter: float = 0.3
     """Sideways placement jitter of references, metres."""
-    jitter_path: JitterPath | None = None
+    jitter_path: JitterPath = "offset"
     """How the jitter places the references (ComposeConfig.jitter_path): 'offset', each shifted sideways by its own
     draw, so that the transition between two of them sidesteps their difference (the paper); 'smooth', the path bent
-    through the draws and each reference placed on the curve. Default: offset. The bent path cut the transitions'
+    through the draws and each reference placed on the curve. The bent path cut the transitions'
     sideways speed but not the tracker's falls there (benchmarks/results/jitter_path.md: 29 % of transition starts
     performed against 36 %, 28 % with no jitter at all), so it is an option."""
     heading_tolerance: float | None = None
@@ -308,7 +308,7 @@ def generate(config: GenerateConfig) -> Clip:
                         style_transfer="residual" if improved else "decode",
                         style_change_sigma_frames=IMPROVED_STYLE_CHANGE_SIGMA_FRAMES if improved else 0.0,
                         style_keeps_path=improved,
-                        jitter_path=args.jitter_path or "offset", style_donors=args.style_donors,
+                        jitter_path=args.jitter_path, style_donors=args.style_donors,
                         heading_tolerance_deg=args.heading_tolerance, phase_match=resolve_phase_match(args.phase_match, improved))  # fmt: skip
     sw = style_window(ds, args.style_from, bank.window) if args.style_from and local is not None else None
     result = compose(start, end.placed(end_frame), path, bank, local, transition, cfg, args.seed, sw)

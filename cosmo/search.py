@@ -58,7 +58,7 @@ class ReferenceBank:
         """The bank with only the windows of clips of these contents valid (e.g. walks for a walk):
         retrieval by length alone draws any motion that covers the distance, runs for a walk
         included. An error names an unknown content and the bank's own."""
-        window_content = self.ds.content[self.index[:, 0]].astype(str)
+        window_content = self.window_content
         known = sorted(set(window_content))
         unknown = sorted(set(contents) - set(known))
         if unknown or not contents:
@@ -67,6 +67,11 @@ class ReferenceBank:
         if not valid.any():
             raise MotionDataError(f"no valid reference window of content(s) {sorted(contents)} in the bank")
         return replace(self, valid=valid)
+
+    @property
+    def window_content(self) -> np.ndarray:
+        """(N,) str: the content of each window's clip."""
+        return self.ds.content[self.index[:, 0]].astype(str)
 
     @property
     def window(self) -> int:
