@@ -94,7 +94,7 @@ class Lever:
 
 
 #: The lever row that is today's defaults (the rows after it were measured and not taken).
-DEFAULTS_ROW = 4
+DEFAULTS_ROW = 5
 
 
 def levers(clip_path: Path) -> list[Lever]:
@@ -102,17 +102,20 @@ def levers(clip_path: Path) -> list[Lever]:
     measured and not taken."""
     old_env = EnvConfig(physics_hz=300, contact_check="substep")
     old_ppo = dataclasses.replace(PPOConfig(), n_steps=1024, n_epochs=10)
-    base = TrainConfig(clip=clip_path, envs=2, torch_threads=1, tensorboard=False, progress_bar=False, env=old_env, ppo=old_ppo, env_groups=1)
+    base = TrainConfig(clip=clip_path, envs=2, torch_threads=1, tensorboard=False, progress_bar=False, env=old_env, ppo=old_ppo, env_groups=1,
+                       batched_step=False)
     R = dataclasses.replace
     today = R(TrainConfig(), clip=clip_path, tensorboard=False, progress_bar=False)
+    one_at_a_time = R(today, batched_step=False)
     hz150 = R(today.env, physics_hz=150)
     steps = [
         Lever("before: 2 envs (SubprocVecEnv), 300 Hz, contact check per substep, 10 epochs, torch 1 thread", base, subproc=True, sb3_collection=True),
         Lever("+ torch 2 threads during the update", R(base, torch_threads=2), subproc=True, sb3_collection=True),
         Lever("+ 16 envs in 2 pinned worker processes (WorkerVecEnv), 128 steps each",
-              R(base, torch_threads=2, envs=16, ppo=R(old_ppo, n_steps=128)), sb3_collection=True),
-        Lever("+ contact check per control step (substeps in C)", today, sb3_collection=True),
-        Lever("+ the rollout actor (the policy's forward pass in fused ops) = today's defaults", today),
+              R(base, torch_threads=2, envs=16, ppo=R(old_ppo, n_steps=128), batched_step=False), sb3_collection=True),
+        Lever("+ contact check per control step (substeps in C)", one_at_a_time, sb3_collection=True),
+        Lever("+ the rollout actor (the policy's forward pass in fused ops)", one_at_a_time),
+        Lever("+ each worker's envs stepped as one batch (reward, observation, PD targets batched) = today's defaults", today),
         Lever("(not taken) + double-buffered collection (2 env groups, one stepped while the policy acts on the other)", R(today, env_groups=2)),
         # measured and not taken: little speed, or learning per sample lost (env_speed_curves.md)
         Lever("(not taken) + physics 150 Hz", R(today, env=hz150)),
@@ -121,6 +124,7 @@ def levers(clip_path: Path) -> list[Lever]:
     defaults = steps[DEFAULTS_ROW].config
     assert defaults.ppo == PPOConfig() and defaults.env == EnvConfig() and defaults.envs == TrainConfig().envs
     assert defaults.env_groups == TrainConfig().env_groups and not steps[DEFAULTS_ROW].sb3_collection
+    assert defaults.batched_step == TrainConfig().batched_step
     return steps
 
 
@@ -134,7 +138,7 @@ def ppo_samples_per_second(lever: Lever, run: RunFolder, n_samples: int) -> dict
     if lever.subproc:
         inner = SubprocVecEnv([make_env_fn(clip_path, config.env) for _ in range(config.envs)])
     else:
-        inner = make_vec_env(clip_path, config.env, config.envs, config.workers, config.env_groups)
+        inner = make_vec_env(clip_path, config.env, config.envs, config.workers, config.env_groups, config.batched_step)
     venv = VecNormalize(inner, norm_reward=False)
     try:
         torch.set_num_threads(config.torch_threads)
@@ -150,7 +154,8 @@ def ppo_samples_per_second(lever: Lever, run: RunFolder, n_samples: int) -> dict
     return {"lever": lever.name, "samples_per_s": n_samples / wall, "collect_s": timer.collect_s, "update_s": timer.update_s,
             "envs": config.envs, "env_groups": config.env_groups, "sb3_collection": lever.sb3_collection,
             "n_steps": config.ppo.n_steps, "n_epochs": config.ppo.n_epochs,
-            "physics_hz": config.env.physics_hz, "contact_check": config.env.contact_check, "torch_threads": config.torch_threads}  # fmt: skip
+            "physics_hz": config.env.physics_hz, "contact_check": config.env.contact_check, "torch_threads": config.torch_threads,
+            "batched_step": config.batched_step}  # fmt: skip
 
 
 def median_measurement(runs: list[dict]) -> dict:

@@ -218,6 +218,11 @@ class TrainConfig:
     synchronous collection of stable-baselines3. Not the default: on 2 cores it was 2 % faster on
     average over eight paired runs (from -15 % to +21 %; benchmarks/results/env_speed.md), because
     the learner then takes its CPU from a worker. Capped at the environments of one worker."""
+    batched_step: bool = True
+    """Step each worker's environments as one batch (imitation.tracking_vec_env.TrackingVecEnv:
+    the physics env by env, the PD targets, reward and observation once for all of them): the same
+    observations, rewards and episodes as stepping them one at a time (False), with less Python
+    per step. Only with --envs > 1 (one env runs in-process, unbatched)."""
     seed: int = 0
     """Seed of PPO, the environments (env i gets seed + i) and the evaluation environment."""
     resume: bool = False

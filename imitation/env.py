@@ -45,7 +45,7 @@ from cosmo.data.clip import Clip
 from imitation.clip_source import ensure_retargeted, load_tracking_clips
 from imitation.config import EnvConfig
 from imitation.errors import ClipTooShortError, ImitationError
-from imitation.kinematics import BodyState, read_body_state, refresh_kinematics
+from imitation.kinematics import BodyState, body_state_at, read_body_state, read_body_states, refresh_kinematics
 from imitation.metrics import TrackingMetrics, mean_body_distance, tracking_metrics
 from imitation.observation import build_observation, observation_size
 from imitation.reference import ReferenceMotion, reference_from_clip
@@ -251,28 +251,15 @@ class TrackingEnv(gym.Env):
         bins[b] = (1.0 - rate) * bins[b] + rate * float(failed_soon)
 
     def step(self, action):
-        if self._sim_state is None:
-            raise ImitationError("call reset() before step()")
-        action = np.asarray(action, dtype=np.float64).reshape(-1)
-        if action.shape != self.action_space.shape:
-            raise ImitationError(f"action must have shape {self.action_space.shape}, got {action.shape}")
-        ctrl = np.clip(self._targets(np.clip(action, -1.0, 1.0)), self.ctrl_low, self.ctrl_high)
-        ground_contact = self._simulate(ctrl)
-        refresh_kinematics(self.model, self.data)
-        self.frame += 1
+        obs, rewards, terminated, truncated, infos = step_tracking_envs([self], np.asarray(action)[None])
+        return obs[0], float(rewards[0]), bool(terminated[0]), bool(truncated[0]), infos[0]
+
+    def _conclude(self, sim: BodyState, values: dict[str, float], distance: float, ground_contact: bool,
+                  unstable: bool) -> tuple[bool, bool, dict]:  # fmt: skip
+        """The bookkeeping of a step whose state `sim` the reward terms `values` and the mean body
+        distance were computed of: (terminated, truncated, info)."""
         t = self.frame
-        unstable = self._unstable()
-        sim = self._read_state()
         self._sim_state = sim
-        ref = self.reference.state(t)
-        terms = tracking_reward(
-            TrackingState(sim.quat_w, sim.pos_w, sim.hinge_vel, sim.com_w),
-            TrackingState(ref.quat_w, ref.pos_w, ref.hinge_vel, ref.com_w),
-            self.parents,
-            self.config.reward,
-            ref_local=self.reference.local_quat[t],
-        )
-        distance = float(mean_body_distance(sim.pos_w, ref.pos_w))
         if unstable:
             termination = "unstable"
         elif ground_contact and self.config.terminate_on_ground_contact:
@@ -285,15 +272,12 @@ class TrackingEnv(gym.Env):
             termination = ""
         terminated = termination not in ("", "clip_end")
         truncated = termination == "clip_end"
-        reward = 0.0 if unstable else terms.total
-
-        values = terms.as_dict()
         if unstable:
             values = {k: 0.0 for k in values}
         for name in TERM_NAMES:
             self._episode[name].append(values[name])
         self._episode["sim_pos_w"].append(sim.pos_w)
-        self._episode["ref_pos_w"].append(ref.pos_w)
+        self._episode["ref_pos_w"].append(self.reference.pos_w[t])
         info: dict = {"frame": t, "mean_body_distance_m": distance}
         info.update({f"reward_{k}": v for k, v in values.items()})
         info["clip"] = self.clip_names[self.clip_index]
@@ -301,7 +285,7 @@ class TrackingEnv(gym.Env):
             info["tracking"] = self.episode_metrics(termination).as_dict()
             info["tracking"]["clip"] = self.clip_names[self.clip_index]
             self._record_outcome(failed=terminated)
-        return self._observation(), float(reward), terminated, truncated, info
+        return terminated, truncated, info
 
     def episode_metrics(self, termination: str) -> TrackingMetrics:
         """Tracking metrics of the episode so far (imitation.metrics)."""
@@ -315,11 +299,6 @@ class TrackingEnv(gym.Env):
         )
 
     # ----------------------------------------------------------------- internals
-    def _targets(self, action: np.ndarray) -> np.ndarray:
-        if self.config.action_mode == "residual":
-            return self.reference.ctrl[self.frame + 1] + self.config.residual_scale_rad * action
-        return self.ctrl_low + 0.5 * (action + 1.0) * (self.ctrl_high - self.ctrl_low)
-
     def _simulate(self, ctrl: np.ndarray) -> bool:
         """Run one control step; True when a forbidden geom touched the floor (EnvConfig.contact_check:
         after every physics substep, or once at the end of the control step with the substeps in C)."""
@@ -341,18 +320,17 @@ class TrackingEnv(gym.Env):
         geoms = self.data.contact.geom[:n]
         return bool(self._bad_pair[geoms[:, 0] * self.model.ngeom + geoms[:, 1]].any())
 
-    def _unstable(self) -> bool:
-        warned = bool(self.data.warning.number[_INSTABILITY_WARNINGS].any())
-        return warned or not bool(np.all(np.isfinite(self.data.qpos)))
-
-    def _read_state(self) -> BodyState:
+    def _read_state(self) -> BodyState:  # one state; step_tracking_envs reads a batch
         return read_body_state(self.model, self.data, self.body_ids, int(self.body_ids[0]), self.hinge_dofs)
+
+    def _future_frames(self) -> np.ndarray:
+        """The reference frames the observation looks at (frame + future_frames, held at the end)."""
+        return np.minimum(self.frame + self._future, self.reference.n_frames - 1)
 
     def _observation(self) -> np.ndarray:
         assert self._sim_state is not None
-        last = self.reference.n_frames - 1
-        idx = np.minimum(self.frame + self._future, last)
-        phase = self.frame / last
+        idx = self._future_frames()
+        phase = self.frame / (self.reference.n_frames - 1)
         return build_observation(self._sim_state, phase, self.reference.pos_w[idx], self.reference.mat_w[idx])
 
     # ----------------------------------------------------------------- rendering
@@ -373,3 +351,67 @@ class TrackingEnv(gym.Env):
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
+
+
+def step_tracking_envs(envs: list[TrackingEnv], actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, list[dict]]:
+    """Step every environment of `envs` (one model, one EnvConfig) with its row of `actions`
+    (len(envs), nu): (observations, rewards, terminated, truncated, infos), each env's exactly what
+    its own step() gives. The physics runs env by env (in C); the PD targets, the stability check,
+    the reward, the distance and the observation are computed once for the whole batch
+    (imitation.reward and imitation.observation are batched), which is most of the env's Python
+    time. TrackingEnv.step is this with one env."""
+    first = envs[0]
+    config = first.config
+    n = len(envs)
+    actions = np.asarray(actions, dtype=np.float64)
+    if actions.shape != (n,) + first.action_space.shape:
+        raise ImitationError(f"actions must have shape {(n,) + first.action_space.shape} (one row per environment), got {actions.shape}")
+    if any(env._sim_state is None for env in envs):
+        raise ImitationError("call reset() before step()")
+    action = np.clip(actions, -1.0, 1.0)
+    if config.action_mode == "residual":
+        targets = np.array([env.reference.ctrl[env.frame + 1] for env in envs]) + config.residual_scale_rad * action
+    else:
+        targets = first.ctrl_low + 0.5 * (action + 1.0) * (first.ctrl_high - first.ctrl_low)
+    ctrl = np.clip(targets, first.ctrl_low, first.ctrl_high)
+    contacts = [env._simulate(c) for env, c in zip(envs, ctrl)]
+    datas = [env.data for env in envs]
+    for env in envs:
+        refresh_kinematics(env.model, env.data)
+        env.frame += 1
+    warned = np.array([d.warning.number for d in datas])[:, _INSTABILITY_WARNINGS].any(axis=1)
+    unstable = warned | ~np.isfinite(np.array([d.qpos for d in datas])).all(axis=1)
+    sim = read_body_states(first.model, datas, first.body_ids, int(first.body_ids[0]), first.hinge_dofs)
+    refs = [(env.reference, env.frame) for env in envs]
+    ref_pos_w = np.array([r.pos_w[t] for r, t in refs])
+    terms = tracking_reward(
+        TrackingState(sim.quat_w, sim.pos_w, sim.hinge_vel, sim.com_w),
+        TrackingState(
+            np.array([r.quat_w[t] for r, t in refs]),
+            ref_pos_w,
+            np.array([r.hinge_vel[t] for r, t in refs]),
+            np.array([r.com_w[t] for r, t in refs]),
+        ),
+        first.parents,
+        config.reward,
+        ref_local=np.array([r.local_quat[t] for r, t in refs]),
+    )
+    distance = mean_body_distance(sim.pos_w, ref_pos_w)
+    future = [env._future_frames() for env in envs]
+    obs = build_observation(
+        sim,
+        np.array([t / (r.n_frames - 1) for r, t in refs]),
+        np.array([r.pos_w[idx] for (r, _), idx in zip(refs, future)]),
+        np.array([r.mat_w[idx] for (r, _), idx in zip(refs, future)]),
+    )
+    rewards = np.where(unstable, 0.0, terms.total)
+    values = np.array([terms.total, terms.pose, terms.velocity, terms.end_effector, terms.com]).T.tolist()
+    terminated = np.zeros(n, dtype=bool)
+    truncated = np.zeros(n, dtype=bool)
+    infos = []
+    for i, env in enumerate(envs):
+        terminated[i], truncated[i], info = env._conclude(
+            body_state_at(sim, i), dict(zip(TERM_NAMES, values[i])), float(distance[i]), contacts[i], bool(unstable[i])
+        )
+        infos.append(info)
+    return obs, rewards, terminated, truncated, infos

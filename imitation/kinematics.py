@@ -1,14 +1,15 @@
 """What the tracking environment reads of a MuJoCo state: canonical body poses and velocities.
 
-`BodyState` holds one state's 21 canonical bodies (world frame); `read_body_state` fills it from
-an `MjData` whose kinematics, com positions and com velocities are current (`refresh_kinematics`).
+`BodyState` holds the 21 canonical bodies of one state, or of a batch of states (a leading batch
+dimension on every field); `read_body_states` fills it from `MjData`s whose kinematics, com
+positions and com velocities are current (`refresh_kinematics`), `read_body_state` from one.
 Body linear velocities are those of the body origins (the joint centres), from MuJoCo's cvel,
 which is given at the subtree centre of mass of the body's root: v_origin = v_c + w x (p - c).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import mujoco
 import numpy as np
@@ -16,7 +17,8 @@ import numpy as np
 
 @dataclass(frozen=True)
 class BodyState:
-    """The 21 canonical bodies of one humanoid state, world frame (Z up, m, rad)."""
+    """The 21 canonical bodies of one humanoid state, world frame (Z up, m, rad). The shapes are
+    one state's; a batch of B states has (B, ...) on every field."""
 
     pos_w: np.ndarray
     """(21, 3) body origins (m)."""
@@ -43,32 +45,48 @@ def refresh_kinematics(model: mujoco.MjModel, data: mujoco.MjData) -> None:
 
 
 def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Row-wise cross product of (N, 3) arrays (np.cross without its axis handling, which costs
-    more than the product itself at this size)."""
-    a0, a1, a2 = a[:, 0], a[:, 1], a[:, 2]
-    b0, b1, b2 = b[:, 0], b[:, 1], b[:, 2]
+    """Row-wise cross product of (..., 3) arrays of one shape (np.cross without its axis handling,
+    which costs more than the product itself at this size)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
     out = np.empty_like(a)
-    out[:, 0] = a1 * b2 - a2 * b1
-    out[:, 1] = a2 * b0 - a0 * b2
-    out[:, 2] = a0 * b1 - a1 * b0
+    out[..., 0] = a1 * b2 - a2 * b1
+    out[..., 1] = a2 * b0 - a0 * b2
+    out[..., 2] = a0 * b1 - a1 * b0
     return out
+
+
+def read_body_states(
+    model: mujoco.MjModel, datas: list[mujoco.MjData], body_ids: np.ndarray, root_body: int, hinge_dofs: np.ndarray
+) -> BodyState:
+    """The canonical bodies' states of every `MjData` in `datas` (one model; kinematics current),
+    as one BodyState with a leading batch dimension len(datas)."""
+    centre_ids = model.body_rootid[body_ids]
+    # whole arrays stacked (np.array: cheaper than np.stack for a short list), then one gather for the batch
+    xpos = np.array([d.xpos for d in datas])
+    cvel = np.array([d.cvel for d in datas])[:, body_ids]
+    subtree_com = np.array([d.subtree_com for d in datas])
+    pos = xpos[:, body_ids]
+    angvel = cvel[..., :3]
+    linvel = cvel[..., 3:] + cross3(angvel, pos - subtree_com[:, centre_ids])
+    return BodyState(
+        pos_w=pos,
+        quat_w=np.array([d.xquat for d in datas])[:, body_ids],
+        mat_w=np.array([d.xmat for d in datas])[:, body_ids].reshape(len(datas), -1, 3, 3),
+        linvel_w=linvel,
+        angvel_w=angvel,
+        com_w=subtree_com[:, root_body],
+        hinge_vel=np.array([d.qvel for d in datas])[:, hinge_dofs],
+    )
+
+
+def body_state_at(states: BodyState, i: int) -> BodyState:
+    """State `i` of a batch (views into the batch's arrays)."""
+    return BodyState(*(getattr(states, f.name)[i] for f in fields(BodyState)))
 
 
 def read_body_state(
     model: mujoco.MjModel, data: mujoco.MjData, body_ids: np.ndarray, root_body: int, hinge_dofs: np.ndarray
 ) -> BodyState:
     """The canonical bodies' state from `data` (kinematics must be current)."""
-    pos = data.xpos[body_ids].copy()
-    cvel = data.cvel[body_ids]
-    centre = data.subtree_com[model.body_rootid[body_ids]]
-    angvel = cvel[:, :3].copy()
-    linvel = cvel[:, 3:] + cross3(angvel, pos - centre)
-    return BodyState(
-        pos_w=pos,
-        quat_w=data.xquat[body_ids].copy(),
-        mat_w=data.xmat[body_ids].reshape(-1, 3, 3).copy(),
-        linvel_w=linvel,
-        angvel_w=angvel,
-        com_w=data.subtree_com[root_body].copy(),
-        hinge_vel=data.qvel[hinge_dofs].copy(),
-    )
+    return body_state_at(read_body_states(model, [data], body_ids, root_body, hinge_dofs), 0)

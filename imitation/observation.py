@@ -66,25 +66,37 @@ def reference_features(
 
 
 def build_observation(
-    sim: BodyState, phase: float, future_pos_w: np.ndarray, future_mat_w: np.ndarray
+    sim: BodyState, phase: np.ndarray | float, future_pos_w: np.ndarray, future_mat_w: np.ndarray
 ) -> np.ndarray:
-    """The observation vector (float32). future_pos_w: (K, 21, 3); future_mat_w: (K, 21, 3, 3).
+    """The observation vector (float32), of one state or of a batch of B states (leading dimension):
+    sim with (21, ...) or (B, 21, ...) fields, phase a float or (B,), future_pos_w (K, 21, 3) or
+    (B, K, 21, 3), future_mat_w (K, 21, 3, 3) or (B, K, 21, 3, 3); (observation_size,) or (B, ...).
 
     The same features as own_state_features, the phase and reference_features per future frame,
     in that order; computed with one rotation into the heading frame for all vectors and one for
-    all rotations (this runs every control step)."""
-    heading_mat = heading_rotation(heading_yaw(sim.mat_w[0]))
+    all rotations of a state (this runs every control step)."""
+    lead = sim.pos_w.shape[:-2]
+    heading_mat = heading_rotation(heading_yaw(sim.mat_w[..., 0, :, :]))
     n = N_BODIES
-    k = future_pos_w.shape[0]
-    root = sim.pos_w[0]
+    k = future_pos_w.shape[-3]
+    root = sim.pos_w[..., :1, :]
     vectors_w = np.concatenate(
-        [sim.pos_w[1:] - root, sim.linvel_w, sim.angvel_w, (future_pos_w - root).reshape(k * n, 3)]
+        [sim.pos_w[..., 1:, :] - root, sim.linvel_w, sim.angvel_w, (future_pos_w - root[..., None, :, :]).reshape(lead + (k * n, 3))],
+        axis=-2,
     )
     vectors_h = to_heading(vectors_w, heading_mat)
-    rot6 = rotations_to_heading_6d(np.concatenate([sim.mat_w, future_mat_w.reshape(k * n, 3, 3)]), heading_mat)
+    rot6 = rotations_to_heading_6d(
+        np.concatenate([sim.mat_w, future_mat_w.reshape(lead + (k * n, 3, 3))], axis=-3), heading_mat
+    )
     m = 3 * n - 1  # where the reference positions start in vectors_h
-    parts = [root[2:3], rot6[:n].ravel(), vectors_h[:m].ravel(), np.array([phase])]
+    flat = lead + (-1,)
+    parts = [
+        root[..., 0, 2:3],
+        rot6[..., :n, :].reshape(flat),
+        vectors_h[..., :m, :].reshape(flat),
+        np.broadcast_to(np.asarray(phase, dtype=np.float64), lead)[..., None],
+    ]
     for i in range(k):
-        parts.append(vectors_h[m + i * n : m + (i + 1) * n].ravel())
-        parts.append(rot6[n + i * n : n + (i + 1) * n].ravel())
-    return np.concatenate(parts).astype(np.float32)
+        parts.append(vectors_h[..., m + i * n : m + (i + 1) * n, :].reshape(flat))
+        parts.append(rot6[..., n + i * n : n + (i + 1) * n, :].reshape(flat))
+    return np.concatenate(parts, axis=-1).astype(np.float32)

@@ -67,15 +67,16 @@ class RewardConfig:
 
 @dataclass(frozen=True)
 class RewardTerms:
-    """One step's reward: the weighted total and the four unweighted terms, each in [0, 1]."""
+    """One step's reward: the weighted total and the four unweighted terms, each in [0, 1]; floats
+    for one state, (B,) arrays for a batch of B."""
 
-    total: float
-    pose: float
-    velocity: float
-    end_effector: float
-    com: float
+    total: float | np.ndarray
+    pose: float | np.ndarray
+    velocity: float | np.ndarray
+    end_effector: float | np.ndarray
+    com: float | np.ndarray
 
-    def as_dict(self) -> dict[str, float]:
+    def as_dict(self) -> dict[str, float | np.ndarray]:
         return {
             "total": self.total,
             "pose": self.pose,
@@ -90,7 +91,8 @@ TERM_NAMES: tuple[str, ...] = ("total", "pose", "velocity", "end_effector", "com
 
 @dataclass(frozen=True)
 class TrackingState:
-    """What the reward reads of one humanoid state (sim or reference), canonical body order."""
+    """What the reward reads of one humanoid state (sim or reference), canonical body order; a
+    batch of B states has (B, ...) on every field."""
 
     body_quat_w: np.ndarray
     """(21, 4) world body rotations, wxyz (MuJoCo xquat)."""
@@ -116,31 +118,32 @@ def rotation_angle(q_a: np.ndarray, q_b: np.ndarray) -> np.ndarray:
     return 2.0 * np.arccos(np.minimum(dot, 1.0))
 
 
-def pose_error(sim_local: np.ndarray, ref_local: np.ndarray, include_root: bool) -> float:
-    """Sum of squared joint-rotation angles (rad^2) between (J, 4) local rotations (root first)."""
+def pose_error(sim_local: np.ndarray, ref_local: np.ndarray, include_root: bool) -> np.ndarray:
+    """Sum of squared joint-rotation angles (rad^2) between (..., J, 4) local rotations (root first)."""
     angles = rotation_angle(sim_local, ref_local)
     if not include_root:
-        angles = angles[1:]
-    return float(np.dot(angles, angles))
+        angles = angles[..., 1:]
+    return np.sum(angles * angles, axis=-1)
 
 
-def velocity_error(sim_hinge_vel: np.ndarray, ref_hinge_vel: np.ndarray) -> float:
-    """Sum of squared hinge-velocity differences ((rad/s)^2)."""
+def velocity_error(sim_hinge_vel: np.ndarray, ref_hinge_vel: np.ndarray) -> np.ndarray:
+    """Sum of squared hinge-velocity differences ((rad/s)^2) over the last axis."""
     d = sim_hinge_vel - ref_hinge_vel
-    return float(np.dot(d, d))
+    return np.sum(d * d, axis=-1)
 
 
-def end_effector_error(sim_pos_w: np.ndarray, ref_pos_w: np.ndarray, effectors: tuple[int, ...] = END_EFFECTORS) -> float:
-    """Sum over the end effectors of squared distances (m^2) of their root-relative positions."""
+def end_effector_error(sim_pos_w: np.ndarray, ref_pos_w: np.ndarray, effectors: tuple[int, ...] = END_EFFECTORS) -> np.ndarray:
+    """Sum over the end effectors of squared distances (m^2) of their root-relative positions,
+    of (..., J, 3) body positions."""
     idx = list(effectors)
-    d = (sim_pos_w[idx] - sim_pos_w[0]) - (ref_pos_w[idx] - ref_pos_w[0])
-    return float(np.sum(d * d))
+    d = (sim_pos_w[..., idx, :] - sim_pos_w[..., :1, :]) - (ref_pos_w[..., idx, :] - ref_pos_w[..., :1, :])
+    return np.sum(d * d, axis=(-2, -1))
 
 
-def com_error(sim_com_w: np.ndarray, ref_com_w: np.ndarray) -> float:
-    """Squared centre-of-mass distance (m^2)."""
+def com_error(sim_com_w: np.ndarray, ref_com_w: np.ndarray) -> np.ndarray:
+    """Squared centre-of-mass distance (m^2) of (..., 3) positions."""
     d = sim_com_w - ref_com_w
-    return float(np.dot(d, d))
+    return np.sum(d * d, axis=-1)
 
 
 def tracking_reward(
@@ -150,15 +153,18 @@ def tracking_reward(
     config: RewardConfig,
     ref_local: np.ndarray | None = None,
 ) -> RewardTerms:
-    """The DeepMimic reward of one step (module docstring). `ref_local` may pass the reference's
-    precomputed local rotations (J, 4); they are computed from `ref.body_quat_w` otherwise."""
+    """The DeepMimic reward of one step (module docstring), of one state (float terms) or of a
+    batch ((B,) terms). `ref_local` may pass the reference's precomputed local rotations
+    ((..., J, 4)); they are computed from `ref.body_quat_w` otherwise."""
     sim_local = local_rotations(sim.body_quat_w, parents)
     if ref_local is None:
         ref_local = local_rotations(ref.body_quat_w, parents)
-    pose = float(np.exp(-config.pose_scale * pose_error(sim_local, ref_local, config.pose_include_root)))
-    vel = float(np.exp(-config.velocity_scale * velocity_error(sim.hinge_vel, ref.hinge_vel)))
-    ee = float(np.exp(-config.end_effector_scale * end_effector_error(sim.body_pos_w, ref.body_pos_w)))
-    com = float(np.exp(-config.com_scale * com_error(sim.com_w, ref.com_w)))
+    pose = np.exp(-config.pose_scale * pose_error(sim_local, ref_local, config.pose_include_root))
+    vel = np.exp(-config.velocity_scale * velocity_error(sim.hinge_vel, ref.hinge_vel))
+    ee = np.exp(-config.end_effector_scale * end_effector_error(sim.body_pos_w, ref.body_pos_w))
+    com = np.exp(-config.com_scale * com_error(sim.com_w, ref.com_w))
     wp, wv, we, wc = config.normalized_weights
     total = wp * pose + wv * vel + we * ee + wc * com
+    if np.ndim(total) == 0:
+        return RewardTerms(total=float(total), pose=float(pose), velocity=float(vel), end_effector=float(ee), com=float(com))
     return RewardTerms(total=total, pose=pose, velocity=vel, end_effector=ee, com=com)

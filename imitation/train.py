@@ -41,7 +41,8 @@ from imitation.errors import ImitationConfigError, ImitationError, RunFolderErro
 from imitation.library import ClipFilter, gather_clips, load_library, retarget_all, save_library
 from imitation.pipelined_ppo import PipelinedPPO
 from imitation.run_folder import RunFolder, read_run_config, write_run_config
-from imitation.vec_env import WorkerVecEnv
+from imitation.tracking_vec_env import TrackingVecEnv
+from imitation.vec_env import SendingDummyVecEnv, WorkerVecEnv
 from sim.retarget import RetargetError
 
 ACTIVATIONS: dict[str, type[torch.nn.Module]] = {
@@ -51,7 +52,7 @@ ACTIVATIONS: dict[str, type[torch.nn.Module]] = {
     "silu": torch.nn.SiLU,
 }
 #: What --resume may change of a run's saved config (the rest defines the run).
-RESUMABLE_FIELDS = ("timesteps", "target_return", "envs", "workers", "env_groups", "checkpoint_every", "eval_every", "eval_episodes", "torch_threads",
+RESUMABLE_FIELDS = ("timesteps", "target_return", "envs", "workers", "env_groups", "batched_step", "checkpoint_every", "eval_every", "eval_episodes", "torch_threads",
                     "progress_bar", "tensorboard", "resume", "out", "retarget_workers")  # fmt: skip
 
 
@@ -65,13 +66,15 @@ def make_env_fn(clip_path: Path, config: EnvConfig, monitor: bool = True) -> Cal
     return make
 
 
-def make_vec_env(clip_path: Path, config: EnvConfig, n_envs: int, workers: int = 2, groups: int = 1) -> VecEnv:
+def make_vec_env(clip_path: Path, config: EnvConfig, n_envs: int, workers: int = 2, groups: int = 1, batched: bool = True) -> VecEnv:
     """n_envs environments: in-process for one, else over `workers` pinned processes, in `groups`
-    groups (PipelinedPPO steps one while it acts on the other; at most the envs of one worker)."""
-    fns = [make_env_fn(clip_path, config) for _ in range(n_envs)]
+    groups (PipelinedPPO steps one while it acts on the other; at most the envs of one worker);
+    `batched`: each worker steps its environments as one batch (imitation.tracking_vec_env)."""
     if n_envs == 1:
-        return DummyVecEnv(fns)
-    return WorkerVecEnv(fns, workers, pin=True, groups=min(groups, n_envs // min(workers, n_envs)))
+        return DummyVecEnv([make_env_fn(clip_path, config)])
+    fns = [make_env_fn(clip_path, config, monitor=not batched) for _ in range(n_envs)]
+    local = TrackingVecEnv if batched else SendingDummyVecEnv
+    return WorkerVecEnv(fns, workers, pin=True, groups=min(groups, n_envs // min(workers, n_envs)), local_vec_env=local)
 
 
 class LinearSchedule:
@@ -243,7 +246,7 @@ def train(config: TrainConfig, overrides: dict | None = None) -> RunFolder:
     torch.set_num_threads(config.torch_threads)
     eval_path, eval_episodes, eval_steps = _eval_possible_steps(run, config)
 
-    venv = make_vec_env(run.tracking_clips, config.env, config.envs, config.workers, config.env_groups)
+    venv = make_vec_env(run.tracking_clips, config.env, config.envs, config.workers, config.env_groups, config.batched_step)
     eval_env_config = dataclasses.replace(config.env, random_start=False)
     eval_venv = VecNormalize(
         DummyVecEnv([make_env_fn(eval_path, eval_env_config)]),

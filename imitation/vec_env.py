@@ -33,7 +33,7 @@ from stable_baselines3.common.vec_env.base_vec_env import CloudpickleWrapper, Ve
 from stable_baselines3.common.vec_env.util import dict_to_obs
 
 
-class _SendingDummyVecEnv(DummyVecEnv):
+class SendingDummyVecEnv(DummyVecEnv):
     """DummyVecEnv whose step results are pickled and sent at once: the deep copies of the
     observation buffer and the info dicts that DummyVecEnv makes (so that a caller holding them
     is not surprised by the next step) are not needed, and cost as much as a quarter of the env's
@@ -61,11 +61,11 @@ class _SendingDummyVecEnv(DummyVecEnv):
         return obs[ids], self.buf_rews[ids], self.buf_dones[ids], [self.buf_infos[i] for i in ids]
 
 
-def _worker(remote, parent_remote, fns_wrapper: CloudpickleWrapper, cpu: int | None) -> None:
+def _worker(remote, parent_remote, fns_wrapper: CloudpickleWrapper, cpu: int | None, local_vec_env: type[SendingDummyVecEnv]) -> None:
     parent_remote.close()
     if cpu is not None and hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {cpu})
-    envs = _SendingDummyVecEnv(fns_wrapper.var)
+    envs = local_vec_env(fns_wrapper.var)
     while True:
         try:
             cmd, data = remote.recv()
@@ -106,10 +106,13 @@ def _gather(results: list[VecEnvStepReturn]) -> VecEnvStepReturn:
 
 
 class WorkerVecEnv(VecEnv):
-    """`len(env_fns)` environments spread over `workers` processes (module docstring)."""
+    """`len(env_fns)` environments spread over `workers` processes (module docstring); each
+    worker holds its share in a `local_vec_env` (SendingDummyVecEnv, or a subclass that steps
+    them otherwise, e.g. imitation.tracking_vec_env.TrackingVecEnv as one batch)."""
 
     def __init__(self, env_fns: list[Callable[[], gym.Env]], workers: int, start_method: str | None = None, pin: bool = False,
-                 groups: int = 1, shares: Sequence[int] | None = None):  # fmt: skip
+                 groups: int = 1, shares: Sequence[int] | None = None,
+                 local_vec_env: type[SendingDummyVecEnv] = SendingDummyVecEnv):  # fmt: skip
         if not env_fns:
             raise ValueError("WorkerVecEnv needs at least one environment")
         if workers < 1:
@@ -143,7 +146,7 @@ class WorkerVecEnv(VecEnv):
         cpus = sorted(os.sched_getaffinity(0)) if pin and hasattr(os, "sched_getaffinity") else []
         for k, (work_remote, remote, part) in enumerate(zip(work_remotes, self.remotes, self._slices)):
             cpu = cpus[k % len(cpus)] if cpus else None
-            proc = ctx.Process(target=_worker, args=(work_remote, remote, CloudpickleWrapper(env_fns[part]), cpu), daemon=True)
+            proc = ctx.Process(target=_worker, args=(work_remote, remote, CloudpickleWrapper(env_fns[part]), cpu, local_vec_env), daemon=True)
             proc.start()
             self.processes.append(proc)
             work_remote.close()

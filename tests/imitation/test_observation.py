@@ -84,3 +84,21 @@ def test_cross3_is_the_cross_product() -> None:
     rng = np.random.default_rng(0)
     a, b = rng.normal(size=(2, 21, 3))
     np.testing.assert_allclose(cross3(a, b), np.cross(a, b), atol=1e-15)
+
+
+def test_a_batch_of_states_gets_each_state_s_own_observation() -> None:
+    """build_observation over (B, ...) states, phases and reference frames = each state's alone."""
+    rng = np.random.default_rng(11)
+    sims = [random_body_state(rng) for _ in range(4)]
+    refs = [[random_body_state(rng) for _ in range(2)] for _ in range(4)]
+    phases = rng.uniform(size=4)
+    batch = build_observation(
+        BodyState(*(np.stack([getattr(s, f) for s in sims]) for f in BodyState.__dataclass_fields__)),
+        phases,
+        np.stack([np.stack([r.pos_w for r in rs]) for rs in refs]),
+        np.stack([np.stack([r.mat_w for r in rs]) for rs in refs]),
+    )
+    assert batch.shape == (4, observation_size(2)) and batch.dtype == np.float32
+    for i in range(4):
+        one = build_observation(sims[i], phases[i], np.stack([r.pos_w for r in refs[i]]), np.stack([r.mat_w for r in refs[i]]))
+        np.testing.assert_allclose(batch[i], one, rtol=1e-6, atol=1e-6)

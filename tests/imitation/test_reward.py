@@ -111,3 +111,18 @@ def test_local_rotations_are_relative_to_the_parent() -> None:
 def test_bad_reward_config_is_refused(kwargs: dict) -> None:
     with pytest.raises(ImitationConfigError):
         RewardConfig(**kwargs)
+
+
+def test_a_batch_of_states_gets_each_state_s_own_reward() -> None:
+    """tracking_reward over (B, ...) states = the reward of each state alone, term by term."""
+    rng = np.random.default_rng(7)
+    pairs = [(random_state(rng), random_state(rng)) for _ in range(5)]
+    stack = lambda states: TrackingState(*(np.stack([getattr(s, f) for s in states]) for f in ("body_quat_w", "body_pos_w", "hinge_vel", "com_w")))  # noqa: E731
+    config = RewardConfig(pose_include_root=False)
+    batch = tracking_reward(stack([a for a, _ in pairs]), stack([b for _, b in pairs]), PARENTS, config)
+    assert batch.total.shape == (5,)
+    for i, (a, b) in enumerate(pairs):
+        one = tracking_reward(a, b, PARENTS, config)
+        for name, value in one.as_dict().items():
+            assert isinstance(value, float)
+            assert batch.as_dict()[name][i] == pytest.approx(value, rel=1e-12, abs=1e-15)

@@ -156,7 +156,12 @@ def test_a_version_1_run_config_reads_as_it_ran(run_dir: Path, tmp_path: Path) -
     old = tmp_path / "old_run"
     shutil.copytree(run_dir, old)
     record = json.loads((old / "config.json").read_text())
-    assert record["version"] == 6 and record["train"]["env_groups"] == 1 and record["train"]["max_wall_s"] is None
+    assert record["version"] == 7 and record["train"]["env_groups"] == 1 and record["train"]["max_wall_s"] is None
+    assert record["train"]["batched_step"] is True
+    del record["train"]["batched_step"]
+    record["version"] = 6  # version 6 predates batched_step: its workers stepped their envs one at a time
+    (old / "config.json").write_text(json.dumps(record))
+    assert read_run_config(RunFolder(old))[0].batched_step is False
     del record["train"]["env"]["start_sampling"]
     record["version"] = 5  # version 5 predates env.start_sampling: its runs drew start frames uniformly
     (old / "config.json").write_text(json.dumps(record))
