@@ -286,6 +286,9 @@ stable-baselines3's collection) but on 2 cores the learner takes its CPU from th
 over eight paired runs it was 2 % faster on average (from -15 % to +21 %), and its one 400k curve ended at a
 frame-0 return of 0.21 against 0.24 (training return 0.28 against 0.30), one seed each. The rollout actor saves
 about 0.2 ms of the policy's 0.9 ms per collection step (1 % of the time per sample), below what one run resolves.
+The batched step changes no sample: its observations, rewards and episodes are tested equal to stepping
+the environments one at a time (tests/imitation/test_tracking_vec_env.py), so its learning per sample is the
+row above it's, and its gain is wall time alone.
 """
     j, m = write_results("env_speed", record, md, args.out)
     print(md)

@@ -217,7 +217,8 @@ class TrainConfig:
     with 2 the policy acts on one group's observations while the workers step the other. 1: the
     synchronous collection of stable-baselines3. Not the default: on 2 cores it was 2 % faster on
     average over eight paired runs (from -15 % to +21 %; benchmarks/results/env_speed.md), because
-    the learner then takes its CPU from a worker. Capped at the environments of one worker."""
+    the learner then takes its CPU from a worker; with the batched step it was 6 % slower (1038 against
+    1099 samples/s, 2026-12-18). Capped at the environments of one worker."""
     batched_step: bool = True
     """Step each worker's environments as one batch (imitation.tracking_vec_env.TrackingVecEnv:
     the physics env by env, the PD targets, reward and observation once for all of them): the same
