@@ -31,9 +31,8 @@ from imitation.callbacks import UpdateThreads
 from imitation.clip_source import clip_from_motion_file, ensure_retargeted
 from imitation.config import EnvConfig, PPOConfig, TrainConfig
 from imitation.env import TrackingEnv
-from imitation.pipelined_ppo import PipelinedPPO
 from imitation.run_folder import RunFolder
-from imitation.train import build_ppo, make_env_fn, make_vec_env
+from imitation.train import algorithm_of, build_ppo, make_env_fn, make_vec_env
 
 WALK = "dataset-2_walk_normal_001"
 
@@ -116,6 +115,7 @@ def levers(clip_path: Path) -> list[Lever]:
         Lever("+ contact check per control step (substeps in C)", one_at_a_time, sb3_collection=True),
         Lever("+ the rollout actor (the policy's forward pass in fused ops)", one_at_a_time),
         Lever("+ each worker's envs stepped as one batch (reward, observation, PD targets batched) = today's defaults", today),
+        Lever("(candidate) + the policy acting in the workers (one message per worker and rollout)", R(today, act_in_workers=True)),
         Lever("(not taken) + double-buffered collection (2 env groups, one stepped while the policy acts on the other)", R(today, env_groups=2)),
         # measured and not taken: little speed, or learning per sample lost (env_speed_curves.md)
         Lever("(not taken) + physics 150 Hz", R(today, env=hz150)),
@@ -124,7 +124,7 @@ def levers(clip_path: Path) -> list[Lever]:
     defaults = steps[DEFAULTS_ROW].config
     assert defaults.ppo == PPOConfig() and defaults.env == EnvConfig() and defaults.envs == TrainConfig().envs
     assert defaults.env_groups == TrainConfig().env_groups and not steps[DEFAULTS_ROW].sb3_collection
-    assert defaults.batched_step == TrainConfig().batched_step
+    assert defaults.batched_step == TrainConfig().batched_step and defaults.act_in_workers == TrainConfig().act_in_workers
     return steps
 
 
@@ -142,7 +142,7 @@ def ppo_samples_per_second(lever: Lever, run: RunFolder, n_samples: int) -> dict
     venv = VecNormalize(inner, norm_reward=False)
     try:
         torch.set_num_threads(config.torch_threads)
-        model = build_ppo(config, venv, run, algorithm=PPO if lever.sb3_collection else PipelinedPPO)
+        model = build_ppo(config, venv, run, algorithm=PPO if lever.sb3_collection else algorithm_of(config))
         timer = CollectUpdateTimer(config.torch_threads)
         model.learn(total_timesteps=config.ppo.n_steps * config.envs, callback=UpdateThreads(config.torch_threads))  # warm-up
         t0 = time.perf_counter()
@@ -155,7 +155,7 @@ def ppo_samples_per_second(lever: Lever, run: RunFolder, n_samples: int) -> dict
             "envs": config.envs, "env_groups": config.env_groups, "sb3_collection": lever.sb3_collection,
             "n_steps": config.ppo.n_steps, "n_epochs": config.ppo.n_epochs,
             "physics_hz": config.env.physics_hz, "contact_check": config.env.contact_check, "torch_threads": config.torch_threads,
-            "batched_step": config.batched_step}  # fmt: skip
+            "batched_step": config.batched_step, "act_in_workers": config.act_in_workers}  # fmt: skip
 
 
 def median_measurement(runs: list[dict]) -> dict:

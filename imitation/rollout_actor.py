@@ -9,6 +9,7 @@ thing (actions sampled from N(mean, exp(log_std)), their log-probability, the va
 larger operations: both networks' first layers in one matrix product and the Gaussian's sampling
 and log-probability written out. The weights are read when the actor is built, so build one per
 rollout (after each update). `RolloutActor.supports(policy)` says whether a policy is of that kind.
+`state()` / `from_state()` carry an actor to another process (imitation.worker_rollouts).
 """
 
 from __future__ import annotations
@@ -24,17 +25,13 @@ from stable_baselines3.common.policies import ActorCriticPolicy
 from stable_baselines3.common.torch_layers import FlattenExtractor
 from torch import nn
 
-_ACTIVATIONS: dict[type[nn.Module], Callable[[torch.Tensor], torch.Tensor]] = {
-    nn.ReLU: torch.relu,
-    nn.Tanh: torch.tanh,
-    nn.ELU: F.elu,
-    nn.SiLU: F.silu,
-}
+_ACTIVATIONS: dict[type[nn.Module], str] = {nn.ReLU: "relu", nn.Tanh: "tanh", nn.ELU: "elu", nn.SiLU: "silu"}
+_BY_NAME: dict[str, Callable[[torch.Tensor], torch.Tensor]] = {"relu": torch.relu, "tanh": torch.tanh, "elu": F.elu, "silu": F.silu}
 _HALF_LOG_2PI = 0.5 * math.log(2.0 * math.pi)
 
 
-def _layers(net: nn.Sequential) -> list[tuple[nn.Linear, Callable[[torch.Tensor], torch.Tensor]]] | None:
-    """[(linear, activation), ...] of a Linear/activation Sequential, None when it is not one."""
+def _layers(net: nn.Sequential) -> list[tuple[nn.Linear, str]] | None:
+    """[(linear, activation name), ...] of a Linear/activation Sequential, None when it is not one."""
     modules = list(net)
     if not modules or len(modules) % 2:
         return None
@@ -70,22 +67,60 @@ class RolloutActor:
             self.first_weight = torch.cat([pi[0][0].weight, vf[0][0].weight]).contiguous()
             self.first_bias = torch.cat([pi[0][0].bias, vf[0][0].bias]).contiguous()
         self.split = pi[0][0].out_features
-        self.first_act_pi, self.first_act_vf = pi[0][1], vf[0][1]
+        self.first_acts = (pi[0][1], vf[0][1])
         self.pi_rest = [(lin.weight, lin.bias, act) for lin, act in pi[1:]]
         self.vf_rest = [(lin.weight, lin.bias, act) for lin, act in vf[1:]]
         self.action_net = (policy.action_net.weight, policy.action_net.bias)
         self.value_net = (policy.value_net.weight, policy.value_net.bias)
         self.log_std = policy.log_std
 
+    def state(self) -> dict:
+        """The actor as numpy arrays and names (a copy, picklable: for an actor in another process)."""
+        arr = lambda t: t.detach().numpy().copy()  # noqa: E731
+        return {
+            "first": (arr(self.first_weight), arr(self.first_bias)),
+            "split": self.split,
+            "first_acts": self.first_acts,
+            "pi_rest": [(arr(w), arr(b), act) for w, b, act in self.pi_rest],
+            "vf_rest": [(arr(w), arr(b), act) for w, b, act in self.vf_rest],
+            "action_net": tuple(arr(t) for t in self.action_net),
+            "value_net": tuple(arr(t) for t in self.value_net),
+            "log_std": arr(self.log_std),
+        }
+
+    @classmethod
+    def from_state(cls, state: dict) -> RolloutActor:
+        """The actor of `state()` (the same actions, values and log-probabilities for the same random numbers)."""
+        t = torch.from_numpy
+        actor = cls.__new__(cls)
+        actor.first_weight, actor.first_bias = (t(a) for a in state["first"])
+        actor.split = state["split"]
+        actor.first_acts = tuple(state["first_acts"])
+        actor.pi_rest = [(t(w), t(b), act) for w, b, act in state["pi_rest"]]
+        actor.vf_rest = [(t(w), t(b), act) for w, b, act in state["vf_rest"]]
+        actor.action_net = tuple(t(a) for a in state["action_net"])
+        actor.value_net = tuple(t(a) for a in state["value_net"])
+        actor.log_std = t(state["log_std"])
+        return actor
+
+    def _hidden(self, obs: np.ndarray) -> tuple[torch.Tensor, torch.Tensor]:
+        x = torch.as_tensor(obs, dtype=torch.float32).flatten(1)
+        h = F.linear(x, self.first_weight, self.first_bias)
+        h_pi, h_vf = _BY_NAME[self.first_acts[0]](h[:, : self.split]), _BY_NAME[self.first_acts[1]](h[:, self.split :])
+        for weight, bias, act in self.pi_rest:
+            h_pi = _BY_NAME[act](F.linear(h_pi, weight, bias))
+        for weight, bias, act in self.vf_rest:
+            h_vf = _BY_NAME[act](F.linear(h_vf, weight, bias))
+        return h_pi, h_vf
+
+    def values(self, obs: np.ndarray) -> torch.Tensor:
+        """The value of each observation, (n, 1), as ActorCriticPolicy.predict_values."""
+        with torch.no_grad():
+            return F.linear(self._hidden(obs)[1], *self.value_net)
+
     def __call__(self, obs: np.ndarray) -> tuple[np.ndarray, torch.Tensor, torch.Tensor]:
         with torch.no_grad():
-            x = torch.as_tensor(obs, dtype=torch.float32).flatten(1)
-            h = F.linear(x, self.first_weight, self.first_bias)
-            h_pi, h_vf = self.first_act_pi(h[:, : self.split]), self.first_act_vf(h[:, self.split :])
-            for weight, bias, act in self.pi_rest:
-                h_pi = act(F.linear(h_pi, weight, bias))
-            for weight, bias, act in self.vf_rest:
-                h_vf = act(F.linear(h_vf, weight, bias))
+            h_pi, h_vf = self._hidden(obs)
             mean = F.linear(h_pi, *self.action_net)
             values = F.linear(h_vf, *self.value_net)
             eps = torch.randn_like(mean)

@@ -43,6 +43,7 @@ from imitation.pipelined_ppo import PipelinedPPO
 from imitation.run_folder import RunFolder, read_run_config, write_run_config
 from imitation.tracking_vec_env import TrackingVecEnv
 from imitation.vec_env import SendingDummyVecEnv, WorkerVecEnv
+from imitation.worker_actor_ppo import WorkerActorPPO
 from sim.retarget import RetargetError
 
 ACTIVATIONS: dict[str, type[torch.nn.Module]] = {
@@ -52,7 +53,7 @@ ACTIVATIONS: dict[str, type[torch.nn.Module]] = {
     "silu": torch.nn.SiLU,
 }
 #: What --resume may change of a run's saved config (the rest defines the run).
-RESUMABLE_FIELDS = ("timesteps", "target_return", "envs", "workers", "env_groups", "batched_step", "checkpoint_every", "eval_every", "eval_episodes", "torch_threads",
+RESUMABLE_FIELDS = ("timesteps", "target_return", "envs", "workers", "env_groups", "batched_step", "act_in_workers", "checkpoint_every", "eval_every", "eval_episodes", "torch_threads",
                     "progress_bar", "tensorboard", "resume", "out", "retarget_workers")  # fmt: skip
 
 
@@ -85,6 +86,11 @@ class LinearSchedule:
 
     def __call__(self, progress_remaining: float) -> float:
         return self.initial * max(progress_remaining, 0.0)
+
+
+def algorithm_of(config: TrainConfig) -> type[PipelinedPPO]:
+    """The PPO class that collects a config's rollouts (in the workers, or with the learner acting)."""
+    return WorkerActorPPO if config.act_in_workers else PipelinedPPO
 
 
 def build_ppo(config: TrainConfig, env: VecEnv, run: RunFolder, algorithm: type[PPO] = PipelinedPPO) -> PPO:
@@ -260,7 +266,7 @@ def train(config: TrainConfig, overrides: dict | None = None) -> RunFolder:
         model_path, stats_path, _ = latest
         venv = VecNormalize.load(str(stats_path), venv)
         venv.training = True
-        model = PipelinedPPO.load(str(model_path), env=venv, device="cpu")
+        model = algorithm_of(config).load(str(model_path), env=venv, device="cpu")
         if config.tensorboard:
             model.tensorboard_log = str(run.tensorboard)
     else:
@@ -278,7 +284,7 @@ def train(config: TrainConfig, overrides: dict | None = None) -> RunFolder:
                 clip_obs=config.ppo.clip_observations,
                 gamma=config.ppo.gamma,
             )
-        model = build_ppo(config, venv, run)
+        model = build_ppo(config, venv, run, algorithm_of(config))
         if config.init is not None:
             load_policy_weights(model, init_model)
     eval_venv.seed(config.seed + 10_000)

@@ -32,6 +32,8 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 from stable_baselines3.common.vec_env.base_vec_env import CloudpickleWrapper, VecEnvIndices, VecEnvStepReturn
 from stable_baselines3.common.vec_env.util import dict_to_obs
 
+from imitation.worker_rollouts import LocalRollout, RolloutRequest, collect_local_rollout
+
 
 class SendingDummyVecEnv(DummyVecEnv):
     """DummyVecEnv whose step results are pickled and sent at once: the deep copies of the
@@ -75,6 +77,8 @@ def _worker(remote, parent_remote, fns_wrapper: CloudpickleWrapper, cpu: int | N
             remote.send(envs.step(data))
         elif cmd == "step_some":
             remote.send(envs.step_some(data[0], data[1]))
+        elif cmd == "rollout":
+            remote.send(collect_local_rollout(envs, envs.buf_obs[None], data))
         elif cmd == "reset":
             envs._seeds, envs._options = list(data[0]), list(data[1])
             obs = envs.reset()
@@ -188,6 +192,22 @@ class WorkerVecEnv(VecEnv):
         results = [remote.recv() for remote in self.remotes]
         self.waiting = False
         return _gather(results)
+
+    def collect_rollouts(self, requests: Sequence[RolloutRequest]) -> list[LocalRollout]:
+        """One rollout per worker (imitation.worker_rollouts), the policy acting in the workers:
+        `requests[w]` for worker w; the rollouts in worker order (their environments are
+        self.worker_slices[w] of the global order)."""
+        self._refuse_in_flight("collect_rollouts")
+        if len(requests) != len(self.remotes):
+            raise ValueError(f"collect_rollouts needs one request per worker ({len(self.remotes)}), got {len(requests)}")
+        for remote, request in zip(self.remotes, requests):
+            remote.send(("rollout", request))
+        return [remote.recv() for remote in self.remotes]
+
+    @property
+    def worker_slices(self) -> list[slice]:
+        """The global environment indices each worker holds, in worker order."""
+        return list(self._slices)
 
     def _refuse_in_flight(self, what: str) -> None:
         if self._in_flight or self.waiting:

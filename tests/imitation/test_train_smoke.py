@@ -156,8 +156,12 @@ def test_a_version_1_run_config_reads_as_it_ran(run_dir: Path, tmp_path: Path) -
     old = tmp_path / "old_run"
     shutil.copytree(run_dir, old)
     record = json.loads((old / "config.json").read_text())
-    assert record["version"] == 7 and record["train"]["env_groups"] == 1 and record["train"]["max_wall_s"] is None
-    assert record["train"]["batched_step"] is True
+    assert record["version"] == 8 and record["train"]["env_groups"] == 1 and record["train"]["max_wall_s"] is None
+    assert record["train"]["batched_step"] is True and record["train"]["act_in_workers"] is False
+    del record["train"]["act_in_workers"]
+    record["version"] = 7  # version 7 predates act_in_workers: the learner acted
+    (old / "config.json").write_text(json.dumps(record))
+    assert read_run_config(RunFolder(old))[0].act_in_workers is False
     del record["train"]["batched_step"]
     record["version"] = 6  # version 6 predates batched_step: its workers stepped their envs one at a time
     (old / "config.json").write_text(json.dumps(record))
