@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from stable_baselines3.common.monitor import Monitor
 
 from cosmo.data.clip import Clip
 from imitation.config import EnvConfig
@@ -87,7 +86,7 @@ def test_batched_workers_and_groups_equal_one_env_at_a_time(two_clips_path) -> N
             parts = {}
             for g, ids in enumerate(got.group_ids):
                 got.step_group_async(g, a[ids])
-            for g, ids in enumerate(got.group_ids):
+            for g in range(len(got.group_ids)):
                 parts[g] = got.step_group_wait(g)
             order = np.argsort(np.concatenate(got.group_ids))
             merged = [np.concatenate([parts[g][j] for g in parts])[order] for j in range(3)]
