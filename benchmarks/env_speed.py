@@ -115,7 +115,7 @@ def levers(clip_path: Path) -> list[Lever]:
         Lever("+ contact check per control step (substeps in C)", one_at_a_time, sb3_collection=True),
         Lever("+ the rollout actor (the policy's forward pass in fused ops)", one_at_a_time),
         Lever("+ each worker's envs stepped as one batch (reward, observation, PD targets batched) = today's defaults", today),
-        Lever("(candidate) + the policy acting in the workers (one message per worker and rollout)", R(today, act_in_workers=True)),
+        Lever("(not taken) + the policy acting in the workers (one message per worker and rollout; a candidate whose learning curve is not yet measured)", R(today, act_in_workers=True)),
         Lever("(not taken) + double-buffered collection (2 env groups, one stepped while the policy acts on the other)", R(today, env_groups=2)),
         # measured and not taken: little speed, or learning per sample lost (env_speed_curves.md)
         Lever("(not taken) + physics 150 Hz", R(today, env=hz150)),
