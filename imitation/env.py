@@ -405,13 +405,13 @@ def step_tracking_envs(envs: list[TrackingEnv], actions: np.ndarray) -> tuple[np
         np.array([r.mat_w[idx] for (r, _), idx in zip(refs, future)]),
     )
     rewards = np.where(unstable, 0.0, terms.total)
-    values = np.array([terms.total, terms.pose, terms.velocity, terms.end_effector, terms.com]).T.tolist()
+    batch_terms = terms.as_dict()
     terminated = np.zeros(n, dtype=bool)
     truncated = np.zeros(n, dtype=bool)
     infos = []
     for i, env in enumerate(envs):
         terminated[i], truncated[i], info = env._conclude(
-            body_state_at(sim, i), dict(zip(TERM_NAMES, values[i])), float(distance[i]), contacts[i], bool(unstable[i])
+            body_state_at(sim, i), {k: float(batch_terms[k][i]) for k in TERM_NAMES}, float(distance[i]), contacts[i], bool(unstable[i])
         )
         infos.append(info)
     return obs, rewards, terminated, truncated, infos
