@@ -93,7 +93,7 @@ class Lever:
 
 
 #: The lever row that is today's defaults (the rows after it were measured and not taken).
-DEFAULTS_ROW = 5
+DEFAULTS_ROW = 6
 
 
 def levers(clip_path: Path) -> list[Lever]:
@@ -105,7 +105,8 @@ def levers(clip_path: Path) -> list[Lever]:
                        batched_step=False)
     R = dataclasses.replace
     today = R(TrainConfig(), clip=clip_path, tensorboard=False, progress_bar=False)
-    one_at_a_time = R(today, batched_step=False)
+    learner_acting = R(today, act_in_workers=False)
+    one_at_a_time = R(learner_acting, batched_step=False)
     hz150 = R(today.env, physics_hz=150)
     steps = [
         Lever("before: 2 envs (SubprocVecEnv), 300 Hz, contact check per substep, 10 epochs, torch 1 thread", base, subproc=True, sb3_collection=True),
@@ -114,9 +115,10 @@ def levers(clip_path: Path) -> list[Lever]:
               R(base, torch_threads=2, envs=16, ppo=R(old_ppo, n_steps=128), batched_step=False), sb3_collection=True),
         Lever("+ contact check per control step (substeps in C)", one_at_a_time, sb3_collection=True),
         Lever("+ the rollout actor (the policy's forward pass in fused ops)", one_at_a_time),
-        Lever("+ each worker's envs stepped as one batch (reward, observation, PD targets batched) = today's defaults", today),
-        Lever("(not taken) + the policy acting in the workers (one message per worker and rollout; a candidate whose learning curve is not yet measured)", R(today, act_in_workers=True)),
-        Lever("(not taken) + double-buffered collection (2 env groups, one stepped while the policy acts on the other)", R(today, env_groups=2)),
+        Lever("+ each worker's envs stepped as one batch (reward, observation, PD targets batched)", learner_acting),
+        Lever("+ the policy acting in the workers (one message per worker and rollout) = today's defaults", today),
+        Lever("(not taken) + double-buffered collection instead (2 env groups, one stepped while the learner acts on the other)",
+              R(learner_acting, env_groups=2)),
         # measured and not taken: little speed, or learning per sample lost (env_speed_curves.md)
         Lever("(not taken) + physics 150 Hz", R(today, env=hz150)),
         Lever("(not taken) + physics 150 Hz + 5 epochs", R(today, env=hz150, ppo=R(today.ppo, n_epochs=5))),
@@ -288,7 +290,10 @@ frame-0 return of 0.21 against 0.24 (training return 0.28 against 0.30), one see
 about 0.2 ms of the policy's 0.9 ms per collection step (1 % of the time per sample), below what one run resolves.
 The batched step changes no sample: its observations, rewards and episodes are tested equal to stepping
 the environments one at a time (tests/imitation/test_tracking_vec_env.py), so its learning per sample is the
-row above it's, and its gain is wall time alone.
+row above it's, and its gain is wall time alone. The policy acting in the workers normalises a rollout's
+observations with the statistics of its start (the learner's collection updates them every step); on the walk,
+400k samples, seed 0 (`benchmarks/results/env_speed_curves_act_in_workers.md`) it ended at a training return of
+0.269 against 0.268 with the learner acting, frame-0 return 0.201 against 0.173, in 7.8 against 9.4 minutes.
 """
     j, m = write_results("env_speed", record, md, args.out)
     print(md)

@@ -224,12 +224,14 @@ class TrainConfig:
     the physics env by env, the PD targets, reward and observation once for all of them): the same
     observations, rewards and episodes as stepping them one at a time (False), with less Python
     per step. Only with --envs > 1 (one env runs in-process, unbatched)."""
-    act_in_workers: bool = False
+    act_in_workers: bool = True
     """Collect each rollout inside the environment workers with the policy acting there
     (imitation.worker_actor_ppo.WorkerActorPPO: one message per worker and rollout instead of a
-    round trip per control step). Observations are normalised with the statistics of the
-    rollout's start (updated after it with the same observations). Only with --envs > 1; with
-    --env-groups > 1 it replaces the double-buffered collection."""
+    round trip per control step), or with the learner acting on every step (False, PipelinedPPO).
+    Observations are normalised with the statistics of the rollout's start (updated after it with
+    the same observations); its 400k-sample learning curve on the walk matches the learner's
+    (benchmarks/results/env_speed_curves.md). Only with --envs > 1; with --env-groups > 1 it
+    replaces the double-buffered collection."""
     seed: int = 0
     """Seed of PPO, the environments (env i gets seed + i) and the evaluation environment."""
     resume: bool = False

@@ -157,7 +157,7 @@ def test_a_version_1_run_config_reads_as_it_ran(run_dir: Path, tmp_path: Path) -
     shutil.copytree(run_dir, old)
     record = json.loads((old / "config.json").read_text())
     assert record["version"] == 8 and record["train"]["env_groups"] == 1 and record["train"]["max_wall_s"] is None
-    assert record["train"]["batched_step"] is True and record["train"]["act_in_workers"] is False
+    assert record["train"]["batched_step"] is True and record["train"]["act_in_workers"] is True
     del record["train"]["act_in_workers"]
     record["version"] = 7  # version 7 predates act_in_workers: the learner acted
     (old / "config.json").write_text(json.dumps(record))
