@@ -151,7 +151,9 @@ class UpdateThreads(BaseCallback):
 
 class WallClockLimit(BaseCallback):
     """Stops training once `limit_s` seconds of wall time have passed since training started (the
-    check runs every environment step, so it stops within one step of the limit)."""
+    check runs at every environment step's callback: within one step of the limit when the learner
+    acts, within one rollout's collection when the workers collect it, as WorkerActorPPO replays a
+    rollout's callbacks after it comes back)."""
 
     def __init__(self, limit_s: float, clock=time.perf_counter) -> None:
         super().__init__()

@@ -206,7 +206,8 @@ class TrainConfig:
     max_wall_s: float | None = None
     """Stop training after this many seconds of wall time in this process, even before --timesteps
     (the final model, statistics and checkpoint are written as at the end; --resume continues from
-    there). None: no limit. The learning-rate schedule still runs over --timesteps."""
+    there; --resume may give it a new limit). None: no limit. The learning-rate schedule still runs
+    over --timesteps."""
     envs: int = 16
     """Parallel environments (imitation.vec_env.WorkerVecEnv over --workers processes; DummyVecEnv
     in-process when 1)."""

@@ -54,7 +54,7 @@ ACTIVATIONS: dict[str, type[torch.nn.Module]] = {
 }
 #: What --resume may change of a run's saved config (the rest defines the run).
 RESUMABLE_FIELDS = ("timesteps", "target_return", "envs", "workers", "env_groups", "batched_step", "act_in_workers", "checkpoint_every", "eval_every", "eval_episodes", "torch_threads",
-                    "progress_bar", "tensorboard", "resume", "out", "retarget_workers")  # fmt: skip
+                    "progress_bar", "tensorboard", "resume", "out", "retarget_workers", "max_wall_s")  # fmt: skip
 
 
 def make_env_fn(clip_path: Path, config: EnvConfig, monitor: bool = True) -> Callable[[], gym.Env]:

@@ -236,5 +236,8 @@ def test_a_run_stopped_by_its_wall_clock_limit_is_complete_and_resumes(walk_raw_
     assert run.final_model.is_file() and run.final_vecnormalize.is_file()
     stopped_at = run.latest_checkpoint()[2]
     assert 0 < stopped_at < 1_000_000  # stopped by the limit, not by --timesteps
-    assert train.main(["--out", str(out), "--resume", "--timesteps", str(stopped_at + 256), "--no-progress-bar"]) == 0
+    # a resumed run may get a new limit (the first rollout alone can take 2 s on a loaded machine)
+    resume = ["--out", str(out), "--resume", "--timesteps", str(stopped_at + 256), "--max-wall-s", "600", "--no-progress-bar"]
+    assert train.main(resume) == 0
     assert run.latest_checkpoint()[2] >= stopped_at + 256
+    assert read_run_config(run)[0].max_wall_s == 600
