@@ -231,7 +231,7 @@ class TrainConfig:
     round trip per control step), or with the learner acting on every step (False, PipelinedPPO).
     Observations are normalised with the statistics of the rollout's start (updated after it with
     the same observations); its 400k-sample learning curve on the walk matches the learner's
-    (benchmarks/results/env_speed_curves.md). Only with --envs > 1; with --env-groups > 1 it
+    (benchmarks/results/env_speed_curves_act_in_workers.md). Only with --envs > 1; with --env-groups > 1 it
     replaces the double-buffered collection."""
     seed: int = 0
     """Seed of PPO, the environments (env i gets seed + i) and the evaluation environment."""
