@@ -35,7 +35,7 @@ from imitation.callbacks import reached_target, read_curve
 from imitation.config import EvalConfig, TrainConfig
 from imitation.evaluate import evaluate
 from imitation.library import ClipFilter, gather_clips, retarget_all, save_library
-from imitation.run_folder import RunFolder, read_run_config
+from imitation.run_folder import RunFolder, read_run_config, trained_samples
 from imitation.train import train
 
 TARGET_SUCCESS = 0.8
@@ -277,7 +277,7 @@ def main(argv: list[str] | None = None) -> int:
     curve = read_curve(RunFolder(args.tracker).learning_curve)
     groups = group_clips(args.data, args.models, args.work / "cache", args.cosmo_clips)
     record = {**header(), "tracker": str(args.tracker), "tracker_info": {k: info[k] for k in ("n_clips", "n_frames", "filter")},
-              "tracker_samples": int(curve[-1]["samples"]) if curve else 0, "tracker_wall_h": (curve[-1]["wall_s"] / 3600) if curve else 0.0,
+              "tracker_samples": trained_samples(RunFolder(args.tracker).model_files("final")[0]), "tracker_wall_h": (curve[-1]["wall_s"] / 3600) if curve else 0.0,
               "tracker_curve": curve, "zero_shot": zero_shot(args.tracker, groups, args.work)}  # fmt: skip
     if args.finetune_budget:
         walks = groups["D_R walks (held out)"]

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import json
 import re
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -168,6 +169,22 @@ class RunFolder:
                 "pass the clip to use (--clip)"
             )
         return self.tracking_clips
+
+
+def trained_samples(model_zip: Path) -> int:
+    """The PPO samples a saved model was trained on (its num_timesteps), read from the zip's `data`
+    without loading the networks; exact where the learning curve's last row (an evaluation) is not,
+    as for a run its wall-clock limit stopped between evaluations."""
+    try:
+        with zipfile.ZipFile(model_zip) as zf:
+            data = json.loads(zf.read("data"))
+    except FileNotFoundError as exc:
+        raise RunFolderError(f"model file not found: {model_zip}") from exc
+    except (zipfile.BadZipFile, KeyError, json.JSONDecodeError) as exc:
+        raise RunFolderError(f"{model_zip} is not a stable-baselines3 model zip (no readable 'data'): {exc}") from exc
+    if not isinstance(data.get("num_timesteps"), int):
+        raise RunFolderError(f"{model_zip} records no integer num_timesteps")
+    return data["num_timesteps"]
 
 
 def write_run_config(run: RunFolder, config: TrainConfig, clip_info: dict) -> Path:

@@ -1,0 +1,37 @@
+"""Reading what a run folder's saved model records (imitation.run_folder.trained_samples)."""
+
+from __future__ import annotations
+
+import zipfile
+from pathlib import Path
+
+import pytest
+
+from imitation.callbacks import read_curve
+from imitation.errors import RunFolderError
+from imitation.run_folder import RunFolder, read_run_config, trained_samples
+
+TRACKER = Path(__file__).resolve().parents[2] / "models" / "tracker"
+
+
+def test_the_shipped_trackers_samples_are_read_from_its_model_and_agree_with_its_curve() -> None:
+    run = RunFolder(TRACKER)
+    samples = trained_samples(run.final_model)
+    last = int(read_curve(run.learning_curve)[-1]["samples"])
+    config, _ = read_run_config(run)
+    one_rollout = config.envs * config.ppo.n_steps
+    # the curve's last row is an evaluation: at most one evaluation interval (plus the rollout it
+    # fell in) before the run's end
+    assert last <= samples < last + config.eval_every + one_rollout
+
+
+def test_a_missing_or_foreign_model_file_gets_a_clear_error(tmp_path: Path) -> None:
+    with pytest.raises(RunFolderError, match="not found"):
+        trained_samples(tmp_path / "final_model.zip")
+    (tmp_path / "notes.zip").write_text("not a zip")
+    with pytest.raises(RunFolderError, match="not a stable-baselines3 model zip"):
+        trained_samples(tmp_path / "notes.zip")
+    with zipfile.ZipFile(tmp_path / "other.zip", "w") as zf:
+        zf.writestr("data", '{"policy_class": "x"}')
+    with pytest.raises(RunFolderError, match="num_timesteps"):
+        trained_samples(tmp_path / "other.zip")
