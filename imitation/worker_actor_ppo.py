@@ -5,12 +5,16 @@ instead of a round trip per control step); the learner then fills stable-baselin
 buffer step by step from what came back, updates VecNormalize's statistics with the same raw
 observations and rewards in the same order as VecNormalize.step_wait would have, runs the
 callbacks once per step with that step's infos, dones and rewards, and bootstraps the last step
-with the value function as PPO does. Anything it does not cover (no WorkerVecEnv, a policy that
-imitation.rollout_actor.RolloutActor does not support, VecNormalize normalising rewards) falls
-back to PipelinedPPO's collection.
+with the value function as PPO does. Environments in this process (one env, no
+WorkerVecEnv) are collected by PipelinedPPO's collection; anything else it does not cover (a policy
+that imitation.rollout_actor.RolloutActor does not support, VecNormalize normalising rewards) falls
+back to it too, with a warning (once per model) that names the reason, so that a run asked to act
+in the workers does not silently collect otherwise.
 """
 
 from __future__ import annotations
+
+import warnings
 
 import numpy as np
 import torch
@@ -51,14 +55,26 @@ def join(parts: list[LocalRollout]) -> tuple[dict[str, np.ndarray], list[list[di
 class WorkerActorPPO(PipelinedPPO):
     """PPO with the policy acting in the environment workers during collection (module docstring)."""
 
-    def _worker_actor(self, env: VecEnv) -> tuple[WorkerVecEnv, VecNormalize | None] | None:
-        pipeline = self._pipeline(env)
-        if pipeline is None or not RolloutActor.supports(self.policy):
+    def _worker_actor(self, env: VecEnv) -> tuple[WorkerVecEnv, VecNormalize | None] | str | None:
+        """(the worker env, its VecNormalize or None); None when the environments run in this process
+        (one env: there are no workers); else why the policy cannot act in the workers."""
+        inner = env.venv if isinstance(env, VecNormalize) else env
+        if not isinstance(inner, WorkerVecEnv):
             return None
+        pipeline = self._pipeline(env)
+        if pipeline is None:
+            return "the policy or the spaces are not what the pipelined collection covers (gSDE, a non-Box action space, squashed output, Dict observations)"
+        if not RolloutActor.supports(self.policy):
+            return f"imitation.rollout_actor.RolloutActor does not support the policy {type(self.policy).__name__}"
         norm = pipeline[1]
         if norm is not None and norm.norm_reward:
-            return None
+            return "VecNormalize normalises rewards (normalize_rewards)"
         return pipeline
+
+    def _warn_fallback_once(self, reason: str) -> None:
+        if not getattr(self, "_fallback_warned", False):
+            self._fallback_warned = True
+            warnings.warn(f"act_in_workers: the learner acts instead of the workers, because {reason}", RuntimeWarning, stacklevel=3)
 
     def _requests(self, inner: WorkerVecEnv, norm: VecNormalize | None, n_steps: int) -> list[RolloutRequest]:
         state = RolloutActor(self.policy).state()
@@ -72,7 +88,9 @@ class WorkerActorPPO(PipelinedPPO):
 
     def collect_rollouts(self, env: VecEnv, callback: BaseCallback, rollout_buffer: RolloutBuffer, n_rollout_steps: int) -> bool:
         found = self._worker_actor(env)
-        if found is None:
+        if found is None or isinstance(found, str):
+            if found is not None:
+                self._warn_fallback_once(found)
             return super().collect_rollouts(env, callback, rollout_buffer, n_rollout_steps)
         inner, norm = found
         assert self._last_obs is not None, "No previous observation was provided"

@@ -11,7 +11,7 @@ import pytest
 import torch
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.running_mean_std import RunningMeanStd
-from stable_baselines3.common.vec_env import VecNormalize
+from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
 from imitation.config import EnvConfig
 from imitation.rollout_actor import RolloutActor
@@ -109,7 +109,7 @@ def test_worker_actor_ppo_fills_the_buffer_with_the_current_policy(walk_clip_pat
     venv = VecNormalize(WorkerVecEnv(fns, workers=2, local_vec_env=TrackingVecEnv), norm_reward=False)
     try:
         ppo = small_ppo(venv, n_steps=40)
-        assert ppo._worker_actor(venv) is not None
+        assert isinstance(ppo._worker_actor(venv), tuple)
         seen = RecordRaw()
         ppo._setup_learn(40 * N_ENVS, seen)
         seen.init_callback(ppo)
@@ -131,5 +131,24 @@ def test_worker_actor_ppo_fills_the_buffer_with_the_current_policy(walk_clip_pat
         np.testing.assert_allclose(ppo._last_obs, venv.normalize_obs(venv.old_obs), rtol=1e-6, atol=1e-6)
         ppo.learn(2 * 40 * N_ENVS, reset_num_timesteps=False)  # an update and another rollout run
         assert ppo.num_timesteps == 3 * 40 * N_ENVS
+    finally:
+        venv.close()
+
+
+def test_a_model_that_cannot_act_in_the_workers_says_why_once(walk_clip_path) -> None:
+    """Rewards normalised by VecNormalize: the learner collects, with one warning naming the reason.
+    One env in this process has no workers to act in: no reason, no warning."""
+    single = DummyVecEnv([make_env_fn(walk_clip_path, EnvConfig(), monitor=False)])
+    assert small_ppo(single, n_steps=8)._worker_actor(single) is None
+    single.close()
+    fns = [make_env_fn(walk_clip_path, EnvConfig(), monitor=False) for _ in range(2)]
+    venv = VecNormalize(WorkerVecEnv(fns, workers=2, local_vec_env=TrackingVecEnv), norm_reward=True)
+    try:
+        ppo = small_ppo(venv, n_steps=8)
+        assert "normalises rewards" in ppo._worker_actor(venv)
+        with pytest.warns(RuntimeWarning, match="act_in_workers: the learner acts instead.*normalises rewards") as caught:
+            ppo.learn(3 * 8 * 2)
+        assert sum("act_in_workers" in str(w.message) for w in caught) == 1
+        assert ppo.num_timesteps == 3 * 8 * 2
     finally:
         venv.close()
