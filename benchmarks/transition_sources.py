@@ -6,7 +6,9 @@ improved variant's clean-up:
   - COSMO as shipped: references re-styled by a donor's style, transitions by the global network;
   - COSMO with each reference keeping its own style (--style own): the references as recorded (the
     residual style transfer adds nothing), the same transitions;
-  - linear: the references as recorded, the transitions linear interpolations (a rival).
+  - linear: the references as recorded, the transitions linear interpolations (a rival);
+  - copy-paste: the references as recorded, each transition the frames that follow the reference
+    before it in its recorded clip (motion a performer made), warped and blended by the clean-up.
 
     python benchmarks/transition_sources.py [--pairs 6] [--seeds 3] [--pair-seed 1]
 """
@@ -25,7 +27,9 @@ def variants(_) -> list[tuple[str, dict]]:
     common = {"phase_match": IMPROVED_PHASE_MATCH, "variant": "improved"}
     return [("COSMO: re-styled references, network transitions (default)", common),
             ("COSMO, own styles: recorded references, network transitions", {**common, "style": "own"}),
-            ("linear: recorded references, linear transitions", {**common, "method": "linear"})]  # fmt: skip
+            ("linear: recorded references, linear transitions", {**common, "method": "linear"}),
+            ("copy-paste: recorded references, recorded transitions (each reference's own next frames)",
+             {**common, "method": "copy-paste"})]  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> int:
