@@ -17,7 +17,8 @@ be reachable from every node). Every stage's output is cached under --cache by t
 of its inputs and settings, so a rerun recomputes only what changed and an interrupted run
 resumes (see benchmarks/plausibility/stages.py).
 
-The methods' weights: --models, else the rivals of benchmarks/generation_quality.py, trained
+The methods' weights: --models, else the shipped models/ when the methods need nothing else (COSMO,
+copy-paste, linear, SLERP), else the rivals of benchmarks/generation_quality.py, trained
 (cached) on first use: its full budget, or for --quick a few optimisation steps each.
 """
 
@@ -40,6 +41,7 @@ from benchmarks.plausibility.backends import BACKENDS, BackendError, run_jobs
 from benchmarks.plausibility.clips import END, METHODS, START, make_clips
 from benchmarks.plausibility.report import markdown, mean_curves, plot_bars, plot_curves, table
 from benchmarks.plausibility.stages import JobSettings
+from benchmarks.rows import ROWS
 
 QUICK_TIMESTEPS = 2048
 
@@ -52,6 +54,17 @@ def rival_models(data: Path, quick: bool, cache: Path) -> Path:
     from cosmo.data.dataset import load_dataset
 
     return train_rivals(cache / "rivals" if quick else default_cache(quick), load_dataset(data), data, REPO / "models", QUICK if quick else FULL)
+
+
+def models_for(methods: list[str], data: Path, quick: bool, cache: Path) -> Path:
+    """The --models folder the methods need: the shipped models/ when it holds every weight their
+    generation reads (COSMO, the raw transitions), else the rivals' folder (trained and cached on
+    first use, rival_models)."""
+    shipped = REPO / "models"
+    needed = {w for name in methods for w in ROWS[name].weights}
+    if all((shipped / w / "model.pt").is_file() for w in needed):
+        return shipped
+    return rival_models(data, quick, cache)
 
 
 def write_gifs(results: list[dict], methods: list[str], out: Path, suffix: str) -> list[dict]:
@@ -120,7 +133,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     t0 = time.perf_counter()
     data = ensure_dataset(args.data, args.mocap)
-    models = args.models or rival_models(data, args.quick, args.cache)
+    models = args.models or models_for(args.methods, data, args.quick, args.cache)
     specs = make_clips(args.methods, args.clips, data, models, args.cache)
     settings = JobSettings(cache=str(args.cache.resolve()), timesteps=args.timesteps, eval_episodes=args.eval_episodes,
                            tracker=str(args.tracker.resolve()) if args.tracker else None, finetune=args.finetune)  # fmt: skip

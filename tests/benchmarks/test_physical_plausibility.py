@@ -280,3 +280,21 @@ def test_killed_halfway_then_rerun_gives_the_same_table(process_run, bandai_data
     again = quick(bandai_dataset_path, cache, tmp_path / "out")
     assert_same_table(again["table"], record["table"])
     assert all(p.stat().st_mtime_ns == t for p, t in done.items()), "a finished stage was computed again"
+
+
+def test_methods_that_need_only_the_shipped_weights_do_not_train_the_rivals(tmp_path: Path, monkeypatch) -> None:
+    import benchmarks.physical_plausibility as pp
+
+    trained: list[Path] = []
+    monkeypatch.setattr(pp, "rival_models", lambda data, quick, cache: trained.append(cache) or tmp_path / "rivals")
+    assert pp.models_for(["cosmo", "cosmo-paper", "copy-paste", "linear", "slerp"], tmp_path / "d.npz", False, tmp_path) == pp.REPO / "models"
+    assert trained == []
+    from benchmarks.rows import ROWS
+
+    absent = [r for r in ("vae", "gan", "baseline1", "baseline2", "baseline3")
+              if not all((pp.REPO / "models" / w / "model.pt").is_file() for w in ROWS[r].weights)]  # fmt: skip
+    if not absent:
+        pytest.skip("every rival's weights ship in models/: no method needs the rivals trained")
+    for rival in absent:
+        assert pp.models_for(["cosmo", rival], tmp_path / "d.npz", False, tmp_path) == tmp_path / "rivals"
+    assert len(trained) == len(absent)
