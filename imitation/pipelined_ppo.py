@@ -66,14 +66,18 @@ def receive(inner: WorkerVecEnv, norm: VecNormalize | None, group: int, ids: np.
     return obs, rewards, dones, infos
 
 
+def split_normalizer(env: VecEnv) -> tuple[VecEnv, VecNormalize | None]:
+    """(the env under a VecNormalize, the VecNormalize) or (env, None) when it has none."""
+    return (env.venv, env) if isinstance(env, VecNormalize) else (env, None)
+
+
 class PipelinedPPO(PPO):
     """PPO whose collection over a (VecNormalize of a) WorkerVecEnv uses the rollout actor and, with
     >= 2 groups, is double-buffered."""
 
     def _pipeline(self, env: VecEnv) -> tuple[WorkerVecEnv, VecNormalize | None] | None:
         """(the worker env, its VecNormalize or None) when this class's collection applies."""
-        norm = env if isinstance(env, VecNormalize) else None
-        inner = env.venv if norm is not None else env
+        inner, norm = split_normalizer(env)
         if not isinstance(inner, WorkerVecEnv):
             return None
         if self.use_sde or not isinstance(self.action_space, spaces.Box) or self.policy.squash_output:

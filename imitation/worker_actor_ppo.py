@@ -23,7 +23,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.utils import obs_as_tensor
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
-from imitation.pipelined_ppo import PipelinedPPO
+from imitation.pipelined_ppo import PipelinedPPO, split_normalizer
 from imitation.rollout_actor import RolloutActor
 from imitation.vec_env import WorkerVecEnv
 from imitation.worker_rollouts import LocalRollout, RolloutRequest
@@ -55,11 +55,13 @@ def join(parts: list[LocalRollout]) -> tuple[dict[str, np.ndarray], list[list[di
 class WorkerActorPPO(PipelinedPPO):
     """PPO with the policy acting in the environment workers during collection (module docstring)."""
 
+    _fallback_warned: bool = False
+    """Whether this model has warned that the learner acts instead of the workers (once per model)."""
+
     def _worker_actor(self, env: VecEnv) -> tuple[WorkerVecEnv, VecNormalize | None] | str | None:
         """(the worker env, its VecNormalize or None); None when the environments run in this process
         (one env: there are no workers); else why the policy cannot act in the workers."""
-        inner = env.venv if isinstance(env, VecNormalize) else env
-        if not isinstance(inner, WorkerVecEnv):
+        if not isinstance(split_normalizer(env)[0], WorkerVecEnv):
             return None
         pipeline = self._pipeline(env)
         if pipeline is None:
@@ -72,7 +74,7 @@ class WorkerActorPPO(PipelinedPPO):
         return pipeline
 
     def _warn_fallback_once(self, reason: str) -> None:
-        if not getattr(self, "_fallback_warned", False):
+        if not self._fallback_warned:
             self._fallback_warned = True
             warnings.warn(f"act_in_workers: the learner acts instead of the workers, because {reason}", RuntimeWarning, stacklevel=3)
 

@@ -15,6 +15,7 @@ from benchmarks.physical_plausibility import main
 from benchmarks.plausibility.backends import BackendError, run_jobs
 from benchmarks.plausibility.clips import METHODS
 from benchmarks.plausibility.stages import JobSettings
+from benchmarks.rows import ROWS
 
 pytestmark = pytest.mark.slow
 
@@ -289,8 +290,6 @@ def test_methods_that_need_only_the_shipped_weights_do_not_train_the_rivals(tmp_
     monkeypatch.setattr(pp, "rival_models", lambda data, quick, cache: trained.append(cache) or tmp_path / "rivals")
     assert pp.models_for(["cosmo", "cosmo-paper", "copy-paste", "linear", "slerp"], tmp_path / "d.npz", False, tmp_path) == pp.REPO / "models"
     assert trained == []
-    from benchmarks.rows import ROWS
-
     absent = [r for r in ("vae", "gan", "baseline1", "baseline2", "baseline3")
               if not all((pp.REPO / "models" / w / "model.pt").is_file() for w in ROWS[r].weights)]  # fmt: skip
     if not absent:
