@@ -253,53 +253,84 @@ def _gap_coefficients(weights: np.ndarray, gaps: list[int], window: int, v0: flo
     return a, b
 
 
+def sample_targets(path: Path2D, bank: ReferenceBank, gaps: list[int], v0: float, v1: float, cfg: ComposeConfig,
+                   rng: np.random.Generator) -> np.ndarray:  # fmt: skip
+    """Step 1: (N,) target lengths d (Dirichlet proportions of the path), each within the bank's range;
+    UnreachableError names the feasible path lengths when no draw fits."""
+    n = cfg.refs
+    t_min, t_max = bank.distance_range()
+    for _ in range(cfg.max_tries):
+        w = rng.dirichlet(np.full(n, 8.0))
+        a, b = _gap_coefficients(w, gaps, bank.window, v0, v1, cfg.fps)
+        s = (path.length - a) / b
+        d = s * w
+        if s > 0 and np.all(d >= t_min) and np.all(d <= t_max):
+            return d
+    a, b = _gap_coefficients(np.ones(n) / n, gaps, bank.window, v0, v1, cfg.fps)
+    feasible = (a + b * t_min * n, a + b * t_max * n)
+    raise UnreachableError(
+        f"a path of {path.length:.2f} m cannot be covered by {n} reference(s) of {t_min:.2f}-{t_max:.2f} m "
+        f"(the bank's range) with transitions of {gaps} frames; feasible about "
+        f"{feasible[0]:.2f}-{feasible[1]:.2f} m. Change --refs, --length or the end placement."
+    )
+
+
+@dataclass(frozen=True)
+class RetrievalContext:
+    """What step 2 retrieves each reference against: the path, the target lengths and the recordings
+    either side (sample_layout's arguments, kept so a reference can be drawn again)."""
+
+    path: Path2D
+    bank: ReferenceBank
+    gaps: list[int]
+    targets: np.ndarray
+    cfg: ComposeConfig
+    heading_cost: list[np.ndarray] | None
+    start_beyond_w: np.ndarray | None
+    end_beyond_w: np.ndarray | None
+
+    @classmethod
+    def build(cls, path: Path2D, bank: ReferenceBank, gaps: list[int], targets: np.ndarray, v0: float, v1: float, cfg: ComposeConfig,
+              start_beyond_w: np.ndarray | None, end_beyond_w: np.ndarray | None) -> RetrievalContext:  # fmt: skip
+        heading_cost = None
+        if cfg.heading_tolerance_deg is not None:
+            approx = _spans(path.length, targets, gaps, v0, v1, bank.window, cfg.fps)
+            heading_cost = [_heading_mismatch_deg(bank, path, s0, s1) for s0, s1 in approx]
+        return cls(path, bank, gaps, targets, cfg, heading_cost, start_beyond_w, end_beyond_w)
+
+    def pool(self, k: int, chosen: list[int]) -> tuple[np.ndarray, str, bool]:
+        """Reference k's candidate windows given the references before it (`chosen`, k of them):
+        (windows, search note, whether to draw among them; False: the one fallback window)."""
+        bank, cfg, target = self.bank, self.cfg, float(self.targets[k])
+        pool = bank.candidates(target, cfg.tolerance_m)
+        if not pool.size:
+            return np.array([bank.closest(target)]), f"no window within {cfg.tolerance_m} m: closest used", False
+        note = "within tolerance"
+        if self.heading_cost is not None:
+            fits = pool[self.heading_cost[k][pool] <= cfg.heading_tolerance_deg]
+            if not fits.size:
+                closest = int(pool[np.argmin(self.heading_cost[k][pool])])
+                return np.array([closest]), f"within tolerance; no heading within {cfg.heading_tolerance_deg:g} deg: the closest heading used", False
+            pool, note = fits, note + ", heading within tolerance"
+        if cfg.phase_match is not None:
+            pool, matched = _phase_matched(bank, pool, cfg.phase_match, self.gaps, k, len(self.targets), chosen,
+                                           self.start_beyond_w, self.end_beyond_w, cfg.fps)  # fmt: skip
+            note += matched
+        return pool, note, True
+
+
 def sample_layout(path: Path2D, bank: ReferenceBank, gaps: list[int], v0: float, v1: float, cfg: ComposeConfig, rng: np.random.Generator,
                   start_beyond_w: np.ndarray | None = None, end_beyond_w: np.ndarray | None = None):  # fmt: skip
     """Step 1 + 2: target lengths, retrieved references and their arc positions. start_beyond_w /
     end_beyond_w: the recordings after s_0 and before s_L (State.beyond_w), for phase_match."""
-    n = cfg.refs
-    t_min, t_max = bank.distance_range()
-    window = bank.window
-    for _ in range(cfg.max_tries):
-        w = rng.dirichlet(np.full(n, 8.0))
-        a, b = _gap_coefficients(w, gaps, window, v0, v1, cfg.fps)
-        s = (path.length - a) / b
-        d = s * w
-        if s > 0 and np.all(d >= t_min) and np.all(d <= t_max):
-            break
-    else:
-        a, b = _gap_coefficients(np.ones(n) / n, gaps, window, v0, v1, cfg.fps)
-        feasible = (a + b * t_min * n, a + b * t_max * n)
-        raise UnreachableError(
-            f"a path of {path.length:.2f} m cannot be covered by {n} reference(s) of {t_min:.2f}-{t_max:.2f} m "
-            f"(the bank's range) with transitions of {gaps} frames; feasible about "
-            f"{feasible[0]:.2f}-{feasible[1]:.2f} m. Change --refs, --length or the end placement."
-        )
-    heading_cost = None
-    if cfg.heading_tolerance_deg is not None:
-        approx = _spans(path.length, d, gaps, v0, v1, window, cfg.fps)
-        heading_cost = [_heading_mismatch_deg(bank, path, s0, s1) for s0, s1 in approx]
+    d = sample_targets(path, bank, gaps, v0, v1, cfg, rng)
+    retrieval = RetrievalContext.build(path, bank, gaps, d, v0, v1, cfg, start_beyond_w, end_beyond_w)
     chosen, notes = [], []
-    for k, target in enumerate(d):
-        pool = bank.candidates(float(target), cfg.tolerance_m)
-        if not pool.size:
-            chosen.append(bank.closest(float(target)))
-            notes.append(f"no window within {cfg.tolerance_m} m: closest used")
-            continue
-        note = "within tolerance"
-        if heading_cost is not None:
-            fits = pool[heading_cost[k][pool] <= cfg.heading_tolerance_deg]
-            if not fits.size:
-                chosen.append(int(pool[np.argmin(heading_cost[k][pool])]))
-                notes.append(f"within tolerance; no heading within {cfg.heading_tolerance_deg:g} deg: the closest heading used")
-                continue
-            pool, note = fits, note + ", heading within tolerance"
-        if cfg.phase_match is not None:
-            pool, matched = _phase_matched(bank, pool, cfg.phase_match, gaps, k, len(d), chosen, start_beyond_w, end_beyond_w, cfg.fps)
-            note += matched
-        chosen.append(int(rng.choice(pool)))
+    for k in range(len(d)):
+        pool, note, draw = retrieval.pool(k, chosen)
+        chosen.append(int(rng.choice(pool)) if draw else int(pool[0]))
         notes.append(note)
-    spans = _spans(path.length, bank.distance[chosen], gaps, v0, v1, window, cfg.fps)
+    spans = _spans(path.length, bank.distance[chosen], gaps, v0, v1, bank.window, cfg.fps)
     return chosen, d, spans, notes
 
 
@@ -377,6 +408,230 @@ class Filler(Protocol):
 COPY_PASTE = "copy-paste"
 
 
+@dataclass(frozen=True)
+class Plan:
+    """Every draw of one composition (steps 1-2) that Composer.realize turns into motion."""
+
+    chosen: tuple[int, ...]
+    """The bank window of each reference."""
+    notes: tuple[str, ...]
+    """Each reference's search record."""
+    jitters: tuple[float, ...]
+    """Each reference's sideways placement draw (m)."""
+    donors: tuple[int, ...] | None = None
+    """Style 'bank': the bank window that gives each reference its style; None for other styles."""
+    basis: np.ndarray | None = None
+    """Style 'basis': (N, K) the sampled style coefficients; None for other styles."""
+
+
+class ReferenceCheck(Protocol):
+    """A verdict on a composition so far (compose's `check`): whether its motion up to a frame can be
+    performed, e.g. by a physics tracker (imitation.judge.TrackerJudge)."""
+
+    candidates: int
+    """The most draws of one reference to try."""
+
+    def __call__(self, composition: Composition, until_frame: int) -> dict:
+        """{"passed": bool, "frames_tracked": int, ...}: whether frames 0..until_frame were performed."""
+        ...
+
+
+class Composer:
+    """One composition's fixed inputs (s_0, s_L, the path, the bank, the networks, the layout's gap
+    lengths and target lengths) and the steps that draw and realize its references."""
+
+    def __init__(self, start: State, end: State, path: Path2D, bank: ReferenceBank, local: LocalModel | None, transition: Filler | str,
+                 cfg: ComposeConfig, seed: int, style_window: tuple[np.ndarray, np.ndarray] | None = None):  # fmt: skip
+        n, T = cfg.refs, bank.window
+        gap_total = cfg.length - 2 - n * T
+        if gap_total < (n + 1) * 2:
+            raise UnreachableError(
+                f"length {cfg.length} leaves {gap_total} frames for {n + 1} transitions after {n} references of {T}; "
+                f"use --length of at least {n * T + 2 + 2 * (n + 1)} or fewer --refs"
+            )
+        self.gaps = split_lengths(gap_total, n + 1)
+        limit = None if isinstance(transition, str) else transition.max_gap
+        if limit is not None and max(self.gaps) > limit:
+            raise UnreachableError(
+                f"length {cfg.length} with {n} references leaves transitions of up to {max(self.gaps)} frames, beyond the "
+                f"{transition.kind} network's longest trained gap of {limit}; use a --length of at most "
+                f"{n * T + 2 + (n + 1) * limit}, a --transition of at most {limit} or more --refs"
+            )
+        self.start, self.end, self.path, self.bank = start, end, path, bank
+        self.local, self.transition, self.cfg, self.seed, self.style_window = local, transition, cfg, seed, style_window
+        self.retrieval: RetrievalContext | None = None
+
+    def draw(self, rng: np.random.Generator) -> Plan:
+        """Step 1 (target lengths) and every reference's draws, in the order the paper's layout makes them."""
+        cfg = self.cfg
+        v0, v1 = self.start.speed_mps, self.end.speed_mps
+        targets = sample_targets(self.path, self.bank, self.gaps, v0, v1, cfg, rng)
+        self.retrieval = RetrievalContext.build(self.path, self.bank, self.gaps, targets, v0, v1, cfg, self.start.beyond_w, self.end.beyond_w)
+        chosen, notes = [], []
+        for k in range(cfg.refs):
+            pool, note, draw = self.retrieval.pool(k, chosen)
+            chosen.append(int(rng.choice(pool)) if draw else int(pool[0]))
+            notes.append(note)
+        jitters = [self._jitter(rng) for _ in chosen]
+        donors, basis = None, None
+        if self.local is not None and self.style_window is None and cfg.style == "bank":
+            donors = tuple(int(i) for i in style_donors(self.bank, chosen, cfg.style_donors, rng))
+        elif self.local is not None and self.style_window is None and cfg.style == "basis":
+            basis = self.local.net.sample_coefficients(cfg.refs, rng, cfg.style_concentration)
+        return Plan(tuple(chosen), tuple(notes), tuple(jitters), donors, basis)
+
+    def _jitter(self, rng: np.random.Generator) -> float:
+        j = self.cfg.lateral_jitter_m
+        return float(np.clip(rng.normal(0.0, j), -2 * j, 2 * j))
+
+    def redraw(self, plan: Plan, k: int, rng: np.random.Generator) -> Plan:
+        """`plan` with reference k drawn again: its window (from its pool given the references before
+        it), its sideways jitter and its style donor (or basis coefficients); the others kept."""
+        assert self.retrieval is not None, "draw() first"
+        pool, note, draw = self.retrieval.pool(k, list(plan.chosen[:k]))
+        window = int(rng.choice(pool)) if draw else int(pool[0])
+        chosen, notes, jitters = list(plan.chosen), list(plan.notes), list(plan.jitters)
+        chosen[k], notes[k], jitters[k] = window, note, self._jitter(rng)
+        donors, basis = plan.donors, plan.basis
+        if donors is not None:
+            donors = tuple(int(i) if j != k else int(style_donors(self.bank, [window], self.cfg.style_donors, rng)[0]) for j, i in enumerate(donors))
+        if basis is not None:
+            basis = basis.clone()
+            basis[k] = self.local.net.sample_coefficients(1, rng, self.cfg.style_concentration)[0]
+        return Plan(tuple(chosen), tuple(notes), tuple(jitters), donors, basis)
+
+    def checkpoint(self, k: int, composition: Composition) -> int:
+        """The frame up to which reference k's draw decides the motion: the end of R_k (the transition
+        after it depends on the next reference), or the clip's last frame for the last reference."""
+        if k == self.cfg.refs - 1:
+            return len(composition.positions) - 1
+        return composition.meta["seams"][2 * k + 2] - 1
+
+    def checked(self, plan: Plan, check: ReferenceCheck, rng: np.random.Generator) -> Composition:
+        """Each reference in turn drawn up to check.candidates times until the check passes the motion
+        up to its checkpoint (the first draw that passes is kept: rejection sampling, so that a clip whose
+        plain draw passes is left as it was). When no draw passes, the one that got furthest is kept and
+        the later references are not checked (the motion already fails before them)."""
+        drawn = plan
+        record, best = [], None
+        for k in range(self.cfg.refs):
+            tries, best = [], None
+            for c in range(check.candidates):
+                candidate = plan if c == 0 and plan.chosen[:k] == drawn.chosen[:k] else self.redraw(plan, k, rng)
+                composition = self.realize(candidate)
+                until = self.checkpoint(k, composition)
+                verdict = check(composition, until)
+                tries.append(int(verdict["frames_tracked"]))
+                if best is None or verdict["frames_tracked"] > best[2]["frames_tracked"]:
+                    best = (candidate, composition, verdict)
+                if verdict["passed"]:
+                    break
+            plan = best[0]
+            record.append({"reference": k, "until_frame": until, "draws": len(tries), "frames_tracked": tries, "passed": bool(best[2]["passed"])})
+            if not best[2]["passed"]:
+                break
+        composition = best[1]
+        composition.meta["physics_check"] = {
+            "candidates": check.candidates,
+            "passed": all(r["passed"] for r in record) and len(record) == self.cfg.refs,
+            "references": record,
+            "verdict": {key: v for key, v in best[2].items()},
+        }
+        return composition
+
+    def realize(self, plan: Plan) -> Composition:
+        """Steps 2-3 for one plan: each reference placed on its span (with its jitter) and re-styled,
+        every gap filled, the whole concatenated."""
+        cfg, bank, path, local = self.cfg, self.bank, self.path, self.local
+        start, end, gaps, n = self.start, self.end, self.gaps, cfg.refs
+        assert self.retrieval is not None, "draw() first"
+        chosen = list(plan.chosen)
+        spans = _spans(path.length, bank.distance[chosen], gaps, start.speed_mps, end.speed_mps, bank.window, cfg.fps)
+        offset = lateral_offsets(spans, list(plan.jitters), path.length) if cfg.jitter_path == "smooth" else None
+        placed_local, frames, contacts = [], [], []
+        for i, (s0, s1), jitter in zip(chosen, spans, plan.jitters):
+            side = path.direction((s0 + s1) / 2)
+            if offset is not None:
+                a, b = path.at(s0) + offset(s0) * _normal(path.direction(s0)), path.at(s1) + offset(s1) * _normal(path.direction(s1))
+            else:
+                a, b = path.at(s0) + jitter * _normal(side), path.at(s1) + jitter * _normal(side)
+            tau = bank.translation[i]
+            chord = b - a
+            if np.linalg.norm(tau) > 0.2 and np.linalg.norm(chord) > 0.2:
+                yaw = float(np.arctan2(chord[1], chord[0]) - np.arctan2(tau[1], tau[0]))
+            else:  # a standing reference keeps facing along the path
+                yaw = float(np.arctan2(side[1], side[0]))
+            frames.append(Frame2D(a, yaw))
+            placed_local.append(bank.local[i])
+            contacts.append(bank.contacts[i])
+        placed_local = np.stack(placed_local)
+        contacts = np.stack(contacts)
+
+        # local composition: re-style every reference in one batch
+        if local is None:
+            coeffs = None
+            style_info = ["none (references as recorded)"] * n
+        elif self.style_window is not None:
+            coeffs = local.style_coefficients(self.style_window[0][None], self.style_window[1][None]).repeat(n, 1)
+            style_info = ["given"] * n
+        elif cfg.style == "own":
+            coeffs = local.style_coefficients(placed_local, contacts)
+            style_info = ["own"] * n
+        elif cfg.style == "basis":
+            coeffs = plan.basis
+            style_info = ["basis sample"] * n
+        else:
+            donors = np.asarray(plan.donors)
+            coeffs = local.style_coefficients(bank.local[donors], bank.contacts[donors])
+            style_info = [bank.describe(int(k)) for k in donors]
+        if local is None:
+            restyled = placed_local
+        elif cfg.style_transfer == "residual":
+            change = local.restyle(placed_local, contacts, coeffs) - local.reconstruct(placed_local, contacts)
+            change = low_passed(change, cfg.style_change_sigma_frames)
+            restyled = placed_local + (path_kept(change) if cfg.style_keeps_path else change)
+        else:
+            restyled = local.restyle(placed_local, contacts, coeffs)
+        pieces = [f.to_world(p) for f, p in zip(frames, restyled)]
+
+        # Step 3: transitions between consecutive pieces
+        befores = [start.context_w] + [p[-CONTEXT:] for p in pieces]
+        afters = [p[:CONTEXT] for p in pieces] + [end.context_w]
+        out = [start.state[None]]
+        transitions = []
+        for k in range(n + 1):
+            if self.transition == COPY_PASTE:
+                t = copy_paste_gap(bank, chosen, frames, k, gaps[k], befores[k])
+            else:
+                t = self.transition.fill(befores[k], afters[k], gaps[k])
+            transitions.append(t)
+            out.append(t)
+            if k < n:
+                out.append(pieces[k])
+        out.append(end.state[None])
+        positions = np.concatenate(out).astype(np.float64)
+        seams = np.cumsum([len(piece) for piece in out])[:-1].tolist()  # first frame of every piece after s_0
+        meta = {
+            "layout": "s_0 | T_1 | R_1 | ... | R_N | T_N+1 | s_L",
+            "references": [
+                {**bank.describe(i), "target_m": float(tg), "arc_m": [float(s0), float(s1)], "search": note,
+                 "placement": {"origin_xy": [float(v) for v in fr.origin_xy], "yaw_deg": float(np.degrees(fr.yaw))}}
+                for i, tg, (s0, s1), note, fr in zip(chosen, self.retrieval.targets, spans, plan.notes, frames)
+            ],  # fmt: skip
+            "styles": style_info,
+            "style_coefficients": None if coeffs is None else coeffs.numpy().round(4).tolist(),
+            "transition": self.transition if isinstance(self.transition, str) else self.transition.kind,
+            "transition_frames": gaps,
+            "seams": [int(k) for k in seams],
+            "path_length_m": path.length,
+            "config": asdict(cfg),
+            "seed": self.seed,
+            "goal_reach": goal_reach(positions, transitions[-1][-1], end.state, transitions[0][0], start.state),
+            "state_context_w": {"before_s0": np.round(start.context_w[:-1], 6).tolist(), "after_sL": np.round(end.context_w[1:], 6).tolist()},
+        }
+        return Composition(positions, meta)
+
+
 def compose(
     start: State,
     end: State,
@@ -387,116 +642,23 @@ def compose(
     cfg: ComposeConfig,
     seed: int,
     style_window: tuple[np.ndarray, np.ndarray] | None = None,
+    check: ReferenceCheck | None = None,
 ) -> Composition:
     """Compose s_0 ... s_L along `path` (which runs from s_0's root to s_L's root).
 
     local: the local composition network, or None to paste the references as they are.
     transition: a gap filler (the global network, a baseline) or "copy-paste" (real
     frames of the neighbouring references' clips with hard cuts).
+    check: with it, each reference is drawn again (up to check.candidates times) until the check
+    passes the motion up to the end of that reference (Composer.checked); its record is in
+    meta["physics_check"].
     """
+    composer = Composer(start, end, path, bank, local, transition, cfg, seed, style_window)
     rng = np.random.default_rng(seed)
-    n, T = cfg.refs, bank.window
-    gap_total = cfg.length - 2 - n * T
-    if gap_total < (n + 1) * 2:
-        raise UnreachableError(
-            f"length {cfg.length} leaves {gap_total} frames for {n + 1} transitions after {n} references of {T}; "
-            f"use --length of at least {n * T + 2 + 2 * (n + 1)} or fewer --refs"
-        )
-    gaps = split_lengths(gap_total, n + 1)
-    limit = None if isinstance(transition, str) else transition.max_gap
-    if limit is not None and max(gaps) > limit:
-        raise UnreachableError(
-            f"length {cfg.length} with {n} references leaves transitions of up to {max(gaps)} frames, beyond the "
-            f"{transition.kind} network's longest trained gap of {limit}; use a --length of at most "
-            f"{n * T + 2 + (n + 1) * limit}, a --transition of at most {limit} or more --refs"
-        )
-    chosen, targets, spans, notes = sample_layout(path, bank, gaps, start.speed_mps, end.speed_mps, cfg, rng, start.beyond_w, end.beyond_w)
-
-    # Step 2: place each reference on its span, with a sideways jitter
-    jitters = [float(np.clip(rng.normal(0.0, cfg.lateral_jitter_m), -2 * cfg.lateral_jitter_m, 2 * cfg.lateral_jitter_m)) for _ in chosen]
-    offset = lateral_offsets(spans, jitters, path.length) if cfg.jitter_path == "smooth" else None
-    placed_local, frames, contacts = [], [], []
-    for i, (s0, s1), jitter in zip(chosen, spans, jitters):
-        side = path.direction((s0 + s1) / 2)
-        if offset is not None:
-            a, b = path.at(s0) + offset(s0) * _normal(path.direction(s0)), path.at(s1) + offset(s1) * _normal(path.direction(s1))
-        else:
-            a, b = path.at(s0) + jitter * _normal(side), path.at(s1) + jitter * _normal(side)
-        tau = bank.translation[i]
-        chord = b - a
-        if np.linalg.norm(tau) > 0.2 and np.linalg.norm(chord) > 0.2:
-            yaw = float(np.arctan2(chord[1], chord[0]) - np.arctan2(tau[1], tau[0]))
-        else:  # a standing reference keeps facing along the path
-            yaw = float(np.arctan2(side[1], side[0]))
-        frames.append(Frame2D(a, yaw))
-        placed_local.append(bank.local[i])
-        contacts.append(bank.contacts[i])
-    placed_local = np.stack(placed_local)
-    contacts = np.stack(contacts)
-
-    # local composition: re-style every reference in one batch
-    if local is None:
-        coeffs = None
-        style_info = ["none (references as recorded)"] * n
-    elif style_window is not None:
-        coeffs = local.style_coefficients(style_window[0][None], style_window[1][None]).repeat(n, 1)
-        style_info = ["given"] * n
-    elif cfg.style == "own":
-        coeffs = local.style_coefficients(placed_local, contacts)
-        style_info = ["own"] * n
-    elif cfg.style == "basis":
-        coeffs = local.net.sample_coefficients(n, rng, cfg.style_concentration)
-        style_info = ["basis sample"] * n
-    else:
-        donors = style_donors(bank, chosen, cfg.style_donors, rng)
-        coeffs = local.style_coefficients(bank.local[donors], bank.contacts[donors])
-        style_info = [bank.describe(int(k)) for k in donors]
-    if local is None:
-        restyled = placed_local
-    elif cfg.style_transfer == "residual":
-        change = local.restyle(placed_local, contacts, coeffs) - local.reconstruct(placed_local, contacts)
-        change = low_passed(change, cfg.style_change_sigma_frames)
-        restyled = placed_local + (path_kept(change) if cfg.style_keeps_path else change)
-    else:
-        restyled = local.restyle(placed_local, contacts, coeffs)
-    pieces = [f.to_world(p) for f, p in zip(frames, restyled)]
-
-    # Step 3: transitions between consecutive pieces
-    befores = [start.context_w] + [p[-CONTEXT:] for p in pieces]
-    afters = [p[:CONTEXT] for p in pieces] + [end.context_w]
-    out = [start.state[None]]
-    transitions = []
-    for k in range(n + 1):
-        if transition == COPY_PASTE:
-            t = copy_paste_gap(bank, chosen, frames, k, gaps[k], befores[k])
-        else:
-            t = transition.fill(befores[k], afters[k], gaps[k])
-        transitions.append(t)
-        out.append(t)
-        if k < n:
-            out.append(pieces[k])
-    out.append(end.state[None])
-    positions = np.concatenate(out).astype(np.float64)
-    seams = np.cumsum([len(piece) for piece in out])[:-1].tolist()  # first frame of every piece after s_0
-    meta = {
-        "layout": "s_0 | T_1 | R_1 | ... | R_N | T_N+1 | s_L",
-        "references": [
-            {**bank.describe(i), "target_m": float(tg), "arc_m": [float(s0), float(s1)], "search": note,
-             "placement": {"origin_xy": [float(v) for v in fr.origin_xy], "yaw_deg": float(np.degrees(fr.yaw))}}
-            for i, tg, (s0, s1), note, fr in zip(chosen, targets, spans, notes, frames)
-        ],  # fmt: skip
-        "styles": style_info,
-        "style_coefficients": None if coeffs is None else coeffs.numpy().round(4).tolist(),
-        "transition": transition if isinstance(transition, str) else transition.kind,
-        "transition_frames": gaps,
-        "seams": [int(k) for k in seams],
-        "path_length_m": path.length,
-        "config": asdict(cfg),
-        "seed": seed,
-        "goal_reach": goal_reach(positions, transitions[-1][-1], end.state, transitions[0][0], start.state),
-        "state_context_w": {"before_s0": np.round(start.context_w[:-1], 6).tolist(), "after_sL": np.round(end.context_w[1:], 6).tolist()},
-    }
-    return Composition(positions, meta)
+    plan = composer.draw(rng)
+    if check is None:
+        return composer.realize(plan)
+    return composer.checked(plan, check, rng)
 
 
 def copy_paste_gap(bank: ReferenceBank, chosen: list[int], frames: list[Frame2D], k: int, steps: int, before_w: np.ndarray) -> np.ndarray:

@@ -229,6 +229,15 @@ class GenerateConfig:
     """Retrieve references by gait phase too: each among this many windows whose first frames best match where the
     recorded take before the gap would be by then (ComposeConfig.phase_match); 0: by length alone. Default: 3 with
     the improved variant, by length alone with the paper variant (as published)."""
+    physics_check: Path | None = None
+    """A tracking policy's run folder (e.g. models/tracker): each reference is drawn again (its window, jitter and
+    style donor), up to --candidates times, until the policy, rolled out from frame 0 on the cleaned-up and retargeted
+    composition, tracks it to the end of that reference (the last: to the clip's end) without falling
+    (imitation.judge; Composer.checked). The first draw that passes is kept, so a clip whose plain draw passes is
+    unchanged; the record is in the clip's meta["physics_check"]. Tracking figures of a clip chosen this way are not
+    independent of that policy: judge it with another. Default: no check (as the paper)."""
+    candidates: int = 16
+    """With --physics-check: the most draws of each reference."""
 
 
 def parser() -> argparse.ArgumentParser:
@@ -275,6 +284,29 @@ def resolve_phase_match(given: int | None, improved: bool) -> int | None:
     return value or None
 
 
+class PhysicsCheck:
+    """compose's ReferenceCheck for --physics-check: a composition cleaned up as the variant finishes it
+    (finish), then the tracking policy's verdict on it (imitation.judge.TrackerJudge, retargeting on the fly)."""
+
+    def __init__(self, judge, args: GenerateConfig, start: State):
+        self.judge, self.args, self.start = judge, args, start
+        self.candidates = judge.candidates
+
+    def __call__(self, composition, until_frame: int) -> dict:
+        positions, meta = finish(composition.positions, composition.meta, self.args, self.start, composition.positions[-1])
+        clip = Clip(positions.astype(np.float32), 30.0, self.args.method, meta, contacts=foot_contacts(positions, 30.0))
+        return self.judge.verdict(clip, until_frame).as_dict()
+
+
+def load_judge(tracker: Path, candidates: int):
+    """imitation.judge.TrackerJudge, imported only when a check is asked for (it loads torch and MuJoCo)."""
+    if candidates < 1:
+        raise ValueError(f"--candidates must be >= 1, got {candidates}")
+    from imitation.judge import TrackerJudge as Judge
+
+    return Judge(tracker, candidates)
+
+
 def generate(config: GenerateConfig) -> Clip:
     """Compose one sequence (module docstring); the clip, with every setting in its meta."""
     t0 = time.perf_counter()
@@ -283,6 +315,8 @@ def generate(config: GenerateConfig) -> Clip:
     if method(args.method).kind == "parametric":
         if args.content is not None:
             raise ValueError(f"--content chooses the references retrieved; the {args.method} retrieves none")
+        if args.physics_check is not None:
+            raise ValueError(f"--physics-check draws references again; the {args.method} retrieves none")
         return run_parametric(args, ds, t0)
     local, transition = load_method(args.models, args.method)
     bank = ReferenceBank.build(ds, "ref", window=120 if local is None else local.net.cfg.window)
@@ -311,7 +345,10 @@ def generate(config: GenerateConfig) -> Clip:
                         jitter_path=args.jitter_path, style_donors=args.style_donors,
                         heading_tolerance_deg=args.heading_tolerance, phase_match=resolve_phase_match(args.phase_match, improved))  # fmt: skip
     sw = style_window(ds, args.style_from, bank.window) if args.style_from and local is not None else None
-    result = compose(start, end.placed(end_frame), path, bank, local, transition, cfg, args.seed, sw)
+    check = None if args.physics_check is None else PhysicsCheck(load_judge(args.physics_check, args.candidates), args, start)
+    result = compose(start, end.placed(end_frame), path, bank, local, transition, cfg, args.seed, sw, check)
+    if check is not None:
+        result.meta["physics_check"]["tracker"] = str(args.physics_check)
     meta = {
         **result.meta,
         "generator": args.method,

@@ -1,0 +1,116 @@
+"""What rejection sampling by a physics tracker buys (python -m cosmo.generate --physics-check).
+
+For every (start, end) pair and seed, COSMO composes the clip as shipped (no check) and with
+--physics-check TRACKER --candidates K: each reference drawn again until the tracker, rolled out
+from frame 0, tracks the clip to the end of that reference. Both clips are then judged from frame 0
+over the whole clip by the selecting tracker and, when --judge is given, by another policy that
+took no part in the selection (the independent figure: a clip chosen by one policy may suit that
+policy alone). The pairs are the demo's and benchmarks/phase_retrieval.py's held-out walk pairs.
+
+    python benchmarks/physics_check.py [--pairs 6] [--seeds 2] [--candidates 16] [--judge RUN]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+
+from benchmarks.cleanup_ablation import draw_pairs
+from benchmarks.common import RESULTS, header, provenance, table_head, write_results
+from cosmo.data.dataset import load_dataset
+from cosmo.generate import GenerateConfig, generate
+
+DEMO_PAIR = ("dataset-2_walk_normal_004:30", "dataset-2_walk_active_004:60")
+
+
+def judged(judges: dict, clip) -> dict:
+    """{judge name: frames tracked from frame 0 over the whole clip}."""
+    return {name: judge.verdict(clip).frames_tracked for name, judge in judges.items()}
+
+
+def run(pairs: list[tuple[str, str]], seeds: int, candidates: int, tracker: Path, judge: Path | None, data: Path, models: Path) -> dict:
+    from imitation.judge import TrackerJudge
+
+    judges = {"selecting": TrackerJudge(tracker)}
+    if judge is not None:
+        judges["independent"] = TrackerJudge(judge)
+    clips = []
+    for start, end in pairs:
+        for seed in range(seeds):
+            base = GenerateConfig(start=start, end=end, data=data, models=models, seed=seed)
+            t0 = time.perf_counter()
+            plain = generate(base)
+            t1 = time.perf_counter()
+            checked = generate(GenerateConfig(**{**vars(base), "physics_check": tracker, "candidates": candidates}))
+            t2 = time.perf_counter()
+            record = checked.meta["physics_check"]
+            clips.append({
+                "start": start, "end": end, "seed": seed, "frames": plain.n_frames - 1,
+                "plain": judged(judges, plain), "checked": judged(judges, checked),
+                "check_passed": record["passed"], "draws": [r["draws"] for r in record["references"]],
+                "seconds": {"plain": t1 - t0, "checked": t2 - t1},
+            })  # fmt: skip
+            print(start, end, seed, clips[-1]["plain"], clips[-1]["checked"], clips[-1]["draws"], flush=True)
+    summary = {}
+    for row in ("plain", "checked"):
+        summary[row] = {
+            name: {
+                "mean_frames_tracked": float(np.mean([c[row][name] for c in clips])),
+                "whole_clip": float(np.mean([c[row][name] >= c["frames"] for c in clips])),
+                "past_first_reference": float(np.mean([c[row][name] >= 150 for c in clips])),
+            }
+            for name in judges
+        }
+        summary[row]["seconds_per_clip"] = float(np.mean([c["seconds"][row] for c in clips]))
+    return {"tracker": str(tracker), "judge": None if judge is None else str(judge), "candidates": candidates,
+            "pairs": pairs, "seeds": seeds, "clips": clips, "summary": summary}  # fmt: skip
+
+
+def markdown(r: dict) -> str:
+    judges = ["selecting"] + (["independent"] if r["judge"] else [])
+    names = {"selecting": f"selecting tracker ({r['tracker']})", "independent": f"independent judge ({r['judge']})"}
+    lines = ["# Rejection sampling by a physics tracker (`--physics-check`)", "", provenance(r) + ".", "",
+             f"{len(r['clips'])} compositions ({len(r['pairs'])} pairs x {r['seeds']} seeds: the demo's pair first, then held-out walk pairs), "
+             f"480 frames each; --candidates {r['candidates']}. Each clip judged from frame 0 over the whole clip "
+             "(deterministic policy, early termination as in training).", ""]  # fmt: skip
+    lines += table_head("COSMO", "judge", "mean frames tracked (of 479)", "past the first reference (150)", "whole clip", "generation (s)")
+    for row, label in (("plain", "as shipped"), ("checked", f"--physics-check, {r['candidates']} draws")):
+        s = r["summary"][row]
+        for j in judges:
+            lines.append(f"| {label} | {names[j]} | {s[j]['mean_frames_tracked']:.0f} | {s[j]['past_first_reference']:.0%} | "
+                         f"{s[j]['whole_clip']:.0%} | {s['seconds_per_clip']:.1f} |")  # fmt: skip
+    lines += ["", "Per clip (frames tracked by the selecting tracker, plain -> checked; draws per reference checked):", ""]
+    lines += table_head("start", "end", "seed", "plain", "checked", "draws", "check passed")
+    for c in r["clips"]:
+        lines.append(f"| {c['start']} | {c['end']} | {c['seed']} | {c['plain']['selecting']} | {c['checked']['selecting']} | "
+                     f"{c['draws']} | {'yes' if c['check_passed'] else 'no'} |")  # fmt: skip
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--data", type=Path, default=Path("data/bandai2.npz"))
+    p.add_argument("--models", type=Path, default=Path("models"))
+    p.add_argument("--tracker", type=Path, default=Path("models/tracker"), help="the policy that selects (--physics-check)")
+    p.add_argument("--judge", type=Path, default=None, help="another tracking policy's run folder that judges both clips")
+    p.add_argument("--pairs", type=int, default=6, help="held-out walk pairs besides the demo's")
+    p.add_argument("--seeds", type=int, default=2)
+    p.add_argument("--pair-seed", type=int, default=1)
+    p.add_argument("--candidates", type=int, default=16)
+    p.add_argument("--out", type=Path, default=RESULTS)
+    args = p.parse_args(argv)
+    t0 = time.perf_counter()
+    pairs = [DEMO_PAIR, *draw_pairs(load_dataset(args.data), args.pairs, seed=args.pair_seed)]
+    record = {**header(), **run(pairs, args.seeds, args.candidates, args.tracker, args.judge, args.data, args.models)}
+    record["seconds"] = time.perf_counter() - t0
+    j, m = write_results("physics_check", record, markdown(record), args.out)
+    print(markdown(record))
+    print(f"wrote {j} and {m}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
