@@ -1,7 +1,8 @@
 """What rejection sampling by a physics tracker buys (python -m cosmo.generate --physics-check).
 
 For every (start, end) pair and seed, COSMO composes the clip as shipped (no check) and with
---physics-check TRACKER --candidates K: each reference drawn again until the tracker, rolled out
+--physics-check TRACKER --candidates K, and the same again with every reference in its own style
+(--style own: the references as recorded, no re-styling): each reference drawn again until the tracker, rolled out
 from frame 0, tracks the clip to the end of that reference. Both clips are then judged from frame 0
 over the whole clip by the selecting tracker and, when --judge is given, by another policy that
 took no part in the selection (the independent figure: a clip chosen by one policy may suit that
@@ -24,6 +25,8 @@ from cosmo.data.dataset import load_dataset
 from cosmo.generate import GenerateConfig, generate
 
 DEMO_PAIR = ("dataset-2_walk_normal_004:30", "dataset-2_walk_active_004:60")
+#: (row label, GenerateConfig settings): COSMO as shipped, and without its re-styling.
+VARIANTS = (("COSMO", {}), ("COSMO, own styles", {"style": "own"}))
 
 
 def judged(judges: dict, clip) -> dict:
@@ -38,33 +41,35 @@ def run(pairs: list[tuple[str, str]], seeds: int, candidates: int, tracker: Path
     if judge is not None:
         judges["independent"] = TrackerJudge(judge)
     clips = []
-    for start, end in pairs:
-        for seed in range(seeds):
-            base = GenerateConfig(start=start, end=end, data=data, models=models, seed=seed)
-            t0 = time.perf_counter()
-            plain = generate(base)
-            t1 = time.perf_counter()
-            checked = generate(GenerateConfig(**{**vars(base), "physics_check": tracker, "candidates": candidates}))
-            t2 = time.perf_counter()
-            record = checked.meta["physics_check"]
-            clips.append({
-                "start": start, "end": end, "seed": seed, "frames": plain.n_frames - 1,
-                "plain": judged(judges, plain), "checked": judged(judges, checked),
-                "check_passed": record["passed"], "draws": [r["draws"] for r in record["references"]],
-                "seconds": {"plain": t1 - t0, "checked": t2 - t1},
-            })  # fmt: skip
-            print(start, end, seed, clips[-1]["plain"], clips[-1]["checked"], clips[-1]["draws"], flush=True)
+    for (label, settings), (start, end), seed in ((v, p, s) for v in VARIANTS for p in pairs for s in range(seeds)):
+        base = GenerateConfig(start=start, end=end, data=data, models=models, seed=seed, **settings)
+        t0 = time.perf_counter()
+        plain = generate(base)
+        t1 = time.perf_counter()
+        checked = generate(GenerateConfig(**{**vars(base), "physics_check": tracker, "candidates": candidates}))
+        t2 = time.perf_counter()
+        record = checked.meta["physics_check"]
+        clips.append({
+            "variant": label, "start": start, "end": end, "seed": seed, "frames": plain.n_frames - 1,
+            "plain": judged(judges, plain), "checked": judged(judges, checked),
+            "check_passed": record["passed"], "draws": [r["draws"] for r in record["references"]],
+            "seconds": {"plain": t1 - t0, "checked": t2 - t1},
+        })  # fmt: skip
+        print(label, start, end, seed, clips[-1]["plain"], clips[-1]["checked"], clips[-1]["draws"], flush=True)
     summary = {}
-    for row in ("plain", "checked"):
-        summary[row] = {
-            name: {
-                "mean_frames_tracked": float(np.mean([c[row][name] for c in clips])),
-                "whole_clip": float(np.mean([c[row][name] >= c["frames"] for c in clips])),
-                "past_first_reference": float(np.mean([c[row][name] >= 150 for c in clips])),
+    for label, _ in VARIANTS:
+        mine = [c for c in clips if c["variant"] == label]
+        summary[label] = {}
+        for row in ("plain", "checked"):
+            summary[label][row] = {
+                name: {
+                    "mean_frames_tracked": float(np.mean([c[row][name] for c in mine])),
+                    "whole_clip": float(np.mean([c[row][name] >= c["frames"] for c in mine])),
+                    "past_first_reference": float(np.mean([c[row][name] >= 150 for c in mine])),
+                }
+                for name in judges
             }
-            for name in judges
-        }
-        summary[row]["seconds_per_clip"] = float(np.mean([c["seconds"][row] for c in clips]))
+            summary[label][row]["seconds_per_clip"] = float(np.mean([c["seconds"][row] for c in mine]))
     return {"tracker": str(tracker), "judge": None if judge is None else str(judge), "candidates": candidates,
             "pairs": pairs, "seeds": seeds, "clips": clips, "summary": summary}  # fmt: skip
 
@@ -73,19 +78,20 @@ def markdown(r: dict) -> str:
     judges = ["selecting"] + (["independent"] if r["judge"] else [])
     names = {"selecting": f"selecting tracker ({r['tracker']})", "independent": f"independent judge ({r['judge']})"}
     lines = ["# Rejection sampling by a physics tracker (`--physics-check`)", "", provenance(r) + ".", "",
-             f"{len(r['clips'])} compositions ({len(r['pairs'])} pairs x {r['seeds']} seeds: the demo's pair first, then held-out walk pairs), "
+             f"{len(r['clips']) // len(VARIANTS)} compositions per variant ({len(r['pairs'])} pairs x {r['seeds']} seeds: the demo's pair first, then held-out walk pairs), "
              f"480 frames each; --candidates {r['candidates']}. Each clip judged from frame 0 over the whole clip "
              "(deterministic policy, early termination as in training).", ""]  # fmt: skip
-    lines += table_head("COSMO", "judge", "mean frames tracked (of 479)", "past the first reference (150)", "whole clip", "generation (s)")
-    for row, label in (("plain", "as shipped"), ("checked", f"--physics-check, {r['candidates']} draws")):
-        s = r["summary"][row]
-        for j in judges:
-            lines.append(f"| {label} | {names[j]} | {s[j]['mean_frames_tracked']:.0f} | {s[j]['past_first_reference']:.0%} | "
-                         f"{s[j]['whole_clip']:.0%} | {s['seconds_per_clip']:.1f} |")  # fmt: skip
+    lines += table_head("generator", "judge", "mean frames tracked (of 479)", "past the first reference (150)", "whole clip", "generation (s)")
+    for variant, _ in VARIANTS:
+        for row, how in (("plain", "no check"), ("checked", f"--physics-check, {r['candidates']} draws")):
+            s = r["summary"][variant][row]
+            for j in judges:
+                lines.append(f"| {variant}, {how} | {names[j]} | {s[j]['mean_frames_tracked']:.0f} | {s[j]['past_first_reference']:.0%} | "
+                             f"{s[j]['whole_clip']:.0%} | {s['seconds_per_clip']:.1f} |")  # fmt: skip
     lines += ["", "Per clip (frames tracked by the selecting tracker, plain -> checked; draws per reference checked):", ""]
-    lines += table_head("start", "end", "seed", "plain", "checked", "draws", "check passed")
+    lines += table_head("generator", "start", "end", "seed", "no check", "checked", "draws", "check passed")
     for c in r["clips"]:
-        lines.append(f"| {c['start']} | {c['end']} | {c['seed']} | {c['plain']['selecting']} | {c['checked']['selecting']} | "
+        lines.append(f"| {c['variant']} | {c['start']} | {c['end']} | {c['seed']} | {c['plain']['selecting']} | {c['checked']['selecting']} | "
                      f"{c['draws']} | {'yes' if c['check_passed'] else 'no'} |")  # fmt: skip
     return "\n".join(lines)
 
