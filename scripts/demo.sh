@@ -4,7 +4,9 @@
 # the shipped weights; retarget it onto the humanoid; print its plausibility metrics; track it
 # with the shipped general tracker (zero-shot), fine-tune the tracker on it briefly
 # (COSMO_DEMO_FINETUNE samples, 0 to skip) and write a video of the simulated humanoid beside the
-# reference. Outputs go to out/ (COSMO_OUT overrides); the fine-tuned policy to runs/demo.
+# reference. The generation draws each reference again until the shipped tracker performs the clip up
+# to that reference's end (--physics-check; the zero-shot figure is therefore not independent of it).
+# Outputs go to out/ (COSMO_OUT overrides); the fine-tuned policy to runs/demo.
 set -euo pipefail
 repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 bash "$repo/scripts/setup.sh"
@@ -24,10 +26,11 @@ else
   echo "[demo] 1/6 no mocap at $mocap: generating from the reference bank shipped in models/bank"
   data=()
 fi
-echo "[demo] 2/6 generating a 480-frame COSMO sequence between two held-out states"
+echo "[demo] 2/6 generating a 480-frame COSMO sequence between two held-out states, each reference drawn"
+echo "       again (up to 16 times) until the shipped tracker performs the clip to its end (--physics-check)"
 $py -m cosmo.generate "${data[@]}" --models models \
     --start dataset-2_walk_normal_004:30 --end dataset-2_walk_active_004:60 --refs 3 --seed 0 \
-    --out "$out/generated.npz"
+    --physics-check models/tracker --out "$out/generated.npz"
 echo "[demo] 3/6 retargeting it onto the humanoid (IK with mink)"
 $py -m sim.retarget "$out/generated.npz" --out "$out/generated_qpos.npz"
 echo "[demo] 4/6 plausibility metrics"
