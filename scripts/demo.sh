@@ -2,8 +2,8 @@
 # The end-to-end demo: set up; build the dataset from real mocap (when ../shared/mocap or
 # COSMO_MOCAP has it; otherwise the reference bank shipped in models/bank is used); generate a COSMO sequence with
 # the shipped weights; retarget it onto the humanoid; print its plausibility metrics; track it
-# with the shipped general tracker (zero-shot), fine-tune the tracker on it briefly
-# (COSMO_DEMO_FINETUNE samples, 0 to skip) and write a video of the simulated humanoid beside the
+# with the shipped general tracker (zero-shot), fine-tune the tracker on it (COSMO_DEMO_FINETUNE
+# samples, default 500k, about 11 min here; 0 to skip) and write a video of the simulated humanoid beside the
 # reference. The generation draws each reference again until the shipped tracker performs the clip up
 # to that reference's end (--physics-check; the zero-shot figure is therefore not independent of it).
 # Outputs go to out/ (COSMO_OUT overrides); the fine-tuned policy to runs/demo.
@@ -13,7 +13,7 @@ bash "$repo/scripts/setup.sh"
 cd "$repo"
 mocap="${COSMO_MOCAP:-$repo/../shared/mocap}"
 out="${COSMO_OUT:-$repo/out}"
-finetune="${COSMO_DEMO_FINETUNE:-100000}"
+finetune="${COSMO_DEMO_FINETUNE:-500000}"
 export MUJOCO_GL="${MUJOCO_GL:-egl}"
 py=.venv/bin/python
 mkdir -p "$out" data
@@ -42,7 +42,8 @@ if [ "$finetune" -gt 0 ]; then
   rm -rf runs/demo
   $py -m imitation.train --clip "$out/generated_qpos.npz" --init models/tracker --timesteps "$finetune" --out runs/demo \
       --seed 0 --no-progress-bar
-  $py -m imitation.evaluate runs/demo --episodes 1 --video "$out/demo.mp4" --json "$out/demo_eval.json"
+  # the best of the fine-tune's frame-0 evaluations (every 20k samples), as the run's best/ keeps it
+  $py -m imitation.evaluate runs/demo --model best --episodes 1 --video "$out/demo.mp4" --json "$out/demo_eval.json"
 else
   echo "[demo] 6/6 the video of the tracker on the clip (policy left, reference right)"
   $py -m imitation.evaluate models/tracker --clip "$out/generated_qpos.npz" --episodes 1 --video "$out/demo.mp4" \
