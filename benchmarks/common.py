@@ -108,6 +108,14 @@ def write_results(name: str, record: dict, markdown: str, out_dir: Path = RESULT
     return j, m
 
 
+def publish(name: str, record: dict, markdown: str, out_dir: Path = RESULTS) -> tuple[Path, Path]:
+    """write_results, then the page and where both went, on stdout."""
+    j, m = write_results(name, record, markdown, out_dir)
+    print(markdown)
+    print(f"wrote {j} and {m}")
+    return j, m
+
+
 def pin_to_one_cpu() -> str | None:
     """Pin this process to its last allowed CPU (single-core timings); what was pinned, or None."""
     if not hasattr(os, "sched_setaffinity"):

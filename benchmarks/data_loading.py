@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from benchmarks.common import DEFAULT_MOCAP, RESULTS, header, write_results
+from benchmarks.common import DEFAULT_MOCAP, RESULTS, header, publish
 from cosmo.data.build import BuildOptions, build_dataset
 from cosmo.data.bvh import parse_bvh
 
@@ -103,9 +103,7 @@ Folder: `bandai_namco_2`, {len(files)} BVH files, {mb:.1f} MB, {record['frames_3
 Full build = parse + slerp resampling + forward kinematics + unit/axis/ground conversion +
 contact labels + labels + split. Target: the whole folder in under 2 minutes.
 """
-    j, m = write_results("data_loading", record, md, args.out)
-    print(md)
-    print(f"wrote {j} and {m}")
+    publish("data_loading", record, md, args.out)
 
 
 if __name__ == "__main__":

@@ -25,7 +25,7 @@ import numpy as np
 import torch
 from stable_baselines3 import PPO
 
-from benchmarks.common import DEFAULT_MOCAP, RESULTS, header, write_results
+from benchmarks.common import DEFAULT_MOCAP, RESULTS, header, publish
 from cosmo.data.clip import Clip, save_clip
 from imitation.callbacks import UpdateThreads
 from imitation.clip_source import clip_from_motion_file, ensure_retargeted
@@ -295,9 +295,7 @@ observations with the statistics of its start (the learner's collection updates 
 400k samples, seed 0 (`benchmarks/results/env_speed_curves_act_in_workers.md`) it ended at a training return of
 0.269 against 0.268 with the learner acting, frame-0 return 0.201 against 0.173, in 7.8 against 9.4 minutes.
 """
-    j, m = write_results("env_speed", record, md, args.out)
-    print(md)
-    print(f"wrote {j} and {m}")
+    publish("env_speed", record, md, args.out)
 
 
 if __name__ == "__main__":

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from benchmarks.cleanup_ablation import draw_pairs
-from benchmarks.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, write_results
+from benchmarks.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, publish
 from benchmarks.physics_probe import HORIZON_FRAMES, probe_starts, root_force_ratio, track_starts
 from cosmo.data.dataset import load_dataset
 from cosmo.generate import GenerateConfig, generate
@@ -132,9 +132,7 @@ def probe_study(name: str, args: argparse.Namespace, variants: list[tuple[str, d
         print(label, rows[label]["performed"], f"root force {rows[label]['root_force_ratio']:.3f}", flush=True)
     record = {**header(), "pairs": pairs, "pair_seed": args.pair_seed, "seeds": args.seeds, "tracker": str(args.tracker),
               **extra, "rows": rows, "seconds": time.perf_counter() - t0}  # fmt: skip
-    j, m = write_results(name, record, render(record), args.out)
-    print(render(record))
-    print(f"wrote {j} and {m}")
+    publish(name, record, render(record), args.out)
     return 0
 
 

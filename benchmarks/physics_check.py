@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from benchmarks.cleanup_ablation import draw_pairs
-from benchmarks.common import RESULTS, header, provenance, table_head, write_results
+from benchmarks.common import RESULTS, header, provenance, publish, table_head
 from cosmo.data.dataset import load_dataset
 from cosmo.generate import GenerateConfig, generate
 
@@ -112,9 +112,7 @@ def main(argv: list[str] | None = None) -> int:
     pairs = [DEMO_PAIR, *draw_pairs(load_dataset(args.data), args.pairs, seed=args.pair_seed)]
     record = {**header(), **run(pairs, args.seeds, args.candidates, args.tracker, args.judge, args.data, args.models)}
     record["seconds"] = time.perf_counter() - t0
-    j, m = write_results("physics_check", record, markdown(record), args.out)
-    print(markdown(record))
-    print(f"wrote {j} and {m}")
+    publish("physics_check", record, markdown(record), args.out)
     return 0
 
 

@@ -35,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.common import DEFAULT_MOCAP, RESULTS, header, pin_to_one_cpu, write_results
+from benchmarks.common import DEFAULT_MOCAP, RESULTS, header, pin_to_one_cpu, publish
 from benchmarks.retarget_clips import BANDAI, real_clips
 from sim import humanoid
 from sim.metrics import MetricsConfig, clip_metrics, format_table
@@ -221,9 +221,7 @@ def main() -> None:
         "speed": speed(clips, model),
         "config": RetargetConfig().to_dict(),
     }
-    j, m = write_results("retarget_speed", record, markdown(record), args.out)
-    print(markdown(record))
-    print(f"wrote {j} and {m}")
+    publish("retarget_speed", record, markdown(record), args.out)
 
 
 if __name__ == "__main__":

@@ -28,7 +28,7 @@ import mujoco
 import numpy as np
 import torch
 
-from benchmarks.common import header, write_results
+from benchmarks.common import header, publish
 from benchmarks.env_speed import DEFAULTS_ROW, WALK, levers, median_measurement, ppo_samples_per_second, retargeted_walk, speed_arguments
 from imitation.env import TrackingEnv
 from imitation.run_folder import RunFolder
@@ -159,9 +159,7 @@ Every round: """ + "; ".join(f"ceiling {r['ceiling_samples_per_s']:.0f} ({r['cei
 What is left between today's defaults and the ceiling is the env's Python (kinematics refresh, contact check,
 reward, observation, bookkeeping), the policy's forward pass during collection and the hand-over between processes.
 """
-    j, m = write_results("throughput_ceiling", record, md, args.out)
-    print(md)
-    print(f"wrote {j} and {m}")
+    publish("throughput_ceiling", record, md, args.out)
 
 
 if __name__ == "__main__":

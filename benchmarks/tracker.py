@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, write_results
+from benchmarks.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, publish, write_results
 from cosmo.data.clip import save_clip
 from imitation.callbacks import reached_target, read_curve
 from imitation.config import EvalConfig, TrainConfig
@@ -288,9 +288,7 @@ def main(argv: list[str] | None = None) -> int:
         record["finetune"] = finetune(args.tracker, name, clip, args.finetune_budget, args.work, row, args.scratch_from)
     args.out.mkdir(parents=True, exist_ok=True)
     record["plot"] = plot(record, args.out / "tracker.png").name
-    j, m = write_results("tracker", record, markdown(record), args.out)
-    print(markdown(record))
-    print(f"wrote {j} and {m}")
+    publish("tracker", record, markdown(record), args.out)
     return 0
 
 
