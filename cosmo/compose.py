@@ -318,18 +318,27 @@ class RetrievalContext:
             note += matched
         return pool, note, True
 
+    def draw(self, k: int, chosen: list[int], rng: np.random.Generator) -> tuple[int, str]:
+        """Reference k's window, drawn from its pool given the references before it, and its search note."""
+        pool, note, draw = self.pool(k, chosen)
+        return (int(rng.choice(pool)) if draw else int(pool[0])), note
+
+    def draw_all(self, rng: np.random.Generator) -> tuple[list[int], list[str]]:
+        """Every reference's window in turn (each pool given the ones before it) and their search notes."""
+        chosen, notes = [], []
+        for k in range(len(self.targets)):
+            window, note = self.draw(k, chosen, rng)
+            chosen.append(window)
+            notes.append(note)
+        return chosen, notes
+
 
 def sample_layout(path: Path2D, bank: ReferenceBank, gaps: list[int], v0: float, v1: float, cfg: ComposeConfig, rng: np.random.Generator,
                   start_beyond_w: np.ndarray | None = None, end_beyond_w: np.ndarray | None = None):  # fmt: skip
     """Step 1 + 2: target lengths, retrieved references and their arc positions. start_beyond_w /
     end_beyond_w: the recordings after s_0 and before s_L (State.beyond_w), for phase_match."""
     d = sample_targets(path, bank, gaps, v0, v1, cfg, rng)
-    retrieval = RetrievalContext.build(path, bank, gaps, d, v0, v1, cfg, start_beyond_w, end_beyond_w)
-    chosen, notes = [], []
-    for k in range(len(d)):
-        pool, note, draw = retrieval.pool(k, chosen)
-        chosen.append(int(rng.choice(pool)) if draw else int(pool[0]))
-        notes.append(note)
+    chosen, notes = RetrievalContext.build(path, bank, gaps, d, v0, v1, cfg, start_beyond_w, end_beyond_w).draw_all(rng)
     spans = _spans(path.length, bank.distance[chosen], gaps, v0, v1, bank.window, cfg.fps)
     return chosen, d, spans, notes
 
@@ -412,6 +421,8 @@ COPY_PASTE = "copy-paste"
 class Plan:
     """Every draw of one composition (steps 1-2) that Composer.realize turns into motion."""
 
+    retrieval: RetrievalContext
+    """Step 1's target lengths and what each reference is retrieved against (to draw one again)."""
     chosen: tuple[int, ...]
     """The bank window of each reference."""
     notes: tuple[str, ...]
@@ -438,7 +449,7 @@ class ReferenceCheck(Protocol):
 
 class Composer:
     """One composition's fixed inputs (s_0, s_L, the path, the bank, the networks, the layout's gap
-    lengths and target lengths) and the steps that draw and realize its references."""
+    lengths) and the steps that draw and realize its references."""
 
     def __init__(self, start: State, end: State, path: Path2D, bank: ReferenceBank, local: LocalModel | None, transition: Filler | str,
                  cfg: ComposeConfig, seed: int, style_window: tuple[np.ndarray, np.ndarray] | None = None):  # fmt: skip
@@ -459,26 +470,21 @@ class Composer:
             )
         self.start, self.end, self.path, self.bank = start, end, path, bank
         self.local, self.transition, self.cfg, self.seed, self.style_window = local, transition, cfg, seed, style_window
-        self.retrieval: RetrievalContext | None = None
 
     def draw(self, rng: np.random.Generator) -> Plan:
         """Step 1 (target lengths) and every reference's draws, in the order the paper's layout makes them."""
         cfg = self.cfg
         v0, v1 = self.start.speed_mps, self.end.speed_mps
         targets = sample_targets(self.path, self.bank, self.gaps, v0, v1, cfg, rng)
-        self.retrieval = RetrievalContext.build(self.path, self.bank, self.gaps, targets, v0, v1, cfg, self.start.beyond_w, self.end.beyond_w)
-        chosen, notes = [], []
-        for k in range(cfg.refs):
-            pool, note, draw = self.retrieval.pool(k, chosen)
-            chosen.append(int(rng.choice(pool)) if draw else int(pool[0]))
-            notes.append(note)
+        retrieval = RetrievalContext.build(self.path, self.bank, self.gaps, targets, v0, v1, cfg, self.start.beyond_w, self.end.beyond_w)
+        chosen, notes = retrieval.draw_all(rng)
         jitters = [self._jitter(rng) for _ in chosen]
         donors, basis = None, None
         if self.local is not None and self.style_window is None and cfg.style == "bank":
             donors = tuple(int(i) for i in style_donors(self.bank, chosen, cfg.style_donors, rng))
         elif self.local is not None and self.style_window is None and cfg.style == "basis":
             basis = self.local.net.sample_coefficients(cfg.refs, rng, cfg.style_concentration)
-        return Plan(tuple(chosen), tuple(notes), tuple(jitters), donors, basis)
+        return Plan(retrieval, tuple(chosen), tuple(notes), tuple(jitters), donors, basis)
 
     def _jitter(self, rng: np.random.Generator) -> float:
         j = self.cfg.lateral_jitter_m
@@ -487,9 +493,7 @@ class Composer:
     def redraw(self, plan: Plan, k: int, rng: np.random.Generator) -> Plan:
         """`plan` with reference k drawn again: its window (from its pool given the references before
         it), its sideways jitter and its style donor (or basis coefficients); the others kept."""
-        assert self.retrieval is not None, "draw() first"
-        pool, note, draw = self.retrieval.pool(k, list(plan.chosen[:k]))
-        window = int(rng.choice(pool)) if draw else int(pool[0])
+        window, note = plan.retrieval.draw(k, list(plan.chosen[:k]), rng)
         chosen, notes, jitters = list(plan.chosen), list(plan.notes), list(plan.jitters)
         chosen[k], notes[k], jitters[k] = window, note, self._jitter(rng)
         donors, basis = plan.donors, plan.basis
@@ -498,7 +502,7 @@ class Composer:
         if basis is not None:
             basis = basis.clone()
             basis[k] = self.local.net.sample_coefficients(1, rng, self.cfg.style_concentration)[0]
-        return Plan(tuple(chosen), tuple(notes), tuple(jitters), donors, basis)
+        return Plan(plan.retrieval, tuple(chosen), tuple(notes), tuple(jitters), donors, basis)
 
     def checkpoint(self, k: int, composition: Composition) -> int:
         """The frame up to which reference k's draw decides the motion: the end of R_k (the transition
@@ -513,7 +517,7 @@ class Composer:
         plain draw passes is left as it was). When no draw passes, the one that got furthest is kept and
         the later references are not checked (the motion already fails before them)."""
         drawn = plan
-        record, best = [], None
+        record = []
         for k in range(self.cfg.refs):
             tries, best = [], None
             for c in range(check.candidates):
@@ -535,7 +539,7 @@ class Composer:
             "candidates": check.candidates,
             "passed": all(r["passed"] for r in record) and len(record) == self.cfg.refs,
             "references": record,
-            "verdict": {key: v for key, v in best[2].items()},
+            "verdict": dict(best[2]),
         }
         return composition
 
@@ -544,7 +548,6 @@ class Composer:
         every gap filled, the whole concatenated."""
         cfg, bank, path, local = self.cfg, self.bank, self.path, self.local
         start, end, gaps, n = self.start, self.end, self.gaps, cfg.refs
-        assert self.retrieval is not None, "draw() first"
         chosen = list(plan.chosen)
         spans = _spans(path.length, bank.distance[chosen], gaps, start.speed_mps, end.speed_mps, bank.window, cfg.fps)
         offset = lateral_offsets(spans, list(plan.jitters), path.length) if cfg.jitter_path == "smooth" else None
@@ -616,7 +619,7 @@ class Composer:
             "references": [
                 {**bank.describe(i), "target_m": float(tg), "arc_m": [float(s0), float(s1)], "search": note,
                  "placement": {"origin_xy": [float(v) for v in fr.origin_xy], "yaw_deg": float(np.degrees(fr.yaw))}}
-                for i, tg, (s0, s1), note, fr in zip(chosen, self.retrieval.targets, spans, plan.notes, frames)
+                for i, tg, (s0, s1), note, fr in zip(chosen, plan.retrieval.targets, spans, plan.notes, frames)
             ],  # fmt: skip
             "styles": style_info,
             "style_coefficients": None if coeffs is None else coeffs.numpy().round(4).tolist(),
