@@ -47,35 +47,20 @@ def root_force_ratio(clip: Clip, model) -> float:
 
 
 def track_starts(library: Path, tracker: Path, starts: list[list[int]], horizon: int = HORIZON_FRAMES) -> list[list[int]]:
-    """Frames tracked (at most `horizon`) from each start of each clip of a library."""
-    from stable_baselines3 import PPO
-
+    """Frames tracked (at most `horizon`; the clip's end counts as the whole horizon) from each start of each clip of a library."""
     from imitation.env import TrackingEnv
-    from imitation.evaluate import load_obs_normalizer
-    from imitation.run_folder import RunFolder, read_run_config
+    from imitation.evaluate import load_policy
+    from imitation.judge import track
 
-    run = RunFolder(Path(tracker).resolve())
-    config, _ = read_run_config(run)
-    model_path, stats_path = run.model_files("final")
-    model = PPO.load(str(model_path), device="cpu")
-    stats = load_obs_normalizer(stats_path)
-    env = TrackingEnv(clip_path=library, config=dataclasses.replace(config.env, random_start=False))
+    policy = load_policy(tracker)
+    env = TrackingEnv(clip_path=library, config=dataclasses.replace(policy.train_config.env, random_start=False))
     out = []
     try:
         for k, clip_starts in enumerate(starts):
             tracked = []
             for start in clip_starts:
-                obs, _ = env.reset(seed=0, options={"clip": k, "start_frame": start})
-                t = 0
-                while t < horizon:
-                    action, _ = model.predict(stats.normalize_obs(obs[None]), deterministic=True)
-                    obs, _, terminated, truncated, _ = env.step(action[0])
-                    t += 1
-                    if terminated:
-                        break
-                    if truncated:  # the clip's end: tracked to the last frame
-                        t = horizon
-                tracked.append(t)
+                steps, termination, _ = track(env, policy, start, start + horizon, clip=k)
+                tracked.append(horizon if termination == "clip_end" else steps)
             out.append(tracked)
     finally:
         env.close()

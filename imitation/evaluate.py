@@ -27,6 +27,7 @@ import dataclasses
 import json
 import pickle
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -37,7 +38,7 @@ from cosmo.data.atomic import atomic_path
 from cosmo.data.clip import Clip, save_clip
 from cosmo.data.errors import ClipFormatError
 from cosmo.dataclass_cli import add_arguments, from_dict, given_options, to_dict
-from imitation.config import EvalConfig
+from imitation.config import EvalConfig, ModelChoice, TrainConfig
 from imitation.env import TrackingEnv
 from imitation.errors import ImitationConfigError, ImitationError, RunFolderError
 from imitation.reward import TERM_NAMES
@@ -56,6 +57,41 @@ def load_obs_normalizer(path: Path) -> VecNormalize:
         raise RunFolderError(f"{path} does not hold VecNormalize statistics")
     stats.training = False
     return stats
+
+
+@dataclass(frozen=True)
+class LoadedPolicy:
+    """A run folder's policy, ready to act: the model, the observation normalisation it was trained
+    with and the run's training config (load_policy)."""
+
+    run: RunFolder
+    train_config: TrainConfig
+    clip_info: dict
+    """The run's clip provenance (read_run_config)."""
+    model_path: Path
+    model: PPO
+    stats: VecNormalize
+
+    def require_fits(self, env: TrackingEnv) -> None:
+        """A clear error when the env's observations are not the shape the model was trained on."""
+        if self.model.observation_space.shape != env.observation_space.shape:
+            raise RunFolderError(
+                f"{self.model_path} expects observations of shape {self.model.observation_space.shape}, the run's "
+                f"environment gives {env.observation_space.shape}"
+            )
+
+    def act(self, obs: np.ndarray, deterministic: bool = True) -> np.ndarray:
+        """The action for one observation."""
+        action, _ = self.model.predict(self.stats.normalize_obs(obs[None]), deterministic=deterministic)
+        return action[0]
+
+
+def load_policy(run_dir: Path, choice: ModelChoice = "final") -> LoadedPolicy:
+    """The run's `choice` weights (final, best or latest) with their VecNormalize statistics and the run's config."""
+    run = RunFolder(Path(run_dir).resolve())
+    train_config, clip_info = read_run_config(run)
+    model_path, stats_path = run.model_files(choice)
+    return LoadedPolicy(run, train_config, clip_info, model_path, PPO.load(str(model_path), device="cpu"), load_obs_normalizer(stats_path))
 
 
 def rollout(env: TrackingEnv, model: PPO, stats: VecNormalize, deterministic: bool,
@@ -107,19 +143,12 @@ def summarize_episodes(episodes: list[dict]) -> dict:
 def evaluate(run_dir: Path, config: EvalConfig) -> dict:
     """Roll out the run's policy on its own clips or on config.clip (each clip config.episodes
     times); returns {"run", "config", "summary", "per_clip", "episodes"}."""
-    run = RunFolder(Path(run_dir).resolve())
-    train_config, clip_info = read_run_config(run)
-    model_path, stats_path = run.model_files(config.model)
+    policy = load_policy(run_dir, config.model)
+    run, clip_info, model_path, model, stats = policy.run, policy.clip_info, policy.model_path, policy.model, policy.stats
     clips_path = config.clip if config.clip is not None else run.require_clips()
-    env_config = dataclasses.replace(train_config.env, random_start=config.random_start)
+    env_config = dataclasses.replace(policy.train_config.env, random_start=config.random_start)
     env = TrackingEnv(clip_path=clips_path, config=env_config)
-    model = PPO.load(str(model_path), device="cpu")
-    if model.observation_space.shape != env.observation_space.shape:
-        raise RunFolderError(
-            f"{model_path} expects observations of shape {model.observation_space.shape}, the run's "
-            f"environment gives {env.observation_space.shape}"
-        )
-    stats = load_obs_normalizer(stats_path)
+    policy.require_fits(env)
     model.set_random_seed(config.seed)
     episodes, qpos, qvel = [], None, None
     for k in range(len(env.references)):

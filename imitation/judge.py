@@ -21,8 +21,28 @@ import numpy as np
 
 from cosmo.data.clip import Clip
 from imitation.env import TrackingEnv
-from imitation.errors import RunFolderError
-from imitation.run_folder import RunFolder, read_run_config
+
+EARLY = ("distance", "ground_contact", "unstable")
+"""Terminations that end an episode before the clip does."""
+
+
+def track(env: TrackingEnv, policy, start_frame: int, until_frame: int, clip: int | None = None) -> tuple[int, str, list[float]]:
+    """A deterministic rollout of `policy` (imitation.evaluate.LoadedPolicy) on the env's clip `clip`
+    (its only one when None) from `start_frame` until the reference reaches `until_frame`, the clip
+    ends or the episode terminates early: (steps taken, the terminating step included; '' (reached
+    until_frame), 'clip_end' or the early termination; the steps' rewards)."""
+    options = {"start_frame": start_frame} if clip is None else {"clip": clip, "start_frame": start_frame}
+    obs, _ = env.reset(seed=0, options=options)
+    rewards, frame = [], start_frame
+    while frame < until_frame:
+        obs, reward, terminated, truncated, info = env.step(policy.act(obs))
+        rewards.append(reward)
+        if terminated:
+            return len(rewards), info["tracking"]["termination"], rewards
+        frame = int(info["frame"])
+        if truncated:
+            return len(rewards), "clip_end", rewards
+    return len(rewards), "", rewards
 
 
 @dataclass(frozen=True)
@@ -50,45 +70,23 @@ class TrackerJudge:
     """A tracking policy loaded once, giving Verdicts on clips (module docstring)."""
 
     def __init__(self, tracker: Path, candidates: int = 16):
-        from stable_baselines3 import PPO
-
-        from imitation.evaluate import load_obs_normalizer
+        from imitation.evaluate import load_policy
 
         if candidates < 1:
             raise ValueError(f"candidates must be >= 1, got {candidates}")
-        run = RunFolder(Path(tracker).resolve())
-        train_config, _ = read_run_config(run)
-        model_path, stats_path = run.model_files("final")
-        self.tracker = run.root
         self.candidates = candidates
-        self.env_config = dataclasses.replace(train_config.env, random_start=False)
-        self.model = PPO.load(str(model_path), device="cpu")
-        self.stats = load_obs_normalizer(stats_path)
+        self.policy = load_policy(tracker)
+        self.env_config = dataclasses.replace(self.policy.train_config.env, random_start=False)
 
     def verdict(self, clip: Clip, until_frame: int | None = None) -> Verdict:
         """Roll the policy out on `clip` from frame 0 up to `until_frame` (default: the clip's last frame)."""
         env = TrackingEnv(clip=clip, config=self.env_config)
         try:
-            if env.observation_space.shape != self.model.observation_space.shape:
-                raise RunFolderError(
-                    f"{self.tracker} expects observations of shape {self.model.observation_space.shape}, "
-                    f"its environment gives {env.observation_space.shape}"
-                )
+            self.policy.require_fits(env)
             last = env.reference.n_frames - 1
             until = last if until_frame is None else int(np.clip(until_frame, 1, last))
-            obs, _ = env.reset(seed=0, options={"start_frame": 0})
-            rewards, termination, frame = [], "", 0
-            while frame < until:
-                action, _ = self.model.predict(self.stats.normalize_obs(obs[None]), deterministic=True)
-                obs, reward, terminated, truncated, info = env.step(action[0])
-                rewards.append(reward)
-                if terminated:
-                    termination = info["tracking"]["termination"]
-                    break
-                frame = int(info["frame"])
-                if truncated:
-                    termination = "clip_end"
-                    break
-            return Verdict(frame, until, termination, float(np.mean(rewards)) if rewards else 0.0)
+            steps, termination, rewards = track(env, self.policy, 0, until)
+            frames = steps - 1 if termination in EARLY else steps
+            return Verdict(frames, until, termination, float(np.mean(rewards)) if rewards else 0.0)
         finally:
             env.close()
