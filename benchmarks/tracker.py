@@ -5,8 +5,9 @@
    plausibility benchmark's s_0, s_L, seeds 0..N-1), held-out D_R runs (out of the training
    distribution), and a sample of its own training clips (D_T) for comparison. Success (the whole
    clip without early termination, mean body distance <= 0.5 m), normalized return, normalized
-   length, G-MPJPE and the fraction of simulated frames at a joint limit. Targets on the D_R
-   walks: success >= 80 %, normalized return >= 0.65.
+   length, G-MPJPE, the fraction of simulated frames at a joint limit and the fraction of action
+   components at the action bound (the policy asking for more correction than its residual range
+   gives). Targets on the D_R walks: success >= 80 %, normalized return >= 0.65.
 2. Fine-tuning (--finetune-budget > 0): on one held-out D_R walk (--finetune-clip; default the
    walk with the median zero-shot return), `imitation.train --init
    models/tracker` against training from scratch, side by side in this run, both stopping at the
@@ -76,7 +77,7 @@ def zero_shot(tracker: Path, groups: dict[str, list], work: Path) -> dict[str, d
         out[name] = {
             "clips": len(clips), "seconds": time.perf_counter() - t0, "summary": result["summary"],
             "per_clip": {k: {m: v[m] for m in ("normalized_return", "normalized_length", "success_rate", "g_mpjpe_mm",
-                                                 "joint_limit_fraction")} for k, v in per_clip.items()},
+                                                 "joint_limit_fraction", "action_bound_fraction")} for k, v in per_clip.items()},
         }  # fmt: skip
         s = result["summary"]
         print(f"{name}: {len(clips)} clips, success {s['success_rate']:.2f}, return {s['normalized_return']:.3f}, "
@@ -187,6 +188,11 @@ def plot(record: dict, path: Path) -> Path:
     return path
 
 
+def bound_fraction(summary: dict) -> str:
+    """The share of action components at the action bound, or "-" in results written before it was measured."""
+    return f"{summary['action_bound_fraction']:.3f}" if "action_bound_fraction" in summary else "-"
+
+
 def markdown(record: dict) -> str:
     lines = [
         "# The general walking tracker (`models/tracker`)",
@@ -198,13 +204,14 @@ def markdown(record: dict) -> str:
         "",
         "## Zero-shot, from frame 0 (one deterministic episode per clip)",
         "",
-        "| clips | n | success | normalized return | normalized length | G-MPJPE (mm) | sim. frames at a joint limit |",
-        "|---|---:|---:|---:|---:|---:|---:|",
+        "| clips | n | success | normalized return | normalized length | G-MPJPE (mm) | sim. frames at a joint limit | action components at the bound |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for name, g in record["zero_shot"].items():
         s = g["summary"]
         lines.append(f"| {name} | {g['clips']} | {s['success_rate']:.0%} | {s['normalized_return']:.3f} | "
-                     f"{s['normalized_length']:.3f} | {s['g_mpjpe_mm']:.0f} | {s['joint_limit_fraction']:.2f} |")  # fmt: skip
+                     f"{s['normalized_length']:.3f} | {s['g_mpjpe_mm']:.0f} | {s['joint_limit_fraction']:.2f} | "
+                     f"{bound_fraction(s)} |")  # fmt: skip
     walks = record["zero_shot"]["D_R walks (held out)"]["summary"]
     met = walks["success_rate"] >= TARGET_SUCCESS and walks["normalized_return"] >= TARGET_RETURN
     lines += [

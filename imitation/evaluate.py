@@ -7,8 +7,8 @@ Rolls the run's policy out on the run's clips, or on any clip or clip library gi
 (retargeted on the fly; models/tracker is such a run), from frame 0, or from random frames with
 --random-start, with the observation normalisation it was trained with, and reports per episode
 and on average: normalized return, normalized episode length, success rate, G-MPJPE (mm),
-acceleration error (mm/frame^2), the fraction of simulated frames with a joint at its range limit
-and the mean reward terms. --simulated FILE.npz writes the first episode's simulated motion as a
+acceleration error (mm/frame^2), the fraction of simulated frames with a joint at its range limit,
+the fraction of action components at the action space's bound and the mean reward terms. --simulated FILE.npz writes the first episode's simulated motion as a
 clip (qpos, qvel and the humanoid's body positions; `python -m sim.export` takes it to BVH). --video writes the first episode, the
 policy's humanoid (left) next to the reference humanoid over the same frames (right), rendered
 offscreen with sim.play (MUJOCO_GL=egl unless set).
@@ -46,7 +46,8 @@ from imitation.run_folder import RunFolder, read_run_config
 from sim.metrics.limits import joint_limit_use
 from sim.play import RenderError
 
-METRIC_KEYS = ("normalized_return", "normalized_length", "g_mpjpe_mm", "accel_error_mm_per_frame2", "joint_limit_fraction")
+METRIC_KEYS = ("normalized_return", "normalized_length", "g_mpjpe_mm", "accel_error_mm_per_frame2", "joint_limit_fraction",
+               "action_bound_fraction")
 
 
 def load_obs_normalizer(path: Path) -> VecNormalize:
@@ -97,17 +98,22 @@ def load_policy(run_dir: Path, choice: ModelChoice = "final") -> LoadedPolicy:
 def rollout(env: TrackingEnv, model: PPO, stats: VecNormalize, deterministic: bool,
             seed: int | None, clip: int = 0) -> tuple[dict, np.ndarray, np.ndarray]:
     """One episode on the env's clip `clip`; (its tracking metrics plus the joint-limit use of the
-    simulated frames, (n + 1, nq) qpos and (n + 1, nv) qvel per frame)."""
+    simulated frames and the action_bound_fraction (the share of action components at the action
+    space's bound, where the policy asks for more than the action can give), (n + 1, nq) qpos and
+    (n + 1, nv) qvel per frame)."""
     obs, _ = env.reset(seed=seed, options={"clip": clip})
-    qpos, qvel = [env.data.qpos.copy()], [env.data.qvel.copy()]
+    qpos, qvel, at_bound = [env.data.qpos.copy()], [env.data.qvel.copy()], []
+    low, high = env.action_space.low, env.action_space.high
     while True:
         action, _ = model.predict(stats.normalize_obs(obs[None]), deterministic=deterministic)
+        at_bound.append(np.mean((action[0] <= low) | (action[0] >= high)))
         obs, _, terminated, truncated, info = env.step(action[0])
         qpos.append(env.data.qpos.copy())
         qvel.append(env.data.qvel.copy())
         if terminated or truncated:
             qpos_arr = np.asarray(qpos)
-            return {**info["tracking"], **joint_limit_use(env.model, qpos_arr[1:])}, qpos_arr, np.asarray(qvel)
+            limits = joint_limit_use(env.model, qpos_arr[1:])
+            return {**info["tracking"], **limits, "action_bound_fraction": float(np.mean(at_bound))}, qpos_arr, np.asarray(qvel)
 
 
 def simulated_clip(env: TrackingEnv, qpos: np.ndarray, qvel: np.ndarray, meta: dict) -> Clip:
@@ -198,6 +204,7 @@ def format_summary(result: dict) -> str:
             f"  G-MPJPE            {s['g_mpjpe_mm']:.1f} mm",
             f"  acceleration error {s['accel_error_mm_per_frame2']:.2f} mm/frame^2",
             f"  at a joint limit   {s['joint_limit_fraction']:.3f} of simulated frames",
+            f"  actions at a bound {s['action_bound_fraction']:.3f} of action components",
             f"  mean reward terms  {terms}",
         ]
     )
