@@ -9,9 +9,11 @@ first candidate is the baseline: each other row gives its return minus the basel
 that difference reaches --margin. Only the winner is then evaluated held out (benchmarks/tracker.py),
 so the held-out clips never choose between candidates.
 
-Why all walks and not benchmarks/tracker.py's 20-clip D_T sample: on 2026-12-18 the 20-clip sample
-ranked a seed-0 6.5M-sample retrain above the shipped tracker (0.592 against 0.581) while the held-out
-walks ranked it below (0.582 against 0.645); the 91 D_T walks rank them as the held-out walks do.
+Why all walks and not benchmarks/tracker.py's 20-clip D_T sample (walks and turns): on 2026-12-18 that
+sample ranked a seed-0 6.5M-sample retrain above the shipped tracker (0.592 against 0.581) while the
+held-out walks ranked it below (0.582 against 0.645); the 91 D_T walks put the shipped tracker above
+it and above every other retrain, as the held-out walks do (tracker_selection.md). They do not order
+the retrains among themselves as the held-out walks do: differences under ~0.01 are noise.
 
     python benchmarks/tracker_selection.py --candidate shipped=models/tracker \\
         --candidate retrain=runs/tracker8 [--candidate retrain-best=runs/tracker8@best] \\
