@@ -32,18 +32,18 @@ from benchmarks.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, head
 from cosmo.data.clip import Clip
 from imitation.library import ClipFilter, gather_clips, retarget_all
 from imitation.reward import RewardConfig, velocity_error
-from sim.humanoid import load_model
+from sim.humanoid import hinge_joint_ids, load_model
 from sim.retarget.config import RetargetConfig
 from sim.retarget.kinematics import body_positions
 from sim.retarget.velocity import qvel_from_qpos
 
 
 def hinge_velocity_dofs(model: mujoco.MjModel) -> np.ndarray:
-    """The qvel indices of the humanoid's hinge joints."""
-    return np.array([model.jnt_dofadr[j] for j in range(model.njnt) if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE])
+    """The qvel indices of the humanoid's hinge joints, in the order the tracking env reads them."""
+    return model.jnt_dofadr[hinge_joint_ids(model)].astype(np.int64)
 
 
-def smoothed_qpos(model: mujoco.MjModel, qpos: np.ndarray, sigma: float) -> np.ndarray:
+def smoothed_qpos(qpos: np.ndarray, sigma: float) -> np.ndarray:
     """qpos smoothed over time by a Gaussian of `sigma` frames; the root quaternion renormalised."""
     out = gaussian_filter1d(qpos, sigma, axis=0, mode="nearest")
     out[:, 3:7] /= np.linalg.norm(out[:, 3:7], axis=1, keepdims=True)
@@ -68,7 +68,7 @@ def high_frequency_share(pos: np.ndarray, sigma: float) -> float:
 def clip_row(model: mujoco.MjModel, clip: Clip, sigma: float, k_v: float, dofs: np.ndarray) -> dict:
     qpos = np.asarray(clip.qpos, np.float64)
     ref = np.asarray(clip.qvel, np.float64)[:, dofs]  # what the tracker's reward compares with
-    smooth = hinge_velocities(model, smoothed_qpos(model, qpos, sigma), clip.fps, dofs)
+    smooth = hinge_velocities(model, smoothed_qpos(qpos, sigma), clip.fps, dofs)
     return {
         "frames": len(qpos),
         "rms_hinge_velocity_rad_s": float(np.sqrt(np.mean(np.sum(ref * ref, axis=1)))),

@@ -26,14 +26,15 @@ import argparse
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import get_args
 
 from benchmarks.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, provenance, publish
-from imitation.config import EvalConfig
+from imitation.config import EvalConfig, ModelChoice
 from imitation.evaluate import evaluate
 from imitation.library import ClipFilter, gather_clips, load_library, retarget_all, save_library
 from imitation.run_folder import RunFolder, trained_samples
 
-WEIGHTS = ("final", "best", "latest")
+WEIGHTS = get_args(ModelChoice)
 
 
 @dataclass(frozen=True)
