@@ -12,7 +12,13 @@ velocities with the reference's, and the reference's are those of the retargeted
 2. where the high-frequency motion comes from: the share of joint-position acceleration energy that
    the same smoothing removes, for the source motion (the clip's 21 canonical joints) and for the
    humanoid's canonical bodies after retargeting (forward kinematics of the clip's qpos). A larger
-   humanoid share is frame-to-frame jitter that the retargeting adds.
+   humanoid share is frame-to-frame jitter that the retargeting adds;
+3. which hinges carry the gap: the share of the summed squared velocity difference of item 1 per
+   body part (toes, ankles, knees, hips, trunk, arms).
+
+Both retargeting recipes are measured side by side in one run: the default (version 3: the toes ease
+back after lift-off at `toe_release_rate_rad_s`) and version 2 (toe_release_rate_rad_s = inf: they
+snap back as the ball leaves the ground).
 
     python benchmarks/reference_smoothness.py [--content walk] [--split ref] [--sigma-frames 1]
         [--data data/bandai2.npz] [--out benchmarks/results]
@@ -21,6 +27,8 @@ velocities with the reference's, and the reference's are those of the retargeted
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import math
 from collections import defaultdict
 from pathlib import Path
 
@@ -36,6 +44,29 @@ from sim.humanoid import hinge_joint_ids, load_model
 from sim.retarget.config import RetargetConfig
 from sim.retarget.kinematics import body_positions
 from sim.retarget.velocity import qvel_from_qpos
+
+#: Recipes measured side by side: name -> retargeting config.
+RECIPES = {
+    "default (version 3: toes ease back)": RetargetConfig(),
+    "version 2 (toes snap back)": dataclasses.replace(RetargetConfig(), toe_release_rate_rad_s=math.inf),
+}
+#: Body parts of the breakdown: name -> the hinge-name part (the word after the side) it takes.
+PARTS = {"toes": ("toe",), "ankles": ("ankle",), "knees": ("knee",), "hips": ("hip",),
+         "trunk": ("spine", "chest", "neck", "head"), "arms": ("clavicle", "shoulder", "elbow", "wrist")}  # fmt: skip
+
+
+def hinge_parts(model: mujoco.MjModel) -> np.ndarray:
+    """(48,) the PARTS name of each hinge, in hinge_velocity_dofs order; an unknown name is an error."""
+    out = []
+    for j in hinge_joint_ids(model):
+        name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, int(j))
+        words = name.split("_")
+        body = words[1] if words[0] in ("l", "r") else words[0]
+        part = [p for p, bodies in PARTS.items() if body in bodies]
+        if not part:
+            raise ValueError(f"hinge {name!r} belongs to none of the parts {PARTS}")
+        out.append(part[0])
+    return np.array(out)
 
 
 def hinge_velocity_dofs(model: mujoco.MjModel) -> np.ndarray:
@@ -69,7 +100,10 @@ def clip_row(model: mujoco.MjModel, clip: Clip, sigma: float, k_v: float, dofs: 
     qpos = np.asarray(clip.qpos, np.float64)
     ref = np.asarray(clip.qvel, np.float64)[:, dofs]  # what the tracker's reward compares with
     smooth = hinge_velocities(model, smoothed_qpos(qpos, sigma), clip.fps, dofs)
+    gap = ((smooth - ref) ** 2).sum(axis=0)
+    parts = hinge_parts(model)
     return {
+        "gap_share_by_part": {p: float(gap[parts == p].sum() / max(gap.sum(), 1e-12)) for p in PARTS},
         "frames": len(qpos),
         "rms_hinge_velocity_rad_s": float(np.sqrt(np.mean(np.sum(ref * ref, axis=1)))),
         "velocity_term_ceiling": float(np.mean(np.exp(-k_v * velocity_error(smooth, ref)))),
@@ -78,9 +112,24 @@ def clip_row(model: mujoco.MjModel, clip: Clip, sigma: float, k_v: float, dofs: 
     }
 
 
+def recipe_table(record: dict) -> list[str]:
+    """One line per recipe: the means over clips, and the gap's share per body part."""
+    lines = [
+        "| recipe | velocity-term ceiling | high-frequency share, humanoid | " + " | ".join(f"gap share, {p}" for p in PARTS) + " |",
+        "|---|---:|---:|" + "---:|" * len(PARTS),
+    ]
+    for recipe, per_clip in record["recipes"].items():
+        rows = list(per_clip.values())
+        shares = [np.mean([r["gap_share_by_part"][p] for r in rows]) for p in PARTS]
+        lines.append(f"| {recipe} | {np.mean([r['velocity_term_ceiling'] for r in rows]):.3f} | "
+                     f"{np.mean([r['high_frequency_share_humanoid'] for r in rows]):.3f} | " + " | ".join(f"{x:.2f}" for x in shares) + " |")  # fmt: skip
+    return lines
+
+
 def markdown(record: dict) -> str:
+    default = next(iter(record["recipes"]))
     by_style = defaultdict(list)
-    for name, row in record["per_clip"].items():
+    for name, row in record["recipes"][default].items():
         by_style[record["styles"][name]].append(row)
     keys = ("rms_hinge_velocity_rad_s", "velocity_term_ceiling", "high_frequency_share_source", "high_frequency_share_humanoid")
     lines = [
@@ -88,15 +137,22 @@ def markdown(record: dict) -> str:
         "",
         provenance(record),
         "",
-        f"{len(record['per_clip'])} clips ({', '.join(record['filter']['content'])}, split {record['filter']['split']}), retargeted. "
+        f"{len(record['styles'])} clips ({', '.join(record['filter']['content'])}, split {record['filter']['split']}), retargeted. "
         f"Smoothing: a Gaussian of {record['sigma_frames']} frame(s); the reward's k_v = {record['k_v']}. Velocity-term ceiling: "
         "r_vel of the reference against its own smoothed qpos. High-frequency share: the part of the joint positions' "
-        "acceleration energy that the smoothing removes, in the source motion and in the humanoid after retargeting.",
+        "acceleration energy that the smoothing removes, in the source motion and in the humanoid after retargeting. "
+        "Gap share: the part of the summed squared velocity difference (reference against its smoothed self) on each body part's hinges.",
+        "",
+        "## The retargeting recipes side by side",
+        "",
+        *recipe_table(record),
+        "",
+        f"## Per style, {default}",
         "",
         "| style | clips | RMS hinge velocity (rad/s) | velocity-term ceiling | high-frequency share, source | high-frequency share, humanoid |",
         "|---|---:|---:|---:|---:|---:|",
     ]
-    for style, rows in sorted(by_style.items()) + [("all", list(record["per_clip"].values()))]:
+    for style, rows in sorted(by_style.items()) + [("all", list(record["recipes"][default].values()))]:
         m = {k: np.mean([r[k] for r in rows]) for k in keys}
         lines.append(f"| {style} | {len(rows)} | {m[keys[0]]:.1f} | {m[keys[1]]:.3f} | {m[keys[2]]:.3f} | {m[keys[3]]:.3f} |")
     return "\n".join(lines)
@@ -116,12 +172,16 @@ def main(argv: list[str] | None = None) -> int:
         raise SystemExit(f"--sigma-frames must be > 0 and --every >= 1, got {args.sigma_frames} and {args.every}")
     ensure_dataset(args.data, args.mocap)
     selection = ClipFilter(content=tuple(args.content.split(",")), split=args.split)
-    clips = retarget_all(gather_clips([args.data], selection)[:: args.every], workers=2)
+    source = gather_clips([args.data], selection)[:: args.every]
     model = load_model()
     k_v, dofs = RewardConfig().velocity_scale, hinge_velocity_dofs(model)
+    recipes = {}
+    for recipe, config in RECIPES.items():
+        clips = retarget_all(source, workers=2, retarget_config=config)
+        recipes[recipe] = {n: clip_row(model, c, args.sigma_frames, k_v, dofs) for n, c in clips}
     record = {**header(), "filter": {"content": list(selection.content), "split": selection.split}, "sigma_frames": args.sigma_frames,
-              "k_v": k_v, "styles": {n: c.meta["style"] for n, c in clips},
-              "per_clip": {n: clip_row(model, c, args.sigma_frames, k_v, dofs) for n, c in clips}}  # fmt: skip
+              "k_v": k_v, "styles": {n: c.meta["style"] for n, c in source},
+              "retarget_configs": {r: c.to_dict() for r, c in RECIPES.items()}, "recipes": recipes}  # fmt: skip
     publish("reference_smoothness", record, markdown(record), args.out)
     return 0
 

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 from typing import Literal
 
@@ -27,6 +28,7 @@ from cosmo.data.clip import Clip, load_clip
 from cosmo.data.dataset import DATASET_KEYS, load_dataset
 from imitation.clip_source import ensure_retargeted
 from imitation.errors import ImitationError
+from sim.retarget.config import RetargetConfig
 
 Split = Literal["train", "ref", "all"]
 LIBRARY_KEYS = ("names", "fps", "methods", "starts", "positions", "qpos", "qvel")
@@ -103,17 +105,21 @@ def gather_clips(sources: list[Path], selection: ClipFilter = ClipFilter()) -> l
     return out
 
 
-def retarget_all(clips: list[tuple[str, Clip]], workers: int = 1) -> list[tuple[str, Clip]]:
-    """Every clip with qpos/qvel (those without are retargeted, `workers` processes)."""
+def retarget_all(
+    clips: list[tuple[str, Clip]], workers: int = 1, retarget_config: RetargetConfig | None = None
+) -> list[tuple[str, Clip]]:
+    """Every clip with qpos/qvel (those without are retargeted, `workers` processes, with
+    `retarget_config`, default RetargetConfig())."""
     todo = [i for i, (_, c) in enumerate(clips) if c.qpos is None or c.qvel is None]
     out = list(clips)
     if not todo:
         return out
+    one = partial(ensure_retargeted, retarget_config=retarget_config)
     if workers > 1 and len(todo) > 1:
         with ProcessPoolExecutor(workers) as pool:
-            done = list(pool.map(ensure_retargeted, [clips[i][1] for i in todo], chunksize=4))
+            done = list(pool.map(one, [clips[i][1] for i in todo], chunksize=4))
     else:
-        done = [ensure_retargeted(clips[i][1]) for i in todo]
+        done = [one(clips[i][1]) for i in todo]
     for i, clip in zip(todo, done):
         out[i] = (clips[i][0], clip)
     return out

@@ -81,6 +81,10 @@ class RetargetConfig:
     """Toe hinges cancel the foot's pitch (toes flat on the ground at push-off) when the ball of
     the foot is below the first height, not at all above the second, linearly between
     (sim.retarget.toes). (0, 0) switches it off."""
+    toe_release_rate_rad_s: float = 6.0
+    """After lift-off a flattened toe eases back toward its flat-toe angle at most at this rate
+    (rad/s) instead of snapping back as the ball leaves the ground (sim.retarget.toes); inf = no
+    limit (recipe version 2)."""
     ground_correction: bool = True
     """Shift the root vertically per frame so the lowest foot geom of a contact foot touches z=0."""
     max_ground_offset_m: float = 0.08
@@ -114,6 +118,8 @@ class RetargetConfig:
         low, high = self.toe_flatten_heights_m
         if not (low == high == 0 or 0 <= low < high):
             raise RetargetError(f"config toe_flatten_heights_m must be (low, high) with 0 <= low < high, or (0, 0); got {self.toe_flatten_heights_m}")
+        if not self.toe_release_rate_rad_s > 0:
+            raise RetargetError(f"config toe_release_rate_rad_s must be > 0 (inf = no limit), got {self.toe_release_rate_rad_s}")
         if not 0 < self.limit_gain <= 1:
             raise RetargetError(f"config limit_gain must be in (0, 1], got {self.limit_gain}")
         if self.max_iters < 1 or self.first_frame_max_iters < 1:

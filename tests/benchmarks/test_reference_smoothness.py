@@ -9,7 +9,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from benchmarks.reference_smoothness import clip_row, high_frequency_share, hinge_velocities, hinge_velocity_dofs, main
+from benchmarks.reference_smoothness import (
+    PARTS,
+    RECIPES,
+    clip_row,
+    high_frequency_share,
+    hinge_parts,
+    hinge_velocities,
+    hinge_velocity_dofs,
+    main,
+)
 from imitation.library import ClipFilter, gather_clips, retarget_all
 from imitation.reward import RewardConfig
 from sim.humanoid import load_model
@@ -44,9 +53,29 @@ def test_almost_no_smoothing_reaches_the_ceiling_and_a_frame_of_it_does_not(walk
     assert 0.0 < row["velocity_term_ceiling"] < 0.99 and 0.0 < row["high_frequency_share_source"] < 1.0
 
 
+def test_every_hinge_has_a_body_part() -> None:
+    parts = hinge_parts(load_model())
+    assert len(parts) == 48 and set(parts) == set(PARTS) and (parts == "toes").sum() == 2
+
+
+def test_toes_that_ease_back_leave_less_of_the_gap_to_the_toes(bandai_dataset_path: Path) -> None:
+    """On a real held-out walk the version-2 toes (snapping back at lift-off) carry a large share of
+    the reference's high-frequency hinge velocity; the default's carry less, and the ceiling rises."""
+    model = load_model()
+    dofs, k_v = hinge_velocity_dofs(model), RewardConfig().velocity_scale
+    source = gather_clips([bandai_dataset_path], ClipFilter(content=("walk",), split="ref"))[:1]
+    rows = {r: clip_row(model, retarget_all(source, retarget_config=c)[0][1], 1.0, k_v, dofs) for r, c in RECIPES.items()}
+    default, snapping = rows.values()
+    assert snapping["gap_share_by_part"]["toes"] > 0.3
+    assert default["gap_share_by_part"]["toes"] < snapping["gap_share_by_part"]["toes"] - 0.1
+    assert default["velocity_term_ceiling"] > snapping["velocity_term_ceiling"]
+
+
 def test_the_benchmark_writes_its_page(bandai_dataset_path: Path, tmp_path: Path) -> None:
     assert main(["--data", str(bandai_dataset_path), "--every", "11", "--out", str(tmp_path)]) == 0
     record = json.loads((tmp_path / "reference_smoothness.json").read_text())
-    assert len(record["per_clip"]) == 2 and "| all | 2 |" in (tmp_path / "reference_smoothness.md").read_text()
+    assert list(record["recipes"]) == list(RECIPES) and all(len(r) == 2 for r in record["recipes"].values())
+    page = (tmp_path / "reference_smoothness.md").read_text()
+    assert "| all | 2 |" in page and "version 2 (toes snap back)" in page
     with pytest.raises(SystemExit, match="--sigma-frames must be > 0"):
         main(["--data", str(bandai_dataset_path), "--sigma-frames", "0"])
