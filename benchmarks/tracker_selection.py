@@ -23,6 +23,8 @@ the retrains among themselves as the held-out walks do: differences under ~0.01 
 from __future__ import annotations
 
 import argparse
+import hashlib
+import json
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -33,6 +35,8 @@ from imitation.config import EvalConfig, ModelChoice
 from imitation.evaluate import evaluate
 from imitation.library import ClipFilter, gather_clips, load_library, retarget_all, save_library
 from imitation.run_folder import RunFolder, trained_samples
+from sim.retarget.config import RetargetConfig
+from sim.retarget.pipeline import RETARGET_VERSION
 
 WEIGHTS = get_args(ModelChoice)
 
@@ -60,10 +64,12 @@ def parse_candidate(spec: str) -> Candidate:
 
 def selection_library(data: Path, selection: ClipFilter, every: int, work: Path) -> tuple[Path, list[str]]:
     """The matching training clips (every `every`-th), retargeted, as one library file in `work`;
-    reused when a library of exactly these clips is there already."""
+    reused when a library of exactly these clips, retargeted by today's recipe, is there already
+    (the recipe's version and config are in the file name: a library file keeps no meta)."""
     clips = gather_clips([data], selection)[::every]
     names = [n for n, _ in clips]
-    path = work / f"{'-'.join(selection.content) or 'all'}_{selection.split}_every{every}.npz"
+    recipe = hashlib.sha256(json.dumps([RETARGET_VERSION, RetargetConfig().to_dict()], sort_keys=True).encode()).hexdigest()[:10]
+    path = work / f"{'-'.join(selection.content) or 'all'}_{selection.split}_every{every}_retarget{recipe}.npz"
     if path.is_file() and [n for n, _ in load_library(path)] == names:
         return path, names
     work.mkdir(parents=True, exist_ok=True)

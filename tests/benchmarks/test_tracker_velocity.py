@@ -1,0 +1,47 @@
+"""benchmarks/tracker_velocity.py: both velocity estimators compare like with like, and the page is written."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from benchmarks.reference_smoothness import PARTS, hinge_parts, hinge_velocity_dofs
+from benchmarks.tracker_velocity import ESTIMATORS, main, part_errors
+from imitation.library import ClipFilter, gather_clips, retarget_all
+from sim.humanoid import load_model
+
+
+@pytest.fixture(scope="module")
+def walk(bandai_dataset_path: Path):
+    (_, clip), = retarget_all(gather_clips([bandai_dataset_path], ClipFilter(content=("walk",), split="ref"))[:1])
+    return clip
+
+
+def test_a_simulation_on_the_reference_has_no_error_and_intra_step_noise_only_shows_instantaneously(walk) -> None:
+    model = load_model()
+    qpos, qvel = np.asarray(walk.qpos), np.asarray(walk.qvel)
+    exact = part_errors(model, qpos, qvel, qvel, walk.fps, 0.1)
+    for name in ESTIMATORS:
+        assert sum(exact[name]["error_by_part"].values()) < 1e-9 and exact[name]["velocity_term"] > 1 - 1e-9
+    # velocity noise inside the control step (the positions still on the reference), on the ankles only
+    ankles = hinge_velocity_dofs(model)[hinge_parts(model) == "ankles"]
+    assert len(ankles) == 6
+    noisy = qvel.copy()
+    noisy[:, ankles] += np.random.default_rng(0).normal(0, 2.0, (len(qvel), 6))
+    rows = part_errors(model, qpos, noisy, qvel, walk.fps, 0.1)
+    inst, step = rows["instantaneous"]["error_by_part"], rows["control-step"]["error_by_part"]
+    assert set(inst) == set(PARTS) and sum(step.values()) < 1e-9
+    assert inst["ankles"] > 10.0 and all(inst[p] == 0.0 for p in PARTS if p != "ankles")
+    assert rows["instantaneous"]["velocity_term"] < 0.5
+
+
+def test_the_benchmark_writes_its_page(bandai_dataset_path: Path, models_dir: Path, tmp_path: Path) -> None:
+    assert main(["--data", str(bandai_dataset_path), "--tracker", str(models_dir / "tracker"), "--every", "21",
+                 "--work", str(tmp_path / "work"), "--out", str(tmp_path)]) == 0  # fmt: skip
+    record = json.loads((tmp_path / "tracker_velocity.json").read_text())
+    (row,) = record["per_clip"].values()
+    assert set(ESTIMATORS) <= set(row) and row["frames"] > 1
+    assert "| control-step |" in (tmp_path / "tracker_velocity.md").read_text()
