@@ -16,9 +16,9 @@ velocities with the reference's, and the reference's are those of the retargeted
 3. which hinges carry the gap: the share of the summed squared velocity difference of item 1 per
    body part (toes, ankles, knees, hips, trunk, arms).
 
-Both retargeting recipes are measured side by side in one run: the default (version 3: the toes ease
-back after lift-off at `toe_release_rate_rad_s`) and version 2 (toe_release_rate_rad_s = inf: they
-snap back as the ball leaves the ground).
+Two retargeting settings are measured side by side in one run: the default (a flattened toe snaps
+back as the ball leaves the ground) and toe_release_rate_rad_s = 6 (it eases back after lift-off at
+6 rad/s; sim.retarget.toes).
 
     python benchmarks/reference_smoothness.py [--content walk] [--split ref] [--sigma-frames 1]
         [--data data/bandai2.npz] [--out benchmarks/results]
@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import math
 from collections import defaultdict
 from pathlib import Path
 
@@ -47,8 +46,8 @@ from sim.retarget.velocity import qvel_from_qpos
 
 #: Recipes measured side by side: name -> retargeting config.
 RECIPES = {
-    "default (version 3: toes ease back)": RetargetConfig(),
-    "version 2 (toes snap back)": dataclasses.replace(RetargetConfig(), toe_release_rate_rad_s=math.inf),
+    "default (toes snap back)": RetargetConfig(),
+    "toe_release_rate_rad_s = 6 (toes ease back)": dataclasses.replace(RetargetConfig(), toe_release_rate_rad_s=6.0),
 }
 #: Body parts of the breakdown: name -> the hinge-name part (the word after the side) it takes.
 PARTS = {"toes": ("toe",), "ankles": ("ankle",), "knees": ("knee",), "hips": ("hip",),

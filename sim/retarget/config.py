@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Literal
 
@@ -81,10 +82,12 @@ class RetargetConfig:
     """Toe hinges cancel the foot's pitch (toes flat on the ground at push-off) when the ball of
     the foot is below the first height, not at all above the second, linearly between
     (sim.retarget.toes). (0, 0) switches it off."""
-    toe_release_rate_rad_s: float = 6.0
+    toe_release_rate_rad_s: float = math.inf
     """After lift-off a flattened toe eases back toward its flat-toe angle at most at this rate
     (rad/s) instead of snapping back as the ball leaves the ground (sim.retarget.toes); inf = no
-    limit (recipe version 2)."""
+    limit, the default: a tracker trained on references with 6 rad/s did not track the held-out
+    walks better, and the shipped one, trained on snapping toes, tracks them worse with it
+    (benchmarks/results/tracker_retrain_toes.md)."""
     ground_correction: bool = True
     """Shift the root vertically per frame so the lowest foot geom of a contact foot touches z=0."""
     max_ground_offset_m: float = 0.08

@@ -3,7 +3,7 @@
 Steps: targets (scale about the first-frame ground-projected pelvis, degenerate bones fixed) ->
 per-frame IK, warm-started, to convergence (sim.retarget.ik) -> hinges clipped into range (the
 limits are QP bounds, so this only removes solver round-off) -> toes flat on the ground at
-push-off, eased back after lift-off (sim.retarget.toes) -> ground correction
+push-off (sim.retarget.toes; optionally eased back after lift-off) -> ground correction
 (sim.retarget.ground) -> qvel by mj_differentiatePos, Savitzky-Golay smoothed.
 
 The clip's `positions` are kept as they are; the retargeted trajectory and everything needed to
@@ -42,7 +42,7 @@ from sim.retarget.toes import flatten_toes
 from sim.retarget.velocity import qvel_from_qpos
 
 #: Version of the retargeting recipe, recorded in clip.meta["retarget"].
-RETARGET_VERSION = 3
+RETARGET_VERSION = 2
 #: Ground offsets are stored (and applied) rounded to this, so the meta rebuilds them exactly.
 OFFSET_QUANTUM_M = 1e-6
 

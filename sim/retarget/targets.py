@@ -131,8 +131,8 @@ def target_frame_from_meta(retarget_meta: dict, n_frames: int) -> TargetFrame:
     "source_ankles", so that a version-1 clip's IK residual is measured against its own targets.
     """
     version = retarget_meta.get("version")
-    if version not in (1, 2, 3):  # 3 changed the toes after IK (sim.retarget.toes), not the targets
-        raise RetargetError(f"meta['retarget']['version'] is {version!r}; this code reads versions 1, 2 and 3")
+    if version not in (1, 2):
+        raise RetargetError(f"meta['retarget']['version'] is {version!r}; this code reads versions 1 and 2")
     if "targets" not in retarget_meta:
         raise RetargetError("meta['retarget'] lacks key 'targets'")
     frame = TargetFrame.from_dict(retarget_meta["targets"], n_frames)

@@ -9,8 +9,9 @@ ground: fully below `low_m`, not at all above `high_m`, linear between.
 That weight falls from 1 to 0 within a frame or two as the ball leaves the ground at lift-off,
 while the foot is still steeply pitched, so the flat-toe angle (up to 60-70 deg of dorsiflexion)
 would snap back to 0 at 15-20 rad/s: a velocity no foot has, and which the tracking reward's
-velocity term would ask a policy to follow. With `release_rate_rad_s` the toe may move back toward
-its flat-toe angle at most at that rate, and follows it at once wherever the flat-toe angle asks
+velocity term would ask a policy to follow. With a finite `release_rate_rad_s` (RetargetConfig's
+toe_release_rate_rad_s; inf by default, see its docstring) the toe may move back toward its
+flat-toe angle at most at that rate, and follows it at once wherever the flat-toe angle asks
 for more bend in the same direction (a toe on the ground is always flat). Body origins, hence the
 IK residual, do not change.
 """

@@ -59,16 +59,16 @@ def test_every_hinge_has_a_body_part() -> None:
 
 
 def test_toes_that_ease_back_leave_less_of_the_gap_to_the_toes(bandai_dataset_path: Path) -> None:
-    """On a real held-out walk the version-2 toes (snapping back at lift-off) carry a large share of
-    the reference's high-frequency hinge velocity; the default's carry less, and the ceiling rises."""
+    """On a real held-out walk the default toes (snapping back at lift-off) carry a large share of
+    the reference's high-frequency hinge velocity; toes that ease back carry less, and the ceiling rises."""
     model = load_model()
     dofs, k_v = hinge_velocity_dofs(model), RewardConfig().velocity_scale
     source = gather_clips([bandai_dataset_path], ClipFilter(content=("walk",), split="ref"))[:1]
     rows = {r: clip_row(model, retarget_all(source, retarget_config=c)[0][1], 1.0, k_v, dofs) for r, c in RECIPES.items()}
-    default, snapping = rows.values()
+    snapping, easing = rows.values()
     assert snapping["gap_share_by_part"]["toes"] > 0.3
-    assert default["gap_share_by_part"]["toes"] < snapping["gap_share_by_part"]["toes"] - 0.1
-    assert default["velocity_term_ceiling"] > snapping["velocity_term_ceiling"]
+    assert easing["gap_share_by_part"]["toes"] < snapping["gap_share_by_part"]["toes"] - 0.1
+    assert easing["velocity_term_ceiling"] > snapping["velocity_term_ceiling"]
 
 
 def test_the_benchmark_writes_its_page(bandai_dataset_path: Path, tmp_path: Path) -> None:
@@ -76,6 +76,6 @@ def test_the_benchmark_writes_its_page(bandai_dataset_path: Path, tmp_path: Path
     record = json.loads((tmp_path / "reference_smoothness.json").read_text())
     assert list(record["recipes"]) == list(RECIPES) and all(len(r) == 2 for r in record["recipes"].values())
     page = (tmp_path / "reference_smoothness.md").read_text()
-    assert "| all | 2 |" in page and "version 2 (toes snap back)" in page
+    assert "| all | 2 |" in page and "toes ease back" in page
     with pytest.raises(SystemExit, match="--sigma-frames must be > 0"):
         main(["--data", str(bandai_dataset_path), "--sigma-frames", "0"])

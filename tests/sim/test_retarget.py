@@ -276,7 +276,7 @@ def test_version_1_meta_reads_as_recipe_1(walk_result) -> None:
     meta["version"] = 1
     assert target_frame_from_meta(meta, walk_result.clip.n_frames).proportions == "source_ankles"
     meta["version"] = 7
-    with pytest.raises(RetargetError, match="versions 1, 2 and 3"):
+    with pytest.raises(RetargetError, match="versions 1 and 2"):
         target_frame_from_meta(meta, walk_result.clip.n_frames)
 
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from pathlib import Path
 
@@ -54,13 +53,14 @@ def _toe_box_pitch_rad(model: mujoco.MjModel, qpos: np.ndarray) -> np.ndarray:
 
 
 def test_a_real_walk_toes_ease_back_within_the_rate_and_lie_flat_on_the_ground(bandai_dir: Path, model) -> None:
-    """On a real walk the unlimited recipe snaps the toes back faster than any foot moves; the
-    default eases them back at the configured rate, and a ball on the ground still has a flat toe."""
+    """On a real walk the default (unlimited) recipe snaps the toes back faster than any foot moves;
+    a release rate eases them back at that rate, and a ball on the ground still has a flat toe."""
     motion = load_motion(bandai_dir / "dataset-2_walk_active_001.bvh")
     pos = motion.positions[:150].astype(np.float32)
     clip = Clip(pos, motion.fps, "mocap", {}, contacts=foot_contacts(pos, motion.fps))
-    config = RetargetConfig()
-    snapping = retarget_clip(clip, dataclasses.replace(config, toe_release_rate_rad_s=math.inf), model=model).clip.qpos
+    config = RetargetConfig(toe_release_rate_rad_s=6.0)
+    assert RetargetConfig().toe_release_rate_rad_s == math.inf  # the default snaps (config docstring)
+    snapping = retarget_clip(clip, RetargetConfig(), model=model).clip.qpos
     eased = retarget_clip(clip, config, model=model).clip.qpos
     adr = _toe_adr(model)
     speed_snap = np.abs(np.diff(snapping[:, adr], axis=0)) * clip.fps
