@@ -38,18 +38,19 @@ def _toe_adr(model: mujoco.MjModel) -> list[int]:
     return [int(model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"{s}_toe_y")]) for s in "lr"]
 
 
-def _toe_box_pitch_rad(model: mujoco.MjModel, qpos: np.ndarray) -> np.ndarray:
-    """(T, 2) world pitch of the left and right toe bodies (0 = flat)."""
+def _toe_bodies(model: mujoco.MjModel, qpos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(T, 2) world pitch of the left and right toe bodies (0 = flat) and (T, 2) their heights (m)."""
     data = mujoco.MjData(model)
     toes = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"{s}_toe") for s in "lr"]
-    out = np.empty((len(qpos), 2))
+    pitch, height = np.empty((len(qpos), 2)), np.empty((len(qpos), 2))
     for t, q in enumerate(qpos):
         data.qpos[:] = q
         mujoco.mj_kinematics(model, data)
         for k, b in enumerate(toes):
             fwd = data.xmat[b].reshape(3, 3)[:, 0]
-            out[t, k] = np.arctan2(-fwd[2], np.hypot(fwd[0], fwd[1]))
-    return out
+            pitch[t, k] = np.arctan2(-fwd[2], np.hypot(fwd[0], fwd[1]))
+            height[t, k] = data.xpos[b, 2]
+    return pitch, height
 
 
 def test_a_real_walk_toes_ease_back_within_the_rate_and_lie_flat_on_the_ground(bandai_dir: Path, model) -> None:
@@ -73,17 +74,11 @@ def test_a_real_walk_toes_ease_back_within_the_rate_and_lie_flat_on_the_ground(b
     others = np.setdiff1d(np.arange(model.nq), adr + [2])
     np.testing.assert_allclose(eased[:, others], snapping[:, others], atol=1e-9)
     assert np.abs(eased[:, 2] - snapping[:, 2]).max() < 0.01
-    data = mujoco.MjData(model)
-    toes = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"{s}_toe") for s in "lr"]
-    ball_z = np.empty((len(eased), 2))
-    for t, q in enumerate(eased):
-        data.qpos[:] = q
-        mujoco.mj_kinematics(model, data)
-        ball_z[t] = data.xpos[toes, 2]
+    pitch, ball_z = _toe_bodies(model, eased)
     low = config.toe_flatten_heights_m[0]
     on_ground = ball_z < low
     lo, hi = model.jnt_range[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, "l_toe_y")]
     inside = (eased[:, adr] > lo + 1e-6) & (eased[:, adr] < hi - 1e-6)  # not held at the hinge's limit
     flat = on_ground & inside
     assert flat.sum() > 20
-    assert np.abs(_toe_box_pitch_rad(model, eased)[flat]).max() < np.radians(1.0)  # heights read before the ground correction
+    assert np.abs(pitch[flat]).max() < np.radians(1.0)  # heights read before the ground correction
