@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Literal
 
@@ -82,9 +81,9 @@ class RetargetConfig:
     """Toe hinges cancel the foot's pitch (toes flat on the ground at push-off) when the ball of
     the foot is below the first height, not at all above the second, linearly between
     (sim.retarget.toes). (0, 0) switches it off."""
-    toe_release_rate_rad_s: float = math.inf
+    toe_release_rate_rad_s: float | None = None
     """After lift-off a flattened toe eases back toward its flat-toe angle at most at this rate
-    (rad/s) instead of snapping back as the ball leaves the ground (sim.retarget.toes); inf = no
+    (rad/s) instead of snapping back as the ball leaves the ground (sim.retarget.toes); None = no
     limit, the default: a tracker trained on references with 6 rad/s did not track the held-out
     walks better, and the shipped one, trained on snapping toes, tracks them worse with it
     (benchmarks/results/tracker_retrain_toes.md)."""
@@ -121,8 +120,8 @@ class RetargetConfig:
         low, high = self.toe_flatten_heights_m
         if not (low == high == 0 or 0 <= low < high):
             raise RetargetError(f"config toe_flatten_heights_m must be (low, high) with 0 <= low < high, or (0, 0); got {self.toe_flatten_heights_m}")
-        if not self.toe_release_rate_rad_s > 0:
-            raise RetargetError(f"config toe_release_rate_rad_s must be > 0 (inf = no limit), got {self.toe_release_rate_rad_s}")
+        if self.toe_release_rate_rad_s is not None and not self.toe_release_rate_rad_s > 0:
+            raise RetargetError(f"config toe_release_rate_rad_s must be > 0 or None (no limit), got {self.toe_release_rate_rad_s}")
         if not 0 < self.limit_gain <= 1:
             raise RetargetError(f"config limit_gain must be in (0, 1], got {self.limit_gain}")
         if self.max_iters < 1 or self.first_frame_max_iters < 1:

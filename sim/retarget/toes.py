@@ -10,7 +10,7 @@ That weight falls from 1 to 0 within a frame or two as the ball leaves the groun
 while the foot is still steeply pitched, so the flat-toe angle (up to 60-70 deg of dorsiflexion)
 would snap back to 0 at 15-20 rad/s: a velocity no foot has, and which the tracking reward's
 velocity term would ask a policy to follow. With a finite `release_rate_rad_s` (RetargetConfig's
-toe_release_rate_rad_s; inf by default, see its docstring) the toe may move back toward its
+toe_release_rate_rad_s; None by default, see its docstring) the toe may move back toward its
 flat-toe angle at most at that rate, and follows it at once wherever the flat-toe angle asks
 for more bend in the same direction (a toe on the ground is always flat). Body origins, hence the
 IK residual, do not change.
@@ -41,14 +41,14 @@ def release_limited(angle_rad: np.ndarray, max_step_rad: float) -> np.ndarray:
 
 def flatten_toes(
     model: mujoco.MjModel, qpos: np.ndarray, low_m: float, high_m: float,
-    release_rate_rad_s: float = math.inf, fps: float = 30.0,
+    release_rate_rad_s: float | None = None, fps: float = 30.0,
 ) -> np.ndarray:  # fmt: skip
     """Copy of qpos (T, nq) with the toe hinges set as in the module docstring; `fps` converts
-    `release_rate_rad_s` into a per-frame step."""
+    `release_rate_rad_s` (None: no limit) into a per-frame step."""
     if not high_m > low_m:
         raise ValueError(f"toe flattening needs high_m > low_m, got {low_m}, {high_m}")
-    if not release_rate_rad_s > 0 or not fps > 0:
-        raise ValueError(f"toe flattening needs release_rate_rad_s > 0 and fps > 0, got {release_rate_rad_s}, {fps}")
+    if (release_rate_rad_s is not None and not release_rate_rad_s > 0) or not fps > 0:
+        raise ValueError(f"toe flattening needs release_rate_rad_s > 0 (or None) and fps > 0, got {release_rate_rad_s}, {fps}")
     out = qpos.copy()
     data = mujoco.MjData(model)
     sides = []
@@ -67,6 +67,7 @@ def flatten_toes(
             pitch = np.arctan2(-forward[2], np.hypot(forward[0], forward[1]))  # positive = toes down
             weight = np.clip((high_m - data.xpos[toe, 2]) / (high_m - low_m), 0.0, 1.0)
             out[t, adr] = np.clip(-pitch * weight, lo, hi)
-    for adr, *_ in sides:
-        out[:, adr] = release_limited(out[:, adr], release_rate_rad_s / fps)
+    if release_rate_rad_s is not None:
+        for adr, *_ in sides:
+            out[:, adr] = release_limited(out[:, adr], release_rate_rad_s / fps)
     return out

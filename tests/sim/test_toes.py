@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 
@@ -32,6 +33,9 @@ def test_flatten_toes_rejects_a_bad_rate(model) -> None:
         flatten_toes(model, np.tile(model.qpos0, (3, 1)), 0.03, 0.08, release_rate_rad_s=0.0)
     with pytest.raises(RetargetError, match="toe_release_rate_rad_s"):
         RetargetConfig(toe_release_rate_rad_s=-1.0)
+    for rate in (None, 6.0):  # the clip meta records the config as strict JSON
+        config = RetargetConfig(toe_release_rate_rad_s=rate)
+        assert RetargetConfig.from_dict(json.loads(json.dumps(config.to_dict(), allow_nan=False))) == config
 
 
 def _toe_adr(model: mujoco.MjModel) -> list[int]:
@@ -60,7 +64,7 @@ def test_a_real_walk_toes_ease_back_within_the_rate_and_lie_flat_on_the_ground(b
     pos = motion.positions[:150].astype(np.float32)
     clip = Clip(pos, motion.fps, "mocap", {}, contacts=foot_contacts(pos, motion.fps))
     config = RetargetConfig(toe_release_rate_rad_s=6.0)
-    assert RetargetConfig().toe_release_rate_rad_s == math.inf  # the default snaps (config docstring)
+    assert RetargetConfig().toe_release_rate_rad_s is None  # the default snaps (config docstring)
     snapping = retarget_clip(clip, RetargetConfig(), model=model).clip.qpos
     eased = retarget_clip(clip, config, model=model).clip.qpos
     adr = _toe_adr(model)
