@@ -1,4 +1,4 @@
-"""Toe articulation after IK: toes lie flat on the ground at push-off, and ease back after lift-off.
+"""Toe articulation after IK: toes lie flat on the ground at push-off (optionally easing back after lift-off).
 
 No target drives the toe hinges (the toe body origin, the ball of the foot, hangs from the
 ankle body; the hinge only turns the toe box), so the IK leaves them at the posture's 0 and a
@@ -8,7 +8,7 @@ ground: fully below `low_m`, not at all above `high_m`, linear between.
 
 That weight falls from 1 to 0 within a frame or two as the ball leaves the ground at lift-off,
 while the foot is still steeply pitched, so the flat-toe angle (up to 60-70 deg of dorsiflexion)
-would snap back to 0 at 15-20 rad/s: a velocity no foot has, and which the tracking reward's
+snaps back to 0 at 15-27 rad/s on real walks: a velocity no foot has, and which the tracking reward's
 velocity term would ask a policy to follow. With a finite `release_rate_rad_s` (RetargetConfig's
 toe_release_rate_rad_s; None by default, see its docstring) the toe may move back toward its
 flat-toe angle at most at that rate, and follows it at once wherever the flat-toe angle asks
