@@ -8,7 +8,7 @@ ground: fully below `low_m`, not at all above `high_m`, linear between.
 
 That weight falls from 1 to 0 within a frame or two as the ball leaves the ground at lift-off,
 while the foot is still steeply pitched, so the flat-toe angle (up to 60-70 deg of dorsiflexion)
-snaps back to 0 at 15-27 rad/s on real walks: a velocity no foot has, and which the tracking reward's
+snaps back to 0 at 15-27 rad/s on real walks: an artefact of the weighting, which the tracking reward's
 velocity term would ask a policy to follow. With a finite `release_rate_rad_s` (RetargetConfig's
 toe_release_rate_rad_s; None by default, see its docstring) the toe may move back toward its
 flat-toe angle at most at that rate, and follows it at once wherever the flat-toe angle asks
