@@ -23,14 +23,13 @@ the retrains among themselves as the held-out walks do: differences under ~0.01 
 from __future__ import annotations
 
 import argparse
-import hashlib
-import json
 import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import get_args
 
 from benchmarks.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, provenance, publish
+from benchmarks.plausibility.stages import digest
 from imitation.config import EvalConfig, ModelChoice
 from imitation.evaluate import evaluate
 from imitation.library import ClipFilter, gather_clips, load_library, retarget_all, save_library
@@ -68,7 +67,7 @@ def selection_library(data: Path, selection: ClipFilter, every: int, work: Path)
     (the recipe's version and config are in the file name: a library file keeps no meta)."""
     clips = gather_clips([data], selection)[::every]
     names = [n for n, _ in clips]
-    recipe = hashlib.sha256(json.dumps([RETARGET_VERSION, RetargetConfig().to_dict()], sort_keys=True).encode()).hexdigest()[:10]
+    recipe = digest(RETARGET_VERSION, RetargetConfig().to_dict())
     path = work / f"{'-'.join(selection.content) or 'all'}_{selection.split}_every{every}_retarget{recipe}.npz"
     if path.is_file() and [n for n, _ in load_library(path)] == names:
         return path, names

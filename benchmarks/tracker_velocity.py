@@ -10,7 +10,7 @@ trunk, arms) twice:
 
 1. "instantaneous": the simulated qvel, as the reward reads it;
 2. "control-step": the simulated qpos differenced over control steps exactly as the reference's
-   velocities are (qvel_from_qpos with the retargeting's smoothing), so both sides go through the
+   velocities are (reference_smoothness.hinge_velocities: qvel_from_qpos with the retargeting's smoothing), so both sides go through the
    same estimator: a simulation that follows the reference's qpos exactly has no error.
 
 The part of the error that the second removes is motion inside a control step (contact impacts,
@@ -30,12 +30,11 @@ import mujoco
 import numpy as np
 
 from benchmarks.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, provenance, publish
-from benchmarks.reference_smoothness import PARTS, hinge_parts, hinge_velocity_dofs
+from benchmarks.reference_smoothness import PARTS, hinge_parts, hinge_velocities, hinge_velocity_dofs
 from imitation.env import TrackingEnv
 from imitation.evaluate import LoadedPolicy, load_policy, rollout
 from imitation.library import ClipFilter, gather_clips, retarget_all, save_library
-from sim.retarget.config import RetargetConfig
-from sim.retarget.velocity import qvel_from_qpos
+from imitation.reward import velocity_error
 
 ESTIMATORS = ("instantaneous", "control-step")
 
@@ -44,18 +43,15 @@ def part_errors(model: mujoco.MjModel, sim_qpos: np.ndarray, sim_qvel: np.ndarra
     """Per estimator (ESTIMATORS): the mean over frames 1.. of the summed squared hinge-velocity
     error per body part against `ref_qvel` (the reference's frames matching the simulated ones,
     all (n, nv) or (n, nq)), and the velocity term it gives. Frame 0 is the reference's own state."""
-    config = RetargetConfig()
     dofs, parts = hinge_velocity_dofs(model), hinge_parts(model)
-    sims = {
-        "instantaneous": sim_qvel,
-        "control-step": qvel_from_qpos(model, sim_qpos, 1.0 / fps, config.qvel_smooth_window, config.qvel_smooth_order),
-    }
+    ref = ref_qvel[1:, dofs]
+    sims = {"instantaneous": sim_qvel[:, dofs], "control-step": hinge_velocities(model, sim_qpos, fps, dofs)}
     out = {}
     for name, sim in sims.items():
-        d2 = (sim[1:, dofs] - ref_qvel[1:, dofs]) ** 2
+        d2 = (sim[1:] - ref) ** 2
         out[name] = {
             "error_by_part": {p: float(d2[:, parts == p].sum(axis=1).mean()) for p in PARTS},
-            "velocity_term": float(np.mean(np.exp(-k_v * d2.sum(axis=1)))),
+            "velocity_term": float(np.mean(np.exp(-k_v * velocity_error(sim[1:], ref)))),
         }
     return out
 

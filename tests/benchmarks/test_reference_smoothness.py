@@ -32,24 +32,18 @@ def test_the_high_frequency_share_is_small_for_smooth_motion_and_large_for_jitte
     assert high_frequency_share(jitter, 1.0) > 0.4
 
 
-@pytest.fixture(scope="module")
-def walk(bandai_dataset_path: Path):
-    (_, clip), = retarget_all(gather_clips([bandai_dataset_path], ClipFilter(content=("walk",), split="ref"))[:1])
-    return clip
-
-
-def test_the_reference_velocities_are_recomputed_as_the_retargeting_stored_them(walk) -> None:
+def test_the_reference_velocities_are_recomputed_as_the_retargeting_stored_them(ref_walk) -> None:
     model = load_model()
     dofs = hinge_velocity_dofs(model)
     assert len(dofs) == 48
-    np.testing.assert_allclose(hinge_velocities(model, np.asarray(walk.qpos), walk.fps, dofs), np.asarray(walk.qvel)[:, dofs], atol=1e-6)
+    np.testing.assert_allclose(hinge_velocities(model, np.asarray(ref_walk.qpos), ref_walk.fps, dofs), np.asarray(ref_walk.qvel)[:, dofs], atol=1e-6)
 
 
-def test_almost_no_smoothing_reaches_the_ceiling_and_a_frame_of_it_does_not(walk) -> None:
+def test_almost_no_smoothing_reaches_the_ceiling_and_a_frame_of_it_does_not(ref_walk) -> None:
     model = load_model()
     dofs, k_v = hinge_velocity_dofs(model), RewardConfig().velocity_scale
-    assert clip_row(model, walk, 0.05, k_v, dofs)["velocity_term_ceiling"] > 0.99
-    row = clip_row(model, walk, 1.0, k_v, dofs)
+    assert clip_row(model, ref_walk, 0.05, k_v, dofs)["velocity_term_ceiling"] > 0.99
+    row = clip_row(model, ref_walk, 1.0, k_v, dofs)
     assert 0.0 < row["velocity_term_ceiling"] < 0.99 and 0.0 < row["high_frequency_share_source"] < 1.0
 
 

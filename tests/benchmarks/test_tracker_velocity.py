@@ -6,24 +6,16 @@ import json
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 from benchmarks.reference_smoothness import PARTS, hinge_parts, hinge_velocity_dofs
 from benchmarks.tracker_velocity import ESTIMATORS, main, part_errors
-from imitation.library import ClipFilter, gather_clips, retarget_all
 from sim.humanoid import load_model
 
 
-@pytest.fixture(scope="module")
-def walk(bandai_dataset_path: Path):
-    (_, clip), = retarget_all(gather_clips([bandai_dataset_path], ClipFilter(content=("walk",), split="ref"))[:1])
-    return clip
-
-
-def test_a_simulation_on_the_reference_has_no_error_and_intra_step_noise_only_shows_instantaneously(walk) -> None:
+def test_a_simulation_on_the_reference_has_no_error_and_intra_step_noise_only_shows_instantaneously(ref_walk) -> None:
     model = load_model()
-    qpos, qvel = np.asarray(walk.qpos), np.asarray(walk.qvel)
-    exact = part_errors(model, qpos, qvel, qvel, walk.fps, 0.1)
+    qpos, qvel = np.asarray(ref_walk.qpos), np.asarray(ref_walk.qvel)
+    exact = part_errors(model, qpos, qvel, qvel, ref_walk.fps, 0.1)
     for name in ESTIMATORS:
         assert sum(exact[name]["error_by_part"].values()) < 1e-9 and exact[name]["velocity_term"] > 1 - 1e-9
     # velocity noise inside the control step (the positions still on the reference), on the ankles only
@@ -31,7 +23,7 @@ def test_a_simulation_on_the_reference_has_no_error_and_intra_step_noise_only_sh
     assert len(ankles) == 6
     noisy = qvel.copy()
     noisy[:, ankles] += np.random.default_rng(0).normal(0, 2.0, (len(qvel), 6))
-    rows = part_errors(model, qpos, noisy, qvel, walk.fps, 0.1)
+    rows = part_errors(model, qpos, noisy, qvel, ref_walk.fps, 0.1)
     inst, step = rows["instantaneous"]["error_by_part"], rows["control-step"]["error_by_part"]
     assert set(inst) == set(PARTS) and sum(step.values()) < 1e-9
     assert inst["ankles"] > 10.0 and all(inst[p] == 0.0 for p in PARTS if p != "ankles")
