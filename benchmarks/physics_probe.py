@@ -14,7 +14,6 @@ motion survives nearly every start; a piece that no body can perform, none.
 
 from __future__ import annotations
 
-import dataclasses
 import tempfile
 from pathlib import Path
 
@@ -53,7 +52,7 @@ def track_starts(library: Path, tracker: Path, starts: list[list[int]], horizon:
     from imitation.judge import track
 
     policy = load_policy(tracker)
-    env = TrackingEnv(clip_path=library, config=dataclasses.replace(policy.train_config.env, random_start=False))
+    env = TrackingEnv(clip_path=library, config=policy.train_config.env.for_evaluation())
     out = []
     try:
         for k, clip_starts in enumerate(starts):

@@ -23,7 +23,6 @@ servo chatter at 300 Hz) that no 30 Hz reference can show; and the velocity term
 from __future__ import annotations
 
 import argparse
-import dataclasses
 from pathlib import Path
 
 import mujoco
@@ -109,7 +108,7 @@ def main(argv: list[str] | None = None) -> int:
     args.work.mkdir(parents=True, exist_ok=True)
     library = save_library(args.work / "clips.npz", clips)
     policy = load_policy(args.tracker)
-    env = TrackingEnv(clip_path=library, config=dataclasses.replace(policy.train_config.env, random_start=False))
+    env = TrackingEnv(clip_path=library, config=policy.train_config.env.for_evaluation())
     policy.require_fits(env)
     k_v = policy.train_config.env.reward.velocity_scale
     record = {**header(), "tracker": str(args.tracker), "filter": {"content": list(selection.content), "split": selection.split},

@@ -17,6 +17,7 @@ The command lines build them with `cosmo.dataclass_cli` (`--timesteps`, `--env.f
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
@@ -82,10 +83,26 @@ class EnvConfig:
     start_horizon_frames: int = 60
     """"failure" start sampling: an episode counts as a failure of its start bin if it terminates
     early within this many frames of its start."""
+    push_interval_s: float | None = None
+    """Robustness training: a random horizontal kick to the root's velocity about every this many
+    seconds (each wait drawn uniformly in [0.5, 1.5] x this from the episode's start or the last
+    kick); None: no kicks. Evaluations never kick (EnvConfig.for_evaluation): they judge the policy on
+    the clip alone."""
+    push_velocity_mps: float = 0.4
+    """Largest change of the root's horizontal velocity a kick gives (m/s; direction uniform,
+    magnitude uniform in [0, this])."""
     reward: RewardConfig = field(default_factory=RewardConfig)
     """DeepMimic reward weights and scales."""
 
+    def for_evaluation(self, random_start: bool = False) -> EnvConfig:
+        """This config as evaluations use it: the given random_start and no kicks."""
+        return dataclasses.replace(self, random_start=random_start, push_interval_s=None)
+
     def __post_init__(self) -> None:
+        if self.push_interval_s is not None and not self.push_interval_s > 0:
+            raise ImitationConfigError(f"env push_interval_s must be > 0 (or none: no kicks), got {self.push_interval_s}")
+        if not self.push_velocity_mps >= 0:
+            raise ImitationConfigError(f"env push_velocity_mps must be >= 0, got {self.push_velocity_mps}")
         if self.physics_hz < 1:
             raise ImitationConfigError(f"env physics_hz must be >= 1, got {self.physics_hz}")
         if self.contact_check not in ("substep", "control_step"):

@@ -28,7 +28,10 @@ reaches. The reference is the humanoid itself posed at the clip's qpos (body ori
 centre of mass by MuJoCo kinematics), not the clip's mocap joint positions, so a perfect tracker
 scores 1 whatever the retargeting residual.
 
-info, every step: frame, mean_body_distance_m, and reward_<term> for total, pose, velocity,
+Kicks (EnvConfig.push_interval_s, training only): a random horizontal velocity added to the root
+at random frames, before the step's physics; info["pushed"] says whether the step began with one.
+
+info, every step: frame, pushed, mean_body_distance_m, and reward_<term> for total, pose, velocity,
 end_effector, com. At the episode's end also info["tracking"]: the episode's TrackingMetrics as a
 dict (imitation.metrics).
 """
@@ -164,6 +167,7 @@ class TrackingEnv(gym.Env):
 
         self.frame = 0
         self.start_frame = 0
+        self._next_push_frame: int | None = None
         self._sim_state: BodyState | None = None
         self._episode: dict[str, list] = {}
         self._renderer = None
@@ -192,6 +196,7 @@ class TrackingEnv(gym.Env):
         self.data.ctrl[:] = np.clip(self.reference.ctrl[start], self.ctrl_low, self.ctrl_high)
         mujoco.mj_forward(self.model, self.data)
         self.frame = self.start_frame = start
+        self._next_push_frame = self._draw_push_frame() if self.config.push_interval_s is not None else None
         self._sim_state = self._read_state()
         self._episode = {name: [] for name in TERM_NAMES}
         self._episode["sim_pos_w"] = [self._sim_state.pos_w]
@@ -241,6 +246,23 @@ class TrackingEnv(gym.Env):
         b = int(self.np_random.choice(len(self._start_failure[self.clip_index]), p=self.start_probabilities(self.clip_index)))
         lo = b * self.config.start_bin_frames
         return int(self.np_random.integers(lo, min(lo + self.config.start_bin_frames, last)))
+
+    def _draw_push_frame(self) -> int:
+        """The frame of the next kick: uniformly 0.5-1.5 push intervals after the current frame."""
+        assert self.config.push_interval_s is not None
+        wait_s = self.config.push_interval_s * self.np_random.uniform(0.5, 1.5)
+        return self.frame + max(1, int(round(wait_s * self.clip.fps)))
+
+    def _maybe_push(self) -> bool:
+        """EnvConfig.push_interval_s: at the drawn frame, add a random horizontal velocity to the
+        root (world x, y; a uniform direction, a magnitude uniform up to push_velocity_mps)."""
+        if self._next_push_frame is None or self.frame < self._next_push_frame:
+            return False
+        angle = self.np_random.uniform(0.0, 2.0 * np.pi)
+        speed = self.np_random.uniform(0.0, self.config.push_velocity_mps)
+        self.data.qvel[0:2] += speed * np.array([np.cos(angle), np.sin(angle)])
+        self._next_push_frame = self._draw_push_frame()
+        return True
 
     def _record_outcome(self, failed: bool) -> None:
         rate = self.config.failure_ema
@@ -374,6 +396,7 @@ def step_tracking_envs(envs: list[TrackingEnv], actions: np.ndarray) -> tuple[np
     else:
         targets = first.ctrl_low + 0.5 * (action + 1.0) * (first.ctrl_high - first.ctrl_low)
     ctrl = np.clip(targets, first.ctrl_low, first.ctrl_high)
+    pushed = [env._maybe_push() for env in envs]
     contacts = [env._simulate(c) for env, c in zip(envs, ctrl)]
     datas = [env.data for env in envs]
     for env in envs:
@@ -413,5 +436,6 @@ def step_tracking_envs(envs: list[TrackingEnv], actions: np.ndarray) -> tuple[np
         terminated[i], truncated[i], info = env._conclude(
             body_state_at(sim, i), {k: float(batch_terms[k][i]) for k in TERM_NAMES}, float(distance[i]), contacts[i], bool(unstable[i])
         )
+        info["pushed"] = pushed[i]
         infos.append(info)
     return obs, rewards, terminated, truncated, infos

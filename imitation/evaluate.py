@@ -23,7 +23,6 @@ import os
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 import argparse
-import dataclasses
 import json
 import pickle
 import sys
@@ -152,7 +151,7 @@ def evaluate(run_dir: Path, config: EvalConfig) -> dict:
     policy = load_policy(run_dir, config.model)
     run, clip_info, model_path, model, stats = policy.run, policy.clip_info, policy.model_path, policy.model, policy.stats
     clips_path = config.clip if config.clip is not None else run.require_clips()
-    env_config = dataclasses.replace(policy.train_config.env, random_start=config.random_start)
+    env_config = policy.train_config.env.for_evaluation(random_start=config.random_start)
     env = TrackingEnv(clip_path=clips_path, config=env_config)
     policy.require_fits(env)
     model.set_random_seed(config.seed)

@@ -15,6 +15,8 @@ import argparse
 import shutil
 import sys
 import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 from stable_baselines3 import PPO
@@ -24,8 +26,9 @@ from imitation.errors import ImitationError, RunFolderError
 from imitation.run_folder import RunFolder
 
 
-def plot_learning_curve(csv_path: Path, png_path: Path, title: str) -> Path:
-    """Return, length and success of a run's evaluations and training episodes against samples."""
+def plot_learning_curve(csv_path: Path, png_path: Path, title: str, mark_samples: int | None = None) -> Path:
+    """Return, length and success of a run's evaluations and training episodes against samples
+    (a dotted vertical line at `mark_samples`, if given)."""
     from matplotlib.figure import Figure
 
     rows = read_curve(csv_path)
@@ -37,6 +40,8 @@ def plot_learning_curve(csv_path: Path, png_path: Path, title: str) -> Path:
                               ("train_normalized_return", "--", "training episodes (random starts): return"),
                               ("train_success_rate", ":", "training episodes: success")):  # fmt: skip
         ax.plot(s, [r[key] for r in rows], ls=style, label=label)
+    if mark_samples is not None:
+        ax.axvline(mark_samples, color="grey", ls=":", lw=1)
     ax.set_xlabel("PPO samples")
     ax.set_ylim(0, 1)
     ax.grid(alpha=0.3)
@@ -46,29 +51,45 @@ def plot_learning_curve(csv_path: Path, png_path: Path, title: str) -> Path:
     return png_path
 
 
-def export_policy(run_dir: Path, out: Path) -> Path:
-    """Copy the shippable part of a finished run to `out` (module docstring); returns `out`."""
-    run = RunFolder(Path(run_dir).resolve())
-    model_path, stats_path = run.model_files("final")
+@contextmanager
+def staged_policy_folder(out: Path) -> Iterator[RunFolder]:
+    """A fresh run folder to fill; on leaving the block it replaces `out` whole (renamed into place),
+    and on an error nothing of `out` changes."""
     out = Path(out).resolve()
     out.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=out.parent, prefix=f".{out.name}.") as tmp:
         staged = RunFolder(Path(tmp) / out.name)
         staged.root.mkdir()
-        model = PPO.load(str(model_path), device="cpu")
-        policy = model.policy
-        policy.optimizer = policy.optimizer_class(policy.parameters(), lr=model.lr_schedule(1.0), **policy.optimizer_kwargs)
-        model.save(str(staged.final_model))
+        yield staged
+        if out.exists():
+            out.rename(Path(tmp) / "previous")
+        staged.root.rename(out)
+
+
+def save_without_optimizer(model: PPO, path: Path) -> None:
+    """Save the PPO model with a fresh optimizer (its moment estimates are not worth shipping)."""
+    policy = model.policy
+    policy.optimizer = policy.optimizer_class(policy.parameters(), lr=model.lr_schedule(1.0), **policy.optimizer_kwargs)
+    model.save(str(path))
+
+
+def copy_learning_curve(csv_path: Path, staged: RunFolder, title: str) -> None:
+    """The run's learning_curve.csv and its plot into the staged folder, if the run has one."""
+    if csv_path.is_file():
+        shutil.copy2(csv_path, staged.learning_curve)
+        plot_learning_curve(staged.learning_curve, staged.root / "learning_curve.png", title)
+
+
+def export_policy(run_dir: Path, out: Path) -> Path:
+    """Copy the shippable part of a finished run to `out` (module docstring); returns `out`."""
+    run = RunFolder(Path(run_dir).resolve())
+    model_path, stats_path = run.model_files("final")
+    out = Path(out).resolve()
+    with staged_policy_folder(out) as staged:
+        save_without_optimizer(PPO.load(str(model_path), device="cpu"), staged.final_model)
         shutil.copy2(stats_path, staged.final_vecnormalize)
         shutil.copy2(run.config_json, staged.config_json)
-        if run.learning_curve.is_file():
-            shutil.copy2(run.learning_curve, staged.learning_curve)
-            plot_learning_curve(staged.learning_curve, staged.root / "learning_curve.png", f"training of {out.name}")
-        old = None
-        if out.exists():
-            old = Path(tmp) / "previous"
-            out.rename(old)
-        staged.root.rename(out)
+        copy_learning_curve(run.learning_curve, staged, f"training of {out.name}")
     return out
 
 

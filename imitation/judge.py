@@ -76,7 +76,7 @@ class TrackerJudge:
             raise ValueError(f"candidates must be >= 1, got {candidates}")
         self.candidates = candidates
         self.policy = load_policy(tracker)
-        self.env_config = dataclasses.replace(self.policy.train_config.env, random_start=False)
+        self.env_config = self.policy.train_config.env.for_evaluation()
 
     def verdict(self, clip: Clip, until_frame: int | None = None) -> Verdict:
         """Roll the policy out on `clip` from frame 0 up to `until_frame` (default: the clip's last frame)."""

@@ -25,14 +25,15 @@ from cosmo.dataclass_cli import from_dict, to_dict
 from imitation.config import ModelChoice, TrainConfig
 from imitation.errors import ImitationConfigError, RunFolderError
 
-CONFIG_VERSION = 8
+CONFIG_VERSION = 9
 #: What each older config.json version lacks, and the value that reproduces how it ran (per section
 #: of the train config, None for its top level): version 1 predates ppo.learning_rate_schedule,
 #: when the learning rate was always constant; version 2 predates env.physics_hz and
 #: env.contact_check (300 Hz, the contact checked every substep); version 3 predates env_groups
 #: (stable-baselines3's synchronous collection); version 4 predates max_wall_s (no limit); version 5
 #: predates env.start_sampling (start frames drawn uniformly); version 6 predates batched_step (each
-#: worker's environments stepped one at a time); version 7 predates act_in_workers (the learner acting).
+#: worker's environments stepped one at a time); version 7 predates act_in_workers (the learner acting);
+#: version 8 predates env.push_interval_s (no kicks).
 MIGRATIONS: dict[int, dict[str | None, dict]] = {
     1: {"ppo": {"learning_rate_schedule": "constant"}},
     2: {"env": {"physics_hz": 300, "contact_check": "substep"}},
@@ -41,6 +42,7 @@ MIGRATIONS: dict[int, dict[str | None, dict]] = {
     5: {"env": {"start_sampling": "uniform", "start_bin_frames": 30, "start_horizon_frames": 60}},
     6: {None: {"batched_step": False}},
     7: {None: {"act_in_workers": False}},
+    8: {"env": {"push_interval_s": None, "push_velocity_mps": 0.4}},
 }
 _CHECKPOINT = re.compile(r"rl_model_(\d+)_steps\.zip$")
 

@@ -253,7 +253,7 @@ def train(config: TrainConfig, overrides: dict | None = None) -> RunFolder:
     eval_path, eval_episodes, eval_steps = _eval_possible_steps(run, config)
 
     venv = make_vec_env(run.tracking_clips, config.env, config.envs, config.workers, config.env_groups, config.batched_step)
-    eval_env_config = dataclasses.replace(config.env, random_start=False)
+    eval_env_config = config.env.for_evaluation()
     eval_venv = VecNormalize(
         DummyVecEnv([make_env_fn(eval_path, eval_env_config)]),
         training=False,

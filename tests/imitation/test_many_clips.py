@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -11,12 +12,13 @@ from stable_baselines3.common.env_checker import check_env
 
 from cosmo.data.clip import Clip, save_clip
 from imitation import train
+from imitation.callbacks import read_curve
 from imitation.config import EnvConfig, EvalConfig
 from imitation.env import TrackingEnv
-from imitation.errors import ClipTooShortError, ImitationConfigError
+from imitation.errors import ClipTooShortError, ImitationConfigError, ImitationError
 from imitation.evaluate import evaluate
 from imitation.library import ClipFilter, ClipSelectionError, gather_clips, load_library, retarget_all, save_library
-from imitation.run_folder import RunFolder, read_run_config
+from imitation.run_folder import RunFolder, read_run_config, trained_samples
 
 SMALL = ["--ppo.n-steps", "128", "--ppo.batch-size", "64", "--ppo.n-epochs", "2",
          "--ppo.policy-layers", "64", "64", "--ppo.value-layers", "64", "64"]  # fmt: skip
@@ -188,6 +190,22 @@ def test_train_on_three_clips_evaluate_resume_and_fine_tune(small_dataset_path: 
                        "--envs", "1", "--eval-every", "128", "--no-progress-bar", "--no-tensorboard"]) == 0  # fmt: skip
     tuned_config, _ = read_run_config(RunFolder(tuned))
     assert tuned_config.ppo.policy_layers == (64, 64) and tuned_config.init == out.resolve()
+    # WiSE-FT: the ends of the mix are the two policies themselves; only a policy's own fine-tune mixes
+    from imitation.interpolate import interpolate_policies
+
+    tuned_result = evaluate(tuned, EvalConfig(clip=one, episodes=1))
+    for alpha, expected in ((0.0, result), (1.0, tuned_result)):
+        mixed = interpolate_policies(out, tuned, alpha, tmp_path / f"mixed{alpha:g}")
+        got = evaluate(mixed, EvalConfig(clip=one, episodes=1))
+        assert got["summary"]["normalized_return"] == pytest.approx(expected["summary"]["normalized_return"])
+    assert read_run_config(RunFolder(mixed))[1]["init_model_sha256"] and "interpolation" in json.loads((mixed / "config.json").read_text())
+    assert trained_samples(mixed / "final_model.zip") == trained_samples(run.final_model) + trained_samples(tuned / "final_model.zip")
+    assert len(read_curve(mixed / "learning_curve.csv")) == len(read_curve(run.learning_curve)) + len(read_curve(tuned / "learning_curve.csv"))
+    with pytest.raises(ImitationError, match="was not fine-tuned from"):
+        interpolate_policies(tuned, out, 0.5, tmp_path / "wrong_way")
+    with pytest.raises(ImitationError, match=r"alpha must be in \[0, 1\]"):
+        interpolate_policies(out, tuned, 1.5, tmp_path / "bad_alpha")
+    assert not (tmp_path / "wrong_way").exists() and not (tmp_path / "bad_alpha").exists()
 
 
 def test_worker_vec_env_steps_like_a_dummy_vec_env(library) -> None:
