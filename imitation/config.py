@@ -205,6 +205,9 @@ class TrainConfig:
     """--clips datasets: style labels to keep (several, or comma-separated; none: every style)."""
     split: Split = "train"
     """--clips datasets: "train" (D_T), "ref" (D_R, the held-out bank) or "all"."""
+    mirror: bool = False
+    """--clips: also train on every clip's left-right mirror image (imitation.library.mirrored,
+    named NAME_mirror, retargeted like the others): twice the motion, both handednesses of every gait."""
     eval_clips: int = 8
     """--clips: how many of the library's clips (evenly spread) the periodic evaluation tracks
     from frame 0 (each --eval-episodes times)."""

@@ -105,6 +105,25 @@ def gather_clips(sources: list[Path], selection: ClipFilter = ClipFilter()) -> l
     return out
 
 
+MIRROR_SUFFIX = "_mirror"
+
+
+def mirrored(clip: Clip) -> Clip:
+    """The clip's left-right mirror image: reflected through the world's x-z plane (y -> -y) with
+    the l_ and r_ joints and the feet's contacts swapped; a real motion of the other handedness.
+    No qpos: it is retargeted like any new clip."""
+    from cosmo.models.batches import mirror
+
+    positions, contacts = (mirror(clip.positions), None) if clip.contacts is None else mirror(clip.positions, clip.contacts)
+    return Clip(positions=positions.astype(np.float32), fps=clip.fps, method=clip.method,
+                meta={**clip.meta, "mirrored": not clip.meta.get("mirrored", False)}, contacts=contacts)  # fmt: skip
+
+
+def with_mirrors(clips: list[tuple[str, Clip]]) -> list[tuple[str, Clip]]:
+    """The clips, then each one's mirror image named NAME_mirror."""
+    return [*clips, *((f"{n}{MIRROR_SUFFIX}", mirrored(c)) for n, c in clips)]
+
+
 def retarget_all(
     clips: list[tuple[str, Clip]], workers: int = 1, retarget_config: RetargetConfig | None = None
 ) -> list[tuple[str, Clip]]:

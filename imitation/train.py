@@ -38,7 +38,7 @@ from imitation.clip_source import ensure_retargeted, file_sha256
 from imitation.config import EnvConfig, TrainConfig
 from imitation.env import TrackingEnv
 from imitation.errors import ImitationConfigError, ImitationError, RunFolderError
-from imitation.library import ClipFilter, gather_clips, load_library, retarget_all, save_library
+from imitation.library import ClipFilter, gather_clips, load_library, retarget_all, save_library, with_mirrors
 from imitation.pipelined_ppo import PipelinedPPO
 from imitation.run_folder import RunFolder, read_run_config, write_run_config
 from imitation.tracking_vec_env import TrackingVecEnv
@@ -128,7 +128,8 @@ def build_ppo(config: TrainConfig, env: VecEnv, run: RunFolder, algorithm: type[
 def _clip_library(config: TrainConfig, run: RunFolder) -> dict:
     """Gather, retarget and save the --clips library (and its evaluation subset); their provenance."""
     selection = ClipFilter(content=config.content, style=config.style, split=config.split)
-    clips = retarget_all(gather_clips(list(config.clips), selection), config.retarget_workers)
+    gathered = gather_clips(list(config.clips), selection)
+    clips = retarget_all(with_mirrors(gathered) if config.mirror else gathered, config.retarget_workers)
     save_library(run.library, clips)
     picks = np.unique(np.linspace(0, len(clips) - 1, min(config.eval_clips, len(clips))).round().astype(int))
     save_library(run.eval_library, [clips[i] for i in picks])
