@@ -21,9 +21,10 @@ from pathlib import Path
 
 from stable_baselines3 import PPO
 
-from imitation.callbacks import read_curve
+from imitation.callbacks import read_curve, write_curve
+from imitation.clip_source import file_sha256
 from imitation.errors import ImitationError, RunFolderError
-from imitation.run_folder import RunFolder
+from imitation.run_folder import RunFolder, read_run_config, trained_samples
 
 
 def plot_learning_curve(csv_path: Path, png_path: Path, title: str, mark_samples: int | None = None) -> Path:
@@ -80,16 +81,54 @@ def copy_learning_curve(csv_path: Path, staged: RunFolder, title: str) -> None:
         plot_learning_curve(staged.learning_curve, staged.root / "learning_curve.png", title)
 
 
+def joined_curves(start: list[dict[str, float]], tuned: list[dict[str, float]], start_samples: int) -> list[dict[str, float]]:
+    """The start run's learning-curve rows, then the tuned run's with its samples offset by the
+    start's `start_samples` and its wall time by the start's last row."""
+    wall_s = start[-1]["wall_s"] if start else 0.0
+    return [*start, *({**r, "samples": r["samples"] + start_samples, "wall_s": r["wall_s"] + wall_s} for r in tuned)]
+
+
+
+def init_history(run: RunFolder) -> tuple[RunFolder, int] | None:
+    """For a run fine-tuned with --init: (the init's run folder, its trained samples), checked to
+    be the very model the run started from (the sha256 its config recorded); None for a run
+    trained from scratch. An error when the init folder is gone or holds another model since."""
+    config, info = read_run_config(run)
+    if config.init is None:
+        return None
+    init = RunFolder(Path(config.init))
+    model, _ = init.model_files("final")
+    if file_sha256(model) != info.get("init_model_sha256"):
+        raise RunFolderError(
+            f"{run.root} was fine-tuned from {init.root}, whose model has changed since (sha256 {file_sha256(model)[:12]}..., "
+            f"the run recorded {str(info.get('init_model_sha256'))[:12]}...): its training history cannot be joined"
+        )
+    return init, trained_samples(model)
+
+
 def export_policy(run_dir: Path, out: Path) -> Path:
-    """Copy the shippable part of a finished run to `out` (module docstring); returns `out`."""
+    """Copy the shippable part of a finished run to `out` (module docstring); returns `out`. A run
+    fine-tuned with --init is exported with its whole history: its model records the init's samples
+    and its own together, and its learning curve is the init's followed by its own (offset; the plot
+    marks where the fine-tune began)."""
     run = RunFolder(Path(run_dir).resolve())
     model_path, stats_path = run.model_files("final")
+    history = init_history(run)
     out = Path(out).resolve()
     with staged_policy_folder(out) as staged:
-        save_without_optimizer(PPO.load(str(model_path), device="cpu"), staged.final_model)
+        model = PPO.load(str(model_path), device="cpu")
+        if history is not None:
+            model.num_timesteps += history[1]
+        save_without_optimizer(model, staged.final_model)
         shutil.copy2(stats_path, staged.final_vecnormalize)
         shutil.copy2(run.config_json, staged.config_json)
-        copy_learning_curve(run.learning_curve, staged, f"training of {out.name}")
+        if history is not None and history[0].learning_curve.is_file() and run.learning_curve.is_file():
+            write_curve(staged.learning_curve, joined_curves(read_curve(history[0].learning_curve), read_curve(run.learning_curve), history[1]))
+            plot_learning_curve(staged.learning_curve, staged.root / "learning_curve.png",
+                                f"training of {out.name} (fine-tuned from {history[0].root.name} at the dotted line)",
+                                mark_samples=history[1])  # fmt: skip
+        else:
+            copy_learning_curve(run.learning_curve, staged, f"training of {out.name}")
     return out
 
 

@@ -33,7 +33,7 @@ from cosmo.dataclass_cli import to_dict
 from imitation.callbacks import read_curve, write_curve
 from imitation.clip_source import file_sha256
 from imitation.errors import ImitationError, RunFolderError
-from imitation.export import plot_learning_curve, save_without_optimizer, staged_policy_folder
+from imitation.export import joined_curves, plot_learning_curve, save_without_optimizer, staged_policy_folder
 from imitation.run_folder import RunFolder, read_run_config, trained_samples
 
 #: EnvConfig fields that define what the policy sees and what its actions mean: they must agree.
@@ -73,13 +73,6 @@ def _read_stats(path: Path) -> VecNormalize:
     if not isinstance(stats, VecNormalize):
         raise RunFolderError(f"{path} does not hold VecNormalize statistics")
     return stats
-
-
-def joined_curves(start: list[dict[str, float]], tuned: list[dict[str, float]], start_samples: int) -> list[dict[str, float]]:
-    """The start run's learning-curve rows, then the tuned run's with its samples offset by the
-    start's `start_samples` and its wall time by the start's last row."""
-    wall_s = start[-1]["wall_s"] if start else 0.0
-    return [*start, *({**r, "samples": r["samples"] + start_samples, "wall_s": r["wall_s"] + wall_s} for r in tuned)]
 
 
 def _write_stats(stats: VecNormalize, path: Path) -> None:

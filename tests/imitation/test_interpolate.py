@@ -8,7 +8,8 @@ import torch
 from stable_baselines3.common.running_mean_std import RunningMeanStd
 
 from imitation.errors import ImitationError
-from imitation.interpolate import joined_curves, mix_obs_statistics, mix_state_dicts
+from imitation.export import joined_curves
+from imitation.interpolate import mix_obs_statistics, mix_state_dicts
 
 
 def test_the_mix_is_linear_in_alpha_and_keeps_integer_buffers() -> None:

@@ -190,6 +190,10 @@ def test_train_on_three_clips_evaluate_resume_and_fine_tune(small_dataset_path: 
                        "--envs", "1", "--eval-every", "128", "--no-progress-bar", "--no-tensorboard"]) == 0  # fmt: skip
     tuned_config, _ = read_run_config(RunFolder(tuned))
     assert tuned_config.ppo.policy_layers == (64, 64) and tuned_config.init == out.resolve()
+    # exported, the fine-tune carries its whole history: the init's samples and curve, then its own
+    exported = export_policy(tuned, tmp_path / "tuned_export")
+    assert trained_samples(exported / "final_model.zip") == trained_samples(run.final_model) + trained_samples(tuned / "final_model.zip")
+    assert len(read_curve(exported / "learning_curve.csv")) == len(read_curve(run.learning_curve)) + len(read_curve(tuned / "learning_curve.csv"))
     # WiSE-FT: the ends of the mix are the two policies themselves; only a policy's own fine-tune mixes
     from imitation.interpolate import interpolate_policies
 
