@@ -193,12 +193,19 @@ def bound_fraction(summary: dict) -> str:
     return f"{summary['action_bound_fraction']:.3f}" if "action_bound_fraction" in summary else "-"
 
 
+def training_clips(info: dict) -> str:
+    """"N D_T clips", or with mirror images in the library "N D_T clips and their N mirror images"."""
+    if info.get("mirror"):
+        return f"{info['n_clips'] // 2} D_T clips and their {info['n_clips'] // 2} mirror images"
+    return f"{info['n_clips']} D_T clips"
+
+
 def markdown(record: dict) -> str:
     lines = [
         "# The general walking tracker (`models/tracker`)",
         "",
         f"`{record['command']}` — {record['date']}, commit {record['commit']}, {record['machine']['cpu']} "
-        f"({record['machine']['cores']} cores). Tracker: {record['tracker_info']['n_clips']} D_T clips "
+        f"({record['machine']['cores']} cores). Tracker: {training_clips(record['tracker_info'])} "
         f"({', '.join(record['tracker_info']['filter']['content'])}, all styles), {record['tracker_samples']:,} PPO samples, "
         f"{record['tracker_wall_h']:.2f} h of training.",
         "",
@@ -284,7 +291,7 @@ def main(argv: list[str] | None = None) -> int:
     info = read_run_config(tracker)[1]
     curve = read_curve(tracker.learning_curve)
     groups = group_clips(args.data, args.models, args.work / "cache", args.cosmo_clips)
-    record = {**header(), "tracker": str(args.tracker), "tracker_info": {k: info[k] for k in ("n_clips", "n_frames", "filter")},
+    record = {**header(), "tracker": str(args.tracker), "tracker_info": {**{k: info[k] for k in ("n_clips", "n_frames", "filter")}, "mirror": read_run_config(tracker)[0].mirror},
               "tracker_samples": trained_samples(tracker.model_files("final")[0]), "tracker_wall_h": (curve[-1]["wall_s"] / 3600) if curve else 0.0,
               "tracker_curve": curve, "zero_shot": zero_shot(args.tracker, groups, args.work)}  # fmt: skip
     if args.finetune_budget:
