@@ -27,10 +27,10 @@ else
   data=()
 fi
 echo "[demo] 2/6 generating a 480-frame COSMO sequence between two held-out states, each reference drawn"
-echo "       again (up to 16 times) until the shipped tracker performs the clip to its end (--physics-check)"
+echo "       again (up to 64 times) until the shipped tracker performs the clip to its end (--physics-check)"
 $py -m cosmo.generate "${data[@]}" --models models \
     --start dataset-2_walk_normal_004:30 --end dataset-2_walk_active_004:60 --refs 3 --seed 0 \
-    --physics-check models/tracker --out "$out/generated.npz"
+    --physics-check models/tracker --candidates 64 --out "$out/generated.npz"
 echo "[demo] 3/6 retargeting it onto the humanoid (IK with mink)"
 $py -m sim.retarget "$out/generated.npz" --out "$out/generated_qpos.npz"
 echo "[demo] 4/6 plausibility metrics"
