@@ -22,6 +22,7 @@ weigh robustness: a policy that recovers from wherever the clip puts it scores t
 from __future__ import annotations
 
 import argparse
+import multiprocessing
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
@@ -63,10 +64,11 @@ def score_policy(run: Path, library: Path, random_starts: int, seed: int) -> dic
     t0 = time.perf_counter()
     frame0 = evaluate(run, EvalConfig(clip=library, episodes=1))
     starts = evaluate(run, EvalConfig(clip=library, episodes=random_starts, random_start=True, seed=seed))
+    names = [n for n, _ in load_library(library)]
+    by_clip = [result["per_clip"] or {names[0]: result["summary"]} for result in (frame0, starts)]  # one clip: no per_clip
     per_clip = {}
-    for name in frame0["per_clip"] or {"clip": frame0["summary"]}:
-        f = (frame0["per_clip"] or {"clip": frame0["summary"]})[name]
-        r = (starts["per_clip"] or {"clip": starts["summary"]})[name]
+    for name in names:
+        f, r = by_clip[0][name], by_clip[1][name]
         per_clip[name] = {"frame0_return": f["normalized_return"], "frame0_success": f["success_rate"],
                           "random_start_return": r["normalized_return"], "random_start_success": r["success_rate"],
                           "score": 0.5 * (f["normalized_return"] + r["normalized_return"])}  # fmt: skip
@@ -141,8 +143,11 @@ def main(argv: list[str] | None = None) -> int:
         raise SystemExit(f"validation file(s) not found: {missing}")
     library = validation_library([Path(f) for f in files], args.work)
     jobs = [(args.start, args.tuned, a, args.work, library, args.random_starts, args.seed) for a in alphas]
-    with ProcessPoolExecutor(max_workers=max(1, args.workers)) as pool:
-        rows = dict(pool.map(_mix_and_score, jobs))
+    if args.workers <= 1:
+        rows = dict(map(_mix_and_score, jobs))
+    else:  # spawned, not forked: a fork of a process that has run torch can deadlock in the child
+        with ProcessPoolExecutor(max_workers=args.workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+            rows = dict(pool.map(_mix_and_score, jobs))
     record = {**header(), "start": str(args.start), "tuned": str(args.tuned), "validation": [str(f) for f in files],
               "clip_names": [n for n, _ in load_library(library)], "random_starts": args.random_starts, "seed": args.seed,
               "alphas": {f"{a:g}": r for a, r in rows.items()}, "winner": winner(rows)}  # fmt: skip
