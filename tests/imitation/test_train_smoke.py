@@ -156,8 +156,16 @@ def test_a_version_1_run_config_reads_as_it_ran(run_dir: Path, tmp_path: Path) -
     old = tmp_path / "old_run"
     shutil.copytree(run_dir, old)
     record = json.loads((old / "config.json").read_text())
-    assert record["version"] == 8 and record["train"]["env_groups"] == 1 and record["train"]["max_wall_s"] is None
+    assert record["version"] == 10 and record["train"]["env_groups"] == 1 and record["train"]["max_wall_s"] is None
     assert record["train"]["batched_step"] is True and record["train"]["act_in_workers"] is True
+    del record["train"]["mirror"]
+    record["version"] = 9  # version 9 predates mirror: no mirror images
+    (old / "config.json").write_text(json.dumps(record))
+    assert read_run_config(RunFolder(old))[0].mirror is False
+    del record["train"]["env"]["push_interval_s"], record["train"]["env"]["push_velocity_mps"]
+    record["version"] = 8  # version 8 predates the kicks: none
+    (old / "config.json").write_text(json.dumps(record))
+    assert read_run_config(RunFolder(old))[0].env.push_interval_s is None
     del record["train"]["act_in_workers"]
     record["version"] = 7  # version 7 predates act_in_workers: the learner acted
     (old / "config.json").write_text(json.dumps(record))
