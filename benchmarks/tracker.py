@@ -288,10 +288,10 @@ def main(argv: list[str] | None = None) -> int:
     ensure_dataset(args.data, args.mocap)
     args.work.mkdir(parents=True, exist_ok=True)
     tracker = RunFolder(args.tracker)
-    info = read_run_config(tracker)[1]
+    train_config, info = read_run_config(tracker)
     curve = read_curve(tracker.learning_curve)
     groups = group_clips(args.data, args.models, args.work / "cache", args.cosmo_clips)
-    record = {**header(), "tracker": str(args.tracker), "tracker_info": {**{k: info[k] for k in ("n_clips", "n_frames", "filter")}, "mirror": read_run_config(tracker)[0].mirror},
+    record = {**header(), "tracker": str(args.tracker), "tracker_info": {**{k: info[k] for k in ("n_clips", "n_frames", "filter")}, "mirror": train_config.mirror},
               "tracker_samples": trained_samples(tracker.model_files("final")[0]), "tracker_wall_h": (curve[-1]["wall_s"] / 3600) if curve else 0.0,
               "tracker_curve": curve, "zero_shot": zero_shot(args.tracker, groups, args.work)}  # fmt: skip
     if args.finetune_budget:

@@ -89,6 +89,13 @@ def joined_curves(start: list[dict[str, float]], tuned: list[dict[str, float]], 
 
 
 
+def write_joined_curve(start_csv: Path, tuned_csv: Path, start_samples: int, staged: RunFolder, title: str) -> None:
+    """The start run's learning curve followed by the tuned run's (joined_curves) into the staged
+    folder, with its plot marking where the second begins."""
+    write_curve(staged.learning_curve, joined_curves(read_curve(start_csv), read_curve(tuned_csv), start_samples))
+    plot_learning_curve(staged.learning_curve, staged.root / "learning_curve.png", title, mark_samples=start_samples)
+
+
 def init_history(run: RunFolder) -> tuple[RunFolder, int] | None:
     """For a run fine-tuned with --init: (the init's run folder, its trained samples), checked to
     be the very model the run started from (the sha256 its config recorded); None for a run
@@ -123,10 +130,8 @@ def export_policy(run_dir: Path, out: Path) -> Path:
         shutil.copy2(stats_path, staged.final_vecnormalize)
         shutil.copy2(run.config_json, staged.config_json)
         if history is not None and history[0].learning_curve.is_file() and run.learning_curve.is_file():
-            write_curve(staged.learning_curve, joined_curves(read_curve(history[0].learning_curve), read_curve(run.learning_curve), history[1]))
-            plot_learning_curve(staged.learning_curve, staged.root / "learning_curve.png",
-                                f"training of {out.name} (fine-tuned from {history[0].root.name} at the dotted line)",
-                                mark_samples=history[1])  # fmt: skip
+            write_joined_curve(history[0].learning_curve, run.learning_curve, history[1], staged,
+                               f"training of {out.name} (fine-tuned from {history[0].root.name} at the dotted line)")  # fmt: skip
         else:
             copy_learning_curve(run.learning_curve, staged, f"training of {out.name}")
     return out

@@ -30,10 +30,9 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import VecNormalize
 
 from cosmo.dataclass_cli import to_dict
-from imitation.callbacks import read_curve, write_curve
 from imitation.clip_source import file_sha256
 from imitation.errors import ImitationError, RunFolderError
-from imitation.export import joined_curves, plot_learning_curve, save_without_optimizer, staged_policy_folder
+from imitation.export import save_without_optimizer, staged_policy_folder, write_joined_curve
 from imitation.run_folder import RunFolder, read_run_config, trained_samples
 
 #: EnvConfig fields that define what the policy sees and what its actions mean: they must agree.
@@ -118,9 +117,8 @@ def interpolate_policies(start_dir: Path, tuned_dir: Path, alpha: float, out: Pa
         _write_stats(stats, staged.final_vecnormalize)
         staged.config_json.write_text(json.dumps(record, indent=2) + "\n")
         if start.learning_curve.is_file() and tuned.learning_curve.is_file():
-            write_curve(staged.learning_curve, joined_curves(read_curve(start.learning_curve), read_curve(tuned.learning_curve), start_samples))
-            plot_learning_curve(staged.learning_curve, staged.root / "learning_curve.png",
-                                f"{out.name}: training, then the fine-tune (mixed at alpha {alpha:g})", mark_samples=start_samples)  # fmt: skip
+            write_joined_curve(start.learning_curve, tuned.learning_curve, start_samples, staged,
+                               f"{out.name}: training, then the fine-tune (mixed at alpha {alpha:g})")
     return out
 
 
