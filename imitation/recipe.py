@@ -1,0 +1,205 @@
+"""The shipped tracker's training as one command, timed end to end.
+
+    python -m imitation.recipe --data data/bandai2.npz --out runs/tracker_recipe [--export DIR] [--max-wall-s 7200]
+
+Two trainings (imitation.train) in one folder:
+1. `base/`: one policy from scratch on the D_T walks and turns (all styles), with clips drawn by
+   failure rate (--base-timesteps samples);
+2. `mirror/`: that policy fine-tuned (--init base) on the same clips and their left-right mirror
+   images at a low learning rate (--mirror-timesteps samples, --mirror-learning-rate).
+
+`recipe.json` beside them records each phase's samples and wall-clock seconds as measured around
+the whole phase (retargeting the clips included), and their total, written after every phase. The
+same command continues an interrupted recipe: a finished phase is skipped, an unfinished one is
+resumed (--resume) and its seconds add up. `--export` writes the fine-tune with its whole history
+(imitation.export: both phases' samples, the joined learning curve).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import datetime as _dt
+import json
+import os
+import platform
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from cosmo.data.atomic import atomic_path
+from cosmo.data.errors import ClipFormatError
+from cosmo.dataclass_cli import add_arguments, from_dict, given_options, to_dict
+from imitation.config import Split, TrainConfig
+from imitation.errors import ImitationConfigError, ImitationError
+from imitation.run_folder import RunFolder, trained_samples
+from imitation.train import train
+from sim.retarget import RetargetError
+
+PHASES = ("base", "mirror")
+#: Settings that may change between invocations of one recipe folder (the rest define what is trained).
+RESUMABLE = ("export", "max_wall_s", "progress_bar")
+
+
+@dataclass(frozen=True)
+class RecipeConfig:
+    """The tracker recipe: a training from scratch, then a mirrored fine-tune from it."""
+
+    data: Path = Path("data/bandai2.npz")
+    """Motion dataset file (python -m cosmo.data build) the clips come from."""
+    content: tuple[str, ...] = ("walk", "walk-turn-left", "walk-turn-right")
+    """Content labels to train on (several, or comma-separated)."""
+    style: tuple[str, ...] = ()
+    """Style labels to train on (none: every style)."""
+    split: Split = "train"
+    """"train" (D_T), "ref" (D_R) or "all"."""
+    out: Path = Path("runs/tracker_recipe")
+    """Recipe folder: base/ and mirror/ run folders and recipe.json."""
+    base_timesteps: int = 4_500_000
+    """Samples of the training from scratch."""
+    mirror_timesteps: int = 1_500_000
+    """Samples of the fine-tune on the clips and their mirror images."""
+    mirror_learning_rate: float = 3e-5
+    """PPO learning rate of the fine-tune (the base's other PPO and env settings are kept)."""
+    seed: int = 0
+    """Seed of both trainings."""
+    envs: int = 16
+    """Parallel environments of both trainings."""
+    eval_every: int = 100_000
+    """Samples between the periodic evaluations (learning-curve points) of both trainings."""
+    max_wall_s: float | None = None
+    """Wall-clock budget of the whole recipe in seconds, over all invocations (none: no limit):
+    the base gets its share by samples, the fine-tune what is left; a phase that its share stops is
+    exported as it stands."""
+    export: Path | None = None
+    """Write the finished fine-tune here with its whole history (replaced if it exists)."""
+    progress_bar: bool = False
+    """Show the trainings' progress bars."""
+
+    def __post_init__(self) -> None:
+        if self.base_timesteps < 1 or self.mirror_timesteps < 1:
+            raise ImitationConfigError(f"base_timesteps and mirror_timesteps must be >= 1, got {self.base_timesteps}, {self.mirror_timesteps}")
+        if not self.mirror_learning_rate > 0:
+            raise ImitationConfigError(f"mirror_learning_rate must be > 0, got {self.mirror_learning_rate}")
+        if self.max_wall_s is not None and not self.max_wall_s > 0:
+            raise ImitationConfigError(f"max_wall_s must be > 0 seconds (or none), got {self.max_wall_s}")
+        if not Path(self.data).is_file():
+            raise FileNotFoundError(f"motion dataset not found: {self.data} (build it with python -m cosmo.data build)")
+
+
+def phase_config(recipe: RecipeConfig, phase: str) -> tuple[TrainConfig, dict]:
+    """(TrainConfig, the options "given" to imitation.train) of one phase of the recipe."""
+    out = Path(recipe.out).resolve()
+    common = {"clips": [str(Path(recipe.data).resolve())], "content": list(recipe.content), "style": list(recipe.style),
+              "split": recipe.split, "seed": recipe.seed, "envs": recipe.envs, "eval_every": recipe.eval_every,
+              "progress_bar": recipe.progress_bar, "out": str(out / phase)}  # fmt: skip
+    if phase == "base":
+        given = {**common, "timesteps": recipe.base_timesteps, "env": {"clip_sampling": "failure"}}
+    elif phase == "mirror":
+        given = {**common, "timesteps": recipe.mirror_timesteps, "init": str(out / "base"), "mirror": True,
+                 "ppo": {"learning_rate": recipe.mirror_learning_rate}}  # fmt: skip
+    else:
+        raise ImitationConfigError(f"unknown recipe phase {phase!r}; the phases are {list(PHASES)}")
+    return from_dict(TrainConfig, given, "train", ImitationConfigError), given
+
+
+def as_json(recipe: RecipeConfig) -> dict:
+    """The recipe's settings as recipe.json holds them (paths as strings, tuples as lists)."""
+    return json.loads(json.dumps(to_dict(recipe), default=str))
+
+
+def read_record(recipe: RecipeConfig) -> dict:
+    """The recipe folder's recipe.json (a fresh record when there is none); an error when it was
+    started with other settings (each difference named)."""
+    path = Path(recipe.out) / "recipe.json"
+    mine = {k: v for k, v in as_json(recipe).items() if k not in RESUMABLE}
+    if not path.is_file():
+        return {"recipe": as_json(recipe), "phases": {}}
+    record = json.loads(path.read_text())
+    saved = {k: v for k, v in record["recipe"].items() if k not in RESUMABLE}
+    changed = {k: (saved.get(k), mine.get(k)) for k in sorted(set(saved) | set(mine)) if saved.get(k) != mine.get(k)}
+    if changed:
+        what = "; ".join(f"{k}: saved {o!r}, given {n!r}" for k, (o, n) in changed.items())
+        raise ImitationConfigError(f"{path} was started with other settings ({what}); only {list(RESUMABLE)} may change")
+    return record
+
+
+def write_record(recipe: RecipeConfig, record: dict) -> None:
+    phases = record["phases"].values()
+    record["total_wall_s"] = sum(p["wall_s"] for p in phases)
+    record["total_samples"] = sum(p["samples"] for p in phases)
+    with atomic_path(Path(recipe.out) / "recipe.json") as tmp:
+        tmp.write_text(json.dumps(record, indent=2, default=str) + "\n")
+
+
+def phase_limit(recipe: RecipeConfig, record: dict, phase: str) -> float | None:
+    """Seconds the phase may still run under --max-wall-s (None: no limit)."""
+    if recipe.max_wall_s is None:
+        return None
+    spent = {p: v["wall_s"] for p, v in record["phases"].items()}
+    if phase == "base":
+        share = recipe.base_timesteps / (recipe.base_timesteps + recipe.mirror_timesteps)
+        return recipe.max_wall_s * share - spent.get("base", 0.0)
+    return recipe.max_wall_s - sum(spent.values())
+
+
+def run_phase(recipe: RecipeConfig, record: dict, phase: str) -> None:
+    """Train (or continue) one phase and add its samples and seconds to the record."""
+    config, given = phase_config(recipe, phase)
+    run = RunFolder(Path(config.out))
+    entry = record["phases"].setdefault(phase, {"run": str(run.root), "samples": 0, "wall_s": 0.0, "invocations": 0})
+    if run.final_model.is_file() and trained_samples(run.final_model) >= config.timesteps:
+        print(f"[recipe] {phase}: finished already ({trained_samples(run.final_model)} samples, {entry['wall_s']:.0f} s)", flush=True)
+        return
+    limit = phase_limit(recipe, record, phase)
+    if limit is not None and limit <= 0:
+        print(f"[recipe] {phase}: the --max-wall-s budget is spent; not trained further", flush=True)
+        return
+    if run.config_json.is_file():  # an interrupted phase: the same command continues it
+        given = {"out": str(run.root), "resume": True, "timesteps": config.timesteps, "progress_bar": recipe.progress_bar}
+        config = dataclasses.replace(config, resume=True)
+    if limit is not None:
+        given["max_wall_s"] = limit
+        config = dataclasses.replace(config, max_wall_s=limit)
+    print(f"[recipe] {phase}: training to {config.timesteps} samples in {run.root}"
+          + (f" (at most {limit:.0f} s)" if limit is not None else ""), flush=True)  # fmt: skip
+    t0 = time.perf_counter()
+    train(config, given)
+    entry["wall_s"] += time.perf_counter() - t0
+    entry["samples"] = trained_samples(run.final_model)
+    entry["invocations"] += 1
+    write_record(recipe, record)
+
+
+def train_recipe(recipe: RecipeConfig) -> dict:
+    """Run (or continue) the recipe; returns its record (recipe.json)."""
+    record = read_record(recipe)
+    record.setdefault("started", _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"))
+    record["machine"] = {"cpu": platform.processor() or platform.machine(), "cores": os.cpu_count()}
+    for phase in PHASES:
+        run_phase(recipe, record, phase)
+    if recipe.export is not None:
+        from imitation.export import export_policy
+
+        record["export"] = str(export_policy(Path(recipe.out) / "mirror", Path(recipe.export)))
+    write_record(recipe, record)
+    phases = ", ".join(f"{p} {v['wall_s']:.0f} s" for p, v in record["phases"].items())
+    print(f"[recipe] {record['total_samples']} samples in {record['total_wall_s'] / 3600:.2f} h ({phases})", flush=True)
+    return record
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m imitation.recipe", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    add_arguments(parser, RecipeConfig)
+    try:
+        train_recipe(from_dict(RecipeConfig, given_options(parser.parse_args(argv)), "recipe", ImitationConfigError))
+    except (ImitationError, ClipFormatError, RetargetError, FileNotFoundError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
