@@ -65,3 +65,20 @@ def bandai_dataset_path(bandai_dir: Path, tmp_path_factory) -> Path:
 def models_dir() -> Path:
     """The shipped default weights."""
     return REPO / "models"
+
+
+#: A tiny recipe (imitation.recipe): 512 samples from scratch, 512 mirrored, on the small dataset's normal walks.
+TINY_RECIPE = ["--content", "walk", "--style", "normal", "--base-timesteps", "512", "--mirror-timesteps", "512",
+               "--envs", "4", "--eval-every", "512"]  # fmt: skip
+
+
+@pytest.fixture(scope="session")
+def tiny_recipe(small_dataset_path: Path, tmp_path_factory) -> tuple[Path, list[str]]:
+    """(recipe folder, the options that trained it), trained once per session; tests that use it
+    may continue it with the same options but must leave it finished."""
+    from imitation.recipe import main
+
+    out = tmp_path_factory.mktemp("recipe") / "recipe"
+    argv = ["--data", str(small_dataset_path), "--out", str(out), *TINY_RECIPE]
+    assert main(argv) == 0
+    return out, argv

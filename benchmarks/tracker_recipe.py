@@ -1,0 +1,105 @@
+"""Does the tracker recipe train in the 2-hour budget, end to end, and does it reach the targets?
+
+Runs (or continues, or reads when finished) the whole recipe of the shipped tracker as one measured
+run (imitation.recipe: from scratch on the D_T walks and turns, then the mirrored low-rate
+fine-tune), then scores its result and the shipped tracker side by side, in the same run, from
+frame 0 on the held-out D_R walks (one deterministic episode each, imitation.evaluate), the clips
+that item 3's targets (success >= 80 %, normalized return >= 0.65) are on. The wall-clock figure is
+the sum of the two phases as recipe.json measured them (retargeting included, evaluation not).
+
+    python benchmarks/tracker_recipe.py [--out-run runs/tracker_recipe] [--budget-h 2] [--baseline models/tracker]
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from benchmarks.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, provenance, publish
+from benchmarks.tracker import TARGET_RETURN, TARGET_SUCCESS, zero_shot
+from imitation.library import ClipFilter, gather_clips, retarget_all
+from imitation.recipe import RecipeConfig, train_recipe
+from imitation.run_folder import trained_samples
+
+HELD_OUT = "D_R walks (held out)"
+
+
+def held_out_walks(data: Path, style: tuple[str, ...], every: int) -> list:
+    """The held-out D_R walks (every `every`-th), retargeted."""
+    return retarget_all(gather_clips([data], ClipFilter(content=("walk",), style=style, split="ref"))[::every], workers=2)
+
+
+def verdict(summary: dict) -> str:
+    ok = summary["success_rate"] >= TARGET_SUCCESS and summary["normalized_return"] >= TARGET_RETURN
+    return "**meets both**" if ok else "misses"
+
+
+def markdown(record: dict) -> str:
+    r = record["recipe"]
+    total_h = r["total_wall_s"] / 3600
+    lines = [
+        "# The tracker recipe, trained end to end in one measured run",
+        "",
+        provenance(record),
+        "",
+        f"Recipe folder `{r['folder']}` (`python -m imitation.recipe`, seed {r['recipe']['seed']}); wall-clock measured around "
+        "each whole phase (retargeting the clips included), evaluation not included.",
+        "",
+        "| phase | samples | wall-clock (s) | samples/s | invocations |",
+        "|---|---:|---:|---:|---:|",
+    ]  # fmt: skip
+    for phase, p in r["phases"].items():
+        lines.append(f"| {phase} | {p['samples']:,} | {p['wall_s']:.0f} | {p['samples'] / max(p['wall_s'], 1e-9):.0f} | {p['invocations']} |")
+    within = "within" if total_h <= record["budget_h"] else "**over**"
+    lines += [f"| **total** | {r['total_samples']:,} | {r['total_wall_s']:.0f} | "
+              f"{r['total_samples'] / max(r['total_wall_s'], 1e-9):.0f} | |", "",
+              f"**{total_h:.2f} h**, {within} the {record['budget_h']:g}-h budget.", "",
+              f"Held out, from frame 0 ({record['clips']} D_R walks; targets: success >= {TARGET_SUCCESS:.0%}, "
+              f"normalized return >= {TARGET_RETURN}), side by side in this run:", "",
+              "| tracker | samples | success | normalized return | G-MPJPE (mm) | targets |", "|---|---:|---:|---:|---:|---|"]  # fmt: skip
+    for label, row in record["trackers"].items():
+        s = row["summary"]
+        lines.append(f"| {label} (`{row['path']}`) | {row['samples']:,} | {s['success_rate']:.0%} | {s['normalized_return']:.3f} | "
+                     f"{s['g_mpjpe_mm']:.0f} | {verdict(s)} |")  # fmt: skip
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--data", type=Path, default=REPO / "data" / "bandai2.npz")
+    ap.add_argument("--mocap", type=Path, default=DEFAULT_MOCAP)
+    ap.add_argument("--out-run", type=Path, default=REPO / "runs" / "tracker_recipe", help="the recipe folder (continued if it exists)")
+    ap.add_argument("--baseline", type=Path, default=REPO / "models" / "tracker", help="the tracker scored beside the recipe's")
+    ap.add_argument("--budget-h", type=float, default=2.0, help="the wall-clock budget the total is held against")
+    ap.add_argument("--base-timesteps", type=int, default=RecipeConfig.base_timesteps)
+    ap.add_argument("--mirror-timesteps", type=int, default=RecipeConfig.mirror_timesteps)
+    ap.add_argument("--envs", type=int, default=RecipeConfig.envs)
+    ap.add_argument("--eval-every", type=int, default=RecipeConfig.eval_every)
+    ap.add_argument("--content", default=",".join(RecipeConfig.content), help="comma-separated contents trained on")
+    ap.add_argument("--style", default="", help="comma-separated styles of the training and held-out clips (default: all)")
+    ap.add_argument("--every", type=int, default=1, help="score every N-th held-out walk (1: all)")
+    ap.add_argument("--work", type=Path, default=REPO / "runs" / "tracker_recipe_benchmark")
+    ap.add_argument("--out", type=Path, default=RESULTS)
+    args = ap.parse_args(argv)
+    if args.every < 1 or not args.budget_h > 0:
+        raise SystemExit(f"--every must be >= 1 and --budget-h > 0, got {args.every} and {args.budget_h}")
+    if not (args.baseline / "final_model.zip").is_file():
+        raise SystemExit(f"--baseline {args.baseline}: no final_model.zip there (a run folder or an export)")
+    ensure_dataset(args.data, args.mocap)
+    style = tuple(s for s in args.style.split(",") if s)
+    export = args.work / "export"
+    recipe = train_recipe(RecipeConfig(data=args.data, content=tuple(args.content.split(",")), style=style, out=args.out_run, base_timesteps=args.base_timesteps,
+                                       mirror_timesteps=args.mirror_timesteps, envs=args.envs, eval_every=args.eval_every,
+                                       export=export))  # fmt: skip
+    walks = held_out_walks(args.data, style, args.every)
+    record = {**header(), "budget_h": args.budget_h, "clips": len(walks), "every": args.every,
+              "recipe": {**recipe, "folder": str(args.out_run)}, "trackers": {}}  # fmt: skip
+    for label, path in (("recipe", export), ("baseline", args.baseline)):
+        row = zero_shot(path, {HELD_OUT: walks}, args.work / label)[HELD_OUT]
+        record["trackers"][label] = {**row, "path": str(path), "samples": trained_samples(path / "final_model.zip")}
+    publish("tracker_recipe", record, markdown(record), args.out)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,36 @@
+"""benchmarks/tracker_recipe.py: the recipe trained as one timed run, then scored held out beside a baseline."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from benchmarks.tracker_recipe import main
+
+
+def test_recipe_is_timed_against_the_budget_and_scored_beside_the_shipped_tracker(tiny_recipe: tuple[Path, list[str]], tmp_path: Path) -> None:
+    _, recipe_argv = tiny_recipe  # trained already: the benchmark reads it (its options are the recipe's, --out is --out-run)
+    argv = [("--out-run" if a == "--out" else a) for a in recipe_argv] + ["--work", str(tmp_path / "work"), "--out", str(tmp_path)]
+    assert main(argv) == 0
+    record = json.loads((tmp_path / "tracker_recipe.json").read_text())
+    assert record["recipe"]["total_samples"] == 1024 and record["clips"] >= 1
+    recipe, baseline = record["trackers"]["recipe"], record["trackers"]["baseline"]
+    assert recipe["samples"] == 1024 and baseline["samples"] > 1_000_000
+    assert set(recipe["per_clip"]) == set(baseline["per_clip"]) and all("_walk_" in n for n in recipe["per_clip"])
+    # 1,024 samples do not track a walk; the shipped tracker does, and only it meets the targets
+    assert baseline["summary"]["normalized_return"] > 0.4 > recipe["summary"]["normalized_return"]
+    page = (tmp_path / "tracker_recipe.md").read_text()
+    assert "within the 2-h budget" in page and "| misses |" in page
+    # the finished recipe is read, not retrained; a budget it exceeds is said so
+    assert main([*argv, "--budget-h", "1e-6"]) == 0
+    again = json.loads((tmp_path / "tracker_recipe.json").read_text())
+    assert again["recipe"]["phases"] == record["recipe"]["phases"]
+    assert "**over** the 1e-06-h budget" in (tmp_path / "tracker_recipe.md").read_text()
+
+
+@pytest.mark.parametrize(("args", "words"), [(["--every", "0"], "--every must be >= 1"), (["--baseline", "/no/such"], "no final_model.zip")])
+def test_bad_arguments_are_named(args: list[str], words: str) -> None:
+    with pytest.raises(SystemExit, match=words):
+        main(args)
