@@ -152,6 +152,10 @@ def run_phase(recipe: RecipeConfig, record: dict, phase: str) -> None:
     if run.final_model.is_file() and trained_samples(run.final_model) >= config.timesteps:
         print(f"[recipe] {phase}: finished already ({trained_samples(run.final_model)} samples, {entry['wall_s']:.0f} s)", flush=True)
         return
+    if phase == "base" and run.final_model.is_file() and (Path(recipe.out) / "mirror" / "config.json").is_file():
+        # a base the budget stopped early: the fine-tune started from it as it was, so it stays so
+        print(f"[recipe] base: the fine-tune started from it at {trained_samples(run.final_model)} samples; not trained further", flush=True)
+        return
     limit = phase_limit(recipe, record, phase)
     if limit is not None and limit <= 0:
         print(f"[recipe] {phase}: the --max-wall-s budget is spent; not trained further", flush=True)
