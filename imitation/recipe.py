@@ -29,13 +29,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from cosmo.data.atomic import atomic_path
-from cosmo.data.errors import ClipFormatError
 from cosmo.dataclass_cli import add_arguments, from_dict, given_options, to_dict
 from imitation.config import Split, TrainConfig
-from imitation.errors import ImitationConfigError, ImitationError
+from imitation.errors import ImitationConfigError
 from imitation.run_folder import RunFolder, trained_samples
-from imitation.train import train
-from sim.retarget import RetargetError
+from imitation.train import exit_code, train
 
 PHASES = ("base", "mirror")
 #: Settings that may change between invocations of one recipe folder (the rest define what is trained).
@@ -197,12 +195,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m imitation.recipe", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     add_arguments(parser, RecipeConfig)
-    try:
-        train_recipe(from_dict(RecipeConfig, given_options(parser.parse_args(argv)), "recipe", ImitationConfigError))
-    except (ImitationError, ClipFormatError, RetargetError, FileNotFoundError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    return 0
+    return exit_code(lambda: train_recipe(from_dict(RecipeConfig, given_options(parser.parse_args(argv)), "recipe", ImitationConfigError)))
 
 
 if __name__ == "__main__":

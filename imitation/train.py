@@ -385,14 +385,19 @@ def parse_args(argv: list[str] | None = None) -> tuple[TrainConfig, dict]:
     return from_dict(TrainConfig, given, "train", ImitationConfigError), given
 
 
-def main(argv: list[str] | None = None) -> int:
+def exit_code(action: Callable[[], object]) -> int:
+    """Run a training command line's work: 0, or 2 with the error on stderr when bad input (a
+    config, a clip, a retargeting, a missing file) stops it."""
     try:
-        config, given = parse_args(argv)
-        train(config, given)
+        action()
     except (ImitationError, ClipFormatError, RetargetError, FileNotFoundError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    return exit_code(lambda: train(*parse_args(argv)))
 
 
 if __name__ == "__main__":
