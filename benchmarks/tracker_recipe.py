@@ -51,9 +51,12 @@ def markdown(record: dict) -> str:
     for phase, p in r["phases"].items():
         lines.append(f"| {phase} | {p['samples']:,} | {p['wall_s']:.0f} | {p['samples'] / max(p['wall_s'], 1e-9):.0f} | {p['invocations']} |")
     within = "within" if total_h <= record["budget_h"] else "**over**"
+    lost = sum(p.get("unmeasured_invocations", 0) for p in r["phases"].values())
     lines += [f"| **total** | {r['total_samples']:,} | {r['total_wall_s']:.0f} | "
               f"{r['total_samples'] / max(r['total_wall_s'], 1e-9):.0f} | |", "",
-              f"**{total_h:.2f} h**, {within} the {record['budget_h']:g}-h budget.", "",
+              f"**{total_h:.2f} h**, {within} the {record['budget_h']:g}-h budget." if not lost else
+              f"**{total_h:.2f} h** at least ({lost} invocation(s) were killed before recording their time): "
+              f"not shown to fit the {record['budget_h']:g}-h budget.", "",
               f"Held out, from frame 0 ({record['clips']} D_R walks; targets: success >= {TARGET_SUCCESS:.0%}, "
               f"normalized return >= {TARGET_RETURN}), side by side in this run:", "",
               "| tracker | samples | success | normalized return | G-MPJPE (mm) | targets |", "|---|---:|---:|---:|---:|---|"]  # fmt: skip

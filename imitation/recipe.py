@@ -11,7 +11,8 @@ Two trainings (imitation.train) in one folder:
 `recipe.json` beside them records each phase's samples and wall-clock seconds as measured around
 the whole phase (retargeting the clips included), and their total, written after every phase. The
 same command continues an interrupted recipe: a finished phase is skipped, an unfinished one is
-resumed (--resume) and its seconds add up. `--export` writes the fine-tune with its whole history
+resumed (--resume) and its seconds add up; an invocation killed outright (no time to record its
+seconds) is counted in `unmeasured_invocations`, and the total is then a lower bound. `--export` writes the fine-tune with its whole history
 (imitation.export: both phases' samples, the joined learning curve).
 """
 
@@ -146,7 +147,9 @@ def run_phase(recipe: RecipeConfig, record: dict, phase: str) -> None:
     """Train (or continue) one phase and add its samples and seconds to the record."""
     config, given = phase_config(recipe, phase)
     run = RunFolder(Path(config.out))
-    entry = record["phases"].setdefault(phase, {"run": str(run.root), "samples": 0, "wall_s": 0.0, "invocations": 0})
+    entry = record["phases"].setdefault(phase, {"run": str(run.root), "samples": 0, "wall_s": 0.0, "invocations": 0, "unmeasured_invocations": 0})
+    if entry.pop("running_since", None) is not None:  # an invocation was killed mid-phase: its seconds are lost
+        entry["unmeasured_invocations"] += 1
     if run.final_model.is_file() and trained_samples(run.final_model) >= config.timesteps:
         print(f"[recipe] {phase}: finished already ({trained_samples(run.final_model)} samples, {entry['wall_s']:.0f} s)", flush=True)
         return
@@ -166,12 +169,18 @@ def run_phase(recipe: RecipeConfig, record: dict, phase: str) -> None:
         config = dataclasses.replace(config, max_wall_s=limit)
     print(f"[recipe] {phase}: training to {config.timesteps} samples in {run.root}"
           + (f" (at most {limit:.0f} s)" if limit is not None else ""), flush=True)  # fmt: skip
+    entry["running_since"] = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
+    write_record(recipe, record)  # a kill before the end leaves this mark: the total is then a lower bound
     t0 = time.perf_counter()
-    train(config, given)
-    entry["wall_s"] += time.perf_counter() - t0
-    entry["samples"] = trained_samples(run.final_model)
-    entry["invocations"] += 1
-    write_record(recipe, record)
+    try:
+        train(config, given)
+    finally:  # an exception (Ctrl-C) still counts the seconds it trained
+        entry["wall_s"] += time.perf_counter() - t0
+        entry["invocations"] += 1
+        entry.pop("running_since")
+        if run.final_model.is_file():
+            entry["samples"] = trained_samples(run.final_model)
+        write_record(recipe, record)
 
 
 def train_recipe(recipe: RecipeConfig) -> dict:

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from benchmarks.tracker_recipe import main
+from benchmarks.tracker_recipe import main, markdown
 
 
 def test_recipe_is_timed_against_the_budget_and_scored_beside_the_shipped_tracker(tiny_recipe: tuple[Path, list[str]], tmp_path: Path) -> None:
@@ -28,6 +28,10 @@ def test_recipe_is_timed_against_the_budget_and_scored_beside_the_shipped_tracke
     again = json.loads((tmp_path / "tracker_recipe.json").read_text())
     assert again["recipe"]["phases"] == record["recipe"]["phases"]
     assert "**over** the 1e-06-h budget" in (tmp_path / "tracker_recipe.md").read_text()
+    # an invocation killed before recording its seconds makes the total a lower bound, never "within"
+    again["recipe"]["phases"]["mirror"]["unmeasured_invocations"] = 1
+    page = markdown({**again, "budget_h": 2.0})
+    assert "at least (1 invocation(s) were killed" in page and "within the" not in page
 
 
 @pytest.mark.parametrize(("args", "words"), [(["--every", "0"], "--every must be >= 1"), (["--baseline", "/no/such"], "no final_model.zip")])

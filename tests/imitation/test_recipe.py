@@ -30,19 +30,26 @@ def test_recipe_trains_both_phases_times_them_and_continues(tiny_recipe: tuple[P
     assert main([*argv, "--export", str(tmp_path / "shipped")]) == 0
     again = json.loads((out / "recipe.json").read_text())
     assert again["phases"] == record["phases"] and trained_samples(tmp_path / "shipped" / "final_model.zip") == 1024
-    # an interrupted phase (its final model missing) is continued from its checkpoint, and its time adds up
+    # an interrupted phase (its final model missing) is continued from its checkpoint, and its time adds
+    # up; an invocation killed before it could record its seconds (its mark left) is counted as unmeasured
+    fixture_record = (out / "recipe.json").read_bytes()
     (out / "mirror" / "final_model.zip").unlink()
+    killed = json.loads(fixture_record)
+    killed["phases"]["mirror"]["running_since"] = "2026-12-22T00:00:00+00:00"
+    (out / "recipe.json").write_text(json.dumps(killed))
     settings = {"data": small_dataset_path, "content": ("walk",), "style": ("normal",), "out": out, "base_timesteps": 512,
                 "mirror_timesteps": 512, "envs": 4, "eval_every": 512}  # fmt: skip
     continued = train_recipe(RecipeConfig(**settings))
     assert continued["phases"]["mirror"]["invocations"] == mirror["invocations"] + 1
     assert continued["phases"]["mirror"]["wall_s"] > mirror["wall_s"] and continued["phases"]["base"] == base
+    assert continued["phases"]["mirror"]["unmeasured_invocations"] == 1 and "running_since" not in continued["phases"]["mirror"]
     assert trained_samples(out / "mirror" / "final_model.zip") == 512
     # other settings in the same folder are refused by name, and nothing is written
     before = (out / "recipe.json").read_bytes()
     with pytest.raises(ImitationConfigError, match="seed: saved 0, given 1"):
         train_recipe(RecipeConfig(**{**settings, "seed": 1}))
     assert (out / "recipe.json").read_bytes() == before
+    (out / "recipe.json").write_bytes(fixture_record)  # the shared fixture's record as it made it (finished, all measured)
 
 
 @pytest.mark.parametrize(
