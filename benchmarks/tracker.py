@@ -42,13 +42,20 @@ from imitation.train import train
 TARGET_SUCCESS = 0.8
 TARGET_RETURN = 0.65
 SINGLE_CLIP_TARGET = 0.7
+HELD_OUT_WALKS = "D_R walks (held out)"
+"""The GROUPS key of the clips item 3's targets are on."""
 GROUPS = {
-    "D_R walks (held out)": ClipFilter(content=("walk",), split="ref"),
+    HELD_OUT_WALKS: ClipFilter(content=("walk",), split="ref"),
     "D_R turns (held out)": ClipFilter(content=("walk-turn-left", "walk-turn-right"), split="ref"),
     "D_R runs (held out, not trained on)": ClipFilter(content=("run",), split="ref"),
     "D_T walks and turns (training clips, sample)": ClipFilter(content=("walk", "walk-turn-left", "walk-turn-right"), split="train"),
 }
 TRAIN_SAMPLE = 20
+
+
+def meets_targets(summary: dict) -> bool:
+    """Whether an evaluation summary meets item 3's targets (success and normalized return)."""
+    return summary["success_rate"] >= TARGET_SUCCESS and summary["normalized_return"] >= TARGET_RETURN
 
 
 def group_clips(data: Path, models: Path, cache: Path, cosmo_clips: int) -> dict[str, list]:
@@ -219,8 +226,8 @@ def markdown(record: dict) -> str:
         lines.append(f"| {name} | {g['clips']} | {s['success_rate']:.0%} | {s['normalized_return']:.3f} | "
                      f"{s['normalized_length']:.3f} | {s['g_mpjpe_mm']:.0f} | {s['joint_limit_fraction']:.2f} | "
                      f"{bound_fraction(s)} |")  # fmt: skip
-    walks = record["zero_shot"]["D_R walks (held out)"]["summary"]
-    met = walks["success_rate"] >= TARGET_SUCCESS and walks["normalized_return"] >= TARGET_RETURN
+    walks = record["zero_shot"][HELD_OUT_WALKS]["summary"]
+    met = meets_targets(walks)
     lines += [
         "",
         f"Targets on the held-out D_R walks: success >= {TARGET_SUCCESS:.0%}, normalized return >= {TARGET_RETURN}: "
@@ -295,8 +302,8 @@ def main(argv: list[str] | None = None) -> int:
               "tracker_samples": trained_samples(tracker.model_files("final")[0]), "tracker_wall_h": (curve[-1]["wall_s"] / 3600) if curve else 0.0,
               "tracker_curve": curve, "zero_shot": zero_shot(args.tracker, groups, args.work)}  # fmt: skip
     if args.finetune_budget:
-        walks = groups["D_R walks (held out)"]
-        per_clip = record["zero_shot"]["D_R walks (held out)"]["per_clip"]
+        walks = groups[HELD_OUT_WALKS]
+        per_clip = record["zero_shot"][HELD_OUT_WALKS]["per_clip"]
         name, clip = pick_finetune_clip(walks, per_clip, args.finetune_clip)
         row = per_clip[name]
         record["finetune"] = finetune(args.tracker, name, clip, args.finetune_budget, args.work, row, args.scratch_from)

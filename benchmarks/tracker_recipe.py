@@ -13,25 +13,20 @@ the sum of the two phases as recipe.json measured them (retargeting included, ev
 from __future__ import annotations
 
 import argparse
+import dataclasses
 from pathlib import Path
 
 from benchmarks.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, provenance, publish
-from benchmarks.tracker import TARGET_RETURN, TARGET_SUCCESS, zero_shot
-from imitation.library import ClipFilter, gather_clips, retarget_all
+from benchmarks.tracker import GROUPS, HELD_OUT_WALKS, TARGET_RETURN, TARGET_SUCCESS, meets_targets, zero_shot
+from imitation.library import gather_clips, retarget_all
 from imitation.recipe import RecipeConfig, train_recipe
 from imitation.run_folder import trained_samples
 
-HELD_OUT = "D_R walks (held out)"
-
 
 def held_out_walks(data: Path, style: tuple[str, ...], every: int) -> list:
-    """The held-out D_R walks (every `every`-th), retargeted."""
-    return retarget_all(gather_clips([data], ClipFilter(content=("walk",), style=style, split="ref"))[::every], workers=2)
-
-
-def verdict(summary: dict) -> str:
-    ok = summary["success_rate"] >= TARGET_SUCCESS and summary["normalized_return"] >= TARGET_RETURN
-    return "**meets both**" if ok else "misses"
+    """benchmarks/tracker.py's held-out D_R walks (of these styles; every `every`-th), retargeted."""
+    selection = dataclasses.replace(GROUPS[HELD_OUT_WALKS], style=style)
+    return retarget_all(gather_clips([data], selection)[::every], workers=2)
 
 
 def markdown(record: dict) -> str:
@@ -63,7 +58,7 @@ def markdown(record: dict) -> str:
     for label, row in record["trackers"].items():
         s = row["summary"]
         lines.append(f"| {label} (`{row['path']}`) | {row['samples']:,} | {s['success_rate']:.0%} | {s['normalized_return']:.3f} | "
-                     f"{s['g_mpjpe_mm']:.0f} | {verdict(s)} |")  # fmt: skip
+                     f"{s['g_mpjpe_mm']:.0f} | {'**meets both**' if meets_targets(s) else 'misses'} |")  # fmt: skip
     return "\n".join(lines)
 
 
@@ -98,7 +93,7 @@ def main(argv: list[str] | None = None) -> int:
     record = {**header(), "budget_h": args.budget_h, "clips": len(walks), "every": args.every,
               "recipe": {**recipe, "folder": str(args.out_run)}, "trackers": {}}  # fmt: skip
     for label, path in (("recipe", export), ("baseline", args.baseline)):
-        row = zero_shot(path, {HELD_OUT: walks}, args.work / label)[HELD_OUT]
+        row = zero_shot(path, {HELD_OUT_WALKS: walks}, args.work / label)[HELD_OUT_WALKS]
         record["trackers"][label] = {**row, "path": str(path), "samples": trained_samples(path / "final_model.zip")}
     publish("tracker_recipe", record, markdown(record), args.out)
     return 0
