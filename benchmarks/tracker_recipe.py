@@ -7,7 +7,12 @@ frame 0 on the held-out D_R walks (one deterministic episode each, imitation.eva
 that item 3's targets (success >= 80 %, normalized return >= 0.65) are on. The wall-clock figure is
 the sum of the two phases as recipe.json measured them (retargeting included, evaluation not).
 
-    python benchmarks/tracker_recipe.py [--out-run runs/tracker_recipe] [--budget-h 2] [--baseline models/tracker]
+With --cap the budget also bounds the training (the issue's "in <= 2 h, as many samples as the
+throughput gives"): the recipe runs under --max-wall-s = the budget less --setup-reserve-s (the
+trainings' clocks start after their clips are retargeted), so a slower machine trains fewer samples
+and the page says how many of the planned ones it reached.
+
+    python benchmarks/tracker_recipe.py [--out-run runs/tracker_recipe] [--budget-h 2] [--cap] [--baseline models/tracker]
 """
 
 from __future__ import annotations
@@ -45,6 +50,11 @@ def markdown(record: dict) -> str:
     ]  # fmt: skip
     for phase, p in r["phases"].items():
         lines.append(f"| {phase} | {p['samples']:,} | {p['wall_s']:.0f} | {p['samples'] / max(p['wall_s'], 1e-9):.0f} | {p['invocations']} |")
+    if record.get("cap_s") is not None:
+        planned = r["recipe"]["base_timesteps"] + r["recipe"]["mirror_timesteps"]
+        lines += ["", f"Capped (`--cap`): the trainings were given {record['cap_s']:.0f} s of the budget "
+                  f"({record['budget_h'] * 3600 - record['cap_s']:.0f} s kept for retargeting and set-up); they reached "
+                  f"{r['total_samples']:,} of the {planned:,} planned samples ({r['total_samples'] / planned:.0%}).", ""]  # fmt: skip
     within = "within" if total_h <= record["budget_h"] else "**over**"
     lost = sum(p.get("unmeasured_invocations", 0) for p in r["phases"].values())
     lines += [f"| **total** | {r['total_samples']:,} | {r['total_wall_s']:.0f} | "
@@ -69,6 +79,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out-run", type=Path, default=REPO / "runs" / "tracker_recipe", help="the recipe folder (continued if it exists)")
     ap.add_argument("--baseline", type=Path, default=REPO / "models" / "tracker", help="the tracker scored beside the recipe's")
     ap.add_argument("--budget-h", type=float, default=2.0, help="the wall-clock budget the total is held against")
+    ap.add_argument("--cap", action="store_true", help="train only as long as the budget allows (less --setup-reserve-s)")
+    ap.add_argument("--setup-reserve-s", type=float, default=600.0, help="--cap: seconds of the budget kept for retargeting and set-up")
     ap.add_argument("--base-timesteps", type=int, default=RecipeConfig.base_timesteps)
     ap.add_argument("--mirror-timesteps", type=int, default=RecipeConfig.mirror_timesteps)
     ap.add_argument("--envs", type=int, default=RecipeConfig.envs)
@@ -81,6 +93,9 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     if args.every < 1 or not args.budget_h > 0:
         raise SystemExit(f"--every must be >= 1 and --budget-h > 0, got {args.every} and {args.budget_h}")
+    cap_s = args.budget_h * 3600 - args.setup_reserve_s if args.cap else None
+    if cap_s is not None and not cap_s > 0:
+        raise SystemExit(f"--cap: --setup-reserve-s ({args.setup_reserve_s:g} s) must leave part of the {args.budget_h:g}-h budget to train")
     if not (args.baseline / "final_model.zip").is_file():
         raise SystemExit(f"--baseline {args.baseline}: no final_model.zip there (a run folder or an export)")
     ensure_dataset(args.data, args.mocap)
@@ -88,9 +103,9 @@ def main(argv: list[str] | None = None) -> int:
     export = args.work / "export"
     recipe = train_recipe(RecipeConfig(data=args.data, content=tuple(args.content.split(",")), style=style, out=args.out_run, base_timesteps=args.base_timesteps,
                                        mirror_timesteps=args.mirror_timesteps, envs=args.envs, eval_every=args.eval_every,
-                                       export=export))  # fmt: skip
+                                       max_wall_s=cap_s, export=export))  # fmt: skip
     walks = held_out_walks(args.data, style, args.every)
-    record = {**header(), "budget_h": args.budget_h, "clips": len(walks), "every": args.every,
+    record = {**header(), "budget_h": args.budget_h, "cap_s": cap_s, "clips": len(walks), "every": args.every,
               "recipe": {**recipe, "folder": str(args.out_run)}, "trackers": {}}  # fmt: skip
     for label, path in (("recipe", export), ("baseline", args.baseline)):
         row = zero_shot(path, {HELD_OUT_WALKS: walks}, args.work / label)[HELD_OUT_WALKS]

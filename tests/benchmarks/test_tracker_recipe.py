@@ -34,7 +34,33 @@ def test_recipe_is_timed_against_the_budget_and_scored_beside_the_shipped_tracke
     assert "at least (1 invocation(s) were killed" in page and "within the" not in page
 
 
-@pytest.mark.parametrize(("args", "words"), [(["--every", "0"], "--every must be >= 1"), (["--baseline", "/no/such"], "no final_model.zip")])
+def test_cap_bounds_the_recipe_by_the_budget_and_the_page_says_how_far_it_got(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    import benchmarks.tracker_recipe as bench
+
+    given = []
+
+    def stop(recipe):
+        given.append(recipe)
+        raise RuntimeError("stop here")
+
+    monkeypatch.setattr(bench, "train_recipe", stop)
+    monkeypatch.setattr(bench, "ensure_dataset", lambda data, mocap: None)
+    for extra, cap in (([], None), (["--cap"], 2 * 3600 - 600.0), (["--cap", "--budget-h", "1", "--setup-reserve-s", "60"], 3540.0)):
+        with pytest.raises(RuntimeError, match="stop here"):
+            main(["--out-run", str(tmp_path / "r"), *extra])
+        assert given[-1].max_wall_s == cap
+    record = {"command": "c", "date": "d", "commit": "x", "machine": {"cpu": "cpu", "cores": 2}, "budget_h": 2.0, "cap_s": 6600.0, "clips": 1, "trackers": {},
+              "recipe": {"folder": "f", "recipe": {"seed": 0, "base_timesteps": 4_500_000, "mirror_timesteps": 1_500_000},
+                         "total_wall_s": 7000.0, "total_samples": 3_000_000,
+                         "phases": {"base": {"samples": 2_250_000, "wall_s": 5000.0, "invocations": 1},
+                                    "mirror": {"samples": 750_000, "wall_s": 2000.0, "invocations": 1}}}}  # fmt: skip
+    page = markdown(record)
+    assert "given 6600 s of the budget (600 s kept" in page and "3,000,000 of the 6,000,000 planned samples (50%)" in page
+    assert "within the 2-h budget" in page
+
+
+@pytest.mark.parametrize(("args", "words"), [(["--every", "0"], "--every must be >= 1"), (["--baseline", "/no/such"], "no final_model.zip"),
+                                             (["--cap", "--budget-h", "0.1"], "must leave part of the 0.1-h budget")])  # fmt: skip
 def test_bad_arguments_are_named(args: list[str], words: str) -> None:
     with pytest.raises(SystemExit, match=words):
         main(args)
