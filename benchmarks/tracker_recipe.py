@@ -50,15 +50,16 @@ def markdown(record: dict) -> str:
     ]  # fmt: skip
     for phase, p in r["phases"].items():
         lines.append(f"| {phase} | {p['samples']:,} | {p['wall_s']:.0f} | {p['samples'] / max(p['wall_s'], 1e-9):.0f} | {p['invocations']} |")
+    capped: list[str] = []
     if record.get("cap_s") is not None:
         planned = r["recipe"]["base_timesteps"] + r["recipe"]["mirror_timesteps"]
-        lines += ["", f"Capped (`--cap`): the trainings were given {record['cap_s']:.0f} s of the budget "
+        capped = [f"Capped (`--cap`): the trainings were given {record['cap_s']:.0f} s of the budget "
                   f"({record['budget_h'] * 3600 - record['cap_s']:.0f} s kept for retargeting and set-up); they reached "
                   f"{r['total_samples']:,} of the {planned:,} planned samples ({r['total_samples'] / planned:.0%}).", ""]  # fmt: skip
     within = "within" if total_h <= record["budget_h"] else "**over**"
     lost = sum(p.get("unmeasured_invocations", 0) for p in r["phases"].values())
     lines += [f"| **total** | {r['total_samples']:,} | {r['total_wall_s']:.0f} | "
-              f"{r['total_samples'] / max(r['total_wall_s'], 1e-9):.0f} | |", "",
+              f"{r['total_samples'] / max(r['total_wall_s'], 1e-9):.0f} | |", "", *capped,
               f"**{total_h:.2f} h**, {within} the {record['budget_h']:g}-h budget." if not lost else
               f"**{total_h:.2f} h** at least ({lost} invocation(s) were killed before recording their time): "
               f"not shown to fit the {record['budget_h']:g}-h budget.", "",
