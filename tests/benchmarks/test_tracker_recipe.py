@@ -34,7 +34,9 @@ def test_recipe_is_timed_against_the_budget_and_scored_beside_the_shipped_tracke
     assert "at least (1 invocation(s) were killed" in page and "within the" not in page
 
 
-def test_cap_bounds_the_recipe_by_the_budget_and_the_page_says_how_far_it_got(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+def test_cap_bounds_the_recipe_by_the_budget_and_the_page_says_how_far_it_got(
+    monkeypatch: pytest.MonkeyPatch, small_dataset_path: Path, tmp_path: Path
+) -> None:
     import benchmarks.tracker_recipe as bench
 
     given = []
@@ -47,7 +49,7 @@ def test_cap_bounds_the_recipe_by_the_budget_and_the_page_says_how_far_it_got(mo
     monkeypatch.setattr(bench, "ensure_dataset", lambda data, mocap: None)
     for extra, cap in (([], None), (["--cap"], 2 * 3600 - 600.0), (["--cap", "--budget-h", "1", "--setup-reserve-s", "60"], 3540.0)):
         with pytest.raises(RuntimeError, match="stop here"):
-            main(["--out-run", str(tmp_path / "r"), *extra])
+            main(["--data", str(small_dataset_path), "--out-run", str(tmp_path / "r"), *extra])  # a real file: RecipeConfig checks it
         assert given[-1].max_wall_s == cap
     record = {"command": "c", "date": "d", "commit": "x", "machine": {"cpu": "cpu", "cores": 2}, "budget_h": 2.0, "cap_s": 6600.0, "clips": 1, "trackers": {},
               "recipe": {"folder": "f", "recipe": {"seed": 0, "base_timesteps": 4_500_000, "mirror_timesteps": 1_500_000},
