@@ -56,6 +56,10 @@ def markdown(record: dict) -> str:
         capped = [f"Capped (`--cap`): the trainings were given {record['cap_s']:.0f} s of the budget "
                   f"({record['budget_h'] * 3600 - record['cap_s']:.0f} s kept for retargeting and set-up); they reached "
                   f"{r['total_samples']:,} of the {planned:,} planned samples ({r['total_samples'] / planned:.0%}).", ""]  # fmt: skip
+        schedules = {p.get("learning_rate_schedule", "linear") for p in r["phases"].values()}  # records before the field: "linear"
+        capped[-1:] = [("Learning rates decayed to 0 over each phase's share of the budget (`linear-wall`)." if schedules == {"linear-wall"} else
+                        "Learning rates decayed over the planned samples (`linear`), so the budget stopped them mid-schedule."
+                        if schedules == {"linear"} else f"Learning-rate schedules: {sorted(schedules)}."), ""]  # fmt: skip
     within = "within" if total_h <= record["budget_h"] else "**over**"
     lost = sum(p.get("unmeasured_invocations", 0) for p in r["phases"].values())
     lines += [f"| **total** | {r['total_samples']:,} | {r['total_wall_s']:.0f} | "
@@ -91,6 +95,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--every", type=int, default=1, help="score every N-th held-out walk (1: all)")
     ap.add_argument("--work", type=Path, default=REPO / "runs" / "tracker_recipe_benchmark")
     ap.add_argument("--out", type=Path, default=RESULTS)
+    ap.add_argument("--name", default="tracker_recipe", help="results page name (<out>/<name>.md and .json)")
     args = ap.parse_args(argv)
     if args.every < 1 or not args.budget_h > 0:
         raise SystemExit(f"--every must be >= 1 and --budget-h > 0, got {args.every} and {args.budget_h}")
@@ -111,7 +116,7 @@ def main(argv: list[str] | None = None) -> int:
     for label, path in (("recipe", export), ("baseline", args.baseline)):
         row = zero_shot(path, {HELD_OUT_WALKS: walks}, args.work / label)[HELD_OUT_WALKS]
         record["trackers"][label] = {**row, "path": str(path), "samples": trained_samples(path / "final_model.zip")}
-    publish("tracker_recipe", record, markdown(record), args.out)
+    publish(args.name, record, markdown(record), args.out)
     return 0
 
 

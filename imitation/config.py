@@ -29,7 +29,7 @@ ActionMode = Literal["residual", "absolute"]
 Activation = Literal["relu", "elu", "tanh", "silu"]
 ModelChoice = Literal["final", "best", "latest"]
 Split = Literal["train", "ref", "all"]
-LearningRateSchedule = Literal["constant", "linear"]
+LearningRateSchedule = Literal["constant", "linear", "linear-wall"]
 ClipSampling = Literal["length", "failure"]
 StartSampling = Literal["uniform", "failure"]
 ContactCheck = Literal["substep", "control_step"]
@@ -138,8 +138,12 @@ class PPOConfig:
     learning_rate: float = 1e-4
     """Adam learning rate (at the start of training, see learning_rate_schedule)."""
     learning_rate_schedule: LearningRateSchedule = "linear"
-    """"constant", or "linear": decays linearly from learning_rate to 0 over the run's --timesteps
-    (stable-baselines3's progress_remaining; a resumed run continues the decay over its new total)."""
+    """"constant"; "linear": decays linearly from learning_rate to 0 over the run's --timesteps
+    (stable-baselines3's progress_remaining; a resumed run continues the decay over its new total);
+    or "linear-wall": decays linearly to 0 at whichever end the run reaches first, its --timesteps or
+    its --max-wall-s limit (the remaining fraction is the smaller of the samples' and the wall
+    clock's; a resumed run decays from where it stands over its new limit). Needs --max-wall-s: a
+    budgeted run then ends annealed instead of stopping mid-schedule."""
     n_steps: int = 128
     """Steps collected per environment between updates (the rollout is n_steps x envs samples:
     2048 with the default 16 environments)."""
@@ -181,8 +185,9 @@ class PPOConfig:
             raise ImitationConfigError("ppo n_steps and batch_size must be >= 2 and n_epochs >= 1")
         if not 0 < self.gamma <= 1 or not 0 <= self.gae_lambda <= 1:
             raise ImitationConfigError(f"ppo gamma must be in (0, 1] and gae_lambda in [0, 1], got {self.gamma}, {self.gae_lambda}")
-        if self.learning_rate_schedule not in ("constant", "linear"):
-            raise ImitationConfigError(f"ppo learning_rate_schedule must be 'constant' or 'linear', got {self.learning_rate_schedule!r}")
+        if self.learning_rate_schedule not in ("constant", "linear", "linear-wall"):
+            raise ImitationConfigError(f"ppo learning_rate_schedule must be 'constant', 'linear' or 'linear-wall', "
+                                       f"got {self.learning_rate_schedule!r}")  # fmt: skip
         if not self.learning_rate > 0:
             raise ImitationConfigError(f"ppo learning_rate must be > 0, got {self.learning_rate}")
         if min(self.policy_layers + self.value_layers, default=1) < 1:
@@ -284,6 +289,9 @@ class TrainConfig:
             raise ImitationConfigError("checkpoint_every, eval_every and eval_episodes must be >= 1")
         if self.max_wall_s is not None and not self.max_wall_s > 0:
             raise ImitationConfigError(f"max_wall_s must be > 0 seconds (or none), got {self.max_wall_s}")
+        if self.ppo.learning_rate_schedule == "linear-wall" and self.max_wall_s is None:
+            raise ImitationConfigError("ppo learning_rate_schedule 'linear-wall' decays over the --max-wall-s limit: give one, "
+                                       "or choose 'linear' or 'constant'")  # fmt: skip
         if self.torch_threads < 1:
             raise ImitationConfigError(f"torch_threads must be >= 1, got {self.torch_threads}")
         if self.clip is not None and self.clips:

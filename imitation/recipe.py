@@ -33,7 +33,7 @@ from cosmo.data.atomic import atomic_path
 from cosmo.dataclass_cli import add_arguments, from_dict, given_options, to_dict
 from imitation.config import Split, TrainConfig
 from imitation.errors import ImitationConfigError
-from imitation.run_folder import RunFolder, trained_samples
+from imitation.run_folder import RunFolder, read_run_config, trained_samples
 from imitation.train import exit_code, train
 
 PHASES = ("base", "mirror")
@@ -70,7 +70,9 @@ class RecipeConfig:
     max_wall_s: float | None = None
     """Wall-clock budget of the whole recipe in seconds, over all invocations (none: no limit):
     the base gets its share by samples, the fine-tune what is left; a phase that its share stops is
-    exported as it stands."""
+    exported as it stands. Each phase's learning rate then decays to 0 over its share of the budget
+    (ppo learning_rate_schedule "linear-wall"), or over its samples if it reaches them first, so a
+    budgeted phase ends annealed; a phase started without a budget keeps its sample schedule."""
     export: Path | None = None
     """Write the finished fine-tune here with its whole history (replaced if it exists)."""
     progress_bar: bool = False
@@ -93,13 +95,17 @@ def phase_config(recipe: RecipeConfig, phase: str) -> tuple[TrainConfig, dict]:
     common = {"clips": [str(Path(recipe.data).resolve())], "content": list(recipe.content), "style": list(recipe.style),
               "split": recipe.split, "seed": recipe.seed, "envs": recipe.envs, "eval_every": recipe.eval_every,
               "progress_bar": recipe.progress_bar, "out": str(out / phase)}  # fmt: skip
+    # under a budget each phase's learning rate decays to 0 by its share of the budget (or its samples)
+    schedule = {"learning_rate_schedule": "linear-wall"} if recipe.max_wall_s is not None else {}
     if phase == "base":
-        given = {**common, "timesteps": recipe.base_timesteps, "env": {"clip_sampling": "failure"}}
+        given = {**common, "timesteps": recipe.base_timesteps, "env": {"clip_sampling": "failure"}, **({"ppo": schedule} if schedule else {})}
     elif phase == "mirror":
         given = {**common, "timesteps": recipe.mirror_timesteps, "init": str(out / "base"), "mirror": True,
-                 "ppo": {"learning_rate": recipe.mirror_learning_rate}}  # fmt: skip
+                 "ppo": {"learning_rate": recipe.mirror_learning_rate, **schedule}}  # fmt: skip
     else:
         raise ImitationConfigError(f"unknown recipe phase {phase!r}; the phases are {list(PHASES)}")
+    if schedule:  # the phase's share of the budget, so that its schedule can decay over it (run_phase sets what is left)
+        given["max_wall_s"] = recipe.max_wall_s
     return from_dict(TrainConfig, given, "train", ImitationConfigError), given
 
 
@@ -148,6 +154,8 @@ def run_phase(recipe: RecipeConfig, record: dict, phase: str) -> None:
     config, given = phase_config(recipe, phase)
     run = RunFolder(Path(config.out))
     entry = record["phases"].setdefault(phase, {"run": str(run.root), "samples": 0, "wall_s": 0.0, "invocations": 0, "unmeasured_invocations": 0})
+    trained_with = read_run_config(run)[0] if run.config_json.is_file() else config  # a started phase keeps its schedule
+    entry["learning_rate_schedule"] = trained_with.ppo.learning_rate_schedule
     if entry.pop("running_since", None) is not None:  # an invocation was killed mid-phase: its seconds are lost
         entry["unmeasured_invocations"] += 1
     if run.final_model.is_file() and trained_samples(run.final_model) >= config.timesteps:

@@ -88,6 +88,33 @@ class LinearSchedule:
         return self.initial * max(progress_remaining, 0.0)
 
 
+class WallClockLinearSchedule(LinearSchedule):
+    """learning rate x the smaller of two remaining fractions: the samples' (stable-baselines3's
+    progress_remaining) and the wall clock's, which falls linearly from where the run stood when
+    this was made (`start_remaining`) to 0 at `limit_s` seconds after it. A budgeted run thus ends
+    annealed wherever its samples stand. It pickles as a LinearSchedule (a saved model holds no
+    stale clock; train() makes a new one for each invocation)."""
+
+    def __init__(self, initial: float, limit_s: float, start_remaining: float = 1.0, clock=time.perf_counter) -> None:
+        super().__init__(initial)
+        if not limit_s > 0:
+            raise ValueError(f"the wall-clock limit must be > 0 s, got {limit_s}")
+        self.limit_s = float(limit_s)
+        self.start_remaining = float(start_remaining)
+        self.clock = clock
+        self.start_s = clock()
+
+    def wall_remaining(self) -> float:
+        """The wall clock's remaining fraction of the schedule now."""
+        return self.start_remaining * (1.0 - (self.clock() - self.start_s) / self.limit_s)
+
+    def __call__(self, progress_remaining: float) -> float:
+        return self.initial * max(min(progress_remaining, self.wall_remaining()), 0.0)
+
+    def __reduce__(self):
+        return (LinearSchedule, (self.initial,))
+
+
 def algorithm_of(config: TrainConfig) -> type[PipelinedPPO]:
     """The PPO class that collects a config's rollouts (in the workers, or with the learner acting)."""
     return WorkerActorPPO if config.act_in_workers else PipelinedPPO
@@ -103,7 +130,7 @@ def build_ppo(config: TrainConfig, env: VecEnv, run: RunFolder, algorithm: type[
     return algorithm(
         "MlpPolicy",
         env,
-        learning_rate=LinearSchedule(p.learning_rate) if p.learning_rate_schedule == "linear" else p.learning_rate,
+        learning_rate=p.learning_rate if p.learning_rate_schedule == "constant" else LinearSchedule(p.learning_rate),
         n_steps=p.n_steps,
         batch_size=min(p.batch_size, rollout),
         n_epochs=p.n_epochs,
@@ -322,6 +349,8 @@ def train(config: TrainConfig, overrides: dict | None = None) -> RunFolder:
     )
     remaining = config.timesteps - model.num_timesteps
     start_samples = model.num_timesteps
+    if config.ppo.learning_rate_schedule == "linear-wall":  # validated: max_wall_s is set
+        model.lr_schedule = WallClockLinearSchedule(config.ppo.learning_rate, config.max_wall_s, 1.0 - start_samples / config.timesteps)
     t0 = time.perf_counter()
     try:
         if remaining > 0:

@@ -60,6 +60,10 @@ def test_cap_bounds_the_recipe_by_the_budget_and_the_page_says_how_far_it_got(
     assert "given 6600 s of the budget (600 s kept" in page and "3,000,000 of the 6,000,000 planned samples (50%)" in page
     assert "within the 2-h budget" in page
     assert "| mirror | 750,000 | 2000 | 375 | 1 |\n| **total** | 3,000,000 |" in page  # the table stays whole, the line after it
+    assert "stopped them mid-schedule" in page  # a record from before the schedule was recorded: the sample schedule
+    for phase in record["recipe"]["phases"].values():
+        phase["learning_rate_schedule"] = "linear-wall"
+    assert "decayed to 0 over each phase's share of the budget" in markdown(record)
 
 
 @pytest.mark.parametrize(("args", "words"), [(["--every", "0"], "--every must be >= 1"), (["--baseline", "/no/such"], "no final_model.zip"),

@@ -76,5 +76,42 @@ def test_linear_learning_rate_schedule_decays_to_zero() -> None:
 
     schedule = LinearSchedule(3e-4)
     assert schedule(1.0) == pytest.approx(3e-4) and schedule(0.5) == pytest.approx(1.5e-4) and schedule(0.0) == 0.0
-    with pytest.raises(ImitationConfigError, match="'constant' or 'linear'"):
+    with pytest.raises(ImitationConfigError, match="'constant', 'linear' or 'linear-wall'"):
         PPOConfig(learning_rate_schedule="cosine")
+
+
+def test_wall_clock_schedule_ends_annealed_at_the_limit_or_the_samples_whichever_first() -> None:
+    import pickle
+
+    from imitation.train import LinearSchedule, WallClockLinearSchedule
+
+    now = [100.0]
+    schedule = WallClockLinearSchedule(1e-4, limit_s=1000.0, clock=lambda: now[0])
+    assert schedule(1.0) == pytest.approx(1e-4)
+    now[0] = 600.0  # 50 % of the limit, 10 % of the samples: the clock decides
+    assert schedule(0.9) == pytest.approx(0.5e-4)
+    assert schedule(0.3) == pytest.approx(0.3e-4)  # the samples run out faster: they decide
+    now[0] = 1100.0
+    assert schedule(0.9) == 0.0
+    now[0] = 5000.0  # past the limit: 0, never negative
+    assert schedule(0.9) == 0.0
+    # a resumed run decays from where it stands (40 % of its samples left) to 0 at its new limit
+    now[0] = 0.0
+    resumed = WallClockLinearSchedule(1e-4, limit_s=100.0, start_remaining=0.4, clock=lambda: now[0])
+    assert resumed(0.4) == pytest.approx(0.4e-4)
+    now[0] = 75.0
+    assert resumed(0.39) == pytest.approx(0.1e-4)
+    # a saved model holds a plain sample schedule, not a stale clock
+    restored = pickle.loads(pickle.dumps(resumed))
+    assert type(restored) is LinearSchedule and restored(0.5) == pytest.approx(0.5e-4)
+    with pytest.raises(ValueError, match="must be > 0 s"):
+        WallClockLinearSchedule(1e-4, limit_s=0.0)
+
+
+def test_wall_clock_schedule_needs_a_wall_clock_limit() -> None:
+    from imitation.config import PPOConfig, TrainConfig
+    from imitation.errors import ImitationConfigError
+
+    with pytest.raises(ImitationConfigError, match="'linear-wall' decays over the --max-wall-s limit: give one"):
+        TrainConfig(ppo=PPOConfig(learning_rate_schedule="linear-wall"))
+    assert TrainConfig(ppo=PPOConfig(learning_rate_schedule="linear-wall"), max_wall_s=60.0).max_wall_s == 60.0

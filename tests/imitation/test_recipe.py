@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from imitation.errors import ImitationConfigError
-from imitation.recipe import RecipeConfig, main, train_recipe
+from imitation.recipe import RecipeConfig, main, phase_config, train_recipe
 from imitation.run_folder import RunFolder, read_run_config, trained_samples
 
 
@@ -50,6 +50,16 @@ def test_recipe_trains_both_phases_times_them_and_continues(tiny_recipe: tuple[P
         train_recipe(RecipeConfig(**{**settings, "seed": 1}))
     assert (out / "recipe.json").read_bytes() == before
     (out / "recipe.json").write_bytes(fixture_record)  # the shared fixture's record as it made it (finished, all measured)
+
+
+def test_a_budgeted_recipe_decays_each_phase_over_its_budget(small_dataset_path: Path, tmp_path: Path) -> None:
+    for phase in ("base", "mirror"):
+        capped, _ = phase_config(RecipeConfig(data=small_dataset_path, out=tmp_path, max_wall_s=6600.0), phase)
+        plain, _ = phase_config(RecipeConfig(data=small_dataset_path, out=tmp_path), phase)
+        assert capped.ppo.learning_rate_schedule == "linear-wall" and capped.max_wall_s == 6600.0
+        assert plain.ppo.learning_rate_schedule == "linear" and plain.max_wall_s is None
+    tuned, _ = phase_config(RecipeConfig(data=small_dataset_path, out=tmp_path, max_wall_s=6600.0), "mirror")
+    assert tuned.ppo.learning_rate == 3e-5  # the fine-tune's own rate is kept beside the schedule
 
 
 @pytest.mark.parametrize(
