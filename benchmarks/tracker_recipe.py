@@ -57,7 +57,8 @@ def markdown(record: dict) -> str:
                   f"({record['budget_h'] * 3600 - record['cap_s']:.0f} s kept for retargeting and set-up); they reached "
                   f"{r['total_samples']:,} of the {planned:,} planned samples ({r['total_samples'] / planned:.0%}).", ""]  # fmt: skip
         schedules = {p.get("learning_rate_schedule", "linear") for p in r["phases"].values()}  # records before the field: "linear"
-        capped[-1:] = [("Learning rates decayed to 0 over each phase's share of the budget (`linear-wall`)." if schedules == {"linear-wall"} else
+        capped[-1:] = [("Learning rates decayed to 0 over each phase's share of the budget or its planned samples, whichever it would reach first "
+                         "(`linear-wall`)." if schedules == {"linear-wall"} else
                         "Learning rates decayed over the planned samples (`linear`), so the budget stopped them mid-schedule."
                         if schedules == {"linear"} else f"Learning-rate schedules: {sorted(schedules)}."), ""]  # fmt: skip
     within = "within" if total_h <= record["budget_h"] else "**over**"
@@ -74,6 +75,10 @@ def markdown(record: dict) -> str:
         s = row["summary"]
         lines.append(f"| {label} (`{row['path']}`) | {row['samples']:,} | {s['success_rate']:.0%} | {s['normalized_return']:.3f} | "
                      f"{s['g_mpjpe_mm']:.0f} | {'**meets both**' if meets_targets(s) else 'misses'} |")  # fmt: skip
+    lines.append("")
+    for label, row in record["trackers"].items():  # which walks each one falls on, so that a gap reads as falls or as tracking
+        fell = sorted(name for name, clip in row["per_clip"].items() if clip["success_rate"] < 1)
+        lines.append(f"- {label} falls on {len(fell)} of {len(row['per_clip'])}" + (f": {', '.join(fell)}" if fell else ""))
     return "\n".join(lines)
 
 

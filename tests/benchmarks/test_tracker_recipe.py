@@ -23,6 +23,8 @@ def test_recipe_is_timed_against_the_budget_and_scored_beside_the_shipped_tracke
     assert baseline["summary"]["normalized_return"] > 0.4 > recipe["summary"]["normalized_return"]
     page = (tmp_path / "tracker_recipe.md").read_text()
     assert "within the 2-h budget" in page and "| misses |" in page
+    fell = sorted(n for n, clip in recipe["per_clip"].items() if clip["success_rate"] < 1)
+    assert fell and f"- recipe falls on {len(fell)} of {record['clips']}: {', '.join(fell)}" in page
     # the finished recipe is read, not retrained; a budget it exceeds is said so
     assert main([*argv, "--budget-h", "1e-6"]) == 0
     again = json.loads((tmp_path / "tracker_recipe.json").read_text())

@@ -249,3 +249,22 @@ def test_a_run_stopped_by_its_wall_clock_limit_is_complete_and_resumes(walk_raw_
     assert train.main(resume) == 0
     assert run.latest_checkpoint()[2] >= stopped_at + 256
     assert read_run_config(run)[0].max_wall_s == 600
+
+
+def test_a_linear_wall_schedule_anneals_by_the_wall_clock_limit(walk_raw_clip_path: Path, tmp_path: Path) -> None:
+    """Under --max-wall-s the 'linear-wall' learning rate falls with the clock, not only with the
+    samples: a run given 10^6 samples and 5 s ends far below its starting rate, where the sample
+    schedule alone would still be at 99.9 % of it."""
+    from stable_baselines3 import PPO
+
+    out = tmp_path / "annealed"
+    argv = ["--clip", str(walk_raw_clip_path), "--out", str(out), "--timesteps", "1000000", "--envs", "2", "--workers", "1",
+            "--max-wall-s", "5", "--ppo.learning-rate-schedule", "linear-wall", "--eval-every", "100000",
+            "--checkpoint-every", "100000", "--no-progress-bar", "--no-tensorboard", *SMALL]  # fmt: skip
+    assert train.main(argv) == 0
+    model = PPO.load(RunFolder(out).final_model, device="cpu")
+    sample_fraction_left = 1.0 - model.num_timesteps / 1_000_000
+    assert sample_fraction_left > 0.99
+    last_rate = model.policy.optimizer.param_groups[0]["lr"]  # the rate of the last update
+    assert last_rate < 0.95 * 1e-4 * sample_fraction_left
+    assert read_run_config(RunFolder(out))[0].ppo.learning_rate_schedule == "linear-wall"
