@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from benchmarks.common import REPO, RESULTS, header, write_results
+from benchmarks.common import REPO, RESULTS, cpu_label, header, write_results
 from cosmo.data.clip import load_clip
 from cosmo.data.dataset import load_dataset
 from cosmo.generate import GenerateConfig, generate
@@ -145,7 +145,7 @@ def main() -> None:
     md = f"""# COSMO generator quality
 
 `{record['command']}` — {record['date']}, commit {record['commit']}
-Machine: {record['machine']['cpu']}, {record['machine']['cores']} cores. Data: D_R of `{args.data.name}` (held out from training).
+Machine: {cpu_label(record['machine'])}, {record['machine']['cores']} cores. Data: D_R of `{args.data.name}` (held out from training).
 
 ## Local composition (D_R windows of 120 frames, {lm['windows']} windows)
 | measure | mm |

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from benchmarks.common import DEFAULT_MOCAP, RESULTS, header, publish
+from benchmarks.common import DEFAULT_MOCAP, RESULTS, cpu_label, header, publish
 from cosmo.data.build import BuildOptions, build_dataset
 from cosmo.data.bvh import parse_bvh
 
@@ -88,7 +88,7 @@ def main() -> None:
     md = f"""# Data loading benchmark
 
 `{record['command']}` — {record['date']}, commit {record['commit']}
-Machine: {record['machine']['cpu']}, {record['machine']['cores']} cores, {record['machine']['memory_gib']} GiB
+Machine: {cpu_label(record['machine'])}, {record['machine']['cores']} cores, {record['machine']['memory_gib']} GiB
 
 Folder: `bandai_namco_2`, {len(files)} BVH files, {mb:.1f} MB, {record['frames_30fps']} frames at 30 fps.
 

@@ -21,7 +21,7 @@ from pathlib import Path
 import torch
 from matplotlib.figure import Figure
 
-from benchmarks.common import DEFAULT_MOCAP, RESULTS, header, plot_learning_curve, write_results
+from benchmarks.common import DEFAULT_MOCAP, RESULTS, cpu_label, header, plot_learning_curve, write_results
 from benchmarks.ppo_settings import label
 from cosmo.data.clip import save_clip
 from cosmo.dataclass_cli import to_dict
@@ -144,7 +144,7 @@ def main() -> None:
         "# Imitation learning benchmark",
         "",
         f"`{record['command']}` — {record['date']}, commit {record['commit']}",
-        f"Machine: {record['machine']['cpu']}, {record['machine']['cores']} cores, {record['machine']['memory_gib']} GiB "
+        f"Machine: {cpu_label(record['machine'])}, {record['machine']['cores']} cores, {record['machine']['memory_gib']} GiB "
         "(shared with other jobs while it ran)",
         "",
         f"Training config (`python -m imitation.train --clip ... --envs {args.envs}`): "

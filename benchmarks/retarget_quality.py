@@ -40,7 +40,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from benchmarks.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, pin_to_one_cpu, write_results
+from benchmarks.common import DEFAULT_MOCAP, REPO, RESULTS, cpu_label, ensure_dataset, header, pin_to_one_cpu, write_results
 from benchmarks.retarget_clips import generated_clips, real_clips
 from sim import humanoid
 from sim.metrics import MetricsConfig, clip_metrics
@@ -123,7 +123,7 @@ def markdown(record: dict) -> str:
     lines = [
         "# Retargeting quality: does the humanoid keep the source's pose?",
         "",
-        f"`{record['command']}` — {record['date']}, commit {record['commit']}, {record['machine']['cpu']} "
+        f"`{record['command']}` — {record['date']}, commit {record['commit']}, {cpu_label(record['machine'])} "
         f"({record['machine']['cores']} cores, run pinned to one: {record['cpu_pinned']}), Python {record['machine']['python']}.",
         "",
         f"{len(rows)} clips: {record['real_clips']} real ones on {len(record['rigs'])} rigs ({', '.join(record['rigs'])}) and "

@@ -35,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.common import DEFAULT_MOCAP, RESULTS, header, pin_to_one_cpu, publish
+from benchmarks.common import DEFAULT_MOCAP, RESULTS, cpu_label, header, pin_to_one_cpu, publish
 from benchmarks.retarget_clips import BANDAI, real_clips
 from sim import humanoid
 from sim.metrics import MetricsConfig, clip_metrics, format_table
@@ -131,7 +131,7 @@ def markdown(record: dict) -> str:
         "# Retargeting: acceptance on real mocap, and IK speed",
         "",
         f"`{record['command']}` — {record['date']}, commit {record['commit']}, "
-        f"{record['machine']['cpu']} ({record['machine']['cores']} cores, run pinned to one: {record['cpu_pinned']}), "
+        f"{cpu_label(record['machine'])} ({record['machine']['cores']} cores, run pinned to one: {record['cpu_pinned']}), "
         f"Python {record['machine']['python']}. Note: the machine was shared with a training job while this ran.",
         "",
         f"## Acceptance ({len(record['acceptance'])} clips, {record['acceptance_frames']} frames, default settings)",

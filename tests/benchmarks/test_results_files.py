@@ -7,13 +7,27 @@ from pathlib import Path
 
 import pytest
 
-from benchmarks.common import header, write_results
+from benchmarks.common import header, machine, provenance, write_results
 
 
 def test_header_says_which_code_made_the_results() -> None:
     h = header()
     assert h["commit"] != "unknown" and isinstance(h["uncommitted_changes"], bool)
     assert h["commit"].endswith("+ uncommitted changes") == h["uncommitted_changes"]
+
+
+def test_the_machine_line_gives_the_cpu_clock_where_the_kernel_reports_it(tmp_path: Path) -> None:
+    """Machines sharing the model name "AMD EPYC" ran the same recipe at 472 and 1,103 samples/s: the clock tells them apart."""
+    x86 = tmp_path / "x86"
+    x86.write_text("processor\t: 0\nmodel name\t: AMD EPYC\ncpu MHz\t\t: 2445.414\n\nprocessor\t: 1\nmodel name\t: AMD EPYC\ncpu MHz\t\t: 2445.414\n")
+    arm = tmp_path / "arm"  # no model name, no clock
+    arm.write_text("processor\t: 0\nBogoMIPS\t: 50.00\nCPU implementer\t: 0x41\n")
+    m = machine(x86)
+    assert (m["cpu"], m["cpu_mhz"]) == ("AMD EPYC", 2445)
+    assert machine(arm)["cpu_mhz"] is None and machine(tmp_path / "missing")["cpu_mhz"] is None
+    record = {"command": "c", "date": "d", "commit": "x", "machine": m}
+    assert provenance(record) == "`c` — d, commit x, AMD EPYC at 2445 MHz, 2 cores".replace("2 cores", f"{m['cores']} cores")
+    assert provenance({**record, "machine": {"cpu": "AMD EPYC", "cores": 2}}) == "`c` — d, commit x, AMD EPYC, 2 cores"  # an older record
 
 
 def test_results_are_written_whole_or_not_at_all(tmp_path: Path) -> None:
