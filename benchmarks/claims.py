@@ -38,7 +38,7 @@ import torch
 from tqdm import tqdm
 
 from benchmarks.cleanup_ablation import BENCHMARK_PAIR, draw_pairs
-from benchmarks.common import REPO, RESULTS, cpu_label, header, write_results
+from benchmarks.common import REPO, RESULTS, header, provenance, write_results
 from cosmo.data.dataset import MotionDataset, load_dataset
 from cosmo.generate import GenerateConfig, generate
 from cosmo.methods import LOCAL, METHODS, names
@@ -345,7 +345,7 @@ def markdown(r: dict) -> str:
     lines = [
         "# The paper's global-composition claim, with confidence intervals",
         "",
-        f"`{r['command']}` — {r['date']}, commit {r['commit']}, {cpu_label(r['machine'])}, {r['machine']['cores']} cores, "
+        f"{provenance(r)}, "
         f"wall time {r['wall_seconds'] / 60:.1f} min. Weights: `{r['models']}` (training seed 0; other seeds in their own section). "
         f"95 % intervals by bootstrap ({r['bootstrap']} resamples) over takes (held-out gaps) or sequences (composition); "
         "differences are paired, rival minus COSMO (positive: COSMO better).",

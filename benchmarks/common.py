@@ -21,7 +21,8 @@ def machine(cpuinfo: Path = Path("/proc/cpuinfo")) -> dict:
     """What ran a benchmark: CPU model, its clock as the kernel reports it (machines that share a model
     name differ by it: 1996 and 2445 MHz "AMD EPYC" gave 472 and 1,103 samples/s on the same recipe),
     cores, memory and Python."""
-    cpu, cpu_mhz = platform.processor() or platform.machine(), None
+    cpu = platform.processor() or platform.machine()
+    cpu_mhz = None
     try:
         for line in cpuinfo.read_text().splitlines():
             key, _, value = line.partition(":")

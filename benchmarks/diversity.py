@@ -24,7 +24,7 @@ import torch
 from tqdm import tqdm
 
 from benchmarks.cleanup_ablation import BENCHMARK_PAIR, WALKS, draw_pairs
-from benchmarks.common import REPO, RESULTS, cpu_label, header, write_results
+from benchmarks.common import REPO, RESULTS, header, provenance, write_results
 from benchmarks.generation.gate import Gate, gated_diversity, plausibility
 from benchmarks.generation_metrics import apd, root_relative
 from benchmarks.rows import named_rows
@@ -76,7 +76,7 @@ def markdown(r: dict) -> str:
     lines = [
         "# Diversity that counts only plausible variety",
         "",
-        f"`{r['command']}` — {r['date']}, commit {r['commit']}, {cpu_label(r['machine'])}, {r['machine']['cores']} cores, "
+        f"{provenance(r)}, "
         f"wall time {r['wall_seconds'] / 60:.1f} min.",
         "",
         f"{len(r['pairs'])} (s_0, s_L) pairs (generation_quality's and {len(r['pairs']) - 1} from held-out walking takes) x "

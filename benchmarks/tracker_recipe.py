@@ -53,14 +53,14 @@ def markdown(record: dict) -> str:
     capped: list[str] = []
     if record.get("cap_s") is not None:
         planned = r["recipe"]["base_timesteps"] + r["recipe"]["mirror_timesteps"]
+        schedules = {p.get("learning_rate_schedule", "linear") for p in r["phases"].values()}  # records before the field: "linear"
         capped = [f"Capped (`--cap`): the trainings were given {record['cap_s']:.0f} s of the budget "
                   f"({record['budget_h'] * 3600 - record['cap_s']:.0f} s kept for retargeting and set-up); they reached "
-                  f"{r['total_samples']:,} of the {planned:,} planned samples ({r['total_samples'] / planned:.0%}).", ""]  # fmt: skip
-        schedules = {p.get("learning_rate_schedule", "linear") for p in r["phases"].values()}  # records before the field: "linear"
-        capped[-1:] = [("Learning rates decayed to 0 over each phase's share of the budget or its planned samples, whichever it would reach first "
-                         "(`linear-wall`)." if schedules == {"linear-wall"} else
-                        "Learning rates decayed over the planned samples (`linear`), so the budget stopped them mid-schedule."
-                        if schedules == {"linear"} else f"Learning-rate schedules: {sorted(schedules)}."), ""]  # fmt: skip
+                  f"{r['total_samples']:,} of the {planned:,} planned samples ({r['total_samples'] / planned:.0%}).",
+                  "Learning rates decayed to 0 over each phase's share of the budget or its planned samples, whichever it would reach first "
+                  "(`linear-wall`)." if schedules == {"linear-wall"} else
+                  "Learning rates decayed over the planned samples (`linear`), so the budget stopped them mid-schedule."
+                  if schedules == {"linear"} else f"Learning-rate schedules: {sorted(schedules)}.", ""]  # fmt: skip
     within = "within" if total_h <= record["budget_h"] else "**over**"
     lost = sum(p.get("unmeasured_invocations", 0) for p in r["phases"].values())
     lines += [f"| **total** | {r['total_samples']:,} | {r['total_wall_s']:.0f} | "

@@ -26,7 +26,7 @@ def test_the_machine_line_gives_the_cpu_clock_where_the_kernel_reports_it(tmp_pa
     assert (m["cpu"], m["cpu_mhz"]) == ("AMD EPYC", 2445)
     assert machine(arm)["cpu_mhz"] is None and machine(tmp_path / "missing")["cpu_mhz"] is None
     record = {"command": "c", "date": "d", "commit": "x", "machine": m}
-    assert provenance(record) == "`c` — d, commit x, AMD EPYC at 2445 MHz, 2 cores".replace("2 cores", f"{m['cores']} cores")
+    assert provenance(record) == f"`c` — d, commit x, AMD EPYC at 2445 MHz, {m['cores']} cores"
     assert provenance({**record, "machine": {"cpu": "AMD EPYC", "cores": 2}}) == "`c` — d, commit x, AMD EPYC, 2 cores"  # an older record
 
 
