@@ -10,9 +10,13 @@ the sum of the two phases as recipe.json measured them (retargeting included, ev
 With --cap the budget also bounds the training (the issue's "in <= 2 h, as many samples as the
 throughput gives"): the recipe runs under --max-wall-s = the budget less --setup-reserve-s (the
 trainings' clocks start after their clips are retargeted), so a slower machine trains fewer samples
-and the page says how many of the planned ones it reached.
+and the page says how many of the planned ones it reached. With --select-checkpoints N the recipe
+ends with its selection step (imitation.selection: the fine-tune's checkpoints at k/N of its samples,
+its final and its in-training best, scored on the D_T walks) inside the budget (the trainings then
+leave --select-reserve-s to it), and only the winner is scored held out.
 
     python benchmarks/tracker_recipe.py [--out-run runs/tracker_recipe] [--budget-h 2] [--cap] [--baseline models/tracker]
+        [--seed 0] [--select-checkpoints 3 --select-reserve-s 1200]
 """
 
 from __future__ import annotations
@@ -32,6 +36,19 @@ def held_out_walks(data: Path, style: tuple[str, ...], every: int) -> list:
     """benchmarks/tracker.py's held-out D_R walks (of these styles; every `every`-th), retargeted."""
     selection = dataclasses.replace(GROUPS[HELD_OUT_WALKS], style=style)
     return retarget_all(gather_clips([data], selection)[::every], workers=2)
+
+
+def selection_lines(selection: dict) -> list[str]:
+    """The selection step's candidates and their scores on the training clips, the winner marked."""
+    lines = [f"Selection inside the budget: the fine-tune's candidates from frame 0 on {selection['clips']} training clips "
+             f"({', '.join(selection['content'])}, split {selection['split']}; nothing held out), highest normalized return "
+             f"wins; only the winner (**{selection['winner']}**) is scored held out above.", "",
+             "| candidate | fine-tune samples | success | normalized return | G-MPJPE (mm) | seconds |", "|---|---:|---:|---:|---:|---:|"]  # fmt: skip
+    for label, c in selection["candidates"].items():
+        s = c["summary"]
+        name = f"**{label}** (winner)" if label == selection["winner"] else label
+        lines.append(f"| {name} | {c['samples']:,} | {s['success_rate']:.0%} | {s['normalized_return']:.3f} | {s['g_mpjpe_mm']:.0f} | {c['seconds']:.0f} |")
+    return [*lines, ""]
 
 
 def markdown(record: dict) -> str:
@@ -54,8 +71,10 @@ def markdown(record: dict) -> str:
     if record.get("cap_s") is not None:
         planned = r["recipe"]["base_timesteps"] + r["recipe"]["mirror_timesteps"]
         schedules = {p.get("learning_rate_schedule", "linear") for p in r["phases"].values()}  # records before the field: "linear"
-        capped = [f"Capped (`--cap`): the trainings were given {record['cap_s']:.0f} s of the budget "
-                  f"({record['budget_h'] * 3600 - record['cap_s']:.0f} s kept for retargeting and set-up); they reached "
+        reserve = r["recipe"].get("select_reserve_s", 0.0) if r["recipe"].get("select_checkpoints") else 0.0
+        kept = f"{record['budget_h'] * 3600 - record['cap_s']:.0f} s kept for retargeting and set-up" + (f", {reserve:.0f} s for the selection" if reserve else "")
+        capped = [f"Capped (`--cap`): the trainings were given {record['cap_s'] - reserve:.0f} s of the budget "
+                  f"({kept}); they reached "
                   f"{r['total_samples']:,} of the {planned:,} planned samples ({r['total_samples'] / planned:.0%}).",
                   "Learning rates decayed to 0 over each phase's share of the budget or its planned samples, whichever it would reach first "
                   "(`linear-wall`)." if schedules == {"linear-wall"} else
@@ -63,6 +82,9 @@ def markdown(record: dict) -> str:
                   if schedules == {"linear"} else f"Learning-rate schedules: {sorted(schedules)}.", ""]  # fmt: skip
     within = "within" if total_h <= record["budget_h"] else "**over**"
     lost = sum(p.get("unmeasured_invocations", 0) for p in r["phases"].values())
+    if "selection" in r:
+        lines.append(f"| selection ({len(r['selection']['candidates'])} candidates on {r['selection']['clips']} D_T clips) | | "
+                     f"{r['selection']['wall_s']:.0f} | | |")  # fmt: skip
     lines += [f"| **total** | {r['total_samples']:,} | {r['total_wall_s']:.0f} | "
               f"{r['total_samples'] / max(r['total_wall_s'], 1e-9):.0f} | |", "", *capped,
               f"**{total_h:.2f} h**, {within} the {record['budget_h']:g}-h budget." if not lost else
@@ -76,6 +98,8 @@ def markdown(record: dict) -> str:
         lines.append(f"| {label} (`{row['path']}`) | {row['samples']:,} | {s['success_rate']:.0%} | {s['normalized_return']:.3f} | "
                      f"{s['g_mpjpe_mm']:.0f} | {'**meets both**' if meets_targets(s) else 'misses'} |")  # fmt: skip
     lines.append("")
+    if "selection" in r:
+        lines += selection_lines(r["selection"])
     for label, row in record["trackers"].items():  # which walks each one falls on, so that a gap reads as falls or as tracking
         fell = sorted(name for name, clip in row["per_clip"].items() if clip["success_rate"] < 1)
         lines.append(f"- {label} falls on {len(fell)} of {len(row['per_clip'])}" + (f": {', '.join(fell)}" if fell else ""))
@@ -95,6 +119,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--mirror-timesteps", type=int, default=RecipeConfig.mirror_timesteps)
     ap.add_argument("--envs", type=int, default=RecipeConfig.envs)
     ap.add_argument("--eval-every", type=int, default=RecipeConfig.eval_every)
+    ap.add_argument("--seed", type=int, default=RecipeConfig.seed, help="seed of both trainings")
+    ap.add_argument("--select-checkpoints", type=int, default=RecipeConfig.select_checkpoints,
+                    help="N > 0: end the recipe with its selection among the fine-tune's weights (imitation.selection)")
+    ap.add_argument("--select-reserve-s", type=float, default=RecipeConfig.select_reserve_s,
+                    help="--cap with --select-checkpoints: seconds the trainings leave to the selection")
     ap.add_argument("--content", default=",".join(RecipeConfig.content), help="comma-separated contents trained on")
     ap.add_argument("--style", default="", help="comma-separated styles of the training and held-out clips (default: all)")
     ap.add_argument("--every", type=int, default=1, help="score every N-th held-out walk (1: all)")
@@ -113,8 +142,9 @@ def main(argv: list[str] | None = None) -> int:
     style = tuple(s for s in args.style.split(",") if s)
     export = args.work / "export"
     recipe = train_recipe(RecipeConfig(data=args.data, content=tuple(args.content.split(",")), style=style, out=args.out_run, base_timesteps=args.base_timesteps,
-                                       mirror_timesteps=args.mirror_timesteps, envs=args.envs, eval_every=args.eval_every,
-                                       max_wall_s=cap_s, export=export))  # fmt: skip
+                                       mirror_timesteps=args.mirror_timesteps, envs=args.envs, eval_every=args.eval_every, seed=args.seed,
+                                       max_wall_s=cap_s, export=export, select_checkpoints=args.select_checkpoints,
+                                       select_reserve_s=args.select_reserve_s))  # fmt: skip
     walks = held_out_walks(args.data, style, args.every)
     record = {**header(), "budget_h": args.budget_h, "cap_s": cap_s, "clips": len(walks), "every": args.every,
               "recipe": {**recipe, "folder": str(args.out_run)}, "trackers": {}}  # fmt: skip

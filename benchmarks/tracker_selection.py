@@ -29,13 +29,11 @@ from pathlib import Path
 from typing import get_args
 
 from benchmarks.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, provenance, publish
-from benchmarks.plausibility.stages import digest
 from imitation.config import EvalConfig, ModelChoice
 from imitation.evaluate import evaluate
-from imitation.library import ClipFilter, gather_clips, load_library, retarget_all, save_library
+from imitation.library import ClipFilter
 from imitation.run_folder import RunFolder, trained_samples
-from sim.retarget.config import RetargetConfig
-from sim.retarget.pipeline import RETARGET_VERSION
+from imitation.selection import selection_library
 
 WEIGHTS = get_args(ModelChoice)
 
@@ -59,20 +57,6 @@ def parse_candidate(spec: str) -> Candidate:
     if not Path(run).is_dir():
         raise SystemExit(f"--candidate {spec!r}: no such run folder {run}")
     return Candidate(label, Path(run), weights)
-
-
-def selection_library(data: Path, selection: ClipFilter, every: int, work: Path) -> tuple[Path, list[str]]:
-    """The matching training clips (every `every`-th), retargeted, as one library file in `work`;
-    reused when a library of exactly these clips, retargeted by today's recipe, is there already
-    (the recipe's version and config are in the file name: a library file keeps no meta)."""
-    clips = gather_clips([data], selection)[::every]
-    names = [n for n, _ in clips]
-    recipe = digest(RETARGET_VERSION, RetargetConfig().to_dict())
-    path = work / f"{'-'.join(selection.content) or 'all'}_{selection.split}_every{every}_retarget{recipe}.npz"
-    if path.is_file() and [n for n, _ in load_library(path)] == names:
-        return path, names
-    work.mkdir(parents=True, exist_ok=True)
-    return save_library(path, retarget_all(clips, workers=2)), names
 
 
 def score(candidate: Candidate, library: Path) -> dict:

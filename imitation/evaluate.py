@@ -86,11 +86,18 @@ class LoadedPolicy:
         return action[0]
 
 
-def load_policy(run_dir: Path, choice: ModelChoice = "final") -> LoadedPolicy:
-    """The run's `choice` weights (final, best or latest) with their VecNormalize statistics and the run's config."""
+def load_policy(run_dir: Path, choice: ModelChoice = "final", files: tuple[Path, Path] | None = None) -> LoadedPolicy:
+    """The run's `choice` weights (final, best or latest), or the (model zip, VecNormalize pickle)
+    `files` given (a checkpoint of the run), with their VecNormalize statistics and the run's config."""
     run = RunFolder(Path(run_dir).resolve())
     train_config, clip_info = read_run_config(run)
-    model_path, stats_path = run.model_files(choice)
+    if files is None:
+        model_path, stats_path = run.model_files(choice)
+    else:
+        model_path, stats_path = (Path(f) for f in files)
+        missing = [str(f) for f in (model_path, stats_path) if not f.is_file()]
+        if missing:
+            raise RunFolderError(f"{run.root}: the weights to evaluate are missing: {missing}")
     return LoadedPolicy(run, train_config, clip_info, model_path, PPO.load(str(model_path), device="cpu"), load_obs_normalizer(stats_path))
 
 
@@ -145,10 +152,11 @@ def summarize_episodes(episodes: list[dict]) -> dict:
     return summary
 
 
-def evaluate(run_dir: Path, config: EvalConfig) -> dict:
-    """Roll out the run's policy on its own clips or on config.clip (each clip config.episodes
-    times); returns {"run", "config", "summary", "per_clip", "episodes"}."""
-    policy = load_policy(run_dir, config.model)
+def evaluate(run_dir: Path, config: EvalConfig, files: tuple[Path, Path] | None = None) -> dict:
+    """Roll out the run's policy (config.model, or the weights `files` of load_policy) on its own
+    clips or on config.clip (each clip config.episodes times); returns {"run", "config", "summary",
+    "per_clip", "episodes"}."""
+    policy = load_policy(run_dir, config.model, files)
     run, clip_info, model_path, model, stats = policy.run, policy.clip_info, policy.model_path, policy.model, policy.stats
     clips_path = config.clip if config.clip is not None else run.require_clips()
     env_config = policy.train_config.env.for_evaluation(random_start=config.random_start)

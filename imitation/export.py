@@ -74,10 +74,14 @@ def save_without_optimizer(model: PPO, path: Path) -> None:
     model.save(str(path))
 
 
-def copy_learning_curve(csv_path: Path, staged: RunFolder, title: str) -> None:
-    """The run's learning_curve.csv and its plot into the staged folder, if the run has one."""
+def copy_learning_curve(csv_path: Path, staged: RunFolder, title: str, until: int | None = None) -> None:
+    """The run's learning_curve.csv (its rows up to `until` samples, if given) and its plot into the
+    staged folder, if the run has one."""
     if csv_path.is_file():
-        shutil.copy2(csv_path, staged.learning_curve)
+        if until is None:
+            shutil.copy2(csv_path, staged.learning_curve)
+        else:
+            write_curve(staged.learning_curve, [r for r in read_curve(csv_path) if r["samples"] <= until])
         plot_learning_curve(staged.learning_curve, staged.root / "learning_curve.png", title)
 
 
@@ -88,11 +92,13 @@ def joined_curves(start: list[dict[str, float]], tuned: list[dict[str, float]], 
     return [*start, *({**r, "samples": r["samples"] + start_samples, "wall_s": r["wall_s"] + wall_s} for r in tuned)]
 
 
-
-def write_joined_curve(start_csv: Path, tuned_csv: Path, start_samples: int, staged: RunFolder, title: str) -> None:
-    """The start run's learning curve followed by the tuned run's (joined_curves) into the staged
-    folder, with its plot marking where the second begins."""
-    write_curve(staged.learning_curve, joined_curves(read_curve(start_csv), read_curve(tuned_csv), start_samples))
+def write_joined_curve(start_csv: Path, tuned_csv: Path, start_samples: int, staged: RunFolder, title: str,
+                       until: int | None = None) -> None:
+    """The start run's learning curve followed by the tuned run's (joined_curves; its rows up to
+    `until` of its own samples, if given) into the staged folder, with its plot marking where the
+    second begins."""
+    tuned = [r for r in read_curve(tuned_csv) if until is None or r["samples"] <= until]
+    write_curve(staged.learning_curve, joined_curves(read_curve(start_csv), tuned, start_samples))
     plot_learning_curve(staged.learning_curve, staged.root / "learning_curve.png", title, mark_samples=start_samples)
 
 
@@ -113,13 +119,20 @@ def init_history(run: RunFolder) -> tuple[RunFolder, int] | None:
     return init, trained_samples(model)
 
 
-def export_policy(run_dir: Path, out: Path) -> Path:
+def export_policy(run_dir: Path, out: Path, files: tuple[Path, Path] | None = None) -> Path:
     """Copy the shippable part of a finished run to `out` (module docstring); returns `out`. A run
     fine-tuned with --init is exported with its whole history: its model records the init's samples
     and its own together, and its learning curve is the init's followed by its own (offset; the plot
-    marks where the fine-tune began)."""
+    marks where the fine-tune began). `files` (model zip, VecNormalize pickle) exports those weights
+    of the run (a checkpoint chosen by imitation.selection) instead of its final ones; the learning
+    curve then ends at their samples."""
     run = RunFolder(Path(run_dir).resolve())
-    model_path, stats_path = run.model_files("final")
+    model_path, stats_path = run.model_files("final") if files is None else (Path(f) for f in files)
+    if files is not None:
+        missing = [str(f) for f in (model_path, stats_path) if not f.is_file()]
+        if missing:
+            raise RunFolderError(f"{run.root}: the weights to export are missing: {missing}")
+    until = trained_samples(model_path) if files is not None else None
     history = init_history(run)
     out = Path(out).resolve()
     with staged_policy_folder(out) as staged:
@@ -131,9 +144,9 @@ def export_policy(run_dir: Path, out: Path) -> Path:
         shutil.copy2(run.config_json, staged.config_json)
         if history is not None and history[0].learning_curve.is_file() and run.learning_curve.is_file():
             write_joined_curve(history[0].learning_curve, run.learning_curve, history[1], staged,
-                               f"training of {out.name} (fine-tuned from {history[0].root.name} at the dotted line)")  # fmt: skip
+                               f"training of {out.name} (fine-tuned from {history[0].root.name} at the dotted line)", until)  # fmt: skip
         else:
-            copy_learning_curve(run.learning_curve, staged, f"training of {out.name}")
+            copy_learning_curve(run.learning_curve, staged, f"training of {out.name}", until)
     return out
 
 

@@ -6,10 +6,16 @@ Two trainings (imitation.train) in one folder:
 1. `base/`: one policy from scratch on the D_T walks and turns (all styles), with clips drawn by
    failure rate (--base-timesteps samples);
 2. `mirror/`: that policy fine-tuned (--init base) on the same clips and their left-right mirror
-   images at a low learning rate (--mirror-timesteps samples, --mirror-learning-rate).
+   images at a low learning rate (--mirror-timesteps samples, --mirror-learning-rate);
+and, with --select-checkpoints N > 0, a selection among the fine-tune's weights (imitation.selection):
+its checkpoints nearest 1/N .. (N-1)/N of its samples, its final weights and its in-training best, each
+scored from frame 0 on the training clips of --select-content (`select/` holds them retargeted); the
+highest normalized return is the recipe's result (exported with --export). Under --max-wall-s the
+trainings leave --select-reserve-s of the budget to it.
 
 `recipe.json` beside them records each phase's samples and wall-clock seconds as measured around
-the whole phase (retargeting the clips included), and their total, written after every phase. The
+the whole phase (retargeting the clips included), the selection's scores and seconds, and their
+total, written after every phase. The
 same command continues an interrupted recipe: a finished phase is skipped, an unfinished one is
 resumed (--resume) and its seconds add up; an invocation killed outright (no time to record its
 seconds) is counted in `unmeasured_invocations`, and the total is then a lower bound. `--export` writes the fine-tune with its whole history
@@ -38,7 +44,7 @@ from imitation.train import exit_code, train
 
 PHASES = ("base", "mirror")
 #: Settings that may change between invocations of one recipe folder (the rest define what is trained).
-RESUMABLE = ("export", "max_wall_s", "progress_bar")
+RESUMABLE = ("export", "max_wall_s", "progress_bar", "select_workers")
 
 
 @dataclass(frozen=True)
@@ -73,8 +79,19 @@ class RecipeConfig:
     exported as it stands. Each phase's learning rate then decays to 0 over its share of the budget
     (ppo learning_rate_schedule "linear-wall"), or over its samples if it reaches them first, so a
     budgeted phase ends annealed; a phase started without a budget keeps its sample schedule."""
+    select_checkpoints: int = 0
+    """Selection among the fine-tune's weights: its checkpoints nearest k/N of its samples (k = 1 ..
+    N-1), its final weights and its in-training best, scored on the training clips of
+    select_content; the best return is exported. 0: no selection, the final weights are exported."""
+    select_content: tuple[str, ...] = ("walk",)
+    """Content labels of the training clips (of the recipe's styles and split) the selection scores on."""
+    select_reserve_s: float = 1200.0
+    """With select_checkpoints and max_wall_s: seconds of the budget the trainings leave to the selection."""
+    select_workers: int = 2
+    """Processes that score the selection's candidates side by side."""
     export: Path | None = None
-    """Write the finished fine-tune here with its whole history (replaced if it exists)."""
+    """Write the recipe's result here with its whole history (replaced if it exists): the
+    fine-tune's final weights, or the selection's winner."""
     progress_bar: bool = False
     """Show the trainings' progress bars."""
 
@@ -85,6 +102,14 @@ class RecipeConfig:
             raise ImitationConfigError(f"mirror_learning_rate must be > 0, got {self.mirror_learning_rate}")
         if self.max_wall_s is not None and not self.max_wall_s > 0:
             raise ImitationConfigError(f"max_wall_s must be > 0 seconds (or none), got {self.max_wall_s}")
+        if self.select_checkpoints < 0 or self.select_workers < 1 or not self.select_reserve_s >= 0:
+            raise ImitationConfigError(f"select_checkpoints must be >= 0, select_workers >= 1 and select_reserve_s >= 0, got "
+                                       f"{self.select_checkpoints}, {self.select_workers}, {self.select_reserve_s}")  # fmt: skip
+        if self.select_checkpoints and not self.select_content:
+            raise ImitationConfigError("select_content must name at least one content label to score the selection on")
+        if self.select_checkpoints and self.max_wall_s is not None and not self.select_reserve_s < self.max_wall_s:
+            raise ImitationConfigError(f"select_reserve_s ({self.select_reserve_s:g} s) must leave part of max_wall_s "
+                                       f"({self.max_wall_s:g} s) to the trainings")  # fmt: skip
         if not Path(self.data).is_file():
             raise FileNotFoundError(f"motion dataset not found: {self.data} (build it with python -m cosmo.data build)")
 
@@ -116,23 +141,25 @@ def as_json(recipe: RecipeConfig) -> dict:
 
 def read_record(recipe: RecipeConfig) -> dict:
     """The recipe folder's recipe.json (a fresh record when there is none); an error when it was
-    started with other settings (each difference named)."""
+    started with other settings (each difference named). A setting the record predates takes the
+    value given now (and is recorded)."""
     path = Path(recipe.out) / "recipe.json"
     mine = {k: v for k, v in as_json(recipe).items() if k not in RESUMABLE}
     if not path.is_file():
         return {"recipe": as_json(recipe), "phases": {}}
     record = json.loads(path.read_text())
     saved = {k: v for k, v in record["recipe"].items() if k not in RESUMABLE}
-    changed = {k: (saved.get(k), mine.get(k)) for k in sorted(set(saved) | set(mine)) if saved.get(k) != mine.get(k)}
+    changed = {k: (saved[k], mine.get(k)) for k in sorted(saved) if saved[k] != mine.get(k)}
     if changed:
         what = "; ".join(f"{k}: saved {o!r}, given {n!r}" for k, (o, n) in changed.items())
         raise ImitationConfigError(f"{path} was started with other settings ({what}); only {list(RESUMABLE)} may change")
+    record["recipe"] = {**as_json(recipe), **{k: v for k, v in record["recipe"].items() if k not in RESUMABLE}}
     return record
 
 
 def write_record(recipe: RecipeConfig, record: dict) -> None:
     phases = record["phases"].values()
-    record["total_wall_s"] = sum(p["wall_s"] for p in phases)
+    record["total_wall_s"] = sum(p["wall_s"] for p in phases) + record.get("selection", {}).get("wall_s", 0.0)
     record["total_samples"] = sum(p["samples"] for p in phases)
     with atomic_path(Path(recipe.out) / "recipe.json") as tmp:
         tmp.write_text(json.dumps(record, indent=2, default=str) + "\n")
@@ -142,11 +169,12 @@ def phase_limit(recipe: RecipeConfig, record: dict, phase: str) -> float | None:
     """Seconds the phase may still run under --max-wall-s (None: no limit)."""
     if recipe.max_wall_s is None:
         return None
+    budget = recipe.max_wall_s - (recipe.select_reserve_s if recipe.select_checkpoints else 0.0)
     spent = {p: v["wall_s"] for p, v in record["phases"].items()}
     if phase == "base":
         share = recipe.base_timesteps / (recipe.base_timesteps + recipe.mirror_timesteps)
-        return recipe.max_wall_s * share - spent.get("base", 0.0)
-    return recipe.max_wall_s - sum(spent.values())
+        return budget * share - spent.get("base", 0.0)
+    return budget - sum(spent.values())
 
 
 def run_phase(recipe: RecipeConfig, record: dict, phase: str) -> None:
@@ -191,6 +219,43 @@ def run_phase(recipe: RecipeConfig, record: dict, phase: str) -> None:
         write_record(recipe, record)
 
 
+def run_selection(recipe: RecipeConfig, record: dict) -> None:
+    """Score the fine-tune's candidate weights on the training clips and record the winner
+    (imitation.selection); a finished selection is kept as it is."""
+    from imitation.library import ClipFilter
+    from imitation.selection import pick_winner, score_candidates, selection_library, spaced_candidates
+
+    done = record.get("selection")
+    if done is not None and "winner" in done:
+        print(f"[recipe] select: finished already (winner {done['winner']}, {done['wall_s']:.0f} s)", flush=True)
+        return
+    run = RunFolder((Path(recipe.out) / "mirror").resolve())
+    t0 = time.perf_counter()
+    candidates = spaced_candidates(run, recipe.select_checkpoints)
+    selection = ClipFilter(content=recipe.select_content, style=recipe.style, split=recipe.split)
+    library, names = selection_library(recipe.data, selection, 1, Path(recipe.out) / "select")
+    print(f"[recipe] select: {len(candidates)} candidates ({', '.join(c.label for c in candidates)}) on {len(names)} clips", flush=True)
+    scores = score_candidates(candidates, run.root, library, recipe.select_workers)
+    winner = pick_winner(candidates, scores)
+    record["selection"] = {
+        "clips": len(names), "content": list(recipe.select_content), "split": recipe.split, "winner": winner.label,
+        "candidates": {c.label: {"model": str(c.model), "stats": str(c.stats), "samples": c.samples, **scores[c.label]} for c in candidates},
+        "wall_s": time.perf_counter() - t0,
+    }  # fmt: skip
+    write_record(recipe, record)
+    print(f"[recipe] select: {winner.label} ({winner.samples} samples), return "
+          f"{scores[winner.label]['summary']['normalized_return']:.3f}, in {record['selection']['wall_s']:.0f} s", flush=True)  # fmt: skip
+
+
+def result_files(record: dict) -> tuple[Path, Path] | None:
+    """(model zip, VecNormalize pickle) of the selection's winner; None without a selection (the final weights)."""
+    selection = record.get("selection")
+    if selection is None or "winner" not in selection:
+        return None
+    won = selection["candidates"][selection["winner"]]
+    return Path(won["model"]), Path(won["stats"])
+
+
 def train_recipe(recipe: RecipeConfig) -> dict:
     """Run (or continue) the recipe; returns its record (recipe.json)."""
     record = read_record(recipe)
@@ -198,12 +263,16 @@ def train_recipe(recipe: RecipeConfig) -> dict:
     record["machine"] = {"cpu": platform.processor() or platform.machine(), "cores": os.cpu_count()}
     for phase in PHASES:
         run_phase(recipe, record, phase)
+    if recipe.select_checkpoints:
+        run_selection(recipe, record)
     if recipe.export is not None:
         from imitation.export import export_policy
 
-        record["export"] = str(export_policy(Path(recipe.out) / "mirror", Path(recipe.export)))
+        record["export"] = str(export_policy(Path(recipe.out) / "mirror", Path(recipe.export), result_files(record)))
     write_record(recipe, record)
     phases = ", ".join(f"{p} {v['wall_s']:.0f} s" for p, v in record["phases"].items())
+    if "selection" in record:
+        phases += f", select {record['selection']['wall_s']:.0f} s"
     print(f"[recipe] {record['total_samples']} samples in {record['total_wall_s'] / 3600:.2f} h ({phases})", flush=True)
     return record
 

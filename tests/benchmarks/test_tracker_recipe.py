@@ -68,6 +68,25 @@ def test_cap_bounds_the_recipe_by_the_budget_and_the_page_says_how_far_it_got(
     assert "decayed to 0 over each phase's share of the budget" in markdown(record)
 
 
+def test_the_page_shows_the_selection_inside_the_budget_and_what_the_trainings_were_left() -> None:
+    summary = {"success_rate": 0.9, "normalized_return": 0.6, "g_mpjpe_mm": 120.0}
+    candidate = {"samples": 500_000, "seconds": 250.0, "summary": summary}
+    record = {"command": "c", "date": "d", "commit": "x", "machine": {"cpu": "cpu", "cores": 2}, "budget_h": 2.0, "cap_s": 6650.0, "clips": 1, "trackers": {},
+              "recipe": {"folder": "f", "recipe": {"seed": 1, "base_timesteps": 4_500_000, "mirror_timesteps": 1_500_000,
+                                                    "select_checkpoints": 3, "select_reserve_s": 1200.0},
+                         "total_wall_s": 6000.0, "total_samples": 6_000_000,
+                         "phases": {"base": {"samples": 4_500_000, "wall_s": 4000.0, "invocations": 1, "learning_rate_schedule": "linear-wall"},
+                                    "mirror": {"samples": 1_500_000, "wall_s": 1500.0, "invocations": 1, "learning_rate_schedule": "linear-wall"}},
+                         "selection": {"clips": 91, "content": ["walk"], "split": "train", "winner": "final", "wall_s": 500.0,
+                                       "candidates": {"checkpoint_500000": candidate,
+                                                      "final": {**candidate, "samples": 1_501_184, "summary": {**summary, "normalized_return": 0.65}}}}}}  # fmt: skip
+    page = markdown(record)
+    assert "given 5450 s of the budget (550 s kept for retargeting and set-up, 1200 s for the selection)" in page
+    assert "| selection (2 candidates on 91 D_T clips) | | 500 | | |\n| **total** | 6,000,000 | 6000 |" in page
+    assert "| checkpoint_500000 | 500,000 | 90% | 0.600 | 120 | 250 |" in page and "| **final** (winner) | 1,501,184 | 90% | 0.650 |" in page
+    assert "only the winner (**final**) is scored held out" in page
+
+
 @pytest.mark.parametrize(("args", "words"), [(["--every", "0"], "--every must be >= 1"), (["--baseline", "/no/such"], "no final_model.zip"),
                                              (["--cap", "--budget-h", "0.1"], "must leave part of the 0.1-h budget")])  # fmt: skip
 def test_bad_arguments_are_named(args: list[str], words: str) -> None:
