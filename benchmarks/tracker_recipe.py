@@ -81,7 +81,7 @@ def markdown(record: dict) -> str:
                   "Learning rates decayed over the planned samples (`linear`), so the budget stopped them mid-schedule."
                   if schedules == {"linear"} else f"Learning-rate schedules: {sorted(schedules)}.", ""]  # fmt: skip
     within = "within" if total_h <= record["budget_h"] else "**over**"
-    lost = sum(p.get("unmeasured_invocations", 0) for p in r["phases"].values())
+    lost = sum(p.get("unmeasured_invocations", 0) for p in [*r["phases"].values(), r.get("selection", {})])
     if "selection" in r:
         lines.append(f"| selection ({len(r['selection']['candidates'])} candidates on {r['selection']['clips']} D_T clips) | | "
                      f"{r['selection']['wall_s']:.0f} | | |")  # fmt: skip

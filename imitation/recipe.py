@@ -225,10 +225,14 @@ def run_selection(recipe: RecipeConfig, record: dict) -> None:
     from imitation.library import ClipFilter
     from imitation.selection import pick_winner, score_candidates, selection_library, spaced_candidates
 
-    done = record.get("selection")
-    if done is not None and "winner" in done:
+    done = record.get("selection", {})
+    if "winner" in done:
         print(f"[recipe] select: finished already (winner {done['winner']}, {done['wall_s']:.0f} s)", flush=True)
         return
+    # an invocation killed mid-selection left its mark: its seconds are lost, and the total is then a lower bound
+    unmeasured = done.get("unmeasured_invocations", 0) + ("running_since" in done)
+    record["selection"] = {"running_since": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"), "unmeasured_invocations": unmeasured}
+    write_record(recipe, record)
     run = RunFolder((Path(recipe.out) / "mirror").resolve())
     t0 = time.perf_counter()
     candidates = spaced_candidates(run, recipe.select_checkpoints)
@@ -240,7 +244,7 @@ def run_selection(recipe: RecipeConfig, record: dict) -> None:
     record["selection"] = {
         "clips": len(names), "content": list(recipe.select_content), "split": recipe.split, "winner": winner.label,
         "candidates": {c.label: {"model": str(c.model), "stats": str(c.stats), "samples": c.samples, **scores[c.label]} for c in candidates},
-        "wall_s": time.perf_counter() - t0,
+        "wall_s": time.perf_counter() - t0, "unmeasured_invocations": unmeasured,
     }  # fmt: skip
     write_record(recipe, record)
     print(f"[recipe] select: {winner.label} ({winner.samples} samples), return "

@@ -77,10 +77,17 @@ def test_the_recipe_selects_among_the_fine_tunes_weights_inside_its_record(tiny_
     assert record["total_wall_s"] == pytest.approx(sum(p["wall_s"] for p in record["phases"].values()) + selection["wall_s"])
     assert trained_samples(tmp_path / "export" / "final_model.zip") == 1024
     assert json.loads((out / "recipe.json").read_text())["recipe"]["select_checkpoints"] == 2
+    assert selection["unmeasured_invocations"] == 0 and "running_since" not in selection
     # the same command again keeps the selection; another selection in the same folder is refused by name
     assert train_recipe(RecipeConfig(**settings))["selection"] == selection
     with pytest.raises(ImitationConfigError, match="select_checkpoints: saved 2, given 3"):
         train_recipe(RecipeConfig(**{**settings, "select_checkpoints": 3}))
+    # a selection killed before it finished (its mark left) is run again, and its lost seconds are counted as unmeasured
+    killed = json.loads((out / "recipe.json").read_text())
+    killed["selection"] = {"running_since": "2026-12-22T00:00:00+00:00", "unmeasured_invocations": 0}
+    (out / "recipe.json").write_text(json.dumps(killed))
+    again = train_recipe(RecipeConfig(**{**settings, "select_workers": 1}))["selection"]
+    assert again["unmeasured_invocations"] == 1 and again["winner"] == "final" and again["candidates"].keys() == selection["candidates"].keys()
 
 
 def test_an_exported_checkpoint_keeps_its_history_up_to_its_samples(tiny_recipe: tuple[Path, list[str]], tmp_path: Path) -> None:
