@@ -20,7 +20,7 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal, get_args
 
 from imitation.errors import ImitationConfigError
 from imitation.reward import RewardConfig
@@ -33,6 +33,16 @@ LearningRateSchedule = Literal["constant", "linear", "linear-wall"]
 ClipSampling = Literal["length", "failure"]
 StartSampling = Literal["uniform", "failure"]
 ContactCheck = Literal["substep", "control_step"]
+
+
+def require_choice(value: object, choices: Any, what: str) -> None:
+    """An ImitationConfigError naming `what` and the valid choices (the arguments of the Literal
+    type `choices`) unless `value` is one of them."""
+    valid = get_args(choices)
+    if value not in valid:
+        quoted = [repr(v) for v in valid]
+        listed = quoted[0] if len(quoted) == 1 else f"{', '.join(quoted[:-1])} or {quoted[-1]}"
+        raise ImitationConfigError(f"{what} must be {listed}, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -105,12 +115,9 @@ class EnvConfig:
             raise ImitationConfigError(f"env push_velocity_mps must be >= 0, got {self.push_velocity_mps}")
         if self.physics_hz < 1:
             raise ImitationConfigError(f"env physics_hz must be >= 1, got {self.physics_hz}")
-        if self.contact_check not in ("substep", "control_step"):
-            raise ImitationConfigError(f"env contact_check must be 'substep' or 'control_step', got {self.contact_check!r}")
-        if self.clip_sampling not in ("length", "failure"):
-            raise ImitationConfigError(f"env clip_sampling must be 'length' or 'failure', got {self.clip_sampling!r}")
-        if self.start_sampling not in ("uniform", "failure"):
-            raise ImitationConfigError(f"env start_sampling must be 'uniform' or 'failure', got {self.start_sampling!r}")
+        require_choice(self.contact_check, ContactCheck, "env contact_check")
+        require_choice(self.clip_sampling, ClipSampling, "env clip_sampling")
+        require_choice(self.start_sampling, StartSampling, "env start_sampling")
         if self.start_bin_frames < 1 or self.start_horizon_frames < 1:
             raise ImitationConfigError(f"env start_bin_frames and start_horizon_frames must be >= 1, got "
                                        f"{self.start_bin_frames} and {self.start_horizon_frames}")  # fmt: skip
@@ -118,8 +125,7 @@ class EnvConfig:
             raise ImitationConfigError("env failure_floor must be > 0 and failure_ema in (0, 1]")
         if not self.future_frames or min(self.future_frames) < 1:
             raise ImitationConfigError(f"env future_frames must be offsets >= 1, got {list(self.future_frames)}")
-        if self.action_mode not in ("residual", "absolute"):
-            raise ImitationConfigError(f"env action_mode must be 'residual' or 'absolute', got {self.action_mode!r}")
+        require_choice(self.action_mode, ActionMode, "env action_mode")
         if not self.residual_scale_rad > 0:
             raise ImitationConfigError(f"env residual_scale_rad must be > 0, got {self.residual_scale_rad}")
         if not self.termination_distance_m > 0:
@@ -185,9 +191,8 @@ class PPOConfig:
             raise ImitationConfigError("ppo n_steps and batch_size must be >= 2 and n_epochs >= 1")
         if not 0 < self.gamma <= 1 or not 0 <= self.gae_lambda <= 1:
             raise ImitationConfigError(f"ppo gamma must be in (0, 1] and gae_lambda in [0, 1], got {self.gamma}, {self.gae_lambda}")
-        if self.learning_rate_schedule not in ("constant", "linear", "linear-wall"):
-            raise ImitationConfigError(f"ppo learning_rate_schedule must be 'constant', 'linear' or 'linear-wall', "
-                                       f"got {self.learning_rate_schedule!r}")  # fmt: skip
+        require_choice(self.learning_rate_schedule, LearningRateSchedule, "ppo learning_rate_schedule")
+        require_choice(self.activation, Activation, "ppo activation")
         if not self.learning_rate > 0:
             raise ImitationConfigError(f"ppo learning_rate must be > 0, got {self.learning_rate}")
         if min(self.policy_layers + self.value_layers, default=1) < 1:
@@ -298,8 +303,7 @@ class TrainConfig:
             raise ImitationConfigError("give --clip (one clip) or --clips (many), not both")
         if self.eval_clips < 1 or self.retarget_workers < 1:
             raise ImitationConfigError("eval_clips and retarget_workers must be >= 1")
-        if self.split not in ("train", "ref", "all"):
-            raise ImitationConfigError(f"split must be 'train', 'ref' or 'all', got {self.split!r}")
+        require_choice(self.split, Split, "split")
         object.__setattr__(self, "content", _split_commas(self.content))
         object.__setattr__(self, "style", _split_commas(self.style))
 
@@ -340,5 +344,6 @@ class EvalConfig:
     def __post_init__(self) -> None:
         if self.episodes < 1:
             raise ImitationConfigError(f"episodes must be >= 1, got {self.episodes}")
+        require_choice(self.model, ModelChoice, "model")
         if self.video_width < 16 or self.video_height < 16:
             raise ImitationConfigError("video_width and video_height must be >= 16 pixels")

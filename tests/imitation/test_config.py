@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import re
 from pathlib import Path
 
 import pytest
@@ -115,3 +116,17 @@ def test_wall_clock_schedule_needs_a_wall_clock_limit() -> None:
     with pytest.raises(ImitationConfigError, match="'linear-wall' decays over the --max-wall-s limit: give one"):
         TrainConfig(ppo=PPOConfig(learning_rate_schedule="linear-wall"))
     assert TrainConfig(ppo=PPOConfig(learning_rate_schedule="linear-wall"), max_wall_s=60.0).max_wall_s == 60.0
+
+
+@pytest.mark.parametrize(
+    ("make", "needle"),
+    [
+        (lambda: EnvConfig(contact_check="never"), "env contact_check must be 'substep' or 'control_step', got 'never'"),
+        (lambda: PPOConfig(learning_rate_schedule="cosine"), "must be 'constant', 'linear' or 'linear-wall', got 'cosine'"),
+        (lambda: PPOConfig(activation="gelu"), "ppo activation must be 'relu', 'elu', 'tanh' or 'silu', got 'gelu'"),
+        (lambda: EvalConfig(model="middle"), "model must be 'final', 'best' or 'latest', got 'middle'"),
+    ],
+)
+def test_a_choice_outside_its_literal_type_lists_the_valid_ones(make, needle: str) -> None:
+    with pytest.raises(ImitationConfigError, match=re.escape(needle)):
+        make()
