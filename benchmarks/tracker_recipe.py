@@ -71,9 +71,12 @@ def markdown(record: dict) -> str:
     if record.get("cap_s") is not None:
         planned = r["recipe"]["base_timesteps"] + r["recipe"]["mirror_timesteps"]
         schedules = {p.get("learning_rate_schedule", "linear") for p in r["phases"].values()}  # records before the field: "linear"
-        reserve = r["recipe"].get("select_reserve_s", 0.0) if r["recipe"].get("select_checkpoints") else 0.0
-        kept = f"{record['budget_h'] * 3600 - record['cap_s']:.0f} s kept for retargeting and set-up" + (f", {reserve:.0f} s for the selection" if reserve else "")
-        capped = [f"Capped (`--cap`): the trainings were given {record['cap_s'] - reserve:.0f} s of the budget "
+        kept = f"{record['budget_h'] * 3600 - record['cap_s']:.0f} s kept for retargeting and set-up"
+        limits = [p.get("limit_s") for p in r["phases"].values()]
+        if limits and all(limit is not None for limit in limits):  # what each phase's training clock was given, as recorded
+            given = " and ".join(f"{limit:.0f} s ({phase})" for phase, limit in zip(r["phases"], limits, strict=True))
+            kept += f"; of it the trainings were given at most {given}, each phase what the budget left it"
+        capped = [f"Capped (`--cap`): the recipe was given {record['cap_s']:.0f} s of the budget "
                   f"({kept}); they reached "
                   f"{r['total_samples']:,} of the {planned:,} planned samples ({r['total_samples'] / planned:.0%}).",
                   "Learning rates decayed to 0 over each phase's share of the budget or its planned samples, whichever it would reach first "

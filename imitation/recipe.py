@@ -85,8 +85,9 @@ class RecipeConfig:
     select_content; the best return is exported. 0: no selection, the final weights are exported."""
     select_content: tuple[str, ...] = ("walk",)
     """Content labels of the training clips (of the recipe's styles and split) the selection scores on."""
-    select_reserve_s: float = 1200.0
-    """With select_checkpoints and max_wall_s: seconds of the budget the trainings leave to the selection."""
+    select_reserve_s: float = 300.0
+    """With select_checkpoints and max_wall_s: seconds of the budget the trainings leave to the selection
+    (4 candidates on the 91 D_T walks took 84-89 s with 2 processes, tracker_recipe_selection_seed*.md)."""
     select_workers: int = 2
     """Processes that score the selection's candidates side by side."""
     export: Path | None = None
@@ -205,6 +206,7 @@ def run_phase(recipe: RecipeConfig, record: dict, phase: str) -> None:
         config = dataclasses.replace(config, max_wall_s=limit)
     print(f"[recipe] {phase}: training to {config.timesteps} samples in {run.root}"
           + (f" (at most {limit:.0f} s)" if limit is not None else ""), flush=True)  # fmt: skip
+    entry["limit_s"] = limit  # the training clock this invocation was given (None: no limit)
     entry["running_since"] = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
     write_record(recipe, record)  # a kill before the end leaves this mark: the total is then a lower bound
     t0 = time.perf_counter()

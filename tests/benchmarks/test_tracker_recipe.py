@@ -59,7 +59,7 @@ def test_cap_bounds_the_recipe_by_the_budget_and_the_page_says_how_far_it_got(
                          "phases": {"base": {"samples": 2_250_000, "wall_s": 5000.0, "invocations": 1},
                                     "mirror": {"samples": 750_000, "wall_s": 2000.0, "invocations": 1}}}}  # fmt: skip
     page = markdown(record)
-    assert "given 6600 s of the budget (600 s kept" in page and "3,000,000 of the 6,000,000 planned samples (50%)" in page
+    assert "given 6600 s of the budget (600 s kept for retargeting and set-up); they reached" in page  # no limits recorded: none claimed and "3,000,000 of the 6,000,000 planned samples (50%)" in page
     assert "within the 2-h budget" in page
     assert "| mirror | 750,000 | 2000 | 375 | 1 |\n| **total** | 3,000,000 |" in page  # the table stays whole, the line after it
     assert "stopped them mid-schedule" in page  # a record from before the schedule was recorded: the sample schedule
@@ -75,13 +75,14 @@ def test_the_page_shows_the_selection_inside_the_budget_and_what_the_trainings_w
               "recipe": {"folder": "f", "recipe": {"seed": 1, "base_timesteps": 4_500_000, "mirror_timesteps": 1_500_000,
                                                     "select_checkpoints": 3, "select_reserve_s": 1200.0},
                          "total_wall_s": 6000.0, "total_samples": 6_000_000,
-                         "phases": {"base": {"samples": 4_500_000, "wall_s": 4000.0, "invocations": 1, "learning_rate_schedule": "linear-wall"},
-                                    "mirror": {"samples": 1_500_000, "wall_s": 1500.0, "invocations": 1, "learning_rate_schedule": "linear-wall"}},
+                         "phases": {"base": {"samples": 4_500_000, "wall_s": 4000.0, "invocations": 1, "learning_rate_schedule": "linear-wall", "limit_s": 4088.0},
+                                    "mirror": {"samples": 1_500_000, "wall_s": 1500.0, "invocations": 1, "learning_rate_schedule": "linear-wall", "limit_s": 1293.0}},
                          "selection": {"clips": 91, "content": ["walk"], "split": "train", "winner": "final", "wall_s": 500.0,
                                        "candidates": {"checkpoint_500000": candidate,
                                                       "final": {**candidate, "samples": 1_501_184, "summary": {**summary, "normalized_return": 0.65}}}}}}  # fmt: skip
     page = markdown(record)
-    assert "given 5450 s of the budget (550 s kept for retargeting and set-up, 1200 s for the selection)" in page
+    assert ("the recipe was given 6650 s of the budget (550 s kept for retargeting and set-up; of it the trainings were given "
+            "at most 4088 s (base) and 1293 s (mirror), each phase what the budget left it)") in page
     assert "| selection (2 candidates on 91 D_T clips) | | 500 | | |\n| **total** | 6,000,000 | 6000 |" in page
     assert "| checkpoint_500000 | 500,000 | 90% | 0.600 | 120 | 250 |" in page and "| **final** (winner) | 1,501,184 | 90% | 0.650 |" in page
     assert "only the winner (**final**) is scored held out" in page

@@ -18,6 +18,7 @@ def test_recipe_trains_both_phases_times_them_and_continues(tiny_recipe: tuple[P
     record = json.loads((out / "recipe.json").read_text())
     base, mirror = record["phases"]["base"], record["phases"]["mirror"]
     assert base["samples"] == 512 and mirror["samples"] == 512 and record["total_samples"] == 1024
+    assert base["limit_s"] is None and mirror["limit_s"] is None  # no budget: no limit given
     assert base["wall_s"] > 0 and mirror["wall_s"] > 0 and record["total_wall_s"] == pytest.approx(base["wall_s"] + mirror["wall_s"])
     # the fine-tune: from the base, on the clips and their mirror images, at the low learning rate,
     # with the base's env settings (clips drawn by failure rate)
