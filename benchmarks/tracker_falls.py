@@ -19,15 +19,19 @@ import numpy as np
 
 from benchmarks.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, provenance, publish
 from benchmarks.tracker import GROUPS, HELD_OUT_WALKS
-from imitation.library import gather_clips
+from imitation.library import ClipFilter, gather_clips
 
 PAGES = ("tracker_recipe", "tracker_recipe_wall_schedule", "tracker_recipe_selection_seed1")
 
 
-def walk_speeds(data: Path) -> dict[str, float]:
-    """Mean horizontal speed (m/s) of the root joint over each held-out D_R walk of `data`."""
+TRAINING = ("walk", "walk-turn-left", "walk-turn-right")
+
+
+def walk_speeds(data: Path, selection: ClipFilter = GROUPS[HELD_OUT_WALKS]) -> dict[str, float]:
+    """Mean horizontal speed (m/s) of the root joint over each clip of `data` that `selection` keeps
+    (default: the held-out D_R walks)."""
     out = {}
-    for name, clip in gather_clips([data], GROUPS[HELD_OUT_WALKS]):
+    for name, clip in gather_clips([data], selection):
         step_m = np.linalg.norm(np.diff(clip.positions[:, 0, :2], axis=0), axis=1)
         out[name] = float(step_m.mean() * clip.fps)
     return out
@@ -73,7 +77,9 @@ def markdown(record: dict) -> str:
     lines += ["", f"Falls: {s['falls_fast']} on the {s['fast']} walks faster than the median speed ({s['median_mps']:.2f} m/s), "
               f"{s['falls_slow']} on the {s['slow']} others. Of the {s['distinct']} distinct walks fallen on, {s['distinct_fast']} are "
               f"among the faster ones; if they were any {s['distinct']} of the {len(speeds)} walks, that many or more would be "
-              f"faster with probability {s['p_chance']:.3f} (hypergeometric)."]  # fmt: skip
+              f"faster with probability {s['p_chance']:.3f} (hypergeometric).", "",
+              "The trackers' training clips (D_T) faster than that median: "
+              + ", ".join(f"{c} {share:.0%}" for c, share in s.get("training_share_fast", {}).items()) + "."]  # fmt: skip
     return "\n".join(lines)
 
 
@@ -92,7 +98,10 @@ def main(argv: list[str] | None = None) -> int:
     unknown = sorted({n for trackers in falls.values() for fell in trackers.values() for n in fell} - set(speeds))
     if unknown:
         raise SystemExit(f"the pages name walks that are not held-out D_R walks of {args.data}: {unknown}")
-    record = {**header(), "pages": list(falls), "speeds_mps": speeds, "falls": falls, "split": speed_split(speeds, falls)}
+    split = speed_split(speeds, falls)
+    training = {c: walk_speeds(args.data, ClipFilter(content=(c,), split="train")) for c in TRAINING}
+    split["training_share_fast"] = {c: float(np.mean([v > split["median_mps"] for v in t.values()])) for c, t in training.items()}
+    record = {**header(), "pages": list(falls), "speeds_mps": speeds, "falls": falls, "split": split}
     publish(args.name, record, markdown(record), args.out)
     return 0
 

@@ -31,6 +31,8 @@ def test_the_committed_pages_falls_are_marked_beside_real_walking_speeds(bandai_
     page = (tmp_path / "tracker_falls.md").read_text()
     fastest = max(speeds, key=speeds.get)
     assert page.index(f"| {fastest} |") < page.index(f"| {min(speeds, key=speeds.get)} |")  # fastest first
+    assert set(record["split"]["training_share_fast"]) == {"walk", "walk-turn-left", "walk-turn-right"}
+    assert all(0 < share < 1 for share in record["split"]["training_share_fast"].values()) and "The trackers' training clips" in page
     assert record["split"]["falls_fast"] + record["split"]["falls_slow"] == sum(
         len(fell) for trackers in record["falls"].values() for fell in trackers.values())
 
