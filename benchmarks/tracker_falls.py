@@ -20,11 +20,9 @@ import numpy as np
 from benchmarks.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, provenance, publish
 from benchmarks.tracker import GROUPS, HELD_OUT_WALKS
 from imitation.library import ClipFilter, gather_clips
+from imitation.recipe import RecipeConfig
 
 PAGES = ("tracker_recipe", "tracker_recipe_wall_schedule", "tracker_recipe_selection_seed1")
-
-
-TRAINING = ("walk", "walk-turn-left", "walk-turn-right")
 
 
 def walk_speeds(data: Path, selection: ClipFilter = GROUPS[HELD_OUT_WALKS]) -> dict[str, float]:
@@ -47,6 +45,11 @@ def page_falls(path: Path) -> dict[str, list[str]]:
     return {label: sorted(n for n, c in row["per_clip"].items() if c["success_rate"] < 1) for label, row in record["trackers"].items()}
 
 
+def fallen(falls: dict[str, dict[str, list[str]]]) -> list[str]:
+    """Every fall of every tracker of every page (a walk once per tracker that falls on it)."""
+    return [n for trackers in falls.values() for fell in trackers.values() for n in fell]
+
+
 def speed_split(speeds: dict[str, float], falls: dict[str, dict[str, list[str]]]) -> dict:
     """Falls on the walks faster than the median speed against the slower ones, and the chance that
     the distinct walks fallen on land that many or more among the faster ones if they were any
@@ -55,7 +58,7 @@ def speed_split(speeds: dict[str, float], falls: dict[str, dict[str, list[str]]]
 
     median = float(np.median(list(speeds.values())))
     fast = {n for n, v in speeds.items() if v > median}
-    every = [n for trackers in falls.values() for fell in trackers.values() for n in fell]
+    every = fallen(falls)
     distinct = set(every)
     hits = len(distinct & fast)
     p = float(hypergeom.sf(hits - 1, len(speeds), len(fast), len(distinct))) if distinct else 1.0
@@ -95,11 +98,11 @@ def main(argv: list[str] | None = None) -> int:
     falls = {page: page_falls(args.results / f"{page}.json") for page in (args.page or PAGES)}
     ensure_dataset(args.data, args.mocap)
     speeds = walk_speeds(args.data)
-    unknown = sorted({n for trackers in falls.values() for fell in trackers.values() for n in fell} - set(speeds))
+    unknown = sorted(set(fallen(falls)) - set(speeds))
     if unknown:
         raise SystemExit(f"the pages name walks that are not held-out D_R walks of {args.data}: {unknown}")
     split = speed_split(speeds, falls)
-    training = {c: walk_speeds(args.data, ClipFilter(content=(c,), split="train")) for c in TRAINING}
+    training = {c: walk_speeds(args.data, ClipFilter(content=(c,), split="train")) for c in RecipeConfig.content}
     split["training_share_fast"] = {c: float(np.mean([v > split["median_mps"] for v in t.values()])) for c, t in training.items()}
     record = {**header(), "pages": list(falls), "speeds_mps": speeds, "falls": falls, "split": split}
     publish(args.name, record, markdown(record), args.out)

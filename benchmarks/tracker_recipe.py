@@ -16,7 +16,7 @@ its final and its in-training best, scored on the D_T walks) inside the budget (
 leave --select-reserve-s to it), and only the winner is scored held out.
 
     python benchmarks/tracker_recipe.py [--out-run runs/tracker_recipe] [--budget-h 2] [--cap] [--baseline models/tracker]
-        [--seed 0] [--select-checkpoints 3 --select-reserve-s 1200]
+        [--seed 0] [--select-checkpoints 3 --select-reserve-s 300]
 """
 
 from __future__ import annotations

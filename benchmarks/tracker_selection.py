@@ -23,17 +23,15 @@ the retrains among themselves as the held-out walks do: differences under ~0.01 
 from __future__ import annotations
 
 import argparse
-import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import get_args
 
 from benchmarks.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, provenance, publish
-from imitation.config import EvalConfig, ModelChoice
-from imitation.evaluate import evaluate
+from imitation.config import ModelChoice
 from imitation.library import ClipFilter
 from imitation.run_folder import RunFolder, trained_samples
-from imitation.selection import selection_library
+from imitation.selection import score_weights, selection_library
 
 WEIGHTS = get_args(ModelChoice)
 
@@ -60,14 +58,9 @@ def parse_candidate(spec: str) -> Candidate:
 
 
 def score(candidate: Candidate, library: Path) -> dict:
-    t0 = time.perf_counter()
-    result = evaluate(candidate.run, EvalConfig(clip=library, episodes=1, model=candidate.weights))
-    return {
-        "run": str(candidate.run), "weights": candidate.weights, "seconds": time.perf_counter() - t0,
-        "samples": trained_samples(RunFolder(candidate.run.resolve()).model_files(candidate.weights)[0]),
-        "summary": result["summary"],
-        "per_clip": {k: v["normalized_return"] for k, v in result["per_clip"].items()},
-    }  # fmt: skip
+    model, stats = RunFolder(candidate.run.resolve()).model_files(candidate.weights)
+    return {"run": str(candidate.run), "weights": candidate.weights, "samples": trained_samples(model),
+            **score_weights(candidate.run, model, stats, library)}  # fmt: skip
 
 
 def markdown(record: dict) -> str:

@@ -91,13 +91,7 @@ def load_policy(run_dir: Path, choice: ModelChoice = "final", files: tuple[Path,
     `files` given (a checkpoint of the run), with their VecNormalize statistics and the run's config."""
     run = RunFolder(Path(run_dir).resolve())
     train_config, clip_info = read_run_config(run)
-    if files is None:
-        model_path, stats_path = run.model_files(choice)
-    else:
-        model_path, stats_path = (Path(f) for f in files)
-        missing = [str(f) for f in (model_path, stats_path) if not f.is_file()]
-        if missing:
-            raise RunFolderError(f"{run.root}: the weights to evaluate are missing: {missing}")
+    model_path, stats_path = run.weight_files(choice, files, "evaluate")
     return LoadedPolicy(run, train_config, clip_info, model_path, PPO.load(str(model_path), device="cpu"), load_obs_normalizer(stats_path))
 
 

@@ -127,11 +127,7 @@ def export_policy(run_dir: Path, out: Path, files: tuple[Path, Path] | None = No
     of the run (a checkpoint chosen by imitation.selection) instead of its final ones; the learning
     curve then ends at their samples."""
     run = RunFolder(Path(run_dir).resolve())
-    model_path, stats_path = run.model_files("final") if files is None else (Path(f) for f in files)
-    if files is not None:
-        missing = [str(f) for f in (model_path, stats_path) if not f.is_file()]
-        if missing:
-            raise RunFolderError(f"{run.root}: the weights to export are missing: {missing}")
+    model_path, stats_path = run.weight_files("final", files, "export")
     until = trained_samples(model_path) if files is not None else None
     history = init_history(run)
     out = Path(out).resolve()

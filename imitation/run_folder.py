@@ -117,21 +117,33 @@ class RunFolder:
         """(model zip, VecNormalize pickle) of the checkpoint at `steps` samples (SB3's CheckpointCallback names)."""
         return self.checkpoints / f"rl_model_{steps}_steps.zip", self.checkpoints / f"rl_model_vecnormalize_{steps}_steps.pkl"
 
-    def latest_checkpoint(self) -> tuple[Path, Path, int] | None:
-        """(model zip, VecNormalize pickle, samples) of the newest checkpoint with both files."""
-        found = []
+    def checkpoint_steps(self) -> list[int]:
+        """The samples of every checkpoint that has both its files, in increasing order."""
+        steps = []
         for path in self.checkpoints.glob("rl_model_*_steps.zip"):
             m = _CHECKPOINT.search(path.name)
-            if m is None:
-                continue
-            steps = int(m.group(1))
-            _, stats = self.checkpoint_files(steps)
-            if stats.is_file():
-                found.append((steps, path, stats))
-        if not found:
+            if m is not None and self.checkpoint_files(int(m.group(1)))[1].is_file():
+                steps.append(int(m.group(1)))
+        return sorted(steps)
+
+    def latest_checkpoint(self) -> tuple[Path, Path, int] | None:
+        """(model zip, VecNormalize pickle, samples) of the newest checkpoint with both files."""
+        steps = self.checkpoint_steps()
+        if not steps:
             return None
-        steps, path, stats = max(found)
-        return path, stats, steps
+        return (*self.checkpoint_files(steps[-1]), steps[-1])
+
+    def weight_files(self, choice: ModelChoice, files: tuple[Path, Path] | None = None, purpose: str = "use") -> tuple[Path, Path]:
+        """model_files(choice), or the (model zip, VecNormalize pickle) `files` given (weights of this
+        run, such as a checkpoint), with an error naming any of them that is missing (`purpose`: what
+        they are for, as the message says it)."""
+        if files is None:
+            return self.model_files(choice)
+        model, stats = (Path(f) for f in files)
+        missing = [str(f) for f in (model, stats) if not f.is_file()]
+        if missing:
+            raise RunFolderError(f"{self.root}: the weights to {purpose} are missing: {missing}")
+        return model, stats
 
     def model_files(self, choice: ModelChoice) -> tuple[Path, Path]:
         """(model zip, VecNormalize pickle) for "final", "best" or "latest"; a clear error if missing."""

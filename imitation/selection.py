@@ -65,12 +65,7 @@ def spaced_candidates(run: RunFolder, points: int) -> list[Candidate]:
     order; an error when the final weights are missing."""
     model, stats = run.model_files("final")
     final = Candidate("final", model, stats, trained_samples(model))
-    steps = []
-    for path in run.checkpoints.glob("rl_model_*_steps.zip"):
-        step = int(path.name.removeprefix("rl_model_").removesuffix("_steps.zip"))
-        if run.checkpoint_files(step)[1].is_file():
-            steps.append(step)
-    out = [Candidate(f"checkpoint_{s}", *run.checkpoint_files(s), s) for s in spaced_steps(steps, final.samples, points)]
+    out = [Candidate(f"checkpoint_{s}", *run.checkpoint_files(s), s) for s in spaced_steps(run.checkpoint_steps(), final.samples, points)]
     out.append(final)
     if run.best_model.is_file() and run.best_vecnormalize.is_file():
         best = trained_samples(run.best_model)
@@ -99,11 +94,8 @@ def selection_library(data: Path, selection: ClipFilter, every: int, work: Path)
 def score_weights(run_dir: Path, model: Path, stats: Path, library: Path) -> dict:
     """One deterministic episode from frame 0 on every clip of `library` with these weights of the run:
     {"seconds", "summary", "per_clip": {clip: normalized return}}."""
-    import torch
-
     from imitation.evaluate import evaluate
 
-    torch.set_num_threads(1)  # one candidate per process: the processes share the cores
     t0 = time.perf_counter()
     result = evaluate(run_dir, EvalConfig(clip=library, episodes=1), files=(model, stats))
     per_clip = {k: v["normalized_return"] for k, v in result["per_clip"].items()}
@@ -118,9 +110,17 @@ def score_candidates(candidates: list[Candidate], run_dir: Path, library: Path, 
         raise ImitationConfigError(f"candidate labels must differ, got {[c.label for c in candidates]}")
     if workers == 1:
         return {c.label: score_weights(run_dir, c.model, c.stats, library) for c in candidates}
-    with ProcessPoolExecutor(max_workers=min(workers, len(candidates)), mp_context=multiprocessing.get_context("spawn")) as pool:
+    with ProcessPoolExecutor(max_workers=min(workers, len(candidates)), mp_context=multiprocessing.get_context("spawn"),
+                             initializer=_one_torch_thread) as pool:  # fmt: skip
         futures = {c.label: pool.submit(score_weights, run_dir, c.model, c.stats, library) for c in candidates}
         return {label: f.result() for label, f in futures.items()}
+
+
+def _one_torch_thread() -> None:
+    """Each scoring process acts on one thread: the processes share the cores."""
+    import torch
+
+    torch.set_num_threads(1)
 
 
 def pick_winner(candidates: list[Candidate], scores: dict[str, dict]) -> Candidate:
