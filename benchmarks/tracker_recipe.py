@@ -59,7 +59,8 @@ def markdown(record: dict) -> str:
         "",
         provenance(record),
         "",
-        f"Recipe folder `{r['folder']}` (`python -m imitation.recipe`, seed {r['recipe']['seed']}); wall-clock measured around "
+        f"Recipe folder `{r['folder']}` (`python -m imitation.recipe`, seed {r['recipe']['seed']}"
+        f"{', PD targets led by the servo lag (velocity_feedforward)' if r['recipe'].get('velocity_feedforward') else ''}); wall-clock measured around "
         "each whole phase (retargeting the clips included), evaluation not included.",
         "",
         "| phase | samples | wall-clock (s) | samples/s | invocations |",
@@ -127,6 +128,7 @@ def main(argv: list[str] | None = None) -> int:
                     help="N > 0: end the recipe with its selection among the fine-tune's weights (imitation.selection)")
     ap.add_argument("--select-reserve-s", type=float, default=RecipeConfig.select_reserve_s,
                     help="--cap with --select-checkpoints: seconds the trainings leave to the selection")
+    ap.add_argument("--velocity-feedforward", action="store_true", help="train with the PD targets led by the servos' damping lag (env velocity_feedforward)")
     ap.add_argument("--content", default=",".join(RecipeConfig.content), help="comma-separated contents trained on")
     ap.add_argument("--style", default="", help="comma-separated styles of the training and held-out clips (default: all)")
     ap.add_argument("--every", type=int, default=1, help="score every N-th held-out walk (1: all)")
@@ -147,7 +149,7 @@ def main(argv: list[str] | None = None) -> int:
     recipe = train_recipe(RecipeConfig(data=args.data, content=tuple(args.content.split(",")), style=style, out=args.out_run, base_timesteps=args.base_timesteps,
                                        mirror_timesteps=args.mirror_timesteps, envs=args.envs, eval_every=args.eval_every, seed=args.seed,
                                        max_wall_s=cap_s, export=export, select_checkpoints=args.select_checkpoints,
-                                       select_reserve_s=args.select_reserve_s))  # fmt: skip
+                                       select_reserve_s=args.select_reserve_s, velocity_feedforward=args.velocity_feedforward))  # fmt: skip
     walks = held_out_walks(args.data, style, args.every)
     record = {**header(), "budget_h": args.budget_h, "cap_s": cap_s, "clips": len(walks), "every": args.every,
               "recipe": {**recipe, "folder": str(args.out_run)}, "trackers": {}}  # fmt: skip

@@ -57,6 +57,14 @@ class EnvConfig:
     into ctrlrange either way."""
     residual_scale_rad: float = 0.3
     """Residual of an action of 1 (rad), for action_mode "residual"."""
+    velocity_feedforward: bool = False
+    """Action_mode "residual": each PD target also leads the reference by lead_s x the reference's
+    hinge velocity at the target frame, lead_s = (actuator kv + joint damping) / kp (0.1 s for the
+    humanoid's servos), so that the servo is damped towards the reference's velocity instead of towards
+    rest: force = kp (q_ref - q) + (kv + damping)(qdot_ref - qdot) + kp x residual, within the same
+    forcerange. Without it the damping alone holds a joint moving at qdot about 0.1 s x qdot behind
+    its target, 0.3 rad (the whole residual range) at 3 rad/s, which the knees of the D_T walks exceed
+    on 35-55 % of their frames (benchmarks/results/servo_lag.md)."""
     random_start: bool = True
     """Reference state initialisation: reset at a uniformly drawn frame (else at frame 0)."""
     termination_distance_m: float = 0.5
@@ -126,6 +134,8 @@ class EnvConfig:
         if not self.future_frames or min(self.future_frames) < 1:
             raise ImitationConfigError(f"env future_frames must be offsets >= 1, got {list(self.future_frames)}")
         require_choice(self.action_mode, ActionMode, "env action_mode")
+        if self.velocity_feedforward and self.action_mode != "residual":
+            raise ImitationConfigError(f"env velocity_feedforward leads the reference's targets: it needs action_mode 'residual', got {self.action_mode!r}")
         if not self.residual_scale_rad > 0:
             raise ImitationConfigError(f"env residual_scale_rad must be > 0, got {self.residual_scale_rad}")
         if not self.termination_distance_m > 0:

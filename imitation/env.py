@@ -13,7 +13,8 @@ Observation (float32, unbounded Box): see imitation.observation: the humanoid's 
 its heading frame, the phase, and the reference frames t + k for k in `config.future_frames`.
 
 Action (float32 Box [-1, 1]^48, actuator order = sim.humanoid actuators): PD targets. Residual
-mode (default): target = reference hinge angles of the next frame + residual_scale_rad x action;
+mode (default): target = reference hinge angles of the next frame + residual_scale_rad x action
+(with `velocity_feedforward`, the reference angles led by the servos' damping lag: reference_targets);
 absolute mode: the action spans each actuator's ctrlrange linearly. Targets are clipped into
 ctrlrange.
 
@@ -140,6 +141,10 @@ class TrackingEnv(gym.Env):
         self.references: list[ReferenceMotion] = [
             reference_from_clip(c, self.model, self.body_ids, self.parents, self.hinge_dofs, qpos_adr) for c in self.clips
         ]
+        #: (T, nu) per clip: the reference's PD targets before the residual (EnvConfig.velocity_feedforward)
+        self.reference_targets: list[np.ndarray] = [
+            reference_targets(r, self.model) if self.config.velocity_feedforward else r.ctrl for r in self.references
+        ]
         self.reference: ReferenceMotion = self.references[0]
         self.clip_index = 0
         #: starting frames per clip (all but the last): the length weight of clip sampling
@@ -193,7 +198,7 @@ class TrackingEnv(gym.Env):
         mujoco.mj_resetData(self.model, self.data)
         self.data.qpos[:] = self.reference.qpos[start]
         self.data.qvel[:] = self.reference.qvel[start]
-        self.data.ctrl[:] = np.clip(self.reference.ctrl[start], self.ctrl_low, self.ctrl_high)
+        self.data.ctrl[:] = np.clip(self.reference_targets[self.clip_index][start], self.ctrl_low, self.ctrl_high)
         mujoco.mj_forward(self.model, self.data)
         self.frame = self.start_frame = start
         self._next_push_frame = self._draw_push_frame() if self.config.push_interval_s is not None else None
@@ -375,6 +380,20 @@ class TrackingEnv(gym.Env):
             self._renderer = None
 
 
+def servo_lead_s(model: mujoco.MjModel) -> np.ndarray:
+    """(nu,) seconds by which each position servo's damping holds a joint moving at a steady velocity
+    behind its target: (actuator kv + the joint's passive damping) / kp."""
+    kp = model.actuator_gainprm[:, 0]
+    kv = -model.actuator_biasprm[:, 2]  # a position actuator's bias is -kp q - kv qdot
+    return (kv + model.dof_damping[humanoid.actuator_qvel_adr(model)]) / kp
+
+
+def reference_targets(reference: ReferenceMotion, model: mujoco.MjModel) -> np.ndarray:
+    """(T, nu) PD targets that lead the reference's hinge angles by servo_lead_s x their velocity:
+    with them the servo's force is kp (q_ref - q) + (kv + damping)(qdot_ref - qdot)."""
+    return reference.ctrl + servo_lead_s(model) * reference.qvel[:, humanoid.actuator_qvel_adr(model)]
+
+
 def step_tracking_envs(envs: list[TrackingEnv], actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, list[dict]]:
     """Step every environment of `envs` (one model, one EnvConfig) with its row of `actions`
     (len(envs), nu): (observations, rewards, terminated, truncated, infos), each env's exactly what
@@ -392,7 +411,7 @@ def step_tracking_envs(envs: list[TrackingEnv], actions: np.ndarray) -> tuple[np
         raise ImitationError("call reset() before step()")
     action = np.clip(actions, -1.0, 1.0)
     if config.action_mode == "residual":
-        targets = np.array([env.reference.ctrl[env.frame + 1] for env in envs]) + config.residual_scale_rad * action
+        targets = np.array([env.reference_targets[env.clip_index][env.frame + 1] for env in envs]) + config.residual_scale_rad * action
     else:
         targets = first.ctrl_low + 0.5 * (action + 1.0) * (first.ctrl_high - first.ctrl_low)
     ctrl = np.clip(targets, first.ctrl_low, first.ctrl_high)

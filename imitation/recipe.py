@@ -69,6 +69,9 @@ class RecipeConfig:
     """PPO learning rate of the fine-tune (the base's other PPO and env settings are kept)."""
     seed: int = 0
     """Seed of both trainings."""
+    velocity_feedforward: bool = False
+    """Train with the PD targets led by the servos' damping lag (env velocity_feedforward); the
+    fine-tune keeps the base's env settings, so both phases use it."""
     envs: int = 16
     """Parallel environments of both trainings."""
     eval_every: int = 100_000
@@ -124,7 +127,7 @@ def phase_config(recipe: RecipeConfig, phase: str) -> tuple[TrainConfig, dict]:
     # under a budget each phase's learning rate decays to 0 by its share of the budget (or its samples)
     schedule = {"learning_rate_schedule": "linear-wall"} if recipe.max_wall_s is not None else {}
     if phase == "base":
-        given = {**common, "timesteps": recipe.base_timesteps, "env": {"clip_sampling": "failure"}, **({"ppo": schedule} if schedule else {})}
+        given = {**common, "timesteps": recipe.base_timesteps, "env": {"clip_sampling": "failure", **({"velocity_feedforward": True} if recipe.velocity_feedforward else {})}, **({"ppo": schedule} if schedule else {})}
     elif phase == "mirror":
         given = {**common, "timesteps": recipe.mirror_timesteps, "init": str(out / "base"), "mirror": True,
                  "ppo": {"learning_rate": recipe.mirror_learning_rate, **schedule}}  # fmt: skip
