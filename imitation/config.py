@@ -64,7 +64,7 @@ class EnvConfig:
     rest: force = kp (q_ref - q) + (kv + damping)(qdot_ref - qdot) + kp x residual, within the same
     forcerange. Without it the damping alone holds a joint moving at qdot about 0.1 s x qdot behind
     its target, 0.3 rad (the whole residual range) at 3 rad/s, which the knees of the D_T walks exceed
-    on 35-55 % of their frames (benchmarks/results/servo_lag.md)."""
+    on 25-54 % of their frames, by style (benchmarks/results/servo_lag.md)."""
     random_start: bool = True
     """Reference state initialisation: reset at a uniformly drawn frame (else at frame 0)."""
     termination_distance_m: float = 0.5
