@@ -128,7 +128,8 @@ def main(argv: list[str] | None = None) -> int:
                     help="N > 0: end the recipe with its selection among the fine-tune's weights (imitation.selection)")
     ap.add_argument("--select-reserve-s", type=float, default=RecipeConfig.select_reserve_s,
                     help="--cap with --select-checkpoints: seconds the trainings leave to the selection")
-    ap.add_argument("--velocity-feedforward", action="store_true", help="train with the PD targets led by the servos' damping lag (env velocity_feedforward)")
+    ap.add_argument("--velocity-feedforward", action=argparse.BooleanOptionalAction, default=RecipeConfig.velocity_feedforward,
+                    help="train with the PD targets led by the servos' damping lag (env velocity_feedforward)")
     ap.add_argument("--content", default=",".join(RecipeConfig.content), help="comma-separated contents trained on")
     ap.add_argument("--style", default="", help="comma-separated styles of the training and held-out clips (default: all)")
     ap.add_argument("--every", type=int, default=1, help="score every N-th held-out walk (1: all)")

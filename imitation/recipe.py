@@ -1,10 +1,12 @@
-"""The shipped tracker's training as one command, timed end to end.
+"""The tracker recipe as one command, timed end to end (the shipped tracker's training, with the PD
+targets now led by the servos' damping lag: --no-velocity-feedforward trains as the shipped tracker was).
 
     python -m imitation.recipe --data data/bandai2.npz --out runs/tracker_recipe [--export DIR] [--max-wall-s 7200]
 
 Two trainings (imitation.train) in one folder:
 1. `base/`: one policy from scratch on the D_T walks and turns (all styles), with clips drawn by
-   failure rate (--base-timesteps samples);
+   failure rate (--base-timesteps samples) and, by default, velocity feed-forward of the PD targets
+   (env velocity_feedforward, which the fine-tune inherits);
 2. `mirror/`: that policy fine-tuned (--init base) on the same clips and their left-right mirror
    images at a low learning rate (--mirror-timesteps samples, --mirror-learning-rate);
 and, with --select-checkpoints N > 0, a selection among the fine-tune's weights (imitation.selection):
@@ -45,6 +47,9 @@ from imitation.train import exit_code, train
 PHASES = ("base", "mirror")
 #: Settings that may change between invocations of one recipe folder (the rest define what is trained).
 RESUMABLE = ("export", "max_wall_s", "progress_bar", "select_workers")
+#: Settings of what is trained that a record may predate, with the value every record before them was
+#: trained with (a record without one is read as made with that value, so that another is refused).
+PREDATED = {"velocity_feedforward": False}
 
 
 @dataclass(frozen=True)
@@ -69,9 +74,12 @@ class RecipeConfig:
     """PPO learning rate of the fine-tune (the base's other PPO and env settings are kept)."""
     seed: int = 0
     """Seed of both trainings."""
-    velocity_feedforward: bool = False
+    velocity_feedforward: bool = True
     """Train with the PD targets led by the servos' damping lag (env velocity_feedforward); the
-    fine-tune keeps the base's env settings, so both phases use it."""
+    fine-tune keeps the base's env settings, so both phases use it. On by the rule of commit 52d389e:
+    seed 0 with it scored 86 % / 0.675 held out and 0.710 on the 91 D_T walks, against 86 % / 0.626
+    and 0.608 without it (benchmarks/results/tracker_recipe_ff_seed0.md). A recipe folder started
+    before this setting was trained without it."""
     envs: int = 16
     """Parallel environments of both trainings."""
     eval_every: int = 100_000
@@ -127,7 +135,8 @@ def phase_config(recipe: RecipeConfig, phase: str) -> tuple[TrainConfig, dict]:
     # under a budget each phase's learning rate decays to 0 by its share of the budget (or its samples)
     schedule = {"learning_rate_schedule": "linear-wall"} if recipe.max_wall_s is not None else {}
     if phase == "base":
-        given = {**common, "timesteps": recipe.base_timesteps, "env": {"clip_sampling": "failure", **({"velocity_feedforward": True} if recipe.velocity_feedforward else {})}, **({"ppo": schedule} if schedule else {})}
+        env = {"clip_sampling": "failure", "velocity_feedforward": recipe.velocity_feedforward}
+        given = {**common, "timesteps": recipe.base_timesteps, "env": env, **({"ppo": schedule} if schedule else {})}
     elif phase == "mirror":
         given = {**common, "timesteps": recipe.mirror_timesteps, "init": str(out / "base"), "mirror": True,
                  "ppo": {"learning_rate": recipe.mirror_learning_rate, **schedule}}  # fmt: skip
@@ -146,12 +155,14 @@ def as_json(recipe: RecipeConfig) -> dict:
 def read_record(recipe: RecipeConfig) -> dict:
     """The recipe folder's recipe.json (a fresh record when there is none); an error when it was
     started with other settings (each difference named). A setting the record predates takes the
-    value given now (and is recorded)."""
+    value given now (and is recorded), except those of PREDATED, which read as what the record was
+    trained with."""
     path = Path(recipe.out) / "recipe.json"
     mine = {k: v for k, v in as_json(recipe).items() if k not in RESUMABLE}
     if not path.is_file():
         return {"recipe": as_json(recipe), "phases": {}}
     record = json.loads(path.read_text())
+    record["recipe"] = {**PREDATED, **record["recipe"]}
     saved = {k: v for k, v in record["recipe"].items() if k not in RESUMABLE}
     changed = {k: (saved[k], mine.get(k)) for k in sorted(saved) if saved[k] != mine.get(k)}
     if changed:

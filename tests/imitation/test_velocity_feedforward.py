@@ -3,6 +3,7 @@ servo force it amounts to, and where it is refused or carried."""
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import mujoco
@@ -13,7 +14,7 @@ from cosmo.data.clip import Clip
 from imitation.config import EnvConfig
 from imitation.env import TrackingEnv, servo_lead_s
 from imitation.errors import ImitationConfigError
-from imitation.recipe import RecipeConfig, phase_config
+from imitation.recipe import RecipeConfig, as_json, phase_config, read_record
 from sim import humanoid
 
 
@@ -69,9 +70,9 @@ def test_feed_forward_needs_residual_actions() -> None:
 
 
 def test_the_recipe_passes_it_to_the_base_and_the_fine_tune_inherits_it(small_dataset_path: Path, tmp_path: Path) -> None:
-    base, _ = phase_config(RecipeConfig(data=small_dataset_path, out=tmp_path, velocity_feedforward=True), "base")
-    assert base.env.velocity_feedforward and base.env.clip_sampling == "failure"
-    plain, _ = phase_config(RecipeConfig(data=small_dataset_path, out=tmp_path), "base")
+    base, _ = phase_config(RecipeConfig(data=small_dataset_path, out=tmp_path), "base")
+    assert base.env.velocity_feedforward and base.env.clip_sampling == "failure"  # the recipe's default since 52d389e's run
+    plain, _ = phase_config(RecipeConfig(data=small_dataset_path, out=tmp_path, velocity_feedforward=False), "base")
     assert not plain.env.velocity_feedforward
     _, given = phase_config(RecipeConfig(data=small_dataset_path, out=tmp_path, velocity_feedforward=True), "mirror")
     assert "env" not in given and given["init"] == str(tmp_path.resolve() / "base")  # --init takes the base's env settings
@@ -84,3 +85,14 @@ def test_a_run_saved_before_the_setting_reads_as_without_it() -> None:
     assert "velocity_feedforward" not in (shipped / "config.json").read_text()
     config, _ = read_run_config(RunFolder(shipped))
     assert config.env.velocity_feedforward is False  # the shipped tracker was trained with plain targets
+
+
+def test_a_recipe_folder_from_before_the_setting_is_not_continued_with_it(small_dataset_path: Path, tmp_path: Path) -> None:
+    """Its phases trained without the lead: continuing it with the lead would mix two control laws."""
+    old = as_json(RecipeConfig(data=small_dataset_path, out=tmp_path, velocity_feedforward=False))
+    del old["velocity_feedforward"]
+    (tmp_path / "recipe.json").write_text(json.dumps({"recipe": old, "phases": {}}))
+    with pytest.raises(ImitationConfigError, match="velocity_feedforward: saved False, given True"):
+        read_record(RecipeConfig(data=small_dataset_path, out=tmp_path))
+    record = read_record(RecipeConfig(data=small_dataset_path, out=tmp_path, velocity_feedforward=False))
+    assert record["recipe"]["velocity_feedforward"] is False
