@@ -33,17 +33,16 @@ from benchmarks.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, head
 from cosmo.data.clip import Clip
 from imitation.config import EnvConfig
 from imitation.env import control_substeps, servo_lead_s
-from imitation.library import ClipFilter, load_library
+from imitation.library import ClipFilter, gather_clips, load_library
 from imitation.selection import selection_library
 from sim import humanoid
 
 
-def style_of(name: str) -> str:
-    """The style label of a Bandai-2 clip name (dataset-2_<content>_<style>_<nnn>)."""
-    parts = name.split("_")
-    if len(parts) < 4:
-        raise ValueError(f"not a Bandai-2 clip name (dataset-2_<content>_<style>_<nnn>): {name!r}")
-    return parts[-2]
+def style_of(name: str, styles: dict[str, str]) -> str:
+    """The style label of a clip by name, from the dataset's labels (`styles`, name -> style)."""
+    if name not in styles:
+        raise ValueError(f"clip {name!r} is not among the {len(styles)} clips measured (e.g. {sorted(styles)[:3]})")
+    return styles[name]
 
 
 def servo_model(physics_hz: int = EnvConfig.physics_hz) -> mujoco.MjModel:
@@ -86,18 +85,19 @@ def servo_error_rad(clip: Clip, model: mujoco.MjModel, feedforward: bool) -> flo
     return float(np.mean(errors))
 
 
-def measure(clips: list[tuple[str, Clip]], model: mujoco.MjModel) -> dict[str, dict]:
-    """Per style: clips, lag shares and the servo error without and with feed-forward (means over its clips)."""
+def measure(clips: list[tuple[str, Clip]], model: mujoco.MjModel, styles: dict[str, str]) -> dict[str, dict]:
+    """Per style (`styles`: name -> style label): clips, lag shares and the servo error without and with feed-forward (means over its clips)."""
     rows: dict[str, list[dict]] = defaultdict(list)
     for name, clip in clips:
-        rows[style_of(name)].append({**{f"lag_share_{k}": v for k, v in lag_share(clip, model).items()},
+        rows[style_of(name, styles)].append({**{f"lag_share_{k}": v for k, v in lag_share(clip, model).items()},
                                      "error_rad_plain": servo_error_rad(clip, model, False),
                                      "error_rad_feedforward": servo_error_rad(clip, model, True)})  # fmt: skip
     return {s: {"clips": len(r), **{k: float(np.mean([x[k] for x in r])) for k in r[0]}} for s, r in sorted(rows.items())}
 
 
-def style_returns(page: Path) -> dict[str, dict[str, float]]:
-    """{tracker label: {style: mean normalized return}} of a tracker_selection page's candidates."""
+def style_returns(page: Path, styles: dict[str, str]) -> dict[str, dict[str, float]]:
+    """{tracker label: {style: mean normalized return}} of a tracker_selection page's candidates
+    (`styles`: name -> style label of every clip the page names)."""
     if not page.is_file():
         raise SystemExit(f"--returns-page: no results file {page}")
     record = json.loads(page.read_text())
@@ -107,7 +107,7 @@ def style_returns(page: Path) -> dict[str, dict[str, float]]:
     for label, c in record["candidates"].items():
         by: dict[str, list[float]] = defaultdict(list)
         for name, r in c["per_clip"].items():
-            by[style_of(name)].append(r["normalized_return"] if isinstance(r, dict) else r)
+            by[style_of(name, styles)].append(r["normalized_return"] if isinstance(r, dict) else r)
         out[label] = {s: float(np.mean(v)) for s, v in sorted(by.items())}
     return out
 
@@ -146,14 +146,19 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     if args.every < 1:
         raise SystemExit(f"--every must be >= 1, got {args.every}")
-    returns = style_returns(args.results / f"{args.returns_page}.json") if args.returns_page else {}
+    page = args.results / f"{args.returns_page}.json"
+    if args.returns_page and not page.is_file():
+        raise SystemExit(f"--returns-page: no results file {page}")
     ensure_dataset(args.data, args.mocap)
-    library, _ = selection_library(args.data, ClipFilter(content=tuple(args.content.split(",")), split="train"), args.every, args.work)
+    selection = ClipFilter(content=tuple(args.content.split(",")), split="train")
+    styles = {name: str(clip.meta["style"]) for name, clip in gather_clips([args.data], selection)}
+    returns = style_returns(page, styles) if args.returns_page else {}
+    library, _ = selection_library(args.data, selection, args.every, args.work)
     clips = load_library(library)
     model = servo_model()
     lead = servo_lead_s(model)
     record = {**header(), "content": args.content, "every": args.every, "residual_scale_rad": EnvConfig.residual_scale_rad,
-              "lead_s": {"min": float(lead.min()), "max": float(lead.max())}, "styles": measure(clips, model),
+              "lead_s": {"min": float(lead.min()), "max": float(lead.max())}, "styles": measure(clips, model, styles),
               "returns_page": args.returns_page, "returns": returns}  # fmt: skip
     publish(args.name, record, markdown(record), args.out)
     return 0

@@ -32,7 +32,7 @@ def test_the_page_has_every_style_with_its_errors_and_returns(bandai_dataset_pat
 
 
 def test_bad_names_and_pages_are_named(tmp_path: Path) -> None:
-    with pytest.raises(ValueError, match="not a Bandai-2 clip name"):
-        style_of("walk")
+    with pytest.raises(ValueError, match="'walk_x' is not among the 1 clips measured"):
+        style_of("walk_x", {"walk_y": "normal"})
     with pytest.raises(SystemExit, match="no results file"):
         main(["--returns-page", "nothing_here", "--results", str(tmp_path)])
