@@ -16,7 +16,7 @@ benchmark measures, on the retargeted D_T walks, per style and side by side in o
 * beside them, optionally, each style's mean normalized return of trackers on the same walks from
   frame 0 (read from a tracker_selection page; no rollout).
 
-    python benchmarks/servo_lag.py [--every 3] [--returns-page tracker_selection_recipe_runs]
+    python benchmarks/servo_lag.py [--every 3] [--returns-page tracker_selection_ff]
 """
 
 from __future__ import annotations
@@ -138,7 +138,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--mocap", type=Path, default=DEFAULT_MOCAP)
     ap.add_argument("--content", default="walk", help="comma-separated contents of the D_T clips measured")
     ap.add_argument("--every", type=int, default=1, help="measure every N-th clip (1: all)")
-    ap.add_argument("--returns-page", default="tracker_selection_recipe_runs", help="tracker_selection page read for the returns ('' : none)")
+    ap.add_argument("--returns-page", default="tracker_selection_ff", help="tracker_selection page read for the returns ('' : none)")
     ap.add_argument("--results", type=Path, default=RESULTS, help="folder the returns page is read from")
     ap.add_argument("--work", type=Path, default=REPO / "runs" / "tracker_selection", help="folder of the retargeted clip library")
     ap.add_argument("--out", type=Path, default=RESULTS)
