@@ -39,6 +39,7 @@ dict (imitation.metrics).
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 
 import gymnasium as gym
@@ -138,7 +139,8 @@ class TrackingEnv(gym.Env):
                 f"(future_frames={list(self.config.future_frames)}), so a clip needs at least {min_frames}"
             )
         qpos_adr = humanoid.actuator_qpos_adr(self.model)
-        self.references: list[ReferenceMotion] = [
+        shared = shared_library_references(self.clip_path) if self.clip_path is not None else None
+        self.references: list[ReferenceMotion] = shared if shared is not None else [
             reference_from_clip(c, self.model, self.body_ids, self.parents, self.hinge_dofs, qpos_adr) for c in self.clips
         ]
         #: (T, nu) per clip: the reference's PD targets before the residual (EnvConfig.velocity_feedforward)
@@ -378,6 +380,35 @@ class TrackingEnv(gym.Env):
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
+
+
+def shared_library_references(path: Path) -> list[ReferenceMotion] | None:
+    """The references of a clip-library file, computed once per process and shared, read-only, by
+    every environment made from the same file (None for a single-clip file: it is small). Without
+    it each environment holds its own copy, about 6 kB a frame: 0.6 GB per env for the 546 clips of
+    the recipe's mirror fine-tune."""
+    from imitation.library import LIBRARY_KEYS
+
+    with np.load(path, allow_pickle=False) as z:
+        if not all(k in z.files for k in LIBRARY_KEYS):
+            return None
+    stat = Path(path).stat()
+    return _library_references(str(Path(path).resolve()), stat.st_mtime_ns, stat.st_size)
+
+
+@functools.lru_cache(maxsize=2)
+def _library_references(path: str, mtime_ns: int, size: int) -> list[ReferenceMotion]:
+    """(mtime and size key the cache: a rewritten file is read again.)"""
+    model = humanoid.load_model(scene=True)
+    body_ids, parents = humanoid.body_ids(model), np.asarray(humanoid.CANONICAL_PARENTS, dtype=np.int64)
+    hinge_dofs = model.jnt_dofadr[humanoid.hinge_joint_ids(model)].astype(np.int64)
+    qpos_adr = humanoid.actuator_qpos_adr(model)
+    references = [reference_from_clip(c, model, body_ids, parents, hinge_dofs, qpos_adr) for _, c in load_tracking_clips(path)]
+    for reference in references:
+        for value in vars(reference).values():
+            if isinstance(value, np.ndarray):
+                value.flags.writeable = False
+    return references
 
 
 def servo_lead_s(model: mujoco.MjModel) -> np.ndarray:

@@ -242,3 +242,16 @@ def test_worker_vec_env_steps_like_a_dummy_vec_env(library) -> None:
         assert trunc_a == trunc_b and ret_a == ret_b
     assert ai == bi and len(ai) == 5
     np.testing.assert_array_equal(ap[0], bp[0])
+
+
+def test_envs_made_from_one_library_share_its_references_read_only(tmp_path: Path, walk_clip) -> None:
+    """One copy per process, not per env (0.6 GB per env for the mirror fine-tune's library)."""
+    path = save_library(tmp_path / "library.npz", [("a", walk_clip), ("b", walk_clip)])
+    first, second = TrackingEnv(clip_path=path), TrackingEnv(clip_path=path)
+    assert first.references[1] is second.references[1]
+    with pytest.raises(ValueError, match="read-only"):
+        first.references[0].pos_w[0] = 0.0
+    first.reset(seed=1)
+    first.step(np.zeros(48, dtype=np.float32))  # the env itself never writes into them
+    save_library(path, [("a", walk_clip)])  # a rewritten file is read again
+    assert len(TrackingEnv(clip_path=path).references) == 1
