@@ -98,8 +98,6 @@ def measure(clips: list[tuple[str, Clip]], model: mujoco.MjModel, styles: dict[s
 def style_returns(page: Path, styles: dict[str, str]) -> dict[str, dict[str, float]]:
     """{tracker label: {style: mean normalized return}} of a tracker_selection page's candidates
     (`styles`: name -> style label of every clip the page names)."""
-    if not page.is_file():
-        raise SystemExit(f"--returns-page: no results file {page}")
     record = json.loads(page.read_text())
     if "candidates" not in record:
         raise SystemExit(f"--returns-page: {page} is not a tracker_selection page (no 'candidates')")

@@ -39,19 +39,26 @@ def load_tracking_clip(path: str | Path, retarget_config: RetargetConfig | None 
 def load_tracking_clips(path: str | Path, retarget_config: RetargetConfig | None = None) -> list[tuple[str, Clip]]:
     """(name, retargeted clip) of a clip file, or of every clip in a clip-library file
     (imitation.library)."""
-    from imitation.library import LIBRARY_KEYS, load_library
+    from imitation.library import load_library
 
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"clip file not found: {path}")
-    try:
-        with np.load(path, allow_pickle=False) as z:
-            is_library = all(k in z.files for k in LIBRARY_KEYS)
-    except (OSError, ValueError, zipfile.BadZipFile):
-        is_library = False  # not an npz archive: load_clip names the problem
-    if is_library:
+    if is_clip_library(path):
         return load_library(path)
     return [(path.stem, load_tracking_clip(path, retarget_config))]
+
+
+def is_clip_library(path: str | Path) -> bool:
+    """Whether a file is a clip-library file (imitation.library) rather than one clip file (a file
+    that is no npz archive is not: load_clip names the problem)."""
+    from imitation.library import LIBRARY_KEYS
+
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            return all(k in z.files for k in LIBRARY_KEYS)
+    except (OSError, ValueError, zipfile.BadZipFile):
+        return False
 
 
 def clip_from_motion_file(path: str | Path) -> Clip:

@@ -47,7 +47,7 @@ import mujoco
 import numpy as np
 
 from cosmo.data.clip import Clip
-from imitation.clip_source import ensure_retargeted, load_tracking_clips
+from imitation.clip_source import ensure_retargeted, is_clip_library, load_tracking_clips
 from imitation.config import EnvConfig
 from imitation.errors import ClipTooShortError, ImitationError
 from imitation.kinematics import BodyState, body_state_at, read_body_state, read_body_states, refresh_kinematics
@@ -138,11 +138,8 @@ class TrackingEnv(gym.Env):
                 f"clip(s) {short[:5]} have too few frames: the observation looks {self.config.horizon} frame(s) ahead "
                 f"(future_frames={list(self.config.future_frames)}), so a clip needs at least {min_frames}"
             )
-        qpos_adr = humanoid.actuator_qpos_adr(self.model)
         shared = shared_library_references(self.clip_path) if self.clip_path is not None else None
-        self.references: list[ReferenceMotion] = shared if shared is not None else [
-            reference_from_clip(c, self.model, self.body_ids, self.parents, self.hinge_dofs, qpos_adr) for c in self.clips
-        ]
+        self.references: list[ReferenceMotion] = shared if shared is not None else reference_motions(self.clips, self.model)
         #: (T, nu) per clip: the reference's PD targets before the residual (EnvConfig.velocity_feedforward)
         self.reference_targets: list[np.ndarray] = [
             reference_targets(r, self.model) if self.config.velocity_feedforward else r.ctrl for r in self.references
@@ -382,16 +379,21 @@ class TrackingEnv(gym.Env):
             self._renderer = None
 
 
+def reference_motions(clips: list[Clip], model: mujoco.MjModel) -> list[ReferenceMotion]:
+    """The precomputed reference of each (retargeted) clip on the humanoid `model`."""
+    body_ids, parents = humanoid.body_ids(model), np.asarray(humanoid.CANONICAL_PARENTS, dtype=np.int64)
+    hinge_dofs = model.jnt_dofadr[humanoid.hinge_joint_ids(model)].astype(np.int64)
+    qpos_adr = humanoid.actuator_qpos_adr(model)
+    return [reference_from_clip(c, model, body_ids, parents, hinge_dofs, qpos_adr) for c in clips]
+
+
 def shared_library_references(path: Path) -> list[ReferenceMotion] | None:
     """The references of a clip-library file, computed once per process and shared, read-only, by
     every environment made from the same file (None for a single-clip file: it is small). Without
     it each environment holds its own copy, about 6 kB a frame: 0.6 GB per env for the 546 clips of
     the recipe's mirror fine-tune."""
-    from imitation.library import LIBRARY_KEYS
-
-    with np.load(path, allow_pickle=False) as z:
-        if not all(k in z.files for k in LIBRARY_KEYS):
-            return None
+    if not is_clip_library(path):
+        return None
     stat = Path(path).stat()
     return _library_references(str(Path(path).resolve()), stat.st_mtime_ns, stat.st_size)
 
@@ -399,11 +401,7 @@ def shared_library_references(path: Path) -> list[ReferenceMotion] | None:
 @functools.lru_cache(maxsize=2)
 def _library_references(path: str, mtime_ns: int, size: int) -> list[ReferenceMotion]:
     """(mtime and size key the cache: a rewritten file is read again.)"""
-    model = humanoid.load_model(scene=True)
-    body_ids, parents = humanoid.body_ids(model), np.asarray(humanoid.CANONICAL_PARENTS, dtype=np.int64)
-    hinge_dofs = model.jnt_dofadr[humanoid.hinge_joint_ids(model)].astype(np.int64)
-    qpos_adr = humanoid.actuator_qpos_adr(model)
-    references = [reference_from_clip(c, model, body_ids, parents, hinge_dofs, qpos_adr) for _, c in load_tracking_clips(path)]
+    references = reference_motions([c for _, c in load_tracking_clips(path)], humanoid.load_model(scene=True))
     for reference in references:
         for value in vars(reference).values():
             if isinstance(value, np.ndarray):
