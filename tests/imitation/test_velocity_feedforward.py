@@ -78,13 +78,17 @@ def test_the_recipe_passes_it_to_the_base_and_the_fine_tune_inherits_it(small_da
     assert "env" not in given and given["init"] == str(tmp_path.resolve() / "base")  # --init takes the base's env settings
 
 
-def test_a_run_saved_before_the_setting_reads_as_without_it() -> None:
+def test_a_run_saved_before_the_setting_reads_as_without_it(tmp_path: Path) -> None:
+    """A config.json written before the field existed (models/tracker's own, with the field taken
+    out if it has one) reads as trained with plain targets."""
     from imitation.run_folder import RunFolder, read_run_config
 
     shipped = Path(__file__).resolve().parents[2] / "models" / "tracker"
-    assert "velocity_feedforward" not in (shipped / "config.json").read_text()
-    config, _ = read_run_config(RunFolder(shipped))
-    assert config.env.velocity_feedforward is False  # the shipped tracker was trained with plain targets
+    record = json.loads((shipped / "config.json").read_text())
+    record["train"]["env"].pop("velocity_feedforward", None)
+    (tmp_path / "config.json").write_text(json.dumps(record))
+    config, _ = read_run_config(RunFolder(tmp_path))
+    assert config.env.velocity_feedforward is False
 
 
 def test_a_recipe_folder_from_before_the_setting_is_not_continued_with_it(small_dataset_path: Path, tmp_path: Path) -> None:
