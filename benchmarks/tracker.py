@@ -207,6 +207,34 @@ def training_clips(info: dict) -> str:
     return f"{info['n_clips']} D_T clips"
 
 
+def recipe_summary(tracker: Path) -> dict | None:
+    """How the tracker was trained, from the recipe.json that `imitation.recipe --export` writes
+    beside it (None for a tracker trained otherwise): seed, control law, seconds per phase and in all."""
+    path = Path(tracker) / "recipe.json"
+    if not path.is_file():
+        return None
+    record = json.loads(path.read_text())
+    try:
+        seconds = {phase: float(v["wall_s"]) for phase, v in record["phases"].items()}
+        if "selection" in record:
+            seconds["selection"] = float(record["selection"]["wall_s"])
+        return {"seed": record["recipe"]["seed"], "velocity_feedforward": bool(record["recipe"].get("velocity_feedforward", False)),
+                "seconds": seconds, "total_wall_s": float(record["total_wall_s"]), "started": record.get("started")}  # fmt: skip
+    except (KeyError, TypeError, ValueError) as exc:
+        raise SystemExit(f"{path}: not a recipe record (imitation.recipe): {exc!r}") from exc
+
+
+def training_sentence(record: dict) -> str:
+    """The page's sentence on how long the tracker trained (the recipe's whole run when it has one)."""
+    recipe = record.get("tracker_recipe")
+    if recipe is None:
+        return f"{record['tracker_wall_h']:.2f} h of training."
+    parts = ", ".join(f"{phase} {s:.0f} s" for phase, s in recipe["seconds"].items())
+    law = "PD targets led by the servo lag" if recipe["velocity_feedforward"] else "plain PD targets"
+    return (f"trained end to end by `python -m imitation.recipe` (seed {recipe['seed']}, {law}) in "
+            f"{recipe['total_wall_s'] / 3600:.2f} h ({parts}).")
+
+
 def markdown(record: dict) -> str:
     lines = [
         "# The general walking tracker (`models/tracker`)",
@@ -214,7 +242,7 @@ def markdown(record: dict) -> str:
         f"`{record['command']}` — {record['date']}, commit {record['commit']}, {record['machine']['cpu']} "
         f"({record['machine']['cores']} cores). Tracker: {training_clips(record['tracker_info'])} "
         f"({', '.join(record['tracker_info']['filter']['content'])}, all styles), {record['tracker_samples']:,} PPO samples, "
-        f"{record['tracker_wall_h']:.2f} h of training.",
+        f"{training_sentence(record)}",
         "",
         "## Zero-shot, from frame 0 (one deterministic episode per clip)",
         "",
@@ -300,7 +328,8 @@ def main(argv: list[str] | None = None) -> int:
     groups = group_clips(args.data, args.models, args.work / "cache", args.cosmo_clips)
     record = {**header(), "tracker": str(args.tracker), "tracker_info": {**{k: info[k] for k in ("n_clips", "n_frames", "filter")}, "mirror": train_config.mirror},
               "tracker_samples": trained_samples(tracker.model_files("final")[0]), "tracker_wall_h": (curve[-1]["wall_s"] / 3600) if curve else 0.0,
-              "tracker_curve": curve, "zero_shot": zero_shot(args.tracker, groups, args.work)}  # fmt: skip
+              "tracker_recipe": recipe_summary(args.tracker), "tracker_curve": curve,
+              "zero_shot": zero_shot(args.tracker, groups, args.work)}  # fmt: skip
     if args.finetune_budget:
         walks = groups[HELD_OUT_WALKS]
         per_clip = record["zero_shot"][HELD_OUT_WALKS]["per_clip"]

@@ -21,7 +21,8 @@ total, written after every phase. The
 same command continues an interrupted recipe: a finished phase is skipped, an unfinished one is
 resumed (--resume) and its seconds add up; an invocation killed outright (no time to record its
 seconds) is counted in `unmeasured_invocations`, and the total is then a lower bound. `--export` writes the fine-tune with its whole history
-(imitation.export: both phases' samples, the joined learning curve).
+(imitation.export: both phases' samples, the joined learning curve) and a copy of recipe.json
+beside it, so that a shipped tracker says how, and in how long, it was trained.
 """
 
 from __future__ import annotations
@@ -172,11 +173,13 @@ def read_record(recipe: RecipeConfig) -> dict:
     return record
 
 
-def write_record(recipe: RecipeConfig, record: dict) -> None:
+def write_record(recipe: RecipeConfig, record: dict, folder: Path | None = None) -> None:
+    """recipe.json in the recipe folder (or in `folder`, e.g. the exported policy's, so that a
+    shipped tracker says how and how fast it was trained), with the totals filled in."""
     phases = record["phases"].values()
     record["total_wall_s"] = sum(p["wall_s"] for p in phases) + record.get("selection", {}).get("wall_s", 0.0)
     record["total_samples"] = sum(p["samples"] for p in phases)
-    with atomic_path(Path(recipe.out) / "recipe.json") as tmp:
+    with atomic_path(Path(folder or recipe.out) / "recipe.json") as tmp:
         tmp.write_text(json.dumps(record, indent=2, default=str) + "\n")
 
 
@@ -289,6 +292,7 @@ def train_recipe(recipe: RecipeConfig) -> dict:
         from imitation.export import export_policy
 
         record["export"] = str(export_policy(Path(recipe.out) / "mirror", Path(recipe.export), result_files(record)))
+        write_record(recipe, record, Path(recipe.export))
     write_record(recipe, record)
     phases = ", ".join(f"{p} {v['wall_s']:.0f} s" for p, v in record["phases"].items())
     if "selection" in record:

@@ -1,4 +1,4 @@
-"""benchmarks/tracker.py's reuse of an earlier from-scratch run (no training here)."""
+"""benchmarks/tracker.py's reuse of an earlier from-scratch run, and how it reports the tracker's training (no training here)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from benchmarks.tracker import reusable_scratch
+from benchmarks.tracker import recipe_summary, reusable_scratch, training_sentence
 from imitation.config import TrainConfig
 
 
@@ -40,3 +40,19 @@ def test_a_scratch_run_of_another_clip_budget_or_ppo_setting_is_refused(tmp_path
 def test_a_missing_results_file_is_named(tmp_path: Path) -> None:
     with pytest.raises(SystemExit, match="no such file"):
         reusable_scratch(tmp_path / "absent.json", "walk_a", 300, 1000)
+
+
+def test_a_recipe_trackers_whole_run_is_reported_from_its_record(tmp_path: Path) -> None:
+    record = {"recipe": {"seed": 1, "velocity_feedforward": True}, "started": "2026-12-22T16:00:44+00:00",
+              "phases": {"base": {"wall_s": 3900.0, "samples": 4500000}, "mirror": {"wall_s": 1900.0, "samples": 1500000}},
+              "selection": {"wall_s": 100.0}, "total_wall_s": 5900.0}  # fmt: skip
+    (tmp_path / "recipe.json").write_text(json.dumps(record))
+    summary = recipe_summary(tmp_path)
+    assert summary["seconds"] == {"base": 3900.0, "mirror": 1900.0, "selection": 100.0} and summary["velocity_feedforward"]
+    sentence = training_sentence({"tracker_recipe": summary, "tracker_wall_h": 1.61})
+    assert "1.64 h (base 3900 s, mirror 1900 s, selection 100 s)" in sentence and "seed 1" in sentence
+    assert training_sentence({"tracker_recipe": None, "tracker_wall_h": 2.29}) == "2.29 h of training."
+    assert recipe_summary(tmp_path / "elsewhere") is None  # a tracker trained otherwise
+    (tmp_path / "recipe.json").write_text(json.dumps({"recipe": {}}))
+    with pytest.raises(SystemExit, match="not a recipe record"):
+        recipe_summary(tmp_path)

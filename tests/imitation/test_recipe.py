@@ -31,6 +31,8 @@ def test_recipe_trains_both_phases_times_them_and_continues(tiny_recipe: tuple[P
     assert main([*argv, "--export", str(tmp_path / "shipped")]) == 0
     again = json.loads((out / "recipe.json").read_text())
     assert again["phases"] == record["phases"] and trained_samples(tmp_path / "shipped" / "final_model.zip") == 1024
+    shipped_record = json.loads((tmp_path / "shipped" / "recipe.json").read_text())  # how the export was trained, beside it
+    assert shipped_record["phases"] == record["phases"] and shipped_record["total_wall_s"] == again["total_wall_s"]
     # an interrupted phase (its final model missing) is continued from its checkpoint, and its time adds
     # up; an invocation killed before it could record its seconds (its mark left) is counted as unmeasured
     fixture_record = (out / "recipe.json").read_bytes()
