@@ -30,14 +30,18 @@ def assert_same_table(table: dict, expected: dict) -> None:
     same clip retargeted in another process has once differed by 1e-5 relative (a CI run; the IK's
     limit demand 45.10114 against 45.10067 deg), which every figure computed from it inherits. A
     stage's result mixed up with another clip's differs far more: the two COSMO rows' knee-bend
-    errors differ by 7e-3 relative."""
+    errors differ by 7e-3 relative. The limit-demand columns get 1e-2: they come from an IK fit with
+    no bounds, which on a nonsense pose (the quick GAN's) amplifies those round-off differences (its
+    largest ask once 155.307 against 155.421 deg in two processes, 7e-4 relative); a mix-up still
+    shows in every other column of the row, which keep 1e-4."""
     assert list(table) == list(expected)
     for method, row in expected.items():
         assert list(table[method]) == list(row), method
         for key, value in row.items():
             got = table[method][key]
             if isinstance(value, list):
-                assert got == pytest.approx(value, rel=1e-4, abs=1e-9), (method, key)
+                rel = 1e-2 if key.startswith("limit_demand") else 1e-4
+                assert got == pytest.approx(value, rel=rel, abs=1e-9), (method, key)
             else:
                 assert got == value, (method, key)
 
