@@ -36,6 +36,7 @@ from imitation.callbacks import reached_target, read_curve
 from imitation.config import EvalConfig, TrainConfig
 from imitation.evaluate import evaluate
 from imitation.library import ClipFilter, gather_clips, retarget_all, save_library
+from imitation.recipe import PREDATED
 from imitation.run_folder import RunFolder, read_run_config, trained_samples
 from imitation.train import train
 
@@ -218,7 +219,8 @@ def recipe_summary(tracker: Path) -> dict | None:
         seconds = {phase: float(v["wall_s"]) for phase, v in record["phases"].items()}
         if "selection" in record:
             seconds["selection"] = float(record["selection"]["wall_s"])
-        return {"seed": record["recipe"]["seed"], "velocity_feedforward": bool(record["recipe"].get("velocity_feedforward", False)),
+        settings = {**PREDATED, **record["recipe"]}  # a record from before a setting reads as recipe.read_record reads it
+        return {"seed": settings["seed"], "velocity_feedforward": bool(settings["velocity_feedforward"]),
                 "seconds": seconds, "total_wall_s": float(record["total_wall_s"]), "started": record.get("started")}  # fmt: skip
     except (KeyError, TypeError, ValueError) as exc:
         raise SystemExit(f"{path}: not a recipe record (imitation.recipe): {exc!r}") from exc

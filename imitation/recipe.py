@@ -79,8 +79,9 @@ class RecipeConfig:
     """Train with the PD targets led by the servos' damping lag (env velocity_feedforward); the
     fine-tune keeps the base's env settings, so both phases use it. On by the rule of commit 52d389e:
     seed 0 with it scored 86 % / 0.675 held out and 0.710 on the 91 D_T walks, against 86 % / 0.626
-    and 0.608 without it (benchmarks/results/tracker_recipe_ff_seed0.md). A recipe folder started
-    before this setting was trained without it."""
+    and 0.608 without it (benchmarks/results/tracker_recipe_ff_seed0.md). Seed 1 with it did not
+    repeat that (62 % / 0.603 held out, tracker_recipe_ff_seed1.md), so over two seeds each the two
+    control laws are not yet told apart. A recipe folder started before this setting was trained without it."""
     envs: int = 16
     """Parallel environments of both trainings."""
     eval_every: int = 100_000
