@@ -221,6 +221,7 @@ def recipe_summary(tracker: Path) -> dict | None:
             seconds["selection"] = float(record["selection"]["wall_s"])
         settings = {**PREDATED, **record["recipe"]}  # a record from before a setting reads as recipe.read_record reads it
         return {"seed": settings["seed"], "velocity_feedforward": bool(settings["velocity_feedforward"]),
+                "base_mirror": bool(settings["base_mirror"]),
                 "seconds": seconds, "total_wall_s": float(record["total_wall_s"]), "started": record.get("started")}  # fmt: skip
     except (KeyError, TypeError, ValueError) as exc:
         raise SystemExit(f"{path}: not a recipe record (imitation.recipe): {exc!r}") from exc
@@ -233,6 +234,8 @@ def training_sentence(record: dict) -> str:
         return f"{record['tracker_wall_h']:.2f} h of training."
     parts = ", ".join(f"{phase} {s:.0f} s" for phase, s in recipe["seconds"].items())
     law = "PD targets led by the servo lag" if recipe["velocity_feedforward"] else "plain PD targets"
+    if recipe.get("base_mirror"):
+        law += ", the base on the mirror images too"
     return (f"trained end to end by `python -m imitation.recipe` (seed {recipe['seed']}, {law}) in "
             f"{recipe['total_wall_s'] / 3600:.2f} h ({parts}).")
 

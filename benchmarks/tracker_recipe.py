@@ -60,7 +60,8 @@ def markdown(record: dict) -> str:
         provenance(record),
         "",
         f"Recipe folder `{r['folder']}` (`python -m imitation.recipe`, seed {r['recipe']['seed']}"
-        f"{', PD targets led by the servo lag (velocity_feedforward)' if r['recipe'].get('velocity_feedforward') else ''}); wall-clock measured around "
+        f"{', PD targets led by the servo lag (velocity_feedforward)' if r['recipe'].get('velocity_feedforward') else ''}"
+        f"{', the base trained on the mirror images too (base_mirror)' if r['recipe'].get('base_mirror') else ''}); wall-clock measured around "
         "each whole phase (retargeting the clips included), evaluation not included.",
         "",
         "| phase | samples | wall-clock (s) | samples/s | invocations |",
@@ -130,6 +131,8 @@ def main(argv: list[str] | None = None) -> int:
                     help="--cap with --select-checkpoints: seconds the trainings leave to the selection")
     ap.add_argument("--velocity-feedforward", action=argparse.BooleanOptionalAction, default=RecipeConfig.velocity_feedforward,
                     help="train with the PD targets led by the servos' damping lag (env velocity_feedforward)")
+    ap.add_argument("--base-mirror", action=argparse.BooleanOptionalAction, default=RecipeConfig.base_mirror,
+                    help="train the base on the clips' mirror images as well (recipe base_mirror)")
     ap.add_argument("--content", default=",".join(RecipeConfig.content), help="comma-separated contents trained on")
     ap.add_argument("--style", default="", help="comma-separated styles of the training and held-out clips (default: all)")
     ap.add_argument("--every", type=int, default=1, help="score every N-th held-out walk (1: all)")
@@ -150,7 +153,8 @@ def main(argv: list[str] | None = None) -> int:
     recipe = train_recipe(RecipeConfig(data=args.data, content=tuple(args.content.split(",")), style=style, out=args.out_run, base_timesteps=args.base_timesteps,
                                        mirror_timesteps=args.mirror_timesteps, envs=args.envs, eval_every=args.eval_every, seed=args.seed,
                                        max_wall_s=cap_s, export=export, select_checkpoints=args.select_checkpoints,
-                                       select_reserve_s=args.select_reserve_s, velocity_feedforward=args.velocity_feedforward))  # fmt: skip
+                                       select_reserve_s=args.select_reserve_s, velocity_feedforward=args.velocity_feedforward,
+                                       base_mirror=args.base_mirror))  # fmt: skip
     walks = held_out_walks(args.data, style, args.every)
     record = {**header(), "budget_h": args.budget_h, "cap_s": cap_s, "clips": len(walks), "every": args.every,
               "recipe": {**recipe, "folder": str(args.out_run)}, "trackers": {}}  # fmt: skip

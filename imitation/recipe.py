@@ -4,8 +4,8 @@ targets now led by the servos' damping lag: --no-velocity-feedforward trains as 
     python -m imitation.recipe --data data/bandai2.npz --out runs/tracker_recipe [--export DIR] [--max-wall-s 7200]
 
 Two trainings (imitation.train) in one folder:
-1. `base/`: one policy from scratch on the D_T walks and turns (all styles), with clips drawn by
-   failure rate (--base-timesteps samples) and, by default, velocity feed-forward of the PD targets
+1. `base/`: one policy from scratch on the D_T walks and turns (all styles; with --base-mirror their
+   mirror images too), with clips drawn by failure rate (--base-timesteps samples) and, by default, velocity feed-forward of the PD targets
    (env velocity_feedforward, which the fine-tune inherits);
 2. `mirror/`: that policy fine-tuned (--init base) on the same clips and their left-right mirror
    images at a low learning rate (--mirror-timesteps samples, --mirror-learning-rate);
@@ -50,7 +50,7 @@ PHASES = ("base", "mirror")
 RESUMABLE = ("export", "max_wall_s", "progress_bar", "select_workers")
 #: Settings of what is trained that a record may predate, with the value every record before them was
 #: trained with (a record without one is read as made with that value, so that another is refused).
-PREDATED = {"velocity_feedforward": False}
+PREDATED = {"velocity_feedforward": False, "base_mirror": False}
 
 
 @dataclass(frozen=True)
@@ -82,6 +82,12 @@ class RecipeConfig:
     and 0.608 without it (benchmarks/results/tracker_recipe_ff_seed0.md). Seed 1 with it did not
     repeat that (62 % / 0.603 held out, tracker_recipe_ff_seed1.md), so over two seeds each the two
     control laws are not yet told apart. A recipe folder started before this setting was trained without it."""
+    base_mirror: bool = False
+    """Train the base on the clips and their left-right mirror images as well (train --mirror), so
+    that every gait is seen in both handednesses for the whole training rather than only in the
+    fine-tune's low-learning-rate samples (the mirror images are what made the shipped tracker fall
+    on none of the held-out walks, benchmarks/results/tracker_retrain_mirror.md). Off: the base
+    trains on the clips alone, as every recipe run before this setting did (a record without it reads so)."""
     envs: int = 16
     """Parallel environments of both trainings."""
     eval_every: int = 100_000
@@ -138,7 +144,8 @@ def phase_config(recipe: RecipeConfig, phase: str) -> tuple[TrainConfig, dict]:
     schedule = {"learning_rate_schedule": "linear-wall"} if recipe.max_wall_s is not None else {}
     if phase == "base":
         env = {"clip_sampling": "failure", "velocity_feedforward": recipe.velocity_feedforward}
-        given = {**common, "timesteps": recipe.base_timesteps, "env": env, **({"ppo": schedule} if schedule else {})}
+        given = {**common, "timesteps": recipe.base_timesteps, "env": env, **({"ppo": schedule} if schedule else {}),
+                 **({"mirror": True} if recipe.base_mirror else {})}  # fmt: skip
     elif phase == "mirror":
         given = {**common, "timesteps": recipe.mirror_timesteps, "init": str(out / "base"), "mirror": True,
                  "ppo": {"learning_rate": recipe.mirror_learning_rate, **schedule}}  # fmt: skip

@@ -51,6 +51,10 @@ def test_a_recipe_trackers_whole_run_is_reported_from_its_record(tmp_path: Path)
     assert summary["seconds"] == {"base": 3900.0, "mirror": 1900.0, "selection": 100.0} and summary["velocity_feedforward"]
     sentence = training_sentence({"tracker_recipe": summary, "tracker_wall_h": 1.61})
     assert "1.64 h (base 3900 s, mirror 1900 s, selection 100 s)" in sentence and "seed 1" in sentence
+    assert not summary["base_mirror"] and "mirror images" not in sentence  # a record from before base_mirror
+    record["recipe"]["base_mirror"] = True
+    (tmp_path / "recipe.json").write_text(json.dumps(record))
+    assert "the base on the mirror images too" in training_sentence({"tracker_recipe": recipe_summary(tmp_path), "tracker_wall_h": 1.61})
     assert training_sentence({"tracker_recipe": None, "tracker_wall_h": 2.29}) == "2.29 h of training."
     assert recipe_summary(tmp_path / "elsewhere") is None  # a tracker trained otherwise
     (tmp_path / "recipe.json").write_text(json.dumps({"recipe": {}}))

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from imitation.errors import ImitationConfigError
-from imitation.recipe import RecipeConfig, main, phase_config, train_recipe
+from imitation.recipe import RecipeConfig, as_json, main, phase_config, read_record, train_recipe
 from imitation.run_folder import RunFolder, read_run_config, trained_samples
 
 
@@ -81,3 +81,19 @@ def test_bad_recipe_settings_are_named(small_dataset_path: Path, fields: dict, n
 def test_missing_dataset_is_named(tmp_path: Path, capsys) -> None:
     assert main(["--data", str(tmp_path / "nope.npz"), "--out", str(tmp_path / "r")]) == 2
     assert "motion dataset not found" in capsys.readouterr().err and not (tmp_path / "r").exists()
+
+
+def test_base_mirror_trains_the_base_on_the_mirror_images_and_an_older_folder_reads_without_it(small_dataset_path: Path,
+                                                                                               tmp_path: Path) -> None:  # fmt: skip
+    plain, given = phase_config(RecipeConfig(data=small_dataset_path, out=tmp_path), "base")
+    assert not plain.mirror and "mirror" not in given  # the default: the base on the clips alone
+    mirrored, given = phase_config(RecipeConfig(data=small_dataset_path, out=tmp_path, base_mirror=True), "base")
+    assert mirrored.mirror and given["mirror"] is True
+    fine_tune, _ = phase_config(RecipeConfig(data=small_dataset_path, out=tmp_path, base_mirror=True), "mirror")
+    assert fine_tune.mirror  # the fine-tune is on the mirror images either way
+    old = as_json(RecipeConfig(data=small_dataset_path, out=tmp_path))
+    del old["base_mirror"]  # a recipe folder started before the setting: its base trained without mirror images
+    (tmp_path / "recipe.json").write_text(json.dumps({"recipe": old, "phases": {}}))
+    with pytest.raises(ImitationConfigError, match="base_mirror: saved False, given True"):
+        read_record(RecipeConfig(data=small_dataset_path, out=tmp_path, base_mirror=True))
+    assert read_record(RecipeConfig(data=small_dataset_path, out=tmp_path))["recipe"]["base_mirror"] is False
