@@ -56,11 +56,10 @@ def rival_models(data: Path, quick: bool, cache: Path) -> Path:
     return train_rivals(cache / "rivals" if quick else default_cache(quick), load_dataset(data), data, REPO / "models", QUICK if quick else FULL)
 
 
-def models_for(methods: list[str], data: Path, quick: bool, cache: Path) -> Path:
+def models_for(methods: list[str], data: Path, quick: bool, cache: Path, shipped: Path = REPO / "models") -> Path:
     """The --models folder the methods need: the shipped models/ when it holds every weight their
-    generation reads (COSMO, the raw transitions), else the rivals' folder (trained and cached on
-    first use, rival_models)."""
-    shipped = REPO / "models"
+    generation reads (COSMO, the raw transitions, and the rivals once benchmarks/ship_rivals.py has
+    trained them into it), else the rivals' folder (trained and cached on first use, rival_models)."""
     needed = {w for name in methods for w in ROWS[name].weights}
     if all((shipped / w / "model.pt").is_file() for w in needed):
         return shipped

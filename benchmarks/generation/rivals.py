@@ -84,15 +84,21 @@ def local_model(cache: Path, data: Path, f: float, budget: Budget, epochs_at_ful
     return train_cached(cache, TrainRun("local", train, LocalTrainConfig()), f"local_{Path(data).stem.removeprefix('data_')}")
 
 
+def recurrent_rivals(data: Path, f: float, budget: Budget) -> dict[str, TrainRun]:
+    """The VAE and GAN trainings on `data`, a fraction `f` of their training data (D_T and D_R),
+    with the same number of optimisation steps at every fraction (epochs scaled by 1 / f)."""
+    epochs = int(np.ceil(budget.recurrent_epochs / f))
+    recurrent = TrainConfig(data=data, max_steps=budget.max_steps, epochs=epochs, val_every=val_every(epochs), train_split="all", batch_size=64)
+    return {"vae": TrainRun("vae", recurrent, RecurrentTrainConfig()),
+            "gan": TrainRun("gan", dataclasses.replace(recurrent, lr=5e-5), RecurrentTrainConfig())}  # fmt: skip
+
+
 def fraction_models(cache: Path, ds: MotionDataset, f: float, budget: Budget) -> tuple[Path, Path, Path]:
     """(dataset, VAE, GAN model files) trained (cached) on a fraction `f` of their training data (D_T
     and D_R), with the same number of optimisation steps at every fraction (epochs scaled by 1 / f)."""
     fdata = fraction_dataset(ds, f, cache / f"data_{int(f * 100)}.npz")
-    base = TrainConfig(data=fdata, max_steps=budget.max_steps)
-    epochs = int(np.ceil(budget.recurrent_epochs / f))
-    recurrent = dataclasses.replace(base, epochs=epochs, val_every=val_every(epochs), train_split="all", batch_size=64)
-    vae = train_cached(cache, TrainRun("vae", recurrent, RecurrentTrainConfig()), f"vae_{int(f * 100)}")
-    gan = train_cached(cache, TrainRun("gan", dataclasses.replace(recurrent, lr=5e-5), RecurrentTrainConfig()), f"gan_{int(f * 100)}")
+    runs = recurrent_rivals(fdata, f, budget)
+    vae, gan = (train_cached(cache, runs[name], f"{name}_{int(f * 100)}") for name in ("vae", "gan"))
     return fdata, vae, gan
 
 
@@ -109,6 +115,21 @@ def rival_models(cache: Path, ds: MotionDataset, data: Path, shipped: Path, budg
     _, vae, gan = fraction_models(cache, ds, 1.0, budget)
     return models_folder(cache, "full", {"local": shipped / "local" / "model.pt", "global": shipped / "global" / "model.pt",
                                   **baselines, "vae": vae, "gan": gan})  # fmt: skip
+
+
+#: The rivals a models/ folder may ship beside COSMO's local and global networks (rival_run trains
+#: each as rival_models does): with all of them there, the benchmarks read models/ instead of training.
+SHIPPED_RIVALS = (*BASELINE_SWITCHES, "vae", "gan")
+
+
+def rival_run(name: str, data: Path, shipped: Path, budget: Budget) -> TrainRun:
+    """The training of rival `name` exactly as rival_models trains it on all of `data` (Baseline1-3
+    with the shipped COSMO global model's settings, the VAE and GAN on both splits), written nowhere yet."""
+    if name in BASELINE_SWITCHES:
+        return transition_rival(shipped / "global", data, name, budget)
+    if name in ("vae", "gan"):
+        return recurrent_rivals(data, 1.0, budget)[name]
+    raise ValueError(f"unknown rival {name!r}; the rivals are {list(SHIPPED_RIVALS)}")
 
 
 def training_summary(models: Path) -> dict[str, dict]:

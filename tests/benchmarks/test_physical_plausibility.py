@@ -15,7 +15,6 @@ from benchmarks.physical_plausibility import main
 from benchmarks.plausibility.backends import BackendError, run_jobs
 from benchmarks.plausibility.clips import METHODS
 from benchmarks.plausibility.stages import JobSettings
-from benchmarks.rows import ROWS
 
 pytestmark = pytest.mark.slow
 
@@ -292,12 +291,18 @@ def test_methods_that_need_only_the_shipped_weights_do_not_train_the_rivals(tmp_
 
     trained: list[Path] = []
     monkeypatch.setattr(pp, "rival_models", lambda data, quick, cache: trained.append(cache) or tmp_path / "rivals")
-    assert pp.models_for(["cosmo", "cosmo-paper", "copy-paste", "linear", "slerp"], tmp_path / "d.npz", False, tmp_path) == pp.REPO / "models"
+    shipped = tmp_path / "models"  # COSMO's weights only, as models/ was before the rivals shipped
+    for w in ("local", "global"):
+        (shipped / w).mkdir(parents=True)
+        (shipped / w / "model.pt").symlink_to(pp.REPO / "models" / w / "model.pt")
+    assert pp.models_for(["cosmo", "cosmo-paper", "copy-paste", "linear", "slerp"], tmp_path / "d.npz", False, tmp_path, shipped) == shipped
     assert trained == []
-    absent = [r for r in ("vae", "gan", "baseline1", "baseline2", "baseline3")
-              if not all((pp.REPO / "models" / w / "model.pt").is_file() for w in ROWS[r].weights)]  # fmt: skip
-    if not absent:
-        pytest.skip("every rival's weights ship in models/: no method needs the rivals trained")
-    for rival in absent:
-        assert pp.models_for(["cosmo", rival], tmp_path / "d.npz", False, tmp_path) == tmp_path / "rivals"
-    assert len(trained) == len(absent)
+    rivals = ("vae", "gan", "baseline1", "baseline2", "baseline3")
+    for rival in rivals:
+        assert pp.models_for(["cosmo", rival], tmp_path / "d.npz", False, tmp_path, shipped) == tmp_path / "rivals"
+    assert len(trained) == len(rivals)
+    for rival in rivals:  # shipped one by one (benchmarks/ship_rivals.py): only when all are there is nothing trained
+        (shipped / rival).mkdir()
+        (shipped / rival / "model.pt").write_bytes(b"")
+        expected = shipped if rival == rivals[-1] else tmp_path / "rivals"
+        assert pp.models_for(["cosmo", *rivals], tmp_path / "d.npz", False, tmp_path, shipped) == expected
