@@ -87,7 +87,10 @@ class RecipeConfig:
     that every gait is seen in both handednesses for the whole training rather than only in the
     fine-tune's low-learning-rate samples (the mirror images are what made the shipped tracker fall
     on none of the held-out walks, benchmarks/results/tracker_retrain_mirror.md). Off: the base
-    trains on the clips alone, as every recipe run before this setting did (a record without it reads so)."""
+    trains on the clips alone, as every recipe run before this setting did (a record without it reads so).
+    Off by the rule of commit 6aecf44: seed 1 with it scored 76 % / 0.644 held out (0.662 on the 91 D_T
+    walks), against 62 % / 0.603 (0.635) without it, short of both targets
+    (benchmarks/results/tracker_recipe_mirror_seed1.md)."""
     envs: int = 16
     """Parallel environments of both trainings."""
     eval_every: int = 100_000
