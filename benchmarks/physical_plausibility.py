@@ -17,9 +17,10 @@ be reachable from every node). Every stage's output is cached under --cache by t
 of its inputs and settings, so a rerun recomputes only what changed and an interrupted run
 resumes (see benchmarks/plausibility/stages.py).
 
-The methods' weights: --models, else the shipped models/ when the methods need nothing else (COSMO,
-copy-paste, linear, SLERP), else the rivals of benchmarks/generation_quality.py, trained
-(cached) on first use: its full budget, or for --quick a few optimisation steps each.
+The methods' weights: --models, else the shipped models/ when it holds every weight the methods need
+(COSMO and the raw transitions always; the rivals once benchmarks/ship_rivals.py has trained all of
+them into it), else the rivals of benchmarks/generation_quality.py, trained (cached) on first use:
+its full budget, or for --quick a few optimisation steps each.
 """
 
 from __future__ import annotations

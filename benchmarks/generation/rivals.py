@@ -98,7 +98,7 @@ def fraction_models(cache: Path, ds: MotionDataset, f: float, budget: Budget) ->
     and D_R), with the same number of optimisation steps at every fraction (epochs scaled by 1 / f)."""
     fdata = fraction_dataset(ds, f, cache / f"data_{int(f * 100)}.npz")
     runs = recurrent_rivals(fdata, f, budget)
-    vae, gan = (train_cached(cache, runs[name], f"{name}_{int(f * 100)}") for name in ("vae", "gan"))
+    vae, gan = (train_cached(cache, run, f"{name}_{int(f * 100)}") for name, run in runs.items())
     return fdata, vae, gan
 
 
@@ -127,8 +127,9 @@ def rival_run(name: str, data: Path, shipped: Path, budget: Budget) -> TrainRun:
     with the shipped COSMO global model's settings, the VAE and GAN on both splits), written nowhere yet."""
     if name in BASELINE_SWITCHES:
         return transition_rival(shipped / "global", data, name, budget)
-    if name in ("vae", "gan"):
-        return recurrent_rivals(data, 1.0, budget)[name]
+    recurrent = recurrent_rivals(data, 1.0, budget)
+    if name in recurrent:
+        return recurrent[name]
     raise ValueError(f"unknown rival {name!r}; the rivals are {list(SHIPPED_RIVALS)}")
 
 
