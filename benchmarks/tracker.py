@@ -208,6 +208,11 @@ def training_clips(info: dict) -> str:
     return f"{info['n_clips']} D_T clips"
 
 
+def speeds_phrase(speeds: list[float]) -> str:
+    """", the clips also played 1.15x as fast" for a recipe's speeds (nothing without)."""
+    return f", the clips also played {' and '.join(f'{v:g}x' for v in speeds)} as fast" if speeds else ""
+
+
 def recipe_summary(tracker: Path) -> dict | None:
     """How the tracker was trained, from the recipe.json that `imitation.recipe --export` writes
     beside it (None for a tracker trained otherwise): seed, control law, seconds per phase and in all."""
@@ -221,7 +226,7 @@ def recipe_summary(tracker: Path) -> dict | None:
             seconds["selection"] = float(record["selection"]["wall_s"])
         settings = {**PREDATED, **record["recipe"]}  # a record from before a setting reads as recipe.read_record reads it
         return {"seed": settings["seed"], "velocity_feedforward": bool(settings["velocity_feedforward"]),
-                "base_mirror": bool(settings["base_mirror"]),
+                "base_mirror": bool(settings["base_mirror"]), "speeds": [float(v) for v in settings["speeds"]],
                 "seconds": seconds, "total_wall_s": float(record["total_wall_s"]), "started": record.get("started")}  # fmt: skip
     except (KeyError, TypeError, ValueError) as exc:
         raise SystemExit(f"{path}: not a recipe record (imitation.recipe): {exc!r}") from exc
@@ -236,6 +241,7 @@ def training_sentence(record: dict) -> str:
     law = "PD targets led by the servo lag" if recipe["velocity_feedforward"] else "plain PD targets"
     if recipe.get("base_mirror"):
         law += ", the base on the mirror images too"
+    law += speeds_phrase(recipe.get("speeds") or [])
     return (f"trained end to end by `python -m imitation.recipe` (seed {recipe['seed']}, {law}) in "
             f"{recipe['total_wall_s'] / 3600:.2f} h ({parts}).")
 

@@ -26,7 +26,7 @@ import dataclasses
 from pathlib import Path
 
 from benchmarks.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, provenance, publish
-from benchmarks.tracker import GROUPS, HELD_OUT_WALKS, TARGET_RETURN, TARGET_SUCCESS, meets_targets, zero_shot
+from benchmarks.tracker import GROUPS, HELD_OUT_WALKS, TARGET_RETURN, TARGET_SUCCESS, meets_targets, speeds_phrase, zero_shot
 from imitation.library import gather_clips, retarget_all
 from imitation.recipe import RecipeConfig, train_recipe
 from imitation.run_folder import trained_samples
@@ -61,7 +61,8 @@ def markdown(record: dict) -> str:
         "",
         f"Recipe folder `{r['folder']}` (`python -m imitation.recipe`, seed {r['recipe']['seed']}"
         f"{', PD targets led by the servo lag (velocity_feedforward)' if r['recipe'].get('velocity_feedforward') else ''}"
-        f"{', the base trained on the mirror images too (base_mirror)' if r['recipe'].get('base_mirror') else ''}); wall-clock measured around "
+        f"{', the base trained on the mirror images too (base_mirror)' if r['recipe'].get('base_mirror') else ''}"
+        f"{speeds_phrase(r['recipe'].get('speeds') or [])}); wall-clock measured around "
         "each whole phase (retargeting the clips included), evaluation not included.",
         "",
         "| phase | samples | wall-clock (s) | samples/s | invocations |",
@@ -133,6 +134,8 @@ def main(argv: list[str] | None = None) -> int:
                     help="train with the PD targets led by the servos' damping lag (env velocity_feedforward)")
     ap.add_argument("--base-mirror", action=argparse.BooleanOptionalAction, default=RecipeConfig.base_mirror,
                     help="train the base on the clips' mirror images as well (recipe base_mirror)")
+    ap.add_argument("--speeds", default="", help="comma-separated factors: both trainings also on the clips played that many "
+                    "times as fast (recipe speeds; default: none)")
     ap.add_argument("--content", default=",".join(RecipeConfig.content), help="comma-separated contents trained on")
     ap.add_argument("--style", default="", help="comma-separated styles of the training and held-out clips (default: all)")
     ap.add_argument("--every", type=int, default=1, help="score every N-th held-out walk (1: all)")
@@ -147,6 +150,10 @@ def main(argv: list[str] | None = None) -> int:
         raise SystemExit(f"--cap: --setup-reserve-s ({args.setup_reserve_s:g} s) must leave part of the {args.budget_h:g}-h budget to train")
     if not (args.baseline / "final_model.zip").is_file():
         raise SystemExit(f"--baseline {args.baseline}: no final_model.zip there (a run folder or an export)")
+    try:
+        speeds = tuple(float(v) for v in args.speeds.split(",") if v)
+    except ValueError as exc:
+        raise SystemExit(f"--speeds: {exc}") from None
     ensure_dataset(args.data, args.mocap)
     style = tuple(s for s in args.style.split(",") if s)
     export = args.work / "export"
@@ -154,7 +161,7 @@ def main(argv: list[str] | None = None) -> int:
                                        mirror_timesteps=args.mirror_timesteps, envs=args.envs, eval_every=args.eval_every, seed=args.seed,
                                        max_wall_s=cap_s, export=export, select_checkpoints=args.select_checkpoints,
                                        select_reserve_s=args.select_reserve_s, velocity_feedforward=args.velocity_feedforward,
-                                       base_mirror=args.base_mirror))  # fmt: skip
+                                       base_mirror=args.base_mirror, speeds=speeds))  # fmt: skip
     walks = held_out_walks(args.data, style, args.every)
     record = {**header(), "budget_h": args.budget_h, "cap_s": cap_s, "clips": len(walks), "every": args.every,
               "recipe": {**recipe, "folder": str(args.out_run)}, "trackers": {}}  # fmt: skip

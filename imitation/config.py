@@ -18,6 +18,7 @@ The command lines build them with `cosmo.dataclass_cli` (`--timesteps`, `--env.f
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal, get_args
@@ -228,6 +229,10 @@ class TrainConfig:
     mirror: bool = False
     """--clips: also train on every clip's left-right mirror image (imitation.library.mirrored,
     named NAME_mirror, retargeted like the others): twice the motion, both handednesses of every gait."""
+    speeds: tuple[float, ...] = ()
+    """--clips: also train on every clip played this many times as fast, one copy per factor
+    (imitation.library.time_scaled: the same path at that cadence; named NAME_x<factor>, retargeted
+    like the others; with --mirror their mirror images too). None: the clips at their own speed."""
     eval_clips: int = 8
     """--clips: how many of the library's clips (evenly spread) the periodic evaluation tracks
     from frame 0 (each --eval-episodes times)."""
@@ -313,6 +318,10 @@ class TrainConfig:
             raise ImitationConfigError("give --clip (one clip) or --clips (many), not both")
         if self.eval_clips < 1 or self.retarget_workers < 1:
             raise ImitationConfigError("eval_clips and retarget_workers must be >= 1")
+        if any(not (math.isfinite(v) and v > 0) for v in self.speeds) or len(set(self.speeds)) != len(self.speeds) or 1.0 in self.speeds:
+            raise ImitationConfigError(f"speeds must be distinct factors > 0 other than 1 (the clips themselves), got {list(self.speeds)}")
+        if self.speeds and not self.clips:
+            raise ImitationConfigError("speeds time-scale the --clips library; give --clips")
         require_choice(self.split, Split, "split")
         object.__setattr__(self, "content", _split_commas(self.content))
         object.__setattr__(self, "style", _split_commas(self.style))

@@ -15,6 +15,8 @@ retargeted clips in a second instead of retargeting them again:
 
 from __future__ import annotations
 
+import hashlib
+import json
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from functools import partial
@@ -29,6 +31,7 @@ from cosmo.data.dataset import DATASET_KEYS, load_dataset
 from imitation.clip_source import ensure_retargeted
 from imitation.errors import ImitationError
 from sim.retarget.config import RetargetConfig
+from sim.retarget.pipeline import RETARGET_VERSION
 
 Split = Literal["train", "ref", "all"]
 LIBRARY_KEYS = ("names", "fps", "methods", "starts", "positions", "qpos", "qvel")
@@ -124,6 +127,43 @@ def with_mirrors(clips: list[tuple[str, Clip]]) -> list[tuple[str, Clip]]:
     return [*clips, *((f"{n}{MIRROR_SUFFIX}", mirrored(c)) for n, c in clips)]
 
 
+SPEED_SUFFIX = "_x"
+
+
+def time_scaled(clip: Clip, speed: float) -> Clip:
+    """The clip played `speed` times as fast at its own frame rate: frame k of the result is the
+    source at frame k * speed (joint positions linearly interpolated between the two frames around
+    it, contacts taken from the nearer one), so a 1.2x walk covers the same path in 1/1.2 the time
+    with a 1.2x cadence. No qpos: it is retargeted like any new clip."""
+    if not (np.isfinite(speed) and speed > 0):
+        raise ImitationError(f"a clip's speed factor must be a finite number > 0, got {speed!r}")
+    n = clip.n_frames
+    n_out = int(np.floor((n - 1) / speed + 1e-9)) + 1
+    if n_out < 2:
+        raise ImitationError(f"a {n}-frame clip played {speed:g}x as fast leaves {n_out} frame(s); it needs at least 2")
+    t_src = np.arange(n_out) * speed
+    i0 = np.minimum(np.floor(t_src + 1e-9).astype(np.int64), n - 1)
+    i1 = np.minimum(i0 + 1, n - 1)
+    a = np.clip(t_src - i0, 0.0, 1.0)[:, None, None]
+    positions = ((1.0 - a) * clip.positions[i0] + a * clip.positions[i1]).astype(np.float32)
+    contacts = None if clip.contacts is None else clip.contacts[np.minimum(np.rint(t_src).astype(np.int64), n - 1)]
+    return Clip(positions=positions, fps=clip.fps, method=clip.method,
+                meta={**clip.meta, "speed_factor": float(speed) * float(clip.meta.get("speed_factor", 1.0))}, contacts=contacts)  # fmt: skip
+
+
+def speed_name(name: str, speed: float) -> str:
+    """NAME_x1.2: the name of clip NAME played `speed` times as fast."""
+    return f"{name}{SPEED_SUFFIX}{speed:g}"
+
+
+def with_speeds(clips: list[tuple[str, Clip]], speeds: tuple[float, ...]) -> list[tuple[str, Clip]]:
+    """The clips, then, for each factor of `speeds` in turn, every clip played that many times as
+    fast (time_scaled), named NAME_x<factor>. No factors: the clips as they are."""
+    if len(set(speeds)) != len(speeds) or 1.0 in speeds:
+        raise ImitationError(f"speed factors must differ from each other and from 1 (the clips themselves), got {list(speeds)}")
+    return [*clips, *((speed_name(n, s), time_scaled(c, s)) for s in speeds for n, c in clips)]
+
+
 def retarget_all(
     clips: list[tuple[str, Clip]], workers: int = 1, retarget_config: RetargetConfig | None = None
 ) -> list[tuple[str, Clip]]:
@@ -142,6 +182,29 @@ def retarget_all(
     for i, clip in zip(todo, done):
         out[i] = (clips[i][0], clip)
     return out
+
+
+def retarget_recipe(retarget_config: RetargetConfig | None = None) -> str:
+    """A digest of the retargeting (sim.retarget's version and `retarget_config`, default
+    RetargetConfig()): two libraries with the same one retargeted equal positions alike."""
+    config = (retarget_config or RetargetConfig()).to_dict()
+    return hashlib.sha256(json.dumps([RETARGET_VERSION, config], sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+def reuse_retargeted(clips: list[tuple[str, Clip]], library: Path) -> tuple[list[tuple[str, Clip]], int]:
+    """The clips, each without qpos given the qpos/qvel of `library`'s clip of the same name when
+    that one's positions are exactly these (a library retargeted by the same retarget_recipe: the
+    caller checks that); and how many were. The rest are left to retarget_all."""
+    known = {n: c for n, c in load_library(library)}
+    out, reused = [], 0
+    for name, clip in clips:
+        old = known.get(name)
+        if clip.qpos is None and old is not None and old.positions.shape == clip.positions.shape and np.array_equal(old.positions, clip.positions):
+            clip = Clip(positions=clip.positions, fps=clip.fps, method=clip.method, meta=clip.meta, qpos=old.qpos, qvel=old.qvel,
+                        contacts=clip.contacts)  # fmt: skip
+            reused += 1
+        out.append((name, clip))
+    return out, reused
 
 
 def save_library(path: Path, clips: list[tuple[str, Clip]]) -> Path:

@@ -50,7 +50,7 @@ PHASES = ("base", "mirror")
 RESUMABLE = ("export", "max_wall_s", "progress_bar", "select_workers")
 #: Settings of what is trained that a record may predate, with the value every record before them was
 #: trained with (a record without one is read as made with that value, so that another is refused).
-PREDATED = {"velocity_feedforward": False, "base_mirror": False}
+PREDATED = {"velocity_feedforward": False, "base_mirror": False, "speeds": []}
 
 
 @dataclass(frozen=True)
@@ -91,6 +91,12 @@ class RecipeConfig:
     Off by the rule of commit 6aecf44: seed 1 with it scored 76 % / 0.644 held out (0.662 on the 91 D_T
     walks), against 62 % / 0.603 (0.635) without it, short of both targets
     (benchmarks/results/tracker_recipe_mirror_seed1.md)."""
+    speeds: tuple[float, ...] = ()
+    """Both trainings also train on every clip played this many times as fast, one copy per factor
+    (train --speeds; the fine-tune on their mirror images too), so that the policy practises faster
+    gaits than the training clips hold: the held-out falls are on the faster walks
+    (benchmarks/results/tracker_falls.md, tracker_speed.md). None: the clips at their own speed, as
+    every recipe run before this setting trained (a record without it reads so)."""
     envs: int = 16
     """Parallel environments of both trainings."""
     eval_every: int = 100_000
@@ -142,7 +148,7 @@ def phase_config(recipe: RecipeConfig, phase: str) -> tuple[TrainConfig, dict]:
     out = Path(recipe.out).resolve()
     common = {"clips": [str(Path(recipe.data).resolve())], "content": list(recipe.content), "style": list(recipe.style),
               "split": recipe.split, "seed": recipe.seed, "envs": recipe.envs, "eval_every": recipe.eval_every,
-              "progress_bar": recipe.progress_bar, "out": str(out / phase)}  # fmt: skip
+              "progress_bar": recipe.progress_bar, "out": str(out / phase), **({"speeds": list(recipe.speeds)} if recipe.speeds else {})}  # fmt: skip
     # under a budget each phase's learning rate decays to 0 by its share of the budget (or its samples)
     schedule = {"learning_rate_schedule": "linear-wall"} if recipe.max_wall_s is not None else {}
     if phase == "base":

@@ -14,8 +14,6 @@ the training set, and keeps the highest normalized return; the held-out clips ne
 
 from __future__ import annotations
 
-import hashlib
-import json
 import multiprocessing
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -24,10 +22,8 @@ from pathlib import Path
 
 from imitation.config import EvalConfig
 from imitation.errors import ImitationConfigError, RunFolderError
-from imitation.library import ClipFilter, gather_clips, load_library, retarget_all, save_library
+from imitation.library import ClipFilter, gather_clips, load_library, retarget_all, retarget_recipe, save_library
 from imitation.run_folder import RunFolder, trained_samples
-from sim.retarget.config import RetargetConfig
-from sim.retarget.pipeline import RETARGET_VERSION
 
 
 @dataclass(frozen=True)
@@ -82,7 +78,7 @@ def selection_library(data: Path, selection: ClipFilter, every: int, work: Path)
         raise ImitationConfigError(f"every must be >= 1, got {every}")
     clips = gather_clips([data], selection)[::every]
     names = [n for n, _ in clips]
-    recipe = hashlib.sha256(json.dumps([RETARGET_VERSION, RetargetConfig().to_dict()], sort_keys=True, default=str).encode()).hexdigest()[:16]
+    recipe = retarget_recipe()
     styles = f"_{'-'.join(selection.style)}" if selection.style else ""
     path = Path(work) / f"{'-'.join(selection.content) or 'all'}{styles}_{selection.split}_every{every}_retarget{recipe}.npz"
     if path.is_file() and [n for n, _ in load_library(path)] == names:

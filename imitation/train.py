@@ -38,7 +38,17 @@ from imitation.clip_source import ensure_retargeted, file_sha256
 from imitation.config import EnvConfig, TrainConfig
 from imitation.env import TrackingEnv
 from imitation.errors import ImitationConfigError, ImitationError, RunFolderError
-from imitation.library import ClipFilter, gather_clips, load_library, retarget_all, save_library, with_mirrors
+from imitation.library import (
+    ClipFilter,
+    gather_clips,
+    load_library,
+    retarget_all,
+    retarget_recipe,
+    reuse_retargeted,
+    save_library,
+    with_mirrors,
+    with_speeds,
+)
 from imitation.pipelined_ppo import PipelinedPPO
 from imitation.run_folder import RunFolder, read_run_config, write_run_config
 from imitation.tracking_vec_env import TrackingVecEnv
@@ -156,7 +166,9 @@ def _clip_library(config: TrainConfig, run: RunFolder) -> dict:
     """Gather, retarget and save the --clips library (and its evaluation subset); their provenance."""
     selection = ClipFilter(content=config.content, style=config.style, split=config.split)
     gathered = gather_clips(list(config.clips), selection)
-    clips = retarget_all(with_mirrors(gathered) if config.mirror else gathered, config.retarget_workers)
+    paced = with_speeds(gathered, config.speeds)
+    clips, reused = _init_retargeted(config, with_mirrors(paced) if config.mirror else paced)
+    clips = retarget_all(clips, config.retarget_workers)
     save_library(run.library, clips)
     picks = np.unique(np.linspace(0, len(clips) - 1, min(config.eval_clips, len(clips))).round().astype(int))
     save_library(run.eval_library, [clips[i] for i in picks])
@@ -170,7 +182,24 @@ def _clip_library(config: TrainConfig, run: RunFolder) -> dict:
         "eval_names": [clips[i][0] for i in picks],
         "fps": clips[0][1].fps,
         "run_clip_sha256": file_sha256(run.library),
+        "retarget_recipe": retarget_recipe(),
+        "retargeted_by_init": reused,
     }
+
+
+def _init_retargeted(config: TrainConfig, clips: list) -> tuple[list, int]:
+    """With --init of a many-clip run retargeted by today's recipe (its config.json says so), its
+    library's qpos/qvel for the clips it holds with exactly these positions, so that a fine-tune
+    (the recipe's mirror phase) retargets only its new clips; how many were taken."""
+    if config.init is None:
+        return clips, 0
+    init = RunFolder(Path(config.init).resolve())
+    if not (init.library.is_file() and init.config_json.is_file()):
+        return clips, 0
+    _, info = read_run_config(init)
+    if info.get("retarget_recipe") != retarget_recipe():  # an older run, or another retargeting: retarget anew
+        return clips, 0
+    return reuse_retargeted(clips, init.library)
 
 
 def prepare_run(config: TrainConfig) -> tuple[TrainConfig, RunFolder]:

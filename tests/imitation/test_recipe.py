@@ -5,9 +5,11 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from imitation.errors import ImitationConfigError
+from imitation.library import load_library
 from imitation.recipe import RecipeConfig, as_json, main, phase_config, read_record, train_recipe
 from imitation.run_folder import RunFolder, read_run_config, trained_samples
 
@@ -27,6 +29,11 @@ def test_recipe_trains_both_phases_times_them_and_continues(tiny_recipe: tuple[P
     assert tuned.init == (out / "base").resolve() and tuned.mirror and tuned.ppo.learning_rate == 3e-5
     assert tuned.env.clip_sampling == "failure" == base_config.env.clip_sampling and base_config.ppo.learning_rate != 3e-5
     assert any(n.endswith("_mirror") for n in info["names"]) and not any(n.endswith("_mirror") for n in base_info["names"])
+    # the fine-tune took the base's retargeting of the clips it shares with it, and retargeted only the mirror images
+    assert info["retargeted_by_init"] == base_info["n_clips"] == info["n_clips"] // 2 and base_info["retargeted_by_init"] == 0
+    base_clips, tuned_clips = dict(load_library(RunFolder(out / "base").library)), dict(load_library(RunFolder(out / "mirror").library))
+    for name, clip in base_clips.items():
+        np.testing.assert_array_equal(tuned_clips[name].qpos, clip.qpos)
     # the same command again, now exporting: nothing is retrained or recounted; the export has the whole history
     assert main([*argv, "--export", str(tmp_path / "shipped")]) == 0
     again = json.loads((out / "recipe.json").read_text())

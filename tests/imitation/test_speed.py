@@ -1,0 +1,95 @@
+"""Real clips played faster or slower (imitation.library.time_scaled, with_speeds)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cosmo.data.clip import Clip
+from imitation import train
+from imitation.config import TrainConfig
+from imitation.errors import ImitationConfigError, ImitationError
+from imitation.library import load_library, speed_name, time_scaled, with_speeds
+from imitation.recipe import PREDATED, RecipeConfig, phase_config
+from imitation.run_folder import RunFolder, read_run_config
+
+
+def _root_speed_m_s(clip: Clip) -> float:
+    return float(np.linalg.norm(np.diff(clip.positions[:, 0, :2], axis=0), axis=1).mean() * clip.fps)
+
+
+def test_a_faster_clip_covers_the_same_path_in_less_time(walk_raw_clip: Clip) -> None:
+    fast = time_scaled(walk_raw_clip, 1.25)
+    n = walk_raw_clip.n_frames
+    assert fast.n_frames == int((n - 1) / 1.25) + 1 and fast.fps == walk_raw_clip.fps
+    # every fourth frame of the 1.25x clip is every fifth of the source, exactly
+    np.testing.assert_allclose(fast.positions[::4], walk_raw_clip.positions[: 5 * len(fast.positions[::4]) : 5], atol=1e-6)
+    # in between, a blend of the two source frames around it: frame 1 is source 1.25
+    np.testing.assert_allclose(fast.positions[1], 0.75 * walk_raw_clip.positions[1] + 0.25 * walk_raw_clip.positions[2], atol=1e-6)
+    assert _root_speed_m_s(fast) == pytest.approx(1.25 * _root_speed_m_s(walk_raw_clip), rel=0.02)
+    # the contacts follow the nearer source frame
+    np.testing.assert_array_equal(fast.contacts[::4], walk_raw_clip.contacts[: 5 * len(fast.contacts[::4]) : 5])
+    assert fast.meta["speed_factor"] == 1.25 and fast.qpos is None
+
+
+def test_slowing_down_what_was_sped_up_returns_the_clip_on_the_shared_frames(walk_raw_clip: Clip) -> None:
+    back = time_scaled(time_scaled(walk_raw_clip, 2.0), 0.5)
+    assert back.meta["speed_factor"] == 1.0
+    np.testing.assert_allclose(back.positions[::2], walk_raw_clip.positions[: 2 * len(back.positions[::2]) : 2], atol=1e-6)
+
+
+def test_with_speeds_names_each_copy_by_its_factor(walk_raw_clip: Clip) -> None:
+    short = Clip(positions=walk_raw_clip.positions[:40], fps=walk_raw_clip.fps, method="mocap", meta={})
+    out = with_speeds([("walk", short), ("other", short)], (1.2, 0.8))
+    assert [n for n, _ in out] == ["walk", "other", "walk_x1.2", "other_x1.2", "walk_x0.8", "other_x0.8"]
+    assert speed_name("walk", 1.15) == "walk_x1.15"
+    assert with_speeds([("walk", short)], ()) == [("walk", short)]
+
+
+@pytest.mark.parametrize("speed", [0.0, -1.0, float("nan"), float("inf")])
+def test_a_speed_factor_that_is_not_a_positive_number_is_refused(walk_raw_clip: Clip, speed: float) -> None:
+    with pytest.raises(ImitationError, match="speed factor"):
+        time_scaled(walk_raw_clip, speed)
+
+
+def test_repeated_factors_or_factor_one_and_too_short_results_are_refused(walk_raw_clip: Clip) -> None:
+    two = Clip(positions=walk_raw_clip.positions[:2], fps=walk_raw_clip.fps, method="mocap", meta={})
+    with pytest.raises(ImitationError, match="at least 2"):
+        time_scaled(two, 1.5)
+    for speeds in [(1.2, 1.2), (1.0,)]:
+        with pytest.raises(ImitationError, match="must differ"):
+            with_speeds([("walk", two)], speeds)
+
+
+def test_a_run_trains_on_its_clips_and_their_faster_copies(small_dataset_path: Path, tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    assert train.main(["--clips", str(small_dataset_path), "--content", "walk", "--style", "normal", "--speeds", "1.2",
+                       "--out", str(out), "--timesteps", "128", "--envs", "2", "--eval-every", "128", "--no-progress-bar"]) == 0  # fmt: skip
+    config, info = read_run_config(RunFolder(out))
+    assert config.speeds == (1.2,)
+    originals = [n for n in info["names"] if "_x" not in n]
+    assert info["names"] == [*originals, *(speed_name(n, 1.2) for n in originals)] and originals
+    library = dict(load_library(RunFolder(out).library))
+    for name in originals:  # each copy is its clip at 1.2x: 1/1.2 the frames, retargeted like the others
+        assert library[speed_name(name, 1.2)].n_frames == int((library[name].n_frames - 1) / 1.2) + 1
+
+
+@pytest.mark.parametrize(
+    ("fields", "needle"),
+    [({"speeds": (1.0,)}, "other than 1"), ({"speeds": (1.2, 1.2)}, "distinct"), ({"speeds": (-0.5,)}, "> 0"),
+     ({"speeds": (1.2,), "clips": ()}, "give --clips")],
+)  # fmt: skip
+def test_bad_speed_settings_are_named(small_dataset_path: Path, fields: dict, needle: str) -> None:
+    with pytest.raises(ImitationConfigError, match=needle):
+        TrainConfig(**{"clips": (small_dataset_path,), **fields})
+
+
+def test_the_recipe_gives_its_speeds_to_both_phases_and_an_older_record_reads_as_none(small_dataset_path: Path, tmp_path: Path) -> None:
+    for phase in ("base", "mirror"):
+        config, _ = phase_config(RecipeConfig(data=small_dataset_path, out=tmp_path, speeds=(1.15,)), phase)
+        assert config.speeds == (1.15,)
+        plain, _ = phase_config(RecipeConfig(data=small_dataset_path, out=tmp_path), phase)
+        assert plain.speeds == ()
+    assert PREDATED["speeds"] == []
