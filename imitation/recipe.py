@@ -96,7 +96,11 @@ class RecipeConfig:
     (train --speeds; the fine-tune on their mirror images too), so that the policy practises faster
     gaits than the training clips hold: the held-out falls are on the faster walks
     (benchmarks/results/tracker_falls.md, tracker_speed.md). None: the clips at their own speed, as
-    every recipe run before this setting trained (a record without it reads so)."""
+    every recipe run before this setting trained (a record without it reads so). Not the recipe's next
+    change, by the rule of commit aa5d1cd: the fine-tune of the seed-1 base-mirror base with the clips
+    also at 0.9x and 1.1x scored 76 % / 0.644 on the held-out walks at their own speed, the same as
+    that base's fine-tune without them, though it held up better on the walks played 1.15-1.3x as fast
+    (benchmarks/results/tracker_speed.md)."""
     envs: int = 16
     """Parallel environments of both trainings."""
     eval_every: int = 100_000
