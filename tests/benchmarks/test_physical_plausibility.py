@@ -19,6 +19,14 @@ from benchmarks.plausibility.stages import JobSettings
 pytestmark = pytest.mark.slow
 
 
+def copy_inputs(cache: Path, to: Path) -> None:
+    """A quick run's generated clips, and its rivals when it trained them (once every rival ships in
+    models/ it reads them from there and its cache holds none), into another cache."""
+    shutil.copytree(cache / "clips", to / "clips")
+    if (cache / "rivals").is_dir():
+        shutil.copytree(cache / "rivals", to / "rivals")
+
+
 def quick(data: Path, cache: Path, out: Path, *extra: str) -> dict:
     assert main(["--quick", "--workers", "2", "--data", str(data), "--cache", str(cache), "--out", str(out), *extra]) == 0
     return json.loads((out / "physical_plausibility_quick.json").read_text())
@@ -57,8 +65,7 @@ def finetune_run(bandai_dataset_path: Path, process_run, tmp_path_factory) -> tu
     """The quick run with the tracker fine-tuned on each clip (a policy and a learning curve per clip)."""
     root = tmp_path_factory.mktemp("pp_finetune")
     (root / "cache").mkdir()
-    for shared in ("clips", "rivals"):
-        shutil.copytree(process_run[0] / "cache" / shared, root / "cache" / shared)
+    copy_inputs(process_run[0] / "cache", root / "cache")
     return root, quick(bandai_dataset_path, root / "cache", root / "out", "--finetune", "1024")
 
 
@@ -132,8 +139,7 @@ def test_ray_backend_gives_the_same_table_with_a_worker_killed(process_run, band
     root, record = process_run
     cache = tmp_path / "cache"
     cache.mkdir()
-    for shared in ("clips", "rivals"):  # the same inputs; every retarget / train / evaluate stage is redone
-        shutil.copytree(root / "cache" / shared, cache / shared)
+    copy_inputs(root / "cache", cache)  # the same inputs; every retarget / train / evaluate stage is redone
     ship_to_ray_workers(monkeypatch, _retarget_killed_first)
     ray_record = quick(bandai_dataset_path, cache, tmp_path / "out", "--backend", "ray")
     killed = int((cache / "killed-worker.pid").read_text())
@@ -217,8 +223,7 @@ def test_two_runs_at_once_on_one_cache_agree(process_run, bandai_dataset_path: P
     root, record = process_run
     cache = tmp_path / "cache"
     cache.mkdir()
-    for shared in ("clips", "rivals"):
-        shutil.copytree(root / "cache" / shared, cache / shared)
+    copy_inputs(root / "cache", cache)
     repo = Path(__file__).resolve().parents[2]
     cmd = [sys.executable, "benchmarks/physical_plausibility.py", "--quick", "--workers", "1", "--data", str(bandai_dataset_path), "--cache", str(cache)]
     procs = [subprocess.Popen([*cmd, "--out", str(tmp_path / f"out{k}")], cwd=repo, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE) for k in range(2)]
@@ -268,8 +273,7 @@ def test_killed_halfway_then_rerun_gives_the_same_table(process_run, bandai_data
     root, record = process_run
     cache = tmp_path / "cache"
     cache.mkdir()
-    for shared in ("clips", "rivals"):
-        shutil.copytree(root / "cache" / shared, cache / shared)
+    copy_inputs(root / "cache", cache)
     repo = Path(__file__).resolve().parents[2]
     cmd = [sys.executable, "benchmarks/physical_plausibility.py", "--quick", "--workers", "2", "--data", str(bandai_dataset_path),
            "--cache", str(cache), "--out", str(tmp_path / "out")]  # fmt: skip
