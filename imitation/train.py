@@ -188,17 +188,20 @@ def _clip_library(config: TrainConfig, run: RunFolder) -> dict:
 
 
 def _init_retargeted(config: TrainConfig, clips: list) -> tuple[list, int]:
-    """With --init of a many-clip run retargeted by today's recipe (its config.json says so), its
-    library's qpos/qvel for the clips it holds with exactly these positions, so that a fine-tune
-    (the recipe's mirror phase) retargets only its new clips; how many were taken."""
+    """With --init of a many-clip run retargeted by today's recipe from the same source files (its
+    config.json says so; a library file keeps no contact labels, which the retargeting reads, so
+    the files must be the same ones), its library's qpos/qvel for the clips it holds with exactly
+    these names and positions, so that a fine-tune (the recipe's mirror phase) retargets only its
+    new clips; how many were taken."""
     if config.init is None:
         return clips, 0
     init = RunFolder(Path(config.init).resolve())
     if not (init.library.is_file() and init.config_json.is_file()):
         return clips, 0
     _, info = read_run_config(init)
-    if info.get("retarget_recipe") != retarget_recipe():  # an older run, or another retargeting: retarget anew
-        return clips, 0
+    sources = [file_sha256(c) if Path(c).is_file() else None for c in config.clips]
+    if info.get("retarget_recipe") != retarget_recipe() or None in sources or info.get("sources_sha256") != sources:
+        return clips, 0  # an older run, another retargeting or other sources: retarget anew
     return reuse_retargeted(clips, init.library)
 
 

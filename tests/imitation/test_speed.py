@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -74,6 +75,22 @@ def test_a_run_trains_on_its_clips_and_their_faster_copies(small_dataset_path: P
     library = dict(load_library(RunFolder(out).library))
     for name in originals:  # each copy is its clip at 1.2x: 1/1.2 the frames, retargeted like the others
         assert library[speed_name(name, 1.2)].n_frames == int((library[name].n_frames - 1) / 1.2) + 1
+    # a fine-tune from it on the same clips at 1.3x takes its retargeting of the clips they share (the
+    # originals) and retargets only the new copies; from an init whose record names another
+    # retargeting it takes none
+    tune = ["--clips", str(small_dataset_path), "--content", "walk", "--style", "normal", "--speeds", "1.3", "--init", str(out),
+            "--timesteps", "128", "--envs", "2", "--eval-every", "128", "--no-progress-bar"]  # fmt: skip
+    assert train.main([*tune, "--out", str(tmp_path / "tuned")]) == 0
+    _, tuned = read_run_config(RunFolder(tmp_path / "tuned"))
+    assert tuned["retargeted_by_init"] == len(originals) and tuned["n_clips"] == 2 * len(originals)
+    tuned_library = dict(load_library(RunFolder(tmp_path / "tuned").library))
+    for name in originals:
+        np.testing.assert_array_equal(tuned_library[name].qpos, library[name].qpos)
+    record = json.loads(RunFolder(out).config_json.read_text())
+    record["clip"]["retarget_recipe"] = "another"
+    RunFolder(out).config_json.write_text(json.dumps(record))
+    assert train.main([*tune, "--out", str(tmp_path / "tuned_anew")]) == 0
+    assert read_run_config(RunFolder(tmp_path / "tuned_anew"))[1]["retargeted_by_init"] == 0
 
 
 @pytest.mark.parametrize(
