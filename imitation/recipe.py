@@ -72,7 +72,9 @@ class RecipeConfig:
     mirror_timesteps: int = 1_500_000
     """Samples of the fine-tune on the clips and their mirror images."""
     mirror_learning_rate: float = 3e-5
-    """PPO learning rate of the fine-tune (the base's other PPO and env settings are kept)."""
+    """PPO learning rate of the fine-tune (the base's other PPO and env settings are kept). 1e-4 from
+    the seed-1 base-mirror base lowered its training return from 0.59 to 0.51 within 500k samples
+    (rule of commit d6556db; README), so it stays 3e-5."""
     seed: int = 0
     """Seed of both trainings."""
     velocity_feedforward: bool = True
