@@ -85,7 +85,7 @@ def write_gifs(results: list[dict], methods: list[str], out: Path, suffix: str) 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--quick", action="store_true", help=f"1 clip per method, quick rivals, {QUICK_TIMESTEPS} PPO samples when training (CI)")
+    ap.add_argument("--quick", action="store_true", help=f"1 clip per method, quick rivals where models/ lacks the shipped ones, {QUICK_TIMESTEPS} PPO samples when training (CI)")
     ap.add_argument("--methods", nargs="+", default=list(METHODS), choices=list(METHODS), help="generators to test (mocap is always added)")
     ap.add_argument("--clips", type=int, default=10, help="clips per method (seeds 0..N-1; mocap: N held-out walks spread over the styles)")
     ap.add_argument("--timesteps", type=int, default=200_000, help="--from-scratch: PPO samples per clip")
