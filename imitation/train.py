@@ -166,15 +166,16 @@ def _clip_library(config: TrainConfig, run: RunFolder) -> dict:
     """Gather, retarget and save the --clips library (and its evaluation subset); their provenance."""
     selection = ClipFilter(content=config.content, style=config.style, split=config.split)
     gathered = gather_clips(list(config.clips), selection)
+    sources_sha256 = [file_sha256(c) if Path(c).is_file() else None for c in config.clips]
     paced = with_speeds(gathered, config.speeds)
-    clips, reused = _init_retargeted(config, with_mirrors(paced) if config.mirror else paced)
+    clips, reused = _init_retargeted(config, with_mirrors(paced) if config.mirror else paced, sources_sha256)
     clips = retarget_all(clips, config.retarget_workers)
     save_library(run.library, clips)
     picks = np.unique(np.linspace(0, len(clips) - 1, min(config.eval_clips, len(clips))).round().astype(int))
     save_library(run.eval_library, [clips[i] for i in picks])
     return {
         "sources": [str(Path(c).resolve()) for c in config.clips],
-        "sources_sha256": [file_sha256(c) if Path(c).is_file() else None for c in config.clips],
+        "sources_sha256": sources_sha256,
         "filter": {"content": list(config.content), "style": list(config.style), "split": config.split},
         "n_clips": len(clips),
         "names": [n for n, _ in clips],
@@ -187,8 +188,9 @@ def _clip_library(config: TrainConfig, run: RunFolder) -> dict:
     }
 
 
-def _init_retargeted(config: TrainConfig, clips: list) -> tuple[list, int]:
-    """With --init of a many-clip run retargeted by today's recipe from the same source files (its
+def _init_retargeted(config: TrainConfig, clips: list, sources_sha256: list[str | None]) -> tuple[list, int]:
+    """With --init of a many-clip run retargeted by today's recipe from the same source files
+    (`sources_sha256`, this run's: None for a folder; its
     config.json says so; a library file keeps no contact labels, which the retargeting reads, so
     the files must be the same ones), its library's qpos/qvel for the clips it holds with exactly
     these names and positions, so that a fine-tune (the recipe's mirror phase) retargets only its
@@ -199,8 +201,7 @@ def _init_retargeted(config: TrainConfig, clips: list) -> tuple[list, int]:
     if not (init.library.is_file() and init.config_json.is_file()):
         return clips, 0
     _, info = read_run_config(init)
-    sources = [file_sha256(c) if Path(c).is_file() else None for c in config.clips]
-    if info.get("retarget_recipe") != retarget_recipe() or None in sources or info.get("sources_sha256") != sources:
+    if info.get("retarget_recipe") != retarget_recipe() or None in sources_sha256 or info.get("sources_sha256") != sources_sha256:
         return clips, 0  # an older run, another retargeting or other sources: retarget anew
     return reuse_retargeted(clips, init.library)
 
