@@ -62,6 +62,7 @@ def markdown(record: dict) -> str:
         f"Recipe folder `{r['folder']}` (`python -m imitation.recipe`, seed {r['recipe']['seed']}"
         f"{', PD targets led by the servo lag (velocity_feedforward)' if r['recipe'].get('velocity_feedforward') else ''}"
         f"{', the base trained on the mirror images too (base_mirror)' if r['recipe'].get('base_mirror') else ''}"
+        f"{', start frames drawn by failure over rates pooled per worker (prioritised_starts)' if r['recipe'].get('prioritised_starts') else ''}"
         f"{speeds_phrase(r['recipe'].get('speeds') or [])}); wall-clock measured around "
         "each whole phase (retargeting the clips included), evaluation not included.",
         "",
@@ -134,6 +135,8 @@ def main(argv: list[str] | None = None) -> int:
                     help="train with the PD targets led by the servos' damping lag (env velocity_feedforward)")
     ap.add_argument("--base-mirror", action=argparse.BooleanOptionalAction, default=RecipeConfig.base_mirror,
                     help="train the base on the clips' mirror images as well (recipe base_mirror)")
+    ap.add_argument("--prioritised-starts", action=argparse.BooleanOptionalAction, default=RecipeConfig.prioritised_starts,
+                    help="draw start frames by failure, over failure rates pooled per worker (recipe prioritised_starts)")
     ap.add_argument("--speeds", default="", help="comma-separated factors: both trainings also on the clips played that many "
                     "times as fast (recipe speeds; default: none)")
     ap.add_argument("--content", default=",".join(RecipeConfig.content), help="comma-separated contents trained on")
@@ -161,7 +164,8 @@ def main(argv: list[str] | None = None) -> int:
                                        mirror_timesteps=args.mirror_timesteps, envs=args.envs, eval_every=args.eval_every, seed=args.seed,
                                        max_wall_s=cap_s, export=export, select_checkpoints=args.select_checkpoints,
                                        select_reserve_s=args.select_reserve_s, velocity_feedforward=args.velocity_feedforward,
-                                       base_mirror=args.base_mirror, speeds=speeds))  # fmt: skip
+                                       base_mirror=args.base_mirror, speeds=speeds,
+                                       prioritised_starts=args.prioritised_starts))  # fmt: skip
     walks = held_out_walks(args.data, style, args.every)
     record = {**header(), "budget_h": args.budget_h, "cap_s": cap_s, "clips": len(walks), "every": args.every,
               "recipe": {**recipe, "folder": str(args.out_run)}, "trackers": {}}  # fmt: skip

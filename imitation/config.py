@@ -33,6 +33,7 @@ Split = Literal["train", "ref", "all"]
 LearningRateSchedule = Literal["constant", "linear", "linear-wall"]
 ClipSampling = Literal["length", "failure"]
 StartSampling = Literal["uniform", "failure"]
+FailureStats = Literal["env", "worker"]
 ContactCheck = Literal["substep", "control_step"]
 
 
@@ -90,6 +91,14 @@ class EnvConfig:
     """"failure" sampling: added to every clip's failure rate, so mastered clips keep being drawn."""
     failure_ema: float = 0.05
     """"failure" sampling: weight of the newest episode in a clip's running failure rate."""
+    failure_stats: FailureStats = "env"
+    """Over whose episodes the running failure rates of "failure" clip and start sampling are kept:
+    "env" (each environment its own) or "worker" (the environments of one worker process share one
+    table, as PHC keeps one for all of its envs). With 16 envs on the 273 D_T walks and turns a
+    4.5M-sample training ends about 60k episodes: some 14 per clip and environment, 1-2 per start
+    bin, so at failure_ema 0.05 a clip failed every time reads 0.51 at the end ("env"); a worker of
+    8 envs sees 8 times as many episodes of each clip and bin. "worker" needs the batched step
+    (TrainConfig.batched_step)."""
     start_sampling: StartSampling = "uniform"
     """With random starts, how an episode's start frame is drawn within its clip: "uniform", or
     "failure": the clip cut into bins of start_bin_frames, each drawn in proportion to its frames
@@ -127,6 +136,7 @@ class EnvConfig:
         require_choice(self.contact_check, ContactCheck, "env contact_check")
         require_choice(self.clip_sampling, ClipSampling, "env clip_sampling")
         require_choice(self.start_sampling, StartSampling, "env start_sampling")
+        require_choice(self.failure_stats, FailureStats, "env failure_stats")
         if self.start_bin_frames < 1 or self.start_horizon_frames < 1:
             raise ImitationConfigError(f"env start_bin_frames and start_horizon_frames must be >= 1, got "
                                        f"{self.start_bin_frames} and {self.start_horizon_frames}")  # fmt: skip
@@ -322,6 +332,9 @@ class TrainConfig:
             raise ImitationConfigError(f"speeds must be distinct factors > 0 other than 1 (the clips themselves), got {list(self.speeds)}")
         if self.speeds and not self.clips:
             raise ImitationConfigError("speeds time-scale the --clips library; give --clips")
+        if self.env.failure_stats == "worker" and self.envs > 1 and not self.batched_step:
+            raise ImitationConfigError("env failure_stats 'worker' pools the failure rates of each worker's batch of environments: "
+                                       "it needs batched_step (or failure_stats 'env')")  # fmt: skip
         require_choice(self.split, Split, "split")
         object.__setattr__(self, "content", _split_commas(self.content))
         object.__setattr__(self, "style", _split_commas(self.style))

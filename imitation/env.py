@@ -268,6 +268,16 @@ class TrackingEnv(gym.Env):
         self._next_push_frame = self._draw_push_frame()
         return True
 
+    def share_failure_statistics(self, other: TrackingEnv) -> None:
+        """Keep the running failure rates (per clip and per start bin) in `other`'s arrays, so that
+        both environments' episodes update, and draw from, one table (EnvConfig.failure_stats
+        "worker"); `other` must hold the same clips."""
+        if other.clip_names != self.clip_names or [r.n_frames for r in other.references] != [r.n_frames for r in self.references]:
+            raise ImitationError("environments share failure statistics only over the same clips "
+                                 f"({len(self.clip_names)} and {len(other.clip_names)} clips, or other lengths)")  # fmt: skip
+        self._failure = other._failure
+        self._start_failure = other._start_failure
+
     def _record_outcome(self, failed: bool) -> None:
         rate = self.config.failure_ema
         self._failure[self.clip_index] = (1.0 - rate) * self._failure[self.clip_index] + rate * float(failed)

@@ -50,7 +50,7 @@ PHASES = ("base", "mirror")
 RESUMABLE = ("export", "max_wall_s", "progress_bar", "select_workers")
 #: Settings of what is trained that a record may predate, with the value every record before them was
 #: trained with (a record without one is read as made with that value, so that another is refused).
-PREDATED = {"velocity_feedforward": False, "base_mirror": False, "speeds": []}
+PREDATED = {"velocity_feedforward": False, "base_mirror": False, "speeds": [], "prioritised_starts": False}
 
 
 @dataclass(frozen=True)
@@ -103,6 +103,13 @@ class RecipeConfig:
     also at 0.9x and 1.1x scored 76 % / 0.644 on the held-out walks at their own speed, the same as
     that base's fine-tune without them, though it held up better on the walks played 1.15-1.3x as fast
     (benchmarks/results/tracker_speed.md)."""
+    prioritised_starts: bool = False
+    """Draw the start frames by failure too (env start_sampling "failure": 30-frame bins weighted by
+    their running rate of falls within 2 s), with the running failure rates of clips and start bins
+    pooled over each worker's environments (env failure_stats "worker") rather than kept per
+    environment, where they barely leave 0 (EnvConfig.failure_stats). The fine-tune inherits both.
+    Off: start frames uniform and the rates per environment, as every recipe run before this setting
+    (a record without it reads so)."""
     envs: int = 16
     """Parallel environments of both trainings."""
     eval_every: int = 100_000
@@ -158,7 +165,8 @@ def phase_config(recipe: RecipeConfig, phase: str) -> tuple[TrainConfig, dict]:
     # under a budget each phase's learning rate decays to 0 by its share of the budget (or its samples)
     schedule = {"learning_rate_schedule": "linear-wall"} if recipe.max_wall_s is not None else {}
     if phase == "base":
-        env = {"clip_sampling": "failure", "velocity_feedforward": recipe.velocity_feedforward}
+        env = {"clip_sampling": "failure", "velocity_feedforward": recipe.velocity_feedforward,
+               **({"start_sampling": "failure", "failure_stats": "worker"} if recipe.prioritised_starts else {})}
         given = {**common, "timesteps": recipe.base_timesteps, "env": env, **({"ppo": schedule} if schedule else {}),
                  **({"mirror": True} if recipe.base_mirror else {})}  # fmt: skip
     elif phase == "mirror":

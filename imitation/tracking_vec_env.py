@@ -44,6 +44,9 @@ class TrackingVecEnv(SendingDummyVecEnv):
         first = self.tracking_envs[0]
         if any(e.config != first.config for e in self.tracking_envs):
             raise ImitationError("TrackingVecEnv needs one EnvConfig for all of its environments")
+        if first.config.failure_stats == "worker":  # one table of running failure rates for the batch
+            for env in self.tracking_envs[1:]:
+                env.share_failure_statistics(first)
         self._t_start = time.time()
         self._returns = [0.0] * self.num_envs
         self._lengths = [0] * self.num_envs

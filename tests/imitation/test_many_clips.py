@@ -154,6 +154,39 @@ def test_start_sampling_by_failure_practises_where_the_policy_falls(library) -> 
         EnvConfig(start_bin_frames=0)
 
 
+def test_a_workers_envs_pool_their_failure_rates(library) -> None:
+    """EnvConfig.failure_stats "worker": the batch of one worker keeps one table, so a fall seen by
+    one environment raises the clip's and the start bin's draw probability in all of them; "env"
+    keeps them apart; the unbatched step, which could not pool them, refuses "worker" by name."""
+    from imitation.config import TrainConfig
+    from imitation.tracking_vec_env import TrackingVecEnv
+
+    def batch(stats: str) -> list[TrackingEnv]:
+        config = EnvConfig(clip_sampling="failure", start_sampling="failure", start_bin_frames=10, failure_stats=stats)
+        vec = TrackingVecEnv([train.make_env_fn(library, config, monitor=False) for _ in range(3)])
+        return vec.tracking_envs
+
+    for stats in ("worker", "env"):
+        envs = batch(stats)
+        before_clip, before_start = envs[2].clip_probabilities(), envs[2].start_probabilities(1)
+        first = envs[0]
+        first.reset(options={"clip": 1, "start_frame": 12})
+        first.frame = 12 + 5
+        for _ in range(5):
+            first._record_outcome(failed=True)
+        after_clip, after_start = envs[2].clip_probabilities(), envs[2].start_probabilities(1)
+        if stats == "worker":  # seen by env 0, drawn by env 2: the clip and the bin of the falls more often
+            assert after_clip[1] > 1.5 * before_clip[1] and after_start[1] > 2 * before_start[1]
+        else:
+            np.testing.assert_array_equal(after_clip, before_clip)
+            np.testing.assert_array_equal(after_start, before_start)
+        assert first.clip_probabilities()[1] > 1.5 * before_clip[1]  # its own table moves either way
+    with pytest.raises(ImitationConfigError, match="failure_stats must be 'env' or 'worker', got 'global'"):
+        EnvConfig(failure_stats="global")
+    with pytest.raises(ImitationConfigError, match="failure_stats 'worker' .* needs batched_step"):
+        TrainConfig(clips=(library,), envs=2, batched_step=False, env=EnvConfig(failure_stats="worker"))
+
+
 def test_train_on_three_clips_evaluate_resume_and_fine_tune(small_dataset_path: Path, three, tmp_path: Path) -> None:
     out = tmp_path / "tracker"
     argv = ["--clips", str(small_dataset_path), "--content", "walk", "--style", "normal", "--split", "train",

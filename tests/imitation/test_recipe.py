@@ -104,3 +104,17 @@ def test_base_mirror_trains_the_base_on_the_mirror_images_and_an_older_folder_re
     with pytest.raises(ImitationConfigError, match="base_mirror: saved False, given True"):
         read_record(RecipeConfig(data=small_dataset_path, out=tmp_path, base_mirror=True))
     assert read_record(RecipeConfig(data=small_dataset_path, out=tmp_path))["recipe"]["base_mirror"] is False
+
+
+def test_prioritised_starts_draw_the_bases_starts_by_pooled_failure_and_an_older_folder_reads_without_it(small_dataset_path: Path,
+                                                                                                         tmp_path: Path) -> None:  # fmt: skip
+    plain, _ = phase_config(RecipeConfig(data=small_dataset_path, out=tmp_path), "base")
+    assert (plain.env.start_sampling, plain.env.failure_stats, plain.env.clip_sampling) == ("uniform", "env", "failure")
+    prioritised, _ = phase_config(RecipeConfig(data=small_dataset_path, out=tmp_path, prioritised_starts=True), "base")
+    assert (prioritised.env.start_sampling, prioritised.env.failure_stats) == ("failure", "worker")
+    old = as_json(RecipeConfig(data=small_dataset_path, out=tmp_path))
+    del old["prioritised_starts"]  # a recipe folder started before the setting: uniform starts, rates per env
+    (tmp_path / "recipe.json").write_text(json.dumps({"recipe": old, "phases": {}}))
+    with pytest.raises(ImitationConfigError, match="prioritised_starts: saved False, given True"):
+        read_record(RecipeConfig(data=small_dataset_path, out=tmp_path, prioritised_starts=True))
+    assert read_record(RecipeConfig(data=small_dataset_path, out=tmp_path))["recipe"]["prioritised_starts"] is False

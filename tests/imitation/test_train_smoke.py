@@ -156,8 +156,12 @@ def test_a_version_1_run_config_reads_as_it_ran(run_dir: Path, tmp_path: Path) -
     old = tmp_path / "old_run"
     shutil.copytree(run_dir, old)
     record = json.loads((old / "config.json").read_text())
-    assert record["version"] == 11 and record["train"]["env_groups"] == 1 and record["train"]["max_wall_s"] is None
+    assert record["version"] == 12 and record["train"]["env_groups"] == 1 and record["train"]["max_wall_s"] is None
     assert record["train"]["batched_step"] is True and record["train"]["act_in_workers"] is True
+    del record["train"]["env"]["failure_stats"]
+    record["version"] = 11  # version 11 predates env.failure_stats: each env kept its own failure rates
+    (old / "config.json").write_text(json.dumps(record))
+    assert read_run_config(RunFolder(old))[0].env.failure_stats == "env"
     del record["train"]["speeds"]
     record["version"] = 10  # version 10 predates speeds: the clips at their own speed
     (old / "config.json").write_text(json.dumps(record))
