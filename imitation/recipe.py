@@ -109,7 +109,9 @@ class RecipeConfig:
     pooled over each worker's environments (env failure_stats "worker") rather than kept per
     environment, where they barely leave 0 (EnvConfig.failure_stats). The fine-tune inherits both.
     Off: start frames uniform and the rates per environment, as every recipe run before this setting
-    (a record without it reads so)."""
+    (a record without it reads so). Off by the rule of commit bd0bbb9: seed 1 with it scored 76 % / 0.648
+    on the held-out walks (0.694 on the 91 D_T walks), short of both targets, against 62 % / 0.603 (0.635)
+    without it (benchmarks/results/tracker_recipe_prio_seed1.md, tracker_recipe_ff_seed1.md)."""
     envs: int = 16
     """Parallel environments of both trainings."""
     eval_every: int = 100_000
