@@ -272,7 +272,7 @@ class TrackingEnv(gym.Env):
         """Keep the running failure rates (per clip and per start bin) in `other`'s arrays, so that
         both environments' episodes update, and draw from, one table (EnvConfig.failure_stats
         "worker"); `other` must hold the same clips."""
-        if other.clip_names != self.clip_names or [r.n_frames for r in other.references] != [r.n_frames for r in self.references]:
+        if other.clip_names != self.clip_names or not np.array_equal(other._starts, self._starts):
             raise ImitationError("environments share failure statistics only over the same clips "
                                  f"({len(self.clip_names)} and {len(other.clip_names)} clips, or other lengths)")  # fmt: skip
         self._failure = other._failure

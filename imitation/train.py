@@ -189,12 +189,11 @@ def _clip_library(config: TrainConfig, run: RunFolder) -> dict:
 
 
 def _init_retargeted(config: TrainConfig, clips: list, sources_sha256: list[str | None]) -> tuple[list, int]:
-    """With --init of a many-clip run retargeted by today's recipe from the same source files
-    (`sources_sha256`, this run's: None for a folder; its
-    config.json says so; a library file keeps no contact labels, which the retargeting reads, so
-    the files must be the same ones), its library's qpos/qvel for the clips it holds with exactly
-    these names and positions, so that a fine-tune (the recipe's mirror phase) retargets only its
-    new clips; how many were taken."""
+    """With --init of a many-clip run whose config.json records today's retarget recipe and the same
+    source files (`sources_sha256`, this run's, None for a folder: a library keeps no contact
+    labels, which the retargeting reads, so the files must be the same ones), its library's
+    qpos/qvel for the clips it holds with exactly these names and positions, so that a fine-tune
+    (the recipe's mirror phase) retargets only its new clips; how many were taken."""
     if config.init is None:
         return clips, 0
     init = RunFolder(Path(config.init).resolve())
