@@ -119,18 +119,27 @@ class EnvConfig:
     push_velocity_mps: float = 0.4
     """Largest change of the root's horizontal velocity a kick gives (m/s; direction uniform,
     magnitude uniform in [0, this])."""
+    start_velocity_noise_radps: float = 0.0
+    """Standard deviation (rad/s) of Gaussian noise added to every hinge's velocity at reset (the
+    root's velocity is kept); 0: each episode starts exactly in the reference's state. Evaluations set
+    it themselves (EnvConfig.for_evaluation; imitation.evaluate --start-noise-radps): one deterministic
+    rollout from frame 0 is a single draw of an outcome that can turn on less than this, so rollouts
+    from starts perturbed by a negligible amount tell how often a policy finishes a clip."""
     reward: RewardConfig = field(default_factory=RewardConfig)
     """DeepMimic reward weights and scales."""
 
-    def for_evaluation(self, random_start: bool = False) -> EnvConfig:
-        """This config as evaluations use it: the given random_start and no kicks."""
-        return dataclasses.replace(self, random_start=random_start, push_interval_s=None)
+    def for_evaluation(self, random_start: bool = False, start_velocity_noise_radps: float = 0.0) -> EnvConfig:
+        """This config as evaluations use it: the given random_start and start noise, and no kicks."""
+        return dataclasses.replace(self, random_start=random_start, push_interval_s=None,
+                                   start_velocity_noise_radps=start_velocity_noise_radps)
 
     def __post_init__(self) -> None:
         if self.push_interval_s is not None and not self.push_interval_s > 0:
             raise ImitationConfigError(f"env push_interval_s must be > 0 (or none: no kicks), got {self.push_interval_s}")
         if not self.push_velocity_mps >= 0:
             raise ImitationConfigError(f"env push_velocity_mps must be >= 0, got {self.push_velocity_mps}")
+        if not (math.isfinite(self.start_velocity_noise_radps) and self.start_velocity_noise_radps >= 0):
+            raise ImitationConfigError(f"env start_velocity_noise_radps must be finite and >= 0 (0: no noise), got {self.start_velocity_noise_radps}")
         if self.physics_hz < 1:
             raise ImitationConfigError(f"env physics_hz must be >= 1, got {self.physics_hz}")
         require_choice(self.contact_check, ContactCheck, "env contact_check")
@@ -353,9 +362,14 @@ class EvalConfig:
     """Evaluate on this clip file or clip library instead of the run's own clips (any clip;
     retargeted on the fly when it has no qpos)."""
     episodes: int = 1
-    """Episodes to roll out per clip (from frame 0 they are all the same; use --random-start to vary)."""
+    """Episodes to roll out per clip (from frame 0 they are all the same; use --random-start or
+    --start-noise-radps to vary)."""
     random_start: bool = False
     """Start each episode at a random reference frame (RSI) instead of frame 0."""
+    start_noise_radps: float = 0.0
+    """Add Gaussian noise of this standard deviation (rad/s) to every hinge's velocity at each start
+    (EnvConfig.start_velocity_noise_radps), so that episodes from frame 0 differ: with --episodes N,
+    the success rate over N starts that differ by a negligible amount instead of one draw."""
     model: ModelChoice = "final"
     """Which weights: "final" (end of training), "best" (best evaluation), "latest" (checkpoint)."""
     deterministic: bool = True
@@ -376,6 +390,8 @@ class EvalConfig:
     def __post_init__(self) -> None:
         if self.episodes < 1:
             raise ImitationConfigError(f"episodes must be >= 1, got {self.episodes}")
+        if not (math.isfinite(self.start_noise_radps) and self.start_noise_radps >= 0):
+            raise ImitationConfigError(f"start_noise_radps must be finite and >= 0 (0: exact starts), got {self.start_noise_radps}")
         require_choice(self.model, ModelChoice, "model")
         if self.video_width < 16 or self.video_height < 16:
             raise ImitationConfigError("video_width and video_height must be >= 16 pixels")

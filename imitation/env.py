@@ -197,6 +197,8 @@ class TrackingEnv(gym.Env):
         mujoco.mj_resetData(self.model, self.data)
         self.data.qpos[:] = self.reference.qpos[start]
         self.data.qvel[:] = self.reference.qvel[start]
+        if self.config.start_velocity_noise_radps > 0:
+            self.data.qvel[self.hinge_dofs] += self.np_random.normal(0.0, self.config.start_velocity_noise_radps, len(self.hinge_dofs))
         self.data.ctrl[:] = np.clip(self.reference_targets[self.clip_index][start], self.ctrl_low, self.ctrl_high)
         mujoco.mj_forward(self.model, self.data)
         self.frame = self.start_frame = start
