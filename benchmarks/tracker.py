@@ -213,6 +213,11 @@ def speeds_phrase(speeds: list[float]) -> str:
     return f", the clips also played {' and '.join(f'{v:g}x' for v in speeds)} as fast" if speeds else ""
 
 
+def gamma_phrase(gamma: float) -> str:
+    """", PPO discount 0.99" for a recipe's gamma other than the 0.95 every earlier recipe trained with (nothing at 0.95)."""
+    return f", PPO discount {gamma:g}" if gamma != PREDATED["gamma"] else ""
+
+
 def recipe_summary(tracker: Path) -> dict | None:
     """How the tracker was trained, from the recipe.json that `imitation.recipe --export` writes
     beside it (None for a tracker trained otherwise): seed, control law, seconds per phase and in all."""
@@ -227,6 +232,7 @@ def recipe_summary(tracker: Path) -> dict | None:
         settings = {**PREDATED, **record["recipe"]}  # a record from before a setting reads as recipe.read_record reads it
         return {"seed": settings["seed"], "velocity_feedforward": bool(settings["velocity_feedforward"]),
                 "base_mirror": bool(settings["base_mirror"]), "speeds": [float(v) for v in settings["speeds"]],
+                "prioritised_starts": bool(settings["prioritised_starts"]), "gamma": float(settings["gamma"]),
                 "seconds": seconds, "total_wall_s": float(record["total_wall_s"]), "started": record.get("started")}  # fmt: skip
     except (KeyError, TypeError, ValueError) as exc:
         raise SystemExit(f"{path}: not a recipe record (imitation.recipe): {exc!r}") from exc
@@ -242,6 +248,9 @@ def training_sentence(record: dict) -> str:
     if recipe.get("base_mirror"):
         law += ", the base on the mirror images too"
     law += speeds_phrase(recipe.get("speeds") or [])
+    if recipe.get("prioritised_starts"):
+        law += ", start frames drawn by failure"
+    law += gamma_phrase(recipe.get("gamma", PREDATED["gamma"]))
     return (f"trained end to end by `python -m imitation.recipe` (seed {recipe['seed']}, {law}) in "
             f"{recipe['total_wall_s'] / 3600:.2f} h ({parts}).")
 

@@ -40,7 +40,7 @@ from pathlib import Path
 
 from cosmo.data.atomic import atomic_path
 from cosmo.dataclass_cli import add_arguments, from_dict, given_options, to_dict
-from imitation.config import Split, TrainConfig
+from imitation.config import PPOConfig, Split, TrainConfig
 from imitation.errors import ImitationConfigError
 from imitation.run_folder import RunFolder, read_run_config, trained_samples
 from imitation.train import exit_code, train
@@ -50,7 +50,7 @@ PHASES = ("base", "mirror")
 RESUMABLE = ("export", "max_wall_s", "progress_bar", "select_workers")
 #: Settings of what is trained that a record may predate, with the value every record before them was
 #: trained with (a record without one is read as made with that value, so that another is refused).
-PREDATED = {"velocity_feedforward": False, "base_mirror": False, "speeds": [], "prioritised_starts": False}
+PREDATED = {"velocity_feedforward": False, "base_mirror": False, "speeds": [], "prioritised_starts": False, "gamma": 0.95}
 
 
 @dataclass(frozen=True)
@@ -112,6 +112,12 @@ class RecipeConfig:
     (a record without it reads so). Off by the rule of commit bd0bbb9: seed 1 with it scored 76 % / 0.648
     on the held-out walks (0.694 on the 91 D_T walks), short of both targets, against 62 % / 0.603 (0.635)
     without it (benchmarks/results/tracker_recipe_prio_seed1.md, tracker_recipe_ff_seed1.md)."""
+    gamma: float = 0.95
+    """PPO discount of both trainings (the fine-tune inherits the base's). 0.95 (DeepMimic's): at 30 Hz
+    the returns look about 20 steps (0.7 s) ahead, so a fall 1.5 s away costs the policy's value
+    about a tenth of what it would at 0.99 (PHC's and MimicKit's DeepMimic discount: about 100 steps,
+    3.3 s), while every held-out fall of the recipe's trackers is a distance termination some 1-2.5 s
+    into a stumble. A record without it was trained at 0.95."""
     envs: int = 16
     """Parallel environments of both trainings."""
     eval_every: int = 100_000
@@ -142,6 +148,8 @@ class RecipeConfig:
     def __post_init__(self) -> None:
         if self.base_timesteps < 1 or self.mirror_timesteps < 1:
             raise ImitationConfigError(f"base_timesteps and mirror_timesteps must be >= 1, got {self.base_timesteps}, {self.mirror_timesteps}")
+        if not 0 < self.gamma <= 1:
+            raise ImitationConfigError(f"gamma must be in (0, 1], got {self.gamma}")
         if not self.mirror_learning_rate > 0:
             raise ImitationConfigError(f"mirror_learning_rate must be > 0, got {self.mirror_learning_rate}")
         if self.max_wall_s is not None and not self.max_wall_s > 0:
@@ -169,7 +177,8 @@ def phase_config(recipe: RecipeConfig, phase: str) -> tuple[TrainConfig, dict]:
     if phase == "base":
         env = {"clip_sampling": "failure", "velocity_feedforward": recipe.velocity_feedforward,
                **({"start_sampling": "failure", "failure_stats": "worker"} if recipe.prioritised_starts else {})}
-        given = {**common, "timesteps": recipe.base_timesteps, "env": env, **({"ppo": schedule} if schedule else {}),
+        ppo = {**schedule, **({"gamma": recipe.gamma} if recipe.gamma != PPOConfig.gamma else {})}
+        given = {**common, "timesteps": recipe.base_timesteps, "env": env, **({"ppo": ppo} if ppo else {}),
                  **({"mirror": True} if recipe.base_mirror else {})}  # fmt: skip
     elif phase == "mirror":
         given = {**common, "timesteps": recipe.mirror_timesteps, "init": str(out / "base"), "mirror": True,

@@ -118,3 +118,33 @@ def test_prioritised_starts_draw_the_bases_starts_by_pooled_failure_and_an_older
     with pytest.raises(ImitationConfigError, match="prioritised_starts: saved False, given True"):
         read_record(RecipeConfig(data=small_dataset_path, out=tmp_path, prioritised_starts=True))
     assert read_record(RecipeConfig(data=small_dataset_path, out=tmp_path))["recipe"]["prioritised_starts"] is False
+
+
+def test_gamma_sets_the_bases_discount_the_fine_tune_inherits_it_and_an_older_folder_reads_095(
+        tiny_recipe: tuple[Path, list[str]], small_dataset_path: Path, tmp_path: Path) -> None:  # fmt: skip
+    import shutil
+
+    from imitation.train import with_init_defaults
+
+    assert phase_config(RecipeConfig(data=small_dataset_path, out=tmp_path), "base")[0].ppo.gamma == 0.95
+    recipe = RecipeConfig(data=small_dataset_path, out=tmp_path / "r", gamma=0.99)
+    base, given = phase_config(recipe, "base")
+    assert base.ppo.gamma == 0.99 and given["ppo"]["gamma"] == 0.99
+    # the fine-tune is not given a discount: it takes its init run's (here a base trained at 0.99)
+    out, _ = tiny_recipe
+    shutil.copytree(out / "base", tmp_path / "r" / "base")
+    record = json.loads((tmp_path / "r" / "base" / "config.json").read_text())
+    record["train"]["ppo"]["gamma"] = 0.99
+    (tmp_path / "r" / "base" / "config.json").write_text(json.dumps(record))
+    tuned, given = phase_config(recipe, "mirror")
+    assert "gamma" not in given["ppo"]
+    tuned = with_init_defaults(tuned, given)
+    assert tuned.ppo.gamma == 0.99 and tuned.ppo.learning_rate == 3e-5
+    with pytest.raises(ImitationConfigError, match=r"gamma must be in \(0, 1\]"):
+        RecipeConfig(data=small_dataset_path, out=tmp_path, gamma=1.5)
+    old = as_json(RecipeConfig(data=small_dataset_path, out=tmp_path))
+    del old["gamma"]  # a recipe folder started before the setting trained at 0.95
+    (tmp_path / "recipe.json").write_text(json.dumps({"recipe": old, "phases": {}}))
+    with pytest.raises(ImitationConfigError, match="gamma: saved 0.95, given 0.99"):
+        read_record(RecipeConfig(data=small_dataset_path, out=tmp_path, gamma=0.99))
+    assert read_record(RecipeConfig(data=small_dataset_path, out=tmp_path))["recipe"]["gamma"] == 0.95
