@@ -218,6 +218,11 @@ def gamma_phrase(gamma: float) -> str:
     return f", PPO discount {gamma:g}" if gamma != PREDATED["gamma"] else ""
 
 
+def kl_phrase(desired_kl: float | None) -> str:
+    """", a KL-adaptive learning rate (0.02 per update)" for a recipe's desired_kl (nothing without)."""
+    return f", a KL-adaptive learning rate ({desired_kl:g} per update)" if desired_kl is not None else ""
+
+
 def recipe_summary(tracker: Path) -> dict | None:
     """How the tracker was trained, from the recipe.json that `imitation.recipe --export` writes
     beside it (None for a tracker trained otherwise): seed, control law, seconds per phase and in all."""
@@ -233,6 +238,7 @@ def recipe_summary(tracker: Path) -> dict | None:
         return {"seed": settings["seed"], "velocity_feedforward": bool(settings["velocity_feedforward"]),
                 "base_mirror": bool(settings["base_mirror"]), "speeds": [float(v) for v in settings["speeds"]],
                 "prioritised_starts": bool(settings["prioritised_starts"]), "gamma": float(settings["gamma"]),
+                "desired_kl": settings["desired_kl"],
                 "seconds": seconds, "total_wall_s": float(record["total_wall_s"]), "started": record.get("started")}  # fmt: skip
     except (KeyError, TypeError, ValueError) as exc:
         raise SystemExit(f"{path}: not a recipe record (imitation.recipe): {exc!r}") from exc
@@ -251,6 +257,7 @@ def training_sentence(record: dict) -> str:
     if recipe.get("prioritised_starts"):
         law += ", start frames drawn by failure"
     law += gamma_phrase(recipe.get("gamma", PREDATED["gamma"]))
+    law += kl_phrase(recipe.get("desired_kl"))
     return (f"trained end to end by `python -m imitation.recipe` (seed {recipe['seed']}, {law}) in "
             f"{recipe['total_wall_s'] / 3600:.2f} h ({parts}).")
 

@@ -26,7 +26,7 @@ import dataclasses
 from pathlib import Path
 
 from benchmarks.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, provenance, publish
-from benchmarks.tracker import GROUPS, HELD_OUT_WALKS, TARGET_RETURN, TARGET_SUCCESS, gamma_phrase, meets_targets, speeds_phrase, zero_shot
+from benchmarks.tracker import GROUPS, HELD_OUT_WALKS, TARGET_RETURN, TARGET_SUCCESS, gamma_phrase, kl_phrase, meets_targets, speeds_phrase, zero_shot
 from imitation.library import gather_clips, retarget_all
 from imitation.recipe import RecipeConfig, train_recipe
 from imitation.run_folder import trained_samples
@@ -64,6 +64,7 @@ def markdown(record: dict) -> str:
         f"{', the base trained on the mirror images too (base_mirror)' if r['recipe'].get('base_mirror') else ''}"
         f"{', start frames drawn by failure over rates pooled per worker (prioritised_starts)' if r['recipe'].get('prioritised_starts') else ''}"
         f"{gamma_phrase(r['recipe'].get('gamma', 0.95))}"
+        f"{kl_phrase(r['recipe'].get('desired_kl'))}"
         f"{speeds_phrase(r['recipe'].get('speeds') or [])}); wall-clock measured around "
         "each whole phase (retargeting the clips included), evaluation not included.",
         "",
@@ -139,6 +140,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--prioritised-starts", action=argparse.BooleanOptionalAction, default=RecipeConfig.prioritised_starts,
                     help="draw start frames by failure, over failure rates pooled per worker (recipe prioritised_starts)")
     ap.add_argument("--gamma", type=float, default=RecipeConfig.gamma, help="PPO discount of both trainings (recipe gamma)")
+    ap.add_argument("--desired-kl", type=float, default=RecipeConfig.desired_kl,
+                    help="KL-adaptive learning rate of both trainings: the approximate KL each update aims at (recipe desired_kl)")
     ap.add_argument("--speeds", default="", help="comma-separated factors: both trainings also on the clips played that many "
                     "times as fast (recipe speeds; default: none)")
     ap.add_argument("--content", default=",".join(RecipeConfig.content), help="comma-separated contents trained on")
@@ -167,7 +170,8 @@ def main(argv: list[str] | None = None) -> int:
                                        max_wall_s=cap_s, export=export, select_checkpoints=args.select_checkpoints,
                                        select_reserve_s=args.select_reserve_s, velocity_feedforward=args.velocity_feedforward,
                                        base_mirror=args.base_mirror, speeds=speeds,
-                                       prioritised_starts=args.prioritised_starts, gamma=args.gamma))  # fmt: skip
+                                       prioritised_starts=args.prioritised_starts, gamma=args.gamma,
+                                       desired_kl=args.desired_kl))  # fmt: skip
     walks = held_out_walks(args.data, style, args.every)
     record = {**header(), "budget_h": args.budget_h, "cap_s": cap_s, "clips": len(walks), "every": args.every,
               "recipe": {**recipe, "folder": str(args.out_run)}, "trackers": {}}  # fmt: skip

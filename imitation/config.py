@@ -180,6 +180,15 @@ class PPOConfig:
     its --max-wall-s limit (the remaining fraction is the smaller of the samples' and the wall
     clock's; a resumed run decays from where it stands over its new limit). Needs --max-wall-s: a
     budgeted run then ends annealed instead of stopping mid-schedule."""
+    desired_kl: float | None = None
+    """KL-adaptive learning rate (as rsl_rl's "adaptive" schedule and rl_games' do, which PHC and
+    MimicKit's Isaac Lab configs train with): after every update the policy's mean approximate KL
+    divergence from the one that collected the rollout, over the whole rollout, scales a factor on the
+    scheduled learning rate: divided by 1.5 above 2 x desired_kl, multiplied by 1.5 below half of it,
+    kept within [0.001, 1] (the schedule's rate is the most it reaches). None: the schedule alone.
+    Without it the recipe's updates move the policy by an approximate KL of 0.2-1.9 per rollout, with
+    55-85 % of the samples outside PPO's clip range (the seed-1 runs' tensorboard logs,
+    train/approx_kl and train/clip_fraction), where PPO is usually run near 0.01."""
     n_steps: int = 128
     """Steps collected per environment between updates (the rollout is n_steps x envs samples:
     2048 with the default 16 environments)."""
@@ -225,6 +234,8 @@ class PPOConfig:
         require_choice(self.activation, Activation, "ppo activation")
         if not self.learning_rate > 0:
             raise ImitationConfigError(f"ppo learning_rate must be > 0, got {self.learning_rate}")
+        if self.desired_kl is not None and not (math.isfinite(self.desired_kl) and self.desired_kl > 0):
+            raise ImitationConfigError(f"ppo desired_kl must be > 0 (or none: the schedule alone), got {self.desired_kl}")
         if min(self.policy_layers + self.value_layers, default=1) < 1:
             raise ImitationConfigError("ppo layer widths must be >= 1")
 

@@ -71,9 +71,56 @@ def split_normalizer(env: VecEnv) -> tuple[VecEnv, VecNormalize | None]:
     return (env.venv, env) if isinstance(env, VecNormalize) else (env, None)
 
 
+KL_LR_FACTOR_RANGE = (1e-3, 1.0)
+"""Bounds of the KL-adaptive factor on the scheduled learning rate (PPOConfig.desired_kl)."""
+
+
+def adapt_lr_factor(factor: float, kl: float, desired_kl: float) -> float:
+    """The next KL-adaptive learning-rate factor after an update that moved the policy by `kl`:
+    / 1.5 above 2 x desired_kl, x 1.5 below half of it, else unchanged; within KL_LR_FACTOR_RANGE."""
+    if kl > 2.0 * desired_kl:
+        factor /= 1.5
+    elif kl < 0.5 * desired_kl:
+        factor *= 1.5
+    return float(min(max(factor, KL_LR_FACTOR_RANGE[0]), KL_LR_FACTOR_RANGE[1]))
+
+
 class PipelinedPPO(PPO):
     """PPO whose collection over a (VecNormalize of a) WorkerVecEnv uses the rollout actor and, with
-    >= 2 groups, is double-buffered."""
+    >= 2 groups, is double-buffered; with `desired_kl` set, its learning rate is KL-adaptive."""
+
+    desired_kl: float | None = None
+    """PPOConfig.desired_kl (None: the learning-rate schedule alone)."""
+    kl_lr_factor: float = 1.0
+    """The KL-adaptive factor on the scheduled learning rate (saved with the model, so a resumed run keeps it)."""
+
+    def _update_learning_rate(self, optimizers) -> None:
+        """stable-baselines3's: the schedule's rate now, here times kl_lr_factor."""
+        lr = self.lr_schedule(self._current_progress_remaining) * self.kl_lr_factor
+        self.logger.record("train/learning_rate", lr)
+        self.logger.record("train/kl_lr_factor", self.kl_lr_factor)
+        for optimizer in optimizers if isinstance(optimizers, list) else [optimizers]:
+            for group in optimizer.param_groups:
+                group["lr"] = lr
+
+    def rollout_kl(self) -> float:
+        """The mean approximate KL divergence (E[(r - 1) - log r], r the probability ratio) of the
+        current policy from the one that collected the rollout buffer, over all of its samples."""
+        buffer = self.rollout_buffer
+        obs = torch.as_tensor(buffer.observations.reshape(-1, *self.observation_space.shape), device=self.device)
+        actions = torch.as_tensor(buffer.actions.reshape(-1, *self.action_space.shape), device=self.device)
+        old = torch.as_tensor(buffer.log_probs.reshape(-1), device=self.device)
+        with torch.no_grad():
+            _, log_prob, _ = self.policy.evaluate_actions(obs, actions)
+            log_ratio = log_prob - old
+            return float(torch.mean(torch.exp(log_ratio) - 1.0 - log_ratio))
+
+    def train(self) -> None:
+        super().train()
+        if self.desired_kl is not None:
+            kl = self.rollout_kl()
+            self.logger.record("train/update_kl", kl)
+            self.kl_lr_factor = adapt_lr_factor(self.kl_lr_factor, kl, self.desired_kl)
 
     def _pipeline(self, env: VecEnv) -> tuple[WorkerVecEnv, VecNormalize | None] | None:
         """(the worker env, its VecNormalize or None) when this class's collection applies."""

@@ -50,7 +50,7 @@ PHASES = ("base", "mirror")
 RESUMABLE = ("export", "max_wall_s", "progress_bar", "select_workers")
 #: Settings of what is trained that a record may predate, with the value every record before them was
 #: trained with (a record without one is read as made with that value, so that another is refused).
-PREDATED = {"velocity_feedforward": False, "base_mirror": False, "speeds": [], "prioritised_starts": False, "gamma": 0.95}
+PREDATED = {"velocity_feedforward": False, "base_mirror": False, "speeds": [], "prioritised_starts": False, "gamma": 0.95, "desired_kl": None}
 
 
 @dataclass(frozen=True)
@@ -118,6 +118,11 @@ class RecipeConfig:
     about a tenth of what it would at 0.99 (PHC's and MimicKit's DeepMimic discount: about 100 steps,
     3.3 s), while every held-out fall of the recipe's trackers is a distance termination some 1-2.5 s
     into a stumble. A record without it was trained at 0.95."""
+    desired_kl: float | None = None
+    """KL-adaptive learning rate of both trainings (ppo desired_kl; the fine-tune inherits the base's):
+    each update's rate scaled so that it moves the policy by about this approximate KL. None: the rate
+    schedule alone, as every recipe run so far, whose updates moved the policy by 0.2-1.9 with 55-85 % of
+    the samples clipped (PPOConfig.desired_kl). A record without it was trained without it."""
     envs: int = 16
     """Parallel environments of both trainings."""
     eval_every: int = 100_000
@@ -148,6 +153,8 @@ class RecipeConfig:
     def __post_init__(self) -> None:
         if self.base_timesteps < 1 or self.mirror_timesteps < 1:
             raise ImitationConfigError(f"base_timesteps and mirror_timesteps must be >= 1, got {self.base_timesteps}, {self.mirror_timesteps}")
+        if self.desired_kl is not None and not self.desired_kl > 0:
+            raise ImitationConfigError(f"desired_kl must be > 0 (or none), got {self.desired_kl}")
         if not 0 < self.gamma <= 1:
             raise ImitationConfigError(f"gamma must be in (0, 1], got {self.gamma}")
         if not self.mirror_learning_rate > 0:
@@ -177,7 +184,8 @@ def phase_config(recipe: RecipeConfig, phase: str) -> tuple[TrainConfig, dict]:
     if phase == "base":
         env = {"clip_sampling": "failure", "velocity_feedforward": recipe.velocity_feedforward,
                **({"start_sampling": "failure", "failure_stats": "worker"} if recipe.prioritised_starts else {})}
-        ppo = {**schedule, **({"gamma": recipe.gamma} if recipe.gamma != PPOConfig.gamma else {})}
+        ppo = {**schedule, **({"gamma": recipe.gamma} if recipe.gamma != PPOConfig.gamma else {}),
+               **({"desired_kl": recipe.desired_kl} if recipe.desired_kl is not None else {})}
         given = {**common, "timesteps": recipe.base_timesteps, "env": env, **({"ppo": ppo} if ppo else {}),
                  **({"mirror": True} if recipe.base_mirror else {})}  # fmt: skip
     elif phase == "mirror":

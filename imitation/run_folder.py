@@ -25,7 +25,7 @@ from cosmo.dataclass_cli import from_dict, to_dict
 from imitation.config import ModelChoice, TrainConfig
 from imitation.errors import ImitationConfigError, RunFolderError
 
-CONFIG_VERSION = 13
+CONFIG_VERSION = 14
 #: What each older config.json version lacks, and the value that reproduces how it ran (per section
 #: of the train config, None for its top level): version 1 predates ppo.learning_rate_schedule,
 #: when the learning rate was always constant; version 2 predates env.physics_hz and
@@ -33,7 +33,7 @@ CONFIG_VERSION = 13
 #: (stable-baselines3's synchronous collection); version 4 predates max_wall_s (no limit); version 5
 #: predates env.start_sampling (start frames drawn uniformly); version 6 predates batched_step (each
 #: worker's environments stepped one at a time); version 7 predates act_in_workers (the learner acting);
-#: version 8 predates env.push_interval_s (no kicks); version 9 predates mirror (no mirror images); version 10 predates speeds (the clips at their own speed); version 11 predates env.failure_stats (each env its own failure rates); version 12 predates env.start_velocity_noise_radps (starts exactly on the reference).
+#: version 8 predates env.push_interval_s (no kicks); version 9 predates mirror (no mirror images); version 10 predates speeds (the clips at their own speed); version 11 predates env.failure_stats (each env its own failure rates); version 12 predates env.start_velocity_noise_radps (starts exactly on the reference); version 13 predates ppo.desired_kl (the schedule alone).
 MIGRATIONS: dict[int, dict[str | None, dict]] = {
     1: {"ppo": {"learning_rate_schedule": "constant"}},
     2: {"env": {"physics_hz": 300, "contact_check": "substep"}},
@@ -47,6 +47,7 @@ MIGRATIONS: dict[int, dict[str | None, dict]] = {
     10: {None: {"speeds": []}},
     11: {"env": {"failure_stats": "env"}},
     12: {"env": {"start_velocity_noise_radps": 0.0}},
+    13: {"ppo": {"desired_kl": None}},
 }
 _CHECKPOINT = re.compile(r"rl_model_(\d+)_steps\.zip$")
 

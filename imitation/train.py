@@ -347,6 +347,7 @@ def train(config: TrainConfig, overrides: dict | None = None) -> RunFolder:
         model = build_ppo(config, venv, run, algorithm_of(config))
         if config.init is not None:
             load_policy_weights(model, init_model)
+    model.desired_kl = config.ppo.desired_kl  # a resumed model keeps its kl_lr_factor
     eval_venv.seed(config.seed + 10_000)
 
     stats = TrainingEpisodeStats()

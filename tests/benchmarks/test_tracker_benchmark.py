@@ -56,10 +56,10 @@ def test_a_recipe_trackers_whole_run_is_reported_from_its_record(tmp_path: Path)
     (tmp_path / "recipe.json").write_text(json.dumps(record))
     assert "the base on the mirror images too" in training_sentence({"tracker_recipe": recipe_summary(tmp_path), "tracker_wall_h": 1.61})
     assert summary["gamma"] == 0.95 and "discount" not in sentence and not summary["prioritised_starts"]  # records from before them
-    record["recipe"] |= {"gamma": 0.99, "prioritised_starts": True}
+    record["recipe"] |= {"gamma": 0.99, "prioritised_starts": True, "desired_kl": 0.02}
     (tmp_path / "recipe.json").write_text(json.dumps(record))
     sentence = training_sentence({"tracker_recipe": recipe_summary(tmp_path), "tracker_wall_h": 1.61})
-    assert "PPO discount 0.99" in sentence and "start frames drawn by failure" in sentence
+    assert "PPO discount 0.99" in sentence and "start frames drawn by failure" in sentence and "KL-adaptive learning rate (0.02" in sentence
     assert training_sentence({"tracker_recipe": None, "tracker_wall_h": 2.29}) == "2.29 h of training."
     assert recipe_summary(tmp_path / "elsewhere") is None  # a tracker trained otherwise
     (tmp_path / "recipe.json").write_text(json.dumps({"recipe": {}}))

@@ -148,3 +148,18 @@ def test_gamma_sets_the_bases_discount_the_fine_tune_inherits_it_and_an_older_fo
     with pytest.raises(ImitationConfigError, match="gamma: saved 0.95, given 0.99"):
         read_record(RecipeConfig(data=small_dataset_path, out=tmp_path, gamma=0.99))
     assert read_record(RecipeConfig(data=small_dataset_path, out=tmp_path))["recipe"]["gamma"] == 0.95
+
+
+def test_desired_kl_makes_the_bases_rate_kl_adaptive_and_an_older_folder_reads_without_it(small_dataset_path: Path,
+                                                                                            tmp_path: Path) -> None:  # fmt: skip
+    assert phase_config(RecipeConfig(data=small_dataset_path, out=tmp_path), "base")[0].ppo.desired_kl is None
+    base, given = phase_config(RecipeConfig(data=small_dataset_path, out=tmp_path, desired_kl=0.02), "base")
+    assert base.ppo.desired_kl == 0.02 and "desired_kl" not in phase_config(RecipeConfig(data=small_dataset_path, out=tmp_path,
+                                                                                         desired_kl=0.02), "mirror")[1]["ppo"]  # fmt: skip
+    with pytest.raises(ImitationConfigError, match="desired_kl must be > 0"):
+        RecipeConfig(data=small_dataset_path, out=tmp_path, desired_kl=0.0)
+    old = as_json(RecipeConfig(data=small_dataset_path, out=tmp_path))
+    del old["desired_kl"]
+    (tmp_path / "recipe.json").write_text(json.dumps({"recipe": old, "phases": {}}))
+    with pytest.raises(ImitationConfigError, match="desired_kl: saved None, given 0.02"):
+        read_record(RecipeConfig(data=small_dataset_path, out=tmp_path, desired_kl=0.02))

@@ -156,8 +156,12 @@ def test_a_version_1_run_config_reads_as_it_ran(run_dir: Path, tmp_path: Path) -
     old = tmp_path / "old_run"
     shutil.copytree(run_dir, old)
     record = json.loads((old / "config.json").read_text())
-    assert record["version"] == 13 and record["train"]["env_groups"] == 1 and record["train"]["max_wall_s"] is None
+    assert record["version"] == 14 and record["train"]["env_groups"] == 1 and record["train"]["max_wall_s"] is None
     assert record["train"]["batched_step"] is True and record["train"]["act_in_workers"] is True
+    del record["train"]["ppo"]["desired_kl"]
+    record["version"] = 13  # version 13 predates ppo.desired_kl: the learning-rate schedule alone
+    (old / "config.json").write_text(json.dumps(record))
+    assert read_run_config(RunFolder(old))[0].ppo.desired_kl is None
     del record["train"]["env"]["start_velocity_noise_radps"]
     record["version"] = 12  # version 12 predates env.start_velocity_noise_radps: starts exactly on the reference
     (old / "config.json").write_text(json.dumps(record))
