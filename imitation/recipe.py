@@ -111,7 +111,9 @@ class RecipeConfig:
     Off: start frames uniform and the rates per environment, as every recipe run before this setting
     (a record without it reads so). Off by the rule of commit bd0bbb9: seed 1 with it scored 76 % / 0.648
     on the held-out walks (0.694 on the 91 D_T walks), short of both targets, against 62 % / 0.603 (0.635)
-    without it (benchmarks/results/tracker_recipe_prio_seed1.md, tracker_recipe_ff_seed1.md)."""
+    without it (benchmarks/results/tracker_recipe_prio_seed1.md, tracker_recipe_ff_seed1.md). With
+    base_mirror as well (rule of commit 22a1c74) seed 1 scored 71 % / 0.616 (0.670 on the D_T walks),
+    below either alone, so the pair is off too (tracker_recipe_mirror_prio_seed1.md)."""
     gamma: float = 0.95
     """PPO discount of both trainings (the fine-tune inherits the base's). 0.95 (DeepMimic's): at 30 Hz
     the returns look about 20 steps (0.7 s) ahead, so a fall 1.5 s away costs the policy's value
