@@ -188,7 +188,11 @@ class PPOConfig:
     kept within [0.001, 1] (the schedule's rate is the most it reaches). None: the schedule alone.
     Without it the recipe's updates move the policy by an approximate KL of 0.2-1.9 per rollout, with
     55-85 % of the samples outside PPO's clip range (the seed-1 runs' tensorboard logs,
-    train/approx_kl and train/clip_fraction), where PPO is usually run near 0.01."""
+    train/approx_kl and train/clip_fraction), where PPO is usually run near 0.01. Probe (seed 1, the
+    273 D_T walks and turns, the recipe base's env settings, constant lr 1e-4, 300k samples each): at
+    0.02 the factor settled at 0.198 within 4 updates, the updates' KL at 0.03-0.034 and the clipped
+    share at 0.24-0.31 (without: 0.15-0.43 and 0.55-0.69), and it learned as fast per sample: training
+    return 0.312 against 0.322, frame-0 return on the 8 evaluation clips 0.149 against 0.137."""
     n_steps: int = 128
     """Steps collected per environment between updates (the rollout is n_steps x envs samples:
     2048 with the default 16 environments)."""
