@@ -150,3 +150,27 @@ def ensure_dataset(data: Path, mocap: Path) -> Path:
     print(f"[data] building {data} from {source}")
     data.parent.mkdir(parents=True, exist_ok=True)
     return build_dataset([source], BuildOptions(progress=False)).save(data)
+
+
+def add_tracker_study_arguments(ap, name: str, work_help: str) -> None:
+    """The options of a study of trackers on the held-out walks (tracker_speed, tracker_robustness):
+    --tracker, --every, --data, --mocap, --work, --out, --name (default `name`)."""
+    ap.add_argument("--tracker", type=Path, nargs="+", default=[REPO / "models" / "tracker"], help="policies (run folders or exports)")
+    ap.add_argument("--every", type=int, default=1, help="score every N-th held-out walk (1: all 21)")
+    ap.add_argument("--data", type=Path, default=REPO / "data" / "bandai2.npz")
+    ap.add_argument("--mocap", type=Path, default=DEFAULT_MOCAP, help="built into --data first if it does not exist")
+    ap.add_argument("--work", type=Path, default=REPO / "runs" / name, help=work_help)
+    ap.add_argument("--out", type=Path, default=RESULTS)
+    ap.add_argument("--name", default=name, help="results page name (<out>/<name>.md and .json)")
+
+
+def require_trackers(trackers: list[Path]) -> None:
+    """Exit naming the first --tracker that holds no policy (final_model.zip)."""
+    for t in trackers:
+        if not (t / "final_model.zip").is_file():
+            raise SystemExit(f"--tracker {t}: no final_model.zip there (a run folder or an export)")
+
+
+def tracker_label(tracker: Path) -> str:
+    """A tracker's path as the pages name it: relative to the repository where it lies inside it."""
+    return str(tracker.resolve().relative_to(REPO)) if tracker.resolve().is_relative_to(REPO) else str(tracker)

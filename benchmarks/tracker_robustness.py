@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, provenance, publish
+from benchmarks.common import add_tracker_study_arguments, ensure_dataset, header, provenance, publish, require_trackers, tracker_label
 from benchmarks.tracker import GROUPS, HELD_OUT_WALKS, TARGET_RETURN, TARGET_SUCCESS
 from imitation.config import EvalConfig
 from imitation.evaluate import evaluate
@@ -111,24 +111,16 @@ def markdown(record: dict) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--tracker", type=Path, nargs="+", default=[REPO / "models" / "tracker"], help="policies (run folders or exports)")
+    add_tracker_study_arguments(ap, "tracker_robustness", "the retargeted walks")
     ap.add_argument("--noise-radps", type=float, default=0.02, help="std of the noise on each hinge's starting velocity (rad/s)")
     ap.add_argument("--episodes", type=int, default=10, help="perturbed episodes per walk")
     ap.add_argument("--seed", type=int, default=0, help="seed of the perturbations")
-    ap.add_argument("--every", type=int, default=1, help="score every N-th held-out walk (1: all 21)")
-    ap.add_argument("--data", type=Path, default=REPO / "data" / "bandai2.npz")
-    ap.add_argument("--mocap", type=Path, default=DEFAULT_MOCAP, help="built into --data first if it does not exist")
-    ap.add_argument("--work", type=Path, default=REPO / "runs" / "tracker_robustness", help="the retargeted walks")
-    ap.add_argument("--out", type=Path, default=RESULTS)
-    ap.add_argument("--name", default="tracker_robustness", help="results page name (<out>/<name>.md and .json)")
     args = ap.parse_args(argv)
     if args.episodes < 1 or args.every < 1:
         raise SystemExit(f"--episodes and --every must be >= 1, got {args.episodes} and {args.every}")
     if not (math.isfinite(args.noise_radps) and args.noise_radps > 0):
         raise SystemExit(f"--noise-radps must be > 0, got {args.noise_radps}")
-    for t in args.tracker:
-        if not (t / "final_model.zip").is_file():
-            raise SystemExit(f"--tracker {t}: no final_model.zip there (a run folder or an export)")
+    require_trackers(args.tracker)
     ensure_dataset(args.data, args.mocap)
     record = {"header": header(), "config": {"noise_radps": args.noise_radps, "episodes": args.episodes, "seed": args.seed, "every": args.every}}
     walks = gather_clips([args.data], GROUPS[HELD_OUT_WALKS])[:: args.every]
@@ -137,7 +129,7 @@ def main(argv: list[str] | None = None) -> int:
     record["clips"] = len(walks)
     record["trackers"] = {}
     for t in args.tracker:
-        label = str(t.resolve().relative_to(REPO)) if t.resolve().is_relative_to(REPO) else str(t)
+        label = tracker_label(t)
         r = record["trackers"][label] = score(t, library, args.noise_radps, args.episodes, args.seed)
         print(f"{label}: exact {r['exact']['success_rate']:.0%} / {r['exact']['normalized_return']:.3f}, perturbed "
               f"{r['perturbed']['success_rate']:.0%} / {r['perturbed']['normalized_return']:.3f}, "

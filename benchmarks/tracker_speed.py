@@ -16,7 +16,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from benchmarks.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, provenance, publish
+from benchmarks.common import add_tracker_study_arguments, ensure_dataset, header, provenance, publish, require_trackers, tracker_label
 from benchmarks.tracker import GROUPS, HELD_OUT_WALKS, zero_shot
 from benchmarks.tracker_falls import walk_speeds
 from imitation.library import gather_clips, retarget_all, time_scaled
@@ -61,14 +61,8 @@ def markdown(record: dict) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--tracker", type=Path, nargs="+", default=[REPO / "models" / "tracker"], help="policies (run folders or exports)")
+    add_tracker_study_arguments(ap, "tracker_speed", "libraries of the scaled walks")
     ap.add_argument("--speeds", default="0.85,1,1.15,1.3", help="comma-separated time-scale factors (1: the walks themselves)")
-    ap.add_argument("--every", type=int, default=1, help="score every N-th held-out walk (1: all 21)")
-    ap.add_argument("--data", type=Path, default=REPO / "data" / "bandai2.npz")
-    ap.add_argument("--mocap", type=Path, default=DEFAULT_MOCAP, help="built into --data first if it does not exist")
-    ap.add_argument("--work", type=Path, default=REPO / "runs" / "tracker_speed", help="libraries of the scaled walks")
-    ap.add_argument("--out", type=Path, default=RESULTS)
-    ap.add_argument("--name", default="tracker_speed", help="results page name (<out>/<name>.md and .json)")
     args = ap.parse_args(argv)
     try:
         speeds = [float(s) for s in args.speeds.split(",") if s]
@@ -78,9 +72,7 @@ def main(argv: list[str] | None = None) -> int:
         raise SystemExit(f"--every must be >= 1, got {args.every}")
     if not speeds or len(set(speeds)) != len(speeds) or min(speeds) <= 0:
         raise SystemExit(f"--speeds: give distinct factors > 0, got {args.speeds!r}")
-    for t in args.tracker:
-        if not (t / "final_model.zip").is_file():
-            raise SystemExit(f"--tracker {t}: no final_model.zip there (a run folder or an export)")
+    require_trackers(args.tracker)
     record = {"header": header()}
     ensure_dataset(args.data, args.mocap)
     speeds_m_s = walk_speeds(args.data)
@@ -90,7 +82,7 @@ def main(argv: list[str] | None = None) -> int:
     record["frames"] = {key: {n: c.n_frames for n, c in clips} for key, clips in groups.items()}
     record["trackers"] = {}
     for t in args.tracker:
-        label = str(t.resolve().relative_to(REPO)) if t.resolve().is_relative_to(REPO) else str(t)
+        label = tracker_label(t)
         work = args.work / label.replace("/", "_")
         work.mkdir(parents=True, exist_ok=True)
         record["trackers"][label] = zero_shot(t, groups, work)
