@@ -28,7 +28,7 @@ from pathlib import Path
 from benchmarks.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, provenance, publish
 from benchmarks.tracker import GROUPS, HELD_OUT_WALKS, TARGET_RETURN, TARGET_SUCCESS, gamma_phrase, kl_phrase, meets_targets, speeds_phrase, zero_shot
 from imitation.library import gather_clips, retarget_all
-from imitation.recipe import RecipeConfig, train_recipe
+from imitation.recipe import PREDATED, RecipeConfig, train_recipe
 from imitation.run_folder import trained_samples
 
 
@@ -63,7 +63,7 @@ def markdown(record: dict) -> str:
         f"{', PD targets led by the servo lag (velocity_feedforward)' if r['recipe'].get('velocity_feedforward') else ''}"
         f"{', the base trained on the mirror images too (base_mirror)' if r['recipe'].get('base_mirror') else ''}"
         f"{', start frames drawn by failure over rates pooled per worker (prioritised_starts)' if r['recipe'].get('prioritised_starts') else ''}"
-        f"{gamma_phrase(r['recipe'].get('gamma', 0.95))}"
+        f"{gamma_phrase(r['recipe'].get('gamma', PREDATED['gamma']))}"
         f"{kl_phrase(r['recipe'].get('desired_kl'))}"
         f"{speeds_phrase(r['recipe'].get('speeds') or [])}); wall-clock measured around "
         "each whole phase (retargeting the clips included), evaluation not included.",

@@ -31,7 +31,7 @@ from gymnasium import spaces
 from stable_baselines3 import PPO
 from stable_baselines3.common.buffers import RolloutBuffer
 from stable_baselines3.common.callbacks import BaseCallback
-from stable_baselines3.common.utils import obs_as_tensor
+from stable_baselines3.common.utils import obs_as_tensor, update_learning_rate
 from stable_baselines3.common.vec_env import VecEnv, VecNormalize
 
 from imitation.rollout_actor import RolloutActor
@@ -100,8 +100,7 @@ class PipelinedPPO(PPO):
         self.logger.record("train/learning_rate", lr)
         self.logger.record("train/kl_lr_factor", self.kl_lr_factor)
         for optimizer in optimizers if isinstance(optimizers, list) else [optimizers]:
-            for group in optimizer.param_groups:
-                group["lr"] = lr
+            update_learning_rate(optimizer, lr)
 
     def rollout_kl(self) -> float:
         """The mean approximate KL divergence (E[(r - 1) - log r], r the probability ratio) of the

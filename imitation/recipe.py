@@ -155,10 +155,7 @@ class RecipeConfig:
     def __post_init__(self) -> None:
         if self.base_timesteps < 1 or self.mirror_timesteps < 1:
             raise ImitationConfigError(f"base_timesteps and mirror_timesteps must be >= 1, got {self.base_timesteps}, {self.mirror_timesteps}")
-        if self.desired_kl is not None and not self.desired_kl > 0:
-            raise ImitationConfigError(f"desired_kl must be > 0 (or none), got {self.desired_kl}")
-        if not 0 < self.gamma <= 1:
-            raise ImitationConfigError(f"gamma must be in (0, 1], got {self.gamma}")
+        PPOConfig(gamma=self.gamma, desired_kl=self.desired_kl)  # the base's checks of both, at the edge
         if not self.mirror_learning_rate > 0:
             raise ImitationConfigError(f"mirror_learning_rate must be > 0, got {self.mirror_learning_rate}")
         if self.max_wall_s is not None and not self.max_wall_s > 0:
