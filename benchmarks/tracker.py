@@ -59,6 +59,12 @@ def meets_targets(summary: dict) -> bool:
     return summary["success_rate"] >= TARGET_SUCCESS and summary["normalized_return"] >= TARGET_RETURN
 
 
+def fallen_clips(row: dict) -> list[str]:
+    """The clips of one tracker's evaluation row (its per_clip, as zero_shot writes it) that it does not
+    finish from frame 0 (success below 1), sorted by name."""
+    return sorted(name for name, clip in row["per_clip"].items() if clip["success_rate"] < 1)
+
+
 def group_clips(data: Path, models: Path, cache: Path, cosmo_clips: int) -> dict[str, list]:
     """(name, clip) per group, retargeted."""
     groups = {}

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from benchmarks.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, provenance, publish
-from benchmarks.tracker import GROUPS, HELD_OUT_WALKS
+from benchmarks.tracker import GROUPS, HELD_OUT_WALKS, fallen_clips
 from imitation.library import ClipFilter, gather_clips
 from imitation.recipe import RecipeConfig
 
@@ -42,7 +42,7 @@ def page_falls(path: Path) -> dict[str, list[str]]:
     record = json.loads(path.read_text())
     if "trackers" not in record:
         raise SystemExit(f"--page: {path} is not a tracker_recipe page (no 'trackers')")
-    return {label: sorted(n for n, c in row["per_clip"].items() if c["success_rate"] < 1) for label, row in record["trackers"].items()}
+    return {label: fallen_clips(row) for label, row in record["trackers"].items()}
 
 
 def fallen(falls: dict[str, dict[str, list[str]]]) -> list[str]:

@@ -26,7 +26,18 @@ import dataclasses
 from pathlib import Path
 
 from benchmarks.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, provenance, publish
-from benchmarks.tracker import GROUPS, HELD_OUT_WALKS, TARGET_RETURN, TARGET_SUCCESS, gamma_phrase, kl_phrase, meets_targets, speeds_phrase, zero_shot
+from benchmarks.tracker import (
+    GROUPS,
+    HELD_OUT_WALKS,
+    TARGET_RETURN,
+    TARGET_SUCCESS,
+    fallen_clips,
+    gamma_phrase,
+    kl_phrase,
+    meets_targets,
+    speeds_phrase,
+    zero_shot,
+)
 from imitation.library import gather_clips, retarget_all
 from imitation.recipe import PREDATED, RecipeConfig, train_recipe
 from imitation.run_folder import trained_samples
@@ -110,7 +121,7 @@ def markdown(record: dict) -> str:
     if "selection" in r:
         lines += selection_lines(r["selection"])
     for label, row in record["trackers"].items():  # which walks each one falls on, so that a gap reads as falls or as tracking
-        fell = sorted(name for name, clip in row["per_clip"].items() if clip["success_rate"] < 1)
+        fell = fallen_clips(row)
         lines.append(f"- {label} falls on {len(fell)} of {len(row['per_clip'])}" + (f": {', '.join(fell)}" if fell else ""))
     return "\n".join(lines)
 

@@ -18,16 +18,15 @@ from __future__ import annotations
 
 import argparse
 import json
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
 
 from benchmarks.common import RESULTS, header, provenance, publish
+from benchmarks.tracker import TARGET_RETURN, TARGET_SUCCESS, fallen_clips, meets_targets
 from imitation.recipe import PREDATED
 
-#: the issue's targets on the held-out D_R walks
-TARGET_SUCCESS = 0.8
-TARGET_RETURN = 0.65
 #: the pages this report reads by default: every tracker_recipe page in the results folder
 PATTERN = "tracker_recipe*.json"
 #: the learning-rate schedule of today's recipe under a budget; runs on another (the first capped run's
@@ -80,7 +79,7 @@ def read_page(path: Path) -> dict:
         "winner": (run.get("selection") or {}).get("winner", "final"),
         "success": float(mine["summary"]["success_rate"]), "return": float(mine["summary"]["normalized_return"]),
         "g_mpjpe_mm": float(mine["summary"]["g_mpjpe_mm"]),
-        "falls": sorted(n for n, c in mine["per_clip"].items() if c["success_rate"] < 1),
+        "falls": fallen_clips(mine),
         "walks": len(mine["per_clip"]),
         "shipped_success": float(shipped["summary"]["success_rate"]), "shipped_return": float(shipped["summary"]["normalized_return"]),
     }  # fmt: skip
@@ -99,7 +98,8 @@ def distinct_runs(rows: list[dict]) -> tuple[list[dict], dict[str, str]]:
 
 
 def meets(row: dict) -> bool:
-    return row["success"] >= TARGET_SUCCESS and row["return"] >= TARGET_RETURN
+    """Whether a run's held-out figures meet item 3's targets (benchmarks.tracker.meets_targets)."""
+    return meets_targets({"success_rate": row["success"], "normalized_return": row["return"]})
 
 
 def spread(rows: list[dict]) -> dict:
@@ -122,10 +122,7 @@ def spread(rows: list[dict]) -> dict:
 
 def fall_tally(rows: list[dict]) -> dict[str, int]:
     """{held-out walk: how many of the runs fall on it}, most-fallen first (walks no run falls on left out)."""
-    counts: dict[str, int] = {}
-    for row in rows:
-        for name in row["falls"]:
-            counts[name] = counts.get(name, 0) + 1
+    counts = Counter(name for row in rows for name in row["falls"])
     return dict(sorted(counts.items(), key=lambda kv: (-kv[1], kv[0])))
 
 

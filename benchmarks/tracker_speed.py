@@ -17,7 +17,7 @@ import argparse
 from pathlib import Path
 
 from benchmarks.common import add_tracker_study_arguments, ensure_dataset, header, provenance, publish, require_trackers, tracker_label
-from benchmarks.tracker import GROUPS, HELD_OUT_WALKS, zero_shot
+from benchmarks.tracker import GROUPS, HELD_OUT_WALKS, fallen_clips, zero_shot
 from benchmarks.tracker_falls import walk_speeds
 from imitation.library import gather_clips, retarget_all, time_scaled
 
@@ -46,7 +46,7 @@ def markdown(record: dict) -> str:
     for tracker, rows in record["trackers"].items():
         for key, row in rows.items():
             s = row["summary"]
-            falls = sorted(n.replace("dataset-2_walk_", "") for n, v in row["per_clip"].items() if v["success_rate"] < 1.0)
+            falls = sorted(n.replace("dataset-2_walk_", "") for n in fallen_clips(row))
             lines.append(f"| `{tracker}` | {key[1:]} | {s['success_rate']:.0%} | {s['normalized_return']:.3f} | "
                          f"{s['normalized_length']:.3f} | {s['g_mpjpe_mm']:.0f} | {', '.join(falls) or 'none'} |")  # fmt: skip
     lines += ["", "Success at each factor against factor 1, per tracker, from the rows above: a tracker that fell only on "
