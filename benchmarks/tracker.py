@@ -36,7 +36,7 @@ from imitation.callbacks import reached_target, read_curve
 from imitation.config import EvalConfig, TrainConfig
 from imitation.evaluate import evaluate
 from imitation.library import ClipFilter, gather_clips, retarget_all, save_library
-from imitation.recipe import PREDATED
+from imitation.recipe import PREDATED, with_predated
 from imitation.run_folder import RunFolder, read_run_config, trained_samples
 from imitation.train import train
 
@@ -240,7 +240,7 @@ def recipe_summary(tracker: Path) -> dict | None:
         seconds = {phase: float(v["wall_s"]) for phase, v in record["phases"].items()}
         if "selection" in record:
             seconds["selection"] = float(record["selection"]["wall_s"])
-        settings = {**PREDATED, **record["recipe"]}  # a record from before a setting reads as recipe.read_record reads it
+        settings = with_predated(record["recipe"])
         return {"seed": settings["seed"], "velocity_feedforward": bool(settings["velocity_feedforward"]),
                 "base_mirror": bool(settings["base_mirror"]), "speeds": [float(v) for v in settings["speeds"]],
                 "prioritised_starts": bool(settings["prioritised_starts"]), "gamma": float(settings["gamma"]),

@@ -25,7 +25,7 @@ import numpy as np
 
 from benchmarks.common import RESULTS, header, provenance, publish
 from benchmarks.tracker import TARGET_RETURN, TARGET_SUCCESS, fallen_clips, meets_targets
-from imitation.recipe import PREDATED
+from imitation.recipe import PREDATED, with_predated
 
 #: the pages this report reads by default: every tracker_recipe page in the results folder
 PATTERN = "tracker_recipe*.json"
@@ -67,7 +67,7 @@ def read_page(path: Path) -> dict:
     run, trackers = record["recipe"], record["trackers"]
     if "recipe" not in trackers or "baseline" not in trackers:
         raise NotARecipePage(f"{path}: its trackers are {sorted(trackers)}, not the recipe's and the shipped baseline's")
-    settings = {**PREDATED, **run["recipe"]}  # a record from before a setting reads as imitation.recipe reads it
+    settings = with_predated(run["recipe"])
     base = run["phases"]["base"]
     mine, shipped = trackers["recipe"], trackers["baseline"]
     return {

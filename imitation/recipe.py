@@ -207,6 +207,12 @@ def as_json(recipe: RecipeConfig) -> dict:
     return json.loads(json.dumps(to_dict(recipe), default=str))
 
 
+def with_predated(settings: dict) -> dict:
+    """A recipe record's settings with those it predates (PREDATED) read as what it was trained
+    with: the one reading of an old record, for resuming it and for every page that reports it."""
+    return {**PREDATED, **settings}
+
+
 def read_record(recipe: RecipeConfig) -> dict:
     """The recipe folder's recipe.json (a fresh record when there is none); an error when it was
     started with other settings (each difference named). A setting the record predates takes the
@@ -217,7 +223,7 @@ def read_record(recipe: RecipeConfig) -> dict:
     if not path.is_file():
         return {"recipe": as_json(recipe), "phases": {}}
     record = json.loads(path.read_text())
-    record["recipe"] = {**PREDATED, **record["recipe"]}
+    record["recipe"] = with_predated(record["recipe"])
     saved = {k: v for k, v in record["recipe"].items() if k not in RESUMABLE}
     changed = {k: (saved[k], mine.get(k)) for k in sorted(saved) if saved[k] != mine.get(k)}
     if changed:
