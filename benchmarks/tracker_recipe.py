@@ -38,6 +38,7 @@ from benchmarks.tracker import (
     speeds_phrase,
     zero_shot,
 )
+from cosmo.dataclass_cli import none_or
 from imitation.library import gather_clips, retarget_all
 from imitation.recipe import PREDATED, RecipeConfig, train_recipe
 from imitation.run_folder import trained_samples
@@ -151,8 +152,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--prioritised-starts", action=argparse.BooleanOptionalAction, default=RecipeConfig.prioritised_starts,
                     help="draw start frames by failure, over failure rates pooled per worker (recipe prioritised_starts)")
     ap.add_argument("--gamma", type=float, default=RecipeConfig.gamma, help="PPO discount of both trainings (recipe gamma)")
-    ap.add_argument("--desired-kl", type=float, default=RecipeConfig.desired_kl,
-                    help="KL-adaptive learning rate of both trainings: the approximate KL each update aims at (recipe desired_kl)")
+    ap.add_argument("--desired-kl", type=none_or(float), default=RecipeConfig.desired_kl,
+                    help="KL-adaptive learning rate of both trainings: the approximate KL each update aims at (recipe desired_kl; none: the rate schedule alone)")
     ap.add_argument("--speeds", default="", help="comma-separated factors: both trainings also on the clips played that many "
                     "times as fast (recipe speeds; default: none)")
     ap.add_argument("--content", default=",".join(RecipeConfig.content), help="comma-separated contents trained on")

@@ -6,7 +6,7 @@ options and dict keys beside the parent's own (`--name`; `to_dict` and `from_dic
 that a training config can hold its model's config without the command line or the recorded
 config.json changing. Supported field types: bool
 (`--x` / `--no-x`), int, float, str, Path, Literal[...] (choices), tuple[int | float | str | Literal, ...]
-(several values; `tuple[float, float]` takes exactly two), `X | None` (default None) and nested
+(several values; `tuple[float, float]` takes exactly two), `X | None` (the word `none` gives None) and nested
 dataclasses. Underscores in field names are dashes in option names (`residual_scale_rad` ->
 `--env.residual-scale-rad`). A field's help is `field(metadata={"help": ...})` when given, else
 the string literal after the field (its attribute docstring, `field_docs`).
@@ -105,6 +105,17 @@ def _scalar_parser(tp: Any):
     raise TypeError(f"unsupported config field type {tp}")
 
 
+def none_or(parse: Any) -> Any:
+    """An option parser for an `X | None` field: the word `none` (any case) gives None, anything
+    else is parsed as X (so a field whose default is a value can still be switched off)."""
+
+    def parse_optional(text: str) -> Any:
+        return None if text.strip().lower() == "none" else parse(text)
+
+    parse_optional.__name__ = getattr(parse, "__name__", "value")  # argparse names it in its errors
+    return parse_optional
+
+
 def add_arguments(
     parser: argparse.ArgumentParser,
     cls: type,
@@ -161,7 +172,7 @@ def _add_fields(
             else:
                 kwargs["type"] = _scalar_parser(items[0])
         else:
-            kwargs["type"] = _scalar_parser(tp)
+            kwargs["type"] = none_or(_scalar_parser(tp)) if optional else _scalar_parser(tp)
         if tp is not bool and get_origin(tp) is not Literal:
             kwargs["metavar"] = f.name.upper()
         if tp is not bool or bool_defaults:

@@ -120,16 +120,15 @@ class RecipeConfig:
     about a tenth of what it would at 0.99 (PHC's and MimicKit's DeepMimic discount: about 100 steps,
     3.3 s), while every held-out fall of the recipe's trackers is a distance termination some 1-2.5 s
     into a stumble. A record without it was trained at 0.95."""
-    desired_kl: float | None = None
+    desired_kl: float | None = 0.02
     """KL-adaptive learning rate of both trainings (ppo desired_kl; the fine-tune inherits the base's):
-    each update's rate scaled so that it moves the policy by about this approximate KL. None: the rate
-    schedule alone, as every recipe run so far, whose updates moved the policy by 0.2-1.9 with 55-85 % of
-    the samples clipped (PPOConfig.desired_kl). A record without it was trained without it. Seed 1 at
-    0.02 (rule of commit 430521e; the factor settled at 0.20 of the scheduled rate in the base and 0.30
-    in the fine-tune, the updates' KL at 0.01-0.03 with 10-30 % clipped, so in effect a 3-5x lower
-    rate) scored 81 % / 0.694 on the held-out walks and 0.756 on the 91 D_T walks, meeting both targets,
-    against 62 % / 0.603 and 0.635 without it (benchmarks/results/tracker_recipe_kl_seed1.md); it is not
-    yet the default, because seed 0 must meet both too (rule 2d90f99)."""
+    each update's rate scaled so that it moves the policy by about this approximate KL; `none`: the rate
+    schedule alone, whose updates moved the policy by 0.2-1.9 with 55-85 % of the samples clipped in every
+    recipe run before it (PPOConfig.desired_kl). A record without it was trained without it. The default
+    since both seeds at 0.02 met both held-out targets (rules 430521e, 336bc94; in effect a 3-5x lower
+    rate, the factor settling at 0.20 of the scheduled rate in the base and 0.30 in the fine-tune):
+    seed 1 81 % / 0.694 (0.756 on the 91 D_T walks), seed 0 86 % / 0.731 (0.752), against 62 % / 0.603
+    and 86 % / 0.675 without it (benchmarks/results/tracker_recipe_kl_seed{0,1}.md)."""
     envs: int = 16
     """Parallel environments of both trainings."""
     eval_every: int = 100_000

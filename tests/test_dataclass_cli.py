@@ -119,3 +119,21 @@ def test_inline_names_must_not_clash() -> None:
 
     with pytest.raises(TypeError, match="clashes"):
         from_dict(Clash, {})
+
+
+@dataclass(frozen=True)
+class _Optional:
+    rate: float | None = 0.02
+    """A value by default that can be switched off."""
+    limit: int | None = None
+    """None by default."""
+
+
+def test_an_optional_field_takes_the_word_none_and_its_type_otherwise() -> None:
+    parser = argparse.ArgumentParser()
+    add_arguments(parser, _Optional)
+    assert from_namespace(_Optional, parser.parse_args([])) == _Optional()
+    assert from_namespace(_Optional, parser.parse_args(["--rate", "None", "--limit", "3"])) == _Optional(rate=None, limit=3)
+    assert from_namespace(_Optional, parser.parse_args(["--rate", "0.5", "--limit", "none"])) == _Optional(rate=0.5, limit=None)
+    with pytest.raises(SystemExit):  # neither a float nor none: argparse's own error
+        parser.parse_args(["--rate", "fast"])

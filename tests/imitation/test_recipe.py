@@ -152,7 +152,8 @@ def test_gamma_sets_the_bases_discount_the_fine_tune_inherits_it_and_an_older_fo
 
 def test_desired_kl_makes_the_bases_rate_kl_adaptive_and_an_older_folder_reads_without_it(small_dataset_path: Path,
                                                                                             tmp_path: Path) -> None:  # fmt: skip
-    assert phase_config(RecipeConfig(data=small_dataset_path, out=tmp_path), "base")[0].ppo.desired_kl is None
+    assert phase_config(RecipeConfig(data=small_dataset_path, out=tmp_path), "base")[0].ppo.desired_kl == 0.02  # the default
+    assert phase_config(RecipeConfig(data=small_dataset_path, out=tmp_path, desired_kl=None), "base")[0].ppo.desired_kl is None
     base, given = phase_config(RecipeConfig(data=small_dataset_path, out=tmp_path, desired_kl=0.02), "base")
     assert base.ppo.desired_kl == 0.02 and "desired_kl" not in phase_config(RecipeConfig(data=small_dataset_path, out=tmp_path,
                                                                                          desired_kl=0.02), "mirror")[1]["ppo"]  # fmt: skip
