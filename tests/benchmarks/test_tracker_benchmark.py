@@ -37,6 +37,18 @@ def test_a_scratch_run_of_another_clip_budget_or_ppo_setting_is_refused(tmp_path
         reusable_scratch(_results(tmp_path, **changes), "walk_a", 300, 1000)
 
 
+def test_a_scratch_run_from_before_a_ppo_setting_reads_as_it_ran(tmp_path: Path) -> None:
+    """A saved config without ppo.desired_kl ran on the schedule alone (run_folder.MIGRATIONS), which is
+    today's default: reused. With the setting saved as something else, it is refused."""
+    path = _results(tmp_path)
+    record = json.loads(path.read_text())
+    del record["finetune"]["runs"]["from scratch"]["config"]["desired_kl"]
+    path.write_text(json.dumps(record))
+    assert reusable_scratch(path, "walk_a", 300, 1000)["samples_to_target"] == 640
+    with pytest.raises(SystemExit, match="other PPO settings"):
+        reusable_scratch(_results(tmp_path, ppo={"desired_kl": 0.02}), "walk_a", 300, 1000)
+
+
 def test_a_missing_results_file_is_named(tmp_path: Path) -> None:
     with pytest.raises(SystemExit, match="no such file"):
         reusable_scratch(tmp_path / "absent.json", "walk_a", 300, 1000)
