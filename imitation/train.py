@@ -287,7 +287,12 @@ def with_init_defaults(config: TrainConfig, given: dict) -> TrainConfig:
     if config.init is None or config.resume:
         return config
     init_config, _ = read_run_config(RunFolder(Path(config.init).resolve()))
-    base = merge(to_dict(config), {"env": to_dict(init_config.env), "ppo": to_dict(init_config.ppo)})
+    ppo = to_dict(init_config.ppo)
+    if ppo["learning_rate_schedule"] == "linear-wall" and config.max_wall_s is None:
+        # the init's rate decayed over its wall-clock limit or its planned samples, whichever came first;
+        # a run without a limit has only its samples: the same law is 'linear' (given options still win)
+        ppo["learning_rate_schedule"] = "linear"
+    base = merge(to_dict(config), {"env": to_dict(init_config.env), "ppo": ppo})
     return from_dict(TrainConfig, merge(base, {k: v for k, v in given.items() if k in ("env", "ppo")}), "train", ImitationConfigError)
 
 

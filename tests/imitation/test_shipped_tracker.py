@@ -55,3 +55,22 @@ def test_evaluate_any_clip_with_the_tracker(bandai_dataset_path: Path, tmp_path:
     path = save_clip(tmp_path / "walk.npz", clip)  # no qpos: evaluate retargets it
     result = evaluate(TRACKER, EvalConfig(clip=path, episodes=1, json=tmp_path / "out.json"))
     assert result["summary"]["normalized_length"] > 0.3 and (tmp_path / "out.json").is_file()
+
+
+def test_fine_tuning_from_it_without_a_wall_clock_limit_decays_over_the_samples(tmp_path: Path) -> None:
+    """The shipped tracker was trained on the 'linear-wall' schedule (the recipe's 2-h cap); a fine-tune
+    from it (`--init models/tracker`, item 4 and the demo) has no --max-wall-s, so it inherits the same
+    law over its samples ('linear'), with the tracker's other PPO settings; a given schedule or limit wins."""
+    from imitation.config import TrainConfig
+    from imitation.train import with_init_defaults
+
+    config, _ = read_run_config(RunFolder(TRACKER))
+    assert config.ppo.learning_rate_schedule == "linear-wall"
+    clip = tmp_path / "clip.npz"
+    tuned = with_init_defaults(TrainConfig(clip=clip, out=tmp_path / "run", init=TRACKER), {})
+    assert tuned.ppo.learning_rate_schedule == "linear" and tuned.max_wall_s is None
+    assert dataclasses.replace(tuned.ppo, learning_rate_schedule="linear-wall") == config.ppo
+    capped = with_init_defaults(TrainConfig(clip=clip, out=tmp_path / "run", init=TRACKER, max_wall_s=60.0), {})
+    assert capped.ppo.learning_rate_schedule == "linear-wall"
+    given = {"ppo": {"learning_rate_schedule": "constant"}}
+    assert with_init_defaults(TrainConfig(clip=clip, out=tmp_path / "run", init=TRACKER), given).ppo.learning_rate_schedule == "constant"
