@@ -37,7 +37,7 @@ from imitation.config import EvalConfig, TrainConfig
 from imitation.evaluate import evaluate
 from imitation.library import ClipFilter, gather_clips, retarget_all, save_library
 from imitation.recipe import PREDATED, with_predated
-from imitation.run_folder import MIGRATIONS, RunFolder, read_run_config, trained_samples
+from imitation.run_folder import RunFolder, predated, read_run_config, trained_samples
 from imitation.train import train
 
 TARGET_SUCCESS = 0.8
@@ -133,8 +133,7 @@ def reusable_scratch(previous: Path, clip_name: str, frames: int, budget: int) -
     if have != want:
         raise SystemExit(f"--scratch-from {previous}: its study was {have}, this one is {want}; run the scratch baseline again")
     run = dict(old["runs"]["from scratch"])
-    predated = {k: v for changes in MIGRATIONS.values() for k, v in changes.get("ppo", {}).items()}
-    saved = {**{k: v for k, v in predated.items() if k not in run["config"]}, **run["config"]}  # a setting it predates: as it ran
+    saved = {**predated("ppo"), **run["config"]}  # a setting it predates: as it ran (the dict carries no version)
     if saved != json.loads(json.dumps(dataclasses.asdict(TrainConfig().ppo))):
         raise SystemExit(f"--scratch-from {previous}: its scratch run used other PPO settings than today's defaults; run it again")
     run["reused_from"] = {k: record.get(k) for k in ("command", "date", "commit", "machine")}

@@ -49,6 +49,18 @@ MIGRATIONS: dict[int, dict[str | None, dict]] = {
     12: {"env": {"start_velocity_noise_radps": 0.0}},
     13: {"ppo": {"desired_kl": None}},
 }
+
+
+def predated(section: str | None, version: int = min(MIGRATIONS)) -> dict:
+    """The fields of one section of the train config ("env", "ppo", None for its top level) that a
+    config.json of `version` or older lacks, each with the value that reproduces how such a run ran
+    (MIGRATIONS; where two versions name a field, the older meaning)."""
+    fields: dict = {}
+    for old in sorted(v for v in MIGRATIONS if v >= version):
+        fields = {**MIGRATIONS[old].get(section, {}), **fields}
+    return fields
+
+
 _CHECKPOINT = re.compile(r"rl_model_(\d+)_steps\.zip$")
 
 
@@ -227,11 +239,8 @@ def read_run_config(run: RunFolder) -> tuple[TrainConfig, dict]:
     version = record["version"]
     if version != CONFIG_VERSION and version not in MIGRATIONS:
         raise RunFolderError(f"{run.config_json} has config version {version}, this code reads {sorted([*MIGRATIONS, CONFIG_VERSION])}")
-    train = record["train"]
-    for old in range(version, CONFIG_VERSION):  # fill what older versions lack with what they meant
-        for section, fields in MIGRATIONS[old].items():
-            if section is None:
-                train = {**fields, **train}
-            else:
-                train[section] = {**fields, **train.get(section, {})}
+    train = {**predated(None, version), **record["train"]}  # fill what older versions lack with what they meant
+    for section in ("env", "ppo"):
+        if predated(section, version):
+            train[section] = {**predated(section, version), **train.get(section, {})}
     return from_dict(TrainConfig, train, "train", ImitationConfigError), record["clip"]

@@ -1,7 +1,9 @@
-"""Reading what a run folder's saved model records (imitation.run_folder.trained_samples)."""
+"""Reading what a run folder records: its saved model (imitation.run_folder.trained_samples) and the
+settings an older config predates (imitation.run_folder.predated)."""
 
 from __future__ import annotations
 
+import dataclasses
 import zipfile
 from pathlib import Path
 
@@ -9,7 +11,8 @@ import pytest
 
 from imitation.callbacks import read_curve
 from imitation.errors import RunFolderError
-from imitation.run_folder import RunFolder, read_run_config, trained_samples
+from imitation.config import TrainConfig
+from imitation.run_folder import CONFIG_VERSION, MIGRATIONS, RunFolder, predated, read_run_config, trained_samples
 
 TRACKER = Path(__file__).resolve().parents[2] / "models" / "tracker"
 
@@ -35,3 +38,16 @@ def test_a_missing_or_foreign_model_file_gets_a_clear_error(tmp_path: Path) -> N
         zf.writestr("data", '{"policy_class": "x"}')
     with pytest.raises(RunFolderError, match="num_timesteps"):
         trained_samples(tmp_path / "other.zip")
+
+
+def test_the_settings_a_config_predates_are_fields_of_today_and_grow_with_its_age() -> None:
+    assert all(predated(section, CONFIG_VERSION) == {} for section in (None, "env", "ppo"))
+    assert predated("ppo", 13) == {"desired_kl": None}  # version 13 ran on the schedule alone
+    assert predated("ppo") == {"learning_rate_schedule": "constant", "desired_kl": None}
+    assert predated(None, 9) == {"mirror": False, "speeds": []}
+    today = {None: {f.name for f in dataclasses.fields(TrainConfig)}}
+    today |= {s: {f.name for f in dataclasses.fields(getattr(TrainConfig(), s))} for s in ("env", "ppo")}
+    for section, names in today.items():
+        for version in range(min(MIGRATIONS), CONFIG_VERSION):
+            older, newer = predated(section, version), predated(section, version + 1)
+            assert set(older) <= names and set(newer) <= set(older)  # only real fields; an older config lacks more
