@@ -19,7 +19,7 @@ last s_L exactly.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from typing import Protocol
 
 import numpy as np
@@ -368,21 +368,28 @@ def _phase_matched(bank: ReferenceBank, cand: np.ndarray, keep: int, gaps: list[
     return cand[np.argsort(cost, kind="stable")[:keep]], f", gait phase matched at its {' and '.join(sides)}"
 
 
-def _spans(path_length_m: float, distances: np.ndarray, gaps: list[int], v0: float, v1: float, window: int, fps: float) -> list[tuple[float, float]]:
+def _spans(path_length_m: float, distances: np.ndarray, gaps: list[int], v0: float, v1: float, window: int, fps: float,
+           kept: tuple[tuple[float, float], ...] = ()) -> list[tuple[float, float]]:  # fmt: skip
     """Arc-length spans of references covering `distances`, the slack shared among the gaps by
-    their expected coverage (each gap at its neighbours' mean speed)."""
-    n = len(distances)
+    their expected coverage (each gap at its neighbours' mean speed). kept: the spans of the first
+    references, as they are; the slack left after the last of them is shared among the gaps after it."""
+    n, k = len(distances), len(kept)
+    if k:
+        laid_out = _spans(path_length_m, distances, gaps, v0, v1, window, fps)
+        if laid_out[:k] == [tuple(span) for span in kept]:
+            return laid_out  # the kept references are where these draws put them anyway (to the bit)
     speeds = distances / (window / fps)
     est_gaps = [gaps[0] / fps * (v0 + speeds[0]) / 2]
-    est_gaps += [gaps[k] / fps * (speeds[k - 1] + speeds[k]) / 2 for k in range(1, n)]
+    est_gaps += [gaps[j] / fps * (speeds[j - 1] + speeds[j]) / 2 for j in range(1, n)]
     est_gaps += [gaps[-1] / fps * (speeds[-1] + v1) / 2]
-    est_gaps = np.array(est_gaps)
-    slack = path_length_m - float(np.sum(distances))
-    scaled = est_gaps * (slack / est_gaps.sum()) if est_gaps.sum() > 1e-9 else np.full(len(gaps), slack / len(gaps))
+    est_gaps = np.array(est_gaps)[k:]
+    start = kept[-1][1] if k else 0.0
+    slack = path_length_m - start - float(np.sum(distances[k:]))
+    scaled = est_gaps * (slack / est_gaps.sum()) if est_gaps.sum() > 1e-9 else np.full(len(est_gaps), slack / len(est_gaps))
     scaled = np.maximum(scaled, 0.0)
-    pos, spans = 0.0, []
-    for i in range(n):
-        pos += scaled[i]
+    pos, spans = start, [(float(a), float(b)) for a, b in kept]
+    for i in range(k, n):
+        pos += scaled[i - k]
         spans.append((pos, pos + float(distances[i])))
         pos += float(distances[i])
     return spans
@@ -433,6 +440,10 @@ class Plan:
     """Style 'bank': the bank window that gives each reference its style; None for other styles."""
     basis: np.ndarray | None = None
     """Style 'basis': (N, K) the sampled style coefficients; None for other styles."""
+    kept: tuple[tuple[tuple[float, float], Frame2D], ...] = ()
+    """The arc span and placement of each of the first references as a check accepted them
+    (Composer.checked): drawing a later one again leaves their motion where it was; the references
+    after them are laid out on the rest of the path."""
 
 
 class ReferenceCheck(Protocol):
@@ -502,7 +513,7 @@ class Composer:
         if basis is not None:
             basis = basis.clone()
             basis[k] = self.local.net.sample_coefficients(1, rng, self.cfg.style_concentration)[0]
-        return Plan(plan.retrieval, tuple(chosen), tuple(notes), tuple(jitters), donors, basis)
+        return Plan(plan.retrieval, tuple(chosen), tuple(notes), tuple(jitters), donors, basis, plan.kept)
 
     def checkpoint(self, k: int, composition: Composition) -> int:
         """The frame up to which reference k's draw decides the motion: the end of R_k (the transition
@@ -531,6 +542,8 @@ class Composer:
                 if verdict["passed"]:
                     break
             plan = best[0]
+            spans, frames = self.layout(plan)
+            plan = replace(plan, kept=tuple(zip(spans[: k + 1], frames[: k + 1])))
             record.append({"reference": k, "until_frame": until, "draws": len(tries), "frames_tracked": tries, "passed": bool(best[2]["passed"])})
             if not best[2]["passed"]:
                 break
@@ -543,16 +556,16 @@ class Composer:
         }
         return composition
 
-    def realize(self, plan: Plan) -> Composition:
-        """Steps 2-3 for one plan: each reference placed on its span (with its jitter) and re-styled,
-        every gap filled, the whole concatenated."""
-        cfg, bank, path, local = self.cfg, self.bank, self.path, self.local
-        start, end, gaps, n = self.start, self.end, self.gaps, cfg.refs
-        chosen = list(plan.chosen)
-        spans = _spans(path.length, bank.distance[chosen], gaps, start.speed_mps, end.speed_mps, bank.window, cfg.fps)
+    def layout(self, plan: Plan) -> tuple[list[tuple[float, float]], list[Frame2D]]:
+        """Step 2's placement: each reference's arc span on the path and its ground frame (plan.kept's as
+        they are, the others from their draws)."""
+        cfg, bank, path = self.cfg, self.bank, self.path
+        chosen, kept = list(plan.chosen), plan.kept
+        spans = _spans(path.length, bank.distance[chosen], self.gaps, self.start.speed_mps, self.end.speed_mps, bank.window, cfg.fps,
+                       tuple(span for span, _ in kept))  # fmt: skip
         offset = lateral_offsets(spans, list(plan.jitters), path.length) if cfg.jitter_path == "smooth" else None
-        placed_local, frames, contacts = [], [], []
-        for i, (s0, s1), jitter in zip(chosen, spans, plan.jitters):
+        frames = [frame for _, frame in kept]
+        for i, (s0, s1), jitter in list(zip(chosen, spans, plan.jitters))[len(kept):]:
             side = path.direction((s0 + s1) / 2)
             if offset is not None:
                 a, b = path.at(s0) + offset(s0) * _normal(path.direction(s0)), path.at(s1) + offset(s1) * _normal(path.direction(s1))
@@ -565,10 +578,17 @@ class Composer:
             else:  # a standing reference keeps facing along the path
                 yaw = float(np.arctan2(side[1], side[0]))
             frames.append(Frame2D(a, yaw))
-            placed_local.append(bank.local[i])
-            contacts.append(bank.contacts[i])
-        placed_local = np.stack(placed_local)
-        contacts = np.stack(contacts)
+        return spans, frames
+
+    def realize(self, plan: Plan) -> Composition:
+        """Steps 2-3 for one plan: each reference placed on its span (with its jitter) and re-styled,
+        every gap filled, the whole concatenated."""
+        cfg, bank, path, local = self.cfg, self.bank, self.path, self.local
+        start, end, gaps, n = self.start, self.end, self.gaps, cfg.refs
+        chosen = list(plan.chosen)
+        spans, frames = self.layout(plan)
+        placed_local = np.stack([bank.local[i] for i in chosen])
+        contacts = np.stack([bank.contacts[i] for i in chosen])
 
         # local composition: re-style every reference in one batch
         if local is None:

@@ -83,3 +83,22 @@ def test_bad_check_options_are_errors(config: GenerateConfig) -> None:
         generate(replace(config, physics_check=Path("models/tracker"), candidates=0))
     with pytest.raises(ValueError, match="physics-check"):
         generate(replace(config, method="vae", physics_check=Path("models/tracker")))
+
+
+def test_drawing_a_later_reference_again_leaves_an_accepted_one_where_it_was(monkeypatch, config: GenerateConfig) -> None:
+    """The layout shares the path's slack among all the gaps, so a new window for R_2 (another distance)
+    would move R_1 and the transition before it; the check keeps what it accepted (Plan.kept)."""
+    asked = []  # per verdict: (until_frame, R_1's arc span and placement, R_2's window)
+
+    def rule(meta: dict, until: int) -> int:
+        asked.append((until, (meta["references"][0]["arc_m"], meta["references"][0]["placement"]), window(meta, 1)))
+        return until if until == meta["seams"][2] - 1 or len(asked) >= 5 else 10  # R_1 passes; R_2 on its 4th draw
+
+    clip = checked(monkeypatch, config, RuleJudge(6, rule))
+    record = clip.meta["physics_check"]
+    assert record["passed"] and [r["draws"] for r in record["references"]] == [1, 4, 1]
+    second = [(first, w) for until, first, w in asked if until == clip.meta["seams"][4] - 1]
+    assert len(second) == 4 and len({w for _, w in second}) >= 3  # R_2 drawn in other windows
+    assert all(first == second[0][0] for first, _ in second)  # R_1 kept, to the bit
+    assert (clip.meta["references"][0]["arc_m"], clip.meta["references"][0]["placement"]) == second[0][0]
+    assert clip.meta["references"][1]["arc_m"][0] >= clip.meta["references"][0]["arc_m"][1]  # R_2 laid out after R_1
