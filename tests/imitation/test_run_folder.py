@@ -10,8 +10,8 @@ from pathlib import Path
 import pytest
 
 from imitation.callbacks import read_curve
-from imitation.errors import RunFolderError
 from imitation.config import TrainConfig
+from imitation.errors import RunFolderError
 from imitation.run_folder import CONFIG_VERSION, MIGRATIONS, RunFolder, predated, read_run_config, trained_samples
 
 TRACKER = Path(__file__).resolve().parents[2] / "models" / "tracker"
