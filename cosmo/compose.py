@@ -374,10 +374,6 @@ def _spans(path_length_m: float, distances: np.ndarray, gaps: list[int], v0: flo
     their expected coverage (each gap at its neighbours' mean speed). kept: the spans of the first
     references, as they are; the slack left after the last of them is shared among the gaps after it."""
     n, k = len(distances), len(kept)
-    if k:
-        laid_out = _spans(path_length_m, distances, gaps, v0, v1, window, fps)
-        if laid_out[:k] == [tuple(span) for span in kept]:
-            return laid_out  # the kept references are where these draws put them anyway (to the bit)
     speeds = distances / (window / fps)
     est_gaps = [gaps[0] / fps * (v0 + speeds[0]) / 2]
     est_gaps += [gaps[j] / fps * (speeds[j - 1] + speeds[j]) / 2 for j in range(1, n)]
@@ -561,8 +557,11 @@ class Composer:
         they are, the others from their draws)."""
         cfg, bank, path = self.cfg, self.bank, self.path
         chosen, kept = list(plan.chosen), plan.kept
-        spans = _spans(path.length, bank.distance[chosen], self.gaps, self.start.speed_mps, self.end.speed_mps, bank.window, cfg.fps,
-                       tuple(span for span, _ in kept))  # fmt: skip
+        spans_args = (path.length, bank.distance[chosen], self.gaps, self.start.speed_mps, self.end.speed_mps, bank.window, cfg.fps)
+        spans = _spans(*spans_args)
+        kept_spans = [span for span, _ in kept]
+        if spans[: len(kept)] != kept_spans:  # where the kept references are not where these draws put them anyway
+            spans = _spans(*spans_args, tuple(kept_spans))  # (when they are, the plain layout, to the bit)
         offset = lateral_offsets(spans, list(plan.jitters), path.length) if cfg.jitter_path == "smooth" else None
         frames = [frame for _, frame in kept]
         for i, (s0, s1), jitter in list(zip(chosen, spans, plan.jitters))[len(kept):]:
