@@ -240,7 +240,7 @@ def read_run_config(run: RunFolder) -> tuple[TrainConfig, dict]:
     if version != CONFIG_VERSION and version not in MIGRATIONS:
         raise RunFolderError(f"{run.config_json} has config version {version}, this code reads {sorted([*MIGRATIONS, CONFIG_VERSION])}")
     train = {**predated(None, version), **record["train"]}  # fill what older versions lack with what they meant
-    for section in ("env", "ppo"):
-        if predated(section, version):
-            train[section] = {**predated(section, version), **train.get(section, {})}
+    for section in {s for changes in MIGRATIONS.values() for s in changes} - {None}:
+        if fill := predated(section, version):
+            train[section] = {**fill, **train.get(section, {})}
     return from_dict(TrainConfig, train, "train", ImitationConfigError), record["clip"]
