@@ -447,7 +447,10 @@ class ReferenceCheck(Protocol):
     performed, e.g. by a physics tracker (imitation.judge.TrackerJudge)."""
 
     candidates: int
-    """The most draws of one reference to try."""
+    """The most draws of one reference to try (each time it is drawn)."""
+    backtracks: int
+    """How many times, in all, an accepted reference may be given up and drawn again because no draw
+    of the next one passes (0: never)."""
 
     def __call__(self, composition: Composition, until_frame: int) -> dict:
         """{"passed": bool, "frames_tracked": int, ...}: whether frames 0..until_frame were performed."""
@@ -521,14 +524,22 @@ class Composer:
     def checked(self, plan: Plan, check: ReferenceCheck, rng: np.random.Generator) -> Composition:
         """Each reference in turn drawn up to check.candidates times until the check passes the motion
         up to its checkpoint (the first draw that passes is kept: rejection sampling, so that a clip whose
-        plain draw passes is left as it was). When no draw passes, the one that got furthest is kept and
-        the later references are not checked (the motion already fails before them)."""
+        plain draw passes is left as it was). When no draw of R_k passes and check.backtracks allows, the
+        accepted R_k-1 is given up and drawn again (its end may be what no next draw can follow: every
+        draw of the demo's R_2 fell in the transition after the accepted R_1), then R_k afresh. When no
+        draw passes and no backtrack is left, the furthest composition judged is kept and the later
+        references are not checked (the motion already fails before them)."""
         drawn = plan
-        record = []
-        for k in range(self.cfg.refs):
-            tries, best = [], None
+        accepted = [plan]  # accepted[k]: the plan with references 0..k-1 accepted (kept)
+        record, furthest, backtracks = [], None, check.backtracks
+        visits = [0] * self.cfg.refs
+        k = 0
+        while k < self.cfg.refs:
+            base, tries, best = accepted[k], [], None
+            plain = visits[k] == 0 and base.chosen[:k] == drawn.chosen[:k]  # (drawn again, R_k is always redrawn)
+            visits[k] += 1
             for c in range(check.candidates):
-                candidate = plan if c == 0 and plan.chosen[:k] == drawn.chosen[:k] else self.redraw(plan, k, rng)
+                candidate = base if c == 0 and plain else self.redraw(base, k, rng)
                 composition = self.realize(candidate)
                 until = self.checkpoint(k, composition)
                 verdict = check(composition, until)
@@ -537,18 +548,28 @@ class Composer:
                     best = (candidate, composition, verdict)
                 if verdict["passed"]:
                     break
-            plan = best[0]
-            spans, frames = self.layout(plan)
-            plan = replace(plan, kept=tuple(zip(spans[: k + 1], frames[: k + 1])))
-            record.append({"reference": k, "until_frame": until, "draws": len(tries), "frames_tracked": tries, "passed": bool(best[2]["passed"])})
-            if not best[2]["passed"]:
+            if furthest is None or best[2]["frames_tracked"] >= furthest[2]["frames_tracked"]:
+                furthest = best
+            passed = bool(best[2]["passed"])
+            record.append({"reference": k, "until_frame": until, "draws": len(tries), "frames_tracked": tries, "passed": passed})
+            if passed:
+                spans, frames = self.layout(best[0])
+                accepted[k + 1 :] = [replace(best[0], kept=tuple(zip(spans[: k + 1], frames[: k + 1])))]
+                k += 1
+            elif k > 0 and backtracks > 0:
+                backtracks -= 1
+                record[-1]["backtrack"] = True
+                del accepted[k:]
+                k -= 1
+            else:
                 break
-        composition = best[1]
+        composition = furthest[1]
         composition.meta["physics_check"] = {
             "candidates": check.candidates,
-            "passed": all(r["passed"] for r in record) and len(record) == self.cfg.refs,
+            "backtracks": check.backtracks,
+            "passed": len(record) > 0 and record[-1]["passed"] and record[-1]["reference"] == self.cfg.refs - 1,
             "references": record,
-            "verdict": dict(best[2]),
+            "verdict": dict(furthest[2]),
         }
         return composition
 

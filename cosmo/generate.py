@@ -21,7 +21,7 @@ import sys
 import time
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Literal, get_args
+from typing import TYPE_CHECKING, Literal, get_args
 
 import numpy as np
 
@@ -41,6 +41,9 @@ from cosmo.models.loaded import MODEL_FILE, LocalModel, TransitionNet, sha256
 from cosmo.models.transition import CONTEXT
 from cosmo.routes import load_route
 from cosmo.search import ReferenceBank
+
+if TYPE_CHECKING:  # cosmo.pinned loads sim.retarget (MuJoCo, mink): only --physics-check needs it
+    from cosmo.pinned import PinnedStatistics
 
 DEFAULT_TRANSITION = 30
 #: The improved variant's low-pass of the style's change (ComposeConfig.style_change_sigma_frames).
@@ -95,14 +98,17 @@ def cleanup_config(variant: str, switched_off: list[str], foot_min_swing_s: floa
     return CleanupConfig(**{part: False for part in switched_off}, **swing)
 
 
-def finish(positions: np.ndarray, meta: dict, args: GenerateConfig, start: State, end_state: np.ndarray | None) -> tuple[np.ndarray, dict]:
-    """The variant's clean-up of a generated sequence, recorded in its meta (goal reach re-measured)."""
+def finish(positions: np.ndarray, meta: dict, args: GenerateConfig, start: State, end_state: np.ndarray | None,
+           pinned: PinnedStatistics | None = None) -> tuple[np.ndarray, dict]:  # fmt: skip
+    """The variant's clean-up of a generated sequence, recorded in its meta (goal reach re-measured);
+    the foot lock's statistics `pinned` ones when given (cosmo.pinned)."""
     variant = resolve_variant(args.method, args.variant)
     config = cleanup_config(variant, list(args.no_cleanup), args.foot_min_swing_s)
     meta = {**meta, "variant": variant}
     if variant == "paper":
         return positions, meta
-    cleaned, record = clean_up(positions, 30.0, meta.get("seams", []), config, state_context(meta))
+    feet = None if pinned is None else pinned.foot_lock
+    cleaned, record = clean_up(positions, 30.0, meta.get("seams", []), config, state_context(meta), feet)
     meta["cleanup"] = record
     if end_state is not None:
         meta["goal_reach"] = goal_reach(cleaned, cleaned[-2], end_state, cleaned[1], start.state)
@@ -237,7 +243,11 @@ class GenerateConfig:
     unchanged; the record is in the clip's meta["physics_check"]. Tracking figures of a clip chosen this way are not
     independent of that policy: judge it with another. Default: no check (as the paper)."""
     candidates: int = 16
-    """With --physics-check: the most draws of each reference."""
+    """With --physics-check: the most draws of each reference, each time it is drawn."""
+    backtracks: int = 3
+    """With --physics-check: how many times in all an accepted reference may be given up and drawn again because no
+    draw of the next one passes (the accepted one's end may be what no next draw can follow: on the demo's pair, all
+    64 draws of R_2 fell in the transition after the accepted R_1). Each costs up to --candidates draws more; 0: never."""
 
 
 def parser() -> argparse.ArgumentParser:
@@ -286,16 +296,28 @@ def resolve_phase_match(given: int | None, improved: bool) -> int | None:
 
 class PhysicsCheck:
     """compose's ReferenceCheck for --physics-check: a composition cleaned up as the variant finishes it
-    (finish), then the tracking policy's verdict on it (imitation.judge.TrackerJudge, retargeting on the fly)."""
+    (finish), then the tracking policy's verdict on it (imitation.judge.TrackerJudge, retargeting on the fly).
+    The clip-wide statistics of the clean-up, the contact labels and the retargeting are those of the
+    first composition judged (cosmo.pinned), so that a later reference drawn again does not move the
+    frames already accepted."""
 
     def __init__(self, judge, args: GenerateConfig, start: State):
         self.judge, self.args, self.start = judge, args, start
-        self.candidates = judge.candidates
+        self.candidates, self.backtracks = judge.candidates, args.backtracks
+        self.pinned: PinnedStatistics | None = None
+
+    def finished_clip(self, positions: np.ndarray, meta: dict) -> Clip:
+        """A composition's positions and meta cleaned up and made a clip with the pinned statistics
+        (those of this one when none are yet)."""
+        cleaned, meta = finish(positions, meta, self.args, self.start, positions[-1], self.pinned)
+        if self.pinned is None:
+            from cosmo.pinned import PinnedStatistics
+
+            self.pinned = PinnedStatistics.of(cleaned, meta.get("cleanup"))
+        return self.pinned.clip(cleaned, meta, self.args.method)
 
     def __call__(self, composition, until_frame: int) -> dict:
-        positions, meta = finish(composition.positions, composition.meta, self.args, self.start, composition.positions[-1])
-        clip = Clip(positions.astype(np.float32), 30.0, self.args.method, meta, contacts=foot_contacts(positions, 30.0))
-        return self.judge.verdict(clip, until_frame).as_dict()
+        return self.judge.verdict(self.finished_clip(composition.positions, composition.meta), until_frame).as_dict()
 
 
 def load_judge(tracker: Path, candidates: int):
@@ -345,6 +367,8 @@ def generate(config: GenerateConfig) -> Clip:
                         jitter_path=args.jitter_path, style_donors=args.style_donors,
                         heading_tolerance_deg=args.heading_tolerance, phase_match=resolve_phase_match(args.phase_match, improved))  # fmt: skip
     sw = style_window(ds, args.style_from, bank.window) if args.style_from and local is not None else None
+    if args.backtracks < 0:
+        raise ValueError(f"--backtracks must be >= 0, got {args.backtracks}")
     check = None if args.physics_check is None else PhysicsCheck(load_judge(args.physics_check, args.candidates), args, start)
     result = compose(start, end.placed(end_frame), path, bank, local, transition, cfg, args.seed, sw, check)
     if check is not None:
@@ -366,6 +390,11 @@ def generate(config: GenerateConfig) -> Clip:
     }
     if isinstance(transition, TransitionNet):
         meta["models"]["transition"] = f"{transition.path} sha256:{sha256(transition.path)}"
+    if check is not None:
+        clip = check.finished_clip(result.positions, meta)
+        clip.meta["physics_check"]["pinned_statistics"] = check.pinned.to_dict()
+        clip.meta["seconds"] = time.perf_counter() - t0
+        return clip
     positions, meta = finish(result.positions, meta, args, start, result.positions[-1])
     meta["seconds"] = time.perf_counter() - t0
     return Clip(positions.astype(np.float32), 30.0, args.method, meta, contacts=foot_contacts(positions, 30.0))

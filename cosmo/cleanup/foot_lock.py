@@ -17,6 +17,8 @@ the new ankle, towards its own goal.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from cosmo.data.contacts import HEIGHT_MARGIN_M, joint_speed
@@ -31,13 +33,67 @@ def trusted_rows(values: np.ndarray, trusted: np.ndarray | None) -> np.ndarray:
     return values if trusted is None or not trusted.any() else values[trusted]
 
 
+def planted_height(positions: np.ndarray, joint: int, trusted: np.ndarray | None = None) -> float:
+    """The joint's planted height (m): its 5th-percentile z over the `trusted` frames (default all)."""
+    return float(np.percentile(trusted_rows(positions[:, joint, 2], trusted), 5.0))
+
+
 def planted(positions: np.ndarray, fps: float, joint: int, speed_mps: float | np.ndarray, height_margin_m: float = HEIGHT_MARGIN_M,
-            trusted: np.ndarray | None = None) -> np.ndarray:  # fmt: skip
-    """(T,) bool: the joint is low (within the margin of its 5th-percentile height over the
-    `trusted` frames, default all) and slower than `speed_mps` (a number, or one per frame)."""
+            trusted: np.ndarray | None = None, ground_z: float | None = None) -> np.ndarray:  # fmt: skip
+    """(T,) bool: the joint is low (within the margin of `ground_z`, default its planted height over
+    the `trusted` frames) and slower than `speed_mps` (a number, or one per frame)."""
     z = positions[:, joint, 2]
-    ground = np.percentile(trusted_rows(z, trusted), 5.0)
+    ground = planted_height(positions, joint, trusted) if ground_z is None else ground_z
     return (z < ground + height_margin_m) & (joint_speed(positions[:, [joint]], fps)[:, 0] < speed_mps)
+
+
+def ankle_angles(positions: np.ndarray, knee: int, ankle: int, toe: int) -> np.ndarray:
+    """(T,) the angle between the shank (knee to ankle) and the foot (ankle to toe) (rad)."""
+    shank, foot = unit(positions[:, ankle] - positions[:, knee]), unit(positions[:, toe] - positions[:, ankle])
+    return np.arccos(np.clip(np.sum(shank * foot, axis=-1), -1.0, 1.0))
+
+
+@dataclass(frozen=True)
+class FootLockStatistics:
+    """The clip-wide statistics `lock_feet` decides with, per leg (left, right). Each is a
+    percentile over the clip, so a change anywhere in it moves what every frame is locked to;
+    cosmo.generate --physics-check pins them at the first composition it judges, so that drawing a
+    later reference again leaves the frames it has accepted as they were."""
+
+    planted_z: tuple[tuple[float, float], tuple[float, float]]
+    """(ankle, toe) planted heights (m; planted_height over the trusted frames): a joint lower than
+    this plus the margin counts as low, and the ankle of a foot flat on the floor sits above it by
+    their difference."""
+    ankle_range_rad: tuple[tuple[float, float], tuple[float, float]]
+    """(1st, 99th) percentile of the shank-foot angle over every frame (ankle_angles): a re-solved
+    foot keeps within it."""
+
+    def to_dict(self) -> dict:
+        return {"planted_z": [list(p) for p in self.planted_z], "ankle_range_rad": [list(r) for r in self.ankle_range_rad]}
+
+    @classmethod
+    def from_dict(cls, d: object) -> FootLockStatistics:
+        """From `to_dict`'s form; a ValueError names what is missing or malformed."""
+        keys = ("planted_z", "ankle_range_rad")
+        if not isinstance(d, dict) or sorted(d) != sorted(keys):
+            raise ValueError(f"foot-lock statistics must be an object with exactly the keys {list(keys)}, got {d!r}")
+        values = {}
+        for key in keys:
+            a = np.asarray(d[key], dtype=np.float64) if isinstance(d[key], list) else None
+            if a is None or a.shape != (2, 2) or not np.all(np.isfinite(a)):
+                raise ValueError(f"foot-lock statistics {key!r} must be 2 legs x 2 finite numbers, got {d[key]!r}")
+            values[key] = tuple((float(x), float(y)) for x, y in a)
+        return cls(**values)
+
+
+def foot_lock_statistics(positions: np.ndarray, trusted: np.ndarray | None = None) -> FootLockStatistics:
+    """The statistics of `positions` (T, 21, 3) that lock_feet would compute (FootLockStatistics)."""
+    planted_z = tuple((planted_height(positions, ankle, trusted), planted_height(positions, toe, trusted)) for _, _, ankle, toe in LEGS)
+    ranges = []
+    for _, knee, ankle, toe in LEGS:
+        angle = ankle_angles(positions, knee, ankle, toe)
+        ranges.append((float(np.percentile(angle, 1.0)), float(np.percentile(angle, 99.0))))
+    return FootLockStatistics(planted_z, tuple(ranges))
 
 
 def runs(mask: np.ndarray) -> list[tuple[int, int]]:
@@ -220,7 +276,7 @@ def place_toe(ankle: np.ndarray, goal: np.ndarray, length: np.ndarray, min_z: np
 def lock_feet(positions: np.ndarray, fps: float, blend_frames: int = 4, lock_speed_mps: float = 1.5, min_frames: int = 3,
               clearance_m: float = 0.0, max_step_s: float = 1.0, max_foot_turn_rad: float = np.radians(20.0),
               trusted: np.ndarray | None = None, trusted_lock_speed_mps: float | None = None,
-              min_swing_s: float = 0.0) -> tuple[np.ndarray, dict]:  # fmt: skip
+              min_swing_s: float = 0.0, statistics: FootLockStatistics | None = None) -> tuple[np.ndarray, dict]:  # fmt: skip
     """Positions (T, 21, 3) with footprints held and swings re-aimed (module docstring), no foot
     joint below the floor (z = 0, or the end state's own height where that is lower), and, with
     `clearance_m`, toes at least that high at mid-swing between two footprints (swing_clearance).
@@ -237,8 +293,10 @@ def lock_feet(positions: np.ndarray, fps: float, blend_frames: int = 4, lock_spe
     joins a transition's footprint to a reference's a few centimetres away, the blend drags the
     planted foot across); the two runs are held as one footprint, at the trusted frames' position
     where it has some, instead of a hop between them (0: every gap is a step). Gaps within the
-    trusted frames are left as recorded."""
+    trusted frames are left as recorded. `statistics`: the clip-wide statistics to decide with
+    (FootLockStatistics; default this clip's own, foot_lock_statistics)."""
     out = np.asarray(positions, dtype=np.float64).copy()
+    stats = statistics if statistics is not None else foot_lock_statistics(out, trusted)
     max_gap = int(round(max_step_s * fps))
     summary = {}
     speed = lock_speed_mps
@@ -246,17 +304,17 @@ def lock_feet(positions: np.ndarray, fps: float, blend_frames: int = 4, lock_spe
         speed = np.where(trusted, trusted_lock_speed_mps, lock_speed_mps)
     bridge = int(np.ceil(min_swing_s * fps)) - 1  # gaps of fewer frames than a swing takes
     bridgeable = None if trusted is None else ~trusted
-    for hip, knee, ankle, toe in LEGS:
-        ankle_planted = bridge_short_gaps(planted(out, fps, ankle, speed, trusted=trusted), bridge, bridgeable)
-        toe_planted = bridge_short_gaps(planted(out, fps, toe, speed, trusted=trusted), bridge, bridgeable)
+    for leg, (hip, knee, ankle, toe) in enumerate(LEGS):
+        ankle_z, toe_z = stats.planted_z[leg]
+        ankle_planted = bridge_short_gaps(planted(out, fps, ankle, speed, ground_z=ankle_z), bridge, bridgeable)
+        toe_planted = bridge_short_gaps(planted(out, fps, toe, speed, ground_z=toe_z), bridge, bridgeable)
         a_off, a_locked = lock_offsets(out[:, ankle], ankle_planted, blend_frames, min_frames, max_gap, anchor=trusted)
         t_off, t_locked = lock_offsets(out[:, toe], toe_planted, blend_frames, min_frames, max_gap, anchor=trusted)
         summary[CANONICAL_JOINTS[ankle]] = int(a_locked.sum())
         summary[CANONICAL_JOINTS[toe]] = int(t_locked.sum())
         floor_z = min(0.0, out[0, toe, 2], out[-1, toe, 2])
         # the ankle of a foot flat on the floor sits above it by the foot's own planted heights
-        heights = trusted_rows(out, trusted)
-        ankle_floor_z = floor_z + max(np.percentile(heights[:, ankle, 2], 5.0) - np.percentile(heights[:, toe, 2], 5.0), 0.0)
+        ankle_floor_z = floor_z + max(ankle_z - toe_z, 0.0)
         ankle_floor_z = min(ankle_floor_z, out[0, ankle, 2], out[-1, ankle, 2])
         lift = np.full(len(out), floor_z)
         if clearance_m > 0:
@@ -271,9 +329,7 @@ def lock_feet(positions: np.ndarray, fps: float, blend_frames: int = 4, lock_spe
         if not moved.any():
             continue
         idx = np.flatnonzero(moved)
-        # the ankle bends no further than the generated motion bends it anywhere
-        generated = np.arccos(np.clip(np.sum(unit(out[:, ankle] - out[:, knee]) * unit(out[:, toe] - out[:, ankle]), axis=-1), -1.0, 1.0))
-        ankle_range = (float(np.percentile(generated, 1.0)), float(np.percentile(generated, 99.0)))
+        ankle_range = stats.ankle_range_rad[leg]  # the ankle bends no further than the generated motion bends it anywhere
         l1 = np.linalg.norm(out[idx, knee] - out[idx, hip], axis=-1)
         l2 = np.linalg.norm(out[idx, ankle] - out[idx, knee], axis=-1)
         l3 = np.linalg.norm(out[idx, toe] - out[idx, ankle], axis=-1)

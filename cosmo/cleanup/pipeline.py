@@ -7,7 +7,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from cosmo.cleanup.bones import bone_length_std_mm, end_state_lengths, project_bone_lengths, project_keeping_feet
-from cosmo.cleanup.foot_lock import lock_feet
+from cosmo.cleanup.foot_lock import FootLockStatistics, foot_lock_statistics, lock_feet
 from cosmo.cleanup.seams import inertialize_seams
 from cosmo.cleanup.smoothing import low_pass
 from cosmo.cleanup.trunk import interpolate_trunks
@@ -115,11 +115,14 @@ def inertialize_with_context(positions: np.ndarray, seams: list[int], blend_fram
 
 
 def clean_up(positions: np.ndarray, fps: float, seams: list[int], config: CleanupConfig,
-             context_w: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, dict]:  # fmt: skip
+             context_w: tuple[np.ndarray, np.ndarray] | None = None,
+             foot_statistics: FootLockStatistics | None = None) -> tuple[np.ndarray, dict]:  # fmt: skip
     """(T, 21, 3) composed positions -> cleaned positions and a record for the clip's meta.
 
     seams: the first frame of every piece after the first (frames k-1 | k meet). context_w: the
-    recorded frames before s_0 and after s_L (state_context), for the seams next to them."""
+    recorded frames before s_0 and after s_L (state_context), for the seams next to them.
+    foot_statistics: the foot lock's clip-wide statistics (default this composition's own); the
+    ones used are in the record's "foot_statistics"."""
     out = np.asarray(positions, dtype=np.float64)
     record: dict = {"config": asdict(config), "bone_length_std_mm_before": bone_length_std_mm(out)}
     if config.warp:
@@ -137,10 +140,13 @@ def clean_up(positions: np.ndarray, fps: float, seams: list[int], config: Cleanu
         trusted = np.ones(len(out), dtype=bool)  # the reference pieces: every frame outside the transitions
         for first, end in transition_spans(seams, len(out)):
             trusted[first:end] = False
+        stats = foot_statistics if foot_statistics is not None else foot_lock_statistics(out, trusted)
         out, locked = lock_feet(out, fps, config.foot_blend_frames, config.lock_speed_mps, config.min_lock_frames, config.clearance_m,
                                 trusted=trusted, trusted_lock_speed_mps=config.reference_lock_speed_mps,
-                                min_swing_s=config.min_swing_s)  # fmt: skip
+                                min_swing_s=config.min_swing_s, statistics=stats)  # fmt: skip
         record["locked_frames"] = locked
+        record["foot_statistics"] = stats.to_dict()
+        record["foot_statistics_source"] = "this composition" if foot_statistics is None else "given (pinned)"
     if config.smooth:
         out = low_pass(out, fps, config.cutoff_hz)
         if config.bones:  # the filter is not length-preserving: back onto the skeleton

@@ -27,18 +27,30 @@ def joint_speed(positions: np.ndarray, fps: float) -> np.ndarray:
     return np.linalg.norm(vel, axis=-1)
 
 
+def planted_heights(positions: np.ndarray) -> np.ndarray:
+    """(2, 2) each foot joint's planted height (m): its 5th-percentile z over the clip; rows left,
+    right, columns as FOOT_JOINTS lists them (ankle, toe)."""
+    return np.array([[float(np.percentile(positions[:, j, 2], 5.0)) for j in joints] for joints in FOOT_JOINTS.values()])
+
+
 def foot_contacts(
     positions: np.ndarray,
     fps: float,
     height_margin_m: float = HEIGHT_MARGIN_M,
     speed_mps: float = SPEED_MPS,
+    planted_z: np.ndarray | None = None,
 ) -> np.ndarray:
-    """(T, 2) bool: left, right foot contact."""
+    """(T, 2) bool: left, right foot contact. `planted_z` (2, 2): the planted heights to measure
+    "low" from (planted_heights' layout), default the clip's own: a clip-wide percentile, so a
+    change anywhere in the clip can move every frame's labels (cosmo.generate --physics-check
+    pins them at the first composition it judges)."""
     speed = joint_speed(positions, fps)
+    planted = planted_heights(positions) if planted_z is None else np.asarray(planted_z, dtype=np.float64)
+    if planted.shape != (2, 2) or not np.all(np.isfinite(planted)):
+        raise ValueError(f"planted_z must be (2, 2) finite heights (left, right x ankle, toe), got {planted.tolist()}")
     out = np.zeros((positions.shape[0], 2), dtype=bool)
     for side, joints in enumerate(FOOT_JOINTS.values()):
-        for j in joints:
+        for k, j in enumerate(joints):
             z = positions[:, j, 2]
-            planted = np.percentile(z, 5.0)
-            out[:, side] |= (z < planted + height_margin_m) & (speed[:, j] < speed_mps)
+            out[:, side] |= (z < planted[side, k] + height_margin_m) & (speed[:, j] < speed_mps)
     return out

@@ -1,6 +1,7 @@
 """`retarget_clip`: a clip's joint positions -> the humanoid's qpos/qvel (clip.meta["retarget"]).
 
-Steps: targets (scale about the first-frame ground-projected pelvis, degenerate bones fixed) ->
+Steps: targets (scale about the first-frame ground-projected pelvis, degenerate bones fixed; the
+clip-wide statistics from the clip, or pinned by its meta: sim.retarget.statistics) ->
 per-frame IK, warm-started, to convergence (sim.retarget.ik) -> hinges clipped into range (the
 limits are QP bounds, so this only removes solver round-off) -> toes flat on the ground at
 push-off (sim.retarget.toes; optionally eased back after lift-off) -> ground correction
@@ -28,16 +29,8 @@ from sim.retarget.errors import RetargetError
 from sim.retarget.ground import ground_offset
 from sim.retarget.ik import IKSolver, IKStats
 from sim.retarget.kinematics import body_positions, foot_lowest_z, rest_body_positions
-from sim.retarget.targets import (
-    TargetFrame,
-    clip_scale,
-    degenerate_joints,
-    foot_pitch_offsets,
-    ground_origin,
-    heading_yaw,
-    make_targets,
-    stance_weights,
-)
+from sim.retarget.statistics import PINNED_KEY, ClipStatistics, clip_statistics, pinned_statistics
+from sim.retarget.targets import TargetFrame, ground_origin, heading_yaw, make_targets, stance_weights
 from sim.retarget.toes import flatten_toes
 from sim.retarget.velocity import qvel_from_qpos
 
@@ -87,16 +80,19 @@ def clip_contacts(clip: Clip, pos_w: np.ndarray) -> tuple[np.ndarray, str]:
 
 
 def initial_targets(
-    pos_w: np.ndarray, rest_w: np.ndarray, config: RetargetConfig, contacts: np.ndarray
-) -> tuple[TargetFrame, np.ndarray]:
+    pos_w: np.ndarray, rest_w: np.ndarray, config: RetargetConfig, contacts: np.ndarray,
+    statistics: ClipStatistics | None = None,
+) -> tuple[TargetFrame, np.ndarray]:  # fmt: skip
     """The IK targets before the ground correction (sim.retarget.targets), and how they were made.
-    `contacts` (T, 2): the clip's foot contacts (they anchor the "humanoid" legs' planted feet)."""
+    `contacts` (T, 2): the clip's foot contacts (they anchor the "humanoid" legs' planted feet).
+    `statistics`: the clip-wide statistics to use (sim.retarget.statistics); default the clip's own."""
+    stats = statistics if statistics is not None else clip_statistics(pos_w, rest_w, config)
     frame = TargetFrame(
-        scale=clip_scale(pos_w, rest_w, config.scale_from),
+        scale=stats.scale,
         origin_w=ground_origin(pos_w),
-        degenerate_joints=degenerate_joints(pos_w, rest_w, config.degenerate_bone_fraction),
+        degenerate_joints=stats.degenerate_joints,
         proportions=config.proportions,
-        foot_pitch_offset_rad=foot_pitch_offsets(pos_w, rest_w) if config.proportions != "source" else (0.0, 0.0),
+        foot_pitch_offset_rad=stats.foot_pitch_offset_rad,
         ground_offset_m=None,
         stance_weight=(
             stance_weights(contacts, config.stance_dilate_frames, config.stance_sigma_frames)
@@ -120,7 +116,8 @@ def retarget_clip(
     rest_w = rest_body_positions(model)
 
     contacts, contacts_source = clip_contacts(clip, pos)
-    frame, targets = initial_targets(pos, rest_w, config, contacts)
+    pinned = pinned_statistics(clip.meta, config)
+    frame, targets = initial_targets(pos, rest_w, config, contacts, pinned)
 
     solver = IKSolver(model, config)
     qpos = solver.solve_sequence(targets, heading_yaw(targets[0]), progress)
@@ -153,6 +150,7 @@ def retarget_clip(
         "config": config.to_dict(),
         "targets": frame.to_dict(),
         "contacts_source": contacts_source,
+        "statistics_source": f"clip meta[{PINNED_KEY!r}]" if pinned is not None else "the clip",
         "residual_mean_mm": float(1e3 * residual.mean()),
         "residual_max_mm": float(1e3 * residual.max()),
         "residual_per_body_mm": [float(x) for x in 1e3 * residual.mean(axis=0)],

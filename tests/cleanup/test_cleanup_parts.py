@@ -8,7 +8,18 @@ import pytest
 from benchmarks.generation_metrics import jerk_mm
 from cosmo.cleanup import CleanupConfig, clean_up
 from cosmo.cleanup.bones import bone_length_std_mm, bone_lengths, end_state_lengths, project_bone_lengths
-from cosmo.cleanup.foot_lock import LEGS, bridge_short_gaps, lock_feet, lock_offsets, place_toe, runs, swing_clearance, two_bone_ik
+from cosmo.cleanup.foot_lock import (
+    LEGS,
+    FootLockStatistics,
+    bridge_short_gaps,
+    foot_lock_statistics,
+    lock_feet,
+    lock_offsets,
+    place_toe,
+    runs,
+    swing_clearance,
+    two_bone_ik,
+)
 from cosmo.cleanup.seams import decay_curve, inertialize_seam
 from cosmo.cleanup.smoothing import low_pass
 from cosmo.data.dataset import load_dataset
@@ -303,3 +314,29 @@ def test_the_states_seams_continue_their_recorded_velocity(walk) -> None:
     assert np.abs((without[1] - without[0]) - recorded_v0).max() > 0.03
     assert np.abs((with_ctx[-1] - with_ctx[-2]) - recorded_vl).max() < 0.005
     np.testing.assert_array_equal(with_ctx[31:69], clip[31:69])  # the reference between is kept
+
+
+def test_pinned_foot_lock_statistics_keep_a_late_change_from_moving_the_first_frames(walk) -> None:
+    """The foot lock's planted heights are percentiles over the clip: sinking the last 80 frames 4 cm
+    moves the lock of frames a second before them. With the statistics pinned, only the frames near
+    the change move (a step's swing is re-aimed at most max_step_s = 1 s ahead)."""
+    sunk = walk.copy()
+    sunk[120:-1, :, 2] -= 0.04
+    own = foot_lock_statistics(walk)
+    assert FootLockStatistics.from_dict(own.to_dict()) == own
+    plain, _ = lock_feet(walk, 30.0, clearance_m=0.06)
+    pinned_plain, _ = lock_feet(walk, 30.0, clearance_m=0.06, statistics=own)
+    np.testing.assert_array_equal(pinned_plain, plain)  # its own statistics: the same to the bit
+    moved, _ = lock_feet(sunk, 30.0, clearance_m=0.06)
+    pinned, _ = lock_feet(sunk, 30.0, clearance_m=0.06, statistics=own)
+    early = slice(0, 120 - 35)
+    assert np.abs(moved[early] - plain[early]).max() > 0.01
+    np.testing.assert_array_equal(pinned[early], plain[early])
+
+
+@pytest.mark.parametrize("bad", [{"planted_z": [[0.0, 0.0]], "ankle_range_rad": [[0, 1], [0, 1]]},
+                                 {"planted_z": [[0.0, 0.0], [0.0, float("nan")]], "ankle_range_rad": [[0, 1], [0, 1]]},
+                                 {"planted_z": [[0.0, 0.0], [0.0, 0.0]]}, "x"])  # fmt: skip
+def test_malformed_foot_lock_statistics_are_an_error_that_names_them(bad) -> None:
+    with pytest.raises(ValueError, match="foot-lock statistics"):
+        FootLockStatistics.from_dict(bad)

@@ -1,6 +1,7 @@
 import numpy as np
+import pytest
 
-from cosmo.data.contacts import foot_contacts
+from cosmo.data.contacts import foot_contacts, planted_heights
 from cosmo.data.skeletons import JOINT_INDEX
 
 
@@ -38,3 +39,18 @@ def test_real_walk_alternates_feet(bandai_dir):
     assert (~c).all(axis=1).mean() < 0.1
     switches = np.abs(np.diff(c[:, 0].astype(int))).sum()
     assert switches >= 4
+
+
+def test_pinned_planted_heights_keep_a_late_change_from_relabelling_the_first_frames(bandai_dir):
+    from cosmo.data.loader import load_motion
+
+    pos = load_motion(bandai_dir / "dataset-2_walk_normal_001.bvh").positions[:200].astype(np.float64)
+    sunk = pos.copy()
+    sunk[120:, :, 2] -= 0.04  # the clip's end 4 cm lower: every percentile drops
+    own = planted_heights(pos)
+    np.testing.assert_array_equal(foot_contacts(pos, 30.0, planted_z=own), foot_contacts(pos, 30.0))
+    early = slice(0, 118)
+    assert (foot_contacts(sunk, 30.0)[early] != foot_contacts(pos, 30.0)[early]).any()
+    np.testing.assert_array_equal(foot_contacts(sunk, 30.0, planted_z=own)[early], foot_contacts(pos, 30.0)[early])
+    with pytest.raises(ValueError, match=r"planted_z must be \(2, 2\)"):
+        foot_contacts(pos, 30.0, planted_z=np.zeros(2))
