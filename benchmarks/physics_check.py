@@ -8,7 +8,7 @@ over the whole clip by the selecting tracker and, when --judge is given, by anot
 took no part in the selection (the independent figure: a clip chosen by one policy may suit that
 policy alone). The pairs are the demo's and benchmarks/phase_retrieval.py's held-out walk pairs.
 
-    python benchmarks/physics_check.py [--pairs 6] [--seeds 2] [--candidates 16] [--judge RUN]
+    python benchmarks/physics_check.py [--pairs 6] [--seeds 2] [--candidates 16] [--backtracks 3] [--judge RUN]
 """
 
 from __future__ import annotations
@@ -34,7 +34,8 @@ def judged(judges: dict, clip) -> dict:
     return {name: judge.verdict(clip).frames_tracked for name, judge in judges.items()}
 
 
-def run(pairs: list[tuple[str, str]], seeds: int, candidates: int, tracker: Path, judge: Path | None, data: Path, models: Path) -> dict:
+def run(pairs: list[tuple[str, str]], seeds: int, candidates: int, backtracks: int, tracker: Path, judge: Path | None, data: Path,
+        models: Path) -> dict:  # fmt: skip
     from imitation.judge import TrackerJudge
 
     judges = {"selecting": TrackerJudge(tracker)}
@@ -46,13 +47,14 @@ def run(pairs: list[tuple[str, str]], seeds: int, candidates: int, tracker: Path
         t0 = time.perf_counter()
         plain = generate(base)
         t1 = time.perf_counter()
-        checked = generate(GenerateConfig(**{**vars(base), "physics_check": tracker, "candidates": candidates}))
+        checked = generate(GenerateConfig(**{**vars(base), "physics_check": tracker, "candidates": candidates, "backtracks": backtracks}))
         t2 = time.perf_counter()
         record = checked.meta["physics_check"]
         clips.append({
             "variant": label, "start": start, "end": end, "seed": seed, "frames": plain.n_frames - 1,
             "plain": judged(judges, plain), "checked": judged(judges, checked),
             "check_passed": record["passed"], "draws": [r["draws"] for r in record["references"]],
+            "given_up": [bool(r.get("backtrack", False)) for r in record["references"]],
             "seconds": {"plain": t1 - t0, "checked": t2 - t1},
         })  # fmt: skip
         print(label, start, end, seed, clips[-1]["plain"], clips[-1]["checked"], clips[-1]["draws"], flush=True)
@@ -70,8 +72,14 @@ def run(pairs: list[tuple[str, str]], seeds: int, candidates: int, tracker: Path
                 for name in judges
             }
             summary[label][row]["seconds_per_clip"] = float(np.mean([c["seconds"][row] for c in mine]))
-    return {"tracker": str(tracker), "judge": None if judge is None else str(judge), "candidates": candidates,
+    return {"tracker": str(tracker), "judge": None if judge is None else str(judge), "candidates": candidates, "backtracks": backtracks,
             "pairs": pairs, "seeds": seeds, "clips": clips, "summary": summary}  # fmt: skip
+
+
+def draws(clip: dict) -> str:
+    """The draws of each reference visit, '*' marking one given up (a backtrack)."""
+    given_up = clip.get("given_up", [False] * len(clip["draws"]))
+    return "[" + ", ".join(f"{d}*" if g else str(d) for d, g in zip(clip["draws"], given_up)) + "]"
 
 
 def markdown(r: dict) -> str:
@@ -79,7 +87,7 @@ def markdown(r: dict) -> str:
     names = {"selecting": f"selecting tracker ({r['tracker']})", "independent": f"independent judge ({r['judge']})"}
     lines = ["# Rejection sampling by a physics tracker (`--physics-check`)", "", provenance(r) + ".", "",
              f"{len(r['clips']) // len(VARIANTS)} compositions per variant ({len(r['pairs'])} pairs x {r['seeds']} seeds: the demo's pair first, then held-out walk pairs), "
-             f"480 frames each; --candidates {r['candidates']}. Each clip judged from frame 0 over the whole clip "
+             f"480 frames each; --candidates {r['candidates']} --backtracks {r['backtracks']}. Each clip judged from frame 0 over the whole clip "
              "(deterministic policy, early termination as in training).", ""]  # fmt: skip
     lines += table_head("generator", "judge", "mean frames tracked (of 479)", "past the first reference (150)", "whole clip", "generation (s)")
     for variant, _ in VARIANTS:
@@ -88,11 +96,12 @@ def markdown(r: dict) -> str:
             for j in judges:
                 lines.append(f"| {variant}, {how} | {names[j]} | {s[j]['mean_frames_tracked']:.0f} | {s[j]['past_first_reference']:.0%} | "
                              f"{s[j]['whole_clip']:.0%} | {s['seconds_per_clip']:.1f} |")  # fmt: skip
-    lines += ["", "Per clip (frames tracked by the selecting tracker, plain -> checked; draws per reference checked):", ""]
+    lines += ["", "Per clip (frames tracked by the selecting tracker, plain -> checked; draws of each reference in the order "
+              "they were made, * where none passed and the reference before was given up and drawn again):", ""]  # fmt: skip
     lines += table_head("generator", "start", "end", "seed", "no check", "checked", "draws", "check passed")
     for c in r["clips"]:
         lines.append(f"| {c['variant']} | {c['start']} | {c['end']} | {c['seed']} | {c['plain']['selecting']} | {c['checked']['selecting']} | "
-                     f"{c['draws']} | {'yes' if c['check_passed'] else 'no'} |")  # fmt: skip
+                     f"{draws(c)} | {'yes' if c['check_passed'] else 'no'} |")  # fmt: skip
     return "\n".join(lines)
 
 
@@ -106,11 +115,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seeds", type=int, default=2)
     p.add_argument("--pair-seed", type=int, default=1)
     p.add_argument("--candidates", type=int, default=16)
+    p.add_argument("--backtracks", type=int, default=GenerateConfig.backtracks, help="cosmo.generate --backtracks")
     p.add_argument("--out", type=Path, default=RESULTS)
     args = p.parse_args(argv)
     t0 = time.perf_counter()
     pairs = [DEMO_PAIR, *draw_pairs(load_dataset(args.data), args.pairs, seed=args.pair_seed)]
-    record = {**header(), **run(pairs, args.seeds, args.candidates, args.tracker, args.judge, args.data, args.models)}
+    record = {**header(), **run(pairs, args.seeds, args.candidates, args.backtracks, args.tracker, args.judge, args.data, args.models)}
     record["seconds"] = time.perf_counter() - t0
     publish("physics_check", record, markdown(record), args.out)
     return 0
