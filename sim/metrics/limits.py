@@ -35,6 +35,7 @@ from sim.retarget.config import RetargetConfig
 from sim.retarget.ik import IKSolver
 from sim.retarget.kinematics import rest_body_positions
 from sim.retarget.pipeline import check_positions, initial_targets
+from sim.retarget.statistics import ClipStatistics
 from sim.retarget.targets import heading_yaw, make_targets
 
 #: An excess up to this counts as within range: the posture regulariser and round-off of an
@@ -104,12 +105,14 @@ def summarize_excess(excess: np.ndarray, names: tuple[str, ...], tolerance_deg: 
 
 
 def unconstrained_fit(
-    positions_w: np.ndarray, contacts: np.ndarray, model: mujoco.MjModel, config: RetargetConfig = RetargetConfig()
-) -> np.ndarray:
-    """(T, nq) the IK fit of the clip's positions with no hinge bound or clip (module docstring)."""
+    positions_w: np.ndarray, contacts: np.ndarray, model: mujoco.MjModel, config: RetargetConfig = RetargetConfig(),
+    statistics: ClipStatistics | None = None,
+) -> np.ndarray:  # fmt: skip
+    """(T, nq) the IK fit of the clip's positions with no hinge bound or clip (module docstring);
+    `statistics`: the clip-wide ones a clip pins (sim.retarget.statistics), default its own."""
     pos = check_positions(positions_w)
     rest_w = rest_body_positions(model)
-    frame, _ = initial_targets(pos, rest_w, config, contacts)
+    frame, _ = initial_targets(pos, rest_w, config, contacts, statistics)
     targets = make_targets(pos, rest_w, frame, knees_flexion_only=False)
     bounded = IKSolver(model, config).solve_sequence(targets, heading_yaw(targets[0]))
     free = IKSolver(model, config, joint_limits=False)
@@ -123,13 +126,13 @@ def unconstrained_fit(
 
 def limit_demand(
     positions_w: np.ndarray, contacts: np.ndarray, model: mujoco.MjModel | None = None,
-    tolerance_deg: float = DEMAND_TOLERANCE_DEG,
+    tolerance_deg: float = DEMAND_TOLERANCE_DEG, statistics: ClipStatistics | None = None,
 ) -> LimitDemand:  # fmt: skip
     """How far the clip's motion (positions (T, 21, 3), foot contacts (T, 2)) asks the humanoid's
-    hinges beyond their ranges, before any bound or clip."""
+    hinges beyond their ranges, before any bound or clip (`statistics`: as unconstrained_fit)."""
     if model is None:
         model = humanoid.load_model(scene=True)
-    qpos = unconstrained_fit(positions_w, contacts, model)
+    qpos = unconstrained_fit(positions_w, contacts, model, statistics=statistics)
     angles, ranges = hinge_positions(model, qpos)
     return summarize_excess(excess_deg(angles, ranges), limited_hinge_names(model), tolerance_deg)
 

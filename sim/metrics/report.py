@@ -15,7 +15,9 @@ from sim.metrics.fidelity import fidelity, stance_slide_mm
 from sim.metrics.humanoid import foot_geom_samples, hinge_positions, ik_residual_mm, joint_limit_violation
 from sim.metrics.kinematic import HEIGHT_TOLERANCE_M, NEAR_GROUND_M, SKATE_SPEED_MPS, joint_metrics, point_metrics
 from sim.metrics.limits import limit_demand
+from sim.retarget.config import RetargetConfig
 from sim.retarget.kinematics import body_positions, rest_body_positions
+from sim.retarget.statistics import pinned_statistics
 from sim.retarget.targets import make_targets, target_frame_from_meta
 
 #: Humanoid foot geoms are in stance when their lowest point is within this of the ground in both
@@ -93,7 +95,7 @@ def clip_metrics(clip: Clip, config: MetricsConfig = MetricsConfig(), model: muj
     h["source_stance_slide_mm"] = stance_slide_mm(source_w, contacts)
     h["stance_slide_mm"] = stance_slide_mm(body_w, contacts)
     if config.limit_demand:
-        demand = limit_demand(source_w, contacts, model)
+        demand = limit_demand(source_w, contacts, model, statistics=pinned_statistics(clip.meta, RetargetConfig()))
         h["limit_demand"] = demand.to_dict()
         h["limit_demand_fraction"] = demand.fraction
         h["limit_demand_max_deg"] = demand.max_excess_deg

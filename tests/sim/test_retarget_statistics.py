@@ -77,3 +77,14 @@ def test_a_malformed_pin_is_an_error_that_names_it(walks, model, pinned, message
     walk, _ = walks
     with pytest.raises(RetargetError, match=message):
         retarget_clip(replace(walk, meta={PINNED_KEY: pinned}), model=model)
+
+
+def test_the_limit_demand_fit_uses_the_pinned_statistics_too(walks, model, rest) -> None:
+    from sim.metrics.limits import unconstrained_fit
+
+    walk, _ = walks
+    pos = walk.positions.astype(np.float64)
+    own = clip_statistics(pos, rest, RetargetConfig())
+    np.testing.assert_array_equal(unconstrained_fit(pos, walk.contacts, model, statistics=own), unconstrained_fit(pos, walk.contacts, model))
+    turned = ClipStatistics(own.scale, own.degenerate_joints, (own.foot_pitch_offset_rad[0] + 0.2, own.foot_pitch_offset_rad[1]))
+    assert not np.array_equal(unconstrained_fit(pos, walk.contacts, model, statistics=turned), unconstrained_fit(pos, walk.contacts, model))
