@@ -693,8 +693,9 @@ def compose(
     transition: a gap filler (the global network, a baseline) or "copy-paste" (real
     frames of the neighbouring references' clips with hard cuts).
     check: with it, each reference is drawn again (up to check.candidates times) until the check
-    passes the motion up to the end of that reference (Composer.checked); its record is in
-    meta["physics_check"].
+    passes the motion up to the end of that reference, an accepted one given up and drawn again (up
+    to check.backtracks times in all) when no draw of the next passes (Composer.checked); its record
+    is in meta["physics_check"].
     """
     composer = Composer(start, end, path, bank, local, transition, cfg, seed, style_window)
     rng = np.random.default_rng(seed)
