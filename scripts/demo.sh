@@ -5,7 +5,8 @@
 # with the shipped general tracker (zero-shot), fine-tune the tracker on it (COSMO_DEMO_FINETUNE
 # samples, default 500k, about 11 min here; 0 to skip) and write a video of the simulated humanoid beside the
 # reference. The generation draws each reference again until the shipped tracker performs the clip up
-# to that reference's end (--physics-check; the zero-shot figure is therefore not independent of it).
+# to that reference's end, giving up an accepted one when no draw of the next passes (--physics-check,
+# --backtracks 3 by default; the zero-shot figure is therefore not independent of it).
 # Outputs go to out/ (COSMO_OUT overrides); the fine-tuned policy to runs/demo.
 set -euo pipefail
 repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -27,7 +28,8 @@ else
   data=()
 fi
 echo "[demo] 2/6 generating a 480-frame COSMO sequence between two held-out states, each reference drawn"
-echo "       again (up to 64 times) until the shipped tracker performs the clip to its end (--physics-check)"
+echo "       again (up to 64 times, an accepted one again when no next draw passes) until the shipped tracker"
+echo "       performs the clip to its end (--physics-check; 4-5 min)"
 $py -m cosmo.generate "${data[@]}" --models models \
     --start dataset-2_walk_normal_004:30 --end dataset-2_walk_active_004:60 --refs 3 --seed 0 \
     --physics-check models/tracker --candidates 64 --out "$out/generated.npz"
