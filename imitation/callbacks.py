@@ -174,6 +174,27 @@ class WallClockLimit(BaseCallback):
         return True
 
 
+class EvaluateAtStart(BaseCallback):
+    """Runs `evaluation` (the run's EvalCallback) once before the first rollout (put it after the
+    EvalCallback in the list). For a fine-tune (--init) its best/ then starts as the policy it was
+    initialised from, and only a policy that evaluates better replaces it: a fine-tune's first
+    updates can unlearn (on the demo's clip the shipped tracker tracks every frame, 0.696, and its
+    fine-tune's first evaluation, at 20k samples, 36 % of them), and its best is never worse than
+    where it started. When that evaluation already stops the training (the target return met:
+    LearningCurveWriter), the training stops at its first step."""
+
+    def __init__(self, evaluation: EvalCallback) -> None:
+        super().__init__()
+        self.evaluation = evaluation
+        self.proceed = True
+
+    def _on_training_start(self) -> None:
+        self.proceed = bool(self.evaluation._on_step())  # n_calls is 0: an evaluation is due
+
+    def _on_step(self) -> bool:
+        return self.proceed
+
+
 class SaveVecNormalize(BaseCallback):
     """Saves the training VecNormalize statistics (use as EvalCallback's callback_on_new_best, so
     best/best_model.zip gets the observation normalisation it was evaluated with)."""

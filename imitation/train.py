@@ -33,7 +33,15 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecNormalize
 from cosmo.data.clip import load_clip, save_clip
 from cosmo.data.errors import ClipFormatError
 from cosmo.dataclass_cli import add_arguments, flatten, from_dict, given_options, merge, to_dict
-from imitation.callbacks import LearningCurveWriter, SaveVecNormalize, TrainingEpisodeStats, UpdateThreads, WallClockLimit, best_eval_return
+from imitation.callbacks import (
+    EvaluateAtStart,
+    LearningCurveWriter,
+    SaveVecNormalize,
+    TrainingEpisodeStats,
+    UpdateThreads,
+    WallClockLimit,
+    best_eval_return,
+)
 from imitation.clip_source import ensure_retargeted, file_sha256
 from imitation.config import EnvConfig, TrainConfig
 from imitation.env import TrackingEnv
@@ -382,6 +390,8 @@ def train(config: TrainConfig, overrides: dict | None = None) -> RunFolder:
                 save_vecnormalize=True,
             ),
             eval_callback,
+            # a fine-tune's best/ starts as its init (EvaluateAtStart); a resumed run has its best already
+            *([EvaluateAtStart(eval_callback)] if config.init is not None and latest is None else []),
             *([clock] if clock is not None else []),
         ]
     )

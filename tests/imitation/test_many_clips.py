@@ -223,6 +223,12 @@ def test_train_on_three_clips_evaluate_resume_and_fine_tune(small_dataset_path: 
                        "--envs", "1", "--eval-every", "128", "--no-progress-bar", "--no-tensorboard"]) == 0  # fmt: skip
     tuned_config, _ = read_run_config(RunFolder(tuned))
     assert tuned_config.ppo.policy_layers == (64, 64) and tuned_config.init == out.resolve()
+    # its first evaluation is of the init itself, before any update, so its best/ is never worse than the init
+    first, *later = read_curve(tuned / "learning_curve.csv")
+    assert first["samples"] == 0 and later and later[0]["samples"] > 0
+    assert first["eval_normalized_return"] == pytest.approx(result["summary"]["normalized_return"], rel=1e-4)  # (float32 rewards)
+    best = evaluate(tuned, EvalConfig(clip=one, episodes=1, model="best"))
+    assert best["summary"]["normalized_return"] == pytest.approx(max(r["eval_normalized_return"] for r in (first, *later)), rel=1e-4)
     # exported, the fine-tune carries its whole history: the init's samples and curve, then its own
     exported = export_policy(tuned, tmp_path / "tuned_export")
     assert trained_samples(exported / "final_model.zip") == trained_samples(run.final_model) + trained_samples(tuned / "final_model.zip")
