@@ -2,19 +2,24 @@
 # The end-to-end demo: set up; build the dataset from real mocap (when ../shared/mocap or
 # COSMO_MOCAP has it; otherwise the reference bank shipped in models/bank is used); generate a COSMO sequence with
 # the shipped weights; retarget it onto the humanoid; print its plausibility metrics; track it
-# with the shipped general tracker (zero-shot), fine-tune the tracker on it (COSMO_DEMO_FINETUNE
-# samples, default 500k, about 11 min here; 0 to skip) and write a video of the simulated humanoid beside the
-# reference. The generation draws each reference again until the shipped tracker performs the clip up
+# with the shipped general tracker (zero-shot); fine-tune the tracker on it when that does not
+# perform the whole clip (COSMO_DEMO_FINETUNE: "auto", the default, 500k samples then, 10-20 min
+# here; a number of samples to fine-tune anyway; 0 never); and write a video of the simulated humanoid
+# beside the reference (the fine-tune's best evaluation, or the shipped tracker's). The generation draws each reference again until the shipped tracker performs the clip up
 # to that reference's end, giving up an accepted one when no draw of the next passes (--physics-check,
 # --backtracks 3 by default; the zero-shot figure is therefore not independent of it).
 # Outputs go to out/ (COSMO_OUT overrides); the fine-tuned policy to runs/demo.
 set -euo pipefail
 repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+finetune="${COSMO_DEMO_FINETUNE:-auto}"
+case "$finetune" in
+  auto) ;;
+  '' | *[!0-9]*) echo "COSMO_DEMO_FINETUNE must be auto, 0 or a number of samples, got '$finetune'" >&2; exit 2 ;;
+esac
 bash "$repo/scripts/setup.sh"
 cd "$repo"
 mocap="${COSMO_MOCAP:-$repo/../shared/mocap}"
 out="${COSMO_OUT:-$repo/out}"
-finetune="${COSMO_DEMO_FINETUNE:-500000}"
 export MUJOCO_GL="${MUJOCO_GL:-egl}"
 py=.venv/bin/python
 mkdir -p "$out" data
@@ -39,12 +44,20 @@ echo "[demo] 4/6 plausibility metrics"
 $py -m sim.metrics "$out/generated_qpos.npz" --json "$out/generated_metrics.json"
 echo "[demo] 5/6 tracking it with the shipped general tracker (models/tracker), zero-shot"
 $py -m imitation.evaluate models/tracker --clip "$out/generated_qpos.npz" --episodes 1 --json "$out/tracker_eval.json"
+if [ "$finetune" = auto ]; then
+  if $py -c 'import json, sys; sys.exit(json.load(open(sys.argv[1]))["summary"]["success_rate"] < 1.0)' "$out/tracker_eval.json"; then
+    echo "[demo]     the shipped tracker performs the whole clip zero-shot: no fine-tune (COSMO_DEMO_FINETUNE=500000 runs one)"
+    finetune=0
+  else
+    finetune=500000
+  fi
+fi
 if [ "$finetune" -gt 0 ]; then
   echo "[demo] 6/6 fine-tuning the tracker on the clip ($finetune samples), then the video (policy left, reference right)"
   rm -rf runs/demo
   $py -m imitation.train --clip "$out/generated_qpos.npz" --init models/tracker --timesteps "$finetune" --out runs/demo \
       --seed 0 --no-progress-bar
-  # the best of the fine-tune's frame-0 evaluations (every 20k samples), as the run's best/ keeps it
+  # the best of the fine-tune's frame-0 evaluations (at 0 samples, the shipped tracker, then every 20k), as its best/ keeps it
   $py -m imitation.evaluate runs/demo --model best --episodes 1 --video "$out/demo.mp4" --json "$out/demo_eval.json"
 else
   echo "[demo] 6/6 the video of the tracker on the clip (policy left, reference right)"
