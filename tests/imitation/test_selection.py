@@ -6,6 +6,7 @@ import json
 import shutil
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from imitation.callbacks import read_curve
@@ -95,7 +96,9 @@ def test_an_exported_checkpoint_keeps_its_history_up_to_its_samples(tiny_recipe:
     export = export_policy(mirror.root, tmp_path / "export", files=mirror.checkpoint_files(512))
     rows = read_curve(export / "learning_curve.csv")
     assert trained_samples(export / "final_model.zip") == 1024 and rows[-1]["samples"] == 1024
-    assert rows == read_curve(export_policy(mirror.root, tmp_path / "again") / "learning_curve.csv")  # the final's curve ends there too
+    # the final's curve ends there too (its rows compared NaN-aware: the mirror fine-tune's evaluation of its init, at
+    # 0 samples of its own, has no training episodes to summarise)
+    np.testing.assert_equal(rows, read_curve(export_policy(mirror.root, tmp_path / "again") / "learning_curve.csv"))
     for src, dst in zip(mirror.checkpoint_files(512), mirror.checkpoint_files(256), strict=True):
         shutil.copy2(src, dst)
     (mirror.checkpoints / "rl_model_vecnormalize_256_steps.pkl").unlink()
