@@ -177,7 +177,8 @@ class WallClockLimit(BaseCallback):
 class EvaluateAtStart(BaseCallback):
     """Runs `evaluation` (the run's EvalCallback) once before the first rollout (put it after the
     EvalCallback in the list). For a fine-tune (--init) its best/ then starts as the policy it was
-    initialised from, and only a policy that evaluates better replaces it: a fine-tune's first
+    initialised from (its weights, and its observation normalisation with the first reset's
+    observations in it), and only a policy that evaluates better replaces it: a fine-tune's first
     updates can unlearn (on the demo's clip the shipped tracker tracks every frame, 0.696, and its
     fine-tune's first evaluation, at 20k samples, 36 % of them), and its best is never worse than
     where it started. When that evaluation already stops the training (the target return met:
