@@ -248,6 +248,13 @@ class GenerateConfig:
     """With --physics-check: how many times in all an accepted reference may be given up and drawn again because no
     draw of the next one passes (the accepted one's end may be what no next draw can follow: on the demo's pair, all
     64 draws of R_2 fell in the transition after the accepted R_1). Each costs up to --candidates draws more; 0: never."""
+    check_perturbed: int = 0
+    """With --physics-check: rollouts per verdict from frame-0 states perturbed by --check-noise-radps, besides the exact
+    one; a draw passes only when every rollout does (imitation.judge.TrackerJudge). One exact rollout can pass on a
+    knife edge: the demo's clip, passed exactly, finished none of 10 rollouts perturbed by 0.02 rad/s. Each costs
+    another rollout of the draws that pass exactly. 0: the exact rollout alone."""
+    check_noise_radps: float = 0.02
+    """With --check-perturbed: the standard deviation of the hinge-velocity perturbation (rad/s)."""
 
 
 def parser() -> argparse.ArgumentParser:
@@ -320,13 +327,17 @@ class PhysicsCheck:
         return self.judge.verdict(self.finished_clip(composition.positions, composition.meta), until_frame).as_dict()
 
 
-def load_judge(tracker: Path, candidates: int):
+def load_judge(tracker: Path, candidates: int, perturbed: int = 0, noise_radps: float = 0.02):
     """imitation.judge.TrackerJudge, imported only when a check is asked for (it loads torch and MuJoCo)."""
     if candidates < 1:
         raise ValueError(f"--candidates must be >= 1, got {candidates}")
+    if perturbed < 0:
+        raise ValueError(f"--check-perturbed must be >= 0, got {perturbed}")
+    if perturbed > 0 and not noise_radps > 0:
+        raise ValueError(f"--check-noise-radps must be > 0 with --check-perturbed, got {noise_radps}")
     from imitation.judge import TrackerJudge as Judge
 
-    return Judge(tracker, candidates)
+    return Judge(tracker, candidates, perturbed, noise_radps)
 
 
 def generate(config: GenerateConfig) -> Clip:
@@ -369,10 +380,11 @@ def generate(config: GenerateConfig) -> Clip:
     sw = style_window(ds, args.style_from, bank.window) if args.style_from and local is not None else None
     if args.backtracks < 0:
         raise ValueError(f"--backtracks must be >= 0, got {args.backtracks}")
-    check = None if args.physics_check is None else PhysicsCheck(load_judge(args.physics_check, args.candidates), args, start)
+    check = None if args.physics_check is None else PhysicsCheck(load_judge(args.physics_check, args.candidates, args.check_perturbed, args.check_noise_radps), args, start)
     result = compose(start, end.placed(end_frame), path, bank, local, transition, cfg, args.seed, sw, check)
     if check is not None:
         result.meta["physics_check"]["tracker"] = str(args.physics_check)
+        result.meta["physics_check"]["perturbed"] = {"rollouts": args.check_perturbed, "noise_radps": args.check_noise_radps}
     meta = {
         **result.meta,
         "generator": args.method,

@@ -20,19 +20,21 @@ from pathlib import Path
 import numpy as np
 
 from cosmo.data.clip import Clip
+from imitation.clip_source import ensure_retargeted
 from imitation.env import TrackingEnv
 
 EARLY = ("distance", "ground_contact", "unstable")
 """Terminations that end an episode before the clip does."""
 
 
-def track(env: TrackingEnv, policy, start_frame: int, until_frame: int, clip: int | None = None) -> tuple[int, str, list[float]]:
+def track(env: TrackingEnv, policy, start_frame: int, until_frame: int, clip: int | None = None, seed: int = 0) -> tuple[int, str, list[float]]:
     """A deterministic rollout of `policy` (imitation.evaluate.LoadedPolicy) on the env's clip `clip`
     (its only one when None) from `start_frame` until the reference reaches `until_frame`, the clip
     ends or the episode terminates early: (steps taken, the terminating step included; '' (reached
-    until_frame), 'clip_end' or the early termination; the steps' rewards)."""
+    until_frame), 'clip_end' or the early termination; the steps' rewards). `seed`: the reset's (it
+    draws the start state's perturbation when the env's config has one)."""
     options = {"start_frame": start_frame} if clip is None else {"clip": clip, "start_frame": start_frame}
-    obs, _ = env.reset(seed=0, options=options)
+    obs, _ = env.reset(seed=seed, options=options)
     rewards, frame = [], start_frame
     while frame < until_frame:
         obs, reward, terminated, truncated, info = env.step(policy.act(obs))
@@ -54,39 +56,67 @@ class Verdict:
     until_frame: int
     """The frame the rollout had to reach (at most the clip's last)."""
     termination: str
-    """Why it stopped: '' (reached until_frame), 'clip_end', 'distance', 'ground_contact' or 'unstable'."""
+    """Why it stopped: '' (reached until_frame), 'clip_end', 'distance', 'ground_contact' or 'unstable' (followed
+    by "(perturbed start, seed N)" when a perturbed rollout stopped first)."""
     mean_reward: float
-    """Mean per-step tracking reward over the steps taken (0-1)."""
+    """Mean per-step tracking reward over the steps taken (0-1), of the rollout from the exact state."""
+    perturbed_frames: tuple[int, ...] = ()
+    """Frames tracked by each rollout from a perturbed frame-0 state (TrackerJudge.perturbed); `frames_tracked`
+    is the least of all rollouts, so a draw passes only when every one does."""
 
     @property
     def passed(self) -> bool:
         return self.frames_tracked >= self.until_frame
 
     def as_dict(self) -> dict:
-        return {**dataclasses.asdict(self), "passed": self.passed}
+        return {**dataclasses.asdict(self), "perturbed_frames": list(self.perturbed_frames), "passed": self.passed}
 
 
 class TrackerJudge:
-    """A tracking policy loaded once, giving Verdicts on clips (module docstring)."""
+    """A tracking policy loaded once, giving Verdicts on clips (module docstring). With `perturbed` > 0,
+    each verdict also rolls the policy out that many times more from frame-0 states whose hinge
+    velocities are perturbed by `start_noise_radps` (EnvConfig.start_velocity_noise_radps; resets
+    seeded 1..perturbed, so a verdict is still deterministic), and a clip passes only when every
+    rollout does: one exact rollout can pass on a knife edge (the demo's clip, passed exactly, finished
+    none of 10 rollouts perturbed by 0.02 rad/s)."""
 
-    def __init__(self, tracker: Path, candidates: int = 16):
+    def __init__(self, tracker: Path, candidates: int = 16, perturbed: int = 0, start_noise_radps: float = 0.02):
         from imitation.evaluate import load_policy
 
         if candidates < 1:
             raise ValueError(f"candidates must be >= 1, got {candidates}")
-        self.candidates = candidates
+        if perturbed < 0:
+            raise ValueError(f"perturbed rollouts must be >= 0, got {perturbed}")
+        if perturbed > 0 and not start_noise_radps > 0:
+            raise ValueError(f"perturbed rollouts need a start noise > 0 rad/s, got {start_noise_radps}")
+        self.candidates, self.perturbed, self.start_noise_radps = candidates, perturbed, start_noise_radps
         self.policy = load_policy(tracker)
         self.env_config = self.policy.train_config.env.for_evaluation()
+        self.perturbed_config = self.policy.train_config.env.for_evaluation(start_velocity_noise_radps=start_noise_radps)
 
     def verdict(self, clip: Clip, until_frame: int | None = None) -> Verdict:
         """Roll the policy out on `clip` from frame 0 up to `until_frame` (default: the clip's last frame)."""
+        clip = ensure_retargeted(clip)  # once, for the exact and the perturbed rollouts
         env = TrackingEnv(clip=clip, config=self.env_config)
         try:
             self.policy.require_fits(env)
             last = env.reference.n_frames - 1
             until = last if until_frame is None else int(np.clip(until_frame, 1, last))
             steps, termination, rewards = track(env, self.policy, 0, until)
-            frames = steps - 1 if termination in EARLY else steps
-            return Verdict(frames, until, termination, float(np.mean(rewards)) if rewards else 0.0)
         finally:
             env.close()
+        frames = steps - 1 if termination in EARLY else steps
+        perturbed, worst, reason = [], frames, termination
+        if self.perturbed and frames >= until:  # a draw that fails exactly fails anyway
+            noisy = TrackingEnv(clip=clip, config=self.perturbed_config)
+            try:
+                for seed in range(1, self.perturbed + 1):
+                    n, why, _ = track(noisy, self.policy, 0, until, seed=seed)
+                    perturbed.append(n - 1 if why in EARLY else n)
+                    if perturbed[-1] < worst:
+                        worst, reason = perturbed[-1], f"{why} (perturbed start, seed {seed})"
+                    if perturbed[-1] < until:
+                        break
+            finally:
+                noisy.close()
+        return Verdict(worst, until, reason, float(np.mean(rewards)) if rewards else 0.0, tuple(perturbed))

@@ -40,8 +40,22 @@ def test_a_walk_that_teleports_sideways_fails_where_it_jumps(judge: TrackerJudge
     assert v.as_dict()["passed"] is False
 
 
+def test_perturbed_rollouts_fail_a_walk_the_exact_rollout_passes_only_when_they_fall(walk: Clip) -> None:
+    exact = TrackerJudge(TRACKER).verdict(walk, until_frame=90)
+    gentle = TrackerJudge(TRACKER, perturbed=2, start_noise_radps=0.02).verdict(walk, until_frame=90)
+    assert exact.passed and gentle.passed and gentle.perturbed_frames == (90, 90)
+    assert gentle.mean_reward == exact.mean_reward  # the exact rollout's, as before
+    rough = TrackerJudge(TRACKER, perturbed=2, start_noise_radps=8.0).verdict(walk, until_frame=90)  # 8 rad/s per hinge: it falls
+    assert not rough.passed and rough.frames_tracked == rough.perturbed_frames[0] < 90
+    assert rough.termination.endswith("(perturbed start, seed 1)") and len(rough.perturbed_frames) == 1  # it stops at the first fall
+
+
 def test_bad_candidates_and_a_missing_tracker_are_errors(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="candidates"):
         TrackerJudge(TRACKER, candidates=0)
+    with pytest.raises(ValueError, match="perturbed rollouts must be >= 0"):
+        TrackerJudge(TRACKER, perturbed=-1)
+    with pytest.raises(ValueError, match="start noise > 0"):
+        TrackerJudge(TRACKER, perturbed=1, start_noise_radps=0.0)
     with pytest.raises(ValueError, match=str(tmp_path / "nowhere")):
         TrackerJudge(tmp_path / "nowhere")

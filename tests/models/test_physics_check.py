@@ -39,7 +39,7 @@ def config(bandai_dataset_path: Path, models_dir: Path) -> GenerateConfig:
 
 
 def checked(monkeypatch, config: GenerateConfig, judge: RuleJudge, backtracks: int = 3):
-    monkeypatch.setattr(gen, "load_judge", lambda tracker, candidates: judge)
+    monkeypatch.setattr(gen, "load_judge", lambda tracker, candidates, *perturbation: judge)
     return generate(replace(config, physics_check=Path("a-tracker"), candidates=judge.candidates, backtracks=backtracks))
 
 
@@ -59,6 +59,7 @@ def test_a_plain_draw_that_passes_is_kept_as_it_was(monkeypatch, config: Generat
     record = clip.meta["physics_check"]
     assert record["passed"] and [r["draws"] for r in record["references"]] == [1, 1, 1]
     assert record["tracker"] == "a-tracker" and record["candidates"] == 4
+    assert record["perturbed"] == {"rollouts": 0, "noise_radps": 0.02}
     seams = plain.meta["seams"]  # each reference checked to its own end, the last to the clip's end
     assert [until for _, until in judge.calls] == [seams[2] - 1, seams[4] - 1, plain.n_frames - 1]
 
@@ -94,6 +95,10 @@ def test_bad_check_options_are_errors(config: GenerateConfig) -> None:
         generate(replace(config, method="vae", physics_check=Path("models/tracker")))
     with pytest.raises(ValueError, match="--backtracks must be >= 0"):
         generate(replace(config, physics_check=Path("models/tracker"), backtracks=-1))
+    with pytest.raises(ValueError, match="--check-perturbed must be >= 0"):
+        generate(replace(config, physics_check=Path("models/tracker"), check_perturbed=-1))
+    with pytest.raises(ValueError, match="--check-noise-radps must be > 0"):
+        generate(replace(config, physics_check=Path("models/tracker"), check_perturbed=2, check_noise_radps=0.0))
 
 
 def test_drawing_a_later_reference_again_leaves_an_accepted_one_where_it_was(monkeypatch, config: GenerateConfig) -> None:
