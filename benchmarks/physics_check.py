@@ -8,7 +8,7 @@ over the whole clip by the selecting tracker and, when --judge is given, by anot
 took no part in the selection (the independent figure: a clip chosen by one policy may suit that
 policy alone). The pairs are the demo's and benchmarks/phase_retrieval.py's held-out walk pairs.
 
-    python benchmarks/physics_check.py [--pairs 6] [--seeds 2] [--candidates 16] [--backtracks 3] [--judge RUN]
+    python benchmarks/physics_check.py [--pairs 6] [--seeds 2] [--candidates 16] [--backtracks 3] [--check-perturbed 0] [--judge RUN]
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ def judged(judges: dict, clip) -> dict:
 
 
 def run(pairs: list[tuple[str, str]], seeds: int, candidates: int, backtracks: int, tracker: Path, judge: Path | None, data: Path,
-        models: Path) -> dict:  # fmt: skip
+        models: Path, perturbed: int = 0, noise_radps: float = 0.02) -> dict:  # fmt: skip
     from imitation.judge import TrackerJudge
 
     judges = {"selecting": TrackerJudge(tracker)}
@@ -47,7 +47,8 @@ def run(pairs: list[tuple[str, str]], seeds: int, candidates: int, backtracks: i
         t0 = time.perf_counter()
         plain = generate(base)
         t1 = time.perf_counter()
-        checked = generate(GenerateConfig(**{**vars(base), "physics_check": tracker, "candidates": candidates, "backtracks": backtracks}))
+        checked = generate(GenerateConfig(**{**vars(base), "physics_check": tracker, "candidates": candidates, "backtracks": backtracks,
+                                            "check_perturbed": perturbed, "check_noise_radps": noise_radps}))
         t2 = time.perf_counter()
         record = checked.meta["physics_check"]
         clips.append({
@@ -73,7 +74,7 @@ def run(pairs: list[tuple[str, str]], seeds: int, candidates: int, backtracks: i
             }
             summary[label][row]["seconds_per_clip"] = float(np.mean([c["seconds"][row] for c in mine]))
     return {"tracker": str(tracker), "judge": None if judge is None else str(judge), "candidates": candidates, "backtracks": backtracks,
-            "pairs": pairs, "seeds": seeds, "clips": clips, "summary": summary}  # fmt: skip
+            "check_perturbed": perturbed, "check_noise_radps": noise_radps, "pairs": pairs, "seeds": seeds, "clips": clips, "summary": summary}  # fmt: skip
 
 
 def draws(clip: dict) -> str:
@@ -87,7 +88,8 @@ def markdown(r: dict) -> str:
     names = {"selecting": f"selecting tracker ({r['tracker']})", "independent": f"independent judge ({r['judge']})"}
     lines = ["# Rejection sampling by a physics tracker (`--physics-check`)", "", provenance(r) + ".", "",
              f"{len(r['clips']) // len(VARIANTS)} compositions per variant ({len(r['pairs'])} pairs x {r['seeds']} seeds: the demo's pair first, then held-out walk pairs), "
-             f"480 frames each; --candidates {r['candidates']} --backtracks {r['backtracks']}. Each clip judged from frame 0 over the whole clip "
+             f"480 frames each; --candidates {r['candidates']} --backtracks {r['backtracks']} --check-perturbed {r['check_perturbed']}"
+             f" (--check-noise-radps {r['check_noise_radps']}). Each clip judged from frame 0 over the whole clip "
              "(deterministic policy, early termination as in training).", ""]  # fmt: skip
     lines += table_head("generator", "judge", "mean frames tracked (of 479)", "past the first reference (150)", "whole clip", "generation (s)")
     for variant, _ in VARIANTS:
@@ -116,11 +118,14 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--pair-seed", type=int, default=1)
     p.add_argument("--candidates", type=int, default=16)
     p.add_argument("--backtracks", type=int, default=GenerateConfig.backtracks, help="cosmo.generate --backtracks")
+    p.add_argument("--check-perturbed", type=int, default=GenerateConfig.check_perturbed, help="cosmo.generate --check-perturbed")
+    p.add_argument("--check-noise-radps", type=float, default=GenerateConfig.check_noise_radps, help="cosmo.generate --check-noise-radps")
     p.add_argument("--out", type=Path, default=RESULTS)
     args = p.parse_args(argv)
     t0 = time.perf_counter()
     pairs = [DEMO_PAIR, *draw_pairs(load_dataset(args.data), args.pairs, seed=args.pair_seed)]
-    record = {**header(), **run(pairs, args.seeds, args.candidates, args.backtracks, args.tracker, args.judge, args.data, args.models)}
+    record = {**header(), **run(pairs, args.seeds, args.candidates, args.backtracks, args.tracker, args.judge, args.data, args.models,
+                                 args.check_perturbed, args.check_noise_radps)}
     record["seconds"] = time.perf_counter() - t0
     publish("physics_check", record, markdown(record), args.out)
     return 0
