@@ -47,6 +47,13 @@ def track(env: TrackingEnv, policy, start_frame: int, until_frame: int, clip: in
     return len(rewards), "", rewards
 
 
+def frames_from_zero(env: TrackingEnv, policy, until_frame: int, seed: int = 0) -> tuple[int, str, list[float]]:
+    """track from frame 0, as (the last reference frame reached without early termination, why it
+    stopped, the steps' rewards): an early termination's own step does not count."""
+    steps, termination, rewards = track(env, policy, 0, until_frame, seed=seed)
+    return (steps - 1 if termination in EARLY else steps), termination, rewards
+
+
 @dataclass(frozen=True)
 class Verdict:
     """How far a deterministic rollout from frame 0 tracked a clip."""
@@ -102,17 +109,16 @@ class TrackerJudge:
             self.policy.require_fits(env)
             last = env.reference.n_frames - 1
             until = last if until_frame is None else int(np.clip(until_frame, 1, last))
-            steps, termination, rewards = track(env, self.policy, 0, until)
+            frames, termination, rewards = frames_from_zero(env, self.policy, until)
         finally:
             env.close()
-        frames = steps - 1 if termination in EARLY else steps
         perturbed, worst, reason = [], frames, termination
         if self.perturbed and frames >= until:  # a draw that fails exactly fails anyway
             noisy = TrackingEnv(clip=clip, config=self.perturbed_config)
             try:
                 for seed in range(1, self.perturbed + 1):
-                    n, why, _ = track(noisy, self.policy, 0, until, seed=seed)
-                    perturbed.append(n - 1 if why in EARLY else n)
+                    n, why, _ = frames_from_zero(noisy, self.policy, until, seed)
+                    perturbed.append(n)
                     if perturbed[-1] < worst:
                         worst, reason = perturbed[-1], f"{why} (perturbed start, seed {seed})"
                     if perturbed[-1] < until:
