@@ -176,13 +176,14 @@ class WallClockLimit(BaseCallback):
 
 class EvaluateAtStart(BaseCallback):
     """Runs `evaluation` (the run's EvalCallback) once before the first rollout (put it after the
-    EvalCallback in the list). For a fine-tune (--init) its best/ then starts as the policy it was
-    initialised from (its weights, and its observation normalisation with the first reset's
-    observations in it), and only a policy that evaluates better replaces it: a fine-tune's first
-    updates can unlearn (on the demo's clip the shipped tracker tracks every frame, 0.696, and its
-    fine-tune's first evaluation, at 20k samples, 36 % of them), and its best is never worse than
-    where it started. When that evaluation already stops the training (the target return met:
-    LearningCurveWriter), the training stops at its first step."""
+    EvalCallback in the list), then lets the training env's observation normalisation learn again.
+    For a fine-tune or a continuation (--init) train() freezes that normalisation before the first
+    reset, so this first evaluation is the init exactly as it was committed (its weights and its
+    statistics, to the bit), and best/ starts as that policy: only one that evaluates better
+    replaces it. A fine-tune's first updates can unlearn (on the demo's clip the shipped tracker
+    tracks every frame, 0.696, and its fine-tune's first evaluation, at 20k samples, 36 % of them),
+    and its best is never worse than where it started. When that evaluation already stops the
+    training (the target return met: LearningCurveWriter), the training stops at its first step."""
 
     def __init__(self, evaluation: EvalCallback) -> None:
         super().__init__()
@@ -191,6 +192,9 @@ class EvaluateAtStart(BaseCallback):
 
     def _on_training_start(self) -> None:
         self.proceed = bool(self.evaluation._on_step())  # n_calls is 0: an evaluation is due
+        norm = self.model.get_vec_normalize_env()
+        if norm is not None:
+            norm.training = True
 
     def _on_step(self) -> bool:
         return self.proceed

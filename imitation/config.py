@@ -29,7 +29,7 @@ from imitation.reward import RewardConfig
 ActionMode = Literal["residual", "absolute"]
 Activation = Literal["relu", "elu", "tanh", "silu"]
 ModelChoice = Literal["final", "best", "latest"]
-Split = Literal["train", "ref", "all"]
+Split = Literal["train", "fit", "val", "ref", "all"]
 LearningRateSchedule = Literal["constant", "linear", "linear-wall"]
 ClipSampling = Literal["length", "failure"]
 StartSampling = Literal["uniform", "failure"]
@@ -259,7 +259,9 @@ class TrainConfig:
     style: tuple[str, ...] = ()
     """--clips datasets: style labels to keep (several, or comma-separated; none: every style)."""
     split: Split = "train"
-    """--clips datasets: "train" (D_T), "ref" (D_R, the held-out bank) or "all"."""
+    """--clips datasets: "train" (D_T), "fit" (D_T without its validation takes), "val" (those takes:
+    one whole take of every content and style of D_T, cosmo.data.split.validation_takes), "ref" (D_R,
+    the held-out bank) or "all"."""
     mirror: bool = False
     """--clips: also train on every clip's left-right mirror image (imitation.library.mirrored,
     named NAME_mirror, retargeted like the others): twice the motion, both handednesses of every gait."""

@@ -28,12 +28,13 @@ import numpy as np
 from cosmo.data.atomic import atomic_path
 from cosmo.data.clip import Clip, load_clip
 from cosmo.data.dataset import DATASET_KEYS, load_dataset
+from cosmo.data.split import TRAIN, validation_takes
 from imitation.clip_source import ensure_retargeted
+from imitation.config import Split, require_choice
 from imitation.errors import ImitationError
 from sim.retarget.config import RetargetConfig
 from sim.retarget.pipeline import RETARGET_VERSION
 
-Split = Literal["train", "ref", "all"]
 LIBRARY_KEYS = ("names", "fps", "methods", "starts", "positions", "qpos", "qvel")
 
 
@@ -50,7 +51,8 @@ class ClipFilter:
     style: tuple[str, ...] = ()
     """Style labels to keep (normal, elderly, ...)."""
     split: Split = "train"
-    """"train" (D_T), "ref" (D_R, the held-out bank) or "all"."""
+    """"train" (D_T), "fit" (D_T without its validation takes), "val" (the validation takes), "ref"
+    (D_R, the held-out bank) or "all" (imitation.config.TrainConfig.split)."""
 
 
 def is_dataset_file(path: Path) -> bool:
@@ -68,14 +70,19 @@ def dataset_clips(path: Path, selection: ClipFilter) -> list[tuple[str, Clip]]:
         unknown = [v for v in values if v not in known]
         if unknown:
             raise ClipSelectionError(f"{path}: unknown {field} {unknown}; the dataset has {known}")
-    if selection.split not in ("train", "ref", "all"):
-        raise ClipSelectionError(f"split must be 'train', 'ref' or 'all', got {selection.split!r}")
+    try:
+        require_choice(selection.split, Split, "split")
+    except ImitationError as exc:
+        raise ClipSelectionError(str(exc)) from None
     keep = np.ones(ds.n_clips, dtype=bool)
     if selection.content:
         keep &= np.isin(ds.content, selection.content)
     if selection.style:
         keep &= np.isin(ds.style, selection.style)
-    if selection.split != "all":
+    if selection.split in ("fit", "val"):
+        validation = validation_takes(ds.names, ds.content, ds.style, ds.split)
+        keep &= (ds.split == TRAIN) & (validation if selection.split == "val" else ~validation)
+    elif selection.split != "all":
         keep &= ds.split == selection.split
     if not keep.any():
         raise ClipSelectionError(

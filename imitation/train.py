@@ -348,7 +348,7 @@ def train(config: TrainConfig, overrides: dict | None = None) -> RunFolder:
         if config.init is not None:
             init_model, init_stats = init_files(config.init)
             venv = VecNormalize.load(str(init_stats), venv)
-            venv.training = True
+            venv.training = False  # frozen through the first reset: EvaluateAtStart evaluates the init as committed, then thaws it
         else:
             venv = VecNormalize(
                 venv,

@@ -48,3 +48,30 @@ def assign_split(
         for i in order[: int(round(ref_fraction * len(members)))]:
             split[i] = REF
     return split
+
+
+#: Whole takes of D_T that a tracker's choices are made on (imitation's split "val"); the rest of D_T
+#: is "fit". D_R and every other source stay test data.
+VALIDATION_TAKES_PER_GROUP = 1
+VALIDATION_SEED = "val"
+
+
+def validation_takes(names, content, style, split) -> np.ndarray:
+    """Which clips are validation takes: within each (content, style) group of D_T (split 'train')
+    with at least MIN_GROUP_FOR_REF clips, the first VALIDATION_TAKES_PER_GROUP by
+    sha256('val:' + name). A boolean mask over the clips; D_R clips are never validation takes.
+    Like the D_T/D_R rule it depends only on the names of the group's D_T clips."""
+    names, content, style, split = (np.asarray(a).astype(str) for a in (names, content, style, split))
+    if not len(names) == len(content) == len(style) == len(split):
+        raise ValueError(f"names, content, style and split must have one entry a clip, got {len(names)}, "
+                         f"{len(content)}, {len(style)} and {len(split)}")  # fmt: skip
+    groups: dict[tuple[str, str], list[int]] = defaultdict(list)
+    for i in np.flatnonzero(split == TRAIN):
+        groups[(content[i], style[i])].append(int(i))
+    mask = np.zeros(len(names), dtype=bool)
+    for members in groups.values():
+        if len(members) < MIN_GROUP_FOR_REF:
+            continue
+        order = sorted(members, key=lambda i: hashlib.sha256(f"{VALIDATION_SEED}:{names[i]}".encode()).hexdigest())
+        mask[order[:VALIDATION_TAKES_PER_GROUP]] = True
+    return mask

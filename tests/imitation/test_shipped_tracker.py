@@ -74,3 +74,33 @@ def test_fine_tuning_from_it_without_a_wall_clock_limit_decays_over_the_samples(
     assert capped.ppo.learning_rate_schedule == "linear-wall"
     given = {"ppo": {"learning_rate_schedule": "constant"}}
     assert with_init_defaults(TrainConfig(clip=clip, out=tmp_path / "run", init=TRACKER), given).ppo.learning_rate_schedule == "constant"
+
+
+def test_a_continuation_from_the_committed_files_first_evaluates_the_committed_tracker_exactly(bandai_dataset_path: Path, tmp_path: Path) -> None:
+    """`imitation.train --init models/tracker` continues the committed tracker: its first evaluation, before
+    any update, is of the committed weights with the committed normalisation, frozen until then (not
+    even the first reset's observations in it), so it scores what `imitation.evaluate` of the committed
+    files scores; after it the normalisation learns again."""
+    import pickle
+
+    from cosmo.data.clip import save_clip
+    from imitation import train
+    from imitation.callbacks import read_curve
+
+    (_, clip), = [(n, c) for n, c in gather_clips([bandai_dataset_path], ClipFilter(content=("walk",), split="ref")) if n == HELD_OUT[1]]
+    path = save_clip(tmp_path / "walk.npz", clip)
+    out = tmp_path / "continued"
+    assert train.main(["--clip", str(path), "--init", str(TRACKER), "--out", str(out), "--timesteps", "128", "--envs", "1",
+                       "--eval-every", "1000000", "--checkpoint-every", "1000000", "--no-progress-bar", "--no-tensorboard"]) == 0  # fmt: skip
+    first, *_ = read_curve(out / "learning_curve.csv")
+    assert first["samples"] == 0
+    committed = evaluate(TRACKER, EvalConfig(clip=out / "clip.npz", episodes=1))["summary"]["normalized_return"]
+    assert first["eval_normalized_return"] == pytest.approx(committed, abs=1e-6)  # (Monitor rounds episode returns to 1e-6)
+    # what was evaluated (best/, saved at that evaluation) is the committed policy and normalisation, to the bit
+    with open(TRACKER / "vecnormalize.pkl", "rb") as f, open(out / "best" / "vecnormalize.pkl", "rb") as g, open(out / "vecnormalize.pkl", "rb") as h:
+        shipped, evaluated, final = pickle.load(f).obs_rms, pickle.load(g).obs_rms, pickle.load(h).obs_rms
+    assert evaluated.count == shipped.count and np.array_equal(evaluated.mean, shipped.mean) and np.array_equal(evaluated.var, shipped.var)
+    assert final.count == shipped.count + 128  # thawed after it: the one rollout's observations, and not the reset's
+    a = PPO.load(str(TRACKER / "final_model.zip"), device="cpu").policy.state_dict()
+    b = PPO.load(str(out / "best" / "best_model.zip"), device="cpu").policy.state_dict()
+    assert a.keys() == b.keys() and all(np.array_equal(a[k].numpy(), b[k].numpy()) for k in a)
