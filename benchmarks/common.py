@@ -174,3 +174,11 @@ def require_trackers(trackers: list[Path]) -> None:
 def tracker_label(tracker: Path) -> str:
     """A tracker's path as the pages name it: relative to the repository where it lies inside it."""
     return str(tracker.resolve().relative_to(REPO)) if tracker.resolve().is_relative_to(REPO) else str(tracker)
+
+
+def evenly_spread(count: int, n: int) -> list[int]:
+    """Indices of min(n, count) items spread evenly over `count` (first and last included): the physical
+    benchmark's real-mocap walks among the D_R walks, which are ordered by style."""
+    import numpy as np
+
+    return [int(i) for i in np.unique(np.linspace(0, count - 1, min(n, count)).round().astype(int))]

@@ -1,22 +1,30 @@
-"""How well does the shipped general tracker (models/tracker) track motion it never saw?
+"""How well do trackers perform motion they never saw? Every group, zero-shot, from frame 0.
 
-1. Zero-shot, from frame 0, one deterministic episode per clip (imitation.evaluate), per group:
-   held-out D_R walks, held-out D_R turns (left and right), generated COSMO clips (the physical-
-   plausibility benchmark's s_0, s_L, seeds 0..N-1), held-out D_R runs (out of the training
-   distribution), and a sample of its own training clips (D_T) for comparison. Success (the whole
-   clip without early termination, mean body distance <= 0.5 m), normalized return, normalized
-   length, G-MPJPE, the fraction of simulated frames at a joint limit and the fraction of action
-   components at the action bound (the policy asking for more correction than its residual range
-   gives). Targets on the D_R walks: success >= 80 %, normalized return >= 0.65.
-2. Fine-tuning (--finetune-budget > 0): on one held-out D_R walk (--finetune-clip; default the
-   walk with the median zero-shot return), `imitation.train --init
-   models/tracker` against training from scratch, side by side in this run, both stopping at the
-   single-clip target (normalized return >= 0.7 with the whole clip tracked from frame 0): the
-   samples each needs. Target: fine-tuning needs <= 1/5 of scratch's samples.
+    python benchmarks/tracker.py [--tracker models/tracker [--tracker runs/OTHER ...]] [--split ref|val]
+        [--data data/bandai2.npz] [--mocap ../shared/mocap] [--models models] [--cosmo-clips 3]
+        [--perturbed-episodes 10] [--noise-radps 0.02] [--finetune-budget 0] [--scratch-from OLD.json]
+        [--name tracker] [--out benchmarks/results]
 
-    python benchmarks/tracker.py [--tracker models/tracker] [--data data/bandai2.npz] [--models models]
-        [--cosmo-clips 3] [--finetune-budget 1000000] [--finetune-clip median] [--scratch-from OLD.json]
-        [--out benchmarks/results]
+1. Each tracker, one deterministic episode per clip from frame 0 (imitation.evaluate), on the same
+   clips in one run, per group:
+   - `--split ref` (the test page, `tracker.md`): the held-out D_R walks, turns, runs and gestures (wave
+     and raise both hands); the CMU clips of `--mocap`/cmu, never trained on (another lab, another
+     skeleton, 120 fps): the walks 12_01, 02_01, 131_01 and 131_02, and the jumps of 01_01 (reported,
+     not a target); the D_R walks from starts perturbed by `--noise-radps` (every hinge's starting
+     velocity, `--perturbed-episodes` episodes a clip, seeded); the physical benchmark's real-mocap row
+     (benchmarks/physical_plausibility.py: 10 of the D_R walks, spread over the styles; its figures are
+     those walks' own episodes above, the same deterministic rollouts); generated COSMO clips; and a
+     sample of the training clips.
+   - `--split val` (the page levers are chosen on, `tracker_validation.md`): the same contents from the
+     validation takes carved from D_T (imitation split "val"), and those walks perturbed; never D_R or CMU.
+   Per group: success (the whole clip without early termination), normalized return, normalized length,
+   G-MPJPE over the clips performed whole and over all of them, joint-limit and action-bound shares.
+   Targets (issue "a judge for all real motion") are checked for the first tracker.
+2. Fine-tuning (--finetune-budget > 0, test page only): on one held-out D_R walk (--finetune-clip;
+   default the walk with the first tracker's median zero-shot return), `imitation.train --init TRACKER`
+   against training from scratch, both stopping at the single-clip target (normalized return >= 0.7 with
+   the whole clip tracked from frame 0): the samples each needs. Target: fine-tuning needs <= 1/5 of
+   scratch's samples.
 """
 
 from __future__ import annotations
@@ -30,32 +38,57 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, publish, write_results
+from benchmarks.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, evenly_spread, header, publish, write_results
 from cosmo.data.clip import save_clip
 from imitation.callbacks import reached_target, read_curve
+from imitation.clip_source import clip_from_motion_file
 from imitation.config import EvalConfig, TrainConfig
 from imitation.evaluate import evaluate
 from imitation.library import ClipFilter, gather_clips, retarget_all, save_library
+from imitation.lineage import LINEAGE, read_lineage, with_scores, write_lineage
 from imitation.recipe import PREDATED, with_predated
 from imitation.run_folder import RunFolder, predated, read_run_config, trained_samples
 from imitation.train import train
 
+#: The recipe studies' bar on the held-out walks (benchmarks/tracker_recipe.py, tracker_runs.py).
 TARGET_SUCCESS = 0.8
 TARGET_RETURN = 0.65
 SINGLE_CLIP_TARGET = 0.7
-HELD_OUT_WALKS = "D_R walks (held out)"
-"""The GROUPS key of the clips item 3's targets are on."""
-GROUPS = {
-    HELD_OUT_WALKS: ClipFilter(content=("walk",), split="ref"),
-    "D_R turns (held out)": ClipFilter(content=("walk-turn-left", "walk-turn-right"), split="ref"),
-    "D_R runs (held out, not trained on)": ClipFilter(content=("run",), split="ref"),
-    "D_T walks and turns (training clips, sample)": ClipFilter(content=("walk", "walk-turn-left", "walk-turn-right"), split="train"),
+CONTENTS = {
+    "walks": ("walk",),
+    "turns": ("walk-turn-left", "walk-turn-right"),
+    "runs": ("run",),
+    "gestures": ("wave-both-hands", "raise-up-both-hands"),
 }
+HELD_OUT_WALKS = "held-out walks"
+"""The GROUPS key of the D_R walks."""
+GROUPS = {f"held-out {kind}": ClipFilter(content=content, split="ref") for kind, content in CONTENTS.items()}
+"""The D_R groups of the test page (group name -> clip filter)."""
+VALIDATION_GROUPS = {f"validation {kind}": ClipFilter(content=content, split="val") for kind, content in CONTENTS.items()}
+"""The same contents from D_T's validation takes."""
+CMU_WALKS_GROUP = "CMU walks (another lab and skeleton, 120 fps)"
+CMU_GROUPS = {CMU_WALKS_GROUP: ("12_01_walk.bvh", "02_01.bvh", "131_01.bvh", "131_02.bvh"),
+              "CMU jumps (reported, not a target)": ("01_01.bvh",)}  # fmt: skip
+PHYSICAL_ROW = "physical benchmark's real-mocap row (10 of the held-out walks)"
+PHYSICAL_CLIPS = 10
+TRAIN_GROUP = "training clips (a sample of D_T fit)"
 TRAIN_SAMPLE = 20
+COSMO_GROUP = "COSMO clips (480 frames)"
+#: Success targets of the first tracker per group (the issue's), and G-MPJPE on the walks performed whole.
+SUCCESS_TARGETS = {"held-out walks": 0.95, "held-out turns": 0.95, "held-out runs": 0.70, "held-out gestures": 0.90,
+                   CMU_WALKS_GROUP: 1.0, "held-out walks, perturbed starts": 0.90, PHYSICAL_ROW: 0.95}  # fmt: skip
+WHOLE_G_MPJPE_TARGET_MM = 80.0
+#: The figures of a group that --record-scores keeps in the lineage.
+SCORE_KEYS = ("success_rate", "normalized_return", "whole_g_mpjpe_mm", "g_mpjpe_mm")
+
+
+def perturbed_name(walks: str) -> str:
+    """The group name of a walk group's perturbed-start episodes."""
+    return f"{walks}, perturbed starts"
 
 
 def meets_targets(summary: dict) -> bool:
-    """Whether an evaluation summary meets item 3's targets (success and normalized return)."""
+    """Whether an evaluation summary meets the recipe studies' bar (success and normalized return)."""
     return summary["success_rate"] >= TARGET_SUCCESS and summary["normalized_return"] >= TARGET_RETURN
 
 
@@ -65,37 +98,93 @@ def fallen_clips(row: dict) -> list[str]:
     return sorted(name for name, clip in row["per_clip"].items() if clip["success_rate"] < 1)
 
 
-def group_clips(data: Path, models: Path, cache: Path, cosmo_clips: int) -> dict[str, list]:
-    """(name, clip) per group, retargeted."""
-    groups = {}
-    for name, selection in GROUPS.items():
-        clips = gather_clips([data], selection)
-        if name.startswith("D_T"):
-            picks = np.linspace(0, len(clips) - 1, min(TRAIN_SAMPLE, len(clips))).round().astype(int)
-            clips = [clips[i] for i in np.unique(picks)]
-        groups[name] = clips
-    if cosmo_clips:
-        from benchmarks.retarget_clips import generated_clips
+def physical_walks(walks: list) -> list:
+    """The physical benchmark's real-mocap clips among the D_R walks (benchmarks.plausibility.clips:
+    PHYSICAL_CLIPS of them spread evenly over the walks, which are ordered by style)."""
+    return [walks[i] for i in evenly_spread(len(walks), PHYSICAL_CLIPS)]
 
-        groups["COSMO clips (480 frames)"] = [(n, c) for n, kind, c in generated_clips(data, models, cache, cosmo_clips) if kind == "cosmo"]
+
+def group_clips(data: Path, models: Path, cache: Path, cosmo_clips: int, mocap: Path | None = None, split: str = "ref") -> dict[str, list]:
+    """(name, clip) per group, retargeted: the D_R groups (split "ref"), with the CMU clips of `mocap`,
+    a sample of the training clips and `cosmo_clips` COSMO clips; or the validation groups (split "val")."""
+    groups = {name: gather_clips([data], selection) for name, selection in (GROUPS if split == "ref" else VALIDATION_GROUPS).items()}
+    if split == "ref":
+        if mocap is not None:
+            for name, files in CMU_GROUPS.items():
+                missing = [f for f in files if not (mocap / "cmu" / f).is_file()]
+                if missing:
+                    raise SystemExit(f"{mocap / 'cmu'} lacks {missing}: the cross-source group {name!r} needs them")
+                groups[name] = [(Path(f).stem, clip_from_motion_file(mocap / "cmu" / f)) for f in files]
+        clips = gather_clips([data], ClipFilter(split="fit"))
+        picks = np.linspace(0, len(clips) - 1, min(TRAIN_SAMPLE, len(clips))).round().astype(int)
+        groups[TRAIN_GROUP] = [clips[i] for i in np.unique(picks)]
+        if cosmo_clips:
+            from benchmarks.retarget_clips import generated_clips
+
+            groups[COSMO_GROUP] = [(n, c) for n, kind, c in generated_clips(data, models, cache, cosmo_clips) if kind == "cosmo"]
     return {name: retarget_all(clips, workers=2) for name, clips in groups.items()}
 
 
-def zero_shot(tracker: Path, groups: dict[str, list], work: Path) -> dict[str, dict]:
+def row_of(result: dict, clips: list, seconds: float) -> dict:
+    """One group's row from an evaluate() result: its summary, the G-MPJPE over the episodes performed
+    whole, and per clip its mean metrics."""
+    per_clip = result["per_clip"] or {clips[0][0]: result["summary"]}
+    whole = [e["g_mpjpe_mm"] for e in result["episodes"] if e["success"]]
+    return {
+        "clips": len(clips), "episodes": len(result["episodes"]), "seconds": seconds,
+        "summary": {**result["summary"], "whole_g_mpjpe_mm": float(np.mean(whole)) if whole else None},
+        "per_clip": {k: {m: v[m] for m in ("normalized_return", "normalized_length", "success_rate", "g_mpjpe_mm",
+                                             "joint_limit_fraction", "action_bound_fraction")} for k, v in per_clip.items()},
+    }  # fmt: skip
+
+
+def subset_row(row: dict, names: list[str]) -> dict:
+    """A group's row restricted to some of its clips (one episode each: their own rollouts)."""
+    per_clip = {n: row["per_clip"][n] for n in names}
+    keys = ("normalized_return", "normalized_length", "success_rate", "g_mpjpe_mm", "joint_limit_fraction", "action_bound_fraction")
+    summary = {k: float(np.mean([c[k] for c in per_clip.values()])) for k in keys}
+    whole = [c["g_mpjpe_mm"] for c in per_clip.values() if c["success_rate"] >= 1]
+    summary |= {"episodes": len(names), "whole_g_mpjpe_mm": float(np.mean(whole)) if whole else None}
+    return {"clips": len(names), "episodes": len(names), "seconds": 0.0, "summary": summary, "per_clip": per_clip}
+
+
+def zero_shot(tracker: Path, groups: dict[str, list], work: Path, perturbed_episodes: int = 0, noise_radps: float = 0.02,
+              seed: int = 0) -> dict[str, dict]:  # fmt: skip
+    """Per group, one deterministic episode a clip from frame 0; with `perturbed_episodes`, each walk
+    group also from that many starts perturbed by `noise_radps` (seeded by `seed`); the physical
+    benchmark's row from the held-out walks' own episodes."""
     out = {}
+    work.mkdir(parents=True, exist_ok=True)
     for name, clips in groups.items():
         library = save_library(work / f"{len(out)}.npz", clips)
         t0 = time.perf_counter()
-        result = evaluate(tracker, EvalConfig(clip=library, episodes=1))
-        per_clip = result["per_clip"] or {clips[0][0]: result["summary"]}
-        out[name] = {
-            "clips": len(clips), "seconds": time.perf_counter() - t0, "summary": result["summary"],
-            "per_clip": {k: {m: v[m] for m in ("normalized_return", "normalized_length", "success_rate", "g_mpjpe_mm",
-                                                 "joint_limit_fraction", "action_bound_fraction")} for k, v in per_clip.items()},
-        }  # fmt: skip
-        s = result["summary"]
-        print(f"{name}: {len(clips)} clips, success {s['success_rate']:.2f}, return {s['normalized_return']:.3f}, "
-              f"length {s['normalized_length']:.3f}, G-MPJPE {s['g_mpjpe_mm']:.0f} mm", flush=True)  # fmt: skip
+        out[name] = row_of(evaluate(tracker, EvalConfig(clip=library, episodes=1)), clips, time.perf_counter() - t0)
+        report(name, out[name])
+        if perturbed_episodes and name.endswith(" walks"):
+            t0 = time.perf_counter()
+            config = EvalConfig(clip=library, episodes=perturbed_episodes, start_noise_radps=noise_radps, seed=seed)
+            out[perturbed_name(name)] = row_of(evaluate(tracker, config), clips, time.perf_counter() - t0)
+            report(perturbed_name(name), out[perturbed_name(name)])
+        if name == HELD_OUT_WALKS:
+            out[PHYSICAL_ROW] = subset_row(out[name], [n for n, _ in physical_walks(clips)])
+    return out
+
+
+def report(name: str, row: dict) -> None:
+    s = row["summary"]
+    print(f"{name}: {row['clips']} clips, {row['episodes']} episodes, success {s['success_rate']:.2f}, return "
+          f"{s['normalized_return']:.3f}, length {s['normalized_length']:.3f}, G-MPJPE {s['g_mpjpe_mm']:.0f} mm", flush=True)  # fmt: skip
+
+
+def targets(groups: dict[str, dict]) -> list[dict]:
+    """The issue's targets for one tracker's groups: {what, target, value, met} (groups not scored are left out)."""
+    out = [{"what": f"{name}: success", "target": f">= {bar:.0%}", "value": f"{groups[name]['summary']['success_rate']:.0%}",
+            "met": groups[name]["summary"]["success_rate"] >= bar - 1e-9} for name, bar in SUCCESS_TARGETS.items() if name in groups]  # fmt: skip
+    if HELD_OUT_WALKS in groups:
+        whole = groups[HELD_OUT_WALKS]["summary"]["whole_g_mpjpe_mm"]
+        out.append({"what": "held-out walks performed whole: G-MPJPE", "target": f"<= {WHOLE_G_MPJPE_TARGET_MM:.0f} mm",
+                    "value": "none whole" if whole is None else f"{whole:.0f} mm",
+                    "met": whole is not None and whole <= WHOLE_G_MPJPE_TARGET_MM})  # fmt: skip
     return out
 
 
@@ -178,7 +267,8 @@ def plot(record: dict, path: Path) -> Path:
 
     fig = Figure(figsize=(12, 4.2), constrained_layout=True)
     a, b = fig.subplots(1, 2)
-    curve = record["tracker_curve"]
+    first = next(iter(record["trackers"].values()))
+    curve = first["curve"]
     s = [c["samples"] for c in curve]
     a.plot(s, [c["eval_normalized_return"] for c in curve], label="eval clips from frame 0: return")
     a.plot(s, [c["eval_normalized_length"] for c in curve], label="eval clips from frame 0: length")
@@ -188,7 +278,7 @@ def plot(record: dict, path: Path) -> Path:
     a.set_ylim(0, 1)
     a.grid(alpha=0.3)
     a.legend(fontsize=7)
-    a.set_title("the tracker's training")
+    a.set_title(f"the training of {next(iter(record['trackers']))}")
     if record.get("finetune"):
         for label, r in record["finetune"]["runs"].items():
             b.plot([c["samples"] for c in r["curve"]], [c["eval_normalized_return"] for c in r["curve"]], label=label)
@@ -199,6 +289,8 @@ def plot(record: dict, path: Path) -> Path:
         b.grid(alpha=0.3)
         b.legend(fontsize=8)
         b.set_title(f"one held-out walk ({record['finetune']['clip']})")
+    else:
+        b.set_axis_off()
     fig.savefig(path, dpi=90)
     return path
 
@@ -269,34 +361,53 @@ def training_sentence(record: dict) -> str:
             f"{recipe['total_wall_s'] / 3600:.2f} h ({parts}).")
 
 
+def tracker_description(info: dict) -> str:
+    """One tracker's training in a sentence: its clips, samples and how it was trained."""
+    lineage = info.get("lineage")
+    how = training_sentence(info) if not lineage else "; ".join(
+        f"stage {st['stage']}: {st['how']}, {st['samples']:,} samples in {st['hours']:.2f} h" for st in lineage["stages"])  # fmt: skip
+    return (f"{training_clips(info['info'])} ({', '.join(info['info']['filter']['content']) or 'every content'}, split "
+            f"{info['info']['filter']['split']}), {info['samples']:,} PPO samples in all; {how}")
+
+
+def fmt_mm(value: float | None) -> str:
+    return "-" if value is None else f"{value:.0f}"
+
+
 def markdown(record: dict) -> str:
+    test = record["split"] == "ref"
     lines = [
-        "# The general walking tracker (`models/tracker`)",
+        "# The general tracker on motion it never saw" if test else "# Trackers on the validation takes of D_T (levers are chosen here)",
         "",
         f"`{record['command']}` — {record['date']}, commit {record['commit']}, {record['machine']['cpu']} "
-        f"({record['machine']['cores']} cores). Tracker: {training_clips(record['tracker_info'])} "
-        f"({', '.join(record['tracker_info']['filter']['content'])}, all styles), {record['tracker_samples']:,} PPO samples, "
-        f"{training_sentence(record)}",
+        f"({record['machine']['cores']} cores).",
         "",
-        "## Zero-shot, from frame 0 (one deterministic episode per clip)",
+        *[f"- **{label}**: {tracker_description(t)}" for label, t in record["trackers"].items()],
         "",
-        "| clips | n | success | normalized return | normalized length | G-MPJPE (mm) | sim. frames at a joint limit | action components at the bound |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|",
+        "## Zero-shot, from frame 0 (one deterministic episode a clip; perturbed: "
+        f"{record['perturbed_episodes']} starts a clip, every hinge's velocity perturbed by {record['noise_radps']:g} rad/s)",
+        "",
+        "Success: the whole clip without early termination. G-MPJPE: mean global joint error over the frames tracked, "
+        "over the clips performed whole and over all.",
+        "",
+        "| clips | tracker | n | success | normalized return | normalized length | G-MPJPE whole (mm) | G-MPJPE all (mm) | frames at a joint limit | actions at the bound |",
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
-    for name, g in record["zero_shot"].items():
-        s = g["summary"]
-        lines.append(f"| {name} | {g['clips']} | {s['success_rate']:.0%} | {s['normalized_return']:.3f} | "
-                     f"{s['normalized_length']:.3f} | {s['g_mpjpe_mm']:.0f} | {s['joint_limit_fraction']:.2f} | "
-                     f"{bound_fraction(s)} |")  # fmt: skip
-    walks = record["zero_shot"][HELD_OUT_WALKS]["summary"]
-    met = meets_targets(walks)
-    lines += [
-        "",
-        f"Targets on the held-out D_R walks: success >= {TARGET_SUCCESS:.0%}, normalized return >= {TARGET_RETURN}: "
-        f"**{'met' if met else 'not met'}** ({walks['success_rate']:.0%}, {walks['normalized_return']:.3f}).",
-        "",
-        f"![training curve and fine-tuning]({record['plot']})",
-    ]
+    names = list(next(iter(record["trackers"].values()))["groups"])
+    for name in names:
+        for label, t in record["trackers"].items():
+            g = t["groups"][name]
+            s = g["summary"]
+            n = f"{g['clips']}" if g["episodes"] == g["clips"] else f"{g['clips']} x {g['episodes'] // g['clips']}"
+            lines.append(f"| {name} | {label} | {n} | {s['success_rate']:.0%} | {s['normalized_return']:.3f} | "
+                         f"{s['normalized_length']:.3f} | {fmt_mm(s.get('whole_g_mpjpe_mm'))} | {s['g_mpjpe_mm']:.0f} | "
+                         f"{s['joint_limit_fraction']:.2f} | {bound_fraction(s)} |")  # fmt: skip
+    label, first = next(iter(record["trackers"].items()))
+    checks = targets(first["groups"])
+    if checks:
+        lines += ["", f"## Targets, for {label}", "", "| what | target | value | met |", "|---|---|---:|---|"]
+        lines += [f"| {c['what']} | {c['target']} | {c['value']} | {'yes' if c['met'] else '**no**'} |" for c in checks]
+    lines += ["", f"![training curve and fine-tuning]({record['plot']})"]
     ft = record.get("finetune")
     if ft:
         st = ft["samples_to_target"]
@@ -318,61 +429,91 @@ def markdown(record: dict) -> str:
                "not depend on the tracker, and its sample count does not depend on the machine's load.", ""]
               if (reused := ft["runs"]["from scratch"].get("reused_from")) else []),
             f"Ratio fine-tune / scratch: **{ft['ratio']:.2f}**" if ft["ratio"] is not None else "Ratio: not measurable (a run missed the target within the budget).",
-            "",
-            "A lower bar, from the same curves: the first evaluation that tracks the whole clip (normalized length 1), and the best",
-            "frame-0 return:",
-            "",
-            "| start | samples to the whole clip tracked | best frame-0 return (at samples) |",
-            "|---|---:|---:|",
         ]
-        for label, r in ft["runs"].items():
-            whole = next((c["samples"] for c in r["curve"] if c["eval_normalized_length"] >= 1.0 - 1e-9), None)
-            best = max(r["curve"], key=lambda c: c["eval_normalized_return"])
-            lines.append(f"| {label} | {int(whole) if whole is not None else 'not within the budget'} | "
-                         f"{best['eval_normalized_return']:.3f} ({int(best['samples'])}) |")
     return "\n".join(lines)
+
+
+def tracker_record(tracker: Path, groups: dict[str, list], work: Path, args) -> dict:
+    """One tracker's training facts and its rows over the groups."""
+    run = RunFolder(tracker)
+    train_config, info = read_run_config(run)
+    lineage = tracker / "lineage.json"
+    return {"path": str(tracker), "info": {**{k: info[k] for k in ("n_clips", "n_frames", "filter")}, "mirror": train_config.mirror},
+            "samples": trained_samples(run.model_files("final")[0]), "curve": read_curve(run.learning_curve),
+            "tracker_recipe": recipe_summary(tracker), "tracker_wall_h": 0.0,
+            "lineage": json.loads(lineage.read_text()) if lineage.is_file() else None,
+            "groups": zero_shot(tracker, groups, work, args.perturbed_episodes, args.noise_radps, args.seed)}  # fmt: skip
+
+
+def tracker_labels(trackers: list[Path]) -> list[str]:
+    """Unique labels of the trackers (their folder names, with the parent's where two share one)."""
+    names = [t.name for t in trackers]
+    labels = [f"{t.parent.name}/{t.name}" if names.count(t.name) > 1 else t.name for t in trackers]
+    if len(set(labels)) != len(labels):
+        raise SystemExit(f"--tracker: give distinct folders, got {[str(t) for t in trackers]}")
+    return labels
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--tracker", type=Path, default=REPO / "models" / "tracker")
+    ap.add_argument("--tracker", type=Path, action="append", help="a tracker's run folder; several are scored side by side "
+                    "on the same clips, the first against the targets (default: models/tracker)")  # fmt: skip
+    ap.add_argument("--split", choices=("ref", "val"), default="ref", help="ref: the test page (D_R, CMU); val: D_T's validation takes")
     ap.add_argument("--data", type=Path, default=REPO / "data" / "bandai2.npz")
     ap.add_argument("--mocap", type=Path, default=DEFAULT_MOCAP)
     ap.add_argument("--models", type=Path, default=REPO / "models")
-    ap.add_argument("--cosmo-clips", type=int, default=3)
-    ap.add_argument("--finetune-budget", type=int, default=1_000_000, help="samples per run (0: skip the fine-tuning study)")
+    ap.add_argument("--cosmo-clips", type=int, default=3, help="generated COSMO clips on the test page (0: none)")
+    ap.add_argument("--perturbed-episodes", type=int, default=10, help="perturbed starts a walk (0: none)")
+    ap.add_argument("--noise-radps", type=float, default=0.02, help="standard deviation of the starting hinge velocities' noise (rad/s)")
+    ap.add_argument("--seed", type=int, default=0, help="seed of the perturbed starts")
+    ap.add_argument("--finetune-budget", type=int, default=0, help="samples per run of the fine-tuning study on the test "
+                    "page (0: skip it)")  # fmt: skip
     ap.add_argument("--finetune-clip", default="median", help="the held-out walk to fine-tune on: 'median' (the walk "
                     "with the median zero-shot return) or a D_R walk's name")
     ap.add_argument("--scratch-from", type=Path, help="reuse the from-scratch run of this earlier tracker.json (same clip, "
                     "budget and PPO settings, else refused): only the fine-tune from the tracker is trained")
     ap.add_argument("--work", type=Path, default=REPO / "runs" / "tracker_benchmark")
     ap.add_argument("--out", type=Path, default=RESULTS)
+    ap.add_argument("--name", help="results file stem (default: tracker for --split ref, tracker_validation for val)")
     ap.add_argument("--render", type=Path, help="only rewrite the page from this results JSON (no evaluation)")
+    ap.add_argument("--record-scores", action="store_true", help="write the first tracker's figures per group into the "
+                    "last stage of its lineage.json, under the split (imitation.lineage)")  # fmt: skip
     args = ap.parse_args(argv)
+    name = args.name or ("tracker" if args.split == "ref" else "tracker_validation")
     if args.render is not None:
         record = json.loads(args.render.read_text())
-        write_results("tracker", record, markdown(record), args.out)
+        write_results(name, record, markdown(record), args.out)
         print(markdown(record))
         return 0
+    if args.perturbed_episodes < 0 or not args.noise_radps >= 0:
+        raise SystemExit("--perturbed-episodes must be >= 0 and --noise-radps >= 0")
+    trackers = [Path(t) for t in (args.tracker or [REPO / "models" / "tracker"])]
+    for t in trackers:
+        RunFolder(t).model_files("final")  # a clear error for a folder without a policy, before any work
+    if args.record_scores and not read_lineage(trackers[0]):
+        raise SystemExit(f"--record-scores: {trackers[0]} has no {LINEAGE} to record the scores in")
     ensure_dataset(args.data, args.mocap)
     args.work.mkdir(parents=True, exist_ok=True)
-    tracker = RunFolder(args.tracker)
-    train_config, info = read_run_config(tracker)
-    curve = read_curve(tracker.learning_curve)
-    groups = group_clips(args.data, args.models, args.work / "cache", args.cosmo_clips)
-    record = {**header(), "tracker": str(args.tracker), "tracker_info": {**{k: info[k] for k in ("n_clips", "n_frames", "filter")}, "mirror": train_config.mirror},
-              "tracker_samples": trained_samples(tracker.model_files("final")[0]), "tracker_wall_h": (curve[-1]["wall_s"] / 3600) if curve else 0.0,
-              "tracker_recipe": recipe_summary(args.tracker), "tracker_curve": curve,
-              "zero_shot": zero_shot(args.tracker, groups, args.work)}  # fmt: skip
-    if args.finetune_budget:
+    groups = group_clips(args.data, args.models, args.work / "cache", args.cosmo_clips if args.split == "ref" else 0,
+                         args.mocap if args.split == "ref" else None, args.split)  # fmt: skip
+    record = {**header(), "split": args.split, "perturbed_episodes": args.perturbed_episodes, "noise_radps": args.noise_radps,
+              "seed": args.seed, "trackers": {}}  # fmt: skip
+    for label, tracker in zip(tracker_labels(trackers), trackers):
+        print(f"== {label}", flush=True)
+        record["trackers"][label] = tracker_record(tracker, groups, args.work / label, args)
+    if args.finetune_budget and args.split == "ref":
         walks = groups[HELD_OUT_WALKS]
-        per_clip = record["zero_shot"][HELD_OUT_WALKS]["per_clip"]
-        name, clip = pick_finetune_clip(walks, per_clip, args.finetune_clip)
-        row = per_clip[name]
-        record["finetune"] = finetune(args.tracker, name, clip, args.finetune_budget, args.work, row, args.scratch_from)
+        per_clip = next(iter(record["trackers"].values()))["groups"][HELD_OUT_WALKS]["per_clip"]
+        clip_name, clip = pick_finetune_clip(walks, per_clip, args.finetune_clip)
+        record["finetune"] = finetune(trackers[0], clip_name, clip, args.finetune_budget, args.work, per_clip[clip_name], args.scratch_from)
     args.out.mkdir(parents=True, exist_ok=True)
-    record["plot"] = plot(record, args.out / "tracker.png").name
-    publish("tracker", record, markdown(record), args.out)
+    record["plot"] = plot(record, args.out / f"{name}.png").name
+    publish(name, record, markdown(record), args.out)
+    if args.record_scores:
+        rows = next(iter(record["trackers"].values()))["groups"]
+        scores = {"page": f"benchmarks/results/{name}.md", "commit": record["commit"], "date": record["date"],
+                  "groups": {g: {k: row["summary"][k] for k in SCORE_KEYS} for g, row in rows.items()}}  # fmt: skip
+        write_lineage(trackers[0], with_scores(read_lineage(trackers[0]), args.split, scores))
     return 0
 
 

@@ -4,7 +4,8 @@ Writes a run folder that `imitation.evaluate` and `imitation.train --init` read,
 the policy needs: config.json (the resolved training config and its clips' provenance),
 final_model.zip (the PPO weights, with the optimizer's moment estimates dropped: they are twice
 the weights' size and fine-tuning starts a fresh optimizer anyway), vecnormalize.pkl (the
-observation normalisation), learning_curve.csv and learning_curve.png. Not the training clips
+observation normalisation), learning_curve.csv, learning_curve.png and lineage.json (every stage of
+training that led to it: imitation.lineage). Not the training clips
 (`--clip` tells evaluation what to track), checkpoints or logs. Written to a temporary folder and
 renamed into place, so an existing --out is replaced whole or not at all.
 """
@@ -24,6 +25,7 @@ from stable_baselines3 import PPO
 from imitation.callbacks import read_curve, write_curve
 from imitation.clip_source import file_sha256
 from imitation.errors import ImitationError, RunFolderError
+from imitation.lineage import Stage, read_lineage, write_lineage
 from imitation.run_folder import RunFolder, read_run_config, trained_samples
 
 
@@ -119,6 +121,21 @@ def init_history(run: RunFolder) -> tuple[RunFolder, int] | None:
     return init, trained_samples(model)
 
 
+def run_stage(run: RunFolder, earlier: list[Stage], samples: int, init: Path | None) -> Stage:
+    """The stage a run adds to its init's lineage (`earlier`): what it trained on, its own samples
+    and the total, the hours of its learning curve, and the commit and start its config recorded."""
+    config, info = read_run_config(run)
+    curve = read_curve(run.learning_curve) if run.learning_curve.is_file() else []
+    data = {"filter": info.get("filter"), "mirror": config.mirror, "speeds": list(config.speeds), "n_clips": info.get("n_clips", 1),
+            "n_frames": info.get("n_frames")}  # fmt: skip
+    what = "the clip" if config.clip is not None else f"split {config.split}, {', '.join(config.content) or 'every content'}"
+    how = f"imitation.train{f' --init {init.name}' if init is not None else ''} on {what}{', with mirror images' if config.mirror else ''}"
+    previous = earlier[-1].total_samples if earlier else 0
+    return Stage(stage=len(earlier) + 1, how=how, data=data, samples=samples, total_samples=previous + samples,
+                 hours=(curve[-1]["wall_s"] / 3600) if curve else 0.0, commit=info.get("code_commit"),
+                 date=info.get("started") or "", init=init.name if init is not None else None)  # fmt: skip
+
+
 def export_policy(run_dir: Path, out: Path, files: tuple[Path, Path] | None = None) -> Path:
     """Copy the shippable part of a finished run to `out` (module docstring); returns `out`. A run
     fine-tuned with --init is exported with its whole history: its model records the init's samples
@@ -133,6 +150,8 @@ def export_policy(run_dir: Path, out: Path, files: tuple[Path, Path] | None = No
     out = Path(out).resolve()
     with staged_policy_folder(out) as staged:
         model = PPO.load(str(model_path), device="cpu")
+        earlier = read_lineage(history[0].root) if history is not None else []
+        write_lineage(staged.root, [*earlier, run_stage(run, earlier, model.num_timesteps, history[0].root if history else None)])
         if history is not None:
             model.num_timesteps += history[1]
         save_without_optimizer(model, staged.final_model)

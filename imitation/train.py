@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import datetime
 import shutil
 import sys
 import time
@@ -57,6 +58,7 @@ from imitation.library import (
     with_mirrors,
     with_speeds,
 )
+from imitation.lineage import code_commit
 from imitation.pipelined_ppo import PipelinedPPO
 from imitation.run_folder import RunFolder, read_run_config, write_run_config
 from imitation.tracking_vec_env import TrackingVecEnv
@@ -244,6 +246,8 @@ def prepare_run(config: TrainConfig) -> tuple[TrainConfig, RunFolder]:
     if config.init is not None:
         config = dataclasses.replace(config, init=config.init.resolve())
         clip_info["init_model_sha256"] = file_sha256(init_files(config.init)[0])
+    clip_info["code_commit"] = code_commit(Path(__file__).resolve().parents[1])
+    clip_info["started"] = datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
     write_run_config(run, config, clip_info)
     return config, run
 

@@ -9,8 +9,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
-
+from benchmarks.common import evenly_spread
 from benchmarks.generation.sequences import END, START
 from benchmarks.plausibility.stages import digest
 from benchmarks.rows import ROWS
@@ -59,7 +58,7 @@ def make_clips(methods: list[str], n: int, data: Path, models: Path, cache: Path
     if len(walks) < n:
         raise ValueError(f"{data} has {len(walks)} held-out (D_R) walks; --clips {n} needs {n}")
     # spread evenly over the held-out walks, which are ordered by style: every style, not the first one's takes
-    ref = [walks[k] for k in np.linspace(0, len(walks) - 1, n).round().astype(int)]
+    ref = [walks[k] for k in evenly_spread(len(walks), n)]
     for k, i in enumerate(ref):
         path = out / f"mocap_{k}-{digest(data_key, str(ds.names[i]))}.npz"
         if not path.is_file():

@@ -77,3 +77,44 @@ def test_a_recipe_trackers_whole_run_is_reported_from_its_record(tmp_path: Path)
     (tmp_path / "recipe.json").write_text(json.dumps({"recipe": {}}))
     with pytest.raises(SystemExit, match="not a recipe record"):
         recipe_summary(tmp_path)
+
+
+def _row(successes: list[bool], g_mm: list[float]) -> dict:
+    per_clip = {f"c{i}": {"normalized_return": 0.5 + 0.1 * ok, "normalized_length": 1.0 if ok else 0.5, "success_rate": float(ok),
+                          "g_mpjpe_mm": g, "joint_limit_fraction": 0.0, "action_bound_fraction": 0.0}
+                for i, (ok, g) in enumerate(zip(successes, g_mm))}  # fmt: skip
+    return {"per_clip": per_clip}
+
+
+def test_a_subset_of_a_group_is_scored_from_its_own_clips_and_whole_g_mpjpe_only_from_the_clips_performed_whole() -> None:
+    from benchmarks.tracker import subset_row
+
+    row = subset_row(_row([True, False, True, True], [100.0, 300.0, 60.0, 999.0]), ["c0", "c1", "c2"])
+    s = row["summary"]
+    assert row["clips"] == 3 and s["success_rate"] == pytest.approx(2 / 3)
+    assert s["whole_g_mpjpe_mm"] == pytest.approx(80.0) and s["g_mpjpe_mm"] == pytest.approx(460 / 3)
+    assert subset_row(_row([False], [50.0]), ["c0"])["summary"]["whole_g_mpjpe_mm"] is None
+
+
+def test_the_targets_are_checked_per_group_and_a_missed_one_says_so() -> None:
+    from benchmarks.tracker import CMU_WALKS_GROUP, HELD_OUT_WALKS, targets
+
+    groups = {HELD_OUT_WALKS: {"summary": {"success_rate": 20 / 21, "whole_g_mpjpe_mm": 81.0}},
+              CMU_WALKS_GROUP: {"summary": {"success_rate": 0.75, "whole_g_mpjpe_mm": 70.0}}}  # fmt: skip
+    checks = {c["what"]: c for c in targets(groups)}
+    assert checks["held-out walks: success"]["met"]  # 95.2 % >= 95 %
+    assert not checks[f"{CMU_WALKS_GROUP}: success"]["met"]  # all 4 needed
+    assert not checks["held-out walks performed whole: G-MPJPE"]["met"] and checks["held-out walks performed whole: G-MPJPE"]["value"] == "81 mm"
+    assert set(checks) == {"held-out walks: success", f"{CMU_WALKS_GROUP}: success", "held-out walks performed whole: G-MPJPE"}
+
+
+def test_the_physical_row_is_the_physical_benchmarks_real_walks(bandai_dataset_path: Path, tmp_path: Path) -> None:
+    from benchmarks.plausibility.clips import make_clips
+    from benchmarks.tracker import GROUPS, HELD_OUT_WALKS, physical_walks
+    from cosmo.data.clip import load_clip
+    from imitation.library import gather_clips
+
+    specs = make_clips([], 10, bandai_dataset_path, tmp_path, tmp_path)
+    theirs = [load_clip(s["clip"]).meta["clip"] for s in specs if s["method"] == "mocap"]
+    ours = [n for n, _ in physical_walks(gather_clips([bandai_dataset_path], GROUPS[HELD_OUT_WALKS]))]
+    assert ours == theirs and len(set(ours)) == 10 and len({n.split("_")[2] for n in ours}) == 7  # every style

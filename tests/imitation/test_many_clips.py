@@ -213,7 +213,7 @@ def test_train_on_three_clips_evaluate_resume_and_fine_tune(small_dataset_path: 
 
     shipped = export_policy(out, tmp_path / "shipped")
     assert sorted(p.name for p in shipped.iterdir()) == ["config.json", "final_model.zip", "learning_curve.csv",
-                                                          "learning_curve.png", "vecnormalize.pkl"]  # fmt: skip
+                                                          "learning_curve.png", "lineage.json", "vecnormalize.pkl"]  # fmt: skip
     assert shipped.joinpath("final_model.zip").stat().st_size < run.final_model.stat().st_size
     again = evaluate(shipped, EvalConfig(clip=one, episodes=1))
     assert again["summary"]["normalized_return"] == pytest.approx(result["summary"]["normalized_return"])
