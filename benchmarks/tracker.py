@@ -374,6 +374,19 @@ def fmt_mm(value: float | None) -> str:
     return "-" if value is None else f"{value:.0f}"
 
 
+def summary_table(record: dict) -> list[str]:
+    """The short table of the first tracker's groups in plain words (the README's): what share of each
+    kind of clip it performs whole from frame 0, and how closely."""
+    label, first = next(iter(record["trackers"].items()))
+    lines = [f"| motion ({label}, zero-shot from frame 0) | clips | performed whole | normalized return | joint error on those (mm) |",
+             "|---|---:|---:|---:|---:|"]  # fmt: skip
+    for name, g in first["groups"].items():
+        s = g["summary"]
+        n = f"{g['clips']}" if g["episodes"] == g["clips"] else f"{g['clips']} x {g['episodes'] // g['clips']} starts"
+        lines.append(f"| {name} | {n} | {s['success_rate']:.0%} | {s['normalized_return']:.2f} | {fmt_mm(s.get('whole_g_mpjpe_mm'))} |")
+    return lines
+
+
 def markdown(record: dict) -> str:
     test = record["split"] == "ref"
     lines = [
@@ -402,6 +415,7 @@ def markdown(record: dict) -> str:
             lines.append(f"| {name} | {label} | {n} | {s['success_rate']:.0%} | {s['normalized_return']:.3f} | "
                          f"{s['normalized_length']:.3f} | {fmt_mm(s.get('whole_g_mpjpe_mm'))} | {s['g_mpjpe_mm']:.0f} | "
                          f"{s['joint_limit_fraction']:.2f} | {bound_fraction(s)} |")  # fmt: skip
+    lines += ["", "## In short", "", *summary_table(record)]
     label, first = next(iter(record["trackers"].items()))
     checks = targets(first["groups"])
     if checks:

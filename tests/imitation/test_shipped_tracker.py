@@ -26,8 +26,8 @@ def test_the_shipped_tracker_is_small_and_complete() -> None:
     assert {"config.json", "final_model.zip", "vecnormalize.pkl", "learning_curve.csv", "learning_curve.png"} <= files
     assert sum(p.stat().st_size for p in TRACKER.iterdir()) < 10 * 2**20
     config, info = read_run_config(run)
-    assert info["n_clips"] > 100 and set(info["filter"]["content"]) == {"walk", "walk-turn-left", "walk-turn-right"}
-    assert info["filter"]["split"] == "train"
+    assert info["n_clips"] > 100 and info["filter"]["split"] in ("train", "fit")  # D_T only: D_R and CMU are its test clips
+    assert (TRACKER / "lineage.json").is_file()
 
 
 @pytest.mark.parametrize("name", HELD_OUT)
