@@ -32,8 +32,10 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import multiprocessing
 import shutil
 import time
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -448,7 +450,11 @@ def markdown(record: dict) -> str:
 
 
 def tracker_record(tracker: Path, groups: dict[str, list], work: Path, args) -> dict:
-    """One tracker's training facts and its rows over the groups."""
+    """One tracker's training facts and its rows over the groups (torch on one thread: the trackers may
+    be scored side by side, one process each)."""
+    import torch
+
+    torch.set_num_threads(1)
     run = RunFolder(tracker)
     train_config, info = read_run_config(run)
     lineage = tracker / "lineage.json"
@@ -489,6 +495,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--work", type=Path, default=REPO / "runs" / "tracker_benchmark")
     ap.add_argument("--out", type=Path, default=RESULTS)
     ap.add_argument("--name", help="results file stem (default: tracker for --split ref, tracker_validation for val)")
+    ap.add_argument("--workers", type=int, default=2, help="processes scoring the trackers side by side (one tracker each)")
     ap.add_argument("--render", type=Path, help="only rewrite the page from this results JSON (no evaluation)")
     ap.add_argument("--record-scores", action="store_true", help="write the first tracker's figures per group into the "
                     "last stage of its lineage.json, under the split (imitation.lineage)")  # fmt: skip
@@ -512,9 +519,14 @@ def main(argv: list[str] | None = None) -> int:
                          args.mocap if args.split == "ref" else None, args.split)  # fmt: skip
     record = {**header(), "split": args.split, "perturbed_episodes": args.perturbed_episodes, "noise_radps": args.noise_radps,
               "seed": args.seed, "trackers": {}}  # fmt: skip
-    for label, tracker in zip(tracker_labels(trackers), trackers):
-        print(f"== {label}", flush=True)
-        record["trackers"][label] = tracker_record(tracker, groups, args.work / label, args)
+    labels = tracker_labels(trackers)
+    jobs = [(t, groups, args.work / label, args) for label, t in zip(labels, trackers)]
+    if args.workers <= 1 or len(trackers) == 1:
+        rows = [tracker_record(*job) for job in jobs]
+    else:  # spawned, not forked: a fork of a process that has run torch can deadlock in the child
+        with ProcessPoolExecutor(max_workers=args.workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+            rows = list(pool.map(tracker_record, *zip(*jobs)))
+    record["trackers"] = dict(zip(labels, rows))
     if args.finetune_budget and args.split == "ref":
         walks = groups[HELD_OUT_WALKS]
         per_clip = next(iter(record["trackers"].values()))["groups"][HELD_OUT_WALKS]["per_clip"]
