@@ -88,6 +88,21 @@ def field_help(cls: type) -> dict[str, str]:
     return out
 
 
+_ABBREVIATIONS = ("e.g.", "i.e.", "vs.", "cf.", "etc.", "approx.")
+
+
+def first_sentence(text: str) -> str:
+    """The first sentence of a field's description (up to the first full stop followed by a space,
+    abbreviations such as "e.g." aside): what --help shows of it; the whole description stays the
+    field's docstring."""
+    start = 0
+    while (end := text.find(". ", start)) != -1:
+        if not any(text[: end + 1].endswith(a) for a in _ABBREVIATIONS):
+            return text[: end + 1]
+        start = end + 2
+    return text
+
+
 def _strip_optional(tp: Any) -> tuple[Any, bool]:
     if get_origin(tp) in (typing.Union, types.UnionType):
         args = [a for a in get_args(tp) if a is not type(None)]
@@ -154,7 +169,7 @@ def _add_fields(
             add_arguments(parser, tp, prefix=dest + ".", bool_defaults=bool_defaults)
             continue
         flags = [f"--{dest.replace('_', '-')}"]
-        help_text = helps.get(f.name, "")
+        help_text = first_sentence(helps.get(f.name, ""))
         kwargs: dict[str, Any] = {"dest": dest, "default": argparse.SUPPRESS}
         shown = "required" if f.name in required else f"default: {_show(default)}"
         if tp is bool:

@@ -185,7 +185,7 @@ class GenerateConfig:
     foot_min_swing_s: float | None = None
     """With the improved variant's foot locking: a foot lifted for less than this (s) between two planted runs
     beside a transition slid rather than stepped, and is held as one footprint (CleanupConfig.min_swing_s; default
-    0.2; 0: every gap is a step, as before 2026-12-17)."""
+    0.2; 0: every gap is a step)."""
     refs: int | None = None
     """N_R references (default 3; route mode: from the route length)."""
     seed: int = 0

@@ -1,18 +1,9 @@
 """Typed configs of the tracking environment, PPO, training and evaluation (one docstring a field).
 
-Defaults of PPO and the action scale were picked by 60k-sample runs on the Bandai walk (2 envs,
-this 2-core machine; eval return from the clip start at 60k samples, learning rate 1e-4 / 5 epochs:
-0.090, 3e-4 / 5 epochs: 0.113, 3e-4 / 10 epochs: 0.117 (ahead all along), log_std_init -1.0
-instead of -1.5: 0.109, residual scale 0.15 rad instead of 0.3: 0.084). Short runs: they rank
-the early learning speed, not the final tracking quality. The learning rate then changed on a
-long run (benchmarks/results/ppo_settings.md, same walk): constant 3e-4 tracked the whole clip
-from frame 0 at best with return 0.60 and its training return declined after 1.3M samples (2.25M
-run); 1e-4 decayed linearly to 0 over the run reached return 0.70 with the whole clip tracked at
-0.6M samples.
-
 The command lines build them with `cosmo.dataclass_cli` (`--timesteps`, `--env.future-frames`,
 `--ppo.learning-rate`, ...); a training run writes the resolved `TrainConfig` to its folder
-(`config.json`), and evaluation and `--resume` read it back from there.
+(`config.json`), and evaluation and `--resume` read it back from there. The measurements behind
+the defaults: docs/experiments/settings.md.
 """
 
 from __future__ import annotations
@@ -52,79 +43,76 @@ class EnvConfig:
     """The tracking environment (imitation.env.TrackingEnv)."""
 
     future_frames: tuple[int, ...] = (1, 3)
-    """Reference frames in the observation, as offsets (frames ahead of the current one, >= 1)."""
+    """Reference frames in the observation, as frame offsets. Each is the number of frames ahead of the
+    current one (>= 1)."""
     action_mode: ActionMode = "residual"
-    """"residual": PD targets = the next reference frame's hinge angles + residual_scale_rad x
-    action; "absolute": the action in [-1, 1] spans each actuator's ctrlrange. Targets are clipped
-    into ctrlrange either way."""
+    """How an action becomes PD targets. "residual": PD targets = the next reference frame's hinge
+    angles + residual_scale_rad x action; "absolute": the action in [-1, 1] spans each actuator's
+    ctrlrange. Targets are clipped into ctrlrange either way."""
     residual_scale_rad: float = 0.3
-    """Residual of an action of 1 (rad), for action_mode "residual"."""
+    """Residual of an action of 1 (rad), for action_mode "residual".
+    Measured: docs/experiments/settings.md."""
     velocity_feedforward: bool = False
-    """Action_mode "residual": each PD target also leads the reference by lead_s x the reference's
-    hinge velocity at the target frame, lead_s = (actuator kv + joint damping) / kp (0.1 s for the
-    humanoid's servos), so that the servo is damped towards the reference's velocity instead of towards
-    rest: force = kp (q_ref - q) + (kv + damping)(qdot_ref - qdot) + kp x residual, within the same
-    forcerange. Without it the damping alone holds a joint moving at qdot about 0.1 s x qdot behind
-    its target, 0.3 rad (the whole residual range) at 3 rad/s, which the knees of the D_T walks exceed
-    on 25-54 % of their frames, by style (benchmarks/results/servo_lag.md)."""
+    """Lead the PD targets by the reference's velocity (residual mode). Action_mode "residual": lead
+    each PD target by lead_s x the reference's hinge velocity at the target frame, lead_s = (actuator
+    kv + joint damping) / kp (0.1 s for the humanoid's servos), so that the servo is damped towards the
+    reference's velocity instead of towards rest: force =
+    kp (q_ref - q) + (kv + damping)(qdot_ref - qdot) + kp x residual, within the same forcerange
+    (measured: docs/experiments/settings.md)."""
     random_start: bool = True
-    """Reference state initialisation: reset at a uniformly drawn frame (else at frame 0)."""
+    """Reset at a random reference frame (else at frame 0). Reference state initialisation: the frame is
+    drawn uniformly."""
     termination_distance_m: float = 0.5
-    """Early termination when the mean distance of the 21 bodies to the reference exceeds this (m)."""
+    """Early-termination distance to the reference (m). An episode terminates early when the mean
+    distance of the 21 bodies to the reference exceeds this."""
     terminate_on_ground_contact: bool = True
-    """Early termination when a geom other than the feet' (ankle, toe) touches the floor."""
+    """End an episode when a non-foot geom touches the floor. Early termination when a geom other than
+    the feet' (ankle, toe) touches the floor."""
     physics_hz: int = 300
-    """Physics rate (the model's timestep is set to 1 / physics_hz; the model file says 300 Hz); the
-    control rate is the clip's frame rate, so each step runs physics_hz / fps substeps (a whole
-    number). 150 Hz was measured and not taken: it gave 2-10 % more PPO samples/s in two
-    runs of benchmarks/results/env_speed.md and halves the accuracy of the PD-driven physics."""
+    """Physics rate (Hz). The model's timestep is set to 1 / physics_hz; the model file says 300 Hz. The
+    control rate is the clip's frame rate: each step runs physics_hz / fps substeps (a whole number)
+    (measured: docs/experiments/settings.md)."""
     contact_check: ContactCheck = "control_step"
-    """When the forbidden ground contact is checked: "substep" (after every physics substep, a
-    Python loop over them) or "control_step" (once per control step, the substeps run in C by
-    mujoco.mj_step(model, data, nstep))."""
+    """When the forbidden ground contact is checked. "substep": after every physics substep, a Python
+    loop over them; "control_step": once per control step, the substeps run in C by
+    mujoco.mj_step(model, data, nstep)."""
     clip_sampling: ClipSampling = "length"
-    """With several clips and random starts, how an episode's clip is drawn: "length" (in
-    proportion to its starting frames: every frame of the library equally likely) or "failure"
-    (that, times the clip's running early-termination rate plus failure_floor: PHC's prioritised
-    sampling, hard clips more often)."""
+    """How an episode's clip is drawn (several clips, random starts). "length": in proportion to its
+    starting frames (every frame of the library equally likely); "failure": that, times the clip's
+    running early-termination rate plus failure_floor (PHC's prioritised sampling, hard clips more
+    often)."""
     failure_floor: float = 0.1
-    """"failure" sampling: added to every clip's failure rate, so mastered clips keep being drawn."""
+    """"failure" sampling: floor added to every failure rate. It is added to every clip's failure rate,
+    so mastered clips keep being drawn."""
     failure_ema: float = 0.05
-    """"failure" sampling: weight of the newest episode in a clip's running failure rate."""
+    """"failure" sampling: EMA weight of the newest episode. The weight of the newest episode in a
+    clip's running failure rate."""
     failure_stats: FailureStats = "env"
-    """Over whose episodes the running failure rates of "failure" clip and start sampling are kept:
-    "env" (each environment its own) or "worker" (the environments of one worker process share one
-    table, as PHC keeps one for all of its envs). With 16 envs on the 273 D_T walks and turns a
-    4.5M-sample training ends about 60k episodes: some 14 per clip and environment, 1-2 per start
-    bin, so at failure_ema 0.05 a clip failed every time reads 0.51 at the end ("env"); a worker of
-    8 envs sees 8 times as many episodes of each clip and bin. "worker" needs the batched step
-    (TrainConfig.batched_step)."""
+    """Whose episodes the "failure" sampling rates count. The running failure rates of "failure" clip
+    and start sampling: "env" (each environment its own) or "worker" (one table for the environments of
+    a worker process, as PHC keeps one for all its envs; needs --batched-step)
+    (why: docs/experiments/settings.md)."""
     start_sampling: StartSampling = "uniform"
-    """With random starts, how an episode's start frame is drawn within its clip: "uniform", or
-    "failure": the clip cut into bins of start_bin_frames, each drawn in proportion to its frames
-    times (failure_floor + its running rate of episodes started in it that terminated early within
-    start_horizon_frames; EMA weight failure_ema), then a frame uniformly within it. The stretches
-    the policy falls in are practised more: a 480-frame clip that it always falls in 30 frames
-    into is otherwise started there on 6 % of the episodes."""
+    """How an episode's start frame is drawn within its clip. With random starts: "uniform", or
+    "failure": the clip cut into bins of start_bin_frames, each drawn in proportion to its frames times
+    (failure_floor + its running rate of episodes started in it that terminated early within
+    start_horizon_frames; EMA weight failure_ema), then a frame uniformly within it."""
     start_bin_frames: int = 30
     """"failure" start sampling: frames per bin."""
     start_horizon_frames: int = 60
-    """"failure" start sampling: an episode counts as a failure of its start bin if it terminates
-    early within this many frames of its start."""
+    """"failure" start sampling: failure horizon (frames). An episode counts as a failure of its start
+    bin if it terminates early within this many frames of its start."""
     push_interval_s: float | None = None
-    """Robustness training: a random horizontal kick to the root's velocity about every this many
-    seconds (each wait drawn uniformly in [0.5, 1.5] x this from the episode's start or the last
-    kick); None: no kicks. Evaluations never kick (EnvConfig.for_evaluation): they judge the policy on
-    the clip alone."""
+    """Mean time between random kicks (s); none: no kicks. Robustness training: a random horizontal kick
+    to the root's velocity about every this many seconds (each wait uniform in [0.5, 1.5] x this).
+    Evaluations never kick."""
     push_velocity_mps: float = 0.4
-    """Largest change of the root's horizontal velocity a kick gives (m/s; direction uniform,
-    magnitude uniform in [0, this])."""
+    """Largest velocity change of a kick (m/s). The change of the root's horizontal velocity: direction
+    uniform, magnitude uniform in [0, this]."""
     start_velocity_noise_radps: float = 0.0
-    """Standard deviation (rad/s) of Gaussian noise added to every hinge's velocity at reset (the
-    root's velocity is kept); 0: each episode starts exactly in the reference's state. Evaluations set
-    it themselves (EnvConfig.for_evaluation; imitation.evaluate --start-noise-radps): one deterministic
-    rollout from frame 0 is a single draw of an outcome that can turn on less than this, so rollouts
-    from starts perturbed by a negligible amount tell how often a policy finishes a clip."""
+    """Hinge-velocity noise at reset (standard deviation, rad/s). Gaussian noise added to every hinge's
+    velocity at reset (the root's velocity is kept); 0: each episode starts exactly in the reference's
+    state. Evaluations set their own (imitation.evaluate --start-noise-radps)."""
     reward: RewardConfig = field(default_factory=RewardConfig)
     """DeepMimic reward weights and scales."""
 
@@ -172,38 +160,27 @@ class PPOConfig:
     """stable-baselines3 PPO and VecNormalize settings."""
 
     learning_rate: float = 1e-4
-    """Adam learning rate (at the start of training, see learning_rate_schedule)."""
+    """Initial Adam learning rate. At the start of training, see learning_rate_schedule
+    (measured: docs/experiments/settings.md)."""
     learning_rate_schedule: LearningRateSchedule = "linear"
-    """"constant"; "linear": decays linearly from learning_rate to 0 over the run's --timesteps
-    (stable-baselines3's progress_remaining; a resumed run continues the decay over its new total);
-    or "linear-wall": decays linearly to 0 at whichever end the run reaches first, its --timesteps or
-    its --max-wall-s limit (the remaining fraction is the smaller of the samples' and the wall
-    clock's; a resumed run decays from where it stands over its new limit). Needs --max-wall-s: a
-    budgeted run then ends annealed instead of stopping mid-schedule."""
+    """How the learning rate decays. "constant"; "linear": from learning_rate to 0 over --timesteps; or
+    "linear-wall": to 0 at whichever of --timesteps and --max-wall-s the run reaches first (the smaller
+    of the two remaining fractions; needs --max-wall-s). A resumed run continues the decay over its new
+    limits (measured: docs/experiments/settings.md)."""
     desired_kl: float | None = None
-    """KL-adaptive learning rate (as rsl_rl's "adaptive" schedule and rl_games' do, which PHC and
-    MimicKit's Isaac Lab configs train with): after every update the policy's mean approximate KL
-    divergence from the one that collected the rollout, over the whole rollout, scales a factor on the
-    scheduled learning rate: divided by 1.5 above 2 x desired_kl, multiplied by 1.5 below half of it,
-    kept within [0.001, 1] (the schedule's rate is the most it reaches). None: the schedule alone.
-    Without it the recipe's updates move the policy by an approximate KL of 0.2-1.9 per rollout, with
-    55-85 % of the samples outside PPO's clip range (the seed-1 runs' tensorboard logs,
-    train/approx_kl and train/clip_fraction), where PPO is usually run near 0.01. Probe (seed 1, the
-    273 D_T walks and turns, the recipe base's env settings, constant lr 1e-4, 300k samples each): at
-    0.02 the factor settled at 0.198 within 4 updates, the updates' KL at 0.03-0.034 and the clipped
-    share at 0.24-0.31 (without: 0.15-0.43 and 0.55-0.69), and it learned as fast per sample: training
-    return 0.312 against 0.322, frame-0 return on the 8 evaluation clips 0.149 against 0.137."""
+    """Target KL of an adaptive learning rate; none: off. KL-adaptive learning rate (rsl_rl's "adaptive"
+    schedule): after every update a factor on the scheduled rate is divided by 1.5 if the mean
+    approximate KL from the rollout's policy exceeds 2 x desired_kl and multiplied by 1.5 below half of
+    it, within [0.001, 1]. None: the schedule alone (measured: docs/experiments/settings.md)."""
     n_steps: int = 128
-    """Steps collected per environment between updates (the rollout is n_steps x envs samples:
-    2048 with the default 16 environments)."""
+    """Steps collected per environment between updates. The rollout is n_steps x envs samples: 2048 with
+    the default 16 environments."""
     batch_size: int = 512
     """Minibatch size (samples)."""
     n_epochs: int = 10
-    """Passes over each rollout. 5 epochs give 15-20 % more samples/s but learn the walk markedly slower
-    per sample (benchmarks/results/env_speed_curves.md, 400k samples each: with 150 Hz, training
-    return 0.19 against 0.30 for 10 epochs at 300 Hz)."""
+    """Passes over each rollout. Measured: docs/experiments/settings.md."""
     gamma: float = 0.95
-    """Discount factor (DeepMimic: 0.95; 30 Hz control, a horizon of about 20 steps = 0.7 s)."""
+    """Discount factor. DeepMimic: 0.95; 30 Hz control, a horizon of about 20 steps = 0.7 s."""
     gae_lambda: float = 0.95
     """GAE lambda."""
     clip_range: float = 0.2
@@ -221,11 +198,12 @@ class PPOConfig:
     activation: Activation = "relu"
     """Hidden activation of both MLPs."""
     log_std_init: float = -1.5
-    """Initial log standard deviation of the Gaussian policy (-1.5: sigma 0.22 of an action unit)."""
+    """Initial log standard deviation of the Gaussian policy. -1.5: sigma 0.22 of an action unit
+    (measured: docs/experiments/settings.md)."""
     normalize_observations: bool = True
-    """Running mean/std normalisation of observations (VecNormalize, saved with the run)."""
+    """Running mean/std normalisation of observations. VecNormalize, saved with the run."""
     normalize_rewards: bool = False
-    """VecNormalize reward scaling (the tracking reward is already in [0, 1])."""
+    """VecNormalize reward scaling. The tracking reward is already in [0, 1]."""
     clip_observations: float = 10.0
     """Clip normalised observations to +-this."""
 
@@ -249,85 +227,84 @@ class TrainConfig:
     """`python -m imitation.train`: one PPO tracking run on one clip, or one policy for many clips."""
 
     clip: Path | None = None
-    """Clip file (.npz) to track; retargeted onto the humanoid first when it has no qpos.
-    One of --clip or --clips is required unless --resume, which reads them from the run folder."""
+    """Clip file (.npz) to track. Retargeted onto the humanoid first when it has no qpos. One of --clip
+    or --clips is required unless --resume, which reads them from the run folder."""
     clips: tuple[Path, ...] = ()
-    """Many clips for one policy: motion dataset files (filtered by --content, --style, --split),
-    folders of clip files, clip files or clip libraries; retargeted once into the run's library."""
+    """Many clips to train one policy on. Motion dataset files (filtered by --content, --style,
+    --split), folders of clip files, clip files or clip libraries; retargeted once into the run's
+    library."""
     content: tuple[str, ...] = ()
-    """--clips datasets: content labels to keep (several, or comma-separated: walk,walk-turn-left)."""
+    """--clips datasets: content labels to keep. Several, or comma-separated: walk,walk-turn-left."""
     style: tuple[str, ...] = ()
-    """--clips datasets: style labels to keep (several, or comma-separated; none: every style)."""
+    """--clips datasets: style labels to keep. Several, or comma-separated; none: every style."""
     split: Split = "train"
-    """--clips datasets: "train" (D_T), "fit" (D_T without its validation takes), "val" (those takes:
-    one whole take of every content and style of D_T, cosmo.data.split.validation_takes), "ref" (D_R,
-    the held-out bank) or "all"."""
+    """--clips datasets: the split to train on. "train" (D_T), "fit" (D_T without its validation takes),
+    "val" (those takes: one whole take of every content and style of D_T,
+    cosmo.data.split.validation_takes), "ref" (D_R, the held-out bank) or "all"."""
     mirror: bool = False
-    """--clips: also train on every clip's left-right mirror image (imitation.library.mirrored,
-    named NAME_mirror, retargeted like the others): twice the motion, both handednesses of every gait."""
+    """--clips: also train on each clip's left-right mirror image. Named NAME_mirror
+    (imitation.library.mirrored), retargeted like the others: twice the motion, both handednesses of
+    every gait."""
     speeds: tuple[float, ...] = ()
-    """--clips: also train on every clip played this many times as fast, one copy per factor
-    (imitation.library.time_scaled: the same path at that cadence; named NAME_x<factor>, retargeted
-    like the others; with --mirror their mirror images too). None: the clips at their own speed."""
+    """--clips: also train on copies played at these speed factors. Every clip played this many times as
+    fast, one copy per factor (imitation.library.time_scaled: the same path at that cadence; named
+    NAME_x<factor>, retargeted like the others; with --mirror their mirror images too). None: the clips
+    at their own speed."""
     eval_clips: int = 8
-    """--clips: how many of the library's clips (evenly spread) the periodic evaluation tracks
-    from frame 0 (each --eval-episodes times)."""
+    """--clips: number of clips the periodic evaluation tracks. The library's clips, evenly spread, each
+    tracked from frame 0 (each --eval-episodes times)."""
     target_return: float | None = None
-    """Stop once an evaluation from frame 0 tracks every frame of the evaluated clip(s) with at
-    least this normalized return (none: train for --timesteps)."""
+    """Evaluation return at which to stop early (none: off). Stop once an evaluation from frame 0 tracks
+    every frame of the evaluated clip(s) with at least this normalized return (none: train for
+    --timesteps)."""
     init: Path | None = None
-    """Start from a trained policy (a run folder, e.g. models/tracker): its weights and observation
-    normalisation; its env and ppo settings are the defaults of this run's."""
+    """Start from a trained policy (a run folder, e.g. models/tracker). Its weights and observation
+    normalisation are loaded; its env and ppo settings are the defaults of this run's."""
     retarget_workers: int = 2
     """Processes that retarget --clips without qpos."""
     out: Path | None = None
-    """Run folder (default: runs/<clip stem> under the current directory)."""
+    """Run folder (none: runs/<clip stem> under the current directory)."""
     timesteps: int = 5_000_000
-    """Total environment samples to train for (with --resume: the total, counting earlier ones)."""
+    """Total environment samples to train for. With --resume: the total, counting earlier ones."""
     max_wall_s: float | None = None
-    """Stop training after this many seconds of wall time in this process, even before --timesteps
-    (the final model, statistics and checkpoint are written as at the end; --resume continues from
-    there; --resume may give it a new limit). None: no limit. The learning-rate schedule still runs
-    over --timesteps."""
+    """Wall-time limit of this process (s); none: no limit. Stop after this many seconds of wall time in
+    this process, even before --timesteps, writing the final model, statistics and checkpoint (--resume
+    continues, and may give a new limit). None: no limit. The learning-rate schedule still runs over
+    --timesteps unless it is "linear-wall"."""
     envs: int = 16
-    """Parallel environments (imitation.vec_env.WorkerVecEnv over --workers processes; DummyVecEnv
-    in-process when 1)."""
+    """Parallel environments. An imitation.vec_env.WorkerVecEnv over --workers processes; a DummyVecEnv
+    in-process when 1."""
     workers: int = 2
-    """Processes that step the environments (each holds envs / workers of them, pinned to a CPU)."""
+    """Processes that step the environments. Each holds envs / workers of them, pinned to a CPU."""
     env_groups: int = 1
-    """Groups of environments stepped in turn (imitation.pipelined_ppo, double-buffered sampling):
-    with 2 the policy acts on one group's observations while the workers step the other. 1: the
-    synchronous collection of stable-baselines3. Not the default: on 2 cores it was 2 % faster on
-    average over eight paired runs (from -15 % to +21 %; benchmarks/results/env_speed.md), because
-    the learner then takes its CPU from a worker; with the batched step it was 6 % slower (1038 against
-    1099 samples/s, 2026-12-18). Capped at the environments of one worker."""
+    """Groups of environments stepped in turn (1: synchronous). Double-buffered sampling
+    (imitation.pipelined_ppo): with 2 the policy acts on one group while the workers step the other; 1:
+    synchronous collection. At most the environments of one worker
+    (measured: docs/experiments/settings.md)."""
     batched_step: bool = True
-    """Step each worker's environments as one batch (imitation.tracking_vec_env.TrackingVecEnv:
-    the physics env by env, the PD targets, reward and observation once for all of them): the same
-    observations, rewards and episodes as stepping them one at a time (False), with less Python
-    per step. Only with --envs > 1 (one env runs in-process, unbatched)."""
+    """Step each worker's environments as one batch. The batch
+    (imitation.tracking_vec_env.TrackingVecEnv) gives the same observations, rewards and episodes as one
+    at a time (False), with less Python per step. Only with --envs > 1."""
     act_in_workers: bool = True
-    """Collect each rollout inside the environment workers with the policy acting there
-    (imitation.worker_actor_ppo.WorkerActorPPO: one message per worker and rollout instead of a
-    round trip per control step), or with the learner acting on every step (False, PipelinedPPO).
-    Observations are normalised with the statistics of the rollout's start (updated after it with
-    the same observations); its 400k-sample learning curve on the walk matches the learner's
-    (benchmarks/results/env_speed_curves_act_in_workers.md). Only with --envs > 1; with --env-groups > 1 it
-    replaces the double-buffered collection."""
+    """Let the policy act inside the environment workers. Each rollout is collected there
+    (imitation.worker_actor_ppo: one message per worker and rollout; observations normalised with the
+    statistics of the rollout's start), or with the learner acting on every step (False). Only with
+    --envs > 1; replaces --env-groups' double-buffered collection
+    (measured: docs/experiments/settings.md)."""
     seed: int = 0
-    """Seed of PPO, the environments (env i gets seed + i) and the evaluation environment."""
+    """Seed of PPO, the environments and the evaluation env. Env i gets seed + i."""
     resume: bool = False
-    """Continue the run in --out from its latest checkpoint, with its saved config."""
+    """Continue the run in --out from its latest checkpoint. The run keeps its saved config."""
     checkpoint_every: int = 100_000
-    """Samples between checkpoints (model + VecNormalize statistics)."""
+    """Samples between checkpoints. A checkpoint holds the model and the VecNormalize statistics."""
     eval_every: int = 20_000
-    """Samples between evaluations (deterministic, from the clip start, on a separate env); each
+    """Samples between evaluations. Each is deterministic, from the clip start, on a separate env; each
     adds a point to learning_curve.csv and best/ keeps the best model."""
     eval_episodes: int = 1
-    """Episodes per evaluation (from frame 0 with a deterministic policy, 1 is enough)."""
+    """Episodes per evaluation. From frame 0 with a deterministic policy, 1 is enough."""
     torch_threads: int = 2
-    """torch threads of the learner during the PPO update (the environment processes are idle
-    then); collection runs the policy on one thread, beside the environment processes."""
+    """Torch threads of the learner in the PPO update. The environment processes are idle then;
+    collection runs the policy on one thread, beside the environment processes."""
     progress_bar: bool = True
     """Show a progress bar (tqdm/rich)."""
     tensorboard: bool = True

@@ -1,5 +1,6 @@
-"""The tracker recipe as one command, timed end to end (the shipped tracker's training, with the PD
-targets now led by the servos' damping lag: --no-velocity-feedforward trains as the shipped tracker was).
+"""The tracker recipe as one command, timed end to end (models/tracker/recipe.json holds the
+settings the shipped tracker was trained with; the measurements behind the defaults:
+docs/experiments/settings.md).
 
     python -m imitation.recipe --data data/bandai2.npz --out runs/tracker_recipe [--export DIR] [--max-wall-s 7200]
 
@@ -72,63 +73,39 @@ class RecipeConfig:
     mirror_timesteps: int = 1_500_000
     """Samples of the fine-tune on the clips and their mirror images."""
     mirror_learning_rate: float = 3e-5
-    """PPO learning rate of the fine-tune (the base's other PPO and env settings are kept). 1e-4 from
-    the seed-1 base-mirror base lowered its training return from 0.59 to 0.51 within 500k samples
-    (rule of commit d6556db; README), so it stays 3e-5."""
+    """PPO learning rate of the fine-tune (the base's other PPO and env settings are kept)
+    (measured: docs/experiments/settings.md)."""
     seed: int = 0
     """Seed of both trainings."""
     velocity_feedforward: bool = True
     """Train with the PD targets led by the servos' damping lag (env velocity_feedforward); the
-    fine-tune keeps the base's env settings, so both phases use it. On by the rule of commit 52d389e:
-    seed 0 with it scored 86 % / 0.675 held out and 0.710 on the 91 D_T walks, against 86 % / 0.626
-    and 0.608 without it (benchmarks/results/tracker_recipe_ff_seed0.md). Seed 1 with it did not
-    repeat that (62 % / 0.603 held out, tracker_recipe_ff_seed1.md), so over two seeds each the two
-    control laws are not yet told apart. A recipe folder started before this setting was trained without it."""
+    fine-tune keeps the base's env settings, so both phases use it. A record without this setting
+    reads as off (measured: docs/experiments/settings.md)."""
     base_mirror: bool = False
     """Train the base on the clips and their left-right mirror images as well (train --mirror), so
     that every gait is seen in both handednesses for the whole training rather than only in the
-    fine-tune's low-learning-rate samples (the mirror images are what made the shipped tracker fall
-    on none of the held-out walks, benchmarks/results/tracker_retrain_mirror.md). Off: the base
-    trains on the clips alone, as every recipe run before this setting did (a record without it reads so).
-    Off by the rule of commit 6aecf44: seed 1 with it scored 76 % / 0.644 held out (0.662 on the 91 D_T
-    walks), against 62 % / 0.603 (0.635) without it, short of both targets
-    (benchmarks/results/tracker_recipe_mirror_seed1.md)."""
+    fine-tune's low-learning-rate samples. Off: the base trains on the clips alone (a record without
+    this setting reads so) (measured: docs/experiments/settings.md)."""
     speeds: tuple[float, ...] = ()
     """Both trainings also train on every clip played this many times as fast, one copy per factor
     (train --speeds; the fine-tune on their mirror images too), so that the policy practises faster
-    gaits than the training clips hold: the held-out falls are on the faster walks
-    (benchmarks/results/tracker_falls.md, tracker_speed.md). None: the clips at their own speed, as
-    every recipe run before this setting trained (a record without it reads so). Not the recipe's next
-    change, by the rule of commit aa5d1cd: the fine-tune of the seed-1 base-mirror base with the clips
-    also at 0.9x and 1.1x scored 76 % / 0.644 on the held-out walks at their own speed, the same as
-    that base's fine-tune without them, though it held up better on the walks played 1.15-1.3x as fast
-    (benchmarks/results/tracker_speed.md)."""
+    gaits than the training clips hold. None: the clips at their own speed (a record without this
+    setting reads so) (measured: docs/experiments/settings.md)."""
     prioritised_starts: bool = False
     """Draw the start frames by failure too (env start_sampling "failure": 30-frame bins weighted by
     their running rate of falls within 2 s), with the running failure rates of clips and start bins
     pooled over each worker's environments (env failure_stats "worker") rather than kept per
-    environment, where they barely leave 0 (EnvConfig.failure_stats). The fine-tune inherits both.
-    Off: start frames uniform and the rates per environment, as every recipe run before this setting
-    (a record without it reads so). Off by the rule of commit bd0bbb9: seed 1 with it scored 76 % / 0.648
-    on the held-out walks (0.694 on the 91 D_T walks), short of both targets, against 62 % / 0.603 (0.635)
-    without it (benchmarks/results/tracker_recipe_prio_seed1.md, tracker_recipe_ff_seed1.md). With
-    base_mirror as well (rule of commit 22a1c74) seed 1 scored 71 % / 0.616 (0.670 on the D_T walks),
-    below either alone, so the pair is off too (tracker_recipe_mirror_prio_seed1.md)."""
+    environment. The fine-tune inherits both. Off: start frames uniform and the rates per environment
+    (a record without this setting reads so) (measured: docs/experiments/settings.md)."""
     gamma: float = 0.95
     """PPO discount of both trainings (the fine-tune inherits the base's). 0.95 (DeepMimic's): at 30 Hz
-    the returns look about 20 steps (0.7 s) ahead, so a fall 1.5 s away costs the policy's value
-    about a tenth of what it would at 0.99 (PHC's and MimicKit's DeepMimic discount: about 100 steps,
-    3.3 s), while every held-out fall of the recipe's trackers is a distance termination some 1-2.5 s
-    into a stumble. A record without it was trained at 0.95."""
+    the returns look about 20 steps (0.7 s) ahead. A record without this setting reads as 0.95
+    (why: docs/experiments/settings.md)."""
     desired_kl: float | None = 0.02
     """KL-adaptive learning rate of both trainings (ppo desired_kl; the fine-tune inherits the base's):
     each update's rate scaled so that it moves the policy by about this approximate KL; `none`: the rate
-    schedule alone, whose updates moved the policy by 0.2-1.9 with 55-85 % of the samples clipped in every
-    recipe run before it (PPOConfig.desired_kl). A record without it was trained without it. The default
-    since both seeds at 0.02 met both held-out targets (rules 430521e, 336bc94; in effect a 3-5x lower
-    rate, the factor settling at 0.20 of the scheduled rate in the base and 0.30 in the fine-tune):
-    seed 1 81 % / 0.694 (0.756 on the 91 D_T walks), seed 0 86 % / 0.731 (0.752), against 62 % / 0.603
-    and 86 % / 0.675 without it (benchmarks/results/tracker_recipe_kl_seed{0,1}.md)."""
+    schedule alone (PPOConfig.desired_kl). A record without this setting reads as none
+    (measured: docs/experiments/settings.md)."""
     envs: int = 16
     """Parallel environments of both trainings."""
     eval_every: int = 100_000
@@ -147,7 +124,7 @@ class RecipeConfig:
     """Content labels of the training clips (of the recipe's styles and split) the selection scores on."""
     select_reserve_s: float = 300.0
     """With select_checkpoints and max_wall_s: seconds of the budget the trainings leave to the selection
-    (4 candidates on the 91 D_T walks took 84-89 s with 2 processes, tracker_recipe_selection_seed*.md)."""
+    (measured: docs/experiments/settings.md)."""
     select_workers: int = 2
     """Processes that score the selection's candidates side by side."""
     export: Path | None = None

@@ -44,11 +44,12 @@ class RewardConfig:
     velocity_scale: float = 0.1
     """k_v, per (rad/s)^2 of summed squared hinge-velocity errors."""
     end_effector_scale: float = 40.0
-    """k_e, per m^2 of summed squared wrist/toe position errors (pelvis-relative)."""
+    """k_e, per m^2 of summed squared wrist/toe position errors. The positions are pelvis-relative."""
     com_scale: float = 10.0
     """k_c, per m^2 of squared centre-of-mass error (world)."""
     pose_include_root: bool = True
-    """Count the pelvis' world rotation (tilt and heading) as one more joint in the pose term."""
+    """Include the pelvis' world rotation in the pose term. Its rotation (tilt and heading) counts as
+    one more joint."""
 
     def __post_init__(self) -> None:
         weights = (self.pose_weight, self.velocity_weight, self.end_effector_weight, self.com_weight)

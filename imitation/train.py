@@ -458,6 +458,7 @@ def parse_args(argv: list[str] | None = None) -> tuple[TrainConfig, dict]:
     """(TrainConfig from defaults + options, the options given) of a command line."""
     parser = argparse.ArgumentParser(
         prog="python -m imitation.train",
+        usage="python -m imitation.train (--clip FILE | --clips SOURCE ... | --out RUN --resume) [options]",
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )

@@ -137,3 +137,19 @@ def test_an_optional_field_takes_the_word_none_and_its_type_otherwise() -> None:
     assert from_namespace(_Optional, parser.parse_args(["--rate", "0.5", "--limit", "none"])) == _Optional(rate=0.5, limit=None)
     with pytest.raises(SystemExit):  # neither a float nor none: argparse's own error
         parser.parse_args(["--rate", "fast"])
+
+
+def test_help_shows_a_fields_first_sentence_and_keeps_abbreviations() -> None:
+    from cosmo.dataclass_cli import first_sentence
+
+    assert first_sentence("Physics rate (Hz). The model file says 300 Hz.") == "Physics rate (Hz)."
+    assert first_sentence("Offsets, e.g. 1 and 3 frames. Detail.") == "Offsets, e.g. 1 and 3 frames."
+    assert first_sentence("One sentence without a stop") == "One sentence without a stop"
+
+
+def test_the_train_help_is_a_summary_of_each_option() -> None:
+    import subprocess
+    import sys
+
+    text = subprocess.run([sys.executable, "-m", "imitation.train", "--help"], capture_output=True, text=True, check=True).stdout
+    assert len(text) <= 12_000 and "--env.velocity-feedforward" in text and "--ppo.desired-kl" in text
