@@ -104,3 +104,19 @@ def test_a_continuation_from_the_committed_files_first_evaluates_the_committed_t
     a = PPO.load(str(TRACKER / "final_model.zip"), device="cpu").policy.state_dict()
     b = PPO.load(str(out / "best" / "best_model.zip"), device="cpu").policy.state_dict()
     assert a.keys() == b.keys() and all(np.array_equal(a[k].numpy(), b[k].numpy()) for k in a)
+
+
+#: Held-out (D_R) clips of three contents the shipped tracker performs whole from frame 0 (benchmarks/results/tracker.md).
+WHOLE = {"walk": "dataset-2_walk_normal_007", "run": "dataset-2_run_elderly_004", "wave-both-hands": "dataset-2_wave-both-hands_normal_002"}
+
+
+@pytest.mark.parametrize("content", list(WHOLE))
+def test_it_performs_a_held_out_walk_run_and_gesture_whole_from_frame_0(bandai_dataset_path: Path, tmp_path: Path, content: str) -> None:
+    from imitation.library import retarget_all, save_library
+
+    (name, clip), = [(n, c) for n, c in gather_clips([bandai_dataset_path], ClipFilter(content=(content,), split="ref")) if n == WHOLE[content]]
+    library = save_library(tmp_path / "clip.npz", retarget_all([(name, clip)], workers=1))
+    result = evaluate(TRACKER, EvalConfig(clip=library, episodes=1))
+    (episode,) = result["episodes"]
+    assert episode["termination"] == "clip_end" and episode["success"], f"{name}: {episode['termination']}"
+    assert result["summary"]["normalized_length"] == 1.0 and result["summary"]["normalized_return"] > 0.6
