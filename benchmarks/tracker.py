@@ -80,6 +80,8 @@ COSMO_GROUP = "COSMO clips (480 frames)"
 SUCCESS_TARGETS = {"held-out walks": 0.95, "held-out turns": 0.95, "held-out runs": 0.70, "held-out gestures": 0.90,
                    CMU_WALKS_GROUP: 1.0, "held-out walks, perturbed starts": 0.90, PHYSICAL_ROW: 0.95}  # fmt: skip
 WHOLE_G_MPJPE_TARGET_MM = 80.0
+#: The metrics kept per clip of a group's row.
+CLIP_KEYS = ("normalized_return", "normalized_length", "success_rate", "g_mpjpe_mm", "joint_limit_fraction", "action_bound_fraction")
 #: The figures of a group that --record-scores keeps in the lineage.
 SCORE_KEYS = ("success_rate", "normalized_return", "whole_g_mpjpe_mm", "g_mpjpe_mm")
 
@@ -118,8 +120,7 @@ def group_clips(data: Path, models: Path, cache: Path, cosmo_clips: int, mocap: 
                     raise SystemExit(f"{mocap / 'cmu'} lacks {missing}: the cross-source group {name!r} needs them")
                 groups[name] = [(Path(f).stem, clip_from_motion_file(mocap / "cmu" / f)) for f in files]
         clips = gather_clips([data], ClipFilter(split="fit"))
-        picks = np.linspace(0, len(clips) - 1, min(TRAIN_SAMPLE, len(clips))).round().astype(int)
-        groups[TRAIN_GROUP] = [clips[i] for i in np.unique(picks)]
+        groups[TRAIN_GROUP] = [clips[i] for i in evenly_spread(len(clips), TRAIN_SAMPLE)]
         if cosmo_clips:
             from benchmarks.retarget_clips import generated_clips
 
@@ -135,16 +136,14 @@ def row_of(result: dict, clips: list, seconds: float) -> dict:
     return {
         "clips": len(clips), "episodes": len(result["episodes"]), "seconds": seconds,
         "summary": {**result["summary"], "whole_g_mpjpe_mm": float(np.mean(whole)) if whole else None},
-        "per_clip": {k: {m: v[m] for m in ("normalized_return", "normalized_length", "success_rate", "g_mpjpe_mm",
-                                             "joint_limit_fraction", "action_bound_fraction")} for k, v in per_clip.items()},
+        "per_clip": {k: {m: v[m] for m in CLIP_KEYS} for k, v in per_clip.items()},
     }  # fmt: skip
 
 
 def subset_row(row: dict, names: list[str]) -> dict:
     """A group's row restricted to some of its clips (one episode each: their own rollouts)."""
     per_clip = {n: row["per_clip"][n] for n in names}
-    keys = ("normalized_return", "normalized_length", "success_rate", "g_mpjpe_mm", "joint_limit_fraction", "action_bound_fraction")
-    summary = {k: float(np.mean([c[k] for c in per_clip.values()])) for k in keys}
+    summary = {k: float(np.mean([c[k] for c in per_clip.values()])) for k in CLIP_KEYS}
     whole = [c["g_mpjpe_mm"] for c in per_clip.values() if c["success_rate"] >= 1]
     summary |= {"episodes": len(names), "whole_g_mpjpe_mm": float(np.mean(whole)) if whole else None}
     return {"clips": len(names), "episodes": len(names), "seconds": 0.0, "summary": summary, "per_clip": per_clip}
@@ -457,11 +456,12 @@ def tracker_record(tracker: Path, groups: dict[str, list], work: Path, args) -> 
     torch.set_num_threads(1)
     run = RunFolder(tracker)
     train_config, info = read_run_config(run)
-    lineage = tracker / "lineage.json"
+    stages = read_lineage(tracker)
+    curve = read_curve(run.learning_curve)
     return {"path": str(tracker), "info": {**{k: info[k] for k in ("n_clips", "n_frames", "filter")}, "mirror": train_config.mirror},
-            "samples": trained_samples(run.model_files("final")[0]), "curve": read_curve(run.learning_curve),
-            "tracker_recipe": recipe_summary(tracker), "tracker_wall_h": 0.0,
-            "lineage": json.loads(lineage.read_text()) if lineage.is_file() else None,
+            "samples": trained_samples(run.model_files("final")[0]), "curve": curve,
+            "tracker_recipe": recipe_summary(tracker), "tracker_wall_h": (curve[-1]["wall_s"] / 3600) if curve else 0.0,
+            "lineage": {"stages": [dataclasses.asdict(st) for st in stages]} if stages else None,
             "groups": zero_shot(tracker, groups, work, args.perturbed_episodes, args.noise_radps, args.seed)}  # fmt: skip
 
 
