@@ -32,6 +32,12 @@ def split_rule(ref_fraction: float, seed: int) -> str:
     )
 
 
+def hash_order(members: list[int], names, seed: object) -> list[int]:
+    """The clip indices `members` ordered by sha256(f"{seed}:{name}"): an order that depends on the
+    names alone."""
+    return sorted(members, key=lambda i: hashlib.sha256(f"{seed}:{names[i]}".encode()).hexdigest())
+
+
 def assign_split(
     names: list[str], content: list[str], style: list[str], ref_fraction: float = DEFAULT_REF_FRACTION, seed: int = DEFAULT_SEED
 ) -> np.ndarray:
@@ -44,7 +50,7 @@ def assign_split(
     for members in groups.values():
         if len(members) < MIN_GROUP_FOR_REF:
             continue
-        order = sorted(members, key=lambda i: hashlib.sha256(f"{seed}:{names[i]}".encode()).hexdigest())
+        order = hash_order(members, names, seed)
         for i in order[: int(round(ref_fraction * len(members)))]:
             split[i] = REF
     return split
@@ -72,6 +78,5 @@ def validation_takes(names, content, style, split) -> np.ndarray:
     for members in groups.values():
         if len(members) < MIN_GROUP_FOR_REF:
             continue
-        order = sorted(members, key=lambda i: hashlib.sha256(f"{VALIDATION_SEED}:{names[i]}".encode()).hexdigest())
-        mask[order[:VALIDATION_TAKES_PER_GROUP]] = True
+        mask[hash_order(members, names, VALIDATION_SEED)[:VALIDATION_TAKES_PER_GROUP]] = True
     return mask
