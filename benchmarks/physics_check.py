@@ -1,7 +1,7 @@
-"""What rejection sampling by a physics tracker buys (python -m cosmo.generate --physics-check).
+"""What rejection sampling by a physics tracker buys (python -m imitation.generate).
 
 For every (start, end) pair and seed, COSMO composes the clip as shipped (no check) and with
---physics-check TRACKER --candidates K, and the same again with every reference in its own style
+imitation.generate --tracker TRACKER --candidates K, and the same again with every reference in its own style
 (--style own: the references as recorded, no re-styling): each reference drawn again until the tracker, rolled out
 from frame 0, tracks the clip to the end of that reference. Both clips are then judged from frame 0
 over the whole clip by the selecting tracker and, when --judge is given, by another policy that
@@ -23,6 +23,7 @@ from benchmarks.cleanup_ablation import draw_pairs
 from benchmarks.common import RESULTS, header, provenance, publish, table_head
 from cosmo.data.dataset import load_dataset
 from cosmo.generate import GenerateConfig, generate
+from imitation.generate import CheckConfig, generate_checked
 
 DEMO_PAIR = ("dataset-2_walk_normal_004:30", "dataset-2_walk_active_004:60")
 #: (row label, GenerateConfig settings): COSMO as shipped, and without its re-styling.
@@ -47,8 +48,8 @@ def run(pairs: list[tuple[str, str]], seeds: int, candidates: int, backtracks: i
         t0 = time.perf_counter()
         plain = generate(base)
         t1 = time.perf_counter()
-        checked = generate(GenerateConfig(**{**vars(base), "physics_check": tracker, "candidates": candidates, "backtracks": backtracks,
-                                            "check_perturbed": perturbed, "check_noise_radps": noise_radps}))
+        checked = generate_checked(base, CheckConfig(tracker=tracker, candidates=candidates, backtracks=backtracks,
+                                                     perturbed_rollouts=perturbed, start_velocity_noise_radps=noise_radps))
         t2 = time.perf_counter()
         record = checked.meta["physics_check"]
         clips.append({
@@ -111,15 +112,15 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--data", type=Path, default=Path("data/bandai2.npz"))
     p.add_argument("--models", type=Path, default=Path("models"))
-    p.add_argument("--tracker", type=Path, default=Path("models/tracker"), help="the policy that selects (--physics-check)")
+    p.add_argument("--tracker", type=Path, default=Path("models/tracker"), help="the policy that selects (imitation.generate --tracker)")
     p.add_argument("--judge", type=Path, default=None, help="another tracking policy's run folder that judges both clips")
     p.add_argument("--pairs", type=int, default=6, help="held-out walk pairs besides the demo's")
     p.add_argument("--seeds", type=int, default=2)
     p.add_argument("--pair-seed", type=int, default=1)
     p.add_argument("--candidates", type=int, default=16)
-    p.add_argument("--backtracks", type=int, default=GenerateConfig.backtracks, help="cosmo.generate --backtracks")
-    p.add_argument("--check-perturbed", type=int, default=GenerateConfig.check_perturbed, help="cosmo.generate --check-perturbed")
-    p.add_argument("--check-noise-radps", type=float, default=GenerateConfig.check_noise_radps, help="cosmo.generate --check-noise-radps")
+    p.add_argument("--backtracks", type=int, default=CheckConfig.backtracks, help="imitation.generate --backtracks")
+    p.add_argument("--check-perturbed", type=int, default=CheckConfig.perturbed_rollouts, help="imitation.generate --perturbed-rollouts")
+    p.add_argument("--check-noise-radps", type=float, default=CheckConfig.start_velocity_noise_radps, help="imitation.generate --start-velocity-noise-radps")
     p.add_argument("--out", type=Path, default=RESULTS)
     args = p.parse_args(argv)
     t0 = time.perf_counter()

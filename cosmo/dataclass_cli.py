@@ -260,6 +260,7 @@ def from_dict(cls: type[T], values: dict[str, Any], where: str = "config", error
 
 
 def _convert(tp: Any, value: Any, where: str, error: type[Exception]) -> Any:
+    """`value` (JSON-able) as field type `tp`; an error naming `where` when it does not fit."""
     tp, optional = _strip_optional(tp)
     if value is None:
         if optional:
@@ -268,19 +269,27 @@ def _convert(tp: Any, value: Any, where: str, error: type[Exception]) -> Any:
     if dataclasses.is_dataclass(tp):
         return from_dict(tp, value, where, error)  # type: ignore[arg-type]
     if get_origin(tp) is tuple:
-        items = get_args(tp)
-        if isinstance(value, (str, bytes)) or not hasattr(value, "__iter__"):
-            raise error(f"{where} must be a list of {getattr(items[0], '__name__', items[0])}, got {value!r}")
-        value = list(value)
-        if Ellipsis in items:
-            items = (items[0],) * len(value)
-        elif len(value) != len(items):
-            raise error(f"{where} must be a list of {len(items)} values, got {len(value)}")
-        return tuple(_convert(item, v, where, error) for item, v in zip(items, value))
+        return _convert_tuple(tp, value, where, error)
     if get_origin(tp) is Literal:
         if value not in get_args(tp):
             raise error(f"{where} must be one of {list(get_args(tp))}, got {value!r}")
         return value
+    return _convert_scalar(tp, value, where, error)
+
+
+def _convert_tuple(tp: Any, value: Any, where: str, error: type[Exception]) -> tuple:
+    items = get_args(tp)
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__iter__"):
+        raise error(f"{where} must be a list of {getattr(items[0], '__name__', items[0])}, got {value!r}")
+    value = list(value)
+    if Ellipsis in items:
+        items = (items[0],) * len(value)
+    elif len(value) != len(items):
+        raise error(f"{where} must be a list of {len(items)} values, got {len(value)}")
+    return tuple(_convert(item, v, where, error) for item, v in zip(items, value))
+
+
+def _convert_scalar(tp: Any, value: Any, where: str, error: type[Exception]) -> Any:
     if tp is bool:
         if not isinstance(value, bool):
             raise error(f"{where} must be true or false, got {value!r}")

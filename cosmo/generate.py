@@ -19,15 +19,17 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import TYPE_CHECKING, Literal, get_args
+from typing import Literal, Protocol, get_args
 
 import numpy as np
 
 from cosmo.cleanup import CleanupConfig, clean_up
+from cosmo.cleanup.foot_lock import FootLockStatistics
 from cosmo.cleanup.pipeline import state_context
-from cosmo.compose import COPY_PASTE, ComposeConfig, Path2D, State, compose, goal_reach, natural_distance, refs_for_length
+from cosmo.compose import COPY_PASTE, ComposeConfig, Path2D, ReferenceCheck, State, compose, goal_reach, natural_distance, refs_for_length
 from cosmo.data.clip import Clip, load_clip, save_clip
 from cosmo.data.contacts import foot_contacts
 from cosmo.data.dataset import MotionDataset, load_dataset
@@ -41,9 +43,6 @@ from cosmo.models.loaded import MODEL_FILE, LocalModel, TransitionNet, sha256
 from cosmo.models.transition import CONTEXT
 from cosmo.routes import load_route
 from cosmo.search import ReferenceBank
-
-if TYPE_CHECKING:  # cosmo.pinned loads sim.retarget (MuJoCo, mink): only --physics-check needs it
-    from cosmo.pinned import PinnedStatistics
 
 DEFAULT_TRANSITION = 30
 #: The improved variant's low-pass of the style's change (ComposeConfig.style_change_sigma_frames).
@@ -99,16 +98,15 @@ def cleanup_config(variant: str, switched_off: list[str], foot_min_swing_s: floa
 
 
 def finish(positions: np.ndarray, meta: dict, args: GenerateConfig, start: State, end_state: np.ndarray | None,
-           pinned: PinnedStatistics | None = None) -> tuple[np.ndarray, dict]:  # fmt: skip
+           foot_lock: FootLockStatistics | None = None) -> tuple[np.ndarray, dict]:  # fmt: skip
     """The variant's clean-up of a generated sequence, recorded in its meta (goal reach re-measured);
-    the foot lock's statistics `pinned` ones when given (cosmo.pinned)."""
+    the foot lock's statistics `foot_lock` when given (a check pins them at its first verdict)."""
     variant = resolve_variant(args.method, args.variant)
     config = cleanup_config(variant, list(args.no_cleanup), args.foot_min_swing_s)
     meta = {**meta, "variant": variant}
     if variant == "paper":
         return positions, meta
-    feet = None if pinned is None else pinned.foot_lock
-    cleaned, record = clean_up(positions, 30.0, meta.get("seams", []), config, state_context(meta), feet)
+    cleaned, record = clean_up(positions, 30.0, meta.get("seams", []), config, state_context(meta), foot_lock)
     meta["cleanup"] = record
     if end_state is not None:
         meta["goal_reach"] = goal_reach(cleaned, cleaned[-2], end_state, cleaned[1], start.state)
@@ -235,26 +233,6 @@ class GenerateConfig:
     """Retrieve references by gait phase too: each among this many windows whose first frames best match where the
     recorded take before the gap would be by then (ComposeConfig.phase_match); 0: by length alone. Default: 3 with
     the improved variant, by length alone with the paper variant (as published)."""
-    physics_check: Path | None = None
-    """A tracking policy's run folder (e.g. models/tracker): each reference is drawn again (its window, jitter and
-    style donor), up to --candidates times, until the policy, rolled out from frame 0 on the cleaned-up and retargeted
-    composition, tracks it to the end of that reference (the last: to the clip's end) without falling
-    (imitation.judge; Composer.checked). The first draw that passes is kept, so a clip whose plain draw passes is
-    unchanged; the record is in the clip's meta["physics_check"]. Tracking figures of a clip chosen this way are not
-    independent of that policy: judge it with another. Default: no check (as the paper)."""
-    candidates: int = 16
-    """With --physics-check: the most draws of each reference, each time it is drawn."""
-    backtracks: int = 3
-    """With --physics-check: how many times in all an accepted reference may be given up and drawn again because no
-    draw of the next one passes (the accepted one's end may be what no next draw can follow: on the demo's pair, all
-    64 draws of R_2 fell in the transition after the accepted R_1). Each costs up to --candidates draws more; 0: never."""
-    check_perturbed: int = 0
-    """With --physics-check: rollouts per verdict from frame-0 states perturbed by --check-noise-radps, besides the exact
-    one; a draw passes only when every rollout does (imitation.judge.TrackerJudge). One exact rollout can pass on a
-    knife edge: the demo's clip, passed exactly, finished none of 10 rollouts perturbed by 0.02 rad/s. Each costs
-    another rollout of the draws that pass exactly. 0: the exact rollout alone."""
-    check_noise_radps: float = 0.02
-    """With --check-perturbed: the standard deviation of the hinge-velocity perturbation (rad/s)."""
 
 
 def parser() -> argparse.ArgumentParser:
@@ -301,55 +279,36 @@ def resolve_phase_match(given: int | None, improved: bool) -> int | None:
     return value or None
 
 
-class PhysicsCheck:
-    """compose's ReferenceCheck for --physics-check: a composition cleaned up as the variant finishes it
-    (finish), then the tracking policy's verdict on it (imitation.judge.TrackerJudge, retargeting on the fly).
-    The clip-wide statistics of the clean-up, the contact labels and the retargeting are those of the
-    first composition judged (cosmo.pinned), so that a later reference drawn again does not move the
-    frames already accepted."""
-
-    def __init__(self, judge, args: GenerateConfig, start: State):
-        self.judge, self.args, self.start = judge, args, start
-        self.candidates, self.backtracks = judge.candidates, args.backtracks
-        self.pinned: PinnedStatistics | None = None
+class CompositionCheck(ReferenceCheck, Protocol):
+    """A check of the composition as it is drawn (compose's ReferenceCheck) that also finishes the
+    output: `generate(config, check)` makes the clip with `finished_clip` and adds `record()` to its
+    meta["physics_check"]. A physics tracker's (imitation.generate) is one; cosmo defines only the
+    protocol, so that it imports no physics."""
 
     def finished_clip(self, positions: np.ndarray, meta: dict) -> Clip:
-        """A composition's positions and meta cleaned up and made a clip with the pinned statistics
-        (those of this one when none are yet)."""
-        cleaned, meta = finish(positions, meta, self.args, self.start, positions[-1], self.pinned)
-        if self.pinned is None:
-            from cosmo.pinned import PinnedStatistics
+        """The output clip of a composition's positions (T, 21, 3) and meta, finished as it was judged."""
+        ...
 
-            self.pinned = PinnedStatistics.of(cleaned, meta.get("cleanup"))
-        return self.pinned.clip(cleaned, meta, self.args.method)
-
-    def __call__(self, composition, until_frame: int) -> dict:
-        return self.judge.verdict(self.finished_clip(composition.positions, composition.meta), until_frame).as_dict()
+    def record(self) -> dict:
+        """What the check adds to the output's meta["physics_check"] (e.g. the tracker, its settings)."""
+        ...
 
 
-def load_judge(tracker: Path, candidates: int, perturbed: int = 0, noise_radps: float = 0.02):
-    """imitation.judge.TrackerJudge, imported only when a check is asked for (it loads torch and MuJoCo)."""
-    if candidates < 1:
-        raise ValueError(f"--candidates must be >= 1, got {candidates}")
-    if perturbed < 0:
-        raise ValueError(f"--check-perturbed must be >= 0, got {perturbed}")
-    if perturbed > 0 and not noise_radps > 0:
-        raise ValueError(f"--check-noise-radps must be > 0 with --check-perturbed, got {noise_radps}")
-    from imitation.judge import TrackerJudge as Judge
-
-    return Judge(tracker, candidates, perturbed, noise_radps)
+CheckFactory = Callable[["GenerateConfig", State], CompositionCheck]
+"""Builds the check of one generation from its config and its parsed start state."""
 
 
-def generate(config: GenerateConfig) -> Clip:
-    """Compose one sequence (module docstring); the clip, with every setting in its meta."""
+def generate(config: GenerateConfig, check_factory: CheckFactory | None = None) -> Clip:
+    """Compose one sequence (module docstring); the clip, with every setting in its meta. With
+    `check_factory`, each reference is drawn again until its check passes (Composer.checked)."""
     t0 = time.perf_counter()
     args = replace(config, data=config.data if config.data is not None else config.models / BANK_FILE)
     ds = load_dataset(args.data)
     if method(args.method).kind == "parametric":
         if args.content is not None:
             raise ValueError(f"--content chooses the references retrieved; the {args.method} retrieves none")
-        if args.physics_check is not None:
-            raise ValueError(f"--physics-check draws references again; the {args.method} retrieves none")
+        if check_factory is not None:
+            raise ValueError(f"a physics check draws references again; the {args.method} retrieves none")
         return run_parametric(args, ds, t0)
     local, transition = load_method(args.models, args.method)
     bank = ReferenceBank.build(ds, "ref", window=120 if local is None else local.net.cfg.window)
@@ -378,13 +337,10 @@ def generate(config: GenerateConfig) -> Clip:
                         jitter_path=args.jitter_path, style_donors=args.style_donors,
                         heading_tolerance_deg=args.heading_tolerance, phase_match=resolve_phase_match(args.phase_match, improved))  # fmt: skip
     sw = style_window(ds, args.style_from, bank.window) if args.style_from and local is not None else None
-    if args.backtracks < 0:
-        raise ValueError(f"--backtracks must be >= 0, got {args.backtracks}")
-    check = None if args.physics_check is None else PhysicsCheck(load_judge(args.physics_check, args.candidates, args.check_perturbed, args.check_noise_radps), args, start)
+    check = None if check_factory is None else check_factory(args, start)
     result = compose(start, end.placed(end_frame), path, bank, local, transition, cfg, args.seed, sw, check)
     if check is not None:
-        result.meta["physics_check"]["tracker"] = str(args.physics_check)
-        result.meta["physics_check"]["perturbed"] = {"rollouts": args.check_perturbed, "noise_radps": args.check_noise_radps}
+        result.meta["physics_check"].update(check.record())
     meta = {
         **result.meta,
         "generator": args.method,
@@ -404,7 +360,6 @@ def generate(config: GenerateConfig) -> Clip:
         meta["models"]["transition"] = f"{transition.path} sha256:{sha256(transition.path)}"
     if check is not None:
         clip = check.finished_clip(result.positions, meta)
-        clip.meta["physics_check"]["pinned_statistics"] = check.pinned.to_dict()
         clip.meta["seconds"] = time.perf_counter() - t0
         return clip
     positions, meta = finish(result.positions, meta, args, start, result.positions[-1])
@@ -443,14 +398,19 @@ def main(argv: list[str] | None = None) -> int:
     except (MotionDataError, FileNotFoundError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    line = f"wrote {ns.out}: {clip.n_frames} frames by {clip.method}"
+    print(summary(ns.out, clip))
+    return 0
+
+
+def summary(out: Path, clip: Clip) -> str:
+    """The line the command prints: frames, references, path length, end seam and seconds."""
+    line = f"wrote {out}: {clip.n_frames} frames by {clip.method}"
     if "references" in clip.meta:
         line += f", {len(clip.meta['references'])} references, path {clip.meta['path_length_m']:.1f} m"
     if "goal_reach" in clip.meta:
         g = clip.meta["goal_reach"]["end"]
         line += f", end seam {g['joints_mm']:.0f} mm / {g['heading_deg']:.1f} deg"
-    print(line + f", {clip.meta['seconds']:.2f} s")
-    return 0
+    return line + f", {clip.meta['seconds']:.2f} s"
 
 
 if __name__ == "__main__":

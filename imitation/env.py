@@ -76,6 +76,51 @@ def control_substeps(fps: float, timestep_s: float) -> int:
     return n
 
 
+def _named_clips(clip_path: str | Path | None, clip: Clip | None, clips: list[Clip] | None, clip_names: list[str] | None,
+                 retarget_config: RetargetConfig | None) -> list[tuple[str, Clip]]:  # fmt: skip
+    """(name, retargeted clip) of exactly one of a clip or library file, a Clip, or a list of Clips."""
+    if sum(x is not None for x in (clip_path, clip, clips)) != 1:
+        raise ImitationError(
+            "TrackingEnv needs exactly one of clip_path= (a clip or clip-library file), clip= (a Clip) "
+            "or clips= (a list of Clips)"
+        )
+    if clip_path is not None:
+        return load_tracking_clips(clip_path, retarget_config)
+    if clip is not None:
+        return [("clip", ensure_retargeted(clip, retarget_config))]
+    if not clips:
+        raise ImitationError("clips= must hold at least one Clip")
+    names = clip_names if clip_names is not None else [f"clip_{i}" for i in range(len(clips))]
+    if len(names) != len(clips):
+        raise ImitationError(f"clip_names has {len(names)} names for {len(clips)} clips")
+    return [(n, ensure_retargeted(c, retarget_config)) for n, c in zip(names, clips)]
+
+
+def _check_clips(named: list[tuple[str, Clip]], config: EnvConfig) -> None:
+    """An error naming the clips too short for the observation's horizon."""
+    min_frames = config.horizon + 2
+    short = [(n, c.n_frames) for n, c in named if c.n_frames < min_frames]
+    if short:
+        raise ClipTooShortError(
+            f"clip(s) {short[:5]} have too few frames: the observation looks {config.horizon} frame(s) ahead "
+            f"(future_frames={list(config.future_frames)}), so a clip needs at least {min_frames}"
+        )
+
+
+def _floor_contact_pairs(model: mujoco.MjModel) -> tuple[int, np.ndarray]:
+    """The floor's geom id, and bad_pair (ngeom * ngeom,): bad_pair[g1 * ngeom + g2] when the contact
+    pair (g1, g2) is the floor and a humanoid geom other than a foot's."""
+    floor_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, FLOOR_GEOM)
+    if floor_id < 0:
+        raise ImitationError(f"the scene has no geom named {FLOOR_GEOM!r}")
+    feet = np.concatenate(list(humanoid.foot_geom_ids(model).values()))
+    forbidden = np.zeros(model.ngeom, dtype=bool)
+    forbidden[humanoid.humanoid_geom_ids(model)] = True
+    forbidden[feet] = False
+    is_floor = np.arange(model.ngeom) == floor_id
+    return floor_id, (np.outer(is_floor, forbidden) | np.outer(forbidden, is_floor)).ravel()
+
+
 class TrackingEnv(gym.Env):
     """Track one clip with the MuJoCo humanoid (module docstring)."""
 
@@ -92,26 +137,10 @@ class TrackingEnv(gym.Env):
         clips: list[Clip] | None = None,
         clip_names: list[str] | None = None,
     ) -> None:
-        given = [x is not None for x in (clip_path, clip, clips)]
-        if sum(given) != 1:
-            raise ImitationError(
-                "TrackingEnv needs exactly one of clip_path= (a clip or clip-library file), clip= (a Clip) "
-                "or clips= (a list of Clips)"
-            )
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ImitationError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
         self.config = config if config is not None else EnvConfig()
-        if clip_path is not None:
-            named = load_tracking_clips(clip_path, retarget_config)
-        elif clip is not None:
-            named = [("clip", ensure_retargeted(clip, retarget_config))]
-        else:
-            if not clips:
-                raise ImitationError("clips= must hold at least one Clip")
-            names = clip_names if clip_names is not None else [f"clip_{i}" for i in range(len(clips))]
-            if len(names) != len(clips):
-                raise ImitationError(f"clip_names has {len(names)} names for {len(clips)} clips")
-            named = [(n, ensure_retargeted(c, retarget_config)) for n, c in zip(names, clips)]
+        named = _named_clips(clip_path, clip, clips, clip_names, retarget_config)
         self.clip_names = [n for n, _ in named]
         self.clips = [c for _, c in named]
         self.clip = self.clips[0]
@@ -119,25 +148,8 @@ class TrackingEnv(gym.Env):
         self.render_mode = render_mode
         self.render_size = render_size
 
-        self.model = humanoid.load_model(scene=True)
-        self.model.opt.timestep = 1.0 / self.config.physics_hz
-        self.data = mujoco.MjData(self.model)
-        rates = sorted({float(c.fps) for c in self.clips})
-        if len(rates) > 1:
-            raise ImitationError(f"every clip of an environment needs the same frame rate; got {rates} fps")
-        self.n_substeps = control_substeps(self.clip.fps, self.model.opt.timestep)
-        self.body_ids = humanoid.body_ids(self.model)
-        self.parents = np.asarray(humanoid.CANONICAL_PARENTS, dtype=np.int64)
-        self.hinge_dofs = self.model.jnt_dofadr[humanoid.hinge_joint_ids(self.model)].astype(np.int64)
-        self.ctrl_low = self.model.actuator_ctrlrange[:, 0].copy()
-        self.ctrl_high = self.model.actuator_ctrlrange[:, 1].copy()
-        min_frames = self.config.horizon + 2
-        short = [(n, c.n_frames) for n, c in named if c.n_frames < min_frames]
-        if short:
-            raise ClipTooShortError(
-                f"clip(s) {short[:5]} have too few frames: the observation looks {self.config.horizon} frame(s) ahead "
-                f"(future_frames={list(self.config.future_frames)}), so a clip needs at least {min_frames}"
-            )
+        self._load_model()
+        _check_clips(named, self.config)
         shared = shared_library_references(self.clip_path) if self.clip_path is not None else None
         self.references: list[ReferenceMotion] = shared if shared is not None else reference_motions(self.clips, self.model)
         #: (T, nu) per clip: the reference's PD targets before the residual (EnvConfig.velocity_feedforward)
@@ -152,16 +164,7 @@ class TrackingEnv(gym.Env):
         bin_frames = self.config.start_bin_frames  # running early-failure rate per start bin of each clip (EMA)
         self._start_failure = [np.zeros(-(-int(n) // bin_frames)) for n in self._starts]
         self._episodes = 0
-        self.floor_id = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, FLOOR_GEOM)
-        if self.floor_id < 0:
-            raise ImitationError(f"the scene has no geom named {FLOOR_GEOM!r}")
-        feet = np.concatenate(list(humanoid.foot_geom_ids(self.model).values()))
-        forbidden = np.zeros(self.model.ngeom, dtype=bool)
-        forbidden[humanoid.humanoid_geom_ids(self.model)] = True
-        forbidden[feet] = False
-        # bad_pair[g1 * ngeom + g2]: the contact pair (g1, g2) is the floor and a non-foot geom
-        is_floor = np.arange(self.model.ngeom) == self.floor_id
-        self._bad_pair = (np.outer(is_floor, forbidden) | np.outer(forbidden, is_floor)).ravel()
+        self.floor_id, self._bad_pair = _floor_contact_pairs(self.model)
 
         nu = self.model.nu
         self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(nu,), dtype=np.float32)
@@ -175,6 +178,21 @@ class TrackingEnv(gym.Env):
         self._sim_state: BodyState | None = None
         self._episode: dict[str, list] = {}
         self._renderer = None
+
+    def _load_model(self) -> None:
+        """The humanoid in its scene at the physics rate, and the ids and ranges stepping reads."""
+        self.model = humanoid.load_model(scene=True)
+        self.model.opt.timestep = 1.0 / self.config.physics_hz
+        self.data = mujoco.MjData(self.model)
+        rates = sorted({float(c.fps) for c in self.clips})
+        if len(rates) > 1:
+            raise ImitationError(f"every clip of an environment needs the same frame rate; got {rates} fps")
+        self.n_substeps = control_substeps(self.clip.fps, self.model.opt.timestep)
+        self.body_ids = humanoid.body_ids(self.model)
+        self.parents = np.asarray(humanoid.CANONICAL_PARENTS, dtype=np.int64)
+        self.hinge_dofs = self.model.jnt_dofadr[humanoid.hinge_joint_ids(self.model)].astype(np.int64)
+        self.ctrl_low = self.model.actuator_ctrlrange[:, 0].copy()
+        self.ctrl_high = self.model.actuator_ctrlrange[:, 1].copy()
 
     # ----------------------------------------------------------------- episode
     def reset(self, *, seed: int | None = None, options: dict | None = None):

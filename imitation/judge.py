@@ -8,7 +8,7 @@ once; each verdict retargets the clip onto the humanoid when it has no qpos, rol
 deterministically from frame 0 with the observation normalisation it was trained with, and stops at
 `until_frame` or at the first early termination (the tracking env's: the humanoid more than
 termination_distance_m from the reference, a non-foot body on the ground, unstable physics).
-cosmo.generate's --physics-check draws references again until such a verdict passes.
+imitation.generate (the physics-checked generation) draws references again until such a verdict passes.
 """
 
 from __future__ import annotations

@@ -328,17 +328,32 @@ def train(config: TrainConfig, overrides: dict | None = None) -> RunFolder:
         config, run = prepare_run(config)
     torch.set_num_threads(config.torch_threads)
     eval_path, eval_episodes, eval_steps = _eval_possible_steps(run, config)
-
     venv = make_vec_env(run.tracking_clips, config.env, config.envs, config.workers, config.env_groups, config.batched_step)
-    eval_env_config = config.env.for_evaluation()
-    eval_venv = VecNormalize(
-        DummyVecEnv([make_env_fn(eval_path, eval_env_config)]),
-        training=False,
-        norm_obs=config.ppo.normalize_observations,
-        norm_reward=False,
-        clip_obs=config.ppo.clip_observations,
-    )
+    eval_venv = VecNormalize(DummyVecEnv([make_env_fn(eval_path, config.env.for_evaluation())]), training=False,
+                             norm_obs=config.ppo.normalize_observations, norm_reward=False, clip_obs=config.ppo.clip_observations)  # fmt: skip
     latest = run.latest_checkpoint() if config.resume else None
+    model, venv = _model(config, run, venv, latest)
+    eval_venv.seed(config.seed + 10_000)
+    callbacks, clock = _callbacks(config, run, eval_venv, eval_episodes, eval_steps, latest)
+    start_samples = model.num_timesteps
+    if config.ppo.learning_rate_schedule == "linear-wall":  # validated: max_wall_s is set
+        model.lr_schedule = WallClockLinearSchedule(config.ppo.learning_rate, config.max_wall_s, 1.0 - start_samples / config.timesteps)
+    t0 = time.perf_counter()
+    try:
+        _learn_and_save(config, run, model, venv, callbacks, resumed=latest is not None)
+    finally:
+        venv.close()
+        eval_venv.close()
+    wall = time.perf_counter() - t0
+    trained = model.num_timesteps - start_samples
+    limit = stop_reason(config, model.num_timesteps, clock is not None and clock.stopped)
+    print(f"trained {trained} samples in {wall:.1f} s ({trained / max(wall, 1e-9):.0f} samples/s{limit}); run: {run.root}")
+    return run
+
+
+def _model(config: TrainConfig, run: RunFolder, venv: VecEnv, latest: tuple | None) -> tuple[PPO, VecNormalize]:
+    """(PPO model, its VecNormalize-wrapped env): the latest checkpoint's when resuming, else a new
+    model, with the init's weights and frozen statistics when --init is given."""
     if latest is not None:
         model_path, stats_path, _ = latest
         venv = VecNormalize.load(str(stats_path), venv)
@@ -354,19 +369,19 @@ def train(config: TrainConfig, overrides: dict | None = None) -> RunFolder:
             venv = VecNormalize.load(str(init_stats), venv)
             venv.training = False  # frozen through the first reset: EvaluateAtStart evaluates the init as committed, then thaws it
         else:
-            venv = VecNormalize(
-                venv,
-                norm_obs=config.ppo.normalize_observations,
-                norm_reward=config.ppo.normalize_rewards,
-                clip_obs=config.ppo.clip_observations,
-                gamma=config.ppo.gamma,
-            )
+            venv = VecNormalize(venv, norm_obs=config.ppo.normalize_observations, norm_reward=config.ppo.normalize_rewards,
+                                clip_obs=config.ppo.clip_observations, gamma=config.ppo.gamma)  # fmt: skip
         model = build_ppo(config, venv, run, algorithm_of(config))
         if config.init is not None:
             load_policy_weights(model, init_model)
     model.desired_kl = config.ppo.desired_kl  # a resumed model keeps its kl_lr_factor
-    eval_venv.seed(config.seed + 10_000)
+    return model, venv
 
+
+def _callbacks(config: TrainConfig, run: RunFolder, eval_venv: VecEnv, eval_episodes: int, eval_steps: float,
+               latest: tuple | None) -> tuple[CallbackList, WallClockLimit | None]:  # fmt: skip
+    """The training's callbacks (statistics, checkpoints, periodic evaluation with the learning curve,
+    the init's evaluation at the start, the wall-clock limit) and the wall-clock limit's."""
     stats = TrainingEpisodeStats()
     curve = LearningCurveWriter(run.learning_curve, eval_steps, stats, config.target_return, start_samples=latest[2] if latest else 0)
     eval_callback = EvalCallback(
@@ -383,52 +398,28 @@ def train(config: TrainConfig, overrides: dict | None = None) -> RunFolder:
     if latest is not None:  # a resumed run keeps its best model unless an evaluation beats it
         eval_callback.best_mean_reward = best_eval_return(run.learning_curve, eval_steps)
     clock = WallClockLimit(config.max_wall_s) if config.max_wall_s is not None else None
-    callbacks = CallbackList(
-        [
-            UpdateThreads(config.torch_threads),
-            stats,
-            CheckpointCallback(
-                save_freq=max(config.checkpoint_every // config.envs, 1),
-                save_path=str(run.checkpoints),
-                name_prefix="rl_model",
-                save_vecnormalize=True,
-            ),
-            eval_callback,
-            # a fine-tune's best/ starts as its init (EvaluateAtStart); a resumed run has its best already
-            *([EvaluateAtStart(eval_callback)] if config.init is not None and latest is None else []),
-            *([clock] if clock is not None else []),
-        ]
-    )
+    checkpoints = CheckpointCallback(save_freq=max(config.checkpoint_every // config.envs, 1), save_path=str(run.checkpoints),
+                                     name_prefix="rl_model", save_vecnormalize=True)  # fmt: skip
+    # a fine-tune's best/ starts as its init (EvaluateAtStart); a resumed run has its best already
+    at_start = [EvaluateAtStart(eval_callback)] if config.init is not None and latest is None else []
+    callbacks = CallbackList([UpdateThreads(config.torch_threads), stats, checkpoints, eval_callback, *at_start, *([clock] if clock else [])])
+    return callbacks, clock
+
+
+def _learn_and_save(config: TrainConfig, run: RunFolder, model: PPO, venv: VecNormalize, callbacks: CallbackList, resumed: bool) -> None:
+    """Train up to config.timesteps and save the final model, its statistics and a last checkpoint."""
     remaining = config.timesteps - model.num_timesteps
-    start_samples = model.num_timesteps
-    if config.ppo.learning_rate_schedule == "linear-wall":  # validated: max_wall_s is set
-        model.lr_schedule = WallClockLinearSchedule(config.ppo.learning_rate, config.max_wall_s, 1.0 - start_samples / config.timesteps)
-    t0 = time.perf_counter()
-    try:
-        if remaining > 0:
-            model.learn(
-                total_timesteps=remaining,
-                callback=callbacks,
-                progress_bar=config.progress_bar,
-                reset_num_timesteps=latest is None,
-                tb_log_name="ppo",
-            )
-        if remaining > 0 or not (run.final_model.is_file() and run.final_vecnormalize.is_file()):
-            model.save(str(run.final_model))
-            venv.save(str(run.final_vecnormalize))
-            # the end of training is a checkpoint too, so that --resume of a finished run continues from
-            # its end (not from the last periodic checkpoint, retraining and re-logging what came after)
-            run.checkpoints.mkdir(parents=True, exist_ok=True)
-            for final, checkpoint in zip((run.final_model, run.final_vecnormalize), run.checkpoint_files(model.num_timesteps)):
-                shutil.copyfile(final, checkpoint)
-    finally:
-        venv.close()
-        eval_venv.close()
-    wall = time.perf_counter() - t0
-    trained = model.num_timesteps - start_samples
-    limit = stop_reason(config, model.num_timesteps, clock is not None and clock.stopped)
-    print(f"trained {trained} samples in {wall:.1f} s ({trained / max(wall, 1e-9):.0f} samples/s{limit}); run: {run.root}")
-    return run
+    if remaining > 0:
+        model.learn(total_timesteps=remaining, callback=callbacks, progress_bar=config.progress_bar, reset_num_timesteps=not resumed,
+                    tb_log_name="ppo")  # fmt: skip
+    if remaining > 0 or not (run.final_model.is_file() and run.final_vecnormalize.is_file()):
+        model.save(str(run.final_model))
+        venv.save(str(run.final_vecnormalize))
+        # the end of training is a checkpoint too, so that --resume of a finished run continues from
+        # its end (not from the last periodic checkpoint, retraining and re-logging what came after)
+        run.checkpoints.mkdir(parents=True, exist_ok=True)
+        for final, checkpoint in zip((run.final_model, run.final_vecnormalize), run.checkpoint_files(model.num_timesteps)):
+            shutil.copyfile(final, checkpoint)
 
 
 def stop_reason(config: TrainConfig, samples: int, wall_clock_stopped: bool) -> str:

@@ -6,7 +6,7 @@
 # perform the whole clip (COSMO_DEMO_FINETUNE: "auto", the default, 500k samples then, 10-20 min
 # here; a number of samples to fine-tune anyway; 0 never); and write a video of the simulated humanoid
 # beside the reference (the fine-tune's best evaluation, or the shipped tracker's). The generation draws each reference again until the shipped tracker performs the clip up
-# to that reference's end, giving up an accepted one when no draw of the next passes (--physics-check,
+# to that reference's end, giving up an accepted one when no draw of the next passes (imitation.generate,
 # --backtracks 3 by default; the zero-shot figure is therefore not independent of it).
 # Outputs go to out/ (COSMO_OUT overrides); the fine-tuned policy to runs/demo.
 set -euo pipefail
@@ -34,10 +34,10 @@ else
 fi
 echo "[demo] 2/6 generating a 480-frame COSMO sequence between two held-out states, each reference drawn"
 echo "       again (up to 64 times, an accepted one again when no next draw passes) until the shipped tracker"
-echo "       performs the clip to its end (--physics-check; 4-5 min)"
-$py -m cosmo.generate "${data[@]}" --models models \
+echo "       performs the clip to its end (imitation.generate; 4-5 min)"
+$py -m imitation.generate "${data[@]}" --models models \
     --start dataset-2_walk_normal_004:30 --end dataset-2_walk_active_004:60 --refs 3 --seed 0 \
-    --physics-check models/tracker --candidates 64 --out "$out/generated.npz"
+    --tracker models/tracker --candidates 64 --out "$out/generated.npz"
 echo "[demo] 3/6 retargeting it onto the humanoid (IK with mink)"
 $py -m sim.retarget "$out/generated.npz" --out "$out/generated_qpos.npz"
 echo "[demo] 4/6 plausibility metrics"

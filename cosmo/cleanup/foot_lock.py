@@ -57,7 +57,7 @@ def ankle_angles(positions: np.ndarray, knee: int, ankle: int, toe: int) -> np.n
 class FootLockStatistics:
     """The clip-wide statistics `lock_feet` decides with, per leg (left, right). Each is a
     percentile over the clip, so a change anywhere in it moves what every frame is locked to;
-    cosmo.generate --physics-check pins them at the first composition it judges, so that drawing a
+    imitation.generate (the physics check) pins them at the first composition it judges, so that drawing a
     later reference again leaves the frames it has accepted as they were."""
 
     planted_z: tuple[tuple[float, float], tuple[float, float]]

@@ -42,7 +42,7 @@ def foot_contacts(
 ) -> np.ndarray:
     """(T, 2) bool: left, right foot contact. `planted_z` (2, 2): the planted heights to measure
     "low" from (planted_heights' layout), default the clip's own: a clip-wide percentile, so a
-    change anywhere in the clip can move every frame's labels (cosmo.generate --physics-check
+    change anywhere in the clip can move every frame's labels (imitation.generate
     pins them at the first composition it judges)."""
     speed = joint_speed(positions, fps)
     planted = planted_heights(positions) if planted_z is None else np.asarray(planted_z, dtype=np.float64)

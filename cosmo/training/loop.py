@@ -52,45 +52,15 @@ def train(task: Task, cfg: TrainConfig, model_config: object, options: object | 
     torch.manual_seed(cfg.seed)
     params = task.parameters() if task.parameters is not None else task.model.parameters()
     opt = torch.optim.Adam(params, lr=cfg.lr, betas=(cfg.beta1, cfg.beta2))
-    history: list[dict] = []
-    start_epoch, step = 0, 0
     ckpt_path = out / "checkpoint.pt"
-    if cfg.resume and ckpt_path.is_file():
-        data = load_checkpoint(ckpt_path, (task.kind,))
-        task.model.load_state_dict(data["state_dict"])
-        opt.load_state_dict(data["optimizer"])
-        start_epoch, step, history = int(data["epoch"]), int(data["step"]), list(data["history"])
-        print(f"resumed {ckpt_path} at epoch {start_epoch}")
+    start_epoch, step, history = _resume(task, opt, ckpt_path) if cfg.resume and ckpt_path.is_file() else (0, 0, [])
     rng = np.random.default_rng(cfg.seed + 1000 * start_epoch)
-    steps_per_epoch = max(1, int(np.ceil(task.n_train / cfg.batch_size)))
     for epoch in range(start_epoch, cfg.epochs):
-        task.model.train()
-        order = rng.permutation(task.n_train)
-        t0 = time.perf_counter()
-        losses = []
-        bar = tqdm(range(steps_per_epoch), desc=f"{task.kind} epoch {epoch + 1}/{cfg.epochs}", disable=not cfg.progress, leave=False)
-        for b in bar:
-            idx = order[b * cfg.batch_size : (b + 1) * cfg.batch_size]
-            if task.step is not None:
-                losses.append(task.step(idx, rng, opt))
-            else:
-                loss = task.loss(idx, rng)
-                opt.zero_grad()
-                loss.backward()
-                opt.step()
-                losses.append(loss.item())
-            step += 1
-            bar.set_postfix(loss=f"{np.mean(losses[-20:]):.4f}")
-            if cfg.max_steps and step >= cfg.max_steps:
-                break
-        task.model.eval()
+        losses, t0 = [], time.perf_counter()
+        step = _epoch(task, cfg, opt, rng, epoch, step, losses)
         capped = bool(cfg.max_steps and step >= cfg.max_steps)
-        if not history or capped or epoch + 1 == cfg.epochs or (epoch + 1) % cfg.val_every == 0:
-            with torch.no_grad():
-                val = task.validate()
-        else:  # the same columns as the validated epochs, NaN
-            val = {k: float("nan") for k in history[0] if k not in ("epoch", "step", "train_loss", "seconds")}
-        row = {"epoch": epoch + 1, "step": step, "train_loss": float(np.mean(losses)), **val, "seconds": time.perf_counter() - t0}
+        row = {"epoch": epoch + 1, "step": step, "train_loss": float(np.mean(losses)), **_validation(task, cfg, history, epoch, capped),
+               "seconds": time.perf_counter() - t0}  # fmt: skip
         history.append(row)
         tqdm.write(f"{task.kind} epoch {epoch + 1}: " + ", ".join(f"{k} {v:.4g}" for k, v in row.items() if k not in ("epoch",)))
         save_checkpoint(ckpt_path, {**model_payload(task, history), "optimizer": opt.state_dict(), "epoch": epoch + 1, "step": step})
@@ -103,6 +73,50 @@ def train(task: Task, cfg: TrainConfig, model_config: object, options: object | 
     # checkpoint): an interrupted run leaves checkpoint.pt, never a model.pt that reads as final.
     save_checkpoint(out / "model.pt", model_payload(task, history))
     return history[-1]
+
+
+def _resume(task: Task, opt: torch.optim.Optimizer, ckpt_path: Path) -> tuple[int, int, list[dict]]:
+    """(epoch, step, history) of a checkpoint, its weights and optimizer state loaded."""
+    data = load_checkpoint(ckpt_path, (task.kind,))
+    task.model.load_state_dict(data["state_dict"])
+    opt.load_state_dict(data["optimizer"])
+    print(f"resumed {ckpt_path} at epoch {int(data['epoch'])}")
+    return int(data["epoch"]), int(data["step"]), list(data["history"])
+
+
+def _epoch(task: Task, cfg: TrainConfig, opt: torch.optim.Optimizer, rng: np.random.Generator, epoch: int, step: int,
+           losses: list[float]) -> int:  # fmt: skip
+    """One epoch's optimisation steps (up to cfg.max_steps in all), their losses appended to `losses`;
+    the step count after it."""
+    task.model.train()
+    order = rng.permutation(task.n_train)
+    steps_per_epoch = max(1, int(np.ceil(task.n_train / cfg.batch_size)))
+    bar = tqdm(range(steps_per_epoch), desc=f"{task.kind} epoch {epoch + 1}/{cfg.epochs}", disable=not cfg.progress, leave=False)
+    for b in bar:
+        idx = order[b * cfg.batch_size : (b + 1) * cfg.batch_size]
+        if task.step is not None:
+            losses.append(task.step(idx, rng, opt))
+        else:
+            loss = task.loss(idx, rng)
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            losses.append(loss.item())
+        step += 1
+        bar.set_postfix(loss=f"{np.mean(losses[-20:]):.4f}")
+        if cfg.max_steps and step >= cfg.max_steps:
+            break
+    task.model.eval()
+    return step
+
+
+def _validation(task: Task, cfg: TrainConfig, history: list[dict], epoch: int, capped: bool) -> dict[str, float]:
+    """The held-out metrics on the epochs that validate (the first, the last, every cfg.val_every-th);
+    NaN in the same columns on the others."""
+    if not history or capped or epoch + 1 == cfg.epochs or (epoch + 1) % cfg.val_every == 0:
+        with torch.no_grad():
+            return task.validate()
+    return {k: float("nan") for k in history[0] if k not in ("epoch", "step", "train_loss", "seconds")}
 
 
 def model_payload(task: Task, history: list[dict]) -> dict:

@@ -10,7 +10,7 @@ statistics over the whole clip:
 So the retargeting of a clip's first frames moves when a later part of the clip changes: a later
 reference drawn again in a composition moved the median flat-foot pitch from -15 to -17 deg, and
 the qpos of frames it never touched by up to 0.08 rad. A clip whose meta carries
-`meta["retarget_statistics"]` (cosmo.generate --physics-check writes it: the statistics of the
+`meta["retarget_statistics"]` (imitation.generate writes it: the statistics of the
 first composition it judged) is retargeted with those instead, so that what the check judged and
 what any later stage retargets are the same motion.
 """

@@ -149,8 +149,28 @@ def test_best_eval_return_reads_the_curve(tmp_path: Path) -> None:
     assert best_eval_return(path, 100) == pytest.approx(50.0)
 
 
-def test_a_version_1_run_config_reads_as_it_ran(run_dir: Path, tmp_path: Path) -> None:
-    """Version 1 predates ppo.learning_rate_schedule: its runs used a constant rate, not today's default."""
+#: (version, the keys it predates as (section, key) with section "" for train's own, what a run of it
+#: reads as): each older version drops its keys on top of the newer ones' (the loop below).
+MIGRATIONS = [
+    (13, [("ppo", "desired_kl")], lambda c: c.ppo.desired_kl is None),  # the learning-rate schedule alone
+    (12, [("env", "start_velocity_noise_radps")], lambda c: c.env.start_velocity_noise_radps == 0.0),  # starts on the reference
+    (11, [("env", "failure_stats")], lambda c: c.env.failure_stats == "env"),  # each env kept its own failure rates
+    (10, [("", "speeds")], lambda c: c.speeds == ()),  # the clips at their own speed
+    (9, [("", "mirror")], lambda c: c.mirror is False),  # no mirror images
+    (8, [("env", "push_interval_s"), ("env", "push_velocity_mps")], lambda c: c.env.push_interval_s is None),  # no kicks
+    (7, [("", "act_in_workers")], lambda c: c.act_in_workers is False),  # the learner acted
+    (6, [("", "batched_step")], lambda c: c.batched_step is False),  # workers stepped their envs one at a time
+    (5, [("env", "start_sampling")], lambda c: c.env.start_sampling == "uniform"),  # start frames drawn uniformly
+    (3, [("", "env_groups"), ("", "max_wall_s")], lambda c: c.env_groups == 1 and c.max_wall_s is None),  # synchronous, no limit
+    # version 1 predates ppo.learning_rate_schedule (a constant rate) and env.physics_hz (the model's 300 Hz,
+    # contacts checked every substep)
+    (1, [("ppo", "learning_rate_schedule"), ("env", "physics_hz"), ("env", "contact_check")],
+     lambda c: c.ppo.learning_rate_schedule == "constant" and c.env.physics_hz == 300 and c.env.contact_check == "substep"),
+]  # fmt: skip
+
+
+def test_an_old_run_config_reads_as_it_ran(run_dir: Path, tmp_path: Path) -> None:
+    """Each config version reads with the defaults its runs had, not today's."""
     import shutil
 
     old = tmp_path / "old_run"
@@ -158,68 +178,23 @@ def test_a_version_1_run_config_reads_as_it_ran(run_dir: Path, tmp_path: Path) -
     record = json.loads((old / "config.json").read_text())
     assert record["version"] == 14 and record["train"]["env_groups"] == 1 and record["train"]["max_wall_s"] is None
     assert record["train"]["batched_step"] is True and record["train"]["act_in_workers"] is True
-    del record["train"]["ppo"]["desired_kl"]
-    record["version"] = 13  # version 13 predates ppo.desired_kl: the learning-rate schedule alone
-    (old / "config.json").write_text(json.dumps(record))
-    assert read_run_config(RunFolder(old))[0].ppo.desired_kl is None
-    del record["train"]["env"]["start_velocity_noise_radps"]
-    record["version"] = 12  # version 12 predates env.start_velocity_noise_radps: starts exactly on the reference
-    (old / "config.json").write_text(json.dumps(record))
-    assert read_run_config(RunFolder(old))[0].env.start_velocity_noise_radps == 0.0
-    del record["train"]["env"]["failure_stats"]
-    record["version"] = 11  # version 11 predates env.failure_stats: each env kept its own failure rates
-    (old / "config.json").write_text(json.dumps(record))
-    assert read_run_config(RunFolder(old))[0].env.failure_stats == "env"
-    del record["train"]["speeds"]
-    record["version"] = 10  # version 10 predates speeds: the clips at their own speed
-    (old / "config.json").write_text(json.dumps(record))
-    assert read_run_config(RunFolder(old))[0].speeds == ()
-    del record["train"]["mirror"]
-    record["version"] = 9  # version 9 predates mirror: no mirror images
-    (old / "config.json").write_text(json.dumps(record))
-    assert read_run_config(RunFolder(old))[0].mirror is False
-    del record["train"]["env"]["push_interval_s"], record["train"]["env"]["push_velocity_mps"]
-    record["version"] = 8  # version 8 predates the kicks: none
-    (old / "config.json").write_text(json.dumps(record))
-    assert read_run_config(RunFolder(old))[0].env.push_interval_s is None
-    del record["train"]["act_in_workers"]
-    record["version"] = 7  # version 7 predates act_in_workers: the learner acted
-    (old / "config.json").write_text(json.dumps(record))
-    assert read_run_config(RunFolder(old))[0].act_in_workers is False
-    del record["train"]["batched_step"]
-    record["version"] = 6  # version 6 predates batched_step: its workers stepped their envs one at a time
-    (old / "config.json").write_text(json.dumps(record))
-    assert read_run_config(RunFolder(old))[0].batched_step is False
-    del record["train"]["env"]["start_sampling"]
-    record["version"] = 5  # version 5 predates env.start_sampling: its runs drew start frames uniformly
-    (old / "config.json").write_text(json.dumps(record))
-    assert read_run_config(RunFolder(old))[0].env.start_sampling == "uniform"
-    record["train"]["env"]["start_sampling"] = "failure"
-    record["train"]["env_groups"] = 2
-    (old / "config.json").write_text(json.dumps(record))
-    assert read_run_config(RunFolder(old))[0].env_groups == 2
-    del record["train"]["env_groups"], record["train"]["max_wall_s"]
-    record["version"] = 3  # version 3 predates env_groups: its runs collected synchronously
-    (old / "config.json").write_text(json.dumps(record))
-    assert read_run_config(RunFolder(old))[0].env_groups == 1
-    assert read_run_config(RunFolder(old))[0].max_wall_s is None  # version 4 predates the wall-clock limit
-    record["version"] = 1
-    del record["train"]["ppo"]["learning_rate_schedule"]
-    del record["train"]["env"]["physics_hz"], record["train"]["env"]["contact_check"]
-    (old / "config.json").write_text(json.dumps(record))
-    config = read_run_config(RunFolder(old))[0]
-    assert config.ppo.learning_rate_schedule == "constant"
-    # version 2 predates env.physics_hz: its runs simulated at the model's 300 Hz, checking every substep
-    assert config.env.physics_hz == 300 and config.env.contact_check == "substep"
-    record["version"] = 2
-    record["train"]["ppo"]["learning_rate_schedule"] = "linear"
-    (old / "config.json").write_text(json.dumps(record))
-    config = read_run_config(RunFolder(old))[0]
-    assert config.ppo.learning_rate_schedule == "linear" and config.env.physics_hz == 300
+
+    def read() -> TrainConfig:
+        (old / "config.json").write_text(json.dumps(record))
+        return read_run_config(RunFolder(old))[0]
+
+    for version, dropped, reads_as_it_ran in MIGRATIONS:
+        record["version"] = version
+        for section, key in dropped:
+            del (record["train"][section] if section else record["train"])[key]
+        assert reads_as_it_ran(read()), f"version {version}"
+    record["version"], record["train"]["env_groups"] = 4, 2  # a value given is kept
+    assert read().env_groups == 2
+    record["version"], record["train"]["ppo"]["learning_rate_schedule"] = 2, "linear"
+    assert read().ppo.learning_rate_schedule == "linear" and read().env.physics_hz == 300
     record["version"] = 99
-    (old / "config.json").write_text(json.dumps(record))
     with pytest.raises(RunFolderError, match="config version 99"):
-        read_run_config(RunFolder(old))
+        read()
 
 
 def test_the_wall_clock_limit_stops_training_at_its_limit() -> None:

@@ -1,4 +1,4 @@
-"""cosmo.generate --physics-check: rejection sampling of each reference by a judge's verdict
+"""imitation.generate (the physics-checked generation): rejection sampling of each reference by a judge's verdict
 (Composer.checked), with a judge whose rule the test sets, on the real bank and shipped weights."""
 
 from __future__ import annotations
@@ -9,8 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import cosmo.generate as gen
+import imitation.generate as checked_generation
 from cosmo.generate import GenerateConfig, generate
+from imitation.generate import CheckConfig, generate_checked
 from imitation.judge import Verdict
 from sim import humanoid
 from sim.retarget import RetargetConfig
@@ -39,8 +40,8 @@ def config(bandai_dataset_path: Path, models_dir: Path) -> GenerateConfig:
 
 
 def checked(monkeypatch, config: GenerateConfig, judge: RuleJudge, backtracks: int = 3):
-    monkeypatch.setattr(gen, "load_judge", lambda tracker, candidates, *perturbation: judge)
-    return generate(replace(config, physics_check=Path("a-tracker"), candidates=judge.candidates, backtracks=backtracks))
+    monkeypatch.setattr(checked_generation, "load_judge", lambda check: judge)
+    return generate_checked(config, CheckConfig(tracker=Path("a-tracker"), candidates=judge.candidates, backtracks=backtracks))
 
 
 def window(meta: dict, k: int) -> tuple[str, int]:
@@ -90,15 +91,15 @@ def test_when_no_draw_passes_the_furthest_is_kept_and_later_references_are_not_c
 
 def test_bad_check_options_are_errors(config: GenerateConfig) -> None:
     with pytest.raises(ValueError, match="candidates"):
-        generate(replace(config, physics_check=Path("models/tracker"), candidates=0))
-    with pytest.raises(ValueError, match="physics-check"):
-        generate(replace(config, method="vae", physics_check=Path("models/tracker")))
+        CheckConfig(candidates=0)
+    with pytest.raises(ValueError, match="physics check"):
+        generate_checked(replace(config, method="vae"), CheckConfig())
     with pytest.raises(ValueError, match="--backtracks must be >= 0"):
-        generate(replace(config, physics_check=Path("models/tracker"), backtracks=-1))
-    with pytest.raises(ValueError, match="--check-perturbed must be >= 0"):
-        generate(replace(config, physics_check=Path("models/tracker"), check_perturbed=-1))
-    with pytest.raises(ValueError, match="--check-noise-radps must be > 0"):
-        generate(replace(config, physics_check=Path("models/tracker"), check_perturbed=2, check_noise_radps=0.0))
+        CheckConfig(backtracks=-1)
+    with pytest.raises(ValueError, match="--perturbed-rollouts must be >= 0"):
+        CheckConfig(perturbed_rollouts=-1)
+    with pytest.raises(ValueError, match="--start-velocity-noise-radps must be > 0"):
+        CheckConfig(perturbed_rollouts=2, start_velocity_noise_radps=0.0)
 
 
 def test_drawing_a_later_reference_again_leaves_an_accepted_one_where_it_was(monkeypatch, config: GenerateConfig) -> None:
@@ -122,7 +123,7 @@ def test_drawing_a_later_reference_again_leaves_an_accepted_one_where_it_was(mon
 
 def test_every_judged_draw_of_a_later_reference_is_cleaned_up_and_labelled_as_the_accepted_frames_were(monkeypatch, config: GenerateConfig) -> None:
     """The foot lock, the contact labels and the retargeting read statistics over the whole clip; pinned
-    at the first verdict (cosmo.pinned), a new draw of R_2 leaves the frames of R_1 the check accepted as
+    at the first verdict (imitation.pinned), a new draw of R_2 leaves the frames of R_1 the check accepted as
     they were, but for the last few, which the low-pass and the foot lock's blends reach (before pinning:
     2-19 cm from frame 8 on, on this pair)."""
     judge = RuleJudge(6, lambda meta, until: until if until == meta["seams"][2] - 1 or len(judge.clips) >= 5 else 10)
@@ -167,3 +168,11 @@ def test_when_no_draw_of_the_next_reference_passes_the_accepted_one_is_drawn_aga
     record = clip.meta["physics_check"]
     assert not record["passed"] and [r["reference"] for r in record["references"]] == [0, 1]
     assert record["verdict"]["frames_tracked"] == clip.meta["seams"][2] + 5
+
+
+def test_the_command_takes_every_generate_option_and_the_check_options() -> None:
+    help_text = checked_generation.parser().format_help()
+    for option in ("--start", "--end", "--refs", "--route", "--content", "--out", "--tracker", "--candidates", "--backtracks",
+                   "--perturbed-rollouts", "--start-velocity-noise-radps"):  # fmt: skip
+        assert option in help_text
+    assert "--tracker" not in __import__("cosmo.generate", fromlist=["parser"]).parser().format_help()

@@ -1,6 +1,6 @@
 """The clip-wide statistics a physics-checked composition fixes at its first verdict.
 
-cosmo.generate --physics-check accepts a composition reference by reference: a draw of R_k is
+imitation.generate (the physics-checked generation) accepts a composition reference by reference: a draw of R_k is
 kept when the tracker performs the clip up to R_k's end, and R_k+1 is then drawn again until the
 clip passes further. That only judges what it keeps if drawing R_k+1 again leaves the accepted
 frames as they were. The composition's layout does (cosmo.compose keeps accepted spans), but four
@@ -32,7 +32,7 @@ FPS = 30.0
 
 @dataclass(frozen=True)
 class PinnedStatistics:
-    """The statistics every verdict of one --physics-check generation and its output are made with."""
+    """The statistics every verdict of one physics-checked generation and its output are made with."""
 
     foot_lock: FootLockStatistics | None
     """The clean-up's foot lock's (None when the variant's clean-up has no foot lock)."""
