@@ -38,7 +38,7 @@ import torch
 from tqdm import tqdm
 
 from benchmarks.cleanup_ablation import BENCHMARK_PAIR, draw_pairs
-from benchmarks.common import REPO, RESULTS, header, provenance, write_results
+from benchmarks.lib.common import REPO, RESULTS, header, provenance, write_results
 from cosmo.data.dataset import MotionDataset, load_dataset
 from cosmo.generate import GenerateConfig, generate
 from cosmo.methods import LOCAL, METHODS, names

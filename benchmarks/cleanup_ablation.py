@@ -28,8 +28,8 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from benchmarks.common import REPO, RESULTS, header, write_results
-from benchmarks.generation_metrics import jerk_mm, seam_jerk
+from benchmarks.lib.common import REPO, RESULTS, header, write_results
+from benchmarks.lib.generation_metrics import jerk_mm, seam_jerk
 from cosmo.cleanup import CleanupConfig, clean_up
 from cosmo.cleanup.bones import bone_length_std_mm
 from cosmo.cleanup.pipeline import state_context

@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from benchmarks.common import REPO, RESULTS, cpu_label, header, write_results
+from benchmarks.lib.common import REPO, RESULTS, cpu_label, header, write_results
 from cosmo.data.clip import load_clip
 from cosmo.data.dataset import load_dataset
 from cosmo.generate import GenerateConfig, generate

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from benchmarks.common import DEFAULT_MOCAP, RESULTS, cpu_label, header, publish
+from benchmarks.lib.common import DEFAULT_MOCAP, RESULTS, cpu_label, header, publish
 from cosmo.data.build import BuildOptions, build_dataset
 from cosmo.data.bvh import parse_bvh
 

@@ -24,14 +24,14 @@ import torch
 from tqdm import tqdm
 
 from benchmarks.cleanup_ablation import BENCHMARK_PAIR, WALKS, draw_pairs
-from benchmarks.common import REPO, RESULTS, header, provenance, write_results
 from benchmarks.generation.gate import Gate, gated_diversity, plausibility
-from benchmarks.generation_metrics import apd, root_relative
-from benchmarks.rows import named_rows
+from benchmarks.lib.common import REPO, RESULTS, header, provenance, write_results
+from benchmarks.lib.generation_metrics import apd, root_relative
+from benchmarks.lib.rows import named_rows
 from cosmo.data.dataset import load_dataset
 from cosmo.generate import GenerateConfig, generate
 
-#: The compared generators (benchmarks.rows), labelled by their table labels.
+#: The compared generators (benchmarks.lib.rows), labelled by their table labels.
 ROWS = named_rows("cosmo", "cosmo-paper", "baseline3", "vae", "gan", "copy-paste", "linear")
 
 

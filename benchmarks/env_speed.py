@@ -25,7 +25,7 @@ import numpy as np
 import torch
 from stable_baselines3 import PPO
 
-from benchmarks.common import DEFAULT_MOCAP, RESULTS, cpu_label, header, publish
+from benchmarks.lib.common import DEFAULT_MOCAP, RESULTS, cpu_label, header, publish
 from cosmo.data.clip import Clip, save_clip
 from imitation.callbacks import UpdateThreads
 from imitation.clip_source import clip_from_motion_file, ensure_retargeted

@@ -24,11 +24,11 @@ import argparse
 import dataclasses
 from pathlib import Path
 
-from benchmarks.common import REPO, RESULTS, write_results
 from benchmarks.generation.budget import FULL, QUICK
 from benchmarks.generation.cache import default_cache
 from benchmarks.generation.report import markdown
 from benchmarks.generation.run import run_studies
+from benchmarks.lib.common import REPO, RESULTS, write_results
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:

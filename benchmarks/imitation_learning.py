@@ -21,7 +21,7 @@ from pathlib import Path
 import torch
 from matplotlib.figure import Figure
 
-from benchmarks.common import DEFAULT_MOCAP, RESULTS, cpu_label, header, plot_learning_curve, write_results
+from benchmarks.lib.common import DEFAULT_MOCAP, RESULTS, cpu_label, header, plot_learning_curve, write_results
 from benchmarks.ppo_settings import label
 from cosmo.data.clip import save_clip
 from cosmo.dataclass_cli import to_dict

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from benchmarks.cleanup_ablation import draw_pairs
-from benchmarks.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, publish
+from benchmarks.lib.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, publish
 from benchmarks.physics_probe import HORIZON_FRAMES, probe_starts, root_force_ratio, track_starts
 from cosmo.data.dataset import load_dataset
 from cosmo.generate import GenerateConfig, generate

@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from benchmarks.cleanup_ablation import draw_pairs
-from benchmarks.common import RESULTS, header, provenance, publish, table_head
+from benchmarks.lib.common import RESULTS, header, provenance, publish, table_head
 from cosmo.data.dataset import load_dataset
 from cosmo.generate import GenerateConfig, generate
 

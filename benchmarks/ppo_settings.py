@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from benchmarks.common import RESULTS, header, plot_learning_curve, provenance, write_results
+from benchmarks.lib.common import RESULTS, header, plot_learning_curve, provenance, write_results
 from cosmo.dataclass_cli import flatten, to_dict
 from imitation.callbacks import read_curve
 from imitation.config import TrainConfig

@@ -35,7 +35,7 @@ import mujoco
 import numpy as np
 from scipy.ndimage import gaussian_filter1d
 
-from benchmarks.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, provenance, publish
+from benchmarks.lib.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, provenance, publish
 from cosmo.data.clip import Clip
 from imitation.library import ClipFilter, gather_clips, retarget_all
 from imitation.reward import RewardConfig, velocity_error

@@ -1,6 +1,6 @@
 """Does retargeting keep the source's pose? Fidelity against the source clip, per rig and clip.
 
-Every clip of benchmarks.retarget_clips (20 Bandai-2 clips, the CMU BVH, 131_xx and ASF/AMC
+Every clip of benchmarks.lib.retarget_clips (20 Bandai-2 clips, the CMU BVH, 131_xx and ASF/AMC
 clips, a user-map rig, generated COSMO and linear-seam clips) is retargeted with each target
 recipe side by side in one run:
   * "humanoid" (the default, recipe 2): legs rooted at the hips, planted ankles at the source's
@@ -40,8 +40,8 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from benchmarks.common import DEFAULT_MOCAP, REPO, RESULTS, cpu_label, ensure_dataset, header, pin_to_one_cpu, write_results
-from benchmarks.retarget_clips import generated_clips, real_clips
+from benchmarks.lib.common import DEFAULT_MOCAP, REPO, RESULTS, cpu_label, ensure_dataset, header, pin_to_one_cpu, write_results
+from benchmarks.lib.retarget_clips import generated_clips, real_clips
 from sim import humanoid
 from sim.metrics import MetricsConfig, clip_metrics
 from sim.metrics.fidelity import BENDS, JUDGED_SEGMENTS, interior_angle_deg

@@ -1,7 +1,7 @@
 """How fast, and how well, does sim.retarget put real mocap on the humanoid? (issue: Retargeting)
 
 Measures, in one run, on one core (BLAS threads = 1, process pinned to one CPU):
-  1. acceptance: the real clips of benchmarks.retarget_clips (20 Bandai clips, every CMU clip,
+  1. acceptance: the real clips of benchmarks.lib.retarget_clips (20 Bandai clips, every CMU clip,
      a user-map rig) retargeted with the default settings, with sim.metrics on the result (the
      pose's fidelity to the source: benchmarks/retarget_quality.py): IK residual < 30 mm, zero joint-limit violations,
      humanoid penetration < 10 mm, and float < 10 mm on walking clips (runs and jumps float
@@ -35,8 +35,8 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.common import DEFAULT_MOCAP, RESULTS, cpu_label, header, pin_to_one_cpu, publish
-from benchmarks.retarget_clips import BANDAI, real_clips
+from benchmarks.lib.common import DEFAULT_MOCAP, RESULTS, cpu_label, header, pin_to_one_cpu, publish
+from benchmarks.lib.retarget_clips import BANDAI, real_clips
 from sim import humanoid
 from sim.metrics import MetricsConfig, clip_metrics, format_table
 from sim.retarget import RetargetConfig, retarget_clip

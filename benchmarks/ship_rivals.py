@@ -22,10 +22,10 @@ import shutil
 import time
 from pathlib import Path
 
-from benchmarks.common import DEFAULT_MOCAP, REPO, ensure_dataset, header
 from benchmarks.generation.budget import FULL, Budget
 from benchmarks.generation.cache import file_digest
 from benchmarks.generation.rivals import SHIPPED_RIVALS, rival_run
+from benchmarks.lib.common import DEFAULT_MOCAP, REPO, ensure_dataset, header
 from cosmo.data.atomic import atomic_path
 from cosmo.train import train_network
 

@@ -28,8 +28,8 @@ import mujoco
 import numpy as np
 import torch
 
-from benchmarks.common import header, publish
 from benchmarks.env_speed import DEFAULTS_ROW, WALK, levers, median_measurement, ppo_samples_per_second, retargeted_walk, speed_arguments
+from benchmarks.lib.common import header, publish
 from imitation.env import TrackingEnv
 from imitation.run_folder import RunFolder
 

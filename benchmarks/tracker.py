@@ -40,7 +40,7 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, evenly_spread, header, publish, write_results
+from benchmarks.lib.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, evenly_spread, header, publish, write_results
 from cosmo.data.clip import save_clip
 from imitation.callbacks import reached_target, read_curve
 from imitation.clip_source import clip_from_motion_file
@@ -122,7 +122,7 @@ def group_clips(data: Path, models: Path, cache: Path, cosmo_clips: int, mocap: 
         clips = gather_clips([data], ClipFilter(split="fit"))
         groups[TRAIN_GROUP] = [clips[i] for i in evenly_spread(len(clips), TRAIN_SAMPLE)]
         if cosmo_clips:
-            from benchmarks.retarget_clips import generated_clips
+            from benchmarks.lib.retarget_clips import generated_clips
 
             groups[COSMO_GROUP] = [(n, c) for n, kind, c in generated_clips(data, models, cache, cosmo_clips) if kind == "cosmo"]
     return {name: retarget_all(clips, workers=2) for name, clips in groups.items()}

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, provenance, publish
+from benchmarks.lib.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, provenance, publish
 from benchmarks.tracker import GROUPS, HELD_OUT_WALKS, fallen_clips
 from imitation.library import ClipFilter, gather_clips
 from imitation.recipe import RecipeConfig

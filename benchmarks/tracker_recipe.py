@@ -25,7 +25,7 @@ import argparse
 import dataclasses
 from pathlib import Path
 
-from benchmarks.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, provenance, publish
+from benchmarks.lib.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, provenance, publish
 from benchmarks.tracker import (
     GROUPS,
     HELD_OUT_WALKS,

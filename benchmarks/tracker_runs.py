@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.common import RESULTS, header, provenance, publish
+from benchmarks.lib.common import RESULTS, header, provenance, publish
 from benchmarks.tracker import TARGET_RETURN, TARGET_SUCCESS, fallen_clips, meets_targets
 from imitation.recipe import PREDATED, with_predated
 

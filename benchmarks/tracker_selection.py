@@ -27,7 +27,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import get_args
 
-from benchmarks.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, provenance, publish
+from benchmarks.lib.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, provenance, publish
 from imitation.config import ModelChoice
 from imitation.library import ClipFilter
 from imitation.run_folder import RunFolder, trained_samples

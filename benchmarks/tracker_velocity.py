@@ -28,7 +28,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from benchmarks.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, provenance, publish
+from benchmarks.lib.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, provenance, publish
 from benchmarks.reference_smoothness import PARTS, hinge_parts, hinge_velocities, hinge_velocity_dofs
 from imitation.env import TrackingEnv
 from imitation.evaluate import LoadedPolicy, load_policy, rollout

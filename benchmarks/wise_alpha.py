@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.common import DEFAULT_MOCAP, REPO, RESULTS, header, provenance, publish
+from benchmarks.lib.common import DEFAULT_MOCAP, REPO, RESULTS, header, provenance, publish
 from benchmarks.plausibility.stages import digest
 from imitation.clip_source import clip_from_motion_file
 from imitation.config import EvalConfig

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from benchmarks.rows import ROWS, method_rows, named_rows
+from benchmarks.lib.rows import ROWS, method_rows, named_rows
 from cosmo.methods import METHODS, Method, method, names
 
 

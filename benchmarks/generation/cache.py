@@ -10,7 +10,7 @@ from pathlib import Path
 
 import torch
 
-from benchmarks.common import REPO
+from benchmarks.lib.common import REPO
 from cosmo.train import TrainRun, settings, train_network
 from cosmo.training.config import TrainConfig
 

@@ -31,7 +31,7 @@ from benchmarks.generation.cache import models_folder
 from benchmarks.generation.gate import Gate, gated_diversity, plausibility
 from benchmarks.generation.rivals import fraction_dataset, fraction_models, local_model
 from benchmarks.generation.sequences import END, START
-from benchmarks.generation_metrics import diversity_std
+from benchmarks.lib.generation_metrics import diversity_std
 from cosmo.data.clip import save_clip
 from cosmo.data.dataset import MotionDataset
 from cosmo.generate import GenerateConfig

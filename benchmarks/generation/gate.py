@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from benchmarks.generation_metrics import root_relative
+from benchmarks.lib.generation_metrics import root_relative
 from cosmo.cleanup.bones import bone_length_std_mm
 from sim.metrics.kinematic import joint_metrics
 

@@ -7,14 +7,14 @@ from pathlib import Path
 import numpy as np
 
 from benchmarks.generation.sequences import generate
-from benchmarks.generation_metrics import jerk_mm, junctions_of, seam_jerk
-from benchmarks.rows import method_rows
+from benchmarks.lib.generation_metrics import jerk_mm, junctions_of, seam_jerk
+from benchmarks.lib.rows import method_rows
 from cosmo.data.dataset import MotionDataset
 from sim.metrics.kinematic import joint_metrics
 
 
 def kinematic_study(data: Path, folder: Path, ds: MotionDataset, samples: int) -> dict:
-    """Per method row (benchmarks.rows; weights from --models `folder`): the mean and std over
+    """Per method row (benchmarks.lib.rows; weights from --models `folder`): the mean and std over
     `samples` seeds of the kinematic metrics, goal reach and seam jerk; held-out mocap last."""
     rows = {}
     for row in method_rows():

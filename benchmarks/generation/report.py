@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from benchmarks.common import fmt, provenance, table_head
 from benchmarks.generation.diversity import SWEEP_METHODS
+from benchmarks.lib.common import fmt, provenance, table_head
 
 
 def transition_table(tr: dict) -> list[str]:

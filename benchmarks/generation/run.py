@@ -9,7 +9,6 @@ from pathlib import Path
 
 import torch
 
-from benchmarks.common import header
 from benchmarks.generation.budget import Budget
 from benchmarks.generation.diversity import diversity_study, plot_diversity
 from benchmarks.generation.kinematics import kinematic_study
@@ -19,6 +18,7 @@ from benchmarks.generation.sequences import END, START
 from benchmarks.generation.style_space import style_space_study
 from benchmarks.generation.transitions import transition_study
 from benchmarks.generation.unseen_style import unseen_style_study
+from benchmarks.lib.common import header
 from cosmo.data.dataset import load_dataset
 from cosmo.methods import METHODS
 from cosmo.models.baselines.classical import FILLS, ClassicalFill

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from benchmarks.generation_metrics import root_relative
+from benchmarks.lib.generation_metrics import root_relative
 from cosmo.data.skeletons import CANONICAL_PARENTS
 
 WINDOW = 60

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from benchmarks.generation_metrics import l2p, npss
+from benchmarks.lib.generation_metrics import l2p, npss
 from cosmo.data.dataset import MotionDataset
 from cosmo.models.batches import window_arrays
 from cosmo.models.transition import CONTEXT

@@ -9,12 +9,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from benchmarks.common import evenly_spread
 from benchmarks.generation.sequences import END, START
+from benchmarks.lib.common import evenly_spread
+from benchmarks.lib.rows import ROWS
 from benchmarks.plausibility.stages import digest
-from benchmarks.rows import ROWS
 
-#: The generators under test (benchmarks.rows): every method row but zero-velocity.
+#: The generators under test (benchmarks.lib.rows): every method row but zero-velocity.
 METHODS = tuple(name for name in ROWS if name != "zero-velocity")
 
 

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from benchmarks.common import provenance
+from benchmarks.lib.common import provenance
 from benchmarks.plausibility.stages import TRACKING
 
 RANDOM_STARTS = ("normalized_return", "normalized_length")

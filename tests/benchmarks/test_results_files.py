@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from benchmarks.common import header, machine, provenance, write_results
+from benchmarks.lib.common import header, machine, provenance, write_results
 
 
 def test_header_says_which_code_made_the_results() -> None:

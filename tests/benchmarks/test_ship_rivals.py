@@ -10,9 +10,9 @@ from pathlib import Path
 import pytest
 import torch
 
-from benchmarks.common import REPO
 from benchmarks.generation.budget import QUICK
 from benchmarks.generation.rivals import SHIPPED_RIVALS, recurrent_rivals, rival_run, transition_rival
+from benchmarks.lib.common import REPO
 from benchmarks.ship_rivals import main, ship_rival
 from cosmo.train import settings
 

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from benchmarks.common import RESULTS
+from benchmarks.lib.common import RESULTS
 from benchmarks.tracker_falls import main, page_falls, speed_split
 
 SPEEDS = {f"w{i}": 0.5 + 0.1 * i for i in range(10)}  # w9 the fastest

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from benchmarks.common import REPO
+from benchmarks.lib.common import REPO
 from benchmarks.tracker_robustness import at_least, main
 
 

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from benchmarks.common import RESULTS
+from benchmarks.lib.common import RESULTS
 from benchmarks.tracker_runs import NotARecipePage, distinct_runs, levers, main, read_page, spread
 from imitation.recipe import PREDATED
 

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from benchmarks.common import REPO
+from benchmarks.lib.common import REPO
 from benchmarks.tracker_speed import main
 
 

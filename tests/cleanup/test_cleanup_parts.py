@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from benchmarks.generation_metrics import jerk_mm
+from benchmarks.lib.generation_metrics import jerk_mm
 from cosmo.cleanup import CleanupConfig, clean_up
 from cosmo.cleanup.bones import bone_length_std_mm, bone_lengths, end_state_lengths, project_bone_lengths
 from cosmo.cleanup.foot_lock import (

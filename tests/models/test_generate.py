@@ -193,7 +193,7 @@ def test_residual_style_transfer_keeps_the_recorded_motion(bandai_dataset_path, 
     """The improved variant re-styles a reference by the style's change alone: in its own style a
     reference comes out as recorded (as smooth as mocap), and in a bank style it jitters far less
     than the network's decode (the paper's style transfer) of the same reference."""
-    from benchmarks.generation_metrics import jerk_mm
+    from benchmarks.lib.generation_metrics import jerk_mm
     from cosmo.generate import CLEANUP_PARTS, GenerateConfig, generate
 
     def composed(variant, style="bank"):

@@ -247,7 +247,7 @@ def test_recipe_1_bent_the_knees(mocap: Path, model, folder: str, name: str) -> 
 
 def test_user_map_rig_keeps_its_pose(mocap: Path, model, tmp_path) -> None:
     """A rig no built-in map knows (a real take with every joint renamed, unit inferred)."""
-    from benchmarks.retarget_clips import renamed_rig
+    from benchmarks.lib.retarget_clips import renamed_rig
     from cosmo.data.skeletons import load_map
 
     bvh, map_path = renamed_rig(mocap / "bandai_namco_2" / "dataset-2_walk_masculine_005.bvh", tmp_path)
