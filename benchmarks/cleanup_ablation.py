@@ -174,7 +174,7 @@ def run(data: Path, models: Path, n_pairs: int, seeds: int, contact_models: Path
     rows = {name: summarize(r) for name, r in per.items()} | {"mocap (D_R walks)": summarize(mocap)}
     probes = {}
     if tracker is not None:
-        from benchmarks.physics_probe import probe
+        from experiments.physics_probe import probe
 
         walks = [i for i in ds.indices("ref") if ds.content[i] in WALKS and len(ds.clip_positions(i)) >= 120][: len(pairs)]
         physics["mocap (D_R walks)"] = [(str(ds.names[i]), as_clip(ds.clip_positions(i).astype(np.float64), "mocap"), None) for i in walks]
@@ -235,7 +235,7 @@ def markdown(r: dict) -> str:
     lines += [
         "",
         "Seam jerk: the mean joint jerk within 2 frames of every junction of composed pieces (for mocap, over all frames).",
-        "Physics (benchmarks/physics_probe.py; seed 0 of every pair, and as many D_R walks for mocap): each clip retargeted onto",
+        "Physics (experiments/physics_probe.py; seed 0 of every pair, and as many D_R walks for mocap): each clip retargeted onto",
         "the humanoid; root force: the mean residual root force its motion needs beyond the ground contacts, in body weights;",
         "pieces tracked 2 s: the shipped tracker (models/tracker, zero-shot) started at the first frame of every piece after s_0",
         "and at the middle of every reference (mocap: every 60 frames), and the fraction of starts it tracks for 60 frames",
@@ -255,7 +255,7 @@ def main() -> None:
     ap.add_argument("--contact-models", type=Path, help="a models folder whose local network was trained with "
                     "--contact-weight (and the shipped global one): adds its rows, paper and improved")
     ap.add_argument("--tracker", type=Path, default=REPO / "models" / "tracker",
-                    help="the tracking policy of the physics columns (benchmarks/physics_probe.py)")
+                    help="the tracking policy of the physics columns (experiments/physics_probe.py)")
     ap.add_argument("--no-physics", action="store_true", help="skip the physics columns (kinematic metrics only)")
     ap.add_argument("--out", type=Path, default=RESULTS)
     args = ap.parse_args()

@@ -37,14 +37,14 @@ from imitation.train import algorithm_of, build_ppo, make_env_fn, make_vec_env
 WALK = "dataset-2_walk_normal_001"
 
 
-def speed_arguments(description: str, work: Path) -> argparse.ArgumentParser:
-    """The command line shared with benchmarks/throughput_ceiling.py: mocap, PPO samples and rounds,
-    the results folder and a scratch folder (default `work`) for the walk."""
+def speed_arguments(description: str, work: Path, out: Path = RESULTS) -> argparse.ArgumentParser:
+    """The command line shared with experiments/throughput_ceiling.py: mocap, PPO samples and rounds,
+    the results folder (default `out`) and a scratch folder (default `work`) for the walk."""
     ap = argparse.ArgumentParser(description=description, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--mocap", type=Path, default=DEFAULT_MOCAP)
     ap.add_argument("--ppo-samples", type=int, default=8192, help="PPO samples per throughput measurement")
     ap.add_argument("--repeats", type=int, default=3, help="rounds of the measurements (the table gives each one's median)")
-    ap.add_argument("--out", type=Path, default=RESULTS)
+    ap.add_argument("--out", type=Path, default=out)
     ap.add_argument("--work", type=Path, default=work, help="scratch folder for the clip")
     return ap
 

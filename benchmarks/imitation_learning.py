@@ -22,7 +22,7 @@ import torch
 from matplotlib.figure import Figure
 
 from benchmarks.lib.common import DEFAULT_MOCAP, RESULTS, cpu_label, header, plot_learning_curve, write_results
-from benchmarks.ppo_settings import label
+from benchmarks.lib.run_label import label
 from cosmo.data.clip import save_clip
 from cosmo.dataclass_cli import to_dict
 from imitation.callbacks import read_curve

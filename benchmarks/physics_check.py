@@ -6,7 +6,7 @@ For every (start, end) pair and seed, COSMO composes the clip as shipped (no che
 from frame 0, tracks the clip to the end of that reference. Both clips are then judged from frame 0
 over the whole clip by the selecting tracker and, when --judge is given, by another policy that
 took no part in the selection (the independent figure: a clip chosen by one policy may suit that
-policy alone). The pairs are the demo's and benchmarks/phase_retrieval.py's held-out walk pairs.
+policy alone). The pairs are the demo's and experiments/phase_retrieval.py's held-out walk pairs.
 
     python benchmarks/physics_check.py [--pairs 6] [--seeds 2] [--candidates 16] [--backtracks 3] [--check-perturbed 0] [--judge RUN]
 """

@@ -52,7 +52,7 @@ from imitation.recipe import PREDATED, with_predated
 from imitation.run_folder import RunFolder, predated, read_run_config, trained_samples
 from imitation.train import train
 
-#: The recipe studies' bar on the held-out walks (benchmarks/tracker_recipe.py, tracker_runs.py).
+#: The recipe studies' bar on the held-out walks (experiments/tracker_recipe.py, tracker_runs.py).
 TARGET_SUCCESS = 0.8
 TARGET_RETURN = 0.65
 SINGLE_CLIP_TARGET = 0.7

@@ -195,7 +195,7 @@ class GenerateConfig:
     transition: int = DEFAULT_TRANSITION
     """Frames per transition when length is not given. A transition network fills gaps up to the longest it was
     trained on (40 frames for the shipped weights); a longer one is an error (45-frame fills performed 6 % of their
-    starts in physics against 36 % at 30: benchmarks/results/transition_length.md)."""
+    starts in physics against 36 % at 30: experiments/results/transition_length.md)."""
     end_offset: str | None = None
     """X,Y metres of the end from the start, in the start's ground frame (default: straight ahead at the distance
     the references naturally cover)."""
@@ -220,7 +220,7 @@ class GenerateConfig:
     """How the jitter places the references (ComposeConfig.jitter_path): 'offset', each shifted sideways by its own
     draw, so that the transition between two of them sidesteps their difference (the paper); 'smooth', the path bent
     through the draws and each reference placed on the curve. The bent path cut the transitions'
-    sideways speed but not the tracker's falls there (benchmarks/results/jitter_path.md: 29 % of transition starts
+    sideways speed but not the tracker's falls there (experiments/results/jitter_path.md: 29 % of transition starts
     performed against 36 %, 28 % with no jitter at all), so it is an option."""
     heading_tolerance: float | None = None
     """Retrieve references by heading as well as length: only windows whose start and end headings, placed on

@@ -152,15 +152,16 @@ def ensure_dataset(data: Path, mocap: Path) -> Path:
     return build_dataset([source], BuildOptions(progress=False)).save(data)
 
 
-def add_tracker_study_arguments(ap, name: str, work_help: str) -> None:
-    """The options of a study of trackers on the held-out walks (tracker_speed, tracker_robustness):
-    --tracker, --every, --data, --mocap, --work, --out, --name (default `name`)."""
+def add_tracker_study_arguments(ap, name: str, work_help: str, out: Path = RESULTS) -> None:
+    """The options of a study of trackers on the held-out walks (experiments/tracker_speed.py,
+    experiments/tracker_robustness.py): --tracker, --every, --data, --mocap, --work, --out (default
+    `out`), --name (default `name`)."""
     ap.add_argument("--tracker", type=Path, nargs="+", default=[REPO / "models" / "tracker"], help="policies (run folders or exports)")
     ap.add_argument("--every", type=int, default=1, help="score every N-th held-out walk (1: all 21)")
     ap.add_argument("--data", type=Path, default=REPO / "data" / "bandai2.npz")
     ap.add_argument("--mocap", type=Path, default=DEFAULT_MOCAP, help="built into --data first if it does not exist")
     ap.add_argument("--work", type=Path, default=REPO / "runs" / name, help=work_help)
-    ap.add_argument("--out", type=Path, default=RESULTS)
+    ap.add_argument("--out", type=Path, default=out)
     ap.add_argument("--name", default=name, help="results page name (<out>/<name>.md and .json)")
 
 

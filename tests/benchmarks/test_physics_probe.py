@@ -1,12 +1,12 @@
-"""The physics probe (benchmarks/physics_probe.py): the shipped tracker started at every piece."""
+"""The physics probe (experiments/physics_probe.py): the shipped tracker started at every piece."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from benchmarks.cleanup_ablation import as_clip
-from benchmarks.physics_probe import probe, probe_starts
 from cosmo.data.dataset import load_dataset
+from experiments.physics_probe import probe, probe_starts
 
 
 def test_probe_starts_are_the_pieces_and_the_references_middles() -> None:
@@ -32,7 +32,7 @@ def test_real_walks_survive_and_pieces_that_jump_do_not(small_dataset_path, mode
 
 
 def test_probe_starts_are_told_apart_by_the_piece_they_open() -> None:
-    from benchmarks.phase_retrieval import start_kind
+    from experiments.phase_retrieval import start_kind
 
     seams = [1, 31, 151, 181, 301, 330, 450, 479]  # s_0 | T_1 | R_1 | T_2 | R_2 | T_3 | R_3 | T_4 | s_L
     assert [start_kind(s, seams) for s in (1, 151, 301, 450)] == ["transition start"] * 4
@@ -41,7 +41,7 @@ def test_probe_starts_are_told_apart_by_the_piece_they_open() -> None:
 
 
 def test_the_probe_table_has_a_row_per_variant_and_a_cell_per_kind() -> None:
-    from benchmarks.phase_retrieval import KINDS, probe_arguments, probe_table
+    from experiments.phase_retrieval import KINDS, probe_arguments, probe_table
 
     row = {"performed": {k: {"rate": r, "starts": n} for k, r, n in zip(KINDS, (0.25, 0.5, 1.0), (4, 2, 1))},
            "performed_all": 3 / 7, "root_force_ratio": 0.2}  # fmt: skip
@@ -55,7 +55,7 @@ def test_the_probe_table_has_a_row_per_variant_and_a_cell_per_kind() -> None:
 def test_a_probe_study_writes_one_row_per_variant_from_the_same_pairs(bandai_dataset_path, models_dir, tmp_path) -> None:
     import json
 
-    from benchmarks.phase_retrieval import markdown, probe_arguments, probe_study
+    from experiments.phase_retrieval import markdown, probe_arguments, probe_study
 
     args = probe_arguments("d").parse_args(["--data", str(bandai_dataset_path), "--pairs", "1", "--seeds", "1", "--out", str(tmp_path)])
     variants = [("walks", {"content": "walk"}), ("any", {})]

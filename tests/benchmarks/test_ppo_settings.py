@@ -1,10 +1,10 @@
-"""benchmarks/ppo_settings.py labels runs by what they learn with."""
+"""benchmarks/lib/run_label.py labels runs by what they learn with."""
 
 from __future__ import annotations
 
 import dataclasses
 
-from benchmarks.ppo_settings import label
+from benchmarks.lib.run_label import label
 from imitation.config import PPOConfig, TrainConfig
 
 

@@ -1,4 +1,4 @@
-"""benchmarks/reference_smoothness.py: the velocity-term ceiling compares like with like, and the
+"""experiments/reference_smoothness.py: the velocity-term ceiling compares like with like, and the
 high-frequency share tells smooth motion from jittery motion."""
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from benchmarks.reference_smoothness import (
+from experiments.reference_smoothness import (
     PARTS,
     RECIPES,
     clip_row,

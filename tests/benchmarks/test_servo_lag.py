@@ -1,4 +1,4 @@
-"""benchmarks/servo_lag.py: the servos' damping lag on real walks, and what the feed-forward takes out."""
+"""experiments/servo_lag.py: the servos' damping lag on real walks, and what the feed-forward takes out."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from benchmarks.servo_lag import lag_share, main, servo_error_rad, servo_model, style_of
 from cosmo.data.clip import Clip
+from experiments.servo_lag import lag_share, main, servo_error_rad, servo_model, style_of
 
 
 def test_the_feed_forward_cuts_the_servo_error_on_a_real_walk(ref_walk: Clip) -> None:

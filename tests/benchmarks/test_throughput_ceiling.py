@@ -1,4 +1,4 @@
-"""benchmarks/throughput_ceiling.py's parts: reference states, the physics alone in one and in two
+"""experiments/throughput_ceiling.py's parts: reference states, the physics alone in one and in two
 processes, and the ceiling's arithmetic."""
 
 from __future__ import annotations
@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from benchmarks.throughput_ceiling import ceiling_samples_per_s, parallel_physics, physics_seconds_per_step, reference_states
 from cosmo.data.clip import save_clip
+from experiments.throughput_ceiling import ceiling_samples_per_s, parallel_physics, physics_seconds_per_step, reference_states
 from imitation.clip_source import clip_from_motion_file, ensure_retargeted
 from imitation.env import TrackingEnv
 
@@ -43,7 +43,7 @@ def test_the_ceiling_is_the_physics_over_the_cores_then_the_update() -> None:
 
 
 def test_the_clean_up_probe_names_an_unknown_part(capsys) -> None:
-    from benchmarks.cleanup_probe import main
+    from experiments.cleanup_probe import main
 
     with pytest.raises(SystemExit):
         main(["--parts", "warp,bogus"])

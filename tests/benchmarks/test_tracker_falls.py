@@ -1,4 +1,4 @@
-"""benchmarks/tracker_falls.py: the held-out walks by speed beside the falls the tracker_recipe pages record."""
+"""experiments/tracker_falls.py: the held-out walks by speed beside the falls the tracker_recipe pages record."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from benchmarks.lib.common import RESULTS
-from benchmarks.tracker_falls import main, page_falls, speed_split
+from experiments import RESULTS
+from experiments.tracker_falls import main, page_falls, speed_split
 
 SPEEDS = {f"w{i}": 0.5 + 0.1 * i for i in range(10)}  # w9 the fastest
 

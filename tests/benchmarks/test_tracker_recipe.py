@@ -1,4 +1,4 @@
-"""benchmarks/tracker_recipe.py: the recipe trained as one timed run, then scored held out beside a baseline."""
+"""experiments/tracker_recipe.py: the recipe trained as one timed run, then scored held out beside a baseline."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from benchmarks.tracker_recipe import main, markdown
+from experiments.tracker_recipe import main, markdown
 
 
 def test_recipe_is_timed_against_the_budget_and_scored_beside_the_shipped_tracker(tiny_recipe: tuple[Path, list[str]], tmp_path: Path) -> None:
@@ -39,7 +39,7 @@ def test_recipe_is_timed_against_the_budget_and_scored_beside_the_shipped_tracke
 def test_cap_bounds_the_recipe_by_the_budget_and_the_page_says_how_far_it_got(
     monkeypatch: pytest.MonkeyPatch, small_dataset_path: Path, tmp_path: Path
 ) -> None:
-    import benchmarks.tracker_recipe as bench
+    import experiments.tracker_recipe as bench
 
     given = []
 

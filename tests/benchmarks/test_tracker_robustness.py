@@ -1,4 +1,4 @@
-"""benchmarks/tracker_robustness.py: one exact draw of the held-out walks against perturbed starts."""
+"""experiments/tracker_robustness.py: one exact draw of the held-out walks against perturbed starts."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from benchmarks.lib.common import REPO
-from benchmarks.tracker_robustness import at_least, main
+from experiments.tracker_robustness import at_least, main
 
 
 def test_the_poisson_binomial_tail_matches_enumeration() -> None:

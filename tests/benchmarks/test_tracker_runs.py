@@ -1,4 +1,4 @@
-"""benchmarks/tracker_runs.py: every recipe run's page side by side, each training once, and the spread across them."""
+"""experiments/tracker_runs.py: every recipe run's page side by side, each training once, and the spread across them."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from benchmarks.lib.common import RESULTS
-from benchmarks.tracker_runs import NotARecipePage, distinct_runs, levers, main, read_page, spread
+from experiments import RESULTS
+from experiments.tracker_runs import NotARecipePage, distinct_runs, levers, main, read_page, spread
 from imitation.recipe import PREDATED
 
 

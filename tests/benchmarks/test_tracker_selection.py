@@ -1,4 +1,4 @@
-"""benchmarks/tracker_selection.py: candidates scored side by side on training clips only."""
+"""experiments/tracker_selection.py: candidates scored side by side on training clips only."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from benchmarks.tracker_selection import main, parse_candidate
+from experiments.tracker_selection import main, parse_candidate
 
 TRACKER = Path(__file__).resolve().parents[2] / "models" / "tracker"
 

@@ -1,4 +1,4 @@
-"""benchmarks/tracker_speed.py: the shipped tracker on held-out walks played at other speeds."""
+"""experiments/tracker_speed.py: the shipped tracker on held-out walks played at other speeds."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from benchmarks.lib.common import REPO
-from benchmarks.tracker_speed import main
+from experiments.tracker_speed import main
 
 
 def test_the_shipped_tracker_scores_real_walks_played_faster(bandai_dataset_path: Path, tmp_path: Path) -> None:

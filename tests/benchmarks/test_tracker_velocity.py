@@ -1,4 +1,4 @@
-"""benchmarks/tracker_velocity.py: both velocity estimators compare like with like, and the page is written."""
+"""experiments/tracker_velocity.py: both velocity estimators compare like with like, and the page is written."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.reference_smoothness import PARTS, hinge_parts, hinge_velocity_dofs
-from benchmarks.tracker_velocity import ESTIMATORS, main, part_errors
+from experiments.reference_smoothness import PARTS, hinge_parts, hinge_velocity_dofs
+from experiments.tracker_velocity import ESTIMATORS, main, part_errors
 from sim.humanoid import load_model
 
 

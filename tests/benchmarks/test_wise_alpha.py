@@ -1,4 +1,4 @@
-"""benchmarks/wise_alpha.py: the WiSE-FT mixing coefficient scored on validation motion (a CMU walk)."""
+"""experiments/wise_alpha.py: the WiSE-FT mixing coefficient scored on validation motion (a CMU walk)."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from benchmarks.wise_alpha import main, score_policy, winner
 from cosmo.data.clip import Clip, save_clip
+from experiments.wise_alpha import main, score_policy, winner
 from imitation import train
 
 TRACKER = Path(__file__).resolve().parents[2] / "models" / "tracker"

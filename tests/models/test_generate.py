@@ -140,7 +140,7 @@ def test_route_mode_over_1500_frames(bandai_dataset_path, models_dir, tmp_path):
         (["--start", "nocolon"], "a state is CLIP:FRAME"),
         (["--variant", "paper", "--no-cleanup", "feet"], "--no-cleanup needs --variant improved"),
         # beyond the longest gap the network was trained on (40): 45-frame fills perform 6 % of their
-        # starts in physics against 36 % at 30 (benchmarks/results/transition_length.md)
+        # starts in physics against 36 % at 30 (experiments/results/transition_length.md)
         (["--transition", "45"], "up to 45 frames, beyond the global network's longest trained gap of 40; use a --length of at most 522"),
         (["--length", "600"], "up to 60 frames, beyond the global network's longest trained gap of 40"),
     ],

@@ -8,7 +8,7 @@ deterministic, started at every seam and in the middle of every reference, perfo
 it tracks 2 s without early termination. Reported by the kind of start (a transition's first
 frame, a reference's first frame, the middle of a reference), with the residual root force.
 
-    python benchmarks/phase_retrieval.py [--pairs 6] [--seeds 3] [--pair-seed 1] [--phase-match 3]
+    python experiments/phase_retrieval.py [--pairs 6] [--seeds 3] [--pair-seed 1] [--phase-match 3]
 """
 
 from __future__ import annotations
@@ -22,10 +22,11 @@ from pathlib import Path
 import numpy as np
 
 from benchmarks.cleanup_ablation import draw_pairs
-from benchmarks.lib.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, publish
-from benchmarks.physics_probe import HORIZON_FRAMES, probe_starts, root_force_ratio, track_starts
+from benchmarks.lib.common import DEFAULT_MOCAP, REPO, ensure_dataset, header, publish
 from cosmo.data.dataset import load_dataset
 from cosmo.generate import GenerateConfig, generate
+from experiments import RESULTS
+from experiments.physics_probe import HORIZON_FRAMES, probe_starts, root_force_ratio, track_starts
 from imitation.library import retarget_all, save_library
 
 KINDS = ("transition start", "reference start", "mid-reference")

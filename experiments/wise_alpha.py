@@ -15,7 +15,7 @@ and in no reported tracker figure), side by side in one run:
 Every episode is deterministic (the policy's mean action; imitation.evaluate). The random starts
 weigh robustness: a policy that recovers from wherever the clip puts it scores there.
 
-    python benchmarks/wise_alpha.py --start models/tracker --tuned runs/tracker10 \\
+    python experiments/wise_alpha.py --start models/tracker --tuned runs/tracker10 \\
         [--alphas 0,0.1,...,1] [--validation A.bvh B.bvh ...] [--random-starts 10] [--name wise_alpha]
 """
 
@@ -29,8 +29,9 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.lib.common import DEFAULT_MOCAP, REPO, RESULTS, header, provenance, publish
+from benchmarks.lib.common import DEFAULT_MOCAP, REPO, header, provenance, publish
 from benchmarks.plausibility.stages import digest
+from experiments import RESULTS
 from imitation.clip_source import clip_from_motion_file
 from imitation.config import EvalConfig
 from imitation.evaluate import evaluate

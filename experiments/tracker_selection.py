@@ -15,9 +15,9 @@ held-out walks ranked it below (0.582 against 0.645); the 91 D_T walks put the s
 it and above every other retrain, as the held-out walks do (tracker_selection.md). They do not order
 the retrains among themselves as the held-out walks do: differences under ~0.01 are noise.
 
-    python benchmarks/tracker_selection.py --candidate shipped=models/tracker \\
+    python experiments/tracker_selection.py --candidate shipped=models/tracker \\
         --candidate retrain=runs/tracker8 [--candidate retrain-best=runs/tracker8@best] \\
-        [--content walk] [--split train] [--margin 0.01] [--every 1] [--out benchmarks/results]
+        [--content walk] [--split train] [--margin 0.01] [--every 1] [--out experiments/results]
 """
 
 from __future__ import annotations
@@ -27,7 +27,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import get_args
 
-from benchmarks.lib.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, provenance, publish
+from benchmarks.lib.common import DEFAULT_MOCAP, REPO, ensure_dataset, header, provenance, publish
+from experiments import RESULTS
 from imitation.config import ModelChoice
 from imitation.library import ClipFilter
 from imitation.run_folder import RunFolder, trained_samples

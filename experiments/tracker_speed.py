@@ -1,6 +1,6 @@
 """Is walking speed itself what the tracker falls on? The held-out D_R walks played faster and slower.
 
-    python benchmarks/tracker_speed.py [--tracker models/tracker ...] [--speeds 0.85,1,1.15,1.3]
+    python experiments/tracker_speed.py [--tracker models/tracker ...] [--speeds 0.85,1,1.15,1.3]
         [--every N] [--data data/bandai2.npz] [--work runs/tracker_speed] [--name tracker_speed]
 
 Every held-out walk is time-scaled (imitation.library.time_scaled: the same path at `speed` times the
@@ -18,7 +18,8 @@ from pathlib import Path
 
 from benchmarks.lib.common import add_tracker_study_arguments, ensure_dataset, header, provenance, publish, require_trackers, tracker_label
 from benchmarks.tracker import GROUPS, HELD_OUT_WALKS, fallen_clips, zero_shot
-from benchmarks.tracker_falls import walk_speeds
+from experiments import RESULTS
+from experiments.tracker_falls import walk_speeds
 from imitation.library import gather_clips, retarget_all, time_scaled
 
 
@@ -61,7 +62,7 @@ def markdown(record: dict) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    add_tracker_study_arguments(ap, "tracker_speed", "libraries of the scaled walks")
+    add_tracker_study_arguments(ap, "tracker_speed", "libraries of the scaled walks", out=RESULTS)
     ap.add_argument("--speeds", default="0.85,1,1.15,1.3", help="comma-separated time-scale factors (1: the walks themselves)")
     args = ap.parse_args(argv)
     try:

@@ -5,17 +5,17 @@ seam's blend drags the planted foot across, and the foot lock held it as two foo
 hop between them (a lift of 2 cm and a slide at about 1 m/s, for 3-4 frames, while the other foot
 swings: no foot on the floor). CleanupConfig.min_swing_s holds such a foot as one footprint, at the
 reference's position. COSMO (improved variant, gait-phase retrieval) with min_swing_s 0 and the
-default, on the same pairs and seeds as benchmarks/phase_retrieval.py, probed the same way: the
+default, on the same pairs and seeds as experiments/phase_retrieval.py, probed the same way: the
 shipped tracker, zero-shot, performs a start (every seam and every reference's middle) if it tracks
 2 s without early termination; with the residual root force.
 
-    python benchmarks/seam_slides.py [--pairs 6] [--seeds 3] [--pair-seed 1] [--min-swing-s 0.2]
+    python experiments/seam_slides.py [--pairs 6] [--seeds 3] [--pair-seed 1] [--min-swing-s 0.2]
 """
 
 from __future__ import annotations
 
-from benchmarks.phase_retrieval import probe_main
 from cosmo.generate import IMPROVED_PHASE_MATCH
+from experiments.phase_retrieval import probe_main
 
 PAGE = ("Feet that slide across a seam: one footprint or a hop", f"COSMO (improved variant, gait-phase retrieval N = {IMPROVED_PHASE_MATCH})", "the same for both rows", "foot lock")
 

@@ -15,7 +15,7 @@ ends with its selection step (imitation.selection: the fine-tune's checkpoints a
 its final and its in-training best, scored on the D_T walks) inside the budget (the trainings then
 leave --select-reserve-s to it), and only the winner is scored held out.
 
-    python benchmarks/tracker_recipe.py [--out-run runs/tracker_recipe] [--budget-h 2] [--cap] [--baseline models/tracker]
+    python experiments/tracker_recipe.py [--out-run runs/tracker_recipe] [--budget-h 2] [--cap] [--baseline models/tracker]
         [--seed 0] [--select-checkpoints 3 --select-reserve-s 300]
 """
 
@@ -25,7 +25,7 @@ import argparse
 import dataclasses
 from pathlib import Path
 
-from benchmarks.lib.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, provenance, publish
+from benchmarks.lib.common import DEFAULT_MOCAP, REPO, ensure_dataset, header, provenance, publish
 from benchmarks.tracker import (
     GROUPS,
     HELD_OUT_WALKS,
@@ -39,6 +39,7 @@ from benchmarks.tracker import (
     zero_shot,
 )
 from cosmo.dataclass_cli import none_or
+from experiments import RESULTS
 from imitation.library import gather_clips, retarget_all
 from imitation.recipe import PREDATED, RecipeConfig, train_recipe
 from imitation.run_folder import trained_samples

@@ -1,5 +1,5 @@
 """What in COSMO's composition does the tracker fail on: the transition network or the re-styled
-references? The physics probe of benchmarks/phase_retrieval.py (6 held-out walk pairs x 3 seeds; the
+references? The physics probe of experiments/phase_retrieval.py (6 held-out walk pairs x 3 seeds; the
 shipped tracker, zero-shot, performs a start, every seam and every reference's middle, if it tracks
 2 s without early termination; the residual root force), every row with gait-phase retrieval and the
 improved variant's clean-up:
@@ -10,13 +10,13 @@ improved variant's clean-up:
   - copy-paste: the references as recorded, each transition the frames that follow the reference
     before it in its recorded clip (motion a performer made), warped and blended by the clean-up.
 
-    python benchmarks/transition_sources.py [--pairs 6] [--seeds 3] [--pair-seed 1]
+    python experiments/transition_sources.py [--pairs 6] [--seeds 3] [--pair-seed 1]
 """
 
 from __future__ import annotations
 
-from benchmarks.phase_retrieval import probe_main
 from cosmo.generate import IMPROVED_PHASE_MATCH
+from experiments.phase_retrieval import probe_main
 
 PAGE = ("The transition network or the re-styled references: what the tracker fails on",
         f"Compositions with gait-phase retrieval N = {IMPROVED_PHASE_MATCH} and the improved variant's clean-up",

@@ -1,7 +1,7 @@
 """Every 2-h recipe run side by side: how each was trained, what it scored held out, and how the runs spread.
 
-Reads the tracker_recipe pages (benchmarks/results/tracker_recipe*.json, each written by
-`benchmarks/tracker_recipe.py`: one run of `imitation.recipe` scored from frame 0 on the 21 held-out
+Reads the tracker_recipe pages (experiments/results/tracker_recipe*.json, each written by
+`experiments/tracker_recipe.py`: one run of `imitation.recipe` scored from frame 0 on the 21 held-out
 D_R walks beside the shipped tracker in the same run). Two pages of one recipe folder started at the
 same time are one training (a page that re-scored it, e.g. with a selection step, supersedes the
 earlier one): each training is counted once. No rollout is run: the figures are the pages' own.
@@ -11,7 +11,7 @@ on the held-out walks) are a property of the recipe or of a draw. The spread of 
 runs, the share of runs that meet both targets, and the walks that most runs fall on are computed from
 every run at once, so a new page moves them.
 
-    python benchmarks/tracker_runs.py [--page tracker_recipe_ff_seed0 --page ...]
+    python experiments/tracker_runs.py [--page tracker_recipe_ff_seed0 --page ...]
 """
 
 from __future__ import annotations
@@ -23,8 +23,9 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.lib.common import RESULTS, header, provenance, publish
+from benchmarks.lib.common import header, provenance, publish
 from benchmarks.tracker import TARGET_RETURN, TARGET_SUCCESS, fallen_clips, meets_targets
+from experiments import RESULTS
 from imitation.recipe import PREDATED, with_predated
 
 #: the pages this report reads by default: every tracker_recipe page in the results folder
@@ -129,7 +130,7 @@ def fall_tally(rows: list[dict]) -> dict[str, int]:
 def markdown(record: dict) -> str:
     rows, s = record["runs"], record["spread"]
     lines = ["# Every 2-h recipe run, side by side", "", provenance(record), "",
-             f"{len(rows)} trainings of `python -m imitation.recipe`, each scored by `benchmarks/tracker_recipe.py` from frame 0 "
+             f"{len(rows)} trainings of `python -m imitation.recipe`, each scored by `experiments/tracker_recipe.py` from frame 0 "
              "on the held-out D_R walks beside the shipped tracker (`models/tracker`) in the same run, in the order they were started. "
              f"Targets: success >= {TARGET_SUCCESS:.0%} and normalized return >= {TARGET_RETURN}. Levers: `plain` or `lead` PD targets "
              "(`--no-velocity-feedforward` / the default), `base-mirror` (`--base-mirror`), `prio` (`--prioritised-starts`), "

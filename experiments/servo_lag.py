@@ -16,7 +16,7 @@ benchmark measures, on the retargeted D_T walks, per style and side by side in o
 * beside them, optionally, each style's mean normalized return of trackers on the same walks from
   frame 0 (read from a tracker_selection page; no rollout).
 
-    python benchmarks/servo_lag.py [--every 3] [--returns-page tracker_selection_ff]
+    python experiments/servo_lag.py [--every 3] [--returns-page tracker_selection_ff]
 """
 
 from __future__ import annotations
@@ -29,8 +29,9 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from benchmarks.lib.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, provenance, publish
+from benchmarks.lib.common import DEFAULT_MOCAP, REPO, ensure_dataset, header, provenance, publish
 from cosmo.data.clip import Clip
+from experiments import RESULTS
 from imitation.config import EnvConfig
 from imitation.env import control_substeps, servo_lead_s
 from imitation.library import ClipFilter, gather_clips, load_library

@@ -1,6 +1,6 @@
 """Do other PPO settings track a clip better? Learning curves of tracking runs side by side.
 
-    python benchmarks/ppo_settings.py RUN [RUN ...] [--up-to 1000000] [--name ppo_settings]
+    python experiments/ppo_settings.py RUN [RUN ...] [--up-to 1000000] [--name ppo_settings]
 
 Each RUN is an `imitation.train` run folder on the same clip; its label is how its saved config
 differs from the defaults. Compared by samples (the learning-curve CSVs that the eval callback
@@ -17,24 +17,12 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from benchmarks.lib.common import RESULTS, header, plot_learning_curve, provenance, write_results
-from cosmo.dataclass_cli import flatten, to_dict
+from benchmarks.lib.common import header, plot_learning_curve, provenance, write_results
+from benchmarks.lib.run_label import label
+from cosmo.dataclass_cli import to_dict
+from experiments import RESULTS
 from imitation.callbacks import read_curve
-from imitation.config import TrainConfig
 from imitation.run_folder import RunFolder, read_run_config
-
-#: Settings that do not change what is learned (left out of the labels).
-BOOKKEEPING = {"clip", "clips", "out", "timesteps", "resume", "checkpoint_every", "eval_every", "eval_episodes",
-               "torch_threads", "progress_bar", "tensorboard", "workers", "retarget_workers", "target_return",
-               "eval_clips", "init"}  # fmt: skip
-
-
-def label(config: TrainConfig) -> str:
-    """How a run's config differs from the defaults (what it learns with)."""
-    default = flatten(to_dict(TrainConfig()))
-    mine = flatten(to_dict(config))
-    diff = [f"{k}={mine[k]}" for k in mine if k.split(".")[0] not in BOOKKEEPING and mine[k] != default.get(k)]
-    return ", ".join(diff) or "default config"
 
 
 def summarize(run: Path, up_to: int) -> dict:

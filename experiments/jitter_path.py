@@ -6,17 +6,17 @@ cover that sideways: on the demo clip the pelvis moves 21 cm to the side in 12 f
 at a 0.9 m/s walk) and the tracker falls there. ComposeConfig.jitter_path 'smooth' bends the path through
 the same draws instead (a monotone cubic along the arc length, zero at s_0 and s_L) and places each
 reference on the curve. COSMO (improved variant, gait-phase retrieval) with each, and with no jitter at
-all, on the same pairs and seeds as benchmarks/phase_retrieval.py, probed the same way: the shipped
+all, on the same pairs and seeds as experiments/phase_retrieval.py, probed the same way: the shipped
 tracker, zero-shot, performs a start (every seam and every reference's middle) if it tracks 2 s without
 early termination; with the residual root force.
 
-    python benchmarks/jitter_path.py [--pairs 6] [--seeds 3] [--pair-seed 1]
+    python experiments/jitter_path.py [--pairs 6] [--seeds 3] [--pair-seed 1]
 """
 
 from __future__ import annotations
 
-from benchmarks.phase_retrieval import probe_main
 from cosmo.generate import IMPROVED_PHASE_MATCH
+from experiments.phase_retrieval import probe_main
 
 PAGE = ("Sideways jitter: each reference shifted, or the path bent", f"COSMO (improved variant, gait-phase retrieval N = {IMPROVED_PHASE_MATCH})",
         "the same draws for every row (jitter 0.3 m std but in the last row)", "placement")  # fmt: skip

@@ -8,7 +8,7 @@ and at the middle of every reference, and counts how many of these starts it tra
 `horizon_frames` (2 s) without early termination (or to the clip's end): the survival rate. Real
 motion survives nearly every start; a piece that no body can perform, none.
 
-    from benchmarks.physics_probe import probe
+    from experiments.physics_probe import probe
     probe([(name, clip, seams), ...], tracker=Path("models/tracker"))
 """
 

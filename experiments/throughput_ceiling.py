@@ -14,7 +14,7 @@ epochs, minibatch 512, MLP [512, 256]: what "equal learning per sample" keeps fi
   4. beside it, in the same run, the previous defaults' and today's PPO samples/s
      (benchmarks/env_speed.py's first and default lever rows), and 2.5x the previous defaults.
 
-    python benchmarks/throughput_ceiling.py [--states 300] [--repeats 3] [--mocap ../shared/mocap]
+    python experiments/throughput_ceiling.py [--states 300] [--repeats 3] [--mocap ../shared/mocap]
 """
 
 from __future__ import annotations
@@ -30,6 +30,7 @@ import torch
 
 from benchmarks.env_speed import DEFAULTS_ROW, WALK, levers, median_measurement, ppo_samples_per_second, retargeted_walk, speed_arguments
 from benchmarks.lib.common import header, publish
+from experiments import RESULTS
 from imitation.env import TrackingEnv
 from imitation.run_folder import RunFolder
 
@@ -89,7 +90,7 @@ def ceiling_samples_per_s(physics_s_per_step: float, parallel_speedup: float, up
 
 
 def main() -> None:
-    ap = speed_arguments(__doc__, Path("/tmp/cosmo_throughput_ceiling"))
+    ap = speed_arguments(__doc__, Path("/tmp/cosmo_throughput_ceiling"), out=RESULTS)
     ap.add_argument("--states", type=int, default=300, help="reference states the physics is stepped from")
     ap.add_argument("--physics-repeats", type=int, default=10, help="passes over the states per physics measurement")
     args = ap.parse_args()

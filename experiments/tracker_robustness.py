@@ -1,6 +1,6 @@
 """How much of a tracker's held-out success is one draw? The D_R walks from frame 0, exact and perturbed.
 
-    python benchmarks/tracker_robustness.py [--tracker models/tracker ...] [--noise-radps 0.02]
+    python experiments/tracker_robustness.py [--tracker models/tracker ...] [--noise-radps 0.02]
         [--episodes 10] [--every N] [--data data/bandai2.npz] [--work runs/tracker_robustness]
         [--name tracker_robustness]
 
@@ -26,6 +26,7 @@ import numpy as np
 
 from benchmarks.lib.common import add_tracker_study_arguments, ensure_dataset, header, provenance, publish, require_trackers, tracker_label
 from benchmarks.tracker import GROUPS, HELD_OUT_WALKS, TARGET_RETURN, TARGET_SUCCESS
+from experiments import RESULTS
 from imitation.config import EvalConfig
 from imitation.evaluate import evaluate
 from imitation.library import gather_clips, retarget_all, save_library
@@ -111,7 +112,7 @@ def markdown(record: dict) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    add_tracker_study_arguments(ap, "tracker_robustness", "the retargeted walks")
+    add_tracker_study_arguments(ap, "tracker_robustness", "the retargeted walks", out=RESULTS)
     ap.add_argument("--noise-radps", type=float, default=0.02, help="std of the noise on each hinge's starting velocity (rad/s)")
     ap.add_argument("--episodes", type=int, default=10, help="perturbed episodes per walk")
     ap.add_argument("--seed", type=int, default=0, help="seed of the perturbations")

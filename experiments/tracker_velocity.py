@@ -16,8 +16,8 @@ trunk, arms) twice:
 The part of the error that the second removes is motion inside a control step (contact impacts,
 servo chatter at 300 Hz) that no 30 Hz reference can show; and the velocity term each would give.
 
-    python benchmarks/tracker_velocity.py [--tracker models/tracker] [--content walk] [--split ref]
-        [--every 1] [--data data/bandai2.npz] [--out benchmarks/results]
+    python experiments/tracker_velocity.py [--tracker models/tracker] [--content walk] [--split ref]
+        [--every 1] [--data data/bandai2.npz] [--out experiments/results]
 """
 
 from __future__ import annotations
@@ -28,8 +28,9 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from benchmarks.lib.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, provenance, publish
-from benchmarks.reference_smoothness import PARTS, hinge_parts, hinge_velocities, hinge_velocity_dofs
+from benchmarks.lib.common import DEFAULT_MOCAP, REPO, ensure_dataset, header, provenance, publish
+from experiments import RESULTS
+from experiments.reference_smoothness import PARTS, hinge_parts, hinge_velocities, hinge_velocity_dofs
 from imitation.env import TrackingEnv
 from imitation.evaluate import LoadedPolicy, load_policy, rollout
 from imitation.library import ClipFilter, gather_clips, retarget_all, save_library

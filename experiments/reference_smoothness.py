@@ -20,8 +20,8 @@ Two retargeting settings are measured side by side in one run: the default (a fl
 back as the ball leaves the ground) and toe_release_rate_rad_s = 6 (it eases back after lift-off at
 6 rad/s; sim.retarget.toes).
 
-    python benchmarks/reference_smoothness.py [--content walk] [--split ref] [--sigma-frames 1]
-        [--data data/bandai2.npz] [--out benchmarks/results]
+    python experiments/reference_smoothness.py [--content walk] [--split ref] [--sigma-frames 1]
+        [--data data/bandai2.npz] [--out experiments/results]
 """
 
 from __future__ import annotations
@@ -35,8 +35,9 @@ import mujoco
 import numpy as np
 from scipy.ndimage import gaussian_filter1d
 
-from benchmarks.lib.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, provenance, publish
+from benchmarks.lib.common import DEFAULT_MOCAP, REPO, ensure_dataset, header, provenance, publish
 from cosmo.data.clip import Clip
+from experiments import RESULTS
 from imitation.library import ClipFilter, gather_clips, retarget_all
 from imitation.reward import RewardConfig, velocity_error
 from sim.humanoid import hinge_joint_ids, load_model

@@ -1,12 +1,12 @@
 """Which held-out walks do the trackers fall on? The D_R walks by walking speed, beside each tracker's falls.
 
-Reads the held-out rows of tracker_recipe pages (benchmarks/results/<name>.json: each tracker's
+Reads the held-out rows of tracker_recipe pages (experiments/results/<name>.json: each tracker's
 per-walk success from frame 0) and the walks themselves (their mean horizontal root speed over the
 clip, m/s, from the dataset's world positions, Z up), and lists every walk from the fastest down with
 the trackers that fall on it, so that a gap in held-out return reads as a kind of motion or as chance.
 No rollout is run: the figures are those of the pages named.
 
-    python benchmarks/tracker_falls.py [--page tracker_recipe --page tracker_recipe_selection_seed1 ...]
+    python experiments/tracker_falls.py [--page tracker_recipe --page tracker_recipe_selection_seed1 ...]
 """
 
 from __future__ import annotations
@@ -17,8 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.lib.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, provenance, publish
+from benchmarks.lib.common import DEFAULT_MOCAP, REPO, ensure_dataset, header, provenance, publish
 from benchmarks.tracker import GROUPS, HELD_OUT_WALKS, fallen_clips
+from experiments import RESULTS
 from imitation.library import ClipFilter, gather_clips
 from imitation.recipe import RecipeConfig
 
