@@ -474,7 +474,8 @@ def tracker_labels(trackers: list[Path]) -> list[str]:
     return labels
 
 
-def main(argv: list[str] | None = None) -> int:
+def parser() -> argparse.ArgumentParser:
+    """The command line of `python benchmarks/tracker.py`."""
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--tracker", type=Path, action="append", help="a tracker's run folder; several are scored side by side "
                     "on the same clips, the first against the targets (default: models/tracker)")  # fmt: skip
@@ -499,13 +500,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--render", type=Path, help="only rewrite the page from this results JSON (no evaluation)")
     ap.add_argument("--record-scores", action="store_true", help="write the first tracker's figures per group into the "
                     "last stage of its lineage.json, under the split (imitation.lineage)")  # fmt: skip
-    args = ap.parse_args(argv)
-    name = args.name or ("tracker" if args.split == "ref" else "tracker_validation")
-    if args.render is not None:
-        record = json.loads(args.render.read_text())
-        write_results(name, record, markdown(record), args.out)
-        print(markdown(record))
-        return 0
+    return ap
+
+
+def checked_trackers(args: argparse.Namespace) -> list[Path]:
+    """The --tracker folders (default models/tracker), each refused clearly before any work when it
+    holds no policy, or (with --record-scores) when the first has no lineage to record in."""
     if args.perturbed_episodes < 0 or not args.noise_radps >= 0:
         raise SystemExit("--perturbed-episodes must be >= 0 and --noise-radps >= 0")
     trackers = [Path(t) for t in (args.tracker or [REPO / "models" / "tracker"])]
@@ -513,12 +513,12 @@ def main(argv: list[str] | None = None) -> int:
         RunFolder(t).model_files("final")  # a clear error for a folder without a policy, before any work
     if args.record_scores and not read_lineage(trackers[0]):
         raise SystemExit(f"--record-scores: {trackers[0]} has no {LINEAGE} to record the scores in")
-    ensure_dataset(args.data, args.mocap)
-    args.work.mkdir(parents=True, exist_ok=True)
-    groups = group_clips(args.data, args.models, args.work / "cache", args.cosmo_clips if args.split == "ref" else 0,
-                         args.mocap if args.split == "ref" else None, args.split)  # fmt: skip
-    record = {**header(), "split": args.split, "perturbed_episodes": args.perturbed_episodes, "noise_radps": args.noise_radps,
-              "seed": args.seed, "trackers": {}}  # fmt: skip
+    return trackers
+
+
+def score_trackers(trackers: list[Path], groups: dict, args: argparse.Namespace) -> dict[str, dict]:
+    """{label: tracker_record} of every tracker on the same clips: in this process, or one spawned
+    process per tracker (at most --workers at once)."""
     labels = tracker_labels(trackers)
     jobs = [(t, groups, args.work / label, args) for label, t in zip(labels, trackers)]
     if args.workers <= 1 or len(trackers) == 1:
@@ -526,7 +526,33 @@ def main(argv: list[str] | None = None) -> int:
     else:  # spawned, not forked: a fork of a process that has run torch can deadlock in the child
         with ProcessPoolExecutor(max_workers=args.workers, mp_context=multiprocessing.get_context("spawn")) as pool:
             rows = list(pool.map(tracker_record, *zip(*jobs)))
-    record["trackers"] = dict(zip(labels, rows))
+    return dict(zip(labels, rows))
+
+
+def record_scores(tracker: Path, record: dict, name: str, split: str) -> None:
+    """Write the first tracker's figures per group into the last stage of `tracker`'s lineage.json, under `split`."""
+    rows = next(iter(record["trackers"].values()))["groups"]
+    scores = {"page": f"benchmarks/results/{name}.md", "commit": record["commit"], "date": record["date"],
+              "groups": {g: {k: row["summary"][k] for k in SCORE_KEYS} for g, row in rows.items()}}  # fmt: skip
+    write_lineage(tracker, with_scores(read_lineage(tracker), split, scores))
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parser().parse_args(argv)
+    name = args.name or ("tracker" if args.split == "ref" else "tracker_validation")
+    if args.render is not None:
+        record = json.loads(args.render.read_text())
+        write_results(name, record, markdown(record), args.out)
+        print(markdown(record))
+        return 0
+    trackers = checked_trackers(args)
+    ensure_dataset(args.data, args.mocap)
+    args.work.mkdir(parents=True, exist_ok=True)
+    groups = group_clips(args.data, args.models, args.work / "cache", args.cosmo_clips if args.split == "ref" else 0,
+                         args.mocap if args.split == "ref" else None, args.split)  # fmt: skip
+    record = {**header(), "split": args.split, "perturbed_episodes": args.perturbed_episodes, "noise_radps": args.noise_radps,
+              "seed": args.seed, "trackers": {}}  # fmt: skip
+    record["trackers"] = score_trackers(trackers, groups, args)
     if args.finetune_budget and args.split == "ref":
         walks = groups[HELD_OUT_WALKS]
         per_clip = next(iter(record["trackers"].values()))["groups"][HELD_OUT_WALKS]["per_clip"]
@@ -536,10 +562,7 @@ def main(argv: list[str] | None = None) -> int:
     record["plot"] = plot(record, args.out / f"{name}.png").name
     publish(name, record, markdown(record), args.out)
     if args.record_scores:
-        rows = next(iter(record["trackers"].values()))["groups"]
-        scores = {"page": f"benchmarks/results/{name}.md", "commit": record["commit"], "date": record["date"],
-                  "groups": {g: {k: row["summary"][k] for k in SCORE_KEYS} for g, row in rows.items()}}  # fmt: skip
-        write_lineage(trackers[0], with_scores(read_lineage(trackers[0]), args.split, scores))
+        record_scores(trackers[0], record, name, args.split)
     return 0
 
 
