@@ -18,7 +18,7 @@ of its inputs and settings, so a rerun recomputes only what changed and an inter
 resumes (see benchmarks/plausibility/stages.py).
 
 The methods' weights: --models, else the shipped models/ when it holds every weight the methods need
-(COSMO and the raw transitions always; the rivals once benchmarks/ship_rivals.py has trained all of
+(COSMO and the raw transitions always; the rivals once `python -m cosmo.train_rivals` has trained all of
 them into it), else the rivals of benchmarks/generation_quality.py, trained (cached) on first use:
 its full budget, or for --quick a few optimisation steps each.
 """
@@ -59,7 +59,7 @@ def rival_models(data: Path, quick: bool, cache: Path) -> Path:
 
 def models_for(methods: list[str], data: Path, quick: bool, cache: Path, shipped: Path = REPO / "models") -> Path:
     """The --models folder the methods need: the shipped models/ when it holds every weight their
-    generation reads (COSMO, the raw transitions, and the rivals once benchmarks/ship_rivals.py has
+    generation reads (COSMO, the raw transitions, and the rivals once `python -m cosmo.train_rivals` has
     trained them into it), else the rivals' folder (trained and cached on first use, rival_models)."""
     needed = {w for name in methods for w in ROWS[name].weights}
     if all((shipped / w / "model.pt").is_file() for w in needed):

@@ -305,7 +305,7 @@ def test_methods_that_need_only_the_shipped_weights_do_not_train_the_rivals(tmp_
     for rival in rivals:
         assert pp.models_for(["cosmo", rival], tmp_path / "d.npz", False, tmp_path, shipped) == tmp_path / "rivals"
     assert len(trained) == len(rivals)
-    for rival in rivals:  # shipped one by one (benchmarks/ship_rivals.py): only when all are there is nothing trained
+    for rival in rivals:  # shipped one by one (`python -m cosmo.train_rivals`): only when all are there is nothing trained
         (shipped / rival).mkdir()
         (shipped / rival / "model.pt").write_bytes(b"")
         expected = shipped if rival == rivals[-1] else tmp_path / "rivals"

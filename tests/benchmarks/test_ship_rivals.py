@@ -1,4 +1,4 @@
-"""benchmarks/ship_rivals.py: the rivals trained into a models folder exactly as the benchmarks
+"""python -m cosmo.train_rivals: the rivals trained into a models folder exactly as the benchmarks
 would train them, kept once finished, and bad names refused before anything is written."""
 
 from __future__ import annotations
@@ -10,11 +10,12 @@ from pathlib import Path
 import pytest
 import torch
 
-from benchmarks.generation.budget import QUICK
+from benchmarks.generation.budget import FULL, QUICK
 from benchmarks.generation.rivals import SHIPPED_RIVALS, recurrent_rivals, rival_run, transition_rival
 from benchmarks.lib.common import REPO
-from benchmarks.ship_rivals import main, ship_rival
 from cosmo.train import settings
+from cosmo.train_rivals import main, ship_rival
+from cosmo.training.rivals import SHIP
 
 
 @pytest.fixture
@@ -33,6 +34,13 @@ def test_each_rival_trains_as_the_benchmarks_train_it(small_dataset_path: Path, 
     for name, run in recurrent_rivals(small_dataset_path, 1.0, QUICK).items():
         assert settings(rival_run(name, small_dataset_path, models, QUICK)) == settings(run)
     assert settings(rival_run("baseline1", small_dataset_path, models, QUICK)) != settings(rival_run("baseline3", small_dataset_path, models, QUICK))
+
+
+def test_the_shipped_rivals_train_with_the_benchmarks_full_budget(small_dataset_path: Path, models: Path) -> None:
+    """cosmo.train_rivals's default budget (SHIP) is the benchmarks' FULL one, field for field."""
+    assert (SHIP.recurrent_epochs, SHIP.transition_epochs, SHIP.max_steps) == (FULL.recurrent_epochs, FULL.transition_epochs, FULL.max_steps)
+    for name in SHIPPED_RIVALS:
+        assert settings(rival_run(name, small_dataset_path, models, SHIP)) == settings(rival_run(name, small_dataset_path, models, FULL))
 
 
 def test_a_shipped_rival_is_a_finished_model_with_its_provenance_and_is_kept(small_dataset_path: Path, models: Path) -> None:
