@@ -1,7 +1,7 @@
 """WiSE-FT's mixing coefficient, chosen on validation motion: neither the training clips nor the test.
 
 A fine-tune of the shipped tracker fits its training walks better and falls on held-out ones
-(benchmarks/results/tracker_retrain_continued.md); the mix theta = (1 - alpha) theta_start +
+(the superseded page tracker_retrain_continued.md: `git show 5db27c9:benchmarks/results/tracker_retrain_continued.md`); the mix theta = (1 - alpha) theta_start +
 alpha theta_tuned (imitation.interpolate) trades the two. The training clips always favour the
 fine-tune (alpha 1), and the held-out D_R clips are the test that item 3's targets are on, so
 neither may pick alpha. This benchmark scores every alpha of a grid on validation motion files

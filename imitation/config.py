@@ -3,7 +3,7 @@
 The command lines build them with `cosmo.dataclass_cli` (`--timesteps`, `--env.future-frames`,
 `--ppo.learning-rate`, ...); a training run writes the resolved `TrainConfig` to its folder
 (`config.json`), and evaluation and `--resume` read it back from there. The measurements behind
-the defaults: docs/experiments/settings.md.
+the defaults: experiments/settings.md.
 """
 
 from __future__ import annotations
@@ -51,14 +51,14 @@ class EnvConfig:
     ctrlrange. Targets are clipped into ctrlrange either way."""
     residual_scale_rad: float = 0.3
     """Residual of an action of 1 (rad), for action_mode "residual".
-    Measured: docs/experiments/settings.md."""
+    Measured: experiments/settings.md."""
     velocity_feedforward: bool = False
     """Lead the PD targets by the reference's velocity (residual mode). Action_mode "residual": lead
     each PD target by lead_s x the reference's hinge velocity at the target frame, lead_s = (actuator
     kv + joint damping) / kp (0.1 s for the humanoid's servos), so that the servo is damped towards the
     reference's velocity instead of towards rest: force =
     kp (q_ref - q) + (kv + damping)(qdot_ref - qdot) + kp x residual, within the same forcerange
-    (measured: docs/experiments/settings.md)."""
+    (measured: experiments/settings.md)."""
     random_start: bool = True
     """Reset at a random reference frame (else at frame 0). Reference state initialisation: the frame is
     drawn uniformly."""
@@ -71,7 +71,7 @@ class EnvConfig:
     physics_hz: int = 300
     """Physics rate (Hz). The model's timestep is set to 1 / physics_hz; the model file says 300 Hz. The
     control rate is the clip's frame rate: each step runs physics_hz / fps substeps (a whole number)
-    (measured: docs/experiments/settings.md)."""
+    (measured: experiments/settings.md)."""
     contact_check: ContactCheck = "control_step"
     """When the forbidden ground contact is checked. "substep": after every physics substep, a Python
     loop over them; "control_step": once per control step, the substeps run in C by
@@ -91,7 +91,7 @@ class EnvConfig:
     """Whose episodes the "failure" sampling rates count. The running failure rates of "failure" clip
     and start sampling: "env" (each environment its own) or "worker" (one table for the environments of
     a worker process, as PHC keeps one for all its envs; needs --batched-step)
-    (why: docs/experiments/settings.md)."""
+    (why: experiments/settings.md)."""
     start_sampling: StartSampling = "uniform"
     """How an episode's start frame is drawn within its clip. With random starts: "uniform", or
     "failure": the clip cut into bins of start_bin_frames, each drawn in proportion to its frames times
@@ -161,24 +161,24 @@ class PPOConfig:
 
     learning_rate: float = 1e-4
     """Initial Adam learning rate. At the start of training, see learning_rate_schedule
-    (measured: docs/experiments/settings.md)."""
+    (measured: experiments/settings.md)."""
     learning_rate_schedule: LearningRateSchedule = "linear"
     """How the learning rate decays. "constant"; "linear": from learning_rate to 0 over --timesteps; or
     "linear-wall": to 0 at whichever of --timesteps and --max-wall-s the run reaches first (the smaller
     of the two remaining fractions; needs --max-wall-s). A resumed run continues the decay over its new
-    limits (measured: docs/experiments/settings.md)."""
+    limits (measured: experiments/settings.md)."""
     desired_kl: float | None = None
     """Target KL of an adaptive learning rate; none: off. KL-adaptive learning rate (rsl_rl's "adaptive"
     schedule): after every update a factor on the scheduled rate is divided by 1.5 if the mean
     approximate KL from the rollout's policy exceeds 2 x desired_kl and multiplied by 1.5 below half of
-    it, within [0.001, 1]. None: the schedule alone (measured: docs/experiments/settings.md)."""
+    it, within [0.001, 1]. None: the schedule alone (measured: experiments/settings.md)."""
     n_steps: int = 128
     """Steps collected per environment between updates. The rollout is n_steps x envs samples: 2048 with
     the default 16 environments."""
     batch_size: int = 512
     """Minibatch size (samples)."""
     n_epochs: int = 10
-    """Passes over each rollout. Measured: docs/experiments/settings.md."""
+    """Passes over each rollout. Measured: experiments/settings.md."""
     gamma: float = 0.95
     """Discount factor. DeepMimic: 0.95; 30 Hz control, a horizon of about 20 steps = 0.7 s."""
     gae_lambda: float = 0.95
@@ -199,7 +199,7 @@ class PPOConfig:
     """Hidden activation of both MLPs."""
     log_std_init: float = -1.5
     """Initial log standard deviation of the Gaussian policy. -1.5: sigma 0.22 of an action unit
-    (measured: docs/experiments/settings.md)."""
+    (measured: experiments/settings.md)."""
     normalize_observations: bool = True
     """Running mean/std normalisation of observations. VecNormalize, saved with the run."""
     normalize_rewards: bool = False
@@ -280,7 +280,7 @@ class TrainConfig:
     """Groups of environments stepped in turn (1: synchronous). Double-buffered sampling
     (imitation.pipelined_ppo): with 2 the policy acts on one group while the workers step the other; 1:
     synchronous collection. At most the environments of one worker
-    (measured: docs/experiments/settings.md)."""
+    (measured: experiments/settings.md)."""
     batched_step: bool = True
     """Step each worker's environments as one batch. The batch
     (imitation.tracking_vec_env.TrackingVecEnv) gives the same observations, rewards and episodes as one
@@ -290,7 +290,7 @@ class TrainConfig:
     (imitation.worker_actor_ppo: one message per worker and rollout; observations normalised with the
     statistics of the rollout's start), or with the learner acting on every step (False). Only with
     --envs > 1; replaces --env-groups' double-buffered collection
-    (measured: docs/experiments/settings.md)."""
+    (measured: experiments/settings.md)."""
     seed: int = 0
     """Seed of PPO, the environments and the evaluation env. Env i gets seed + i."""
     resume: bool = False

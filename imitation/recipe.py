@@ -1,6 +1,6 @@
 """The tracker recipe as one command, timed end to end (models/tracker/recipe.json holds the
 settings the shipped tracker was trained with; the measurements behind the defaults:
-docs/experiments/settings.md).
+experiments/settings.md).
 
     python -m imitation.recipe --data data/bandai2.npz --out runs/tracker_recipe [--export DIR] [--max-wall-s 7200]
 
@@ -74,38 +74,38 @@ class RecipeConfig:
     """Samples of the fine-tune on the clips and their mirror images."""
     mirror_learning_rate: float = 3e-5
     """PPO learning rate of the fine-tune (the base's other PPO and env settings are kept)
-    (measured: docs/experiments/settings.md)."""
+    (measured: experiments/settings.md)."""
     seed: int = 0
     """Seed of both trainings."""
     velocity_feedforward: bool = True
     """Train with the PD targets led by the servos' damping lag (env velocity_feedforward); the
     fine-tune keeps the base's env settings, so both phases use it. A record without this setting
-    reads as off (measured: docs/experiments/settings.md)."""
+    reads as off (measured: experiments/settings.md)."""
     base_mirror: bool = False
     """Train the base on the clips and their left-right mirror images as well (train --mirror), so
     that every gait is seen in both handednesses for the whole training rather than only in the
     fine-tune's low-learning-rate samples. Off: the base trains on the clips alone (a record without
-    this setting reads so) (measured: docs/experiments/settings.md)."""
+    this setting reads so) (measured: experiments/settings.md)."""
     speeds: tuple[float, ...] = ()
     """Both trainings also train on every clip played this many times as fast, one copy per factor
     (train --speeds; the fine-tune on their mirror images too), so that the policy practises faster
     gaits than the training clips hold. None: the clips at their own speed (a record without this
-    setting reads so) (measured: docs/experiments/settings.md)."""
+    setting reads so) (measured: experiments/settings.md)."""
     prioritised_starts: bool = False
     """Draw the start frames by failure too (env start_sampling "failure": 30-frame bins weighted by
     their running rate of falls within 2 s), with the running failure rates of clips and start bins
     pooled over each worker's environments (env failure_stats "worker") rather than kept per
     environment. The fine-tune inherits both. Off: start frames uniform and the rates per environment
-    (a record without this setting reads so) (measured: docs/experiments/settings.md)."""
+    (a record without this setting reads so) (measured: experiments/settings.md)."""
     gamma: float = 0.95
     """PPO discount of both trainings (the fine-tune inherits the base's). 0.95 (DeepMimic's): at 30 Hz
     the returns look about 20 steps (0.7 s) ahead. A record without this setting reads as 0.95
-    (why: docs/experiments/settings.md)."""
+    (why: experiments/settings.md)."""
     desired_kl: float | None = 0.02
     """KL-adaptive learning rate of both trainings (ppo desired_kl; the fine-tune inherits the base's):
     each update's rate scaled so that it moves the policy by about this approximate KL; `none`: the rate
     schedule alone (PPOConfig.desired_kl). A record without this setting reads as none
-    (measured: docs/experiments/settings.md)."""
+    (measured: experiments/settings.md)."""
     envs: int = 16
     """Parallel environments of both trainings."""
     eval_every: int = 100_000
@@ -124,7 +124,7 @@ class RecipeConfig:
     """Content labels of the training clips (of the recipe's styles and split) the selection scores on."""
     select_reserve_s: float = 300.0
     """With select_checkpoints and max_wall_s: seconds of the budget the trainings leave to the selection
-    (measured: docs/experiments/settings.md)."""
+    (measured: experiments/settings.md)."""
     select_workers: int = 2
     """Processes that score the selection's candidates side by side."""
     export: Path | None = None

@@ -86,7 +86,7 @@ class RetargetConfig:
     (rad/s) instead of snapping back as the ball leaves the ground (sim.retarget.toes); None = no
     limit, the default: a tracker trained on references with 6 rad/s did not track the held-out
     walks better, and the shipped one, trained on snapping toes, tracks them worse with it
-    (benchmarks/results/tracker_retrain_toes.md)."""
+    (the superseded page tracker_retrain_toes.md: `git show 5db27c9:benchmarks/results/tracker_retrain_toes.md`)."""
     ground_correction: bool = True
     """Shift the root vertically per frame so the lowest foot geom of a contact foot touches z=0."""
     max_ground_offset_m: float = 0.08
