@@ -6,7 +6,7 @@ imitation.generate --tracker TRACKER --candidates K, and the same again with eve
 from frame 0, tracks the clip to the end of that reference. Both clips are then judged from frame 0
 over the whole clip by the selecting tracker and, when --judge is given, by another policy that
 took no part in the selection (the independent figure: a clip chosen by one policy may suit that
-policy alone). The pairs are the demo's and benchmarks/phase_retrieval.py's held-out walk pairs.
+policy alone). The pairs are the demo's and experiments/phase_retrieval.py's held-out walk pairs.
 
     python benchmarks/physics_check.py [--pairs 6] [--seeds 2] [--candidates 16] [--backtracks 3] [--check-perturbed 0] [--judge RUN]
 """
@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from benchmarks.cleanup_ablation import draw_pairs
-from benchmarks.common import RESULTS, header, provenance, publish, table_head
+from benchmarks.lib.common import RESULTS, header, provenance, publish, table_head
 from cosmo.data.dataset import load_dataset
 from cosmo.generate import GenerateConfig, generate
 from imitation.generate import CheckConfig, generate_checked

@@ -140,7 +140,7 @@ def test_route_mode_over_1500_frames(bandai_dataset_path, models_dir, tmp_path):
         (["--start", "nocolon"], "a state is CLIP:FRAME"),
         (["--variant", "paper", "--no-cleanup", "feet"], "--no-cleanup needs --variant improved"),
         # beyond the longest gap the network was trained on (40): 45-frame fills perform 6 % of their
-        # starts in physics against 36 % at 30 (benchmarks/results/transition_length.md)
+        # starts in physics against 36 % at 30 (experiments/results/transition_length.md)
         (["--transition", "45"], "up to 45 frames, beyond the global network's longest trained gap of 40; use a --length of at most 522"),
         (["--length", "600"], "up to 60 frames, beyond the global network's longest trained gap of 40"),
     ],
@@ -193,7 +193,7 @@ def test_residual_style_transfer_keeps_the_recorded_motion(bandai_dataset_path, 
     """The improved variant re-styles a reference by the style's change alone: in its own style a
     reference comes out as recorded (as smooth as mocap), and in a bank style it jitters far less
     than the network's decode (the paper's style transfer) of the same reference."""
-    from benchmarks.generation_metrics import jerk_mm
+    from benchmarks.lib.generation_metrics import jerk_mm
     from cosmo.generate import CLEANUP_PARTS, GenerateConfig, generate
 
     def composed(variant, style="bank"):
