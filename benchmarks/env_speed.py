@@ -32,7 +32,7 @@ from imitation.clip_source import clip_from_motion_file, ensure_retargeted
 from imitation.config import EnvConfig, PPOConfig, TrainConfig
 from imitation.env import TrackingEnv
 from imitation.run_folder import RunFolder
-from imitation.train import algorithm_of, build_ppo, make_env_fn, make_vec_env
+from imitation.train import build_ppo, make_env_fn, make_vec_env
 
 WALK = "dataset-2_walk_normal_001"
 
@@ -89,44 +89,38 @@ class Lever:
     subproc: bool = False
     """SB3's SubprocVecEnv (one process per env, the previous default) instead of WorkerVecEnv."""
     sb3_collection: bool = False
-    """stable-baselines3's PPO.collect_rollouts instead of PipelinedPPO's (rollout actor, groups)."""
+    """stable-baselines3's PPO.collect_rollouts (the learner acting on every step) instead of
+    imitation.ppo.TrackingPPO's (the policy acting in the workers)."""
 
 
 #: The lever row that is today's defaults (the rows after it were measured and not taken).
-DEFAULTS_ROW = 6
+DEFAULTS_ROW = 4
 
 
 def levers(clip_path: Path) -> list[Lever]:
-    """The previous defaults, then one lever after another up to today's defaults, then the levers
-    measured and not taken."""
+    """The previous defaults, then one lever after another up to today's defaults (row 2: today's
+    settings as stable-baselines3 runs them, PPO over SubprocVecEnv), then the levers measured and
+    not taken."""
     old_env = EnvConfig(physics_hz=300, contact_check="substep")
     old_ppo = dataclasses.replace(PPOConfig(), n_steps=1024, n_epochs=10)
-    base = TrainConfig(clip=clip_path, envs=2, torch_threads=1, tensorboard=False, progress_bar=False, env=old_env, ppo=old_ppo, env_groups=1,
-                       batched_step=False)
+    base = TrainConfig(clip=clip_path, envs=2, torch_threads=1, tensorboard=False, progress_bar=False, env=old_env, ppo=old_ppo)
     R = dataclasses.replace
     today = R(TrainConfig(), clip=clip_path, tensorboard=False, progress_bar=False)
-    learner_acting = R(today, act_in_workers=False)
-    one_at_a_time = R(learner_acting, batched_step=False)
     hz150 = R(today.env, physics_hz=150)
     steps = [
         Lever("before: 2 envs (SubprocVecEnv), 300 Hz, contact check per substep, 10 epochs, torch 1 thread", base, subproc=True, sb3_collection=True),
         Lever("+ torch 2 threads during the update", R(base, torch_threads=2), subproc=True, sb3_collection=True),
-        Lever("+ 16 envs in 2 pinned worker processes (WorkerVecEnv), 128 steps each",
-              R(base, torch_threads=2, envs=16, ppo=R(old_ppo, n_steps=128), batched_step=False), sb3_collection=True),
-        Lever("+ contact check per control step (substeps in C)", one_at_a_time, sb3_collection=True),
-        Lever("+ the rollout actor (the policy's forward pass in fused ops)", one_at_a_time),
-        Lever("+ each worker's envs stepped as one batch (reward, observation, PD targets batched)", learner_acting),
-        Lever("+ the policy acting in the workers (one message per worker and rollout) = today's defaults", today),
-        Lever("(not taken) + double-buffered collection instead (2 env groups, one stepped while the learner acts on the other)",
-              R(learner_acting, env_groups=2)),
+        Lever("+ 16 envs, 128 steps each, contact check per control step: today's settings in stable-baselines3's PPO and SubprocVecEnv",
+              today, subproc=True, sb3_collection=True),
+        Lever("+ the 16 envs in 2 pinned worker processes, each stepping its envs as one batch (WorkerVecEnv)", today, sb3_collection=True),
+        Lever("+ the policy acting in the workers, one message per worker and rollout (TrackingPPO) = today's defaults", today),
         # measured and not taken: little speed, or learning per sample lost (env_speed_curves.md)
         Lever("(not taken) + physics 150 Hz", R(today, env=hz150)),
         Lever("(not taken) + physics 150 Hz + 5 epochs", R(today, env=hz150, ppo=R(today.ppo, n_epochs=5))),
     ]
-    defaults = steps[DEFAULTS_ROW].config
-    assert defaults.ppo == PPOConfig() and defaults.env == EnvConfig() and defaults.envs == TrainConfig().envs
-    assert defaults.env_groups == TrainConfig().env_groups and not steps[DEFAULTS_ROW].sb3_collection
-    assert defaults.batched_step == TrainConfig().batched_step and defaults.act_in_workers == TrainConfig().act_in_workers
+    defaults = steps[DEFAULTS_ROW]
+    assert defaults.config.ppo == PPOConfig() and defaults.config.env == EnvConfig() and defaults.config.envs == TrainConfig().envs
+    assert not defaults.sb3_collection and not defaults.subproc
     return steps
 
 
@@ -140,11 +134,11 @@ def ppo_samples_per_second(lever: Lever, run: RunFolder, n_samples: int) -> dict
     if lever.subproc:
         inner = SubprocVecEnv([make_env_fn(clip_path, config.env) for _ in range(config.envs)])
     else:
-        inner = make_vec_env(clip_path, config.env, config.envs, config.workers, config.env_groups, config.batched_step)
+        inner = make_vec_env(clip_path, config.env, config.envs, config.workers)
     venv = VecNormalize(inner, norm_reward=False)
     try:
         torch.set_num_threads(config.torch_threads)
-        model = build_ppo(config, venv, run, algorithm=PPO if lever.sb3_collection else algorithm_of(config))
+        model = build_ppo(config, venv, run, **({"algorithm": PPO} if lever.sb3_collection else {}))
         timer = CollectUpdateTimer(config.torch_threads)
         model.learn(total_timesteps=config.ppo.n_steps * config.envs, callback=UpdateThreads(config.torch_threads))  # warm-up
         t0 = time.perf_counter()
@@ -154,10 +148,9 @@ def ppo_samples_per_second(lever: Lever, run: RunFolder, n_samples: int) -> dict
     finally:
         venv.close()
     return {"lever": lever.name, "samples_per_s": n_samples / wall, "collect_s": timer.collect_s, "update_s": timer.update_s,
-            "envs": config.envs, "env_groups": config.env_groups, "sb3_collection": lever.sb3_collection,
+            "envs": config.envs, "subproc": lever.subproc, "sb3_collection": lever.sb3_collection,
             "n_steps": config.ppo.n_steps, "n_epochs": config.ppo.n_epochs,
-            "physics_hz": config.env.physics_hz, "contact_check": config.env.contact_check, "torch_threads": config.torch_threads,
-            "batched_step": config.batched_step, "act_in_workers": config.act_in_workers}  # fmt: skip
+            "physics_hz": config.env.physics_hz, "contact_check": config.env.contact_check, "torch_threads": config.torch_threads}  # fmt: skip
 
 
 def median_measurement(runs: list[dict]) -> dict:
@@ -216,6 +209,7 @@ def main() -> None:
     ppo = [median_measurement([r[i] for r in rounds]) for i in range(len(lever_list))]
     round_speedups = [r[DEFAULTS_ROW]["samples_per_s"] / r[0]["samples_per_s"] for r in rounds]
     speedup = float(np.median(round_speedups))
+    over_sb3 = float(np.median([r[DEFAULTS_ROW]["samples_per_s"] / r[2]["samples_per_s"] for r in rounds]))
     defaults = PPOConfig()
     record = {
         **header(),
@@ -243,6 +237,7 @@ def main() -> None:
         "ppo_levers": ppo,
         "ppo_speedup": speedup,
         "ppo_speedup_per_round": round_speedups,
+        "ppo_speedup_over_sb3_same_settings": over_sb3,
         "ppo_rounds": rounds,
         "ppo_config": {"n_steps": defaults.n_steps, "batch_size": defaults.batch_size, "n_epochs": defaults.n_epochs,
                        "policy_layers": list(defaults.policy_layers)},  # fmt: skip
@@ -280,20 +275,15 @@ Before (300 Hz, the ground contact checked after every substep in Python): {befo
 within one round: {', '.join(f'{x:.2f}' for x in round_speedups)}; rollout 2048 samples either way:
 16 envs x 128 steps instead of 2 x 1024; minibatch {defaults.batch_size}; MLP {list(defaults.policy_layers)}).
 At {ppo[DEFAULTS_ROW]['samples_per_s']:.0f} samples/s, 5M samples take {5e6 / ppo[DEFAULTS_ROW]['samples_per_s'] / 3600:.1f} h on this machine.
-The rows marked "not taken" were measured and not made the default (`benchmarks/results/env_speed_curves.md`:
-learning curves by samples on the same walk, 400k samples each). 5 epochs with 150 Hz reach a training return
-of 0.19 against 0.30 for the synchronous defaults (frame-0 return 0.14 against 0.24); 150 Hz alone saves little
-time. The double-buffered collection (`--env-groups 2`) computes the same rollouts (tested equal to
-stable-baselines3's collection) but on 2 cores the learner takes its CPU from the worker that shares its core:
-over eight paired runs it was 2 % faster on average (from -15 % to +21 %), and its one 400k curve ended at a
-frame-0 return of 0.21 against 0.24 (training return 0.28 against 0.30), one seed each. The rollout actor saves
-about 0.2 ms of the policy's 0.9 ms per collection step (1 % of the time per sample), below what one run resolves.
-The batched step changes no sample: its observations, rewards and episodes are tested equal to stepping
-the environments one at a time (tests/imitation/test_tracking_vec_env.py), so its learning per sample is the
-row above it's, and its gain is wall time alone. The policy acting in the workers normalises a rollout's
-observations with the statistics of its start (the learner's collection updates them every step); on the walk,
-400k samples, seed 0 (`benchmarks/results/env_speed_curves_act_in_workers.md`) it ended at a training return of
-0.269 against 0.268 with the learner acting, frame-0 return 0.201 against 0.173, in 7.8 against 9.4 minutes.
+**Against stable-baselines3 at the same settings** (PPO over SubprocVecEnv, row 3): {over_sb3:.2f}x
+the samples/s (the median round's ratio). That is what this project's one collection path (imitation/vec_env.py, imitation/ppo.py)
+adds over the field's standard: each worker process steps its share of the environments as one batch (tested
+equal to stepping them one at a time, tests/imitation/test_tracking_vec_env.py), and the policy acts in the workers,
+one message per worker and rollout (the rollout tested equal to stable-baselines3's collection,
+tests/imitation/test_worker_actor.py). The rows marked "not taken" were measured and not made the default
+(`benchmarks/results/env_speed_curves.md`: learning curves by samples on the same walk, 400k samples each): 5 epochs
+with 150 Hz reach a training return of 0.19 against 0.30 (frame-0 return 0.14 against 0.24); 150 Hz alone saves
+little time.
 """
     publish("env_speed", record, md, args.out)
 

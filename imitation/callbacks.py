@@ -151,8 +151,8 @@ class UpdateThreads(BaseCallback):
 
 class WallClockLimit(BaseCallback):
     """Stops training once `limit_s` seconds of wall time have passed since training started (the
-    check runs at every environment step's callback: within one step of the limit when the learner
-    acts, within one rollout's collection when the workers collect it, as WorkerActorPPO replays a
+    check runs at every environment step's callback: within one step of the limit in process, within
+    one rollout's collection when the workers collect it, as imitation.ppo.TrackingPPO replays a
     rollout's callbacks after it comes back)."""
 
     def __init__(self, limit_s: float, clock=time.perf_counter) -> None:

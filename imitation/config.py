@@ -90,7 +90,7 @@ class EnvConfig:
     failure_stats: FailureStats = "env"
     """Whose episodes the "failure" sampling rates count. The running failure rates of "failure" clip
     and start sampling: "env" (each environment its own) or "worker" (one table for the environments of
-    a worker process, as PHC keeps one for all its envs; needs --batched-step)
+    a worker process, as PHC keeps one for all its envs)
     (why: experiments/settings.md)."""
     start_sampling: StartSampling = "uniform"
     """How an episode's start frame is drawn within its clip. With random starts: "uniform", or
@@ -272,25 +272,11 @@ class TrainConfig:
     continues, and may give a new limit). None: no limit. The learning-rate schedule still runs over
     --timesteps unless it is "linear-wall"."""
     envs: int = 16
-    """Parallel environments. An imitation.vec_env.WorkerVecEnv over --workers processes; a DummyVecEnv
-    in-process when 1."""
+    """Parallel environments. An imitation.vec_env.WorkerVecEnv over --workers processes, the policy acting
+    in them (imitation.ppo); a DummyVecEnv in-process when 1."""
     workers: int = 2
-    """Processes that step the environments. Each holds envs / workers of them, pinned to a CPU."""
-    env_groups: int = 1
-    """Groups of environments stepped in turn (1: synchronous). Double-buffered sampling
-    (imitation.pipelined_ppo): with 2 the policy acts on one group while the workers step the other; 1:
-    synchronous collection. At most the environments of one worker
-    (measured: experiments/settings.md)."""
-    batched_step: bool = True
-    """Step each worker's environments as one batch. The batch
-    (imitation.tracking_vec_env.TrackingVecEnv) gives the same observations, rewards and episodes as one
-    at a time (False), with less Python per step. Only with --envs > 1."""
-    act_in_workers: bool = True
-    """Let the policy act inside the environment workers. Each rollout is collected there
-    (imitation.worker_actor_ppo: one message per worker and rollout; observations normalised with the
-    statistics of the rollout's start), or with the learner acting on every step (False). Only with
-    --envs > 1; replaces --env-groups' double-buffered collection
-    (measured: experiments/settings.md)."""
+    """Processes that step the environments. Each holds envs / workers of them, pinned to a CPU, and steps
+    them as one batch."""
     seed: int = 0
     """Seed of PPO, the environments and the evaluation env. Env i gets seed + i."""
     resume: bool = False
@@ -315,9 +301,8 @@ class TrainConfig:
     """PPO settings."""
 
     def __post_init__(self) -> None:
-        if self.timesteps < 1 or self.envs < 1 or self.workers < 1 or self.env_groups < 1:
-            raise ImitationConfigError(f"timesteps, envs, workers and env_groups must be >= 1, got {self.timesteps}, {self.envs}, "
-                                       f"{self.workers}, {self.env_groups}")  # fmt: skip
+        if self.timesteps < 1 or self.envs < 1 or self.workers < 1:
+            raise ImitationConfigError(f"timesteps, envs and workers must be >= 1, got {self.timesteps}, {self.envs}, {self.workers}")
         if self.checkpoint_every < 1 or self.eval_every < 1 or self.eval_episodes < 1:
             raise ImitationConfigError("checkpoint_every, eval_every and eval_episodes must be >= 1")
         if self.max_wall_s is not None and not self.max_wall_s > 0:
@@ -335,9 +320,9 @@ class TrainConfig:
             raise ImitationConfigError(f"speeds must be distinct factors > 0 other than 1 (the clips themselves), got {list(self.speeds)}")
         if self.speeds and not self.clips:
             raise ImitationConfigError("speeds time-scale the --clips library; give --clips")
-        if self.env.failure_stats == "worker" and self.envs > 1 and not self.batched_step:
-            raise ImitationConfigError("env failure_stats 'worker' pools the failure rates of each worker's batch of environments: "
-                                       "it needs batched_step (or failure_stats 'env')")  # fmt: skip
+        if self.ppo.normalize_rewards and self.envs > 1:
+            raise ImitationConfigError("ppo normalize_rewards is not supported with envs > 1: the policy acts in the environment "
+                                       "workers (imitation.ppo), which do not normalise rewards; use --envs 1 or leave it off")  # fmt: skip
         require_choice(self.split, Split, "split")
         object.__setattr__(self, "content", _split_commas(self.content))
         object.__setattr__(self, "style", _split_commas(self.style))

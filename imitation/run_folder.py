@@ -25,30 +25,33 @@ from cosmo.dataclass_cli import from_dict, to_dict
 from imitation.config import ModelChoice, TrainConfig
 from imitation.errors import ImitationConfigError, RunFolderError
 
-CONFIG_VERSION = 14
+CONFIG_VERSION = 15
 #: What each older config.json version lacks, and the value that reproduces how it ran (per section
 #: of the train config, None for its top level): version 1 predates ppo.learning_rate_schedule,
 #: when the learning rate was always constant; version 2 predates env.physics_hz and
-#: env.contact_check (300 Hz, the contact checked every substep); version 3 predates env_groups
-#: (stable-baselines3's synchronous collection); version 4 predates max_wall_s (no limit); version 5
-#: predates env.start_sampling (start frames drawn uniformly); version 6 predates batched_step (each
-#: worker's environments stepped one at a time); version 7 predates act_in_workers (the learner acting);
-#: version 8 predates env.push_interval_s (no kicks); version 9 predates mirror (no mirror images); version 10 predates speeds (the clips at their own speed); version 11 predates env.failure_stats (each env its own failure rates); version 12 predates env.start_velocity_noise_radps (starts exactly on the reference); version 13 predates ppo.desired_kl (the schedule alone).
+#: env.contact_check (300 Hz, the contact checked every substep); version 4 predates max_wall_s (no limit); version 5
+#: predates env.start_sampling (start frames drawn uniformly); version 8 predates env.push_interval_s (no kicks); version 9 predates mirror (no mirror images); version 10 predates speeds (the clips at their own speed); version 11 predates env.failure_stats (each env its own failure rates); version 12 predates env.start_velocity_noise_radps (starts exactly on the reference); version 13 predates ppo.desired_kl (the schedule alone).
 MIGRATIONS: dict[int, dict[str | None, dict]] = {
     1: {"ppo": {"learning_rate_schedule": "constant"}},
     2: {"env": {"physics_hz": 300, "contact_check": "substep"}},
-    3: {None: {"env_groups": 1}},
+    3: {},
     4: {None: {"max_wall_s": None}},
     5: {"env": {"start_sampling": "uniform", "start_bin_frames": 30, "start_horizon_frames": 60}},
-    6: {None: {"batched_step": False}},
-    7: {None: {"act_in_workers": False}},
+    6: {},
+    7: {},
     8: {"env": {"push_interval_s": None, "push_velocity_mps": 0.4}},
     9: {None: {"mirror": False}},
     10: {None: {"speeds": []}},
     11: {"env": {"failure_stats": "env"}},
     12: {"env": {"start_velocity_noise_radps": 0.0}},
     13: {"ppo": {"desired_kl": None}},
+    14: {},
 }
+#: Top-level train keys that a config.json of that version or older may hold and this code no longer
+#: has; dropped on reading. Version 14 and older chose among collection paths (env_groups: double-
+#: buffered groups; batched_step: each worker's envs one at a time or as a batch; act_in_workers: the
+#: learner or the workers acting); one is left (imitation.ppo.TrackingPPO over batched workers).
+RETIRED: dict[int, tuple[str, ...]] = {14: ("env_groups", "batched_step", "act_in_workers")}
 
 
 def predated(section: str | None, version: int = min(MIGRATIONS)) -> dict:
@@ -239,7 +242,8 @@ def read_run_config(run: RunFolder) -> tuple[TrainConfig, dict]:
     version = record["version"]
     if version != CONFIG_VERSION and version not in MIGRATIONS:
         raise RunFolderError(f"{run.config_json} has config version {version}, this code reads {sorted([*MIGRATIONS, CONFIG_VERSION])}")
-    train = {**predated(None, version), **record["train"]}  # fill what older versions lack with what they meant
+    retired = {k for v, keys in RETIRED.items() if version <= v for k in keys}
+    train = {**predated(None, version), **{k: v for k, v in record["train"].items() if k not in retired}}  # fill what older versions lack
     for section in {s for changes in MIGRATIONS.values() for s in changes} - {None}:
         if fill := predated(section, version):
             train[section] = {**fill, **train.get(section, {})}

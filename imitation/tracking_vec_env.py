@@ -21,14 +21,14 @@ from collections.abc import Callable
 
 import gymnasium as gym
 import numpy as np
+from stable_baselines3.common.vec_env import DummyVecEnv
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvStepReturn
 
 from imitation.env import TrackingEnv, step_tracking_envs
 from imitation.errors import ImitationError
-from imitation.vec_env import SendingDummyVecEnv
 
 
-class TrackingVecEnv(SendingDummyVecEnv):
+class TrackingVecEnv(DummyVecEnv):
     """The environments of `env_fns` (each a bare TrackingEnv, one model and one EnvConfig),
     stepped as one batch (module docstring)."""
 
@@ -60,10 +60,6 @@ class TrackingVecEnv(SendingDummyVecEnv):
     def step_wait(self) -> VecEnvStepReturn:
         self._step_batch(list(range(self.num_envs)), self.actions)
         return self.buf_obs[None], self.buf_rews, self.buf_dones, self.buf_infos
-
-    def step_some(self, ids: list[int], actions: np.ndarray) -> VecEnvStepReturn:
-        self._step_batch(list(ids), actions)
-        return self.buf_obs[None][ids], self.buf_rews[ids], self.buf_dones[ids], [self.buf_infos[i] for i in ids]
 
     def _step_batch(self, ids: list[int], actions: np.ndarray) -> None:
         obs, rewards, terminated, truncated, infos = step_tracking_envs([self.tracking_envs[i] for i in ids], np.asarray(actions))

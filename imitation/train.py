@@ -59,11 +59,9 @@ from imitation.library import (
     with_speeds,
 )
 from imitation.lineage import code_commit
-from imitation.pipelined_ppo import PipelinedPPO
+from imitation.ppo import TrackingPPO
 from imitation.run_folder import RunFolder, read_run_config, write_run_config
-from imitation.tracking_vec_env import TrackingVecEnv
-from imitation.vec_env import SendingDummyVecEnv, WorkerVecEnv
-from imitation.worker_actor_ppo import WorkerActorPPO
+from imitation.vec_env import WorkerVecEnv
 from sim.retarget import RetargetError
 
 ACTIVATIONS: dict[str, type[torch.nn.Module]] = {
@@ -73,7 +71,7 @@ ACTIVATIONS: dict[str, type[torch.nn.Module]] = {
     "silu": torch.nn.SiLU,
 }
 #: What --resume may change of a run's saved config (the rest defines the run).
-RESUMABLE_FIELDS = ("timesteps", "target_return", "envs", "workers", "env_groups", "batched_step", "act_in_workers", "checkpoint_every", "eval_every", "eval_episodes", "torch_threads",
+RESUMABLE_FIELDS = ("timesteps", "target_return", "envs", "workers", "checkpoint_every", "eval_every", "eval_episodes", "torch_threads",
                     "progress_bar", "tensorboard", "resume", "out", "retarget_workers", "max_wall_s")  # fmt: skip
 
 
@@ -87,15 +85,12 @@ def make_env_fn(clip_path: Path, config: EnvConfig, monitor: bool = True) -> Cal
     return make
 
 
-def make_vec_env(clip_path: Path, config: EnvConfig, n_envs: int, workers: int = 2, groups: int = 1, batched: bool = True) -> VecEnv:
-    """n_envs environments: in-process for one, else over `workers` pinned processes, in `groups`
-    groups (PipelinedPPO steps one while it acts on the other; at most the envs of one worker);
-    `batched`: each worker steps its environments as one batch (imitation.tracking_vec_env)."""
+def make_vec_env(clip_path: Path, config: EnvConfig, n_envs: int, workers: int = 2) -> VecEnv:
+    """n_envs environments: in this process for one (stable-baselines3's DummyVecEnv), else over
+    `workers` pinned processes, each stepping its share as one batch (imitation.vec_env)."""
     if n_envs == 1:
         return DummyVecEnv([make_env_fn(clip_path, config)])
-    fns = [make_env_fn(clip_path, config, monitor=not batched) for _ in range(n_envs)]
-    local = TrackingVecEnv if batched else SendingDummyVecEnv
-    return WorkerVecEnv(fns, workers, pin=True, groups=min(groups, n_envs // min(workers, n_envs)), local_vec_env=local)
+    return WorkerVecEnv([make_env_fn(clip_path, config, monitor=False) for _ in range(n_envs)], workers, pin=True)
 
 
 class LinearSchedule:
@@ -135,14 +130,9 @@ class WallClockLinearSchedule(LinearSchedule):
         return (LinearSchedule, (self.initial,))
 
 
-def algorithm_of(config: TrainConfig) -> type[PipelinedPPO]:
-    """The PPO class that collects a config's rollouts (in the workers, or with the learner acting)."""
-    return WorkerActorPPO if config.act_in_workers else PipelinedPPO
-
-
-def build_ppo(config: TrainConfig, env: VecEnv, run: RunFolder, algorithm: type[PPO] = PipelinedPPO) -> PPO:
-    """The PPO of a config on `env` (PipelinedPPO, which pipelines a grouped WorkerVecEnv's
-    collection; `algorithm=PPO` for stable-baselines3's own, as the throughput benchmark compares)."""
+def build_ppo(config: TrainConfig, env: VecEnv, run: RunFolder, algorithm: type[PPO] = TrackingPPO) -> PPO:
+    """The PPO of a config on `env` (TrackingPPO, which collects in the workers; `algorithm=PPO` for
+    stable-baselines3's own, as the throughput benchmark compares)."""
     p = config.ppo
     rollout = p.n_steps * config.envs
     if rollout % p.batch_size != 0 and rollout > p.batch_size:
@@ -328,7 +318,7 @@ def train(config: TrainConfig, overrides: dict | None = None) -> RunFolder:
         config, run = prepare_run(config)
     torch.set_num_threads(config.torch_threads)
     eval_path, eval_episodes, eval_steps = _eval_possible_steps(run, config)
-    venv = make_vec_env(run.tracking_clips, config.env, config.envs, config.workers, config.env_groups, config.batched_step)
+    venv = make_vec_env(run.tracking_clips, config.env, config.envs, config.workers)
     eval_venv = VecNormalize(DummyVecEnv([make_env_fn(eval_path, config.env.for_evaluation())]), training=False,
                              norm_obs=config.ppo.normalize_observations, norm_reward=False, clip_obs=config.ppo.clip_observations)  # fmt: skip
     latest = run.latest_checkpoint() if config.resume else None
@@ -358,7 +348,7 @@ def _model(config: TrainConfig, run: RunFolder, venv: VecEnv, latest: tuple | No
         model_path, stats_path, _ = latest
         venv = VecNormalize.load(str(stats_path), venv)
         venv.training = True
-        model = algorithm_of(config).load(str(model_path), env=venv, device="cpu")
+        model = TrackingPPO.load(str(model_path), env=venv, device="cpu")
         if config.tensorboard:
             model.tensorboard_log = str(run.tensorboard)
     else:
@@ -371,7 +361,7 @@ def _model(config: TrainConfig, run: RunFolder, venv: VecEnv, latest: tuple | No
         else:
             venv = VecNormalize(venv, norm_obs=config.ppo.normalize_observations, norm_reward=config.ppo.normalize_rewards,
                                 clip_obs=config.ppo.clip_observations, gamma=config.ppo.gamma)  # fmt: skip
-        model = build_ppo(config, venv, run, algorithm_of(config))
+        model = build_ppo(config, venv, run)
         if config.init is not None:
             load_policy_weights(model, init_model)
     model.desired_kl = config.ppo.desired_kl  # a resumed model keeps its kl_lr_factor

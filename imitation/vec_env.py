@@ -9,65 +9,39 @@ exactly what a DummyVecEnv would give them (auto-reset, "terminal_observation",
 "TimeLimit.truncated", seeds and options once per reset), so training is the same as with
 SubprocVecEnv, only faster when there are more environments than workers.
 
-Groups (double-buffered sampling, as Sample Factory and EnvPool's async mode do it): with
-`groups=2` each worker's share is split in two halves, and `step_group_async(g, actions)` /
-`step_group_wait(g)` step one group alone. A learner that computes group B's actions while the
-workers step group A (imitation.pipelined_ppo.PipelinedPPO) keeps both the CPUs and itself busy
-instead of taking turns. Groups are stepped first in, first out; `step` still steps every
-environment at once (and refuses while a group is in flight).
+Each worker holds its share in an imitation.tracking_vec_env.TrackingVecEnv (stepped as one batch),
+and with the policy acting in the workers (imitation.ppo.TrackingPPO) a whole rollout is one
+message per worker (collect_rollouts).
 """
 
 from __future__ import annotations
 
 import multiprocessing as mp
 import os
-from collections import deque
 from collections.abc import Callable, Sequence
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.env_util import is_wrapped
-from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
+from stable_baselines3.common.vec_env import VecEnv
 from stable_baselines3.common.vec_env.base_vec_env import CloudpickleWrapper, VecEnvIndices, VecEnvStepReturn
-from stable_baselines3.common.vec_env.util import dict_to_obs
 
+from imitation.tracking_vec_env import TrackingVecEnv
 from imitation.worker_rollouts import LocalRollout, RolloutRequest, collect_local_rollout
 
 
-class SendingDummyVecEnv(DummyVecEnv):
-    """DummyVecEnv whose step results are pickled and sent at once: the deep copies of the
-    observation buffer and the info dicts that DummyVecEnv makes (so that a caller holding them
-    is not surprised by the next step) are not needed, and cost as much as a quarter of the env's
-    own Python time. Otherwise DummyVecEnv.step_wait as in stable-baselines3 2.x."""
-
-    def _step_one(self, i: int, action: np.ndarray) -> None:
-        obs, self.buf_rews[i], terminated, truncated, self.buf_infos[i] = self.envs[i].step(action)
-        self.buf_dones[i] = terminated or truncated
-        self.buf_infos[i]["TimeLimit.truncated"] = truncated and not terminated
-        if self.buf_dones[i]:
-            self.buf_infos[i]["terminal_observation"] = obs
-            obs, self.reset_infos[i] = self.envs[i].reset()
-        self._save_obs(i, obs)
-
-    def step_wait(self) -> VecEnvStepReturn:
-        for i in range(self.num_envs):
-            self._step_one(i, self.actions[i])
-        return dict_to_obs(self.observation_space, self.buf_obs), self.buf_rews, self.buf_dones, self.buf_infos
-
-    def step_some(self, ids: list[int], actions: np.ndarray) -> VecEnvStepReturn:
-        """Step only the environments `ids` (local indices, in order) with `actions`; their results."""
-        for i, action in zip(ids, actions):
-            self._step_one(i, action)
-        obs = dict_to_obs(self.observation_space, self.buf_obs)
-        return obs[ids], self.buf_rews[ids], self.buf_dones[ids], [self.buf_infos[i] for i in ids]
-
-
-def _worker(remote, parent_remote, fns_wrapper: CloudpickleWrapper, cpu: int | None, local_vec_env: type[SendingDummyVecEnv]) -> None:
+def _worker(remote, parent_remote, fns_wrapper: CloudpickleWrapper, cpu: int | None) -> None:
     parent_remote.close()
     if cpu is not None and hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {cpu})
-    envs = local_vec_env(fns_wrapper.var)
+    try:
+        envs = TrackingVecEnv(fns_wrapper.var)
+    except Exception as exc:  # e.g. wrapped envs: the learner raises it (get_spaces), not a reset pipe
+        remote.send(("error", exc))
+        remote.close()
+        return
+    remote.send(("ready", None))
     while True:
         try:
             cmd, data = remote.recv()
@@ -75,8 +49,6 @@ def _worker(remote, parent_remote, fns_wrapper: CloudpickleWrapper, cpu: int | N
             break
         if cmd == "step":
             remote.send(envs.step(data))
-        elif cmd == "step_some":
-            remote.send(envs.step_some(data[0], data[1]))
         elif cmd == "rollout":
             remote.send(collect_local_rollout(envs, envs.buf_obs[None], data))
         elif cmd == "reset":
@@ -110,13 +82,11 @@ def _gather(results: list[VecEnvStepReturn]) -> VecEnvStepReturn:
 
 
 class WorkerVecEnv(VecEnv):
-    """`len(env_fns)` environments spread over `workers` processes (module docstring); each
-    worker holds its share in a `local_vec_env` (SendingDummyVecEnv, or a subclass that steps
-    them otherwise, e.g. imitation.tracking_vec_env.TrackingVecEnv as one batch)."""
+    """`len(env_fns)` environments (bare TrackingEnvs) spread over `workers` processes (module
+    docstring); `shares`: how many each worker holds (default: as even as can be)."""
 
     def __init__(self, env_fns: list[Callable[[], gym.Env]], workers: int, start_method: str | None = None, pin: bool = False,
-                 groups: int = 1, shares: Sequence[int] | None = None,
-                 local_vec_env: type[SendingDummyVecEnv] = SendingDummyVecEnv):  # fmt: skip
+                 shares: Sequence[int] | None = None):  # fmt: skip
         if not env_fns:
             raise ValueError("WorkerVecEnv needs at least one environment")
         if workers < 1:
@@ -129,19 +99,6 @@ class WorkerVecEnv(VecEnv):
                 raise ValueError(f"WorkerVecEnv shares must be {workers} counts >= 1 adding up to {len(env_fns)}, got {list(shares)}")
             bounds = np.concatenate([[0], np.cumsum(shares)])
         self._slices = [slice(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:])]
-        smallest = min(part.stop - part.start for part in self._slices)
-        if not 1 <= groups <= smallest:
-            raise ValueError(f"WorkerVecEnv groups must be in [1, {smallest}] (the environments of the smallest worker), got {groups}")
-        #: per group: (worker index, local indices in that worker) and the group's global env indices
-        self._group_routes: list[list[tuple[int, list[int]]]] = [[] for _ in range(groups)]
-        for w, part in enumerate(self._slices):
-            cuts = np.linspace(0, part.stop - part.start, groups + 1).round().astype(int)
-            for g in range(groups):
-                self._group_routes[g].append((w, list(range(int(cuts[g]), int(cuts[g + 1])))))
-        self.group_ids: list[np.ndarray] = [
-            np.array([self._slices[w].start + i for w, local in routes for i in local], dtype=int) for routes in self._group_routes
-        ]
-        self._in_flight: deque[int] = deque()
         if start_method is None:
             start_method = "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
         ctx = mp.get_context(start_method)
@@ -150,43 +107,27 @@ class WorkerVecEnv(VecEnv):
         cpus = sorted(os.sched_getaffinity(0)) if pin and hasattr(os, "sched_getaffinity") else []
         for k, (work_remote, remote, part) in enumerate(zip(work_remotes, self.remotes, self._slices)):
             cpu = cpus[k % len(cpus)] if cpus else None
-            proc = ctx.Process(target=_worker, args=(work_remote, remote, CloudpickleWrapper(env_fns[part]), cpu, local_vec_env), daemon=True)
+            proc = ctx.Process(target=_worker, args=(work_remote, remote, CloudpickleWrapper(env_fns[part]), cpu), daemon=True)
             proc.start()
             self.processes.append(proc)
             work_remote.close()
         self.waiting = False
         self.closed = False
+        for remote in self.remotes:
+            status, exc = remote.recv()
+            if status == "error":
+                self._abort()
+                raise exc
         self.remotes[0].send(("get_spaces", None))
         observation_space, action_space = self.remotes[0].recv()
         super().__init__(len(env_fns), observation_space, action_space)
 
     # -- stepping --------------------------------------------------------------------------------
     def step_async(self, actions: np.ndarray) -> None:
-        if self._in_flight:
-            raise RuntimeError(f"WorkerVecEnv.step_async while groups {list(self._in_flight)} are in flight: wait for them first")
+        self._refuse_in_flight("step_async")
         for remote, part in zip(self.remotes, self._slices):
             remote.send(("step", actions[part]))
         self.waiting = True
-
-    def step_group_async(self, group: int, actions: np.ndarray) -> None:
-        """Step group `group`'s environments (self.group_ids[group], in that order) with `actions`."""
-        if self.waiting or group in self._in_flight:
-            raise RuntimeError(f"WorkerVecEnv.step_group_async({group}): that group or a full step is already in flight")
-        if len(actions) != len(self.group_ids[group]):
-            raise ValueError(f"group {group} has {len(self.group_ids[group])} environments, got {len(actions)} actions")
-        k = 0
-        for w, local in self._group_routes[group]:  # every worker holds >= 1 env of every group
-            self.remotes[w].send(("step_some", (local, actions[k : k + len(local)])))
-            k += len(local)
-        self._in_flight.append(group)
-
-    def step_group_wait(self, group: int) -> VecEnvStepReturn:
-        """The results of group `group`'s step, in self.group_ids[group] order; groups are waited
-        for in the order they were stepped."""
-        if not self._in_flight or self._in_flight[0] != group:
-            raise RuntimeError(f"WorkerVecEnv.step_group_wait({group}): groups in flight, oldest first: {list(self._in_flight)}")
-        self._in_flight.popleft()
-        return _gather([self.remotes[w].recv() for w, _ in self._group_routes[group]])
 
     def step_wait(self) -> VecEnvStepReturn:
         results = [remote.recv() for remote in self.remotes]
@@ -210,8 +151,8 @@ class WorkerVecEnv(VecEnv):
         return list(self._slices)
 
     def _refuse_in_flight(self, what: str) -> None:
-        if self._in_flight or self.waiting:
-            raise RuntimeError(f"WorkerVecEnv.{what} while a step is in flight (groups {list(self._in_flight)}): wait for it first")
+        if self.waiting:
+            raise RuntimeError(f"WorkerVecEnv.{what} while a step is in flight: wait for it first (step_wait)")
 
     def reset(self):
         self._refuse_in_flight("reset")
@@ -223,11 +164,22 @@ class WorkerVecEnv(VecEnv):
         self._reset_options()
         return np.concatenate([r[0] for r in results])
 
+    def _abort(self) -> None:
+        """Stop the workers after one failed to start (its pipe may be closed already)."""
+        for remote in self.remotes:
+            try:
+                remote.send(("close", None))
+            except OSError:
+                pass
+        for proc in self.processes:
+            proc.join(timeout=10)
+            if proc.is_alive():
+                proc.terminate()
+        self.closed = True
+
     def close(self) -> None:
         if self.closed:
             return
-        while self._in_flight:
-            self.step_group_wait(self._in_flight[0])
         if self.waiting:
             for remote in self.remotes:
                 remote.recv()

@@ -1,6 +1,6 @@
 """Rollouts collected inside the environment workers, with the policy acting there.
 
-With the policy in the learner (stable-baselines3's collection, imitation.pipelined_ppo), every
+With the policy in the learner (stable-baselines3's collection), every
 control step is a round trip: the learner runs the policy on all observations, sends the actions,
 and waits while the workers step; the workers then wait for the next actions. On this 2-core
 machine the three processes take turns, and the learner's share of every step (the forward pass,

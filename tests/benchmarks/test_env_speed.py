@@ -18,8 +18,8 @@ def test_the_defaults_row_is_todays_defaults_and_the_rest_are_marked_not_taken()
     assert not any(r.name.startswith("(not taken)") for r in rows[: DEFAULTS_ROW + 1])
 
 
-def test_the_previous_defaults_collect_as_stable_baselines3_does_and_todays_with_the_rollout_actor() -> None:
+def test_the_previous_defaults_collect_as_stable_baselines3_does_and_todays_in_the_workers() -> None:
     rows = levers(Path("clip.npz"))
-    assert rows[0].sb3_collection and rows[0].config.env_groups == 1
-    assert not rows[DEFAULTS_ROW].sb3_collection and rows[DEFAULTS_ROW].config.env_groups == TrainConfig().env_groups
-    assert any(r.config.env_groups == 2 for r in rows[DEFAULTS_ROW + 1 :])  # the double-buffered collection, measured
+    assert rows[0].sb3_collection and rows[0].subproc
+    assert not rows[DEFAULTS_ROW].sb3_collection and not rows[DEFAULTS_ROW].subproc
+    assert rows[2].subproc and rows[2].sb3_collection and rows[2].config == rows[DEFAULTS_ROW].config  # SB3 at today's settings

@@ -9,9 +9,8 @@ import pytest
 from imitation import train
 from imitation.config import PPOConfig
 from imitation.errors import ImitationConfigError
-from imitation.pipelined_ppo import KL_LR_FACTOR_RANGE, adapt_lr_factor
+from imitation.ppo import KL_LR_FACTOR_RANGE, TrackingPPO, adapt_lr_factor
 from imitation.run_folder import RunFolder, read_run_config
-from imitation.train import algorithm_of
 
 SMALL = ["--ppo.n-steps", "128", "--ppo.batch-size", "64", "--ppo.n-epochs", "2",
          "--ppo.policy-layers", "64", "64", "--ppo.value-layers", "64", "64"]  # fmt: skip
@@ -43,5 +42,5 @@ def test_a_training_measures_each_updates_kl_and_adapts_the_rate(walk_raw_clip_p
     assert train.main(argv) == 0
     config, _ = read_run_config(RunFolder(out))
     assert config.ppo.desired_kl == float(desired_kl)
-    model = algorithm_of(config).load(str(RunFolder(out).final_model), device="cpu")
+    model = TrackingPPO.load(str(RunFolder(out).final_model), device="cpu")
     assert model.kl_lr_factor == pytest.approx(factor)

@@ -13,7 +13,7 @@ from stable_baselines3.common.env_checker import check_env
 from cosmo.data.clip import Clip, save_clip
 from imitation import train
 from imitation.callbacks import read_curve
-from imitation.config import EnvConfig, EvalConfig
+from imitation.config import EnvConfig, EvalConfig, PPOConfig
 from imitation.env import TrackingEnv
 from imitation.errors import ClipTooShortError, ImitationConfigError, ImitationError
 from imitation.evaluate import evaluate
@@ -183,8 +183,8 @@ def test_a_workers_envs_pool_their_failure_rates(library) -> None:
         assert first.clip_probabilities()[1] > 1.5 * before_clip[1]  # its own table moves either way
     with pytest.raises(ImitationConfigError, match="failure_stats must be 'env' or 'worker', got 'global'"):
         EnvConfig(failure_stats="global")
-    with pytest.raises(ImitationConfigError, match="failure_stats 'worker' .* needs batched_step"):
-        TrainConfig(clips=(library,), envs=2, batched_step=False, env=EnvConfig(failure_stats="worker"))
+    with pytest.raises(ImitationConfigError, match="normalize_rewards is not supported with envs > 1"):
+        TrainConfig(clips=(library,), envs=2, ppo=PPOConfig(normalize_rewards=True))
 
 
 def test_train_on_three_clips_evaluate_resume_and_fine_tune(small_dataset_path: Path, three, tmp_path: Path) -> None:
@@ -258,11 +258,12 @@ def test_worker_vec_env_steps_like_a_dummy_vec_env(library) -> None:
     from imitation.train import make_env_fn
     from imitation.vec_env import WorkerVecEnv
 
-    fns = [make_env_fn(library, EnvConfig()) for _ in range(5)]
+    fns = [make_env_fn(library, EnvConfig()) for _ in range(5)]  # Monitor-wrapped in this process, bare in the workers
+    bare = [make_env_fn(library, EnvConfig(), monitor=False) for _ in range(5)]
     rng = np.random.default_rng(0)
     actions = (0.5 * rng.standard_normal((60, 5, 48))).clip(-1, 1).astype(np.float32)
     runs = []
-    for venv in (DummyVecEnv(fns), WorkerVecEnv(fns, workers=2)):
+    for venv in (DummyVecEnv(fns), WorkerVecEnv(bare, workers=2)):
         venv.seed(7)
         out = [venv.reset()]
         ends = []
@@ -278,7 +279,7 @@ def test_worker_vec_env_steps_like_a_dummy_vec_env(library) -> None:
     assert len(a_ends) == len(b_ends) > 0  # episodes ended and reset inside the workers
     for (obs_a, trunc_a, ret_a), (obs_b, trunc_b, ret_b) in zip(a_ends, b_ends):
         np.testing.assert_array_equal(obs_a, obs_b)
-        assert trunc_a == trunc_b and ret_a == ret_b
+        assert trunc_a == trunc_b and ret_a == pytest.approx(ret_b, rel=1e-12)  # the batch sums in another order
     assert ai == bi and len(ai) == 5
     np.testing.assert_array_equal(ap[0], bp[0])
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from stable_baselines3.common.vec_env import DummyVecEnv
 
 from cosmo.data.clip import Clip
 from imitation.config import EnvConfig
@@ -13,7 +14,7 @@ from imitation.errors import ImitationError
 from imitation.library import save_library
 from imitation.tracking_vec_env import TrackingVecEnv
 from imitation.train import make_env_fn
-from imitation.vec_env import SendingDummyVecEnv, WorkerVecEnv
+from imitation.vec_env import WorkerVecEnv
 
 N_ENVS = 4
 
@@ -55,7 +56,7 @@ def test_batch_steps_equal_one_env_at_a_time(two_clips_path) -> None:
     """Same seeds and actions: the same observations, rewards, dones, infos, Monitor episodes and
     auto-resets (random starts on two clips, many early terminations)."""
     config = EnvConfig()
-    one_by_one = SendingDummyVecEnv([make_env_fn(two_clips_path, config) for _ in range(N_ENVS)])
+    one_by_one = DummyVecEnv([make_env_fn(two_clips_path, config) for _ in range(N_ENVS)])
     batched = TrackingVecEnv([make_env_fn(two_clips_path, config, monitor=False) for _ in range(N_ENVS)])
     for venv in (one_by_one, batched):
         venv.seed(3)
@@ -66,32 +67,17 @@ def test_batch_steps_equal_one_env_at_a_time(two_clips_path) -> None:
     assert batched.get_attr("clip_index") == one_by_one.get_attr("clip_index") and clips <= {"walk", "walk_start"}
 
 
-def test_batched_workers_and_groups_equal_one_env_at_a_time(two_clips_path) -> None:
-    """Through WorkerVecEnv (2 processes) and its groups, the batched workers give what
-    one-at-a-time workers give."""
+def test_batched_workers_equal_one_env_at_a_time(two_clips_path) -> None:
+    """Through WorkerVecEnv (2 processes, each stepping its envs as one batch), the same steps as a
+    DummyVecEnv of Monitor-wrapped envs in this process."""
     config = EnvConfig()
-    want = WorkerVecEnv([make_env_fn(two_clips_path, config) for _ in range(N_ENVS)], workers=2)
-    got = WorkerVecEnv([make_env_fn(two_clips_path, config, monitor=False) for _ in range(N_ENVS)], workers=2, groups=2,
-                       local_vec_env=TrackingVecEnv)  # fmt: skip
+    want = DummyVecEnv([make_env_fn(two_clips_path, config) for _ in range(N_ENVS)])
+    got = WorkerVecEnv([make_env_fn(two_clips_path, config, monitor=False) for _ in range(N_ENVS)], workers=2)
     try:
         want.seed(8)
         got.seed(8)
         np.testing.assert_array_equal(got.reset(), want.reset())
-        ends = 0
-        for k, a in enumerate(actions_that_end_episodes(60)):
-            expected = want.step(a)
-            if k % 2:
-                ends += assert_same_step(got.step(a), expected)
-                continue
-            parts = {}
-            for g, ids in enumerate(got.group_ids):
-                got.step_group_async(g, a[ids])
-            for g in range(len(got.group_ids)):
-                parts[g] = got.step_group_wait(g)
-            order = np.argsort(np.concatenate(got.group_ids))
-            merged = [np.concatenate([parts[g][j] for g in parts])[order] for j in range(3)]
-            infos = [info for g in parts for info in parts[g][3]]
-            ends += assert_same_step((*merged, [infos[i] for i in order]), expected)
+        ends = sum(assert_same_step(got.step(a), want.step(a)) for a in actions_that_end_episodes(60))
         assert ends >= 4
     finally:
         want.close()
@@ -110,3 +96,8 @@ def test_wrapped_envs_and_bad_actions_are_refused(walk_clip_path) -> None:
         step_tracking_envs(envs, np.zeros((2, 47)))
     with pytest.raises(ImitationError, match=r"actions must have shape \(2, 48\).*got \(48,\)"):
         step_tracking_envs(envs, np.zeros(48))
+
+
+def test_workers_given_wrapped_envs_raise_the_reason_in_the_learner(two_clips_path) -> None:
+    with pytest.raises(ImitationError, match="TrackingVecEnv steps bare TrackingEnvs"):
+        WorkerVecEnv([make_env_fn(two_clips_path, EnvConfig()) for _ in range(2)], workers=2)

@@ -158,10 +158,8 @@ MIGRATIONS = [
     (10, [("", "speeds")], lambda c: c.speeds == ()),  # the clips at their own speed
     (9, [("", "mirror")], lambda c: c.mirror is False),  # no mirror images
     (8, [("env", "push_interval_s"), ("env", "push_velocity_mps")], lambda c: c.env.push_interval_s is None),  # no kicks
-    (7, [("", "act_in_workers")], lambda c: c.act_in_workers is False),  # the learner acted
-    (6, [("", "batched_step")], lambda c: c.batched_step is False),  # workers stepped their envs one at a time
     (5, [("env", "start_sampling")], lambda c: c.env.start_sampling == "uniform"),  # start frames drawn uniformly
-    (3, [("", "env_groups"), ("", "max_wall_s")], lambda c: c.env_groups == 1 and c.max_wall_s is None),  # synchronous, no limit
+    (3, [("", "max_wall_s")], lambda c: c.max_wall_s is None),  # no wall-clock limit (version 4)
     # version 1 predates ppo.learning_rate_schedule (a constant rate) and env.physics_hz (the model's 300 Hz,
     # contacts checked every substep)
     (1, [("ppo", "learning_rate_schedule"), ("env", "physics_hz"), ("env", "contact_check")],
@@ -176,8 +174,10 @@ def test_an_old_run_config_reads_as_it_ran(run_dir: Path, tmp_path: Path) -> Non
     old = tmp_path / "old_run"
     shutil.copytree(run_dir, old)
     record = json.loads((old / "config.json").read_text())
-    assert record["version"] == 14 and record["train"]["env_groups"] == 1 and record["train"]["max_wall_s"] is None
-    assert record["train"]["batched_step"] is True and record["train"]["act_in_workers"] is True
+    assert record["version"] == 15 and record["train"]["max_wall_s"] is None
+    # version 14 and older chose a collection path: those keys are dropped, the one path left runs
+    record["train"].update(env_groups=2, batched_step=False, act_in_workers=False)
+    record["version"] = 14
 
     def read() -> TrainConfig:
         (old / "config.json").write_text(json.dumps(record))
@@ -188,8 +188,8 @@ def test_an_old_run_config_reads_as_it_ran(run_dir: Path, tmp_path: Path) -> Non
         for section, key in dropped:
             del (record["train"][section] if section else record["train"])[key]
         assert reads_as_it_ran(read()), f"version {version}"
-    record["version"], record["train"]["env_groups"] = 4, 2  # a value given is kept
-    assert read().env_groups == 2
+    record["version"], record["train"]["max_wall_s"] = 4, 60.0  # a value given is kept
+    assert read().max_wall_s == 60.0
     record["version"], record["train"]["ppo"]["learning_rate_schedule"] = 2, "linear"
     assert read().ppo.learning_rate_schedule == "linear" and read().env.physics_hz == 300
     record["version"] = 99

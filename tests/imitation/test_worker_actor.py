@@ -1,6 +1,7 @@
 """Rollouts collected in the workers with the policy acting there (imitation.worker_rollouts,
-imitation.worker_actor_ppo), on the real Bandai walk: the actor carried to another process is the
-policy; a worker's rollout replays exactly on fresh environments; WorkerActorPPO's rollout buffer
+imitation.ppo), on the real Bandai walk: the actor carried to another process is the policy and
+computes its forward pass; a worker's rollout replays exactly on fresh environments; TrackingPPO
+collects what stable-baselines3's collection collects; its rollout buffer
 holds the current policy's values and log-probabilities of its observations and actions, and its
 VecNormalize statistics are those of every observation the environments returned."""
 
@@ -9,24 +10,26 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
+from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.running_mean_std import RunningMeanStd
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
 from imitation.config import EnvConfig
+from imitation.errors import ImitationError
+from imitation.ppo import TrackingPPO
 from imitation.rollout_actor import RolloutActor
 from imitation.tracking_vec_env import TrackingVecEnv
 from imitation.train import make_env_fn
 from imitation.vec_env import WorkerVecEnv
-from imitation.worker_actor_ppo import WorkerActorPPO
 from imitation.worker_rollouts import RolloutRequest, collect_local_rollout, normalize_obs
 
 N_ENVS = 4
 
 
-def small_ppo(env, n_steps: int = 24) -> WorkerActorPPO:
-    return WorkerActorPPO("MlpPolicy", env, n_steps=n_steps, batch_size=40, n_epochs=1, seed=0, device="cpu",
-                          policy_kwargs={"net_arch": {"pi": [64, 32], "vf": [64, 32]}, "log_std_init": -0.5})  # fmt: skip
+def small_ppo(env, n_steps: int = 24, cls: type[PPO] = TrackingPPO) -> PPO:
+    return cls("MlpPolicy", env, n_steps=n_steps, batch_size=40, n_epochs=1, seed=0, device="cpu",
+               policy_kwargs={"net_arch": {"pi": [64, 32], "vf": [64, 32]}, "log_std_init": -0.5})  # fmt: skip
 
 
 def test_the_actor_from_its_state_is_the_policy(walk_clip_path) -> None:
@@ -106,10 +109,10 @@ class RecordRaw(BaseCallback):
 
 def test_worker_actor_ppo_fills_the_buffer_with_the_current_policy(walk_clip_path) -> None:
     fns = [make_env_fn(walk_clip_path, EnvConfig(), monitor=False) for _ in range(N_ENVS)]
-    venv = VecNormalize(WorkerVecEnv(fns, workers=2, local_vec_env=TrackingVecEnv), norm_reward=False)
+    venv = VecNormalize(WorkerVecEnv(fns, workers=2), norm_reward=False)
     try:
         ppo = small_ppo(venv, n_steps=40)
-        assert isinstance(ppo._worker_actor(venv), tuple)
+        assert isinstance(ppo.worker_collection(venv), tuple)
         seen = RecordRaw()
         ppo._setup_learn(40 * N_ENVS, seen)
         seen.init_callback(ppo)
@@ -135,20 +138,64 @@ def test_worker_actor_ppo_fills_the_buffer_with_the_current_policy(walk_clip_pat
         venv.close()
 
 
-def test_a_model_that_cannot_act_in_the_workers_says_why_once(walk_clip_path) -> None:
-    """Rewards normalised by VecNormalize: the learner collects, with one warning naming the reason.
-    One env in this process has no workers to act in: no reason, no warning."""
+def test_a_model_that_cannot_act_in_the_workers_is_an_error_that_says_why(walk_clip_path) -> None:
+    """Rewards normalised by VecNormalize: an error naming it (no silent change of path). One env in
+    this process has no workers: stable-baselines3's own collection, no error."""
     single = DummyVecEnv([make_env_fn(walk_clip_path, EnvConfig(), monitor=False)])
-    assert small_ppo(single, n_steps=8)._worker_actor(single) is None
+    ppo = small_ppo(single, n_steps=8)
+    assert ppo.worker_collection(single) is None
+    ppo.learn(16)
+    assert ppo.num_timesteps == 16
     single.close()
     fns = [make_env_fn(walk_clip_path, EnvConfig(), monitor=False) for _ in range(2)]
-    venv = VecNormalize(WorkerVecEnv(fns, workers=2, local_vec_env=TrackingVecEnv), norm_reward=True)
+    venv = VecNormalize(WorkerVecEnv(fns, workers=2), norm_reward=True)
     try:
         ppo = small_ppo(venv, n_steps=8)
-        assert "normalises rewards" in ppo._worker_actor(venv)
-        with pytest.warns(RuntimeWarning, match="act_in_workers: the learner acts instead.*normalises rewards") as caught:
+        with pytest.raises(ImitationError, match="cannot act in the environment workers: .*normalising rewards"):
             ppo.learn(3 * 8 * 2)
-        assert sum("act_in_workers" in str(w.message) for w in caught) == 1
-        assert ppo.num_timesteps == 3 * 8 * 2
     finally:
         venv.close()
+
+
+def test_the_actor_computes_the_policys_forward(walk_clip_path) -> None:
+    venv = DummyVecEnv([make_env_fn(walk_clip_path, EnvConfig())])
+    policy = small_ppo(venv, cls=PPO).policy
+    venv.close()
+    assert RolloutActor.supports(policy)
+    obs = np.random.default_rng(0).standard_normal((16, *venv.observation_space.shape)).astype(np.float32)
+    actions, values, log_probs = RolloutActor(policy)(obs)
+    with torch.no_grad():
+        want_values, want_log_probs, _ = policy.evaluate_actions(torch.as_tensor(obs), torch.as_tensor(actions))
+        mean = policy.get_distribution(torch.as_tensor(obs)).distribution.mean.numpy()
+    np.testing.assert_allclose(values.numpy(), want_values.numpy(), rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(log_probs.numpy(), want_log_probs.numpy(), rtol=1e-5, atol=1e-5)
+    noise = (actions - mean) / policy.log_std.exp().detach().numpy()  # the samples' standard-normal noise
+    assert abs(noise.mean()) < 0.1 and abs(noise.std() - 1.0) < 0.1
+    import gymnasium as gym
+
+    assert not RolloutActor.supports(PPO("MlpPolicy", gym.make("CartPole-v1"), device="cpu").policy)
+
+
+def test_worker_collection_equals_stable_baselines3(walk_clip_path) -> None:
+    """With the same weights and a (nearly) deterministic policy, TrackingPPO over two workers collects
+    the rollout that stable-baselines3's collect_rollouts collects over a DummyVecEnv of the same envs:
+    observations, actions, rewards, episode starts and values."""
+    runs = {}
+    for cls, make in ((PPO, DummyVecEnv), (TrackingPPO, lambda fns: WorkerVecEnv(fns, workers=2))):
+        venv = VecNormalize(make([make_env_fn(walk_clip_path, EnvConfig(), monitor=False) for _ in range(N_ENVS)]),
+                            norm_obs=False, norm_reward=False)  # fmt: skip
+        venv.seed(5)
+        model = small_ppo(venv, n_steps=40, cls=cls)
+        with torch.no_grad():
+            model.policy.log_std.fill_(-12.0)  # actions = the mean to 1e-5
+        model._setup_learn(total_timesteps=40 * N_ENVS, callback=None)
+        assert model.collect_rollouts(venv, model._init_callback(None), model.rollout_buffer, 40)
+        buf = model.rollout_buffer
+        runs[cls.__name__] = {"obs": buf.observations.copy(), "rewards": buf.rewards.copy(), "starts": buf.episode_starts.copy(),
+                              "values": buf.values.copy(), "actions": buf.actions.copy()}  # fmt: skip
+        venv.close()
+    a, b = runs["PPO"], runs["TrackingPPO"]
+    assert a["starts"][1:].any()  # an episode ended and restarted within the rollout
+    np.testing.assert_array_equal(a["starts"], b["starts"])
+    for key in ("obs", "actions", "rewards", "values"):
+        np.testing.assert_allclose(a[key], b[key], rtol=1e-3, atol=1e-3, err_msg=key)  # the 1e-5 noise, through 40 steps of physics
