@@ -26,6 +26,7 @@ import numpy as np
 from scipy.interpolate import PchipInterpolator
 from scipy.ndimage import gaussian_filter1d
 
+from cosmo.errors import ConfigError
 from cosmo.gait_phase import continuation, phase_cost
 from cosmo.models.features import Frame2D, frame_at, heading_angle, root_xy, wrap_angle
 from cosmo.models.loaded import LocalModel
@@ -120,21 +121,21 @@ class ComposeConfig:
 
     def __post_init__(self) -> None:
         if self.style not in STYLE_MODES:
-            raise ValueError(f"style must be one of {STYLE_MODES}, got {self.style!r}")
+            raise ConfigError(f"style must be one of {STYLE_MODES}, got {self.style!r}")
         if self.style_change_sigma_frames < 0:
-            raise ValueError(f"style_change_sigma_frames must be >= 0, got {self.style_change_sigma_frames}")
+            raise ConfigError(f"style_change_sigma_frames must be >= 0, got {self.style_change_sigma_frames}")
         if self.style_donors not in STYLE_DONORS:
-            raise ValueError(f"style_donors must be one of {STYLE_DONORS}, got {self.style_donors!r}")
+            raise ConfigError(f"style_donors must be one of {STYLE_DONORS}, got {self.style_donors!r}")
         if self.jitter_path not in JITTER_PATHS:
-            raise ValueError(f"jitter_path must be one of {JITTER_PATHS}, got {self.jitter_path!r}")
+            raise ConfigError(f"jitter_path must be one of {JITTER_PATHS}, got {self.jitter_path!r}")
         if self.style_transfer not in STYLE_TRANSFERS:
-            raise ValueError(f"style_transfer must be one of {STYLE_TRANSFERS}, got {self.style_transfer!r}")
+            raise ConfigError(f"style_transfer must be one of {STYLE_TRANSFERS}, got {self.style_transfer!r}")
         if self.heading_tolerance_deg is not None and not self.heading_tolerance_deg > 0:
-            raise ValueError(f"heading_tolerance_deg must be > 0 or None, got {self.heading_tolerance_deg}")
+            raise ConfigError(f"heading_tolerance_deg must be > 0 or None, got {self.heading_tolerance_deg}")
         if self.phase_match is not None and self.phase_match < 1:
-            raise ValueError(f"phase_match must be >= 1 or None, got {self.phase_match}")
+            raise ConfigError(f"phase_match must be >= 1 or None, got {self.phase_match}")
         if self.refs < 1:
-            raise ValueError(f"refs must be at least 1, got {self.refs}")
+            raise ConfigError(f"refs must be at least 1, got {self.refs}")
 
 
 @dataclass

@@ -25,6 +25,10 @@ from dataclasses import field
 from pathlib import Path
 from typing import Any, Literal, TypeVar, get_args, get_origin, get_type_hints
 
+from cosmo.errors import ConfigError
+
+__all__ = ["ConfigError"]  # re-exported: its home was here
+
 T = TypeVar("T")
 INLINE = "inline"
 
@@ -58,10 +62,6 @@ def keys(cls: type) -> list[str]:
                 raise TypeError(f"{cls.__name__}: key {k!r} of an inline field clashes with another field")
             out.append(k)
     return out
-
-
-class ConfigError(ValueError):
-    """An unknown key or a wrongly typed value in a config dict (`from_dict`'s default error)."""
 
 
 def field_docs(cls: type) -> dict[str, str]:

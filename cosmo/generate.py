@@ -27,12 +27,14 @@ import numpy as np
 
 from cosmo.cleanup import CleanupConfig, clean_up
 from cosmo.cleanup.pipeline import state_context
+from cosmo.cli import cli_main
 from cosmo.compose import COPY_PASTE, ComposeConfig, Path2D, State, compose, goal_reach, natural_distance, refs_for_length
 from cosmo.data.clip import Clip, load_clip, save_clip
 from cosmo.data.contacts import foot_contacts
 from cosmo.data.dataset import MotionDataset, load_dataset
-from cosmo.data.errors import DatasetError, MotionDataError
+from cosmo.data.errors import DatasetError
 from cosmo.dataclass_cli import add_arguments, from_namespace
+from cosmo.errors import ConfigError
 from cosmo.methods import LOCAL, METHODS, MethodName, Variant, method
 from cosmo.models.baselines.classical import ClassicalFill
 from cosmo.models.baselines.loaded import RecurrentModel
@@ -78,7 +80,7 @@ def resolve_variant(name: str, variant: str | None) -> str:
     if variant is None:
         return method(name).default_variant
     if variant not in VARIANTS:
-        raise ValueError(f"variant must be one of {VARIANTS}, got {variant!r}")
+        raise ConfigError(f"variant must be one of {VARIANTS}, got {variant!r}")
     return variant
 
 
@@ -87,12 +89,12 @@ def cleanup_config(variant: str, switched_off: list[str], foot_min_swing_s: floa
     (with CleanupConfig.min_swing_s = `foot_min_swing_s` when given)."""
     unknown = sorted(set(switched_off) - set(CLEANUP_PARTS))
     if unknown:
-        raise ValueError(f"unknown clean-up part(s) {unknown}; valid: {list(CLEANUP_PARTS)}")
+        raise ConfigError(f"unknown clean-up part(s) {unknown}; valid: {list(CLEANUP_PARTS)}")
     if variant == "paper":
         if switched_off:
-            raise ValueError("--no-cleanup needs --variant improved (the paper variant has no clean-up)")
+            raise ConfigError("--no-cleanup needs --variant improved (the paper variant has no clean-up)")
         if foot_min_swing_s is not None:
-            raise ValueError("--foot-min-swing-s needs --variant improved (the paper variant has no clean-up)")
+            raise ConfigError("--foot-min-swing-s needs --variant improved (the paper variant has no clean-up)")
         return CleanupConfig.off()
     swing = {} if foot_min_swing_s is None else {"min_swing_s": foot_min_swing_s}
     return CleanupConfig(**{part: False for part in switched_off}, **swing)
@@ -296,7 +298,7 @@ def end_ahead(args: GenerateConfig, bank: ReferenceBank, s0: Frame2D, refs: int)
 def resolve_phase_match(given: int | None, improved: bool) -> int | None:
     """ComposeConfig.phase_match from --phase-match: the variant's default when not given, None for 0."""
     if given is not None and given < 0:
-        raise ValueError(f"--phase-match must be >= 0 (0: by length alone), got {given}")
+        raise ConfigError(f"--phase-match must be >= 0 (0: by length alone), got {given}")
     value = given if given is not None else (IMPROVED_PHASE_MATCH if improved else 0)
     return value or None
 
@@ -330,11 +332,11 @@ class PhysicsCheck:
 def load_judge(tracker: Path, candidates: int, perturbed: int = 0, noise_radps: float = 0.02):
     """imitation.judge.TrackerJudge, imported only when a check is asked for (it loads torch and MuJoCo)."""
     if candidates < 1:
-        raise ValueError(f"--candidates must be >= 1, got {candidates}")
+        raise ConfigError(f"--candidates must be >= 1, got {candidates}")
     if perturbed < 0:
-        raise ValueError(f"--check-perturbed must be >= 0, got {perturbed}")
+        raise ConfigError(f"--check-perturbed must be >= 0, got {perturbed}")
     if perturbed > 0 and not noise_radps > 0:
-        raise ValueError(f"--check-noise-radps must be > 0 with --check-perturbed, got {noise_radps}")
+        raise ConfigError(f"--check-noise-radps must be > 0 with --check-perturbed, got {noise_radps}")
     from imitation.judge import TrackerJudge as Judge
 
     return Judge(tracker, candidates, perturbed, noise_radps)
@@ -347,9 +349,9 @@ def generate(config: GenerateConfig) -> Clip:
     ds = load_dataset(args.data)
     if method(args.method).kind == "parametric":
         if args.content is not None:
-            raise ValueError(f"--content chooses the references retrieved; the {args.method} retrieves none")
+            raise ConfigError(f"--content chooses the references retrieved; the {args.method} retrieves none")
         if args.physics_check is not None:
-            raise ValueError(f"--physics-check draws references again; the {args.method} retrieves none")
+            raise ConfigError(f"--physics-check draws references again; the {args.method} retrieves none")
         return run_parametric(args, ds, t0)
     local, transition = load_method(args.models, args.method)
     bank = ReferenceBank.build(ds, "ref", window=120 if local is None else local.net.cfg.window)
@@ -379,7 +381,7 @@ def generate(config: GenerateConfig) -> Clip:
                         heading_tolerance_deg=args.heading_tolerance, phase_match=resolve_phase_match(args.phase_match, improved))  # fmt: skip
     sw = style_window(ds, args.style_from, bank.window) if args.style_from and local is not None else None
     if args.backtracks < 0:
-        raise ValueError(f"--backtracks must be >= 0, got {args.backtracks}")
+        raise ConfigError(f"--backtracks must be >= 0, got {args.backtracks}")
     check = None if args.physics_check is None else PhysicsCheck(load_judge(args.physics_check, args.candidates, args.check_perturbed, args.check_noise_radps), args, start)
     result = compose(start, end.placed(end_frame), path, bank, local, transition, cfg, args.seed, sw, check)
     if check is not None:
@@ -431,18 +433,15 @@ def run_parametric(args: GenerateConfig, ds: MotionDataset, t0: float) -> Clip:
     return Clip(positions.astype(np.float32), 30.0, args.method, meta, contacts=foot_contacts(positions, 30.0))
 
 
+@cli_main
 def main(argv: list[str] | None = None) -> int:
     p = parser()
     ns = p.parse_args(argv)
     if "start" not in vars(ns):
         p.error("--start CLIP:FRAME is required")
-    try:
-        config = from_namespace(GenerateConfig, ns, "cosmo.generate", ValueError)
-        clip = generate(config)
-        save_clip(ns.out, clip)
-    except (MotionDataError, FileNotFoundError, ValueError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    config = from_namespace(GenerateConfig, ns, "cosmo.generate")
+    clip = generate(config)
+    save_clip(ns.out, clip)
     line = f"wrote {ns.out}: {clip.n_frames} frames by {clip.method}"
     if "references" in clip.meta:
         line += f", {len(clip.meta['references'])} references, path {clip.meta['path_length_m']:.1f} m"

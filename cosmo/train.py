@@ -16,8 +16,8 @@ import sys
 from dataclasses import dataclass
 from typing import Literal
 
+from cosmo.cli import cli_main
 from cosmo.data.dataset import load_dataset
-from cosmo.data.errors import MotionDataError
 from cosmo.dataclass_cli import add_arguments, from_namespace, to_dict
 from cosmo.training.config import RUN_PLACE_FIELDS, TrainConfig
 from cosmo.training.local_task import LocalTrainConfig, local_task
@@ -79,15 +79,12 @@ def parser() -> argparse.ArgumentParser:
     return p
 
 
+@cli_main
 def main(argv: list[str] | None = None) -> int:
     """The command line: 0 after training, 2 (and the reason on stderr) for bad inputs."""
     ns = parser().parse_args(argv)
     run = TrainRun(ns.network, from_namespace(TrainConfig, ns), from_namespace(ARCHS[ns.network], ns))
-    try:
-        last = train_network(run)
-    except (MotionDataError, FileNotFoundError, ValueError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    last = train_network(run)
     print("final: " + ", ".join(f"{k} {v:.4g}" for k, v in last.items()))
     return 0
 

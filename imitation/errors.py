@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+from cosmo.errors import CosmoPhysError
 
-class ImitationError(ValueError):
+
+class ImitationError(CosmoPhysError, ValueError):
     """Base class: bad input to the tracking environment, training or evaluation."""
 
 

@@ -36,17 +36,16 @@ import numpy as np
 from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import VecNormalize
 
+from cosmo.cli import cli_main
 from cosmo.data.atomic import atomic_path
 from cosmo.data.clip import Clip, save_clip
-from cosmo.data.errors import ClipFormatError
 from cosmo.dataclass_cli import add_arguments, from_dict, given_options, to_dict
 from imitation.config import EvalConfig, ModelChoice, TrainConfig
 from imitation.env import TrackingEnv
-from imitation.errors import ImitationConfigError, ImitationError, RunFolderError
+from imitation.errors import ImitationConfigError, RunFolderError
 from imitation.reward import TERM_NAMES
 from imitation.run_folder import RunFolder, read_run_config
 from sim.metrics.limits import joint_limit_use
-from sim.play import RenderError
 
 METRIC_KEYS = ("normalized_return", "normalized_length", "g_mpjpe_mm", "accel_error_mm_per_frame2", "joint_limit_fraction",
                "action_bound_fraction")
@@ -214,6 +213,7 @@ def format_summary(result: dict) -> str:
     )
 
 
+@cli_main
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="python -m imitation.evaluate", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -223,11 +223,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     given = given_options(args)
     run_dir = given.pop("run")
-    try:
-        result = evaluate(run_dir, from_dict(EvalConfig, given, "evaluate", ImitationConfigError))
-    except (ImitationError, ClipFormatError, FileNotFoundError, RenderError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    result = evaluate(run_dir, from_dict(EvalConfig, given, "evaluate", ImitationConfigError))
     print(format_summary(result))
     if "video" in result:
         print(f"  video              {result['video']}")

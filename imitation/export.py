@@ -22,9 +22,10 @@ from pathlib import Path
 
 from stable_baselines3 import PPO
 
+from cosmo.cli import cli_main
 from imitation.callbacks import read_curve, write_curve
 from imitation.clip_source import file_sha256
-from imitation.errors import ImitationError, RunFolderError
+from imitation.errors import RunFolderError
 from imitation.lineage import Stage, read_lineage, write_lineage
 from imitation.run_folder import RunFolder, read_run_config, trained_samples
 
@@ -165,17 +166,14 @@ def export_policy(run_dir: Path, out: Path, files: tuple[Path, Path] | None = No
     return out
 
 
+@cli_main
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m imitation.export", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     ap.add_argument("run", type=Path, help="a finished imitation.train run folder")
     ap.add_argument("--out", type=Path, required=True, help="folder to write (replaced if it exists)")
     args = ap.parse_args(argv)
-    try:
-        out = export_policy(args.run, args.out)
-    except (ImitationError, RunFolderError, FileNotFoundError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    out = export_policy(args.run, args.out)
     size = sum(p.stat().st_size for p in out.iterdir()) / 2**20
     print(f"wrote {out} ({size:.1f} MiB)")
     return 0

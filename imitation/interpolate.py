@@ -29,6 +29,7 @@ import torch
 from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import VecNormalize
 
+from cosmo.cli import cli_main
 from cosmo.dataclass_cli import to_dict
 from imitation.clip_source import file_sha256
 from imitation.errors import ImitationError, RunFolderError
@@ -122,6 +123,7 @@ def interpolate_policies(start_dir: Path, tuned_dir: Path, alpha: float, out: Pa
     return out
 
 
+@cli_main
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m imitation.interpolate", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
@@ -130,11 +132,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--alpha", type=float, required=True, help="weight of the tuned policy, in [0, 1]")
     ap.add_argument("--out", type=Path, required=True, help="folder to write (replaced if it exists)")
     args = ap.parse_args(argv)
-    try:
-        out = interpolate_policies(args.start, args.tuned, args.alpha, args.out)
-    except (ImitationError, RunFolderError, FileNotFoundError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    out = interpolate_policies(args.start, args.tuned, args.alpha, args.out)
     print(f"wrote {out}")
     return 0
 

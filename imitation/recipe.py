@@ -39,12 +39,13 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from cosmo.cli import cli_main
 from cosmo.data.atomic import atomic_path
 from cosmo.dataclass_cli import add_arguments, from_dict, given_options, to_dict
 from imitation.config import PPOConfig, Split, TrainConfig
 from imitation.errors import ImitationConfigError
 from imitation.run_folder import RunFolder, read_run_config, trained_samples
-from imitation.train import exit_code, train
+from imitation.train import train
 
 PHASES = ("base", "mirror")
 #: Settings that may change between invocations of one recipe folder (the rest define what is trained).
@@ -337,11 +338,13 @@ def train_recipe(recipe: RecipeConfig) -> dict:
     return record
 
 
+@cli_main
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m imitation.recipe", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     add_arguments(parser, RecipeConfig)
-    return exit_code(lambda: train_recipe(from_dict(RecipeConfig, given_options(parser.parse_args(argv)), "recipe", ImitationConfigError)))
+    train_recipe(from_dict(RecipeConfig, given_options(parser.parse_args(argv)), "recipe", ImitationConfigError))
+    return 0
 
 
 if __name__ == "__main__":

@@ -31,8 +31,8 @@ from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback,
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecNormalize
 
+from cosmo.cli import cli_main
 from cosmo.data.clip import load_clip, save_clip
-from cosmo.data.errors import ClipFormatError
 from cosmo.dataclass_cli import add_arguments, flatten, from_dict, given_options, merge, to_dict
 from imitation.callbacks import (
     EvaluateAtStart,
@@ -46,7 +46,7 @@ from imitation.callbacks import (
 from imitation.clip_source import ensure_retargeted, file_sha256
 from imitation.config import EnvConfig, TrainConfig
 from imitation.env import TrackingEnv
-from imitation.errors import ImitationConfigError, ImitationError, RunFolderError
+from imitation.errors import ImitationConfigError, RunFolderError
 from imitation.library import (
     ClipFilter,
     gather_clips,
@@ -64,7 +64,6 @@ from imitation.run_folder import RunFolder, read_run_config, write_run_config
 from imitation.tracking_vec_env import TrackingVecEnv
 from imitation.vec_env import SendingDummyVecEnv, WorkerVecEnv
 from imitation.worker_actor_ppo import WorkerActorPPO
-from sim.retarget import RetargetError
 
 ACTIVATIONS: dict[str, type[torch.nn.Module]] = {
     "relu": torch.nn.ReLU,
@@ -467,19 +466,10 @@ def parse_args(argv: list[str] | None = None) -> tuple[TrainConfig, dict]:
     return from_dict(TrainConfig, given, "train", ImitationConfigError), given
 
 
-def exit_code(action: Callable[[], object]) -> int:
-    """Run a training command line's work: 0, or 2 with the error on stderr when bad input (a
-    config, a clip, a retargeting, a missing file) stops it."""
-    try:
-        action()
-    except (ImitationError, ClipFormatError, RetargetError, FileNotFoundError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    return 0
-
-
+@cli_main
 def main(argv: list[str] | None = None) -> int:
-    return exit_code(lambda: train(*parse_args(argv)))
+    train(*parse_args(argv))
+    return 0
 
 
 if __name__ == "__main__":

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from cosmo.cli import cli_main
 from cosmo.data.atomic import atomic_path
 from cosmo.data.bvh_export import write_bvh
 from cosmo.data.clip import Clip, load_clip
@@ -55,16 +56,13 @@ def export_humanoid(source: Path, out: Path) -> str:
     return f"wrote {out}: qpos {qpos.shape}, qvel {qvel.shape} at {clip.fps:g} fps"
 
 
+@cli_main
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m sim.export", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("clip", type=Path, help="retargeted clip file (.npz with qpos, qvel)")
     p.add_argument("--out", type=Path, required=True, help="FILE.bvh (the humanoid's bodies) or FILE.npz (qpos, qvel)")
     args = p.parse_args(argv)
-    try:
-        print(export_humanoid(args.clip, args.out))
-    except (MotionDataError, FileNotFoundError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    print(export_humanoid(args.clip, args.out))
     return 0
 
 

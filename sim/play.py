@@ -34,10 +34,11 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from cosmo.cli import cli_main
 from cosmo.data.atomic import atomic_path
 from cosmo.data.clip import Clip, load_clip
-from cosmo.data.errors import MotionDataError
 from cosmo.data.skeletons import CANONICAL_PARENTS
+from cosmo.errors import CosmoPhysError
 from sim import humanoid
 from sim.retarget import RetargetError, make_targets, retarget_clip
 from sim.retarget.kinematics import rest_body_positions
@@ -50,7 +51,7 @@ VIDEO_SUFFIXES = (".mp4", ".gif")
 KEY_SPACE, KEY_MINUS, KEY_EQUAL, KEY_KP_SUBTRACT, KEY_KP_ADD = 32, 45, 61, 333, 334
 
 
-class RenderError(RuntimeError):
+class RenderError(CosmoPhysError, RuntimeError):
     """Offscreen rendering is not available (names the GL backend and what to try)."""
 
 
@@ -313,40 +314,37 @@ def _check_video_args(args: argparse.Namespace) -> None:
         raise RenderError(f"--fps must be > 0, got {args.fps}")
 
 
+@cli_main
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     args = _parser().parse_args(argv)
+    if args.video is not None:
+        _check_video_args(args)
+    model = humanoid.load_model(scene=True)
+    clip, ref = prepare(load_clip(args.clip), model, args.ref)
+    if args.video is None:
+        view(model, clip, ref, args.ref_offset)
+        return 0
+    fps = args.fps if args.fps is not None else clip.fps
+    idx = frame_indices(clip.n_frames, clip.fps, fps, args.frames)
     try:
-        if args.video is not None:
-            _check_video_args(args)
-        model = humanoid.load_model(scene=True)
-        clip, ref = prepare(load_clip(args.clip), model, args.ref)
-        if args.video is None:
-            view(model, clip, ref, args.ref_offset)
-            return 0
-        fps = args.fps if args.fps is not None else clip.fps
-        idx = frame_indices(clip.n_frames, clip.fps, fps, args.frames)
-        try:
-            renderer = make_renderer(model, args.width, args.height)
-        except RenderError as exc:
-            if _GL_FROM_USER or os.environ.get("MUJOCO_GL") != "egl":
-                raise
-            print(f"sim.play: EGL offscreen rendering failed ({exc.__cause__}); retrying with MUJOCO_GL=osmesa",
-                  file=sys.stderr)  # fmt: skip
-            env = dict(os.environ, MUJOCO_GL="osmesa", PYOPENGL_PLATFORM="osmesa")  # mujoco.egl set it to egl
-            os.execve(sys.executable, [sys.executable, "-m", "sim.play", *argv], env)
-        try:
-            frames = render_frames(
-                model, clip.qpos[idx], None if ref is None else ref[idx], width=args.width, height=args.height,
-                camera=args.camera, ref_offset_m=args.ref_offset, renderer=renderer,
-            )  # fmt: skip
-        finally:
-            renderer.close()
-        write_video(args.video, frames, fps)
-        print(f"wrote {args.video}: {len(frames)} frames at {fps:g} fps, {args.width}x{args.height}")
-    except (MotionDataError, RetargetError, RenderError, FileNotFoundError, ValueError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+        renderer = make_renderer(model, args.width, args.height)
+    except RenderError as exc:
+        if _GL_FROM_USER or os.environ.get("MUJOCO_GL") != "egl":
+            raise
+        print(f"sim.play: EGL offscreen rendering failed ({exc.__cause__}); retrying with MUJOCO_GL=osmesa",
+              file=sys.stderr)  # fmt: skip
+        env = dict(os.environ, MUJOCO_GL="osmesa", PYOPENGL_PLATFORM="osmesa")  # mujoco.egl set it to egl
+        os.execve(sys.executable, [sys.executable, "-m", "sim.play", *argv], env)
+    try:
+        frames = render_frames(
+            model, clip.qpos[idx], None if ref is None else ref[idx], width=args.width, height=args.height,
+            camera=args.camera, ref_offset_m=args.ref_offset, renderer=renderer,
+        )  # fmt: skip
+    finally:
+        renderer.close()
+    write_video(args.video, frames, fps)
+    print(f"wrote {args.video}: {len(frames)} frames at {fps:g} fps, {args.width}x{args.height}")
     return 0
 
 

@@ -12,6 +12,7 @@ from cosmo.cleanup.seams import inertialize_seams
 from cosmo.cleanup.smoothing import low_pass
 from cosmo.cleanup.trunk import interpolate_trunks
 from cosmo.cleanup.warp import transition_spans, warp_transitions
+from cosmo.errors import ConfigError
 
 
 @dataclass(frozen=True)
@@ -79,12 +80,12 @@ class CleanupConfig:
     def __post_init__(self) -> None:
         for name in ("seam_blend_frames", "foot_blend_frames", "min_lock_frames"):
             if getattr(self, name) < 1:
-                raise ValueError(f"CleanupConfig.{name} must be >= 1, got {getattr(self, name)}")
+                raise ConfigError(f"CleanupConfig.{name} must be >= 1, got {getattr(self, name)}")
         if self.min_swing_s < 0:
-            raise ValueError(f"CleanupConfig.min_swing_s must be >= 0, got {self.min_swing_s}")
+            raise ConfigError(f"CleanupConfig.min_swing_s must be >= 0, got {self.min_swing_s}")
         for name in ("lock_speed_mps", "reference_lock_speed_mps"):
             if not getattr(self, name) > 0:
-                raise ValueError(f"CleanupConfig.{name} must be > 0, got {getattr(self, name)}")
+                raise ConfigError(f"CleanupConfig.{name} must be > 0, got {getattr(self, name)}")
 
     @classmethod
     def off(cls) -> CleanupConfig:

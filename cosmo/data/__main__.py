@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from cosmo.cli import cli_main
 from cosmo.data.build import BuildOptions, build_dataset
 from cosmo.data.clip import save_clip
 from cosmo.data.dataset import load_dataset
@@ -121,36 +122,33 @@ def export(source: Path, clip_name: str | None, out: Path) -> str:
     return f"wrote {out}: {what}"
 
 
+@cli_main
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
-    try:
-        if args.command == "build":
-            options = BuildOptions(
-                skeleton_map=load_map(args.map) if args.map else None,
-                unit_m=parse_unit(args.unit, "--unit") if args.unit else None,
-                ref_fraction=args.ref_fraction,
-                seed=args.seed,
-                strict=args.strict,
-                workers=args.workers,
-            )
-            t0 = time.perf_counter()
-            ds = build_dataset(args.inputs, options)
-            ds.save(args.out)
-            print(f"wrote {args.out} in {time.perf_counter() - t0:.1f} s")
-            print(format_summary(ds))
-            if ds.meta["failures"]:
-                print(f"{len(ds.meta['failures'])} file(s) failed (listed above and in the dataset meta)")
-        elif args.command == "bank":
-            print(write_bank(args.dataset, args.out))
-        elif args.command == "map":
-            print(show_map(args.file, args.out))
-        elif args.command == "info":
-            print(format_summary(load_dataset(args.dataset)))
-        elif args.command == "export":
-            print(export(args.source, args.clip, args.out))
-    except (MotionDataError, FileNotFoundError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    if args.command == "build":
+        options = BuildOptions(
+            skeleton_map=load_map(args.map) if args.map else None,
+            unit_m=parse_unit(args.unit, "--unit") if args.unit else None,
+            ref_fraction=args.ref_fraction,
+            seed=args.seed,
+            strict=args.strict,
+            workers=args.workers,
+        )
+        t0 = time.perf_counter()
+        ds = build_dataset(args.inputs, options)
+        ds.save(args.out)
+        print(f"wrote {args.out} in {time.perf_counter() - t0:.1f} s")
+        print(format_summary(ds))
+        if ds.meta["failures"]:
+            print(f"{len(ds.meta['failures'])} file(s) failed (listed above and in the dataset meta)")
+    elif args.command == "bank":
+        print(write_bank(args.dataset, args.out))
+    elif args.command == "map":
+        print(show_map(args.file, args.out))
+    elif args.command == "info":
+        print(format_summary(load_dataset(args.dataset)))
+    elif args.command == "export":
+        print(export(args.source, args.clip, args.out))
     return 0
 
 

@@ -11,6 +11,8 @@ import struct
 import zipfile
 import zlib
 
+from cosmo.errors import CosmoPhysError
+
 #: What numpy's .npz reader (zipfile underneath) raises on a corrupted or truncated archive: a bad
 #: header or size (BadZipFile, ValueError, EOFError, struct.error), a flipped compression method
 #: (NotImplementedError) or encryption flag (RuntimeError), a damaged stream (zlib.error), a
@@ -19,7 +21,7 @@ NPZ_READ_ERRORS = (ValueError, OSError, EOFError, zipfile.BadZipFile, NotImpleme
                    struct.error, KeyError)  # fmt: skip
 
 
-class MotionDataError(Exception):
+class MotionDataError(CosmoPhysError):
     """Base class for every bad-input error of the motion data layer."""
 
 

@@ -11,6 +11,7 @@ import torch
 from cosmo.data.dataset import MotionDataset
 from cosmo.data.skeletons import FOOT_JOINTS
 from cosmo.dataclass_cli import inline
+from cosmo.errors import ConfigError
 from cosmo.models.batches import local_inputs, window_arrays
 from cosmo.models.features import Normalizer
 from cosmo.models.local import LocalComposer, LocalConfig
@@ -34,9 +35,9 @@ def train_clip_mask(ds: MotionDataset, cfg: TrainConfig) -> np.ndarray:
     """Which clips train the model (bool per clip): D_T or every clip (cfg.train_split), then a
     seeded cfg.data_fraction of those. ValueError for a split or fraction out of range."""
     if cfg.train_split not in ("train", "all"):
-        raise ValueError(f"train_split must be 'train' or 'all', got {cfg.train_split!r}")
+        raise ConfigError(f"train_split must be 'train' or 'all', got {cfg.train_split!r}")
     if not 0.0 < cfg.data_fraction <= 1.0:
-        raise ValueError(f"data_fraction must be in (0, 1], got {cfg.data_fraction}")
+        raise ConfigError(f"data_fraction must be in (0, 1], got {cfg.data_fraction}")
     mask = np.ones(ds.n_clips, bool) if cfg.train_split == "all" else ds.split == "train"
     if cfg.data_fraction < 1.0:
         idx = np.flatnonzero(mask)

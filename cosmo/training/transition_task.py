@@ -10,6 +10,7 @@ import torch
 
 from cosmo.data.dataset import MotionDataset
 from cosmo.dataclass_cli import inline
+from cosmo.errors import ConfigError
 from cosmo.models.baselines.classical import linear_fill
 from cosmo.models.batches import window_arrays
 from cosmo.models.features import Normalizer
@@ -77,9 +78,9 @@ def transition_task(ds: MotionDataset, cfg: TrainConfig, arch: TransitionTrainCo
     ValueError when gap_min is outside [1, gap]."""
     mcfg = arch.model
     if not 1 <= arch.gap_min <= mcfg.gap:
-        raise ValueError(f"gap_min must be in [1, gap={mcfg.gap}], got {arch.gap_min}")
+        raise ConfigError(f"gap_min must be in [1, gap={mcfg.gap}], got {arch.gap_min}")
     if not (0.0 <= arch.goal_jitter_deg <= 180.0 and arch.goal_jitter_m >= 0.0):
-        raise ValueError(f"goal_jitter_deg must be in [0, 180] and goal_jitter_m >= 0, got {arch.goal_jitter_deg}, {arch.goal_jitter_m}")
+        raise ConfigError(f"goal_jitter_deg must be in [0, 180] and goal_jitter_m >= 0, got {arch.goal_jitter_deg}, {arch.goal_jitter_m}")
     length = 2 * CONTEXT + mcfg.gap
     train_ds = with_split(ds, train_clip_mask(ds, cfg))
     local, _, _ = window_arrays(train_ds, "train", length, cfg.stride, with_mirror=cfg.mirror)

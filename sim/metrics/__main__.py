@@ -7,12 +7,11 @@ import json
 import sys
 from pathlib import Path
 
+from cosmo.cli import cli_main
 from cosmo.data.atomic import atomic_path
 from cosmo.data.clip import load_clip
-from cosmo.data.errors import MotionDataError
 from sim.metrics.dynamics import RootForceConfig
 from sim.metrics.report import MetricsConfig, clip_metrics, format_table
-from sim.retarget.errors import RetargetError
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -32,17 +31,14 @@ def _write_json(path: Path, record: dict) -> None:
         fh.write("\n")
 
 
+@cli_main
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     config = MetricsConfig(root_force=RootForceConfig(contact_model=args.contact_model),
                            also_mujoco_contacts=args.also_mujoco_contacts)  # fmt: skip
     rows = []
-    try:
-        for path in args.clips:
-            rows.append((path.stem, clip_metrics(load_clip(path), config)))
-    except (MotionDataError, RetargetError, FileNotFoundError, ValueError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    for path in args.clips:
+        rows.append((path.stem, clip_metrics(load_clip(path), config)))
     print(format_table(rows))
     if args.json is not None:
         records = [{"name": name, "file": str(path), **m} for (name, m), path in zip(rows, args.clips)]

@@ -14,8 +14,8 @@ from pathlib import Path
 
 from tqdm import tqdm
 
+from cosmo.cli import cli_main
 from cosmo.data.clip import load_clip, save_clip
-from cosmo.data.errors import MotionDataError
 from cosmo.dataclass_cli import add_arguments, from_namespace
 from sim.retarget.config import RetargetConfig
 from sim.retarget.errors import RetargetError
@@ -37,19 +37,16 @@ def config_from_args(args: argparse.Namespace) -> RetargetConfig:
     return from_namespace(RetargetConfig, args, "retarget config", RetargetError)
 
 
+@cli_main
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
-    try:
-        config = config_from_args(args)
-        if args.out.suffix != ".npz":
-            raise RetargetError(f"--out must be a .npz clip file, got {args.out}")
-        clip = load_clip(args.clip)
-        with tqdm(total=clip.n_frames, unit="frame", desc=f"retarget {args.clip.name}", disable=args.quiet) as bar:
-            result = retarget_clip(clip, config, progress=bar.update)
-        save_clip(args.out, result.clip)
-    except (MotionDataError, RetargetError, FileNotFoundError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    config = config_from_args(args)
+    if args.out.suffix != ".npz":
+        raise RetargetError(f"--out must be a .npz clip file, got {args.out}")
+    clip = load_clip(args.clip)
+    with tqdm(total=clip.n_frames, unit="frame", desc=f"retarget {args.clip.name}", disable=args.quiet) as bar:
+        result = retarget_clip(clip, config, progress=bar.update)
+    save_clip(args.out, result.clip)
     if not args.quiet:
         info = result.clip.meta["retarget"]
         print(
