@@ -27,6 +27,7 @@ import numpy as np
 from cosmo.data.atomic import atomic_path
 from cosmo.data.clip import Clip, load_clip
 from cosmo.data.dataset import DATASET_KEYS, load_dataset
+from cosmo.data.errors import NPZ_READ_ERRORS
 from cosmo.data.split import TRAIN, validation_takes
 from imitation.clip_source import ensure_retargeted
 from imitation.config import Split, require_choice
@@ -55,9 +56,13 @@ class ClipFilter:
 
 
 def is_dataset_file(path: Path) -> bool:
-    """Whether an .npz holds a motion dataset (rather than one clip)."""
-    with np.load(path, allow_pickle=False) as z:
-        return all(k in z.files for k in DATASET_KEYS)
+    """Whether an .npz holds a motion dataset (rather than one clip); False for an unreadable file,
+    which load_clip then reports as a ClipFormatError naming it."""
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            return all(k in z.files for k in DATASET_KEYS)
+    except NPZ_READ_ERRORS:
+        return False
 
 
 def dataset_clips(path: Path, selection: ClipFilter) -> list[tuple[str, Clip]]:
