@@ -9,7 +9,11 @@ config.json changing. Supported field types: bool
 (several values; `tuple[float, float]` takes exactly two), `X | None` (the word `none` gives None) and nested
 dataclasses. Underscores in field names are dashes in option names (`residual_scale_rad` ->
 `--env.residual-scale-rad`). A field's help is `field(metadata={"help": ...})` when given, else
-the string literal after the field (its attribute docstring, `field_docs`).
+the string literal after the field (its attribute docstring, `field_docs`). A str field declared
+`field(..., metadata={COMMA_LIST: True})` holds a comma-separated list: its option takes several values
+too (`--content walk walk-turn-left`, joined by commas), the syntax of the tuple options. A class
+decorated `@renamed(old="new")` keeps a renamed field's old name working: the option `--old` (hidden,
+warns with the new name), the key of `from_dict`, a constructor keyword and an attribute.
 """
 
 from __future__ import annotations
@@ -17,20 +21,25 @@ from __future__ import annotations
 import argparse
 import ast
 import dataclasses
+import functools
 import inspect
 import textwrap
 import types
 import typing
+import warnings
 from dataclasses import field
 from pathlib import Path
 from typing import Any, Literal, TypeVar, get_args, get_origin, get_type_hints
 
+from cosmo.cli import deprecated_alias
 from cosmo.errors import ConfigError
 
 __all__ = ["ConfigError"]  # re-exported: its home was here
 
 T = TypeVar("T")
 INLINE = "inline"
+COMMA_LIST = "comma_list"
+RENAMED = "__renamed_fields__"
 
 
 def inline(default: Any, help: str = "") -> Any:
@@ -62,6 +71,51 @@ def keys(cls: type) -> list[str]:
                 raise TypeError(f"{cls.__name__}: key {k!r} of an inline field clashes with another field")
             out.append(k)
     return out
+
+
+class _OldName:
+    """The old name of a renamed field, as an attribute: the field's value (on the class: its default)."""
+
+    def __init__(self, new: str):
+        self.new = new
+
+    def __get__(self, obj: Any, owner: type) -> Any:
+        return getattr(owner if obj is None else obj, self.new)
+
+
+def renamed(**old_to_new: str) -> Any:
+    """Class decorator (above `@dataclass`) for a config whose fields `old` were renamed `new`: the old
+    names stay deprecated aliases. `--old` is a hidden option that warns with the new name
+    (`add_arguments`), `from_dict` reads an old key as the new one (configs recorded before the
+    rename), `cls(old=...)` and `dataclasses.replace(c, old=...)` warn (DeprecationWarning) and set the
+    new field, `c.old` reads it."""
+
+    def decorate(cls: type[T]) -> type[T]:
+        names = {f.name for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
+        if bad := [f"{o}->{n}" for o, n in old_to_new.items() if n not in names or o in names]:
+            raise TypeError(f"{cls.__name__}: renamed() takes old=new with new a field and old not one, got {bad}")
+        init = cls.__init__
+
+        @functools.wraps(init)
+        def __init__(self: Any, *args: Any, **kwargs: Any) -> None:
+            for old, new in old_to_new.items():
+                if old in kwargs:
+                    warnings.warn(f"{cls.__name__}({old}=...) is deprecated; use {new}", DeprecationWarning, stacklevel=2)
+                    kwargs[new] = kwargs.pop(old)
+            init(self, *args, **kwargs)
+
+        cls.__init__ = __init__  # type: ignore[method-assign]
+        setattr(cls, RENAMED, {**getattr(cls, RENAMED, {}), **old_to_new})
+        for old, new in old_to_new.items():
+            setattr(cls, old, _OldName(new))
+        return cls
+
+    return decorate
+
+
+def old_names(cls: type) -> dict[str, str]:
+    """{old: new} of the fields of `cls` renamed with `renamed`."""
+    return dict(getattr(cls, RENAMED, {}))
 
 
 def field_docs(cls: type) -> dict[str, str]:
@@ -186,6 +240,8 @@ def _add_fields(
                 kwargs.update(type=type(choices[0]), choices=choices)
             else:
                 kwargs["type"] = _scalar_parser(items[0])
+        elif f.metadata.get(COMMA_LIST):  # several values or one comma-separated: joined by commas
+            kwargs.update(nargs="+", type=str, action=_JoinCommas)
         else:
             kwargs["type"] = none_or(_scalar_parser(tp)) if optional else _scalar_parser(tp)
         if tp is not bool and get_origin(tp) is not Literal:
@@ -193,6 +249,15 @@ def _add_fields(
         if tp is not bool or bool_defaults:
             help_text = f"{help_text} ({shown})"
         target.add_argument(*flags, help=help_text.replace("%", "%%"), **kwargs)
+        for old in [o for o, n in old_names(cls).items() if n == f.name]:
+            deprecated_alias(parser, f"--{(prefix + old).replace('_', '-')}", flags[0])
+
+
+class _JoinCommas(argparse.Action):
+    """A comma-list option's values (several, each maybe comma-separated) as one comma-separated string."""
+
+    def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace, values: Any, option_string: str | None = None) -> None:
+        setattr(namespace, self.dest, ",".join(values))
 
 
 def _default(f: dataclasses.Field) -> Any:
@@ -239,6 +304,9 @@ def from_dict(cls: type[T], values: dict[str, Any], where: str = "config", error
         raise error(f"{where} must be a mapping of field names, got {type(values).__name__}")
     hints = get_type_hints(cls)
     names = keys(cls)
+    old = old_names(cls)
+    if any(k in old for k in values):  # a config recorded before its fields were renamed
+        values = {old.get(k, k): v for k, v in values.items()}
     unknown = sorted(set(values) - set(names))
     if unknown:
         raise error(f"unknown {where} key(s) {unknown}; valid keys are {names}")
