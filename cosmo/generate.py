@@ -7,9 +7,9 @@
 
 CLIP is a clip of the dataset (its source file's stem) or a clip .npz file;
 FRAME its frame. The start stays where it is in its clip; the end is placed
---end-offset X,Y metres from it (in the start's ground frame: x forward, y left;
+--end-offset-m X Y metres from it (in the start's ground frame: x forward, y left;
 default: straight ahead at the distance the references naturally cover) and
-turned --end-heading degrees. The references come from the held-out bank D_R.
+turned --end-heading-deg degrees. The references come from the held-out bank D_R.
 The output is a clip file (docs/DESIGN.md) with method 'cosmo' and the references,
 seeds and settings in its meta.
 """
@@ -19,7 +19,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Literal, get_args
 
@@ -33,7 +33,7 @@ from cosmo.data.clip import Clip, load_clip, save_clip
 from cosmo.data.contacts import foot_contacts
 from cosmo.data.dataset import MotionDataset, load_dataset
 from cosmo.data.errors import DatasetError
-from cosmo.dataclass_cli import add_arguments, from_namespace
+from cosmo.dataclass_cli import COMMA_LIST, add_arguments, from_namespace, renamed
 from cosmo.errors import ConfigError
 from cosmo.methods import LOCAL, METHODS, MethodName, Variant, method
 from cosmo.models.baselines.classical import ClassicalFill
@@ -163,6 +163,14 @@ def style_window(ds: MotionDataset, spec: str, window: int) -> tuple[np.ndarray,
     return to_window_frame(pos[None, s : s + window])[0], contacts[s : s + window]
 
 
+#: Fields renamed for a unit suffix or one name per concept across the commands (issue 49); the old
+#: names (options, keys, keywords, attributes) still work and warn (cosmo.dataclass_cli.renamed).
+RENAMED_FIELDS = {"tolerance": "tolerance_m", "jitter": "jitter_m", "end_offset": "end_offset_m", "end_heading": "end_heading_deg",
+                  "route_height": "route_height_m", "heading_tolerance": "heading_tolerance_deg",
+                  "check_noise_radps": "check_start_velocity_noise_radps"}  # fmt: skip
+
+
+@renamed(**RENAMED_FIELDS)
 @dataclass(frozen=True)
 class GenerateConfig:
     """What `generate` composes (each field is a `python -m cosmo.generate` option)."""
@@ -198,14 +206,14 @@ class GenerateConfig:
     """Frames per transition when length is not given. A transition network fills gaps up to the longest it was
     trained on (40 frames for the shipped weights); a longer one is an error (45-frame fills performed 6 % of their
     starts in physics against 36 % at 30: benchmarks/results/transition_length.md)."""
-    end_offset: str | None = None
-    """X,Y metres of the end from the start, in the start's ground frame (default: straight ahead at the distance
+    end_offset_m: str | None = field(default=None, metadata={COMMA_LIST: True})
+    """X Y (or X,Y) metres of the end from the start, in the start's ground frame (default: straight ahead at the distance
     the references naturally cover)."""
-    end_heading: float = 0.0
+    end_heading_deg: float = 0.0
     """End heading, degrees from the start's."""
     route: str | None = None
     """Waypoints JSON file or a letter (R, S, O, L) drawn as the route."""
-    route_height: float = 12.0
+    route_height_m: float = 12.0
     """Height of a letter route, metres."""
     style_from: str | None = None
     """Give every reference the style of this CLIP (name or .npz)."""
@@ -214,9 +222,9 @@ class GenerateConfig:
     style_donors: StyleDonors = "any"
     """With --style bank, which windows give the references their styles (ComposeConfig.style_donors): 'any'
     valid window of the bank (the paper), or 'same-content': a window of the reference's own content."""
-    tolerance: float = 0.3
+    tolerance_m: float = 0.3
     """sigma_t: reference translation tolerance, metres."""
-    jitter: float = 0.3
+    jitter_m: float = 0.3
     """Sideways placement jitter of references, metres."""
     jitter_path: JitterPath = "offset"
     """How the jitter places the references (ComposeConfig.jitter_path): 'offset', each shifted sideways by its own
@@ -224,14 +232,14 @@ class GenerateConfig:
     through the draws and each reference placed on the curve. The bent path cut the transitions'
     sideways speed but not the tracker's falls there (benchmarks/results/jitter_path.md: 29 % of transition starts
     performed against 36 %, 28 % with no jitter at all), so it is an option."""
-    heading_tolerance: float | None = None
+    heading_tolerance_deg: float | None = None
     """Retrieve references by heading as well as length: only windows whose start and end headings, placed on
     their span, are within this many degrees of the path (ComposeConfig.heading_tolerance_deg). Default: by
     length alone. At 20 deg it removed the 50-90 deg turns that turning references left their transitions on the
     demo's straight path, but the shipped tracker fell as early as before, so it is not the default."""
-    content: str | None = None
-    """Retrieve references (and 'bank' style donors) of these contents only, comma-separated (e.g.
-    walk,walk-turn-left,walk-turn-right); default: any content that covers the distance (the paper), runs for a
+    content: str | None = field(default=None, metadata={COMMA_LIST: True})
+    """Retrieve references (and 'bank' style donors) of these contents only: several, or comma-separated (e.g.
+    walk walk-turn-left walk-turn-right); default: any content that covers the distance (the paper), runs for a
     walk included."""
     phase_match: int | None = None
     """Retrieve references by gait phase too: each among this many windows whose first frames best match where the
@@ -251,11 +259,11 @@ class GenerateConfig:
     draw of the next one passes (the accepted one's end may be what no next draw can follow: on the demo's pair, all
     64 draws of R_2 fell in the transition after the accepted R_1). Each costs up to --candidates draws more; 0: never."""
     check_perturbed: int = 0
-    """With --physics-check: rollouts per verdict from frame-0 states perturbed by --check-noise-radps, besides the exact
+    """With --physics-check: rollouts per verdict from frame-0 states perturbed by --check-start-velocity-noise-radps, besides the exact
     one; a draw passes only when every rollout does (imitation.judge.TrackerJudge). One exact rollout can pass on a
     knife edge: the demo's clip, passed exactly, finished none of 10 rollouts perturbed by 0.02 rad/s. Each costs
     another rollout of the draws that pass exactly. 0: the exact rollout alone."""
-    check_noise_radps: float = 0.02
+    check_start_velocity_noise_radps: float = 0.02
     """With --check-perturbed: the standard deviation of the hinge-velocity perturbation (rad/s)."""
 
 
@@ -281,18 +289,18 @@ def total_length(args: GenerateConfig, refs: int, window: int) -> int:
 
 
 def end_ahead(args: GenerateConfig, bank: ReferenceBank, s0: Frame2D, refs: int) -> Frame2D:
-    """Where s_L goes: --end-offset X,Y from s_0 (its frame), else straight ahead at the distance
-    `refs` references and their transitions naturally cover; turned by --end-heading."""
-    if args.end_offset:
+    """Where s_L goes: --end-offset-m X Y from s_0 (its frame), else straight ahead at the distance
+    `refs` references and their transitions naturally cover; turned by --end-heading-deg."""
+    if args.end_offset_m:
         try:
-            dx, dy = (float(v) for v in args.end_offset.split(","))
+            dx, dy = (float(v) for v in args.end_offset_m.split(","))
         except ValueError as exc:
-            raise DatasetError(f"--end-offset must be X,Y in metres, got {args.end_offset!r}") from exc
+            raise DatasetError(f"--end-offset-m must be X Y (or X,Y) in metres, got {args.end_offset_m!r}") from exc
     else:
         gap_frames = total_length(args, refs, bank.window) - 2 - refs * bank.window
         dx, dy = natural_distance(bank, refs, gap_frames), 0.0
     end_xy = s0.to_world(np.array([dx, dy, 0.0]))[:2]
-    return Frame2D(end_xy, s0.yaw + np.radians(args.end_heading))
+    return Frame2D(end_xy, s0.yaw + np.radians(args.end_heading_deg))
 
 
 def resolve_phase_match(given: int | None, improved: bool) -> int | None:
@@ -336,7 +344,7 @@ def load_judge(tracker: Path, candidates: int, perturbed: int = 0, noise_radps: 
     if perturbed < 0:
         raise ConfigError(f"--check-perturbed must be >= 0, got {perturbed}")
     if perturbed > 0 and not noise_radps > 0:
-        raise ConfigError(f"--check-noise-radps must be > 0 with --check-perturbed, got {noise_radps}")
+        raise ConfigError(f"--check-start-velocity-noise-radps must be > 0 with --check-perturbed, got {noise_radps}")
     from imitation.judge import TrackerJudge as Judge
 
     return Judge(tracker, candidates, perturbed, noise_radps)
@@ -361,24 +369,24 @@ def generate(config: GenerateConfig) -> Clip:
     end = parse_state(ds, args.end if args.end else f"{args.start.rpartition(':')[0]}:0", is_start=False)
     s0 = frame_at(start.context_w, -1)
     if args.route:
-        route_local = load_route(args.route, args.route_height)
+        route_local = load_route(args.route, args.route_height_m)
         path_w = s0.to_world(np.concatenate([route_local, np.zeros((len(route_local), 1))], axis=1))[:, :2]
         path = Path2D(path_w)
         refs = args.refs or refs_for_length(path.length, bank, args.transition)
         d = path.direction(path.length)
-        end_frame = Frame2D(path.points[-1], float(np.arctan2(d[1], d[0]) + np.radians(args.end_heading)))
+        end_frame = Frame2D(path.points[-1], float(np.arctan2(d[1], d[0]) + np.radians(args.end_heading_deg)))
     else:
         refs = args.refs or 3
         end_frame = end_ahead(args, bank, s0, refs)
         path = Path2D(np.stack([s0.origin_xy, end_frame.origin_xy]))
     length = total_length(args, refs, bank.window)
     improved = resolve_variant(args.method, args.variant) == "improved"
-    cfg = ComposeConfig(refs=refs, length=length, tolerance_m=args.tolerance, lateral_jitter_m=args.jitter, style=args.style,
+    cfg = ComposeConfig(refs=refs, length=length, tolerance_m=args.tolerance_m, lateral_jitter_m=args.jitter_m, style=args.style,
                         style_transfer="residual" if improved else "decode",
                         style_change_sigma_frames=IMPROVED_STYLE_CHANGE_SIGMA_FRAMES if improved else 0.0,
                         style_keeps_path=improved,
                         jitter_path=args.jitter_path, style_donors=args.style_donors,
-                        heading_tolerance_deg=args.heading_tolerance, phase_match=resolve_phase_match(args.phase_match, improved))  # fmt: skip
+                        heading_tolerance_deg=args.heading_tolerance_deg, phase_match=resolve_phase_match(args.phase_match, improved))  # fmt: skip
     sw = style_window(ds, args.style_from, bank.window) if args.style_from and local is not None else None
     if args.backtracks < 0:
         raise ConfigError(f"--backtracks must be >= 0, got {args.backtracks}")

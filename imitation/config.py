@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal, get_args
 
+from cosmo.dataclass_cli import renamed
 from imitation.errors import ImitationConfigError
 from imitation.reward import RewardConfig
 
@@ -112,7 +113,7 @@ class EnvConfig:
     start_velocity_noise_radps: float = 0.0
     """Hinge-velocity noise at reset (standard deviation, rad/s). Gaussian noise added to every hinge's
     velocity at reset (the root's velocity is kept); 0: each episode starts exactly in the reference's
-    state. Evaluations set their own (imitation.evaluate --start-noise-radps)."""
+    state. Evaluations set their own (imitation.evaluate --start-velocity-noise-radps)."""
     reward: RewardConfig = field(default_factory=RewardConfig)
     """DeepMimic reward weights and scales."""
 
@@ -348,6 +349,7 @@ def _split_commas(values: tuple[str, ...]) -> tuple[str, ...]:
     return tuple(v.strip() for value in values for v in value.split(",") if v.strip())
 
 
+@renamed(start_noise_radps="start_velocity_noise_radps")  # one name with EnvConfig's (issue 49)
 @dataclass(frozen=True)
 class EvalConfig:
     """`python -m imitation.evaluate RUN`: deterministic rollouts of a trained policy."""
@@ -357,10 +359,10 @@ class EvalConfig:
     retargeted on the fly when it has no qpos)."""
     episodes: int = 1
     """Episodes to roll out per clip (from frame 0 they are all the same; use --random-start or
-    --start-noise-radps to vary)."""
+    --start-velocity-noise-radps to vary)."""
     random_start: bool = False
     """Start each episode at a random reference frame (RSI) instead of frame 0."""
-    start_noise_radps: float = 0.0
+    start_velocity_noise_radps: float = 0.0
     """Add Gaussian noise of this standard deviation (rad/s) to every hinge's velocity at each start
     (EnvConfig.start_velocity_noise_radps), so that episodes from frame 0 differ: with --episodes N,
     the success rate over N starts that differ by a negligible amount instead of one draw."""
@@ -384,8 +386,8 @@ class EvalConfig:
     def __post_init__(self) -> None:
         if self.episodes < 1:
             raise ImitationConfigError(f"episodes must be >= 1, got {self.episodes}")
-        if not (math.isfinite(self.start_noise_radps) and self.start_noise_radps >= 0):
-            raise ImitationConfigError(f"start_noise_radps must be finite and >= 0 (0: exact starts), got {self.start_noise_radps}")
+        if not (math.isfinite(self.start_velocity_noise_radps) and self.start_velocity_noise_radps >= 0):
+            raise ImitationConfigError(f"start_velocity_noise_radps must be finite and >= 0 (0: exact starts), got {self.start_velocity_noise_radps}")
         require_choice(self.model, ModelChoice, "model")
         if self.video_width < 16 or self.video_height < 16:
             raise ImitationConfigError("video_width and video_height must be >= 16 pixels")

@@ -1,12 +1,12 @@
 """Evaluate a trained tracking policy: deterministic rollouts and the docs/DESIGN.md tracking metrics.
 
     python -m imitation.evaluate runs/NAME [--clip CLIP.npz] [--episodes N] [--random-start]
-                                 [--start-noise-radps S] [--model final|best|latest]
+                                 [--start-velocity-noise-radps S] [--model final|best|latest]
                                  [--video out.mp4] [--json out.json]
 
 Rolls the run's policy out on the run's clips, or on any clip or clip library given with --clip
 (retargeted on the fly; models/tracker is such a run), from frame 0, or from random frames with
---random-start, optionally with every hinge's starting velocity perturbed (--start-noise-radps: the
+--random-start, optionally with every hinge's starting velocity perturbed (--start-velocity-noise-radps: the
 episodes then differ, and --episodes N gives a success rate over N such starts rather than one
 draw), with the observation normalisation it was trained with, and reports per episode
 and on average: normalized return, normalized episode length, success rate, G-MPJPE (mm),
@@ -155,7 +155,7 @@ def evaluate(run_dir: Path, config: EvalConfig, files: tuple[Path, Path] | None 
     policy = load_policy(run_dir, config.model, files)
     run, clip_info, model_path, model, stats = policy.run, policy.clip_info, policy.model_path, policy.model, policy.stats
     clips_path = config.clip if config.clip is not None else run.require_clips()
-    env_config = policy.train_config.env.for_evaluation(random_start=config.random_start, start_velocity_noise_radps=config.start_noise_radps)
+    env_config = policy.train_config.env.for_evaluation(random_start=config.random_start, start_velocity_noise_radps=config.start_velocity_noise_radps)
     env = TrackingEnv(clip_path=clips_path, config=env_config)
     policy.require_fits(env)
     model.set_random_seed(config.seed)

@@ -1,11 +1,11 @@
 """Play a clip on the humanoid: the interactive MuJoCo viewer, or a video rendered offscreen.
 
     python -m sim.play clip.npz                      # viewer: space = pause, + / - = speed
-    python -m sim.play clip.npz --video out.mp4      # or out.gif; --fps, --width, --height, --frames
+    python -m sim.play clip.npz --video out.mp4      # or out.gif; --fps, --video-width, --video-height, --frames
 
 A clip without qpos is retargeted on the fly (sim.retarget, default settings). The reference
 joints are drawn as small spheres with thin bones: by default the IK targets the retargeter
-used (rebuilt from meta["retarget"]), at the humanoid, or shifted by --ref-offset.
+used (rebuilt from meta["retarget"]), at the humanoid, or shifted by --ref-offset-m.
 
 Offscreen rendering uses MUJOCO_GL=egl unless MUJOCO_GL is set; if EGL fails, the command line
 says so and reruns itself with MUJOCO_GL=osmesa (MuJoCo picks its GL backend when it is first
@@ -34,7 +34,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from cosmo.cli import cli_main
+from cosmo.cli import cli_main, deprecated_alias
 from cosmo.data.atomic import atomic_path
 from cosmo.data.clip import Clip, load_clip
 from cosmo.data.skeletons import CANONICAL_PARENTS
@@ -291,23 +291,30 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("clip", type=Path, help="clip file (.npz); retargeted on the fly if it has no qpos")
     p.add_argument("--video", type=Path, help="render offscreen to this .mp4 or .gif instead of opening the viewer")
     p.add_argument("--fps", type=float, help="video frame rate (default: the clip's; real-time playback)")
-    p.add_argument("--width", type=int, default=640, help="video width in pixels (even)")
-    p.add_argument("--height", type=int, default=480, help="video height in pixels (even)")
+    p.add_argument("--video-width", type=int, default=640, help="video width in pixels (even)")
+    p.add_argument("--video-height", type=int, default=480, help="video height in pixels (even)")
     p.add_argument("--frames", type=int, help="render at most this many video frames")
     p.add_argument("--camera", choices=("track", "follow"), default="track",
                    help="track: the model's side-view camera on the centre of mass; follow: orbit camera on the pelvis")  # fmt: skip
     p.add_argument("--ref", choices=("targets", "positions", "none"), default="targets",
                    help="reference joints drawn: the IK targets, the clip's raw positions, or none")
-    p.add_argument("--ref-offset", type=float, nargs=3, default=(0.0, 0.0, 0.0), metavar=("DX", "DY", "DZ"),
+    p.add_argument("--ref-offset-m", type=float, nargs=3, default=(0.0, 0.0, 0.0), metavar=("DX", "DY", "DZ"),
                    help="shift of the reference joints (m), e.g. 0.8 0 0 to draw them beside the humanoid")
+    for old, new in RENAMED_OPTIONS.items():
+        deprecated_alias(p, old, new)
     return p
+
+
+#: Options renamed for one name per concept across the commands (imitation.evaluate's --video-width)
+#: and a unit suffix; the old names still work, with a warning.
+RENAMED_OPTIONS = {"--width": "--video-width", "--height": "--video-height", "--ref-offset": "--ref-offset-m"}
 
 
 def _check_video_args(args: argparse.Namespace) -> None:
     if args.video.suffix.lower() not in VIDEO_SUFFIXES:
         raise RenderError(f"--video must end in one of {VIDEO_SUFFIXES}, got {args.video}")
-    if args.width < 16 or args.height < 16 or args.width % 2 or args.height % 2:
-        raise RenderError(f"--width and --height must be even and >= 16, got {args.width}x{args.height}")
+    if args.video_width < 16 or args.video_height < 16 or args.video_width % 2 or args.video_height % 2:
+        raise RenderError(f"--video-width and --video-height must be even and >= 16, got {args.video_width}x{args.video_height}")
     if args.frames is not None and args.frames < 1:
         raise RenderError(f"--frames must be >= 1, got {args.frames}")
     if args.fps is not None and not args.fps > 0:
@@ -323,12 +330,12 @@ def main(argv: list[str] | None = None) -> int:
     model = humanoid.load_model(scene=True)
     clip, ref = prepare(load_clip(args.clip), model, args.ref)
     if args.video is None:
-        view(model, clip, ref, args.ref_offset)
+        view(model, clip, ref, args.ref_offset_m)
         return 0
     fps = args.fps if args.fps is not None else clip.fps
     idx = frame_indices(clip.n_frames, clip.fps, fps, args.frames)
     try:
-        renderer = make_renderer(model, args.width, args.height)
+        renderer = make_renderer(model, args.video_width, args.video_height)
     except RenderError as exc:
         if _GL_FROM_USER or os.environ.get("MUJOCO_GL") != "egl":
             raise
@@ -338,13 +345,13 @@ def main(argv: list[str] | None = None) -> int:
         os.execve(sys.executable, [sys.executable, "-m", "sim.play", *argv], env)
     try:
         frames = render_frames(
-            model, clip.qpos[idx], None if ref is None else ref[idx], width=args.width, height=args.height,
-            camera=args.camera, ref_offset_m=args.ref_offset, renderer=renderer,
+            model, clip.qpos[idx], None if ref is None else ref[idx], width=args.video_width, height=args.video_height,
+            camera=args.camera, ref_offset_m=args.ref_offset_m, renderer=renderer,
         )  # fmt: skip
     finally:
         renderer.close()
     write_video(args.video, frames, fps)
-    print(f"wrote {args.video}: {len(frames)} frames at {fps:g} fps, {args.width}x{args.height}")
+    print(f"wrote {args.video}: {len(frames)} frames at {fps:g} fps, {args.video_width}x{args.video_height}")
     return 0
 
 

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
-from cosmo.dataclass_cli import to_dict
+from cosmo.dataclass_cli import renamed, to_dict
 
 
 def doc(text: str, **kw: Any) -> Any:
@@ -16,6 +16,11 @@ def doc(text: str, **kw: Any) -> Any:
     return field(metadata={"help": text}, **kw)
 
 
+#: One name per concept with imitation.train (issue 49): the old names still work and warn.
+RENAMED_FIELDS = {"threads": "torch_threads", "progress": "progress_bar"}
+
+
+@renamed(**RENAMED_FIELDS)
 @dataclass(frozen=True)
 class TrainConfig:
     """Settings shared by every COSMO training run."""
@@ -32,15 +37,15 @@ class TrainConfig:
     seed: int = doc("seed of initialisation and batch order", default=0)
     resume: bool = doc("continue from out/checkpoint.pt if it exists", default=False)
     max_steps: int = doc("stop after this many optimisation steps (0 = no cap; for smoke tests)", default=0)
-    threads: int = doc("torch CPU threads (0 = torch's default)", default=0)
+    torch_threads: int = doc("torch CPU threads (0 = torch's default)", default=0)
     train_split: Literal["train", "all"] = doc("clips that train the model: 'train' (D_T) or 'all' (D_T and D_R)", default="train")
     data_fraction: float = doc("fraction of the training clips used (chosen by seed)", default=1.0)
-    progress: bool = doc("show progress bars", default=True)
+    progress_bar: bool = doc("show progress bars", default=True)
     val_every: int = doc("validate after every this many epochs (and after the first and the last; the epochs between log NaN)", default=1)
 
 
 #: TrainConfig fields that say where a run is written and how it reports, not what it trains.
-RUN_PLACE_FIELDS = ("out", "resume", "progress")
+RUN_PLACE_FIELDS = ("out", "resume", "progress_bar")
 
 
 def to_json(*configs: Any) -> str:

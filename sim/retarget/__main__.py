@@ -14,7 +14,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from cosmo.cli import cli_main
+from cosmo.cli import cli_main, deprecated_alias
 from cosmo.data.clip import load_clip, save_clip
 from cosmo.dataclass_cli import add_arguments, from_namespace
 from sim.retarget.config import RetargetConfig
@@ -27,7 +27,8 @@ def _parser() -> argparse.ArgumentParser:
                                 formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     p.add_argument("clip", type=Path, help="input clip file (.npz)")
     p.add_argument("--out", type=Path, required=True, help="output clip file (.npz), may be the input")
-    p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
+    p.add_argument("--progress-bar", action=argparse.BooleanOptionalAction, default=True, help="show a progress bar")
+    deprecated_alias(p, "--quiet", "--no-progress-bar")  # one name with the other commands (issue 49)
     add_arguments(p, RetargetConfig, group=False)
     return p
 
@@ -44,16 +45,15 @@ def main(argv: list[str] | None = None) -> int:
     if args.out.suffix != ".npz":
         raise RetargetError(f"--out must be a .npz clip file, got {args.out}")
     clip = load_clip(args.clip)
-    with tqdm(total=clip.n_frames, unit="frame", desc=f"retarget {args.clip.name}", disable=args.quiet) as bar:
+    with tqdm(total=clip.n_frames, unit="frame", desc=f"retarget {args.clip.name}", disable=not args.progress_bar) as bar:
         result = retarget_clip(clip, config, progress=bar.update)
     save_clip(args.out, result.clip)
-    if not args.quiet:
-        info = result.clip.meta["retarget"]
-        print(
-            f"wrote {args.out}: {clip.n_frames} frames, scale {info['targets']['scale']:.3f}, "
-            f"IK residual {info['residual_mean_mm']:.1f} mm mean / {info['residual_max_mm']:.1f} mm max, "
-            f"{info['iterations_mean']:.1f} IK iterations per frame, {clip.n_frames / info['seconds']:.0f} frames/s"
-        )
+    info = result.clip.meta["retarget"]
+    print(
+        f"wrote {args.out}: {clip.n_frames} frames, scale {info['targets']['scale']:.3f}, "
+        f"IK residual {info['residual_mean_mm']:.1f} mm mean / {info['residual_max_mm']:.1f} mm max, "
+        f"{info['iterations_mean']:.1f} IK iterations per frame, {clip.n_frames / info['seconds']:.0f} frames/s"
+    )
     return 0
 
 

@@ -1,4 +1,4 @@
-"""Perturbed starts (EnvConfig.start_velocity_noise_radps; imitation.evaluate --start-noise-radps) on a real walk."""
+"""Perturbed starts (EnvConfig.start_velocity_noise_radps; imitation.evaluate --start-velocity-noise-radps) on a real walk."""
 
 from __future__ import annotations
 
@@ -51,15 +51,15 @@ def test_evaluations_start_exactly_unless_asked() -> None:
 def test_bad_noise_is_refused_by_name(bad: float) -> None:
     with pytest.raises(ImitationConfigError, match="start_velocity_noise_radps must be finite and >= 0"):
         EnvConfig(start_velocity_noise_radps=bad)
-    with pytest.raises(ImitationConfigError, match="start_noise_radps must be finite and >= 0"):
-        EvalConfig(start_noise_radps=bad)
+    with pytest.raises(ImitationConfigError, match="start_velocity_noise_radps must be finite and >= 0"):
+        EvalConfig(start_velocity_noise_radps=bad)
 
 
 def test_perturbed_episodes_of_the_shipped_tracker_differ_and_exact_ones_do_not(walk_clip_path: Path) -> None:
     exact = evaluate(TRACKER, EvalConfig(clip=walk_clip_path, episodes=2))["episodes"]
     assert exact[0]["normalized_return"] == exact[1]["normalized_return"]
-    noisy = evaluate(TRACKER, EvalConfig(clip=walk_clip_path, episodes=2, start_noise_radps=0.02))["episodes"]
+    noisy = evaluate(TRACKER, EvalConfig(clip=walk_clip_path, episodes=2, start_velocity_noise_radps=0.02))["episodes"]
     assert noisy[0]["normalized_return"] != noisy[1]["normalized_return"]
     assert all(e["start_frame"] == 0 for e in noisy)
-    again = evaluate(TRACKER, EvalConfig(clip=walk_clip_path, episodes=2, start_noise_radps=0.02))["episodes"]
+    again = evaluate(TRACKER, EvalConfig(clip=walk_clip_path, episodes=2, start_velocity_noise_radps=0.02))["episodes"]
     assert [e["normalized_return"] for e in again] == [e["normalized_return"] for e in noisy]  # seeded

@@ -43,7 +43,7 @@ def test_classical_fills(two_poses):
 def test_parametric_rivals_train_on_real_windows(small_dataset_path, build):
     torch.manual_seed(0)
     ds = load_dataset(small_dataset_path)
-    task, rc = build(ds, TrainConfig(stride=20, lr=1e-3, train_split="all", progress=False), RecurrentTrainConfig())
+    task, rc = build(ds, TrainConfig(stride=20, lr=1e-3, train_split="all", progress_bar=False), RecurrentTrainConfig())
     assert task.n_train > 50
     rng = np.random.default_rng(0)
     idx = np.arange(16)
@@ -70,7 +70,7 @@ def test_parametric_rivals_train_on_real_windows(small_dataset_path, build):
 def test_parametric_rivals_generate_deterministically(small_dataset_path, tmp_path, kind):
     out = tmp_path / kind
     assert train_main([kind, "--data", str(small_dataset_path), "--out", str(out), "--epochs", "1", "--max-steps", "2",
-                       "--stride", "40", "--no-progress", "--train-split", "all"]) == 0  # fmt: skip
+                       "--stride", "40", "--no-progress-bar", "--train-split", "all"]) == 0  # fmt: skip
     model = RecurrentModel.load(out / "model.pt", kind)
     ds = load_dataset(small_dataset_path)
     ctx = ds.clip_positions(0)[:5].astype(np.float64)
@@ -91,7 +91,7 @@ def test_transition_baselines_train_with_cosmos_settings(small_dataset_path, tmp
 
     for kind, off in BASELINE_SWITCHES.items():
         out = tmp_path / kind
-        train = TrainConfig(data=small_dataset_path, out=out, epochs=1, max_steps=2, stride=40, progress=False)
+        train = TrainConfig(data=small_dataset_path, out=out, epochs=1, max_steps=2, stride=40, progress_bar=False)
         train_network(TrainRun("global", train, baseline_options(kind)))
         net = TransitionNet.load(out / "model.pt", kinds=(kind,))
         assert net.net.cfg.use_goal == ("use_goal" not in off)

@@ -113,7 +113,7 @@ def test_transitions_meet_the_goal(two_seeds):
 def test_route_mode_over_1500_frames(bandai_dataset_path, models_dir, tmp_path):
     out = tmp_path / "r.npz"
     assert main(["--data", str(bandai_dataset_path), "--models", str(models_dir), "--start", START,
-                 "--route", "R", "--route-height", "16", "--out", str(out)]) == 0  # fmt: skip
+                 "--route", "R", "--route-height-m", "16", "--out", str(out)]) == 0  # fmt: skip
     clip = load_clip(out)
     assert clip.n_frames > 1500
     # the root path follows the route: the character passes every waypoint within 2 m, and within 0.6 m
@@ -136,7 +136,7 @@ def test_route_mode_over_1500_frames(bandai_dataset_path, models_dir, tmp_path):
         (["--start", "dataset-2_walk_normal_999:10"], "no clip named 'dataset-2_walk_normal_999'"),
         (["--start", "dataset-2_walk_normal_004:2"], "out of range for a start state"),
         (["--end", "dataset-2_walk_active_004:100000"], "out of range for an end state"),
-        (["--end-offset", "400,0"], "cannot be covered"),
+        (["--end-offset-m", "400,0"], "cannot be covered"),
         (["--start", "nocolon"], "a state is CLIP:FRAME"),
         (["--variant", "paper", "--no-cleanup", "feet"], "--no-cleanup needs --variant improved"),
         # beyond the longest gap the network was trained on (40): 45-frame fills perform 6 % of their
@@ -247,7 +247,7 @@ def test_the_style_change_is_low_passed_not_dropped() -> None:
 
 
 def test_retrieval_by_heading_places_references_facing_along_the_path(bandai_dataset_path, models_dir):
-    """--heading-tolerance: every reference starts and ends facing within the tolerance of the
+    """--heading-tolerance-deg: every reference starts and ends facing within the tolerance of the
     (straight) path; by length alone some do not (the bank holds turns)."""
     from cosmo.cleanup.trunk import hip_heading
     from cosmo.generate import GenerateConfig, generate
@@ -257,7 +257,7 @@ def test_retrieval_by_heading_places_references_facing_along_the_path(bandai_dat
         mismatch = []
         for seed in range(4):
             clip = generate(GenerateConfig(start=START, end=END, data=bandai_dataset_path, models=models_dir, seed=seed,
-                                           heading_tolerance=tol, no_cleanup=("warp",)))  # fmt: skip
+                                           heading_tolerance_deg=tol, no_cleanup=("warp",)))  # fmt: skip
             assert clip.meta["config"]["heading_tolerance_deg"] == tol
             p = clip.positions.astype(np.float64)
             path = np.arctan2(*(p[-1, 0, :2] - p[0, 0, :2])[::-1])

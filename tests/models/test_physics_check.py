@@ -97,8 +97,8 @@ def test_bad_check_options_are_errors(config: GenerateConfig) -> None:
         generate(replace(config, physics_check=Path("models/tracker"), backtracks=-1))
     with pytest.raises(ValueError, match="--check-perturbed must be >= 0"):
         generate(replace(config, physics_check=Path("models/tracker"), check_perturbed=-1))
-    with pytest.raises(ValueError, match="--check-noise-radps must be > 0"):
-        generate(replace(config, physics_check=Path("models/tracker"), check_perturbed=2, check_noise_radps=0.0))
+    with pytest.raises(ValueError, match="--check-start-velocity-noise-radps must be > 0"):
+        generate(replace(config, physics_check=Path("models/tracker"), check_perturbed=2, check_start_velocity_noise_radps=0.0))
 
 
 def test_drawing_a_later_reference_again_leaves_an_accepted_one_where_it_was(monkeypatch, config: GenerateConfig) -> None:

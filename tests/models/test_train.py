@@ -12,7 +12,7 @@ from cosmo.train import main
 
 
 def run(network, data, out, *extra):
-    return main([network, "--data", str(data), "--out", str(out), "--no-progress", "--threads", "1", *extra])
+    return main([network, "--data", str(data), "--out", str(out), "--no-progress-bar", "--torch-threads", "1", *extra])
 
 
 def test_local_training_smoke_and_resume(small_dataset_path, tmp_path):
@@ -71,7 +71,7 @@ def test_a_few_steps_reduce_the_loss(small_dataset_path, tmp_path):
     ds = load_dataset(small_dataset_path)
     torch.manual_seed(0)
     for build, arch in ((local_task, LocalTrainConfig()), (transition_task, TransitionTrainConfig(gap_min=40))):
-        task, _ = build(ds, TrainConfig(stride=20, progress=False), arch)
+        task, _ = build(ds, TrainConfig(stride=20, progress_bar=False), arch)
         opt = torch.optim.Adam(task.model.parameters(), lr=1e-3)
         rng = np.random.default_rng(0)
         idx = np.arange(min(16, task.n_train))
@@ -136,7 +136,7 @@ def test_training_is_a_function_over_a_typed_config(small_dataset_path, tmp_path
     from cosmo.training.local_task import LocalTrainConfig
     from cosmo.training.transition_task import TransitionTrainConfig
 
-    train = TrainConfig(data=small_dataset_path, out=tmp_path / "f", epochs=1, max_steps=2, stride=40, progress=False, threads=1)
+    train = TrainConfig(data=small_dataset_path, out=tmp_path / "f", epochs=1, max_steps=2, stride=40, progress_bar=False, torch_threads=1)
     run = TrainRun("global", train, TransitionTrainConfig(model=TransitionConfig(bidirectional=False), kind="baseline2"))
     last = train_network(run)
     assert last["step"] == 2 and TransitionNet.load(tmp_path / "f" / "model.pt", kinds=("baseline2",)).net.cfg.bidirectional is False
@@ -144,7 +144,7 @@ def test_training_is_a_function_over_a_typed_config(small_dataset_path, tmp_path
     assert all(recorded[k] == v for k, v in settings(run).items())  # config.json records every setting
     assert "model" not in recorded and recorded["bidirectional"] is False  # the model config's fields, flat
     # where a run goes and how it reports are not settings
-    moved = dataclasses.replace(run, train=dataclasses.replace(train, out=tmp_path / "g", progress=True, resume=True))
+    moved = dataclasses.replace(run, train=dataclasses.replace(train, out=tmp_path / "g", progress_bar=True, resume=True))
     assert settings(moved) == settings(run) and "out" not in settings(run)
     with pytest.raises(ValueError, match="the local network takes LocalTrainConfig options"):
         TrainRun("local", train, TransitionTrainConfig())
@@ -160,7 +160,7 @@ def test_the_same_run_twice_in_one_process_trains_the_same_weights(small_dataset
     weights = []
     for k in range(2):
         torch.manual_seed(100 + k)  # whatever the process did before
-        train = TrainConfig(data=small_dataset_path, out=tmp_path / f"r{k}", epochs=1, max_steps=2, stride=40, progress=False, threads=1)
+        train = TrainConfig(data=small_dataset_path, out=tmp_path / f"r{k}", epochs=1, max_steps=2, stride=40, progress_bar=False, torch_threads=1)
         train_network(TrainRun("global", train, TransitionTrainConfig()))
         weights.append(load_checkpoint(tmp_path / f"r{k}" / "model.pt", ("global",))["state_dict"])
     assert weights[0].keys() == weights[1].keys()

@@ -307,7 +307,7 @@ def walk_file(walk, tmp_path_factory) -> Path:
 
 def test_cli_writes_the_retargeted_clip(walk_file, tmp_path, capsys) -> None:
     out = tmp_path / "walk_qpos.npz"
-    assert retarget_main([str(walk_file), "--out", str(out), "--max-iters", "15", "--quiet"]) == 0
+    assert retarget_main([str(walk_file), "--out", str(out), "--max-iters", "15", "--no-progress-bar"]) == 0
     clip = load_clip(out)
     assert clip.qpos is not None and clip.meta["retarget"]["config"]["max_iters"] == 15
     assert list(tmp_path.iterdir()) == [out]  # no temp file left beside it
@@ -335,7 +335,7 @@ def _write_raw(path: Path, **changes) -> Path:
 def test_cli_bad_input_is_a_clear_error_and_no_output(tmp_path, capsys, changes, needle) -> None:
     bad = _write_raw(tmp_path / "bad.npz", **changes)
     out = tmp_path / "out.npz"
-    assert retarget_main([str(bad), "--out", str(out), "--quiet"]) == 2
+    assert retarget_main([str(bad), "--out", str(out), "--no-progress-bar"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("error: ") and needle in err
     assert not out.exists()
