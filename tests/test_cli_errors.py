@@ -4,7 +4,6 @@
 from __future__ import annotations
 
 import importlib
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -42,8 +41,7 @@ def _main_module(name: str):
 
 
 def _run(module: str, args: list[str]) -> subprocess.CompletedProcess:
-    env = dict(os.environ, MUJOCO_GL=os.environ.get("MUJOCO_GL", "egl"))
-    return subprocess.run([sys.executable, "-m", module, *args], cwd=ROOT, env=env, capture_output=True, text=True, timeout=120)
+    return subprocess.run([sys.executable, "-m", module, *args], cwd=ROOT, capture_output=True, text=True, timeout=120)
 
 
 def test_every_entry_point_is_listed_and_wrapped() -> None:
@@ -69,9 +67,10 @@ def test_missing_input_exits_2_naming_it(tmp_path, module) -> None:
     assert proc.stderr.startswith("error: ") and "no_such_input.npz" in proc.stderr
 
 
-def test_bad_option_value_exits_2() -> None:
-    proc = _run("cosmo.generate", ["--start", "x:0", "--out", "o.npz", "--backtracks", "-1", "--data", "nope.npz", "--method", "bogus"])
-    assert proc.returncode == 2 and "--method" in proc.stderr and "Traceback" not in proc.stderr
+def test_a_setting_out_of_range_exits_2_naming_it(tmp_path) -> None:
+    proc = _run("sim.retarget", [str(tmp_path / "clip.npz"), "--out", str(tmp_path / "out.npz"), "--limit-gain", "5"])
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert proc.stderr == "error: config limit_gain must be in (0, 1], got 5.0\n"
 
 
 def _write_garbage(path: Path) -> Path:
