@@ -7,9 +7,9 @@
 
 CLIP is a clip of the dataset (its source file's stem) or a clip .npz file;
 FRAME its frame. The start stays where it is in its clip; the end is placed
---end-offset X,Y metres from it (in the start's ground frame: x forward, y left;
+--end-offset-m X Y metres from it (in the start's ground frame: x forward, y left;
 default: straight ahead at the distance the references naturally cover) and
-turned --end-heading degrees. The references come from the held-out bank D_R.
+turned --end-heading-deg degrees. The references come from the held-out bank D_R.
 The output is a clip file (docs/DESIGN.md) with method 'cosmo' and the references,
 seeds and settings in its meta.
 """
@@ -20,7 +20,7 @@ import argparse
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Literal, Protocol, get_args
 
@@ -29,12 +29,14 @@ import numpy as np
 from cosmo.cleanup import CleanupConfig, clean_up
 from cosmo.cleanup.foot_lock import FootLockStatistics
 from cosmo.cleanup.pipeline import state_context
+from cosmo.cli import cli_main
 from cosmo.compose import COPY_PASTE, ComposeConfig, Path2D, ReferenceCheck, State, compose, goal_reach, natural_distance, refs_for_length
 from cosmo.data.clip import Clip, load_clip, save_clip
 from cosmo.data.contacts import foot_contacts
 from cosmo.data.dataset import MotionDataset, load_dataset
-from cosmo.data.errors import DatasetError, MotionDataError
-from cosmo.dataclass_cli import add_arguments, from_namespace
+from cosmo.data.errors import DatasetError
+from cosmo.dataclass_cli import COMMA_LIST, add_arguments, from_namespace, renamed
+from cosmo.errors import ConfigError
 from cosmo.methods import LOCAL, METHODS, MethodName, Variant, method
 from cosmo.models.baselines.classical import ClassicalFill
 from cosmo.models.baselines.loaded import RecurrentModel
@@ -77,7 +79,7 @@ def resolve_variant(name: str, variant: str | None) -> str:
     if variant is None:
         return method(name).default_variant
     if variant not in VARIANTS:
-        raise ValueError(f"variant must be one of {VARIANTS}, got {variant!r}")
+        raise ConfigError(f"variant must be one of {VARIANTS}, got {variant!r}")
     return variant
 
 
@@ -86,12 +88,12 @@ def cleanup_config(variant: str, switched_off: list[str], foot_min_swing_s: floa
     (with CleanupConfig.min_swing_s = `foot_min_swing_s` when given)."""
     unknown = sorted(set(switched_off) - set(CLEANUP_PARTS))
     if unknown:
-        raise ValueError(f"unknown clean-up part(s) {unknown}; valid: {list(CLEANUP_PARTS)}")
+        raise ConfigError(f"unknown clean-up part(s) {unknown}; valid: {list(CLEANUP_PARTS)}")
     if variant == "paper":
         if switched_off:
-            raise ValueError("--no-cleanup needs --variant improved (the paper variant has no clean-up)")
+            raise ConfigError("--no-cleanup needs --variant improved (the paper variant has no clean-up)")
         if foot_min_swing_s is not None:
-            raise ValueError("--foot-min-swing-s needs --variant improved (the paper variant has no clean-up)")
+            raise ConfigError("--foot-min-swing-s needs --variant improved (the paper variant has no clean-up)")
         return CleanupConfig.off()
     swing = {} if foot_min_swing_s is None else {"min_swing_s": foot_min_swing_s}
     return CleanupConfig(**{part: False for part in switched_off}, **swing)
@@ -159,6 +161,13 @@ def style_window(ds: MotionDataset, spec: str, window: int) -> tuple[np.ndarray,
     return to_window_frame(pos[None, s : s + window])[0], contacts[s : s + window]
 
 
+#: Fields renamed for a unit suffix or one name per concept across the commands (issue 49); the old
+#: names (options, keys, keywords, attributes) still work and warn (cosmo.dataclass_cli.renamed).
+RENAMED_FIELDS = {"tolerance": "tolerance_m", "jitter": "jitter_m", "end_offset": "end_offset_m", "end_heading": "end_heading_deg",
+                  "route_height": "route_height_m", "heading_tolerance": "heading_tolerance_deg"}  # fmt: skip
+
+
+@renamed(**RENAMED_FIELDS)
 @dataclass(frozen=True)
 class GenerateConfig:
     """What `generate` composes (each field is a `python -m cosmo.generate` option)."""
@@ -194,14 +203,14 @@ class GenerateConfig:
     """Frames per transition when length is not given. A transition network fills gaps up to the longest it was
     trained on (40 frames for the shipped weights); a longer one is an error (45-frame fills performed 6 % of their
     starts in physics against 36 % at 30: experiments/results/transition_length.md)."""
-    end_offset: str | None = None
-    """X,Y metres of the end from the start, in the start's ground frame (default: straight ahead at the distance
+    end_offset_m: str | None = field(default=None, metadata={COMMA_LIST: True})
+    """X Y (or X,Y) metres of the end from the start, in the start's ground frame (default: straight ahead at the distance
     the references naturally cover)."""
-    end_heading: float = 0.0
+    end_heading_deg: float = 0.0
     """End heading, degrees from the start's."""
     route: str | None = None
     """Waypoints JSON file or a letter (R, S, O, L) drawn as the route."""
-    route_height: float = 12.0
+    route_height_m: float = 12.0
     """Height of a letter route, metres."""
     style_from: str | None = None
     """Give every reference the style of this CLIP (name or .npz)."""
@@ -210,9 +219,9 @@ class GenerateConfig:
     style_donors: StyleDonors = "any"
     """With --style bank, which windows give the references their styles (ComposeConfig.style_donors): 'any'
     valid window of the bank (the paper), or 'same-content': a window of the reference's own content."""
-    tolerance: float = 0.3
+    tolerance_m: float = 0.3
     """sigma_t: reference translation tolerance, metres."""
-    jitter: float = 0.3
+    jitter_m: float = 0.3
     """Sideways placement jitter of references, metres."""
     jitter_path: JitterPath = "offset"
     """How the jitter places the references (ComposeConfig.jitter_path): 'offset', each shifted sideways by its own
@@ -220,14 +229,14 @@ class GenerateConfig:
     through the draws and each reference placed on the curve. The bent path cut the transitions'
     sideways speed but not the tracker's falls there (experiments/results/jitter_path.md: 29 % of transition starts
     performed against 36 %, 28 % with no jitter at all), so it is an option."""
-    heading_tolerance: float | None = None
+    heading_tolerance_deg: float | None = None
     """Retrieve references by heading as well as length: only windows whose start and end headings, placed on
     their span, are within this many degrees of the path (ComposeConfig.heading_tolerance_deg). Default: by
     length alone. At 20 deg it removed the 50-90 deg turns that turning references left their transitions on the
     demo's straight path, but the shipped tracker fell as early as before, so it is not the default."""
-    content: str | None = None
-    """Retrieve references (and 'bank' style donors) of these contents only, comma-separated (e.g.
-    walk,walk-turn-left,walk-turn-right); default: any content that covers the distance (the paper), runs for a
+    content: str | None = field(default=None, metadata={COMMA_LIST: True})
+    """Retrieve references (and 'bank' style donors) of these contents only: several, or comma-separated (e.g.
+    walk walk-turn-left walk-turn-right); default: any content that covers the distance (the paper), runs for a
     walk included."""
     phase_match: int | None = None
     """Retrieve references by gait phase too: each among this many windows whose first frames best match where the
@@ -257,24 +266,24 @@ def total_length(args: GenerateConfig, refs: int, window: int) -> int:
 
 
 def end_ahead(args: GenerateConfig, bank: ReferenceBank, s0: Frame2D, refs: int) -> Frame2D:
-    """Where s_L goes: --end-offset X,Y from s_0 (its frame), else straight ahead at the distance
-    `refs` references and their transitions naturally cover; turned by --end-heading."""
-    if args.end_offset:
+    """Where s_L goes: --end-offset-m X Y from s_0 (its frame), else straight ahead at the distance
+    `refs` references and their transitions naturally cover; turned by --end-heading-deg."""
+    if args.end_offset_m:
         try:
-            dx, dy = (float(v) for v in args.end_offset.split(","))
+            dx, dy = (float(v) for v in args.end_offset_m.split(","))
         except ValueError as exc:
-            raise DatasetError(f"--end-offset must be X,Y in metres, got {args.end_offset!r}") from exc
+            raise DatasetError(f"--end-offset-m must be X Y (or X,Y) in metres, got {args.end_offset_m!r}") from exc
     else:
         gap_frames = total_length(args, refs, bank.window) - 2 - refs * bank.window
         dx, dy = natural_distance(bank, refs, gap_frames), 0.0
     end_xy = s0.to_world(np.array([dx, dy, 0.0]))[:2]
-    return Frame2D(end_xy, s0.yaw + np.radians(args.end_heading))
+    return Frame2D(end_xy, s0.yaw + np.radians(args.end_heading_deg))
 
 
 def resolve_phase_match(given: int | None, improved: bool) -> int | None:
     """ComposeConfig.phase_match from --phase-match: the variant's default when not given, None for 0."""
     if given is not None and given < 0:
-        raise ValueError(f"--phase-match must be >= 0 (0: by length alone), got {given}")
+        raise ConfigError(f"--phase-match must be >= 0 (0: by length alone), got {given}")
     value = given if given is not None else (IMPROVED_PHASE_MATCH if improved else 0)
     return value or None
 
@@ -306,9 +315,9 @@ def generate(config: GenerateConfig, check_factory: CheckFactory | None = None) 
     ds = load_dataset(args.data)
     if method(args.method).kind == "parametric":
         if args.content is not None:
-            raise ValueError(f"--content chooses the references retrieved; the {args.method} retrieves none")
+            raise ConfigError(f"--content chooses the references retrieved; the {args.method} retrieves none")
         if check_factory is not None:
-            raise ValueError(f"a physics check draws references again; the {args.method} retrieves none")
+            raise ConfigError(f"a physics check draws references again; the {args.method} retrieves none")
         return run_parametric(args, ds, t0)
     local, transition = load_method(args.models, args.method)
     bank = ReferenceBank.build(ds, "ref", window=120 if local is None else local.net.cfg.window)
@@ -318,24 +327,24 @@ def generate(config: GenerateConfig, check_factory: CheckFactory | None = None) 
     end = parse_state(ds, args.end if args.end else f"{args.start.rpartition(':')[0]}:0", is_start=False)
     s0 = frame_at(start.context_w, -1)
     if args.route:
-        route_local = load_route(args.route, args.route_height)
+        route_local = load_route(args.route, args.route_height_m)
         path_w = s0.to_world(np.concatenate([route_local, np.zeros((len(route_local), 1))], axis=1))[:, :2]
         path = Path2D(path_w)
         refs = args.refs or refs_for_length(path.length, bank, args.transition)
         d = path.direction(path.length)
-        end_frame = Frame2D(path.points[-1], float(np.arctan2(d[1], d[0]) + np.radians(args.end_heading)))
+        end_frame = Frame2D(path.points[-1], float(np.arctan2(d[1], d[0]) + np.radians(args.end_heading_deg)))
     else:
         refs = args.refs or 3
         end_frame = end_ahead(args, bank, s0, refs)
         path = Path2D(np.stack([s0.origin_xy, end_frame.origin_xy]))
     length = total_length(args, refs, bank.window)
     improved = resolve_variant(args.method, args.variant) == "improved"
-    cfg = ComposeConfig(refs=refs, length=length, tolerance_m=args.tolerance, lateral_jitter_m=args.jitter, style=args.style,
+    cfg = ComposeConfig(refs=refs, length=length, tolerance_m=args.tolerance_m, lateral_jitter_m=args.jitter_m, style=args.style,
                         style_transfer="residual" if improved else "decode",
                         style_change_sigma_frames=IMPROVED_STYLE_CHANGE_SIGMA_FRAMES if improved else 0.0,
                         style_keeps_path=improved,
                         jitter_path=args.jitter_path, style_donors=args.style_donors,
-                        heading_tolerance_deg=args.heading_tolerance, phase_match=resolve_phase_match(args.phase_match, improved))  # fmt: skip
+                        heading_tolerance_deg=args.heading_tolerance_deg, phase_match=resolve_phase_match(args.phase_match, improved))  # fmt: skip
     sw = style_window(ds, args.style_from, bank.window) if args.style_from and local is not None else None
     check = None if check_factory is None else check_factory(args, start)
     result = compose(start, end.placed(end_frame), path, bank, local, transition, cfg, args.seed, sw, check)
@@ -386,18 +395,15 @@ def run_parametric(args: GenerateConfig, ds: MotionDataset, t0: float) -> Clip:
     return Clip(positions.astype(np.float32), 30.0, args.method, meta, contacts=foot_contacts(positions, 30.0))
 
 
+@cli_main
 def main(argv: list[str] | None = None) -> int:
     p = parser()
     ns = p.parse_args(argv)
     if "start" not in vars(ns):
         p.error("--start CLIP:FRAME is required")
-    try:
-        config = from_namespace(GenerateConfig, ns, "cosmo.generate", ValueError)
-        clip = generate(config)
-        save_clip(ns.out, clip)
-    except (MotionDataError, FileNotFoundError, ValueError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    config = from_namespace(GenerateConfig, ns, "cosmo.generate")
+    clip = generate(config)
+    save_clip(ns.out, clip)
     print(summary(ns.out, clip))
     return 0
 

@@ -29,7 +29,9 @@ import sys
 import time
 from pathlib import Path
 
+from cosmo.cli import cli_main
 from cosmo.data.atomic import atomic_path
+from cosmo.errors import ConfigError
 from cosmo.train import train_network
 from cosmo.training.rivals import SHIP, SHIPPED_RIVALS, RivalBudget, rival_run
 
@@ -102,14 +104,15 @@ def parser() -> argparse.ArgumentParser:
     return ap
 
 
+@cli_main
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     names = [n for n in args.methods.split(",") if n]
     unknown = sorted(set(names) - set(SHIPPED_RIVALS))
     if not names or unknown:
-        raise SystemExit(f"--methods: unknown or no rival(s) {unknown}; the rivals are {list(SHIPPED_RIVALS)}")
+        raise ConfigError(f"--methods: unknown or no rival(s) {unknown}; the rivals are {list(SHIPPED_RIVALS)}")
     if not (args.models / "global" / "config.json").is_file():
-        raise SystemExit(f"--models {args.models}: no global/config.json (Baseline1-3 copy the shipped COSMO global model's settings)")
+        raise FileNotFoundError(f"--models {args.models}: no global/config.json (Baseline1-3 copy the shipped COSMO global model's settings)")
     ensure_dataset(args.data, args.mocap)
     for name in names:
         ship_rival(name, args.data, args.models, retrain=args.retrain)

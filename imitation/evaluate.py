@@ -1,12 +1,12 @@
 """Evaluate a trained tracking policy: deterministic rollouts and the docs/DESIGN.md tracking metrics.
 
     python -m imitation.evaluate runs/NAME [--clip CLIP.npz] [--episodes N] [--random-start]
-                                 [--start-noise-radps S] [--model final|best|latest]
+                                 [--start-velocity-noise-radps S] [--model final|best|latest]
                                  [--video out.mp4] [--json out.json]
 
 Rolls the run's policy out on the run's clips, or on any clip or clip library given with --clip
 (retargeted on the fly; models/tracker is such a run), from frame 0, or from random frames with
---random-start, optionally with every hinge's starting velocity perturbed (--start-noise-radps: the
+--random-start, optionally with every hinge's starting velocity perturbed (--start-velocity-noise-radps: the
 episodes then differ, and --episodes N gives a success rate over N such starts rather than one
 draw), with the observation normalisation it was trained with, and reports per episode
 and on average: normalized return, normalized episode length, success rate, G-MPJPE (mm),
@@ -36,17 +36,16 @@ import numpy as np
 from stable_baselines3 import PPO
 from stable_baselines3.common.vec_env import VecNormalize
 
+from cosmo.cli import cli_main
 from cosmo.data.atomic import atomic_path
 from cosmo.data.clip import Clip, save_clip
-from cosmo.data.errors import ClipFormatError
 from cosmo.dataclass_cli import add_arguments, from_dict, given_options, to_dict
 from imitation.config import EvalConfig, ModelChoice, TrainConfig
 from imitation.env import TrackingEnv
-from imitation.errors import ImitationConfigError, ImitationError, RunFolderError
+from imitation.errors import ImitationConfigError, RunFolderError
 from imitation.reward import TERM_NAMES
 from imitation.run_folder import RunFolder, read_run_config
 from sim.metrics.limits import joint_limit_use
-from sim.play import RenderError
 
 METRIC_KEYS = ("normalized_return", "normalized_length", "g_mpjpe_mm", "accel_error_mm_per_frame2", "joint_limit_fraction",
                "action_bound_fraction")
@@ -156,7 +155,7 @@ def evaluate(run_dir: Path, config: EvalConfig, files: tuple[Path, Path] | None 
     policy = load_policy(run_dir, config.model, files)
     run, clip_info, model_path, model, stats = policy.run, policy.clip_info, policy.model_path, policy.model, policy.stats
     clips_path = config.clip if config.clip is not None else run.require_clips()
-    env_config = policy.train_config.env.for_evaluation(random_start=config.random_start, start_velocity_noise_radps=config.start_noise_radps)
+    env_config = policy.train_config.env.for_evaluation(random_start=config.random_start, start_velocity_noise_radps=config.start_velocity_noise_radps)
     env = TrackingEnv(clip_path=clips_path, config=env_config)
     policy.require_fits(env)
     model.set_random_seed(config.seed)
@@ -214,6 +213,7 @@ def format_summary(result: dict) -> str:
     )
 
 
+@cli_main
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="python -m imitation.evaluate", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -223,11 +223,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     given = given_options(args)
     run_dir = given.pop("run")
-    try:
-        result = evaluate(run_dir, from_dict(EvalConfig, given, "evaluate", ImitationConfigError))
-    except (ImitationError, ClipFormatError, FileNotFoundError, RenderError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    result = evaluate(run_dir, from_dict(EvalConfig, given, "evaluate", ImitationConfigError))
     print(format_summary(result))
     if "video" in result:
         print(f"  video              {result['video']}")

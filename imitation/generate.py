@@ -23,10 +23,11 @@ from pathlib import Path
 
 import numpy as np
 
+from cosmo.cli import cli_main
 from cosmo.compose import Composition, State
 from cosmo.data.clip import Clip, save_clip
-from cosmo.data.errors import MotionDataError
 from cosmo.dataclass_cli import add_arguments, from_namespace
+from cosmo.errors import ConfigError
 from cosmo.generate import GenerateConfig, finish, generate, summary
 from cosmo.generate import parser as generate_parser
 from cosmo.methods import method
@@ -54,13 +55,13 @@ class CheckConfig:
 
     def __post_init__(self) -> None:
         if self.candidates < 1:
-            raise ValueError(f"--candidates must be >= 1, got {self.candidates}")
+            raise ConfigError(f"--candidates must be >= 1, got {self.candidates}")
         if self.backtracks < 0:
-            raise ValueError(f"--backtracks must be >= 0, got {self.backtracks}")
+            raise ConfigError(f"--backtracks must be >= 0, got {self.backtracks}")
         if self.perturbed_rollouts < 0:
-            raise ValueError(f"--perturbed-rollouts must be >= 0, got {self.perturbed_rollouts}")
+            raise ConfigError(f"--perturbed-rollouts must be >= 0, got {self.perturbed_rollouts}")
         if self.perturbed_rollouts > 0 and not self.start_velocity_noise_radps > 0:
-            raise ValueError(f"--start-velocity-noise-radps must be > 0 with --perturbed-rollouts, got {self.start_velocity_noise_radps}")
+            raise ConfigError(f"--start-velocity-noise-radps must be > 0 with --perturbed-rollouts, got {self.start_velocity_noise_radps}")
 
 
 class PhysicsCheck:
@@ -101,7 +102,7 @@ def load_judge(config: CheckConfig) -> TrackerJudge:
 def generate_checked(args: GenerateConfig, check: CheckConfig) -> Clip:
     """cosmo.generate.generate with every reference checked by `check.tracker` (module docstring)."""
     if method(args.method).kind == "parametric":
-        raise ValueError(f"a physics check draws references again; the {args.method} retrieves none")
+        raise ConfigError(f"a physics check draws references again; the {args.method} retrieves none")
     judge = load_judge(check)
     return generate(args, lambda resolved, start: PhysicsCheck(judge, check, resolved, start))
 
@@ -113,19 +114,16 @@ def parser() -> argparse.ArgumentParser:
     return p
 
 
+@cli_main
 def main(argv: list[str] | None = None) -> int:
     p = parser()
     ns = p.parse_args(argv)
     if "start" not in vars(ns):
         p.error("--start CLIP:FRAME is required")
-    try:
-        check = from_namespace(CheckConfig, ns, "imitation.generate", ValueError)
-        config = from_namespace(GenerateConfig, ns, "imitation.generate", ValueError)
-        clip = generate_checked(config, check)
-        save_clip(ns.out, clip)
-    except (MotionDataError, OSError, ValueError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+    check = from_namespace(CheckConfig, ns, "imitation.generate")
+    config = from_namespace(GenerateConfig, ns, "imitation.generate")
+    clip = generate_checked(config, check)
+    save_clip(ns.out, clip)
     record = clip.meta["physics_check"]
     print(summary(ns.out, clip) + f"; physics check {'passed' if record['passed'] else 'failed'} ({sum(r['draws'] for r in record['references'])} draws)")
     return 0
