@@ -94,7 +94,7 @@ def generation_metrics(data: Path, models: Path, seeds: int, tmp: Path) -> dict:
     subprocess.run(cli + ["--end", END, "--out", str(tmp / "cli480.npz")], check=True, capture_output=True, cwd=REPO)
     cli480 = time.perf_counter() - t0
     t0 = time.perf_counter()
-    subprocess.run(cli + ["--route", "R", "--route-height", "16", "--out", str(tmp / "route.npz")], check=True, capture_output=True, cwd=REPO)
+    subprocess.run(cli + ["--route", "R", "--route-height-m", "16", "--out", str(tmp / "route.npz")], check=True, capture_output=True, cwd=REPO)
     cli_route = time.perf_counter() - t0
     route = load_clip(tmp / "route.npz")
     return {

@@ -8,7 +8,7 @@ over the whole clip by the selecting tracker and, when --judge is given, by anot
 took no part in the selection (the independent figure: a clip chosen by one policy may suit that
 policy alone). The pairs are the demo's and experiments/phase_retrieval.py's held-out walk pairs.
 
-    python benchmarks/physics_check.py [--pairs 6] [--seeds 2] [--candidates 16] [--backtracks 3] [--check-perturbed 0] [--judge RUN]
+    python benchmarks/physics_check.py [--pairs 6] [--seeds 2] [--candidates 16] [--backtracks 3] [--perturbed-rollouts 0] [--judge RUN]
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ import numpy as np
 
 from benchmarks.cleanup_ablation import draw_pairs
 from benchmarks.lib.common import RESULTS, header, provenance, publish, table_head
+from cosmo.cli import deprecated_alias
 from cosmo.data.dataset import load_dataset
 from cosmo.generate import GenerateConfig, generate
 from imitation.generate import CheckConfig, generate_checked
@@ -89,8 +90,8 @@ def markdown(r: dict) -> str:
     names = {"selecting": f"selecting tracker ({r['tracker']})", "independent": f"independent judge ({r['judge']})"}
     lines = ["# Rejection sampling by a physics tracker (`--physics-check`)", "", provenance(r) + ".", "",
              f"{len(r['clips']) // len(VARIANTS)} compositions per variant ({len(r['pairs'])} pairs x {r['seeds']} seeds: the demo's pair first, then held-out walk pairs), "
-             f"480 frames each; --candidates {r['candidates']} --backtracks {r['backtracks']} --check-perturbed {r['check_perturbed']}"
-             f" (--check-noise-radps {r['check_noise_radps']}). Each clip judged from frame 0 over the whole clip "
+             f"480 frames each; --candidates {r['candidates']} --backtracks {r['backtracks']} --perturbed-rollouts {r['check_perturbed']}"
+             f" (--start-velocity-noise-radps {r['check_noise_radps']}). Each clip judged from frame 0 over the whole clip "
              "(deterministic policy, early termination as in training).", ""]  # fmt: skip
     lines += table_head("generator", "judge", "mean frames tracked (of 479)", "past the first reference (150)", "whole clip", "generation (s)")
     for variant, _ in VARIANTS:
@@ -119,8 +120,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--pair-seed", type=int, default=1)
     p.add_argument("--candidates", type=int, default=16)
     p.add_argument("--backtracks", type=int, default=CheckConfig.backtracks, help="imitation.generate --backtracks")
-    p.add_argument("--check-perturbed", type=int, default=CheckConfig.perturbed_rollouts, help="imitation.generate --perturbed-rollouts")
-    p.add_argument("--check-noise-radps", type=float, default=CheckConfig.start_velocity_noise_radps, help="imitation.generate --start-velocity-noise-radps")
+    p.add_argument("--perturbed-rollouts", dest="check_perturbed", type=int, default=CheckConfig.perturbed_rollouts, help="imitation.generate --perturbed-rollouts")
+    p.add_argument("--start-velocity-noise-radps", dest="check_noise_radps", type=float, default=CheckConfig.start_velocity_noise_radps, help="imitation.generate --start-velocity-noise-radps")
+    deprecated_alias(p, "--check-perturbed", "--perturbed-rollouts")
+    deprecated_alias(p, "--check-noise-radps", "--start-velocity-noise-radps")
     p.add_argument("--out", type=Path, default=RESULTS)
     args = p.parse_args(argv)
     t0 = time.perf_counter()

@@ -2,7 +2,7 @@
 
     python benchmarks/tracker.py [--tracker models/tracker [--tracker runs/OTHER ...]] [--split ref|val]
         [--data data/bandai2.npz] [--mocap ../shared/mocap] [--models models] [--cosmo-clips 3]
-        [--perturbed-episodes 10] [--noise-radps 0.02] [--finetune-budget 0] [--scratch-from OLD.json]
+        [--perturbed-episodes 10] [--start-velocity-noise-radps 0.02] [--finetune-budget 0] [--scratch-from OLD.json]
         [--name tracker] [--out benchmarks/results]
 
 1. Each tracker, one deterministic episode per clip from frame 0 (imitation.evaluate), on the same
@@ -10,7 +10,7 @@
    - `--split ref` (the test page, `tracker.md`): the held-out D_R walks, turns, runs and gestures (wave
      and raise both hands); the CMU clips of `--mocap`/cmu, never trained on (another lab, another
      skeleton, 120 fps): the walks 12_01, 02_01, 131_01 and 131_02, and the jumps of 01_01 (reported,
-     not a target); the D_R walks from starts perturbed by `--noise-radps` (every hinge's starting
+     not a target); the D_R walks from starts perturbed by `--start-velocity-noise-radps` (every hinge's starting
      velocity, `--perturbed-episodes` episodes a clip, seeded); the physical benchmark's real-mocap row
      (benchmarks/physical_plausibility.py: 10 of the D_R walks, spread over the styles; its figures are
      those walks' own episodes above, the same deterministic rollouts); generated COSMO clips; and a
@@ -41,6 +41,7 @@ from pathlib import Path
 import numpy as np
 
 from benchmarks.lib.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, evenly_spread, header, publish, write_results
+from cosmo.cli import deprecated_alias
 from cosmo.data.clip import save_clip
 from imitation.callbacks import reached_target, read_curve
 from imitation.clip_source import clip_from_motion_file
@@ -163,7 +164,7 @@ def zero_shot(tracker: Path, groups: dict[str, list], work: Path, perturbed_epis
         report(name, out[name])
         if perturbed_episodes and name.endswith(" walks"):
             t0 = time.perf_counter()
-            config = EvalConfig(clip=library, episodes=perturbed_episodes, start_noise_radps=noise_radps, seed=seed)
+            config = EvalConfig(clip=library, episodes=perturbed_episodes, start_velocity_noise_radps=noise_radps, seed=seed)
             out[perturbed_name(name)] = row_of(evaluate(tracker, config), clips, time.perf_counter() - t0)
             report(perturbed_name(name), out[perturbed_name(name)])
         if name == HELD_OUT_WALKS:
@@ -485,7 +486,9 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--models", type=Path, default=REPO / "models")
     ap.add_argument("--cosmo-clips", type=int, default=3, help="generated COSMO clips on the test page (0: none)")
     ap.add_argument("--perturbed-episodes", type=int, default=10, help="perturbed starts a walk (0: none)")
-    ap.add_argument("--noise-radps", type=float, default=0.02, help="standard deviation of the starting hinge velocities' noise (rad/s)")
+    ap.add_argument("--start-velocity-noise-radps", dest="noise_radps", type=float, default=0.02,
+                    help="standard deviation of the starting hinge velocities' noise (rad/s)")
+    deprecated_alias(ap, "--noise-radps", "--start-velocity-noise-radps")
     ap.add_argument("--seed", type=int, default=0, help="seed of the perturbed starts")
     ap.add_argument("--finetune-budget", type=int, default=0, help="samples per run of the fine-tuning study on the test "
                     "page (0: skip it)")  # fmt: skip
@@ -507,7 +510,7 @@ def checked_trackers(args: argparse.Namespace) -> list[Path]:
     """The --tracker folders (default models/tracker), each refused clearly before any work when it
     holds no policy, or (with --record-scores) when the first has no lineage to record in."""
     if args.perturbed_episodes < 0 or not args.noise_radps >= 0:
-        raise SystemExit("--perturbed-episodes must be >= 0 and --noise-radps >= 0")
+        raise SystemExit("--perturbed-episodes must be >= 0 and --start-velocity-noise-radps >= 0")
     trackers = [Path(t) for t in (args.tracker or [REPO / "models" / "tracker"])]
     for t in trackers:
         RunFolder(t).model_files("final")  # a clear error for a folder without a policy, before any work

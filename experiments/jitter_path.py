@@ -26,7 +26,7 @@ def variants(_) -> list[tuple[str, dict]]:
     phase = {"phase_match": IMPROVED_PHASE_MATCH}
     return [("each reference shifted by its draw (the paper; jitter_path offset)", {**phase, "jitter_path": "offset"}),
             ("the path bent through the draws (jitter_path smooth)", {**phase, "jitter_path": "smooth"}),
-            ("no jitter (jitter 0)", {**phase, "jitter": 0.0, "jitter_path": "smooth"})]  # fmt: skip
+            ("no jitter (jitter 0)", {**phase, "jitter_m": 0.0, "jitter_path": "smooth"})]  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> int:

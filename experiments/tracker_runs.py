@@ -25,6 +25,7 @@ import numpy as np
 
 from benchmarks.lib.common import header, provenance, publish
 from benchmarks.tracker import TARGET_RETURN, TARGET_SUCCESS, fallen_clips, meets_targets
+from cosmo.errors import CosmoPhysError
 from experiments import RESULTS
 from imitation.recipe import PREDATED, with_predated
 
@@ -36,7 +37,7 @@ PATTERN = "tracker_recipe*.json"
 SPREAD_SCHEDULE = "linear-wall"
 
 
-class NotARecipePage(ValueError):
+class NotARecipePage(CosmoPhysError, ValueError):
     """A results file that is not a tracker_recipe page (no recipe record or no scored trackers)."""
 
 

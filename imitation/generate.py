@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cosmo.cli import cli_main
+from cosmo.cli import cli_main, deprecated_alias
 from cosmo.compose import Composition, State
 from cosmo.data.clip import Clip, save_clip
 from cosmo.dataclass_cli import add_arguments, from_namespace
@@ -111,6 +111,9 @@ def parser() -> argparse.ArgumentParser:
     p = generate_parser()
     p.prog, p.description = "python -m imitation.generate", __doc__
     add_arguments(p, CheckConfig, group=False, bool_defaults=False)
+    for old, new in (("--physics-check", "--tracker"), ("--check-perturbed", "--perturbed-rollouts"),
+                     ("--check-noise-radps", "--start-velocity-noise-radps")):  # cosmo.generate's until the check moved here
+        deprecated_alias(p, old, new)
     return p
 
 

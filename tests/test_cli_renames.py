@@ -8,6 +8,7 @@ import dataclasses
 import re
 import warnings
 from dataclasses import dataclass
+from pathlib import Path
 
 import pytest
 
@@ -17,6 +18,12 @@ from cosmo.dataclass_cli import add_arguments, from_dict, from_namespace, rename
 
 def _generate_parser():
     from cosmo.generate import parser
+
+    return parser()
+
+
+def _checked_generate_parser():
+    from imitation.generate import parser
 
     return parser()
 
@@ -56,8 +63,10 @@ RENAMES = [
     (_generate_parser, GEN, ["--end-heading", "30"], ["--end-heading-deg", "30"], "end_heading_deg", 30.0),
     (_generate_parser, GEN, ["--route-height", "16"], ["--route-height-m", "16"], "route_height_m", 16.0),
     (_generate_parser, GEN, ["--heading-tolerance", "20"], ["--heading-tolerance-deg", "20"], "heading_tolerance_deg", 20.0),
-    (_generate_parser, GEN, ["--check-noise-radps", "0.05"], ["--check-start-velocity-noise-radps", "0.05"],
-     "check_start_velocity_noise_radps", 0.05),
+    (_checked_generate_parser, GEN, ["--check-noise-radps", "0.05"], ["--start-velocity-noise-radps", "0.05"],
+     "start_velocity_noise_radps", 0.05),
+    (_checked_generate_parser, GEN, ["--check-perturbed", "2"], ["--perturbed-rollouts", "2"], "perturbed_rollouts", 2),
+    (_checked_generate_parser, GEN, ["--physics-check", "runs/t"], ["--tracker", "runs/t"], "tracker", Path("runs/t")),
     (_train_parser, ["local"], ["--threads", "2"], ["--torch-threads", "2"], "torch_threads", 2),
     (_train_parser, ["vae"], ["--no-progress"], ["--no-progress-bar"], "progress_bar", False),
     (_train_parser, ["gan"], ["--progress"], ["--progress-bar"], "progress_bar", True),
@@ -103,7 +112,7 @@ def test_renamed_fields_keep_their_old_keywords_keys_and_attributes() -> None:
     with pytest.warns(DeprecationWarning):
         again = dataclasses.replace(TrainConfig(), threads=2, progress=False)
     assert (again.torch_threads, again.progress_bar, again.threads, again.progress) == (2, False, 2, False)
-    assert GenerateConfig.check_noise_radps == GenerateConfig.check_start_velocity_noise_radps == 0.02  # a class's default
+    assert GenerateConfig.jitter == GenerateConfig.jitter_m == 0.3  # a class's default
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         recorded = from_dict(TrainConfig, {"threads": 3, "progress": False})  # a config.json from before the rename

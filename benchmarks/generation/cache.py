@@ -80,7 +80,7 @@ def train_cached(cache: Path, run: TrainRun, name: str) -> Path:
             return earlier / "model.pt"
         print(f"[train] {run.network} {name} {settings(run)}")
         # resume: a training killed with the benchmark continues from its last epoch's checkpoint
-        train_network(dataclasses.replace(run, train=dataclasses.replace(run.train, out=out, progress=False, resume=True)))
+        train_network(dataclasses.replace(run, train=dataclasses.replace(run.train, out=out, progress_bar=False, resume=True)))
         digest = file_digest(run.train.data)
         if digest is not None:
             (out / DATA_DIGEST).write_text(digest + "\n")

@@ -11,11 +11,12 @@ from concurrent.futures.process import BrokenProcessPool
 from tqdm import tqdm
 
 from benchmarks.plausibility.stages import JobSettings, assemble, clip_job, evaluate_stage, retarget_stage, train_stage
+from cosmo.errors import ConfigError
 
 BACKENDS = ("process", "ray")
 
 
-class BackendError(ValueError):
+class BackendError(ConfigError):
     """An unknown backend, or options that do not fit it."""
 
 

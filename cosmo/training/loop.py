@@ -15,6 +15,7 @@ import torch
 from matplotlib.figure import Figure
 from tqdm import tqdm
 
+from cosmo.errors import ConfigError
 from cosmo.models.checkpoint import load_checkpoint, save_checkpoint
 from cosmo.training.config import TrainConfig, to_json
 
@@ -43,12 +44,12 @@ def train(task: Task, cfg: TrainConfig, model_config: object, options: object | 
     """Run (or resume) a task's training; config.json gets the training config, the network's
     command-line options (`options`, e.g. loss weights) and the model config, merged."""
     if cfg.val_every < 1:
-        raise ValueError(f"val_every must be >= 1 (epochs between validations), got {cfg.val_every}")
+        raise ConfigError(f"val_every must be >= 1 (epochs between validations), got {cfg.val_every}")
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "config.json").write_text(to_json(cfg, *([options] if options is not None else []), model_config) + "\n")
-    if cfg.threads:
-        torch.set_num_threads(cfg.threads)
+    if cfg.torch_threads:
+        torch.set_num_threads(cfg.torch_threads)
     torch.manual_seed(cfg.seed)
     params = task.parameters() if task.parameters is not None else task.model.parameters()
     opt = torch.optim.Adam(params, lr=cfg.lr, betas=(cfg.beta1, cfg.beta2))
@@ -91,7 +92,7 @@ def _epoch(task: Task, cfg: TrainConfig, opt: torch.optim.Optimizer, rng: np.ran
     task.model.train()
     order = rng.permutation(task.n_train)
     steps_per_epoch = max(1, int(np.ceil(task.n_train / cfg.batch_size)))
-    bar = tqdm(range(steps_per_epoch), desc=f"{task.kind} epoch {epoch + 1}/{cfg.epochs}", disable=not cfg.progress, leave=False)
+    bar = tqdm(range(steps_per_epoch), desc=f"{task.kind} epoch {epoch + 1}/{cfg.epochs}", disable=not cfg.progress_bar, leave=False)
     for b in bar:
         idx = order[b * cfg.batch_size : (b + 1) * cfg.batch_size]
         if task.step is not None:

@@ -16,12 +16,12 @@ from cosmo.training.local_task import LocalTrainConfig
 
 def test_a_run_trains_once_per_resolved_config(small_dataset_path: Path, tmp_path: Path) -> None:
     cache = tmp_path / "cache"
-    run = TrainRun("local", TrainConfig(data=small_dataset_path, epochs=1, max_steps=2, stride=40, threads=1), LocalTrainConfig())
+    run = TrainRun("local", TrainConfig(data=small_dataset_path, epochs=1, max_steps=2, stride=40, torch_threads=1), LocalTrainConfig())
     model = train_cached(cache, run, "local")
     assert model == cache / f"local-{cache_key(run)}" / "model.pt" and model.is_file()
     stamp = model.stat().st_mtime_ns
     # where a run would go and how it reports are not part of the key
-    same = dataclasses.replace(run, train=dataclasses.replace(run.train, out=tmp_path / "elsewhere", progress=False))
+    same = dataclasses.replace(run, train=dataclasses.replace(run.train, out=tmp_path / "elsewhere", progress_bar=False))
     assert cache_key(same) == cache_key(run) and train_cached(cache, same, "local") == model and model.stat().st_mtime_ns == stamp
 
     # a folder cached under an older key whose config.json predates an option: found by its recorded settings
@@ -48,7 +48,7 @@ def test_a_copied_cache_with_its_dataset_inside_keeps_its_models(small_dataset_p
     first = tmp_path / "first"
     first.mkdir()
     shutil.copyfile(small_dataset_path, first / "data.npz")
-    train = TrainConfig(data=first / "data.npz", epochs=1, max_steps=2, stride=40, threads=1)
+    train = TrainConfig(data=first / "data.npz", epochs=1, max_steps=2, stride=40, torch_threads=1)
     model = train_cached(first, TrainRun("local", train, LocalTrainConfig()), "local")
     shutil.copytree(first, tmp_path / "copy")
     moved = TrainRun("local", dataclasses.replace(train, data=tmp_path / "copy" / "data.npz"), LocalTrainConfig())
