@@ -113,11 +113,11 @@ def seed_bootstrap(per_seed: dict[str, np.ndarray], groups: np.ndarray, n_boot: 
     rows = {}
     for name, errors in per_seed.items():
         row = {"seeds": int(len(errors)), "mean": float(errors.mean()), "per_seed": [float(e.mean()) for e in errors],
-               "ci": tuple(float(x) for x in np.percentile(boot[name], [2.5, 97.5]))}  # fmt: skip
+               "ci": tuple(float(x) for x in np.percentile(boot[name], [2.5, 97.5]))}
         if name != "cosmo":
             d = boot[name] - boot["cosmo"]
             row["minus_cosmo"] = {"mean": float(errors.mean() - per_seed["cosmo"].mean()),
-                                  "ci": tuple(float(x) for x in np.percentile(d, [2.5, 97.5]))}  # fmt: skip
+                                  "ci": tuple(float(x) for x in np.percentile(d, [2.5, 97.5]))}
         rows[name] = row
     return rows
 
@@ -210,7 +210,7 @@ def stack_seeds(errors: dict[str, np.ndarray], networks: dict[str, list[Path]]) 
 
 
 def training_seed_rows(ds: MotionDataset, networks: dict[str, list[Path]], seed0: dict[int, dict[str, np.ndarray]],
-                       takes: dict[int, np.ndarray], n_boot: int) -> dict:  # fmt: skip
+                       takes: dict[int, np.ndarray], n_boot: int) -> dict:
     """Held-out gap errors of every training seed of every network (`seed0`: per gap, the seed-0
     networks' errors, already computed), summarised over seeds and takes."""
     others = {seed_key(m, k): TransitionNet.load(f, kinds=(NETWORKS[m],)) for m, files in networks.items() for k, f in enumerate(files[1:], start=1)}
@@ -232,7 +232,7 @@ def models_folder(folder: Path, local_file: Path, network_folder: str, network_f
 
 
 def run(data: Path, models: Path, n_pairs: int, seeds: int, n_boot: int, paper_coefficient: Path | None = None,
-        seed_runs: Path | None = None, goal_jitter: Path | None = None) -> dict:  # fmt: skip
+        seed_runs: Path | None = None, goal_jitter: Path | None = None) -> dict:
     ds = load_dataset(data)
     fillers = {m: TransitionNet.load(models / folder / MODEL_FILE, kinds=(folder,)) for m, folder in NETWORKS.items()}
     rows = {m: (m, models) for m in LABELS}
@@ -252,7 +252,7 @@ def run(data: Path, models: Path, n_pairs: int, seeds: int, n_boot: int, paper_c
     for gap in GAPS:
         seed0[gap], takes[gap] = held_out_errors(ds, fillers, gap)
         held_out[str(gap)] = {"gaps": int(len(takes[gap])), "takes": int(len(np.unique(takes[gap]))),
-                              "rows": summarize(seed0[gap], takes[gap], n_boot)}  # fmt: skip
+                              "rows": summarize(seed0[gap], takes[gap], n_boot)}
     networks = seed_networks(models, seed_runs)
     training_seeds = training_seed_rows(ds, networks, seed0, takes, n_boot) if max(len(f) for f in networks.values()) > 1 else None
     seed_rows = {}  # the other training seeds' networks, composed like seed 0's
@@ -266,7 +266,7 @@ def run(data: Path, models: Path, n_pairs: int, seeds: int, n_boot: int, paper_c
     root, head, seq = composition_errors(data, {**rows, **seed_rows}, pairs, seeds)
     if training_seeds is not None:
         training_seeds["composition"] = {key: seed_bootstrap(stack_seeds(errors, networks), seq, n_boot)
-                                         for key, errors in (("heading_deg", head), ("root_mm", root))}  # fmt: skip
+                                         for key, errors in (("heading_deg", head), ("root_mm", root))}
     root = {m: v for m, v in root.items() if m in rows}
     head = {m: v for m, v in head.items() if m in rows}
     return {"models": str(models), "paper_coefficient": None if paper_coefficient is None else str(paper_coefficient),
@@ -274,7 +274,7 @@ def run(data: Path, models: Path, n_pairs: int, seeds: int, n_boot: int, paper_c
             "seed_runs": None if seed_runs is None else str(seed_runs), "training_seeds": training_seeds,
             "labels": labels, "pairs": pairs, "seeds": seeds, "bootstrap": n_boot, "held_out": held_out,
             "composition": {"transitions": int(len(seq)), "sequences": int(len(np.unique(seq))),
-                            "root_mm": summarize(root, seq, n_boot), "heading_deg": summarize(head, seq, n_boot)}}  # fmt: skip
+                            "root_mm": summarize(root, seq, n_boot), "heading_deg": summarize(head, seq, n_boot)}}
 
 
 def _cell(row: dict, digits: int = 1) -> str:
@@ -312,11 +312,11 @@ def verdicts(r: dict) -> list[str]:
     if r.get("training_seeds"):
         for gap, g in r["training_seeds"]["held_out"].items():
             out.append(f"- Over training seeds ({g['rows']['cosmo']['seeds']} of COSMO), held-out gaps of {gap} frames: COSMO's error is "
-                       f"below {_beaten(r, g['rows'], True)} beyond the 95 % interval.")  # fmt: skip
+                       f"below {_beaten(r, g['rows'], True)} beyond the 95 % interval.")
         comp = r["training_seeds"]["composition"]
         for key, unit in (("heading_deg", "heading"), ("root_mm", "root position")):
             out.append(f"- Over training seeds, reaching the next piece in composition ({unit}): COSMO is closer than "
-                       f"{_beaten(r, comp[key], True)} beyond the 95 % interval.")  # fmt: skip
+                       f"{_beaten(r, comp[key], True)} beyond the 95 % interval.")
     if PAPER_COEFFICIENT in r["labels"]:
         out += held_out_verdicts(r, PAPER_COEFFICIENT, "The paper's coefficient formula at the same budget", "", "convex one")
     if GOAL_JITTER in r["labels"]:
@@ -326,7 +326,7 @@ def verdicts(r: dict) -> list[str]:
             word = "further from it than" if lo > 0 else ("closer to it than" if hi < 0 else "neither closer nor further shown than")
             what = "heading" if key == "heading_deg" else "root position"
             out.append(f"- Training with goal jitter, reaching the next piece in composition ({what}): {word} the shipped COSMO "
-                       f"(difference [{lo:+.{digits}f}, {hi:+.{digits}f}] {unit}).")  # fmt: skip
+                       f"(difference [{lo:+.{digits}f}, {hi:+.{digits}f}] {unit}).")
         out += held_out_verdicts(r, GOAL_JITTER, "Training with goal jitter", " (goals in their natural place)", "COSMO")
     return out
 
@@ -353,7 +353,7 @@ def markdown(r: dict) -> str:
     ]
     for gap, g in r["held_out"].items():
         lines += [f"## Held-out transition error, P = {gap} ({g['gaps']} gaps from {g['takes']} D_R takes)", "",
-                  "| method | mean joint error (mm) [95 % CI] | minus COSMO (mm) [95 % CI] |", "|---|---|---|"]  # fmt: skip
+                  "| method | mean joint error (mm) [95 % CI] | minus COSMO (mm) [95 % CI] |", "|---|---|---|"]
         for m, row in g["rows"].items():
             lines.append(f"| {r['labels'][m]} | {_cell(row)} | {_diff(row)} |")
         lines.append("")
@@ -364,7 +364,7 @@ def markdown(r: dict) -> str:
                       f"{r['seed_runs']}`); the mean over its seeds, with a 95 % interval that resamples the takes and "
                       "each method's seeds.", "",
                       "| method | seeds | mean over seeds (mm) [95 % CI] | per seed (mm) | minus COSMO (mm) [95 % CI] |",
-                      "|---|---:|---|---|---|"]  # fmt: skip
+                      "|---|---:|---|---|---|"]
             for m, row in g["rows"].items():
                 per = ", ".join(f"{x:.1f}" for x in row["per_seed"])
                 lines.append(f"| {r['labels'][m]} | {row['seeds']} | {_cell(row)} | {per} | {_diff(row)} |")
@@ -372,7 +372,7 @@ def markdown(r: dict) -> str:
         comp = r["training_seeds"]["composition"]
         lines += ["## Over training seeds: goal reach in composition (the sequences below, each network's seeds)", "",
                   "| method | seeds | seam heading error (deg) [95 % CI] | per seed | minus COSMO | seam root error (mm) [95 % CI] | minus COSMO |",
-                  "|---|---:|---|---|---|---|---|"]  # fmt: skip
+                  "|---|---:|---|---|---|---|---|"]
         for m, h in comp["heading_deg"].items():
             p = comp["root_mm"][m]
             per = ", ".join(f"{x:.1f}" for x in h["per_seed"])

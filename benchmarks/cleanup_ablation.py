@@ -64,7 +64,7 @@ VARIANTS: dict[str, tuple[str, CleanupConfig]] = {
 }
 RIVALS = ("linear", "slerp")
 METRICS = ("skate_mm_per_frame", "skating_ratio", "penetration_mm", "seam_jerk_mm", "jerk_p99_mm", "bone_std_mm",
-           "planted_slide_mm", "goal_root_mm", "goal_heading_deg")  # fmt: skip
+           "planted_slide_mm", "goal_root_mm", "goal_heading_deg")
 
 
 def planted_slide_mm(positions: np.ndarray, fps: float) -> float:
@@ -120,7 +120,7 @@ def compose_as_published(data: Path, models: Path, method: str, start: str, end:
 def compose_residual(data: Path, models: Path, start: str, end: str, seed: int):
     """COSMO's improved composition (residual style transfer) before its clean-up."""
     return generate(GenerateConfig(start=start, end=end, data=data, models=models, method="cosmo", seed=seed,
-                                   variant="improved", no_cleanup=CLEANUP_PARTS))  # fmt: skip
+                                   variant="improved", no_cleanup=CLEANUP_PARTS))
 
 
 def summarize(rows: list[dict[str, float]]) -> dict[str, float]:
@@ -135,7 +135,7 @@ def as_clip(positions: np.ndarray, method: str, fps: float = 30.0) -> Clip:
 
 
 def run(data: Path, models: Path, n_pairs: int, seeds: int, contact_models: Path | None = None,
-        tracker: Path | None = None) -> dict:  # fmt: skip
+        tracker: Path | None = None) -> dict:
     ds = load_dataset(data)
     pairs = [BENCHMARK_PAIR, *draw_pairs(ds, n_pairs)]
     per: dict[str, list[dict]] = {name: [] for name in (*VARIANTS, *RIVALS, *(CONTACT_ROWS if contact_models else ()))}
@@ -145,7 +145,7 @@ def run(data: Path, models: Path, n_pairs: int, seeds: int, contact_models: Path
     for start, end in tqdm(pairs, desc="pairs"):
         for seed in range(seeds):
             composed = {"decode": compose_as_published(data, models, "cosmo", start, end, seed),
-                        "residual": compose_residual(data, models, start, end, seed)}  # fmt: skip
+                        "residual": compose_residual(data, models, start, end, seed)}
             assert composed["decode"].meta["seams"] == composed["residual"].meta["seams"]
             for name, (transfer, config) in VARIANTS.items():
                 clip = composed[transfer]
@@ -170,7 +170,7 @@ def run(data: Path, models: Path, n_pairs: int, seeds: int, contact_models: Path
                     q, _ = clean_up(r.positions.astype(np.float64), r.fps, r.meta["seams"], config, state_context(r.meta))
                     per[name].append(measure(q, r.meta["seams"], goal_reach(q, q[-2], q[-1], q[1], q[0])))
     mocap = [measure(ds.clip_positions(i).astype(np.float64), None, None) for i in ds.indices("ref")
-             if ds.content[i] in WALKS and len(ds.clip_positions(i)) >= 120]  # fmt: skip
+             if ds.content[i] in WALKS and len(ds.clip_positions(i)) >= 120]
     rows = {name: summarize(r) for name, r in per.items()} | {"mocap (D_R walks)": summarize(mocap)}
     probes = {}
     if tracker is not None:
@@ -183,7 +183,7 @@ def run(data: Path, models: Path, n_pairs: int, seeds: int, contact_models: Path
                 probes[name] = probe(clips, tracker)
     return {"physics": probes, "tracker": None if tracker is None else str(tracker),
             "pairs": pairs, "seeds": seeds, "rows": rows, "cleanup_ms_mean": 1e3 * float(np.mean(cleanup_s)),
-            "cleanup_config": dataclasses.asdict(CleanupConfig())}  # fmt: skip
+            "cleanup_config": dataclasses.asdict(CleanupConfig())}
 
 
 def targets(rows: dict) -> dict[str, tuple[float, float, bool]]:
@@ -225,11 +225,11 @@ def markdown(r: dict) -> str:
         name = name if name != "improved - residual style transfer" else "improved - residual style transfer (the decode instead)"
         cells = [f"{row['skate_mm_per_frame']:.1f}", f"{row['skating_ratio']:.3f}", f"{row['penetration_mm']:.2f}",
                  f"{row['seam_jerk_mm']:.1f}", f"{row['jerk_p99_mm']:.1f}", f"{row['bone_std_mm']:.1f}",
-                 f"{row['planted_slide_mm']:.1f}", f"{row['goal_root_mm']:.0f}", f"{row['goal_heading_deg']:.1f}"]  # fmt: skip
+                 f"{row['planted_slide_mm']:.1f}", f"{row['goal_root_mm']:.0f}", f"{row['goal_heading_deg']:.1f}"]
         cells = [c.replace("nan", "—") for c in cells] + physics_cells
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
     lines += ["", "Targets for the improved default (issue 13), against the mocap row of this run:", "",
-              "| target | value | bound | met |", "|---|---:|---:|---|"]  # fmt: skip
+              "| target | value | bound | met |", "|---|---:|---:|---|"]
     for k, (v, b, ok) in r["targets"].items():
         lines.append(f"| {k} | {v:.3f} | {b:.3f} | {'yes' if ok else '**no**'} |")
     lines += [

@@ -136,7 +136,7 @@ def main() -> None:
     tmp = Path(REPO / "runs" / "bench_tmp")
     tmp.mkdir(parents=True, exist_ok=True)
     record = {**header(), "local": local_metrics(ds, local), "transition": transition_metrics(ds, nets),
-              "generation": generation_metrics(args.data, args.models, args.seeds, tmp)}  # fmt: skip
+              "generation": generation_metrics(args.data, args.models, args.seeds, tmp)}
     lm, gm = record["local"], record["generation"]
     names = list(nets) + ["linear interpolation"]
     trans_rows = "\n".join(

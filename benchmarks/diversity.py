@@ -41,9 +41,9 @@ LENGTH_ALONE = "COSMO (improved, retrieval by length alone: --phase-match 0)"
 
 
 def generated(data: Path, models: Path, method: str, variant: str, start: str, end: str, seed: int,
-              phase_match: int | None = None) -> np.ndarray:  # fmt: skip
+              phase_match: int | None = None) -> np.ndarray:
     config = GenerateConfig(start=start, end=end, data=data, models=models, method=method, variant=variant, seed=seed,
-                            phase_match=phase_match)  # fmt: skip
+                            phase_match=phase_match)
     return generate(config).positions.astype(np.float64)
 
 
@@ -57,13 +57,13 @@ def run(data: Path, models: Path, n_pairs: int, samples: int) -> dict:
     runs.insert(1, (LENGTH_ALONE, "cosmo", "improved", 0))
     for label, method_name, variant, phase_match in runs:
         by_pair = [[generated(data, models, method_name, variant, start, end, s, phase_match) for s in range(samples)]
-                   for start, end in tqdm(pairs, desc=label)]  # fmt: skip
+                   for start, end in tqdm(pairs, desc=label)]
         rows[label] = gated_diversity(by_pair, gate)
         rows[label]["apd_raw_cm"] = float(np.mean([apd(seqs) for seqs in by_pair]) * 100)
         print(f"[diversity] {label}: {rows[label]}", flush=True)
     pooled_real = np.concatenate([root_relative(p) for p in real])
     mocap = {"clips": len(real), "plausible_fraction": float(np.mean([gate.passes(plausibility(p)) for p in real])),
-             "diversity_std_cm": float(pooled_real.reshape(len(pooled_real), -1).std(axis=0).mean() * 100)}  # fmt: skip
+             "diversity_std_cm": float(pooled_real.reshape(len(pooled_real), -1).std(axis=0).mean() * 100)}
     return {"pairs": pairs, "samples_per_pair": samples, "gate": gate.as_dict(), "rows": rows, "mocap": mocap}
 
 
@@ -96,7 +96,7 @@ def markdown(r: dict) -> str:
         )
     m = r["mocap"]
     lines += ["", f"Real motion (D_R walks, {m['clips']} clips): {m['plausible_fraction'] * 100:.0f}% pass the gate; diversity std "
-              f"{m['diversity_std_cm']:.1f} cm."]  # fmt: skip
+              f"{m['diversity_std_cm']:.1f} cm."]
     return "\n".join(lines)
 
 

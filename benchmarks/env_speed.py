@@ -150,7 +150,7 @@ def ppo_samples_per_second(lever: Lever, run: RunFolder, n_samples: int) -> dict
     return {"lever": lever.name, "samples_per_s": n_samples / wall, "collect_s": timer.collect_s, "update_s": timer.update_s,
             "envs": config.envs, "subproc": lever.subproc, "sb3_collection": lever.sb3_collection,
             "n_steps": config.ppo.n_steps, "n_epochs": config.ppo.n_epochs,
-            "physics_hz": config.env.physics_hz, "contact_check": config.env.contact_check, "torch_threads": config.torch_threads}  # fmt: skip
+            "physics_hz": config.env.physics_hz, "contact_check": config.env.contact_check, "torch_threads": config.torch_threads}
 
 
 def median_measurement(runs: list[dict]) -> dict:
@@ -240,7 +240,7 @@ def main() -> None:
         "ppo_speedup_over_sb3_same_settings": over_sb3,
         "ppo_rounds": rounds,
         "ppo_config": {"n_steps": defaults.n_steps, "batch_size": defaults.batch_size, "n_epochs": defaults.n_epochs,
-                       "policy_layers": list(defaults.policy_layers)},  # fmt: skip
+                       "policy_layers": list(defaults.policy_layers)},
         "ppo_samples": args.ppo_samples,
     }
     t, h = record["tracking_env"], record["humanoid_v5"]

@@ -45,7 +45,7 @@ def run_clip(name: str, stem: str, args: argparse.Namespace) -> dict:
     if args.resume and (out / "config.json").is_file():  # continue the earlier run of this clip to --timesteps
         trained = read_run_config(RunFolder(out))[0].timesteps  # a longer earlier run is reported as it is
         overrides = {"out": out, "resume": True, "timesteps": max(args.timesteps, trained), "checkpoint_every": args.checkpoint_every,
-                     "progress_bar": False, "tensorboard": False}  # fmt: skip
+                     "progress_bar": False, "tensorboard": False}
         run = train(TrainConfig(out=out, resume=True), overrides)
     else:
         if out.exists():

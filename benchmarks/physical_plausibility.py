@@ -136,7 +136,7 @@ def main(argv: list[str] | None = None) -> int:
     models = args.models or models_for(args.methods, data, args.quick, args.cache)
     specs = make_clips(args.methods, args.clips, data, models, args.cache)
     settings = JobSettings(cache=str(args.cache.resolve()), timesteps=args.timesteps, eval_episodes=args.eval_episodes,
-                           tracker=str(args.tracker.resolve()) if args.tracker else None, finetune=args.finetune)  # fmt: skip
+                           tracker=str(args.tracker.resolve()) if args.tracker else None, finetune=args.finetune)
     try:
         results = run_jobs(specs, settings, args.backend, args.workers, args.address, args.max_retries)
     except BackendError as exc:
@@ -147,7 +147,7 @@ def main(argv: list[str] | None = None) -> int:
     record = {**header(), "quick": args.quick, "suffix": suffix, "backend": args.backend, "workers": args.workers,
               "timesteps": args.timesteps, "eval_episodes": args.eval_episodes, "settings": dataclasses.asdict(settings),
               "start": START, "end": END, "models": str(models), "results": results, "table": rows,
-              "curves": mean_curves(results)}  # fmt: skip
+              "curves": mean_curves(results)}
     plot_bars(rows, args.out / f"physical_plausibility{suffix}_bars.png")
     plot_curves(record["curves"], args.out / f"physical_plausibility{suffix}_curves.png")
     record["gifs"] = write_gifs(results, args.gifs, args.out, suffix)

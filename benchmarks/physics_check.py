@@ -37,7 +37,7 @@ def judged(judges: dict, clip) -> dict:
 
 
 def run(pairs: list[tuple[str, str]], seeds: int, candidates: int, backtracks: int, tracker: Path, judge: Path | None, data: Path,
-        models: Path, perturbed: int = 0, noise_radps: float = 0.02) -> dict:  # fmt: skip
+        models: Path, perturbed: int = 0, noise_radps: float = 0.02) -> dict:
     from imitation.judge import TrackerJudge
 
     judges = {"selecting": TrackerJudge(tracker)}
@@ -59,7 +59,7 @@ def run(pairs: list[tuple[str, str]], seeds: int, candidates: int, backtracks: i
             "check_passed": record["passed"], "draws": [r["draws"] for r in record["references"]],
             "given_up": [bool(r.get("backtrack", False)) for r in record["references"]],
             "seconds": {"plain": t1 - t0, "checked": t2 - t1},
-        })  # fmt: skip
+        })
         print(label, start, end, seed, clips[-1]["plain"], clips[-1]["checked"], clips[-1]["draws"], flush=True)
     summary = {}
     for label, _ in VARIANTS:
@@ -76,7 +76,7 @@ def run(pairs: list[tuple[str, str]], seeds: int, candidates: int, backtracks: i
             }
             summary[label][row]["seconds_per_clip"] = float(np.mean([c["seconds"][row] for c in mine]))
     return {"tracker": str(tracker), "judge": None if judge is None else str(judge), "candidates": candidates, "backtracks": backtracks,
-            "check_perturbed": perturbed, "check_noise_radps": noise_radps, "pairs": pairs, "seeds": seeds, "clips": clips, "summary": summary}  # fmt: skip
+            "check_perturbed": perturbed, "check_noise_radps": noise_radps, "pairs": pairs, "seeds": seeds, "clips": clips, "summary": summary}
 
 
 def draws(clip: dict) -> str:
@@ -92,20 +92,20 @@ def markdown(r: dict) -> str:
              f"{len(r['clips']) // len(VARIANTS)} compositions per variant ({len(r['pairs'])} pairs x {r['seeds']} seeds: the demo's pair first, then held-out walk pairs), "
              f"480 frames each; --candidates {r['candidates']} --backtracks {r['backtracks']} --perturbed-rollouts {r['check_perturbed']}"
              f" (--start-velocity-noise-radps {r['check_noise_radps']}). Each clip judged from frame 0 over the whole clip "
-             "(deterministic policy, early termination as in training).", ""]  # fmt: skip
+             "(deterministic policy, early termination as in training).", ""]
     lines += table_head("generator", "judge", "mean frames tracked (of 479)", "past the first reference (150)", "whole clip", "generation (s)")
     for variant, _ in VARIANTS:
         for row, how in (("plain", "no check"), ("checked", f"--physics-check, {r['candidates']} draws")):
             s = r["summary"][variant][row]
             for j in judges:
                 lines.append(f"| {variant}, {how} | {names[j]} | {s[j]['mean_frames_tracked']:.0f} | {s[j]['past_first_reference']:.0%} | "
-                             f"{s[j]['whole_clip']:.0%} | {s['seconds_per_clip']:.1f} |")  # fmt: skip
+                             f"{s[j]['whole_clip']:.0%} | {s['seconds_per_clip']:.1f} |")
     lines += ["", "Per clip (frames tracked by the selecting tracker, plain -> checked; draws of each reference in the order "
-              "they were made, * where none passed and the reference before was given up and drawn again):", ""]  # fmt: skip
+              "they were made, * where none passed and the reference before was given up and drawn again):", ""]
     lines += table_head("generator", "start", "end", "seed", "no check", "checked", "draws", "check passed")
     for c in r["clips"]:
         lines.append(f"| {c['variant']} | {c['start']} | {c['end']} | {c['seed']} | {c['plain']['selecting']} | {c['checked']['selecting']} | "
-                     f"{draws(c)} | {'yes' if c['check_passed'] else 'no'} |")  # fmt: skip
+                     f"{draws(c)} | {'yes' if c['check_passed'] else 'no'} |")
     return "\n".join(lines)
 
 

@@ -51,7 +51,7 @@ from sim.retarget.kinematics import body_positions
 
 RECIPES = ("humanoid", "source_ankles", "source")
 LIMITS = {"bend_deg": 3.0, "direction_deg": 3.0, "slide_extra_mm": 5.0, "penetration_extra_mm": 1.0,
-          "float_extra_mm": 5.0, "frames_per_s": 1500.0}  # fmt: skip
+          "float_extra_mm": 5.0, "frames_per_s": 1500.0}
 PLOT_CLIPS = ("dataset-2_walk_normal_001", "12_01_walk")
 
 
@@ -74,7 +74,7 @@ def measure(name: str, kind: str, clip, model) -> dict:
             "penetration_mm": m["penetration_mm"], "float_mm": m["float_mm"], "skate_mm_per_frame": m["skate_mm_per_frame"],
             "limit_violation_fraction": m["limit_violation_fraction"], "ik_convergence_mm": m["ik_residual_mm"],
             "limit_demand": m.get("limit_demand"), "scale": result.clip.meta["retarget"]["targets"]["scale"],
-        }  # fmt: skip
+        }
         knees[recipe] = interior_angle_deg(body_positions(model, result.clip.qpos), BENDS["knee"]).tolist()
     new = row["recipes"]["humanoid"]
     row["checks"] = {
@@ -97,14 +97,14 @@ def plot_knees(rows: list[dict], path: Path) -> Path:
     axes = fig.subplots(len(shown), 1, squeeze=False)[:, 0]
     styles = {"clip": {"color": "black", "lw": 2.4, "label": "source clip"},
               "humanoid": {"color": "tab:green", "lw": 1.6, "label": "humanoid, recipe 2 (default)"},
-              "source_ankles": {"color": "tab:red", "lw": 1.2, "ls": "--", "label": "humanoid, recipe 1 (source ankles)"}}  # fmt: skip
+              "source_ankles": {"color": "tab:red", "lw": 1.2, "ls": "--", "label": "humanoid, recipe 1 (source ankles)"}}
     for ax, row in zip(axes, shown):
         t = np.arange(row["frames"]) / 30.0
         for key, style in styles.items():
             ax.plot(t, np.asarray(row["knee_angles_deg"][key])[:, 0], **style)
         r = row["recipes"]
         ax.set_title(f"{row['clip']}: left knee (mean bend error {r['humanoid']['bend_deg']['knee']:.1f} deg "
-                     f"with recipe 2, {r['source_ankles']['bend_deg']['knee']:.1f} deg with recipe 1)")  # fmt: skip
+                     f"with recipe 2, {r['source_ankles']['bend_deg']['knee']:.1f} deg with recipe 1)")
         ax.set_xlabel("time (s)")
         ax.set_ylabel("interior knee angle (deg, 180 = straight)")
         ax.grid(alpha=0.3)
@@ -141,9 +141,9 @@ def markdown(record: dict) -> str:
         slide = np.mean([x["stance_slide_mm"] - x["source_stance_slide_mm"] for x in rs])
         fps = sum(r["frames"] for r in rows) / sum(x["seconds"] for x in rs)
         label = {"humanoid": "**humanoid (recipe 2, default)**", "source_ankles": "source_ankles (recipe 1, before)",
-                 "source": "source (uniform scaling)"}[recipe]  # fmt: skip
+                 "source": "source (uniform scaling)"}[recipe]
         lines.append(f"| {label} | {np.mean([x['bend_deg']['knee'] for x in rs]):.1f} | "
-                     f"{np.mean([x['bend_deg']['elbow'] for x in rs]):.1f} | {dirs} | {slide:+.1f} | {fps:.0f} |")  # fmt: skip
+                     f"{np.mean([x['bend_deg']['elbow'] for x in rs]):.1f} | {dirs} | {slide:+.1f} | {fps:.0f} |")
     lines += [
         "",
         f"![knee angle over time]({record['plot']})",
@@ -207,7 +207,7 @@ def main() -> None:
             rows.append(measure(name, kind, clip, model))
             n = rows[-1]["recipes"]["humanoid"]
             print(f"{name:42s} knee {n['bend_deg']['knee']:4.1f} (recipe 1 {rows[-1]['recipes']['source_ankles']['bend_deg']['knee']:4.1f})"
-                  f" dirs {_fmt_dirs(n['direction_deg'])}", flush=True)  # fmt: skip
+                  f" dirs {_fmt_dirs(n['direction_deg'])}", flush=True)
     failures = [f"{r['clip']}:{k}" for r in rows for k, ok in r["checks"].items() if not ok]
     frames_per_s = sum(r["frames"] for r in rows) / sum(r["recipes"]["humanoid"]["seconds"] for r in rows)
     if frames_per_s < LIMITS["frames_per_s"]:
@@ -217,7 +217,7 @@ def main() -> None:
         **header(), "cpu_pinned": pinned, "rows": rows, "rigs": sorted({r["kind"] for r in rows if r["kind"] not in ("cosmo", "linear")}),
         "real_clips": sum(r["kind"] not in ("cosmo", "linear") for r in rows), "frames_per_s": frames_per_s,
         "failures": failures, "limits": LIMITS, "plot": plot.name, "config": RetargetConfig().to_dict(),
-    }  # fmt: skip
+    }
     j, m = write_results("retarget_quality", record, markdown(record), args.out)
     print(markdown(record))
     print(f"wrote {j}, {m} and {plot}")

@@ -70,7 +70,7 @@ def acceptance(clips, model) -> tuple[list[dict], str, float]:
             "float": (h["float_mm"] < LIMITS["float_mm"]) if name in WALKING else None,
         }
         rows.append({"clip": name, "walking": name in WALKING, "metrics": m, "checks": checks,
-                     "retarget": {k: v for k, v in result.clip.meta["retarget"].items() if k not in ("config", "targets")}})  # fmt: skip
+                     "retarget": {k: v for k, v in result.clip.meta["retarget"].items() if k not in ("config", "targets")}})
         table_rows.append((name, m))
     return rows, format_table(table_rows), frames / seconds
 
@@ -110,7 +110,7 @@ def run_variant(name: str, clips_targets, model, config: RetargetConfig, naive_i
         frames += targets.shape[0]
     summary = total.summary()
     return {"variant": name, "frames": frames, "frames_per_s": frames / total.time_total_s,
-            "ik_residual_mm": sum(residuals) / frames, **summary}  # fmt: skip
+            "ik_residual_mm": sum(residuals) / frames, **summary}
 
 
 def speed(clips, model) -> list[dict]:

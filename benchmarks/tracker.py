@@ -71,7 +71,7 @@ VALIDATION_GROUPS = {f"validation {kind}": ClipFilter(content=content, split="va
 """The same contents from D_T's validation takes."""
 CMU_WALKS_GROUP = "CMU walks (another lab and skeleton, 120 fps)"
 CMU_GROUPS = {CMU_WALKS_GROUP: ("12_01_walk.bvh", "02_01.bvh", "131_01.bvh", "131_02.bvh"),
-              "CMU jumps (reported, not a target)": ("01_01.bvh",)}  # fmt: skip
+              "CMU jumps (reported, not a target)": ("01_01.bvh",)}
 PHYSICAL_ROW = "physical benchmark's real-mocap row (10 of the held-out walks)"
 PHYSICAL_CLIPS = 10
 TRAIN_GROUP = "training clips (a sample of D_T fit)"
@@ -79,7 +79,7 @@ TRAIN_SAMPLE = 20
 COSMO_GROUP = "COSMO clips (480 frames)"
 #: Success targets of the first tracker per group (the issue's), and G-MPJPE on the walks performed whole.
 SUCCESS_TARGETS = {"held-out walks": 0.95, "held-out turns": 0.95, "held-out runs": 0.70, "held-out gestures": 0.90,
-                   CMU_WALKS_GROUP: 1.0, "held-out walks, perturbed starts": 0.90, PHYSICAL_ROW: 0.95}  # fmt: skip
+                   CMU_WALKS_GROUP: 1.0, "held-out walks, perturbed starts": 0.90, PHYSICAL_ROW: 0.95}
 WHOLE_G_MPJPE_TARGET_MM = 80.0
 #: The metrics kept per clip of a group's row.
 CLIP_KEYS = ("normalized_return", "normalized_length", "success_rate", "g_mpjpe_mm", "joint_limit_fraction", "action_bound_fraction")
@@ -138,7 +138,7 @@ def row_of(result: dict, clips: list, seconds: float) -> dict:
         "clips": len(clips), "episodes": len(result["episodes"]), "seconds": seconds,
         "summary": {**result["summary"], "whole_g_mpjpe_mm": float(np.mean(whole)) if whole else None},
         "per_clip": {k: {m: v[m] for m in CLIP_KEYS} for k, v in per_clip.items()},
-    }  # fmt: skip
+    }
 
 
 def subset_row(row: dict, names: list[str]) -> dict:
@@ -151,7 +151,7 @@ def subset_row(row: dict, names: list[str]) -> dict:
 
 
 def zero_shot(tracker: Path, groups: dict[str, list], work: Path, perturbed_episodes: int = 0, noise_radps: float = 0.02,
-              seed: int = 0) -> dict[str, dict]:  # fmt: skip
+              seed: int = 0) -> dict[str, dict]:
     """Per group, one deterministic episode a clip from frame 0; with `perturbed_episodes`, each walk
     group also from that many starts perturbed by `noise_radps` (seeded by `seed`); the physical
     benchmark's row from the held-out walks' own episodes."""
@@ -175,18 +175,18 @@ def zero_shot(tracker: Path, groups: dict[str, list], work: Path, perturbed_epis
 def report(name: str, row: dict) -> None:
     s = row["summary"]
     print(f"{name}: {row['clips']} clips, {row['episodes']} episodes, success {s['success_rate']:.2f}, return "
-          f"{s['normalized_return']:.3f}, length {s['normalized_length']:.3f}, G-MPJPE {s['g_mpjpe_mm']:.0f} mm", flush=True)  # fmt: skip
+          f"{s['normalized_return']:.3f}, length {s['normalized_length']:.3f}, G-MPJPE {s['g_mpjpe_mm']:.0f} mm", flush=True)
 
 
 def targets(groups: dict[str, dict]) -> list[dict]:
     """The issue's targets for one tracker's groups: {what, target, value, met} (groups not scored are left out)."""
     out = [{"what": f"{name}: success", "target": f">= {bar:.0%}", "value": f"{groups[name]['summary']['success_rate']:.0%}",
-            "met": groups[name]["summary"]["success_rate"] >= bar - 1e-9} for name, bar in SUCCESS_TARGETS.items() if name in groups]  # fmt: skip
+            "met": groups[name]["summary"]["success_rate"] >= bar - 1e-9} for name, bar in SUCCESS_TARGETS.items() if name in groups]
     if HELD_OUT_WALKS in groups:
         whole = groups[HELD_OUT_WALKS]["summary"]["whole_g_mpjpe_mm"]
         out.append({"what": "held-out walks performed whole: G-MPJPE", "target": f"<= {WHOLE_G_MPJPE_TARGET_MM:.0f} mm",
                     "value": "none whole" if whole is None else f"{whole:.0f} mm",
-                    "met": whole is not None and whole <= WHOLE_G_MPJPE_TARGET_MM})  # fmt: skip
+                    "met": whole is not None and whole <= WHOLE_G_MPJPE_TARGET_MM})
     return out
 
 
@@ -232,7 +232,7 @@ def reusable_scratch(previous: Path, clip_name: str, frames: int, budget: int) -
 
 
 def finetune(tracker: Path, clip_name: str, clip, budget: int, work: Path, zero_shot_row: dict,
-             scratch_from: Path | None = None) -> dict:  # fmt: skip
+             scratch_from: Path | None = None) -> dict:
     """Scratch vs --init on one clip, each until the single-clip target or the budget (the
     scratch run taken from `scratch_from` when given: reusable_scratch)."""
     path = save_clip(work / f"{clip_name}.npz", clip)
@@ -246,13 +246,13 @@ def finetune(tracker: Path, clip_name: str, clip, budget: int, work: Path, zero_
         if run.exists():
             shutil.rmtree(run)
         config = TrainConfig(clip=path, out=run, timesteps=budget, eval_every=20_480, checkpoint_every=budget,
-                             target_return=SINGLE_CLIP_TARGET, init=init, tensorboard=False, progress_bar=False)  # fmt: skip
+                             target_return=SINGLE_CLIP_TARGET, init=init, tensorboard=False, progress_bar=False)
         t0 = time.perf_counter()
         train(config, {})
         rows = read_curve(RunFolder(run).learning_curve)
         out["runs"][label] = {"samples_to_target": samples_to_target(run), "wall_s": time.perf_counter() - t0,
                               "curve": [{k: r[k] for k in ("samples", "eval_normalized_return", "eval_normalized_length")} for r in rows],
-                              "config": dataclasses.asdict(read_run_config(RunFolder(run))[0].ppo)}  # fmt: skip
+                              "config": dataclasses.asdict(read_run_config(RunFolder(run))[0].ppo)}
         print(f"{label}: target at {out['runs'][label]['samples_to_target']} samples", flush=True)
     out["zero_shot"] = zero_shot_row
     scratch = out["runs"]["from scratch"]["samples_to_target"]
@@ -340,7 +340,7 @@ def recipe_summary(tracker: Path) -> dict | None:
                 "base_mirror": bool(settings["base_mirror"]), "speeds": [float(v) for v in settings["speeds"]],
                 "prioritised_starts": bool(settings["prioritised_starts"]), "gamma": float(settings["gamma"]),
                 "desired_kl": settings["desired_kl"],
-                "seconds": seconds, "total_wall_s": float(record["total_wall_s"]), "started": record.get("started")}  # fmt: skip
+                "seconds": seconds, "total_wall_s": float(record["total_wall_s"]), "started": record.get("started")}
     except (KeyError, TypeError, ValueError) as exc:
         raise SystemExit(f"{path}: not a recipe record (imitation.recipe): {exc!r}") from exc
 
@@ -367,7 +367,7 @@ def tracker_description(info: dict) -> str:
     """One tracker's training in a sentence: its clips, samples and how it was trained."""
     lineage = info.get("lineage")
     how = training_sentence(info) if not lineage else "; ".join(
-        f"stage {st['stage']}: {st['how']}, {st['samples']:,} samples in {st['hours']:.2f} h" for st in lineage["stages"])  # fmt: skip
+        f"stage {st['stage']}: {st['how']}, {st['samples']:,} samples in {st['hours']:.2f} h" for st in lineage["stages"])
     return (f"{training_clips(info['info'])} ({', '.join(info['info']['filter']['content']) or 'every content'}, split "
             f"{info['info']['filter']['split']}), {info['samples']:,} PPO samples in all; {how}")
 
@@ -381,7 +381,7 @@ def summary_table(record: dict) -> list[str]:
     kind of clip it performs whole from frame 0, and how closely."""
     label, first = next(iter(record["trackers"].items()))
     lines = [f"| motion ({label}, zero-shot from frame 0) | clips | performed whole | normalized return | joint error on those (mm) |",
-             "|---|---:|---:|---:|---:|"]  # fmt: skip
+             "|---|---:|---:|---:|---:|"]
     for name, g in first["groups"].items():
         s = g["summary"]
         n = f"{g['clips']}" if g["episodes"] == g["clips"] else f"{g['clips']} x {g['episodes'] // g['clips']} starts"
@@ -416,7 +416,7 @@ def markdown(record: dict) -> str:
             n = f"{g['clips']}" if g["episodes"] == g["clips"] else f"{g['clips']} x {g['episodes'] // g['clips']}"
             lines.append(f"| {name} | {label} | {n} | {s['success_rate']:.0%} | {s['normalized_return']:.3f} | "
                          f"{s['normalized_length']:.3f} | {fmt_mm(s.get('whole_g_mpjpe_mm'))} | {s['g_mpjpe_mm']:.0f} | "
-                         f"{s['joint_limit_fraction']:.2f} | {bound_fraction(s)} |")  # fmt: skip
+                         f"{s['joint_limit_fraction']:.2f} | {bound_fraction(s)} |")
     lines += ["", "## In short", "", *summary_table(record)]
     label, first = next(iter(record["trackers"].items()))
     checks = targets(first["groups"])
@@ -463,7 +463,7 @@ def tracker_record(tracker: Path, groups: dict[str, list], work: Path, args) -> 
             "samples": trained_samples(run.model_files("final")[0]), "curve": curve,
             "tracker_recipe": recipe_summary(tracker), "tracker_wall_h": (curve[-1]["wall_s"] / 3600) if curve else 0.0,
             "lineage": {"stages": [dataclasses.asdict(st) for st in stages]} if stages else None,
-            "groups": zero_shot(tracker, groups, work, args.perturbed_episodes, args.noise_radps, args.seed)}  # fmt: skip
+            "groups": zero_shot(tracker, groups, work, args.perturbed_episodes, args.noise_radps, args.seed)}
 
 
 def tracker_labels(trackers: list[Path]) -> list[str]:
@@ -479,7 +479,7 @@ def parser() -> argparse.ArgumentParser:
     """The command line of `python benchmarks/tracker.py`."""
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--tracker", type=Path, action="append", help="a tracker's run folder; several are scored side by side "
-                    "on the same clips, the first against the targets (default: models/tracker)")  # fmt: skip
+                    "on the same clips, the first against the targets (default: models/tracker)")
     ap.add_argument("--split", choices=("ref", "val"), default="ref", help="ref: the test page (D_R, CMU); val: D_T's validation takes")
     ap.add_argument("--data", type=Path, default=REPO / "data" / "bandai2.npz")
     ap.add_argument("--mocap", type=Path, default=DEFAULT_MOCAP)
@@ -491,7 +491,7 @@ def parser() -> argparse.ArgumentParser:
     deprecated_alias(ap, "--noise-radps", "--start-velocity-noise-radps")
     ap.add_argument("--seed", type=int, default=0, help="seed of the perturbed starts")
     ap.add_argument("--finetune-budget", type=int, default=0, help="samples per run of the fine-tuning study on the test "
-                    "page (0: skip it)")  # fmt: skip
+                    "page (0: skip it)")
     ap.add_argument("--finetune-clip", default="median", help="the held-out walk to fine-tune on: 'median' (the walk "
                     "with the median zero-shot return) or a D_R walk's name")
     ap.add_argument("--scratch-from", type=Path, help="reuse the from-scratch run of this earlier tracker.json (same clip, "
@@ -502,7 +502,7 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument("--workers", type=int, default=2, help="processes scoring the trackers side by side (one tracker each)")
     ap.add_argument("--render", type=Path, help="only rewrite the page from this results JSON (no evaluation)")
     ap.add_argument("--record-scores", action="store_true", help="write the first tracker's figures per group into the "
-                    "last stage of its lineage.json, under the split (imitation.lineage)")  # fmt: skip
+                    "last stage of its lineage.json, under the split (imitation.lineage)")
     return ap
 
 
@@ -536,7 +536,7 @@ def record_scores(tracker: Path, record: dict, name: str, split: str) -> None:
     """Write the first tracker's figures per group into the last stage of `tracker`'s lineage.json, under `split`."""
     rows = next(iter(record["trackers"].values()))["groups"]
     scores = {"page": f"benchmarks/results/{name}.md", "commit": record["commit"], "date": record["date"],
-              "groups": {g: {k: row["summary"][k] for k in SCORE_KEYS} for g, row in rows.items()}}  # fmt: skip
+              "groups": {g: {k: row["summary"][k] for k in SCORE_KEYS} for g, row in rows.items()}}
     write_lineage(tracker, with_scores(read_lineage(tracker), split, scores))
 
 
@@ -552,9 +552,9 @@ def main(argv: list[str] | None = None) -> int:
     ensure_dataset(args.data, args.mocap)
     args.work.mkdir(parents=True, exist_ok=True)
     groups = group_clips(args.data, args.models, args.work / "cache", args.cosmo_clips if args.split == "ref" else 0,
-                         args.mocap if args.split == "ref" else None, args.split)  # fmt: skip
+                         args.mocap if args.split == "ref" else None, args.split)
     record = {**header(), "split": args.split, "perturbed_episodes": args.perturbed_episodes, "noise_radps": args.noise_radps,
-              "seed": args.seed, "trackers": {}}  # fmt: skip
+              "seed": args.seed, "trackers": {}}
     record["trackers"] = score_trackers(trackers, groups, args)
     if args.finetune_budget and args.split == "ref":
         walks = groups[HELD_OUT_WALKS]

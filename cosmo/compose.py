@@ -255,7 +255,7 @@ def _gap_coefficients(weights: np.ndarray, gaps: list[int], window: int, v0: flo
 
 
 def sample_targets(path: Path2D, bank: ReferenceBank, gaps: list[int], v0: float, v1: float, cfg: ComposeConfig,
-                   rng: np.random.Generator) -> np.ndarray:  # fmt: skip
+                   rng: np.random.Generator) -> np.ndarray:
     """Step 1: (N,) target lengths d (Dirichlet proportions of the path), each within the bank's range;
     UnreachableError names the feasible path lengths when no draw fits."""
     n = cfg.refs
@@ -292,7 +292,7 @@ class RetrievalContext:
 
     @classmethod
     def build(cls, path: Path2D, bank: ReferenceBank, gaps: list[int], targets: np.ndarray, v0: float, v1: float, cfg: ComposeConfig,
-              start_beyond_w: np.ndarray | None, end_beyond_w: np.ndarray | None) -> RetrievalContext:  # fmt: skip
+              start_beyond_w: np.ndarray | None, end_beyond_w: np.ndarray | None) -> RetrievalContext:
         heading_cost = None
         if cfg.heading_tolerance_deg is not None:
             approx = _spans(path.length, targets, gaps, v0, v1, bank.window, cfg.fps)
@@ -315,7 +315,7 @@ class RetrievalContext:
             pool, note = fits, note + ", heading within tolerance"
         if cfg.phase_match is not None:
             pool, matched = _phase_matched(bank, pool, cfg.phase_match, self.gaps, k, len(self.targets), chosen,
-                                           self.start_beyond_w, self.end_beyond_w, cfg.fps)  # fmt: skip
+                                           self.start_beyond_w, self.end_beyond_w, cfg.fps)
             note += matched
         return pool, note, True
 
@@ -335,7 +335,7 @@ class RetrievalContext:
 
 
 def sample_layout(path: Path2D, bank: ReferenceBank, gaps: list[int], v0: float, v1: float, cfg: ComposeConfig, rng: np.random.Generator,
-                  start_beyond_w: np.ndarray | None = None, end_beyond_w: np.ndarray | None = None):  # fmt: skip
+                  start_beyond_w: np.ndarray | None = None, end_beyond_w: np.ndarray | None = None):
     """Step 1 + 2: target lengths, retrieved references and their arc positions. start_beyond_w /
     end_beyond_w: the recordings after s_0 and before s_L (State.beyond_w), for phase_match."""
     d = sample_targets(path, bank, gaps, v0, v1, cfg, rng)
@@ -345,7 +345,7 @@ def sample_layout(path: Path2D, bank: ReferenceBank, gaps: list[int], v0: float,
 
 
 def _phase_matched(bank: ReferenceBank, cand: np.ndarray, keep: int, gaps: list[int], k: int, n: int, chosen: list[int],
-                   start_beyond_w: np.ndarray | None, end_beyond_w: np.ndarray | None, fps: float) -> tuple[np.ndarray, str]:  # fmt: skip
+                   start_beyond_w: np.ndarray | None, end_beyond_w: np.ndarray | None, fps: float) -> tuple[np.ndarray, str]:
     """The `keep` candidates for reference k whose gait phase best matches the recorded motion
     either side (ComposeConfig.phase_match), and a note for its search record."""
     if k == 0:
@@ -370,7 +370,7 @@ def _phase_matched(bank: ReferenceBank, cand: np.ndarray, keep: int, gaps: list[
 
 
 def _spans(path_length_m: float, distances: np.ndarray, gaps: list[int], v0: float, v1: float, window: int, fps: float,
-           kept: tuple[tuple[float, float], ...] = ()) -> list[tuple[float, float]]:  # fmt: skip
+           kept: tuple[tuple[float, float], ...] = ()) -> list[tuple[float, float]]:
     """Arc-length spans of references covering `distances`, the slack shared among the gaps by
     their expected coverage (each gap at its neighbours' mean speed). kept: the spans of the first
     references, as they are; the slack left after the last of them is shared among the gaps after it."""
@@ -463,7 +463,7 @@ class Composer:
     lengths) and the steps that draw and realize its references."""
 
     def __init__(self, start: State, end: State, path: Path2D, bank: ReferenceBank, local: LocalModel | None, transition: Filler | str,
-                 cfg: ComposeConfig, seed: int, style_window: tuple[np.ndarray, np.ndarray] | None = None):  # fmt: skip
+                 cfg: ComposeConfig, seed: int, style_window: tuple[np.ndarray, np.ndarray] | None = None):
         n, T = cfg.refs, bank.window
         gap_total = cfg.length - 2 - n * T
         if gap_total < (n + 1) * 2:
@@ -661,7 +661,7 @@ class Composer:
                 {**bank.describe(i), "target_m": float(tg), "arc_m": [float(s0), float(s1)], "search": note,
                  "placement": {"origin_xy": [float(v) for v in fr.origin_xy], "yaw_deg": float(np.degrees(fr.yaw))}}
                 for i, tg, (s0, s1), note, fr in zip(chosen, plan.retrieval.targets, spans, plan.notes, frames)
-            ],  # fmt: skip
+            ],
             "styles": style_info,
             "style_coefficients": None if coeffs is None else coeffs.numpy().round(4).tolist(),
             "transition": self.transition if isinstance(self.transition, str) else self.transition.kind,

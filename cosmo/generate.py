@@ -100,7 +100,7 @@ def cleanup_config(variant: str, switched_off: list[str], foot_min_swing_s: floa
 
 
 def finish(positions: np.ndarray, meta: dict, args: GenerateConfig, start: State, end_state: np.ndarray | None,
-           foot_lock: FootLockStatistics | None = None) -> tuple[np.ndarray, dict]:  # fmt: skip
+           foot_lock: FootLockStatistics | None = None) -> tuple[np.ndarray, dict]:
     """The variant's clean-up of a generated sequence, recorded in its meta (goal reach re-measured);
     the foot lock's statistics `foot_lock` when given (a check pins them at its first verdict)."""
     variant = resolve_variant(args.method, args.variant)
@@ -164,7 +164,7 @@ def style_window(ds: MotionDataset, spec: str, window: int) -> tuple[np.ndarray,
 #: Fields renamed for a unit suffix or one name per concept across the commands (issue 49); the old
 #: names (options, keys, keywords, attributes) still work and warn (cosmo.dataclass_cli.renamed).
 RENAMED_FIELDS = {"tolerance": "tolerance_m", "jitter": "jitter_m", "end_offset": "end_offset_m", "end_heading": "end_heading_deg",
-                  "route_height": "route_height_m", "heading_tolerance": "heading_tolerance_deg"}  # fmt: skip
+                  "route_height": "route_height_m", "heading_tolerance": "heading_tolerance_deg"}
 
 
 @renamed(**RENAMED_FIELDS)
@@ -344,7 +344,7 @@ def generate(config: GenerateConfig, check_factory: CheckFactory | None = None) 
                         style_change_sigma_frames=IMPROVED_STYLE_CHANGE_SIGMA_FRAMES if improved else 0.0,
                         style_keeps_path=improved,
                         jitter_path=args.jitter_path, style_donors=args.style_donors,
-                        heading_tolerance_deg=args.heading_tolerance_deg, phase_match=resolve_phase_match(args.phase_match, improved))  # fmt: skip
+                        heading_tolerance_deg=args.heading_tolerance_deg, phase_match=resolve_phase_match(args.phase_match, improved))
     sw = style_window(ds, args.style_from, bank.window) if args.style_from and local is not None else None
     check = None if check_factory is None else check_factory(args, start)
     result = compose(start, end.placed(end_frame), path, bank, local, transition, cfg, args.seed, sw, check)
@@ -385,7 +385,7 @@ def run_parametric(args: GenerateConfig, ds: MotionDataset, t0: float) -> Clip:
     rng = np.random.default_rng(args.seed)
     positions = model.generate(start.context_w, length, rng)
     meta = {"generator": args.method, "start": args.start, "end": args.end, "seed": args.seed, "dataset": str(args.data),
-            "models": {args.method: f"{model.path} sha256:{sha256(model.path)}"}, "goal_conditioned": False}  # fmt: skip
+            "models": {args.method: f"{model.path} sha256:{sha256(model.path)}"}, "goal_conditioned": False}
     if args.end:
         end = parse_state(ds, args.end, is_start=False)
         placed = end.placed(end_ahead(args, ReferenceBank.build(ds, "ref"), frame_at(start.context_w, -1), refs))

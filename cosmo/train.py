@@ -71,7 +71,7 @@ def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m cosmo.train", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="network", required=True)
     helps = {"local": "COSMO's local (content/style) network", "global": "COSMO's global (transition) network",
-             "vae": "the VAE rival (MT-VAE style)", "gan": "the GAN rival (HP-GAN style)"}  # fmt: skip
+             "vae": "the VAE rival (MT-VAE style)", "gan": "the GAN rival (HP-GAN style)"}
     for name, arch in ARCHS.items():
         s = sub.add_parser(name, help=f"train {helps[name]}")
         add_arguments(s, TrainConfig, group=False, bool_defaults=False)

@@ -58,7 +58,7 @@ def provenance(name: str, data: Path, minutes: float) -> dict:
             "date": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"), "commit": _commit(),
             "machine": {"cpu": platform.processor() or platform.machine(), "cores": os.cpu_count(), "python": platform.python_version()},
             "rival": name, "data": str(data), "data_sha256": hashlib.sha256(Path(data).read_bytes()).hexdigest(),
-            "minutes_this_invocation": minutes}  # fmt: skip
+            "minutes_this_invocation": minutes}
 
 
 def ship_rival(name: str, data: Path, models: Path, budget: RivalBudget = SHIP, retrain: bool = False) -> Path:

@@ -15,7 +15,7 @@ from cosmo.generate import CLEANUP_PARTS, IMPROVED_PHASE_MATCH
 from experiments.phase_retrieval import probe_main
 
 PAGE = ("COSMO's clean-up, part by part, in physics", f"COSMO (improved variant, gait-phase retrieval N = {IMPROVED_PHASE_MATCH})",
-        "the same layouts, references and styles for every row", "clean-up")  # fmt: skip
+        "the same layouts, references and styles for every row", "clean-up")
 
 
 def variants(args) -> list[tuple[str, dict]]:

@@ -16,7 +16,7 @@ from experiments.phase_retrieval import probe_main
 
 WALKS = "walk,walk-turn-left,walk-turn-right"
 PAGE = ("Retrieval by content: references of the start's kind of motion", "COSMO (improved variant, its defaults otherwise)",
-        "the same for every row", "references")  # fmt: skip
+        "the same for every row", "references")
 
 
 def variants(_) -> list[tuple[str, dict]]:

@@ -19,14 +19,14 @@ from cosmo.generate import IMPROVED_PHASE_MATCH
 from experiments.phase_retrieval import probe_main
 
 PAGE = ("Sideways jitter: each reference shifted, or the path bent", f"COSMO (improved variant, gait-phase retrieval N = {IMPROVED_PHASE_MATCH})",
-        "the same draws for every row (jitter 0.3 m std but in the last row)", "placement")  # fmt: skip
+        "the same draws for every row (jitter 0.3 m std but in the last row)", "placement")
 
 
 def variants(_) -> list[tuple[str, dict]]:
     phase = {"phase_match": IMPROVED_PHASE_MATCH}
     return [("each reference shifted by its draw (the paper; jitter_path offset)", {**phase, "jitter_path": "offset"}),
             ("the path bent through the draws (jitter_path smooth)", {**phase, "jitter_path": "smooth"}),
-            ("no jitter (jitter 0)", {**phase, "jitter_m": 0.0, "jitter_path": "smooth"})]  # fmt: skip
+            ("no jitter (jitter 0)", {**phase, "jitter_m": 0.0, "jitter_path": "smooth"})]
 
 
 def main(argv: list[str] | None = None) -> int:

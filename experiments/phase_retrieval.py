@@ -121,7 +121,7 @@ def probe_arguments(description: str) -> argparse.ArgumentParser:
 
 
 def probe_study(name: str, args: argparse.Namespace, variants: list[tuple[str, dict]], render: Callable[[dict], str],
-                **extra) -> int:  # fmt: skip
+                **extra) -> int:
     """Probe every (label, GenerateConfig settings) variant on the same pairs and seeds, and write <name>.md / .json
     (rendered by `render` from the record; `extra` goes into the record)."""
     t0 = time.perf_counter()
@@ -132,14 +132,14 @@ def probe_study(name: str, args: argparse.Namespace, variants: list[tuple[str, d
         rows[label] = run_variant(pairs, args.seeds, args.data, args.models, args.tracker, **settings)
         print(label, rows[label]["performed"], f"root force {rows[label]['root_force_ratio']:.3f}", flush=True)
     record = {**header(), "pairs": pairs, "pair_seed": args.pair_seed, "seeds": args.seeds, "tracker": str(args.tracker),
-              **extra, "rows": rows, "seconds": time.perf_counter() - t0}  # fmt: skip
+              **extra, "rows": rows, "seconds": time.perf_counter() - t0}
     publish(name, record, render(record), args.out)
     return 0
 
 
 def probe_main(name: str, description: str, page: tuple[str, str, str, str],
                variants: Callable[[argparse.Namespace], list[tuple[str, dict]]], argv: list[str] | None = None,
-               add_arguments: Callable[[argparse.ArgumentParser], None] | None = None, **extra) -> int:  # fmt: skip
+               add_arguments: Callable[[argparse.ArgumentParser], None] | None = None, **extra) -> int:
     """A probe study's whole command line: probe_arguments (plus `add_arguments`), the (label, GenerateConfig settings)
     rows `variants` makes of the parsed arguments (a ValueError it raises is a usage error), and
     probe_study writing <name>.md / .json, the page rendered by probe_page with `page` = (title, generator, same,
@@ -157,7 +157,7 @@ def probe_main(name: str, description: str, page: tuple[str, str, str, str],
 
 def variants(args: argparse.Namespace) -> list[tuple[str, dict]]:
     return [("by length alone (the paper; --phase-match 0)", {"phase_match": 0}),
-            (f"by gait phase too (--phase-match {args.phase_match})", {"phase_match": args.phase_match})]  # fmt: skip
+            (f"by gait phase too (--phase-match {args.phase_match})", {"phase_match": args.phase_match})]
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -67,7 +67,7 @@ def track_starts(library: Path, tracker: Path, starts: list[list[int]], horizon:
 
 
 def probe(clips: list[tuple[str, Clip, list[int] | None]], tracker: Path, workers: int = 2,
-          horizon: int = HORIZON_FRAMES) -> dict:  # fmt: skip
+          horizon: int = HORIZON_FRAMES) -> dict:
     """Per clip and pooled: root force ratio, survival rate over the probe starts and mean frames
     tracked (of `horizon`). clips: (name, canonical clip, seams or None)."""
     retargeted = retarget_all([(n, c) for n, c, _ in clips], workers=workers)
@@ -81,7 +81,7 @@ def probe(clips: list[tuple[str, Clip, list[int] | None]], tracker: Path, worker
     per_clip = {}
     for (name, clip), t in zip(retargeted, tracked):
         per_clip[name] = {"root_force_ratio": root_force_ratio(clip, model), "survival": float(np.mean(np.array(t) >= horizon)),
-                          "tracked_frames": float(np.mean(t)), "starts": len(t)}  # fmt: skip
+                          "tracked_frames": float(np.mean(t)), "starts": len(t)}
     all_t = np.concatenate([np.array(t) for t in tracked])
     return {
         "horizon_frames": horizon,

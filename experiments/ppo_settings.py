@@ -42,7 +42,7 @@ def summarize(run: Path, up_to: int) -> dict:
         "last5_train_return": float(np.mean([r["train_normalized_return"] for r in last])),
         "last5_train_length": float(np.mean([r["train_normalized_length"] for r in last])),
         "config": to_dict(dataclasses.replace(config, clip=None, out=None)),
-    }  # fmt: skip
+    }
 
 
 def plot(runs: list[dict], path: Path) -> None:
@@ -76,10 +76,10 @@ def main(argv: list[str] | None = None) -> int:
         "learning-curve points (less noisy than one deterministic episode).", "",
         "| settings | samples | wall (min) | best frame-0 return | best frame-0 length | last 5: frame-0 return | length | training return | length |",
         "|---|---|---|---|---|---|---|---|---|",
-    ]  # fmt: skip
+    ]
     for r in runs:
         lines.append(f"| {r['label']} | {r['samples']} | {r['wall_s'] / 60:.1f} | {r['best_eval_return']:.3f} | {r['best_eval_length']:.3f} "
-                     f"| {r['last5_eval_return']:.3f} | {r['last5_eval_length']:.3f} | {r['last5_train_return']:.3f} | {r['last5_train_length']:.3f} |")  # fmt: skip
+                     f"| {r['last5_eval_return']:.3f} | {r['last5_eval_length']:.3f} | {r['last5_train_return']:.3f} | {r['last5_train_length']:.3f} |")
     lines += ["", f"![curves]({png.name})"]
     write_results(args.name, record, "\n".join(lines), args.out)
     print("\n".join(lines))

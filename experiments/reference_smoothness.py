@@ -52,7 +52,7 @@ RECIPES = {
 }
 #: Body parts of the breakdown: name -> the hinge-name part (the word after the side) it takes.
 PARTS = {"toes": ("toe",), "ankles": ("ankle",), "knees": ("knee",), "hips": ("hip",),
-         "trunk": ("spine", "chest", "neck", "head"), "arms": ("clavicle", "shoulder", "elbow", "wrist")}  # fmt: skip
+         "trunk": ("spine", "chest", "neck", "head"), "arms": ("clavicle", "shoulder", "elbow", "wrist")}
 
 
 def hinge_parts(model: mujoco.MjModel) -> np.ndarray:
@@ -122,7 +122,7 @@ def recipe_table(record: dict) -> list[str]:
         rows = list(per_clip.values())
         shares = [np.mean([r["gap_share_by_part"][p] for r in rows]) for p in PARTS]
         lines.append(f"| {recipe} | {np.mean([r['velocity_term_ceiling'] for r in rows]):.3f} | "
-                     f"{np.mean([r['high_frequency_share_humanoid'] for r in rows]):.3f} | " + " | ".join(f"{x:.2f}" for x in shares) + " |")  # fmt: skip
+                     f"{np.mean([r['high_frequency_share_humanoid'] for r in rows]):.3f} | " + " | ".join(f"{x:.2f}" for x in shares) + " |")
     return lines
 
 
@@ -181,7 +181,7 @@ def main(argv: list[str] | None = None) -> int:
         recipes[recipe] = {n: clip_row(model, c, args.sigma_frames, k_v, dofs) for n, c in clips}
     record = {**header(), "filter": {"content": list(selection.content), "split": selection.split}, "sigma_frames": args.sigma_frames,
               "k_v": k_v, "styles": {n: c.meta["style"] for n, c in source},
-              "retarget_configs": {r: c.to_dict() for r, c in RECIPES.items()}, "recipes": recipes}  # fmt: skip
+              "retarget_configs": {r: c.to_dict() for r, c in RECIPES.items()}, "recipes": recipes}
     publish("reference_smoothness", record, markdown(record), args.out)
     return 0
 

@@ -24,7 +24,7 @@ def variants(args) -> list[tuple[str, dict]]:
     phase = {"phase_match": IMPROVED_PHASE_MATCH}
     return [("every gap a step, a hop between two footprints (min_swing_s 0)", {**phase, "foot_min_swing_s": 0.0}),
             (f"a gap under {args.min_swing_s:g} s is one footprint (min_swing_s {args.min_swing_s:g})",
-             {**phase, "foot_min_swing_s": args.min_swing_s})]  # fmt: skip
+             {**phase, "foot_min_swing_s": args.min_swing_s})]
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -92,7 +92,7 @@ def measure(clips: list[tuple[str, Clip]], model: mujoco.MjModel, styles: dict[s
     for name, clip in clips:
         rows[style_of(name, styles)].append({**{f"lag_share_{k}": v for k, v in lag_share(clip, model).items()},
                                      "error_rad_plain": servo_error_rad(clip, model, False),
-                                     "error_rad_feedforward": servo_error_rad(clip, model, True)})  # fmt: skip
+                                     "error_rad_feedforward": servo_error_rad(clip, model, True)})
     return {s: {"clips": len(r), **{k: float(np.mean([x[k] for x in r])) for k in r[0]}} for s, r in sorted(rows.items())}
 
 
@@ -120,14 +120,14 @@ def markdown(record: dict) -> str:
              f"lead_s = (kv + damping) / kp, {lead['min']:.3f}-{lead['max']:.3f} s over the actuators. Servo error: mean |q - q_ref| "
              "of the actuated hinges, the servos alone with the root on the reference and contacts off, targets the next "
              "reference angle (plain) or that angle led by the lag (feed-forward)."
-             + (f" Return: each tracker's mean normalized return on the same style's D_T walks from frame 0 (`{record['returns_page']}`)." if returns else ""), "",  # fmt: skip
+             + (f" Return: each tracker's mean normalized return on the same style's D_T walks from frame 0 (`{record['returns_page']}`)." if returns else ""), "",
              "| style | walks | lag > residual, all hinges | lag > residual, knees | servo error, plain (rad) | "
              "servo error, feed-forward (rad) | ratio |" + "".join(f" return `{t}` |" for t in returns),
-             "|---|---:|---:|---:|---:|---:|---:|" + "---:|" * len(returns)]  # fmt: skip
+             "|---|---:|---:|---:|---:|---:|---:|" + "---:|" * len(returns)]
     for style, r in styles.items():
         ratio = r["error_rad_feedforward"] / r["error_rad_plain"]
         lines.append(f"| {style} | {r['clips']} | {r['lag_share_all']:.1%} | {r['lag_share_knees']:.1%} | {r['error_rad_plain']:.4f} | "
-                     f"{r['error_rad_feedforward']:.4f} | {ratio:.2f} |" + "".join(f" {t[style]:.3f} |" for t in returns.values()))  # fmt: skip
+                     f"{r['error_rad_feedforward']:.4f} | {ratio:.2f} |" + "".join(f" {t[style]:.3f} |" for t in returns.values()))
     return "\n".join(lines)
 
 
@@ -158,7 +158,7 @@ def main(argv: list[str] | None = None) -> int:
     lead = servo_lead_s(model)
     record = {**header(), "content": args.content, "every": args.every, "residual_scale_rad": EnvConfig.residual_scale_rad,
               "lead_s": {"min": float(lead.min()), "max": float(lead.max())}, "styles": measure(clips, model, styles),
-              "returns_page": args.returns_page, "returns": returns}  # fmt: skip
+              "returns_page": args.returns_page, "returns": returns}
     publish(args.name, record, markdown(record), args.out)
     return 0
 

@@ -15,13 +15,13 @@ from cosmo.generate import IMPROVED_PHASE_MATCH
 from experiments.phase_retrieval import probe_main
 
 PAGE = ("Style donors: any window, or one of the reference's own content", f"COSMO (improved variant, gait-phase retrieval N = {IMPROVED_PHASE_MATCH})",
-        "the same layouts and references for both rows (the donors differ)", "style donors")  # fmt: skip
+        "the same layouts and references for both rows (the donors differ)", "style donors")
 
 
 def variants(_) -> list[tuple[str, dict]]:
     phase = {"phase_match": IMPROVED_PHASE_MATCH}
     return [("any bank window (the paper, default)", {**phase, "style_donors": "any"}),
-            ("a window of the reference's own content", {**phase, "style_donors": "same-content"})]  # fmt: skip
+            ("a window of the reference's own content", {**phase, "style_donors": "same-content"})]
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -118,15 +118,15 @@ def main() -> None:
                        "physics_ms_per_sample": 1e3 * one / parallel, "ceiling_samples_per_s": ceiling,
                        "before": ppo_before, "today": ppo_today,
                        "ceiling_over_before": ceiling / ppo_before["samples_per_s"],
-                       "today_over_before": ppo_today["samples_per_s"] / ppo_before["samples_per_s"]})  # fmt: skip
+                       "today_over_before": ppo_today["samples_per_s"] / ppo_before["samples_per_s"]})
     med = {k: float(np.median([r[k] for r in rounds])) for k in (
         "physics_ms_per_step", "parallel_speedup", "physics_ms_per_sample", "update_ms_per_sample",
-        "ceiling_samples_per_s", "ceiling_over_before", "today_over_before")}  # fmt: skip
+        "ceiling_samples_per_s", "ceiling_over_before", "today_over_before")}
     before_sps = median_measurement([r["before"] for r in rounds])["samples_per_s"]
     today_sps = median_measurement([r["today"] for r in rounds])["samples_per_s"]
     record = {**header(), "clip": WALK, "states": args.states, "cores": cores, "ppo_samples": args.ppo_samples,
               "issue_before_samples_per_s": ISSUE_BEFORE_SAMPLES_PER_S, "median": med,
-              "before_samples_per_s": before_sps, "today_samples_per_s": today_sps, "rounds": rounds}  # fmt: skip
+              "before_samples_per_s": before_sps, "today_samples_per_s": today_sps, "rounds": rounds}
     need_run, need_issue = 2.5 * before_sps, 2.5 * ISSUE_BEFORE_SAMPLES_PER_S
     c = med["ceiling_samples_per_s"]
     md = f"""# How many PPO samples/s this machine can give: a ceiling

@@ -64,7 +64,7 @@ def speed_split(speeds: dict[str, float], falls: dict[str, dict[str, list[str]]]
     hits = len(distinct & fast)
     p = float(hypergeom.sf(hits - 1, len(speeds), len(fast), len(distinct))) if distinct else 1.0
     return {"median_mps": median, "fast": len(fast), "slow": len(speeds) - len(fast), "falls_fast": sum(n in fast for n in every),
-            "falls_slow": sum(n not in fast for n in every), "distinct": len(distinct), "distinct_fast": hits, "p_chance": p}  # fmt: skip
+            "falls_slow": sum(n not in fast for n in every), "distinct": len(distinct), "distinct_fast": hits, "p_chance": p}
 
 
 def markdown(record: dict) -> str:
@@ -73,7 +73,7 @@ def markdown(record: dict) -> str:
     lines = ["# Held-out falls by walking speed", "", provenance(record), "",
              f"The {len(speeds)} held-out D_R walks, fastest first (mean horizontal root speed); x: the tracker falls on it "
              "from frame 0 (the pages' own rollouts).", "",
-             "| walk | speed (m/s) | " + " | ".join(f"`{c}`" for c in columns) + " |", "|---|---:|" + "---|" * len(columns)]  # fmt: skip
+             "| walk | speed (m/s) | " + " | ".join(f"`{c}`" for c in columns) + " |", "|---|---:|" + "---|" * len(columns)]
     for name in sorted(speeds, key=lambda n: -speeds[n]):
         marks = ["x" if name in fell else "" for trackers in falls.values() for fell in trackers.values()]
         lines.append(f"| {name} | {speeds[name]:.2f} | " + " | ".join(marks) + " |")
@@ -83,7 +83,7 @@ def markdown(record: dict) -> str:
               f"among the faster ones; if they were any {s['distinct']} of the {len(speeds)} walks, that many or more would be "
               f"faster with probability {s['p_chance']:.3f} (hypergeometric).", "",
               "The trackers' training clips (D_T) faster than that median: "
-              + ", ".join(f"{c} {share:.0%}" for c, share in s.get("training_share_fast", {}).items()) + "."]  # fmt: skip
+              + ", ".join(f"{c} {share:.0%}" for c, share in s.get("training_share_fast", {}).items()) + "."]
     return "\n".join(lines)
 
 

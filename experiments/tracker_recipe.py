@@ -56,7 +56,7 @@ def selection_lines(selection: dict) -> list[str]:
     lines = [f"Selection inside the budget: the fine-tune's candidates from frame 0 on {selection['clips']} training clips "
              f"({', '.join(selection['content'])}, split {selection['split']}; nothing held out), highest normalized return "
              f"wins; only the winner (**{selection['winner']}**) is scored held out above.", "",
-             "| candidate | fine-tune samples | success | normalized return | G-MPJPE (mm) | seconds |", "|---|---:|---:|---:|---:|---:|"]  # fmt: skip
+             "| candidate | fine-tune samples | success | normalized return | G-MPJPE (mm) | seconds |", "|---|---:|---:|---:|---:|---:|"]
     for label, c in selection["candidates"].items():
         s = c["summary"]
         name = f"**{label}** (winner)" if label == selection["winner"] else label
@@ -83,7 +83,7 @@ def markdown(record: dict) -> str:
         "",
         "| phase | samples | wall-clock (s) | samples/s | invocations |",
         "|---|---:|---:|---:|---:|",
-    ]  # fmt: skip
+    ]
     for phase, p in r["phases"].items():
         lines.append(f"| {phase} | {p['samples']:,} | {p['wall_s']:.0f} | {p['samples'] / max(p['wall_s'], 1e-9):.0f} | {p['invocations']} |")
     capped: list[str] = []
@@ -101,12 +101,12 @@ def markdown(record: dict) -> str:
                   "Learning rates decayed to 0 over each phase's share of the budget or its planned samples, whichever it would reach first "
                   "(`linear-wall`)." if schedules == {"linear-wall"} else
                   "Learning rates decayed over the planned samples (`linear`), so the budget stopped them mid-schedule."
-                  if schedules == {"linear"} else f"Learning-rate schedules: {sorted(schedules)}.", ""]  # fmt: skip
+                  if schedules == {"linear"} else f"Learning-rate schedules: {sorted(schedules)}.", ""]
     within = "within" if total_h <= record["budget_h"] else "**over**"
     lost = sum(p.get("unmeasured_invocations", 0) for p in [*r["phases"].values(), r.get("selection", {})])
     if "selection" in r:
         lines.append(f"| selection ({len(r['selection']['candidates'])} candidates on {r['selection']['clips']} D_T clips) | | "
-                     f"{r['selection']['wall_s']:.0f} | | |")  # fmt: skip
+                     f"{r['selection']['wall_s']:.0f} | | |")
     lines += [f"| **total** | {r['total_samples']:,} | {r['total_wall_s']:.0f} | "
               f"{r['total_samples'] / max(r['total_wall_s'], 1e-9):.0f} | |", "", *capped,
               f"**{total_h:.2f} h**, {within} the {record['budget_h']:g}-h budget." if not lost else
@@ -114,11 +114,11 @@ def markdown(record: dict) -> str:
               f"not shown to fit the {record['budget_h']:g}-h budget.", "",
               f"Held out, from frame 0 ({record['clips']} D_R walks; targets: success >= {TARGET_SUCCESS:.0%}, "
               f"normalized return >= {TARGET_RETURN}), side by side in this run:", "",
-              "| tracker | samples | success | normalized return | G-MPJPE (mm) | targets |", "|---|---:|---:|---:|---:|---|"]  # fmt: skip
+              "| tracker | samples | success | normalized return | G-MPJPE (mm) | targets |", "|---|---:|---:|---:|---:|---|"]
     for label, row in record["trackers"].items():
         s = row["summary"]
         lines.append(f"| {label} (`{row['path']}`) | {row['samples']:,} | {s['success_rate']:.0%} | {s['normalized_return']:.3f} | "
-                     f"{s['g_mpjpe_mm']:.0f} | {'**meets both**' if meets_targets(s) else 'misses'} |")  # fmt: skip
+                     f"{s['g_mpjpe_mm']:.0f} | {'**meets both**' if meets_targets(s) else 'misses'} |")
     lines.append("")
     if "selection" in r:
         lines += selection_lines(r["selection"])
@@ -184,10 +184,10 @@ def main(argv: list[str] | None = None) -> int:
                                        select_reserve_s=args.select_reserve_s, velocity_feedforward=args.velocity_feedforward,
                                        base_mirror=args.base_mirror, speeds=speeds,
                                        prioritised_starts=args.prioritised_starts, gamma=args.gamma,
-                                       desired_kl=args.desired_kl))  # fmt: skip
+                                       desired_kl=args.desired_kl))
     walks = held_out_walks(args.data, style, args.every)
     record = {**header(), "budget_h": args.budget_h, "cap_s": cap_s, "clips": len(walks), "every": args.every,
-              "recipe": {**recipe, "folder": str(args.out_run)}, "trackers": {}}  # fmt: skip
+              "recipe": {**recipe, "folder": str(args.out_run)}, "trackers": {}}
     for label, path in (("recipe", export), ("baseline", args.baseline)):
         row = zero_shot(path, {HELD_OUT_WALKS: walks}, args.work / label)[HELD_OUT_WALKS]
         record["trackers"][label] = {**row, "path": str(path), "samples": trained_samples(path / "final_model.zip")}

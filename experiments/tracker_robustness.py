@@ -59,7 +59,7 @@ def score(tracker: Path, library: Path, noise_radps: float, episodes: int, seed:
             "exact_success": bool(first["success"]), "exact_normalized_return": first["normalized_return"],
             "perturbed_successes": int(sum(e["success"] for e in mine)), "perturbed_episodes": len(mine),
             "perturbed_normalized_return": float(np.mean([e["normalized_return"] for e in mine])),
-        }  # fmt: skip
+        }
     rates = [c["perturbed_successes"] / c["perturbed_episodes"] for c in per_clip.values()]
     need = math.ceil(TARGET_SUCCESS * len(rates) - 1e-9)
     return {
@@ -72,7 +72,7 @@ def score(tracker: Path, library: Path, noise_radps: float, episodes: int, seed:
         "success_target_clips": need,
         "p_exact_draw_meets_success": at_least(rates, need),
         "per_clip": per_clip,
-    }  # fmt: skip
+    }
 
 
 def markdown(record: dict) -> str:
@@ -96,9 +96,9 @@ def markdown(record: dict) -> str:
     for label, r in record["trackers"].items():
         lines.append(f"| `{label}` | {r['exact']['success_rate']:.0%} | {r['exact']['normalized_return']:.3f} | "
                      f"{r['perturbed']['success_rate']:.0%} | {r['perturbed']['normalized_return']:.3f} | "
-                     f"{r['clips_always']} / {r['clips_sometimes']} / {r['clips_never']} | {r['p_exact_draw_meets_success']:.2f} |")  # fmt: skip
+                     f"{r['clips_always']} / {r['clips_sometimes']} / {r['clips_never']} | {r['p_exact_draw_meets_success']:.2f} |")
     lines += ["", f"Targets on the exact draw: success >= {TARGET_SUCCESS:.0%}, normalized return >= {TARGET_RETURN}.", "",
-              "Per walk: the exact episode (o finished, x fell) and the perturbed episodes finished.", ""]  # fmt: skip
+              "Per walk: the exact episode (o finished, x fell) and the perturbed episodes finished.", ""]
     labels = list(record["trackers"])
     lines += ["| walk | " + " | ".join(f"`{lab}`" for lab in labels) + " |", "|---|" + "---:|" * len(labels)]
     for name in next(iter(record["trackers"].values()))["per_clip"]:
@@ -134,7 +134,7 @@ def main(argv: list[str] | None = None) -> int:
         r = record["trackers"][label] = score(t, library, args.noise_radps, args.episodes, args.seed)
         print(f"{label}: exact {r['exact']['success_rate']:.0%} / {r['exact']['normalized_return']:.3f}, perturbed "
               f"{r['perturbed']['success_rate']:.0%} / {r['perturbed']['normalized_return']:.3f}, "
-              f"P(one draw >= {TARGET_SUCCESS:.0%}) {r['p_exact_draw_meets_success']:.2f}", flush=True)  # fmt: skip
+              f"P(one draw >= {TARGET_SUCCESS:.0%}) {r['p_exact_draw_meets_success']:.2f}", flush=True)
     publish(args.name, record, markdown(record), args.out)
     return 0
 

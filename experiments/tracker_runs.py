@@ -84,7 +84,7 @@ def read_page(path: Path) -> dict:
         "falls": fallen_clips(mine),
         "walks": len(mine["per_clip"]),
         "shipped_success": float(shipped["summary"]["success_rate"]), "shipped_return": float(shipped["summary"]["normalized_return"]),
-    }  # fmt: skip
+    }
 
 
 def distinct_runs(rows: list[dict]) -> tuple[list[dict], dict[str, str]]:
@@ -119,7 +119,7 @@ def spread(rows: list[dict]) -> dict:
             "return_min": float(returns.min()), "return_max": float(returns.max()),
             "success_mean": float(success.mean()), "success_min": float(success.min()), "success_max": float(success.max()),
             "meet_success": int((success >= TARGET_SUCCESS).sum()), "meet_return": int((returns >= TARGET_RETURN).sum()),
-            "meet_both": sum(meets(r) for r in rows), "p_return_one_run": p_one, "p_return_two_runs": p_one**2}  # fmt: skip
+            "meet_both": sum(meets(r) for r in rows), "p_return_one_run": p_one, "p_return_two_runs": p_one**2}
 
 
 def fall_tally(rows: list[dict]) -> dict[str, int]:
@@ -138,15 +138,15 @@ def markdown(record: dict) -> str:
              "`gamma` (`--gamma`), `KL` (`--desired-kl`); schedule `linear` decays the rate over the planned samples, "
              "`linear-wall` over the phase's share of the budget.", "",
              "| page | seed | levers | schedule | samples (M) | hours | base samples/s | weights | success | return | G-MPJPE (mm) | falls on | both targets | shipped, same run |",
-             "|---|---:|---|---|---:|---:|---:|---|---:|---:|---:|---|---|---|"]  # fmt: skip
+             "|---|---:|---|---|---:|---:|---:|---|---:|---:|---:|---|---|---|"]
     for r in rows:
         lines.append(f"| `{r['page']}` | {r['seed']} | {r['levers']} | {r['schedule']} | {r['samples'] / 1e6:.2f} | {r['wall_h']:.2f} | "
                      f"{r['base_samples_per_s']:.0f} | {r['winner']} | {r['success']:.0%} | {r['return']:.3f} | {r['g_mpjpe_mm']:.0f} | "
                      f"{len(r['falls'])} of {r['walks']} | {'**met**' if meets(r) else 'missed'} | "
-                     f"{r['shipped_success']:.0%} / {r['shipped_return']:.3f} |")  # fmt: skip
+                     f"{r['shipped_success']:.0%} / {r['shipped_return']:.3f} |")
     if record["superseded"]:
         lines += ["", "Pages of a training scored again later (the later page is the row): "
-                  + "; ".join(f"`{a}` -> `{b}`" for a, b in record["superseded"].items()) + "."]  # fmt: skip
+                  + "; ".join(f"`{a}` -> `{b}`" for a, b in record["superseded"].items()) + "."]
     left_out = [r["page"] for r in rows if r["schedule"] != record["spread_schedule"]]
     lines += ["", "## Spread", "",
               f"Over the {s['runs']} runs on the `{record['spread_schedule']}` schedule"
@@ -161,7 +161,7 @@ def markdown(record: dict) -> str:
               f"{s['p_return_two_runs']:.2f}. The runs differ in their levers, so this pools changes that moved the mean "
               "with the seeds' own spread; it says how far the recipe family is from the target, not what one lever does.",
               "", "## Falls", "", f"How many of those {s['runs']} runs fall on each held-out walk from frame 0 (walks no run falls on are left out):", "",
-              "| walk | runs falling on it |", "|---|---:|"]  # fmt: skip
+              "| walk | runs falling on it |", "|---|---:|"]
     lines += [f"| {name} | {n} |" for name, n in record["falls"].items()]
     return "\n".join(lines)
 
@@ -185,7 +185,7 @@ def main(argv: list[str] | None = None) -> int:
     if not pooled:
         raise SystemExit(f"none of the pages' runs trained on the {SPREAD_SCHEDULE!r} schedule, so there is no spread to give")
     record = {**header(), "pages": [p.stem for p in paths], "runs": runs, "superseded": superseded,
-              "spread_schedule": SPREAD_SCHEDULE, "spread": spread(pooled), "falls": fall_tally(pooled)}  # fmt: skip
+              "spread_schedule": SPREAD_SCHEDULE, "spread": spread(pooled), "falls": fall_tally(pooled)}
     publish(args.name, record, markdown(record), args.out)
     return 0
 

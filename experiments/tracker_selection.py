@@ -61,7 +61,7 @@ def parse_candidate(spec: str) -> Candidate:
 def score(candidate: Candidate, library: Path) -> dict:
     model, stats = RunFolder(candidate.run.resolve()).model_files(candidate.weights)
     return {"run": str(candidate.run), "weights": candidate.weights, "samples": trained_samples(model),
-            **score_weights(candidate.run, model, stats, library)}  # fmt: skip
+            **score_weights(candidate.run, model, stats, library)}
 
 
 def markdown(record: dict) -> str:
@@ -86,7 +86,7 @@ def markdown(record: dict) -> str:
         verdict = "(baseline)" if label == base_label else ("yes" if diff >= record["margin"] else "no")
         lines.append(f"| {label} | `{r['run']}` ({r['weights']}) | {r['samples']:,} | {s['success_rate']:.0%} | "
                      f"{s['normalized_return']:.3f} | {diff:+.3f} | {verdict} | {s['normalized_length']:.3f} | "
-                     f"{s['g_mpjpe_mm']:.0f} | {s['action_bound_fraction']:.3f} |")  # fmt: skip
+                     f"{s['g_mpjpe_mm']:.0f} | {s['action_bound_fraction']:.3f} |")
     return "\n".join(lines)
 
 
@@ -113,7 +113,7 @@ def main(argv: list[str] | None = None) -> int:
     selection = ClipFilter(content=tuple(args.content.split(",")), split=args.split)
     library, names = selection_library(args.data, selection, args.every, args.work)
     record = {**header(), "filter": {"content": list(selection.content), "split": selection.split}, "every": args.every,
-              "clips": len(names), "margin": args.margin, "candidates": {}}  # fmt: skip
+              "clips": len(names), "margin": args.margin, "candidates": {}}
     for c in candidates:
         record["candidates"][c.label] = score(c, library)
         s = record["candidates"][c.label]["summary"]

@@ -49,9 +49,9 @@ def markdown(record: dict) -> str:
             s = row["summary"]
             falls = sorted(n.replace("dataset-2_walk_", "") for n in fallen_clips(row))
             lines.append(f"| `{tracker}` | {key[1:]} | {s['success_rate']:.0%} | {s['normalized_return']:.3f} | "
-                         f"{s['normalized_length']:.3f} | {s['g_mpjpe_mm']:.0f} | {', '.join(falls) or 'none'} |")  # fmt: skip
+                         f"{s['normalized_length']:.3f} | {s['g_mpjpe_mm']:.0f} | {', '.join(falls) or 'none'} |")
     lines += ["", "Success at each factor against factor 1, per tracker, from the rows above: a tracker that fell only on "
-              "speed would keep its factor-1 success when the walks are slowed down."]  # fmt: skip
+              "speed would keep its factor-1 success when the walks are slowed down."]
     for tracker, rows in record["trackers"].items():
         base = rows.get("x1", {}).get("summary")
         if base is not None:
@@ -78,7 +78,7 @@ def main(argv: list[str] | None = None) -> int:
     ensure_dataset(args.data, args.mocap)
     speeds_m_s = walk_speeds(args.data)
     record |= {"mean_speed_m_s": sum(speeds_m_s.values()) / len(speeds_m_s), "min_speed_m_s": min(speeds_m_s.values()),
-               "max_speed_m_s": max(speeds_m_s.values()), "speeds": speeds}  # fmt: skip
+               "max_speed_m_s": max(speeds_m_s.values()), "speeds": speeds}
     groups = speed_groups(args.data, speeds, args.every)
     record["frames"] = {key: {n: c.n_frames for n, c in clips} for key, clips in groups.items()}
     record["trackers"] = {}

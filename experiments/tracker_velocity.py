@@ -62,7 +62,7 @@ def clip_row(env: TrackingEnv, policy: LoadedPolicy, clip: int, k_v: float) -> d
     ref = env.references[clip]
     start, n = int(metrics["start_frame"]), len(qpos)
     return {"normalized_return": float(metrics["normalized_return"]), "normalized_length": float(metrics["normalized_length"]),
-            "frames": n, **part_errors(env.model, qpos, qvel, np.asarray(ref.qvel)[start : start + n], ref.fps, k_v)}  # fmt: skip
+            "frames": n, **part_errors(env.model, qpos, qvel, np.asarray(ref.qvel)[start : start + n], ref.fps, k_v)}
 
 
 def markdown(record: dict) -> str:
@@ -86,7 +86,7 @@ def markdown(record: dict) -> str:
         by_part = {p: np.mean([r[name]["error_by_part"][p] for r in rows]) for p in PARTS}
         total = sum(by_part.values())
         lines.append(f"| {name} | {np.mean([r[name]['velocity_term'] for r in rows]):.3f} | {total:.1f} | "
-                     + " | ".join(f"{by_part[p]:.1f}" for p in PARTS) + f" | {by_part['ankles'] / total:.2f} |")  # fmt: skip
+                     + " | ".join(f"{by_part[p]:.1f}" for p in PARTS) + f" | {by_part['ankles'] / total:.2f} |")
     return "\n".join(lines)
 
 
@@ -113,7 +113,7 @@ def main(argv: list[str] | None = None) -> int:
     policy.require_fits(env)
     k_v = policy.train_config.env.reward.velocity_scale
     record = {**header(), "tracker": str(args.tracker), "filter": {"content": list(selection.content), "split": selection.split},
-              "k_v": k_v, "per_clip": {name: clip_row(env, policy, k, k_v) for k, name in enumerate(env.clip_names)}}  # fmt: skip
+              "k_v": k_v, "per_clip": {name: clip_row(env, policy, k, k_v) for k, name in enumerate(env.clip_names)}}
     env.close()
     publish("tracker_velocity", record, markdown(record), args.out)
     return 0

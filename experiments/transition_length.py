@@ -16,7 +16,7 @@ from cosmo.generate import DEFAULT_TRANSITION, IMPROVED_PHASE_MATCH
 from experiments.phase_retrieval import probe_main
 
 PAGE = ("Transition length and the tracker", f"COSMO (improved variant, gait-phase retrieval N = {IMPROVED_PHASE_MATCH})",
-        "the same pairs and seeds for every row (the layouts differ with the length)", "frames per transition")  # fmt: skip
+        "the same pairs and seeds for every row (the layouts differ with the length)", "frames per transition")
 
 
 def variants(args) -> list[tuple[str, dict]]:

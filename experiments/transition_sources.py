@@ -20,7 +20,7 @@ from experiments.phase_retrieval import probe_main
 
 PAGE = ("The transition network or the re-styled references: what the tracker fails on",
         f"Compositions with gait-phase retrieval N = {IMPROVED_PHASE_MATCH} and the improved variant's clean-up",
-        "the same pairs and seeds for every row", "composition")  # fmt: skip
+        "the same pairs and seeds for every row", "composition")
 
 
 def variants(_) -> list[tuple[str, dict]]:
@@ -29,7 +29,7 @@ def variants(_) -> list[tuple[str, dict]]:
             ("COSMO, own styles: recorded references, network transitions", {**common, "style": "own"}),
             ("linear: recorded references, linear transitions", {**common, "method": "linear"}),
             ("copy-paste: recorded references, recorded transitions (each reference's own next frames)",
-             {**common, "method": "copy-paste"})]  # fmt: skip
+             {**common, "method": "copy-paste"})]
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -72,7 +72,7 @@ def score_policy(run: Path, library: Path, random_starts: int, seed: int) -> dic
         f, r = by_clip[0][name], by_clip[1][name]
         per_clip[name] = {"frame0_return": f["normalized_return"], "frame0_success": f["success_rate"],
                           "random_start_return": r["normalized_return"], "random_start_success": r["success_rate"],
-                          "score": 0.5 * (f["normalized_return"] + r["normalized_return"])}  # fmt: skip
+                          "score": 0.5 * (f["normalized_return"] + r["normalized_return"])}
     mean = {k: float(np.mean([c[k] for c in per_clip.values()])) for k in next(iter(per_clip.values()))}
     return {"run": str(run), "seconds": time.perf_counter() - t0, "per_clip": per_clip, **mean}
 
@@ -107,9 +107,9 @@ def markdown(record: dict) -> str:
     for alpha, r in sorted(rows.items(), key=lambda kv: float(kv[0])):
         mark = "**" if float(alpha) == record["winner"] else ""
         lines.append(f"| {mark}{float(alpha):.2f}{mark} | {r['frame0_return']:.3f} | {r['frame0_success']:.0%} | "
-                     f"{r['random_start_return']:.3f} | {r['random_start_success']:.0%} | {mark}{r['score']:.3f}{mark} |")  # fmt: skip
+                     f"{r['random_start_return']:.3f} | {r['random_start_success']:.0%} | {mark}{r['score']:.3f}{mark} |")
     lines += ["", f"Highest score: **alpha {record['winner']:.2f}**.", "", "Per clip (score):", "",
-              "| alpha | " + " | ".join(record["clip_names"]) + " |", "|---:|" + "---:|" * len(record["clip_names"])]  # fmt: skip
+              "| alpha | " + " | ".join(record["clip_names"]) + " |", "|---:|" + "---:|" * len(record["clip_names"])]
     for alpha, r in sorted(rows.items(), key=lambda kv: float(kv[0])):
         lines.append(f"| {float(alpha):.2f} | " + " | ".join(f"{r['per_clip'][n]['score']:.3f}" for n in record["clip_names"]) + " |")
     return "\n".join(lines)
@@ -121,7 +121,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--tuned", type=Path, required=True, help="its fine-tune (a run trained with --init START)")
     ap.add_argument("--alphas", default=",".join(f"{a:g}" for a in DEFAULT_ALPHAS), help="comma-separated mixing coefficients")
     ap.add_argument("--validation", type=Path, nargs="+", default=None,
-                    help="motion files to score on (BVH, ASF+AMC, clips); default: the CMU walks of --mocap")  # fmt: skip
+                    help="motion files to score on (BVH, ASF+AMC, clips); default: the CMU walks of --mocap")
     ap.add_argument("--mocap", type=Path, default=DEFAULT_MOCAP)
     ap.add_argument("--random-starts", type=int, default=10)
     ap.add_argument("--seed", type=int, default=0)
@@ -151,7 +151,7 @@ def main(argv: list[str] | None = None) -> int:
             rows = dict(pool.map(_mix_and_score, jobs))
     record = {**header(), "start": str(args.start), "tuned": str(args.tuned), "validation": [str(f) for f in files],
               "clip_names": [n for n, _ in load_library(library)], "random_starts": args.random_starts, "seed": args.seed,
-              "alphas": {f"{a:g}": r for a, r in rows.items()}, "winner": winner(rows)}  # fmt: skip
+              "alphas": {f"{a:g}": r for a, r in rows.items()}, "winner": winner(rows)}
     publish(args.name, record, markdown(record), args.out)
     return 0
 

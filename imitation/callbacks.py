@@ -76,7 +76,7 @@ class LearningCurveWriter(BaseCallback):
     checkpoint, are dropped so that the resumed run does not log those samples twice."""
 
     def __init__(self, csv_path: Path, n_possible_steps: float, train_stats: TrainingEpisodeStats,
-                 target_return: float | None = None, start_samples: int = 0) -> None:  # fmt: skip
+                 target_return: float | None = None, start_samples: int = 0) -> None:
         super().__init__()
         self.target_return = target_return
         self.reached: int | None = None

@@ -137,7 +137,7 @@ class EnvConfig:
         require_choice(self.failure_stats, FailureStats, "env failure_stats")
         if self.start_bin_frames < 1 or self.start_horizon_frames < 1:
             raise ImitationConfigError(f"env start_bin_frames and start_horizon_frames must be >= 1, got "
-                                       f"{self.start_bin_frames} and {self.start_horizon_frames}")  # fmt: skip
+                                       f"{self.start_bin_frames} and {self.start_horizon_frames}")
         if not self.failure_floor > 0 or not 0 < self.failure_ema <= 1:
             raise ImitationConfigError("env failure_floor must be > 0 and failure_ema in (0, 1]")
         if not self.future_frames or min(self.future_frames) < 1:
@@ -310,7 +310,7 @@ class TrainConfig:
             raise ImitationConfigError(f"max_wall_s must be > 0 seconds (or none), got {self.max_wall_s}")
         if self.ppo.learning_rate_schedule == "linear-wall" and self.max_wall_s is None:
             raise ImitationConfigError("ppo learning_rate_schedule 'linear-wall' decays over the --max-wall-s limit: give one, "
-                                       "or choose 'linear' or 'constant'")  # fmt: skip
+                                       "or choose 'linear' or 'constant'")
         if self.torch_threads < 1:
             raise ImitationConfigError(f"torch_threads must be >= 1, got {self.torch_threads}")
         if self.clip is not None and self.clips:
@@ -323,7 +323,7 @@ class TrainConfig:
             raise ImitationConfigError("speeds time-scale the --clips library; give --clips")
         if self.ppo.normalize_rewards and self.envs > 1:
             raise ImitationConfigError("ppo normalize_rewards is not supported with envs > 1: the policy acts in the environment "
-                                       "workers (imitation.ppo), which do not normalise rewards; use --envs 1 or leave it off")  # fmt: skip
+                                       "workers (imitation.ppo), which do not normalise rewards; use --envs 1 or leave it off")
         require_choice(self.split, Split, "split")
         object.__setattr__(self, "content", _split_commas(self.content))
         object.__setattr__(self, "style", _split_commas(self.style))

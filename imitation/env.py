@@ -77,7 +77,7 @@ def control_substeps(fps: float, timestep_s: float) -> int:
 
 
 def _named_clips(clip_path: str | Path | None, clip: Clip | None, clips: list[Clip] | None, clip_names: list[str] | None,
-                 retarget_config: RetargetConfig | None) -> list[tuple[str, Clip]]:  # fmt: skip
+                 retarget_config: RetargetConfig | None) -> list[tuple[str, Clip]]:
     """(name, retargeted clip) of exactly one of a clip or library file, a Clip, or a list of Clips."""
     if sum(x is not None for x in (clip_path, clip, clips)) != 1:
         raise ImitationError(
@@ -294,7 +294,7 @@ class TrackingEnv(gym.Env):
         "worker"); `other` must hold the same clips."""
         if other.clip_names != self.clip_names or not np.array_equal(other._starts, self._starts):
             raise ImitationError("environments share failure statistics only over the same clips "
-                                 f"({len(self.clip_names)} and {len(other.clip_names)} clips, or other lengths)")  # fmt: skip
+                                 f"({len(self.clip_names)} and {len(other.clip_names)} clips, or other lengths)")
         self._failure = other._failure
         self._start_failure = other._start_failure
 
@@ -311,7 +311,7 @@ class TrackingEnv(gym.Env):
         return obs[0], float(rewards[0]), bool(terminated[0]), bool(truncated[0]), infos[0]
 
     def _conclude(self, sim: BodyState, values: dict[str, float], distance: float, ground_contact: bool,
-                  unstable: bool) -> tuple[bool, bool, dict]:  # fmt: skip
+                  unstable: bool) -> tuple[bool, bool, dict]:
         """The bookkeeping of a step whose state `sim` the reward terms `values` and the mean body
         distance were computed of: (terminated, truncated, info)."""
         t = self.frame

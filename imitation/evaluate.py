@@ -185,7 +185,7 @@ def evaluate(run_dir: Path, config: EvalConfig, files: tuple[Path, Path] | None 
         result["video"] = str(write_side_by_side_video(env, qpos, episodes[0]["start_frame"], config))
     if config.simulated is not None and qpos is not None:
         meta = {"policy": str(model_path), "clip": env.clip_names[0], "start_frame": episodes[0]["start_frame"],
-                "termination": episodes[0]["termination"], "normalized_length": episodes[0]["normalized_length"]}  # fmt: skip
+                "termination": episodes[0]["termination"], "normalized_length": episodes[0]["normalized_length"]}
         result["simulated"] = str(save_clip(config.simulated, simulated_clip(env, qpos, qvel, meta)))
     env.close()
     if config.json is not None:

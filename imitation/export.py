@@ -42,7 +42,7 @@ def plot_learning_curve(csv_path: Path, png_path: Path, title: str, mark_samples
     for key, style, label in (("eval_normalized_return", "-", "evaluation from frame 0: normalized return"),
                               ("eval_normalized_length", "-", "evaluation from frame 0: normalized length"),
                               ("train_normalized_return", "--", "training episodes (random starts): return"),
-                              ("train_success_rate", ":", "training episodes: success")):  # fmt: skip
+                              ("train_success_rate", ":", "training episodes: success")):
         ax.plot(s, [r[key] for r in rows], ls=style, label=label)
     if mark_samples is not None:
         ax.axvline(mark_samples, color="grey", ls=":", lw=1)
@@ -128,13 +128,13 @@ def run_stage(run: RunFolder, earlier: list[Stage], samples: int, init: Path | N
     config, info = read_run_config(run)
     curve = read_curve(run.learning_curve) if run.learning_curve.is_file() else []
     data = {"filter": info.get("filter"), "mirror": config.mirror, "speeds": list(config.speeds), "n_clips": info.get("n_clips", 1),
-            "n_frames": info.get("n_frames")}  # fmt: skip
+            "n_frames": info.get("n_frames")}
     what = "the clip" if config.clip is not None else f"split {config.split}, {', '.join(config.content) or 'every content'}"
     how = f"imitation.train{f' --init {init.name}' if init is not None else ''} on {what}{', with mirror images' if config.mirror else ''}"
     previous = earlier[-1].total_samples if earlier else 0
     return Stage(stage=len(earlier) + 1, how=how, data=data, samples=samples, total_samples=previous + samples,
                  hours=(curve[-1]["wall_s"] / 3600) if curve else 0.0, commit=info.get("code_commit"),
-                 date=info.get("started") or "", init=init.name if init is not None else None)  # fmt: skip
+                 date=info.get("started") or "", init=init.name if init is not None else None)
 
 
 def export_policy(run_dir: Path, out: Path, files: tuple[Path, Path] | None = None) -> Path:
@@ -160,7 +160,7 @@ def export_policy(run_dir: Path, out: Path, files: tuple[Path, Path] | None = No
         shutil.copy2(run.config_json, staged.config_json)
         if history is not None and history[0].learning_curve.is_file() and run.learning_curve.is_file():
             write_joined_curve(history[0].learning_curve, run.learning_curve, history[1], staged,
-                               f"training of {out.name} (fine-tuned from {history[0].root.name} at the dotted line)", until)  # fmt: skip
+                               f"training of {out.name} (fine-tuned from {history[0].root.name} at the dotted line)", until)
         else:
             copy_learning_curve(run.learning_curve, staged, f"training of {out.name}", until)
     return out
@@ -169,7 +169,7 @@ def export_policy(run_dir: Path, out: Path, files: tuple[Path, Path] | None = No
 @cli_main
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m imitation.export", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("run", type=Path, help="a finished imitation.train run folder")
     ap.add_argument("--out", type=Path, required=True, help="folder to write (replaced if it exists)")
     args = ap.parse_args(argv)

@@ -91,7 +91,7 @@ class PhysicsCheck:
     def record(self) -> dict:
         c = self.config
         return {"tracker": str(c.tracker), "perturbed": {"rollouts": c.perturbed_rollouts, "noise_radps": c.start_velocity_noise_radps},
-                "pinned_statistics": None if self.pinned is None else self.pinned.to_dict()}  # fmt: skip
+                "pinned_statistics": None if self.pinned is None else self.pinned.to_dict()}
 
 
 def load_judge(config: CheckConfig) -> TrackerJudge:

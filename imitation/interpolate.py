@@ -44,7 +44,7 @@ def mix_state_dicts(start: dict[str, torch.Tensor], tuned: dict[str, torch.Tenso
     """(1 - alpha) start + alpha tuned, tensor by tensor; an error naming any key or shape that differs."""
     if set(start) != set(tuned):
         raise ImitationError(f"the policies have different parameters: only in start {sorted(set(start) - set(tuned))}, "
-                             f"only in tuned {sorted(set(tuned) - set(start))}")  # fmt: skip
+                             f"only in tuned {sorted(set(tuned) - set(start))}")
     mixed = {}
     for key, a in start.items():
         b = tuned[key]
@@ -111,7 +111,7 @@ def interpolate_policies(start_dir: Path, tuned_dir: Path, alpha: float, out: Pa
     record = json.loads(tuned.config_json.read_text())
     record["interpolation"] = {"start": str(start.root), "tuned": str(tuned.root), "alpha": alpha,
                                "start_model_sha256": start_sha, "tuned_model_sha256": file_sha256(tuned_model),
-                               "start_env": to_dict(start_config.env)}  # fmt: skip
+                               "start_env": to_dict(start_config.env)}
     out = Path(out).resolve()
     with staged_policy_folder(out) as staged:
         save_without_optimizer(b, staged.final_model)
@@ -126,7 +126,7 @@ def interpolate_policies(start_dir: Path, tuned_dir: Path, alpha: float, out: Pa
 @cli_main
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m imitation.interpolate", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("start", type=Path, help="the policy the fine-tune started from (a run folder, e.g. models/tracker)")
     ap.add_argument("tuned", type=Path, help="its fine-tune (a run trained with --init START)")
     ap.add_argument("--alpha", type=float, required=True, help="weight of the tuned policy, in [0, 1]")

@@ -130,7 +130,7 @@ def mirrored(clip: Clip) -> Clip:
 
     positions, contacts = (mirror(clip.positions), None) if clip.contacts is None else mirror(clip.positions, clip.contacts)
     return Clip(positions=positions.astype(np.float32), fps=clip.fps, method=clip.method,
-                meta={**clip.meta, "mirrored": not clip.meta.get("mirrored", False)}, contacts=contacts)  # fmt: skip
+                meta={**clip.meta, "mirrored": not clip.meta.get("mirrored", False)}, contacts=contacts)
 
 
 def with_mirrors(clips: list[tuple[str, Clip]]) -> list[tuple[str, Clip]]:
@@ -159,7 +159,7 @@ def time_scaled(clip: Clip, speed: float) -> Clip:
     positions = ((1.0 - a) * clip.positions[i0] + a * clip.positions[i1]).astype(np.float32)
     contacts = None if clip.contacts is None else clip.contacts[np.minimum(np.rint(t_src).astype(np.int64), n - 1)]
     return Clip(positions=positions, fps=clip.fps, method=clip.method,
-                meta={**clip.meta, "speed_factor": float(speed) * float(clip.meta.get("speed_factor", 1.0))}, contacts=contacts)  # fmt: skip
+                meta={**clip.meta, "speed_factor": float(speed) * float(clip.meta.get("speed_factor", 1.0))}, contacts=contacts)
 
 
 def speed_name(name: str, speed: float) -> str:
@@ -212,7 +212,7 @@ def reuse_retargeted(clips: list[tuple[str, Clip]], library: Path) -> tuple[list
         old = known.get(name)
         if clip.qpos is None and old is not None and old.positions.shape == clip.positions.shape and np.array_equal(old.positions, clip.positions):
             clip = Clip(positions=clip.positions, fps=clip.fps, method=clip.method, meta=clip.meta, qpos=old.qpos, qvel=old.qvel,
-                        contacts=clip.contacts)  # fmt: skip
+                        contacts=clip.contacts)
             reused += 1
         out.append((name, clip))
     return out, reused
@@ -262,6 +262,6 @@ def load_library(path: Path) -> list[tuple[str, Clip]]:
     for i in range(n):
         s, e = int(starts[i]), int(starts[i + 1])
         clip = Clip(a["positions"][s:e], float(a["fps"][i]), str(a["methods"][i]), {"library": str(path)},
-                    qpos=a["qpos"][s:e], qvel=a["qvel"][s:e])  # fmt: skip
+                    qpos=a["qpos"][s:e], qvel=a["qvel"][s:e])
         out.append((str(a["names"][i]), clip))
     return out

@@ -124,7 +124,7 @@ class TrackingPPO(PPO):
             why.append("Dict observations or VecNormalize normalising rewards (ppo.normalize_rewards)")
         if why:
             raise ImitationError(f"the policy cannot act in the environment workers: {'; '.join(why)}; run with --envs 1 "
-                                 "(in-process collection) or change the setting")  # fmt: skip
+                                 "(in-process collection) or change the setting")
         return inner, norm
 
     def _requests(self, inner: WorkerVecEnv, norm: VecNormalize | None, n_steps: int) -> list[RolloutRequest]:
@@ -133,7 +133,7 @@ class TrackingPPO(PPO):
         stats = {}
         if norm is not None and norm.norm_obs:
             stats = {"obs_mean": norm.obs_rms.mean.copy(), "obs_var": norm.obs_rms.var.copy(), "epsilon": norm.epsilon,
-                     "clip_obs": norm.clip_obs}  # fmt: skip
+                     "clip_obs": norm.clip_obs}
         low, high = self.action_space.low, self.action_space.high
         return [RolloutRequest(state, n_steps, int(seed), self.gamma, low, high, **stats) for seed in seeds]
 
@@ -162,7 +162,7 @@ class TrackingPPO(PPO):
                 return False
             self._update_info_buffer(step_infos, dones)
             rollout_buffer.add(r["obs"][t], r["actions"][t], r["rewards"][t], episode_starts,
-                               torch.as_tensor(r["values"][t]), torch.as_tensor(r["log_probs"][t]))  # fmt: skip
+                               torch.as_tensor(r["values"][t]), torch.as_tensor(r["log_probs"][t]))
             episode_starts = dones
         with torch.no_grad():
             values = self.policy.predict_values(obs_as_tensor(new_obs, self.device))

@@ -144,12 +144,12 @@ class RecipeConfig:
             raise ImitationConfigError(f"max_wall_s must be > 0 seconds (or none), got {self.max_wall_s}")
         if self.select_checkpoints < 0 or self.select_workers < 1 or not self.select_reserve_s >= 0:
             raise ImitationConfigError(f"select_checkpoints must be >= 0, select_workers >= 1 and select_reserve_s >= 0, got "
-                                       f"{self.select_checkpoints}, {self.select_workers}, {self.select_reserve_s}")  # fmt: skip
+                                       f"{self.select_checkpoints}, {self.select_workers}, {self.select_reserve_s}")
         if self.select_checkpoints and not self.select_content:
             raise ImitationConfigError("select_content must name at least one content label to score the selection on")
         if self.select_checkpoints and self.max_wall_s is not None and not self.select_reserve_s < self.max_wall_s:
             raise ImitationConfigError(f"select_reserve_s ({self.select_reserve_s:g} s) must leave part of max_wall_s "
-                                       f"({self.max_wall_s:g} s) to the trainings")  # fmt: skip
+                                       f"({self.max_wall_s:g} s) to the trainings")
         if not Path(self.data).is_file():
             raise FileNotFoundError(f"motion dataset not found: {self.data} (build it with python -m cosmo.data build)")
 
@@ -159,7 +159,7 @@ def phase_config(recipe: RecipeConfig, phase: str) -> tuple[TrainConfig, dict]:
     out = Path(recipe.out).resolve()
     common = {"clips": [str(Path(recipe.data).resolve())], "content": list(recipe.content), "style": list(recipe.style),
               "split": recipe.split, "seed": recipe.seed, "envs": recipe.envs, "eval_every": recipe.eval_every,
-              "progress_bar": recipe.progress_bar, "out": str(out / phase), **({"speeds": list(recipe.speeds)} if recipe.speeds else {})}  # fmt: skip
+              "progress_bar": recipe.progress_bar, "out": str(out / phase), **({"speeds": list(recipe.speeds)} if recipe.speeds else {})}
     # under a budget each phase's learning rate decays to 0 by its share of the budget (or its samples)
     schedule = {"learning_rate_schedule": "linear-wall"} if recipe.max_wall_s is not None else {}
     if phase == "base":
@@ -168,10 +168,10 @@ def phase_config(recipe: RecipeConfig, phase: str) -> tuple[TrainConfig, dict]:
         ppo = {**schedule, **({"gamma": recipe.gamma} if recipe.gamma != PPOConfig.gamma else {}),
                **({"desired_kl": recipe.desired_kl} if recipe.desired_kl is not None else {})}
         given = {**common, "timesteps": recipe.base_timesteps, "env": env, **({"ppo": ppo} if ppo else {}),
-                 **({"mirror": True} if recipe.base_mirror else {})}  # fmt: skip
+                 **({"mirror": True} if recipe.base_mirror else {})}
     elif phase == "mirror":
         given = {**common, "timesteps": recipe.mirror_timesteps, "init": str(out / "base"), "mirror": True,
-                 "ppo": {"learning_rate": recipe.mirror_learning_rate, **schedule}}  # fmt: skip
+                 "ppo": {"learning_rate": recipe.mirror_learning_rate, **schedule}}
     else:
         raise ImitationConfigError(f"unknown recipe phase {phase!r}; the phases are {list(PHASES)}")
     if schedule:  # the phase's share of the budget, so that its schedule can decay over it (run_phase sets what is left)
@@ -259,7 +259,7 @@ def run_phase(recipe: RecipeConfig, record: dict, phase: str) -> None:
         given["max_wall_s"] = limit
         config = dataclasses.replace(config, max_wall_s=limit)
     print(f"[recipe] {phase}: training to {config.timesteps} samples in {run.root}"
-          + (f" (at most {limit:.0f} s)" if limit is not None else ""), flush=True)  # fmt: skip
+          + (f" (at most {limit:.0f} s)" if limit is not None else ""), flush=True)
     entry["limit_s"] = limit  # the training clock this invocation was given (None: no limit)
     entry["running_since"] = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
     write_record(recipe, record)  # a kill before the end leaves this mark: the total is then a lower bound
@@ -301,10 +301,10 @@ def run_selection(recipe: RecipeConfig, record: dict) -> None:
         "clips": len(names), "content": list(recipe.select_content), "split": recipe.split, "winner": winner.label,
         "candidates": {c.label: {"model": str(c.model), "stats": str(c.stats), "samples": c.samples, **scores[c.label]} for c in candidates},
         "wall_s": time.perf_counter() - t0, "unmeasured_invocations": unmeasured,
-    }  # fmt: skip
+    }
     write_record(recipe, record)
     print(f"[recipe] select: {winner.label} ({winner.samples} samples), return "
-          f"{scores[winner.label]['summary']['normalized_return']:.3f}, in {record['selection']['wall_s']:.0f} s", flush=True)  # fmt: skip
+          f"{scores[winner.label]['summary']['normalized_return']:.3f}, in {record['selection']['wall_s']:.0f} s", flush=True)
 
 
 def result_files(record: dict) -> tuple[Path, Path] | None:
@@ -341,7 +341,7 @@ def train_recipe(recipe: RecipeConfig) -> dict:
 @cli_main
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m imitation.recipe", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
     add_arguments(parser, RecipeConfig)
     train_recipe(from_dict(RecipeConfig, given_options(parser.parse_args(argv)), "recipe", ImitationConfigError))
     return 0

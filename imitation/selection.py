@@ -107,7 +107,7 @@ def score_candidates(candidates: list[Candidate], run_dir: Path, library: Path, 
     if workers == 1:
         return {c.label: score_weights(run_dir, c.model, c.stats, library) for c in candidates}
     with ProcessPoolExecutor(max_workers=min(workers, len(candidates)), mp_context=multiprocessing.get_context("spawn"),
-                             initializer=_one_torch_thread) as pool:  # fmt: skip
+                             initializer=_one_torch_thread) as pool:
         futures = {c.label: pool.submit(score_weights, run_dir, c.model, c.stats, library) for c in candidates}
         return {label: f.result() for label, f in futures.items()}
 

@@ -71,7 +71,7 @@ ACTIVATIONS: dict[str, type[torch.nn.Module]] = {
 }
 #: What --resume may change of a run's saved config (the rest defines the run).
 RESUMABLE_FIELDS = ("timesteps", "target_return", "envs", "workers", "checkpoint_every", "eval_every", "eval_episodes", "torch_threads",
-                    "progress_bar", "tensorboard", "resume", "out", "retarget_workers", "max_wall_s")  # fmt: skip
+                    "progress_bar", "tensorboard", "resume", "out", "retarget_workers", "max_wall_s")
 
 
 def make_env_fn(clip_path: Path, config: EnvConfig, monitor: bool = True) -> Callable[[], gym.Env]:
@@ -319,7 +319,7 @@ def train(config: TrainConfig, overrides: dict | None = None) -> RunFolder:
     eval_path, eval_episodes, eval_steps = _eval_possible_steps(run, config)
     venv = make_vec_env(run.tracking_clips, config.env, config.envs, config.workers)
     eval_venv = VecNormalize(DummyVecEnv([make_env_fn(eval_path, config.env.for_evaluation())]), training=False,
-                             norm_obs=config.ppo.normalize_observations, norm_reward=False, clip_obs=config.ppo.clip_observations)  # fmt: skip
+                             norm_obs=config.ppo.normalize_observations, norm_reward=False, clip_obs=config.ppo.clip_observations)
     latest = run.latest_checkpoint() if config.resume else None
     model, venv = _model(config, run, venv, latest)
     eval_venv.seed(config.seed + 10_000)
@@ -359,7 +359,7 @@ def _model(config: TrainConfig, run: RunFolder, venv: VecEnv, latest: tuple | No
             venv.training = False  # frozen through the first reset: EvaluateAtStart evaluates the init as committed, then thaws it
         else:
             venv = VecNormalize(venv, norm_obs=config.ppo.normalize_observations, norm_reward=config.ppo.normalize_rewards,
-                                clip_obs=config.ppo.clip_observations, gamma=config.ppo.gamma)  # fmt: skip
+                                clip_obs=config.ppo.clip_observations, gamma=config.ppo.gamma)
         model = build_ppo(config, venv, run)
         if config.init is not None:
             load_policy_weights(model, init_model)
@@ -368,7 +368,7 @@ def _model(config: TrainConfig, run: RunFolder, venv: VecEnv, latest: tuple | No
 
 
 def _callbacks(config: TrainConfig, run: RunFolder, eval_venv: VecEnv, eval_episodes: int, eval_steps: float,
-               latest: tuple | None) -> tuple[CallbackList, WallClockLimit | None]:  # fmt: skip
+               latest: tuple | None) -> tuple[CallbackList, WallClockLimit | None]:
     """The training's callbacks (statistics, checkpoints, periodic evaluation with the learning curve,
     the init's evaluation at the start, the wall-clock limit) and the wall-clock limit's."""
     stats = TrainingEpisodeStats()
@@ -388,7 +388,7 @@ def _callbacks(config: TrainConfig, run: RunFolder, eval_venv: VecEnv, eval_epis
         eval_callback.best_mean_reward = best_eval_return(run.learning_curve, eval_steps)
     clock = WallClockLimit(config.max_wall_s) if config.max_wall_s is not None else None
     checkpoints = CheckpointCallback(save_freq=max(config.checkpoint_every // config.envs, 1), save_path=str(run.checkpoints),
-                                     name_prefix="rl_model", save_vecnormalize=True)  # fmt: skip
+                                     name_prefix="rl_model", save_vecnormalize=True)
     # a fine-tune's best/ starts as its init (EvaluateAtStart); a resumed run has its best already
     at_start = [EvaluateAtStart(eval_callback)] if config.init is not None and latest is None else []
     callbacks = CallbackList([UpdateThreads(config.torch_threads), stats, checkpoints, eval_callback, *at_start, *([clock] if clock else [])])
@@ -400,7 +400,7 @@ def _learn_and_save(config: TrainConfig, run: RunFolder, model: PPO, venv: VecNo
     remaining = config.timesteps - model.num_timesteps
     if remaining > 0:
         model.learn(total_timesteps=remaining, callback=callbacks, progress_bar=config.progress_bar, reset_num_timesteps=not resumed,
-                    tb_log_name="ppo")  # fmt: skip
+                    tb_log_name="ppo")
     if remaining > 0 or not (run.final_model.is_file() and run.final_vecnormalize.is_file()):
         model.save(str(run.final_model))
         venv.save(str(run.final_vecnormalize))

@@ -86,7 +86,7 @@ class WorkerVecEnv(VecEnv):
     docstring); `shares`: how many each worker holds (default: as even as can be)."""
 
     def __init__(self, env_fns: list[Callable[[], gym.Env]], workers: int, start_method: str | None = None, pin: bool = False,
-                 shares: Sequence[int] | None = None):  # fmt: skip
+                 shares: Sequence[int] | None = None):
         if not env_fns:
             raise ValueError("WorkerVecEnv needs at least one environment")
         if workers < 1:

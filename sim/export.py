@@ -35,7 +35,7 @@ def humanoid_qpos(clip: Clip) -> tuple[np.ndarray, np.ndarray]:
         raise MotionDataError("the clip has no humanoid trajectory (qpos/qvel): retarget it first with python -m sim.retarget")
     if clip.qpos.shape[1] != model.nq or clip.qvel.shape[1] != model.nv:
         raise MotionDataError(f"the clip's qpos/qvel have {clip.qpos.shape[1]}/{clip.qvel.shape[1]} columns; "
-                              f"this humanoid has nq={model.nq}, nv={model.nv}: retarget it again")  # fmt: skip
+                              f"this humanoid has nq={model.nq}, nv={model.nv}: retarget it again")
     return clip.qpos, clip.qvel
 
 
@@ -52,7 +52,7 @@ def export_humanoid(source: Path, out: Path) -> str:
     hinges = humanoid.hinge_joint_names(humanoid.load_model(scene=True))
     with atomic_path(out, suffix=".npz") as tmp:
         np.savez(tmp, qpos=qpos, qvel=qvel, fps=np.float64(clip.fps), qpos_names=np.array(ROOT_QPOS_NAMES + hinges),
-                 qvel_names=np.array(ROOT_QVEL_NAMES + hinges), source=np.array(str(source)))  # fmt: skip
+                 qvel_names=np.array(ROOT_QVEL_NAMES + hinges), source=np.array(str(source)))
     return f"wrote {out}: qpos {qpos.shape}, qvel {qvel.shape} at {clip.fps:g} fps"
 
 

@@ -57,7 +57,7 @@ class RenderError(CosmoPhysError, RuntimeError):
 
 # -- drawing into a scene ------------------------------------------------------------------------
 def add_reference(scene: mujoco.MjvScene, points_w: np.ndarray, radius_m: float = 0.025,
-                  rgba=REF_RGBA, bones: bool = True) -> None:  # fmt: skip
+                  rgba=REF_RGBA, bones: bool = True) -> None:
     """Append spheres at `points_w` (21, 3) and thin capsules along the canonical bones."""
     rgba = np.asarray(rgba, dtype=np.float32)
     eye = np.eye(3).ravel()
@@ -75,12 +75,12 @@ def add_reference(scene: mujoco.MjvScene, points_w: np.ndarray, radius_m: float 
             g = scene.geoms[scene.ngeom]
             mujoco.mjv_initGeom(g, mujoco.mjtGeom.mjGEOM_CAPSULE, np.zeros(3), np.zeros(3), eye, rgba)
             mujoco.mjv_connector(g, mujoco.mjtGeom.mjGEOM_CAPSULE, 0.35 * radius_m,
-                                 np.asarray(points_w[parent], float), np.asarray(points_w[j], float))  # fmt: skip
+                                 np.asarray(points_w[parent], float), np.asarray(points_w[j], float))
             scene.ngeom += 1
 
 
 def add_humanoid(model: mujoco.MjModel, data: mujoco.MjData, scene: mujoco.MjvScene, option: mujoco.MjvOption,
-                 rgba=SECOND_RGBA) -> None:  # fmt: skip
+                 rgba=SECOND_RGBA) -> None:
     """Append the humanoid of `data` (its bodies only, not the floor) to the scene, tinted."""
     start = scene.ngeom
     mujoco.mjv_addGeoms(model, data, option, mujoco.MjvPerturb(), mujoco.mjtCatBit.mjCAT_DYNAMIC, scene)
@@ -194,7 +194,7 @@ def write_video(path: Path, frames: list[np.ndarray], fps: float) -> Path:
     with atomic_path(path, suffix) as tmp:
         if suffix == ".mp4":
             with imageio.get_writer(tmp, format="FFMPEG", fps=fps, codec="libx264", macro_block_size=2,
-                                    ffmpeg_log_level="error") as writer:  # fmt: skip
+                                    ffmpeg_log_level="error") as writer:
                 for f in frames:
                     writer.append_data(f)
         else:
@@ -287,7 +287,7 @@ def view(model: mujoco.MjModel, clip: Clip, ref: np.ndarray | None, ref_offset_m
 # -- command line ------------------------------------------------------------------------------
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m sim.play", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("clip", type=Path, help="clip file (.npz); retargeted on the fly if it has no qpos")
     p.add_argument("--video", type=Path, help="render offscreen to this .mp4 or .gif instead of opening the viewer")
     p.add_argument("--fps", type=float, help="video frame rate (default: the clip's; real-time playback)")
@@ -295,7 +295,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--video-height", type=int, default=480, help="video height in pixels (even)")
     p.add_argument("--frames", type=int, help="render at most this many video frames")
     p.add_argument("--camera", choices=("track", "follow"), default="track",
-                   help="track: the model's side-view camera on the centre of mass; follow: orbit camera on the pelvis")  # fmt: skip
+                   help="track: the model's side-view camera on the centre of mass; follow: orbit camera on the pelvis")
     p.add_argument("--ref", choices=("targets", "positions", "none"), default="targets",
                    help="reference joints drawn: the IK targets, the clip's raw positions, or none")
     p.add_argument("--ref-offset-m", type=float, nargs=3, default=(0.0, 0.0, 0.0), metavar=("DX", "DY", "DZ"),
@@ -340,14 +340,14 @@ def main(argv: list[str] | None = None) -> int:
         if _GL_FROM_USER or os.environ.get("MUJOCO_GL") != "egl":
             raise
         print(f"sim.play: EGL offscreen rendering failed ({exc.__cause__}); retrying with MUJOCO_GL=osmesa",
-              file=sys.stderr)  # fmt: skip
+              file=sys.stderr)
         env = dict(os.environ, MUJOCO_GL="osmesa", PYOPENGL_PLATFORM="osmesa")  # mujoco.egl set it to egl
         os.execve(sys.executable, [sys.executable, "-m", "sim.play", *argv], env)
     try:
         frames = render_frames(
             model, clip.qpos[idx], None if ref is None else ref[idx], width=args.video_width, height=args.video_height,
             camera=args.camera, ref_offset_m=args.ref_offset_m, renderer=renderer,
-        )  # fmt: skip
+        )
     finally:
         renderer.close()
     write_video(args.video, frames, fps)

@@ -69,7 +69,7 @@ def models_dir() -> Path:
 
 #: A tiny recipe (imitation.recipe): 512 samples from scratch, 512 mirrored, on the small dataset's normal walks.
 TINY_RECIPE = ["--content", "walk", "--style", "normal", "--base-timesteps", "512", "--mirror-timesteps", "512",
-               "--envs", "4", "--eval-every", "512"]  # fmt: skip
+               "--envs", "4", "--eval-every", "512"]
 
 
 @pytest.fixture(scope="session")

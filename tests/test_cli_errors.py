@@ -154,7 +154,7 @@ def test_every_project_error_derives_from_the_root() -> None:
 
     errors = [MotionDataError, BVHParseError, AsfAmcParseError, SkeletonMappingError, ClipFormatError, DatasetError,
               UnreachableError, CheckpointError, ConfigError, RetargetError, RenderError, ImitationError,
-              ImitationConfigError, ClipTooShortError, RunFolderError, ClipSelectionError]  # fmt: skip
+              ImitationConfigError, ClipTooShortError, RunFolderError, ClipSelectionError]
     assert all(issubclass(e, CosmoPhysError) for e in errors)
     assert ReExported is ConfigError
     for e in (ConfigError, RetargetError, ImitationError):  # callers catching ValueError still do

@@ -75,7 +75,7 @@ RENAMES = [
     (_play_parser, ["c.npz"], ["--height", "64"], ["--video-height", "64"], "video_height", 64),
     (_play_parser, ["c.npz"], ["--ref-offset", "0.8", "0", "0"], ["--ref-offset-m", "0.8", "0", "0"], "ref_offset_m", [0.8, 0.0, 0.0]),
     (_retarget_parser, ["c.npz", "--out", "o.npz"], ["--quiet"], ["--no-progress-bar"], "progress_bar", False),
-]  # fmt: skip
+]
 
 
 @pytest.mark.parametrize(("make", "base", "old", "new", "dest", "value"), RENAMES, ids=[r[2][0] for r in RENAMES])

@@ -64,7 +64,7 @@ def pair_files(ds: MotionDataset, n_pairs: int, folder: Path) -> list[tuple[str,
 def samples_for(data: Path, models: Path, method: str, pairs: list[tuple[str, str]], samples: int) -> list[list[np.ndarray]]:
     """The sequences of `method` for every pair and seed 0..samples-1 (its default variant)."""
     return [[generate_clip(GenerateConfig(start=s0, end=sl, data=data, models=models, method=method, seed=k)).positions.astype(np.float64)
-             for k in range(samples)] for s0, sl in pairs]  # fmt: skip
+             for k in range(samples)] for s0, sl in pairs]
 
 
 def diversity_study(cache: Path, ds: MotionDataset, data: Path, budget: Budget, shipped: Path) -> dict:

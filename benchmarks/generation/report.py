@@ -32,13 +32,13 @@ def diversity_table(d: dict) -> list[str]:
         lines += table_head("fraction", *(f"{m.upper()} {col}" for m in methods for col in ("plausible", "std (cm)", "APD (cm)")))
         for pct, row in rows.items():
             cells = [c for m in methods for c in (f"{row[m]['plausible_fraction'] * 100:.0f}%", _cm(row[m]["diversity_std_plausible_cm"]),
-                                                    _cm(row[m]["apd_root_relative_plausible_cm"]))]  # fmt: skip
+                                                    _cm(row[m]["apd_root_relative_plausible_cm"]))]
             lines.append(f"| {pct} | " + " | ".join(cells) + " |")
     m, g = d["mocap"], d["gate"]
     lines += ["", f"Real motion: the {m['clips']} D_R walking takes have diversity std {m['diversity_std_cm']:.1f} cm "
               f"({m['plausible_fraction'] * 100:.0f}% pass the gate); the training data D_T {m['training_data_std_cm']:.1f} cm. "
               f"Gate per sample: bone-length std <= {g['bone_std_max_mm']:g} mm, foot skate <= {g['skate_max_mm_per_frame']:.1f} mm/frame, "
-              f"penetration <= {g['penetration_max_mm']:g} mm. {len(d['pairs'])} (s_0, s_L) pairs x {d['samples_per_pair']} seeds per cell."]  # fmt: skip
+              f"penetration <= {g['penetration_max_mm']:g} mm. {len(d['pairs'])} (s_0, s_L) pairs x {d['samples_per_pair']} seeds per cell."]
     return lines
 
 
@@ -50,14 +50,14 @@ def unseen_style_table(u: dict) -> list[str]:
         lines.append(f"| {style} | " + " | ".join(f"{row[c]['judged_x'] * 100:.0f}% / {row[c]['p_x']:.2f}" for c in u["conditions"]) + " |")
     acc = u["judge_accuracy_d_r"]
     lines += ["", f"The judge calls {acc['overall'] * 100:.0f}% of the held-out D_R walking takes by their own style "
-              f"({', '.join(f'{k} {v * 100:.0f}%' for k, v in acc['per_style'].items())})."]  # fmt: skip
+              f"({', '.join(f'{k} {v * 100:.0f}%' for k, v in acc['per_style'].items())})."]
     return lines
 
 
 def kinematics_table(rows: dict) -> list[str]:
     """Study 5's table, one row per method and the mocap reference."""
     lines = table_head("method", "foot skate (mm/frame)", "skating ratio", "penetration (mm)", "float (mm)", "goal root error (mm)",
-                       "goal heading error (deg)", "seam jerk (mm/frame³)")  # fmt: skip
+                       "goal heading error (deg)", "seam jerk (mm/frame³)")
     for name, row in rows.items():
         lines.append(
             f"| {name} | {fmt(row['skate_mm_per_frame'], 2)} | {fmt(row['skating_ratio'], 3)} | {fmt(row['penetration_mm'], 1)} | "

@@ -76,7 +76,7 @@ def rival_models(cache: Path, ds: MotionDataset, data: Path, shipped: Path, budg
     baselines = transition_rivals(cache, data, shipped, budget)
     _, vae, gan = fraction_models(cache, ds, 1.0, budget)
     return models_folder(cache, "full", {"local": shipped / "local" / "model.pt", "global": shipped / "global" / "model.pt",
-                                  **baselines, "vae": vae, "gan": gan})  # fmt: skip
+                                  **baselines, "vae": vae, "gan": gan})
 
 
 def training_summary(models: Path) -> dict[str, dict]:
@@ -95,7 +95,7 @@ def training_summary(models: Path) -> dict[str, dict]:
         val = {k: round(float(v), 1) for k, v in last.items() if k.startswith("val_")}
         seconds = sum(float(dict(zip(lines[0].split(","), line.split(",")))["seconds"]) for line in lines[1:])
         rows[method] = {"epochs": config["epochs"], "steps": int(last["step"]), "train_split": config["train_split"],
-                        "stride": config["stride"], "final_validation": val, "train_minutes": seconds / 60}  # fmt: skip
+                        "stride": config["stride"], "final_validation": val, "train_minutes": seconds / 60}
     return rows
 
 

@@ -88,7 +88,7 @@ def unseen_style_study(cache: Path, ds: MotionDataset, budget: Budget, shipped: 
     for style in styles:
         left_out, kept = without_training_style(ds, style, cache / f"data_without_{style}.npz")
         unseen = models_folder(cache, f"without_{style}_{epochs}", {"local": local_model(cache, left_out, kept, budget, epochs),
-                                                                     "global": shipped / "global" / "model.pt"})  # fmt: skip
+                                                                     "global": shipped / "global" / "model.pt"})
         source = style_source(ds, style, pairs)
         k = judge.styles.index(style)
         row = {"style_from": source}
@@ -96,10 +96,10 @@ def unseen_style_study(cache: Path, ds: MotionDataset, budget: Budget, shipped: 
             models, d = (unseen, left_out) if network == "unseen" else (seen, data)
             probs = [judge.probabilities(generate_clip(GenerateConfig(start=s0, end=sl, data=d, models=models, seed=seed, variant=variant,
                                                                       style_from=source if restyled else None,
-                                                                      style="bank" if restyled else "own")).positions)  # fmt: skip
-                     for s0, sl in pairs for seed in range(budget.samples)]  # fmt: skip
+                                                                      style="bank" if restyled else "own")).positions)
+                     for s0, sl in pairs for seed in range(budget.samples)]
             row[label] = {"judged_x": float(np.mean([int(np.argmax(p)) == k for p in probs])), "p_x": float(np.mean([p[k] for p in probs])),
-                          "sequences": len(probs)}  # fmt: skip
+                          "sequences": len(probs)}
         rows[style] = row
         print(f"[unseen style] {style}: {row}", flush=True)
     return {"judge_accuracy_d_r": judge_accuracy, "rows": rows, "conditions": [c[0] for c in CONDITIONS], "local_epochs": epochs}

@@ -27,7 +27,7 @@ BANDAI = (
     "walk-turn-right_normal_001", "walk-turn-right_feminine_002", "walk-turn-right_masculine_003",
     "wave-both-hands_normal_001", "wave-both-hands_active_002", "wave-both-hands_elderly_003",
     "raise-up-both-hands_normal_001", "raise-up-both-hands_exhausted_002", "raise-up-both-hands_youthful_003",
-)  # fmt: skip
+)
 CMU = ("02_01.bvh", "12_01_walk.bvh", "131_01.bvh", "131_02.bvh", "01_01.bvh", "asf_amc/01_01.amc")
 #: The Bandai take renamed into a user-map rig.
 USER_RIG_SOURCE = "dataset-2_walk_youthful_005.bvh"

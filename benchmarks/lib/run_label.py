@@ -9,7 +9,7 @@ from imitation.config import TrainConfig
 #: Settings that do not change what is learned (left out of the labels).
 BOOKKEEPING = {"clip", "clips", "out", "timesteps", "resume", "checkpoint_every", "eval_every", "eval_episodes",
                "torch_threads", "progress_bar", "tensorboard", "workers", "retarget_workers", "target_return",
-               "eval_clips", "init"}  # fmt: skip
+               "eval_clips", "init"}
 
 
 def label(config: TrainConfig) -> str:

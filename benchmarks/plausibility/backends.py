@@ -21,7 +21,7 @@ class BackendError(ConfigError):
 
 
 def run_jobs(specs: list[dict], settings: JobSettings, backend: str, workers: int, address: str | None = None,
-             max_retries: int = 3) -> list[dict]:  # fmt: skip
+             max_retries: int = 3) -> list[dict]:
     """Results of every clip job, in the order of `specs`. A job whose worker process dies (killed,
     out of memory, a lost node) is run again, at most `max_retries` times; its finished stages
     come from the cache, so only the unfinished work is redone."""
@@ -58,7 +58,7 @@ def _process_pool(specs: list[dict], settings: JobSettings, workers: int, max_re
                 attempts[i] += 1
                 if attempts[i] > max_retries:
                     raise BackendError(f"the job of {specs[i]['clip']} lost its worker process {attempts[i]} time(s); "
-                                       f"--max-retries {max_retries} exhausted")  # fmt: skip
+                                       f"--max-retries {max_retries} exhausted")
             todo = broken
     return results  # type: ignore[return-value]
 
@@ -96,7 +96,7 @@ def _ray(specs: list[dict], settings: JobSettings, workers: int, address: str | 
                         results[index[ref]] = ray.get(ref)
                     except lost as exc:  # Ray retried the stage max_retries times already
                         raise BackendError(f"a stage of the job of {specs[index[ref]]['clip']} lost its Ray worker or node "
-                                           f"{max_retries + 1} time(s); --max-retries {max_retries} exhausted") from exc  # fmt: skip
+                                           f"{max_retries + 1} time(s); --max-retries {max_retries} exhausted") from exc
                     bar.update(1)
         return results  # type: ignore[return-value]
     finally:

@@ -33,7 +33,7 @@ def make_clips(methods: list[str], n: int, data: Path, models: Path, cache: Path
     cosmo_dir = Path(__file__).resolve().parents[2] / "cosmo"
     cleanup_key = (json.dumps(dataclasses.asdict(CleanupConfig()), sort_keys=True),
                    *sorted((cosmo_dir / "cleanup").glob("*.py")), cosmo_dir / "compose.py", cosmo_dir / "gait_phase.py",
-                   cosmo_dir / "generate.py")  # fmt: skip
+                   cosmo_dir / "generate.py")
 
     out = cache / "clips"
     out.mkdir(parents=True, exist_ok=True)

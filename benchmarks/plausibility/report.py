@@ -13,7 +13,7 @@ from benchmarks.plausibility.stages import TRACKING
 
 RANDOM_STARTS = ("normalized_return", "normalized_length")
 KINEMATIC = ("knee_bend_error_deg", "segment_direction_error_deg", "limit_demand_fraction", "limit_demand_max_deg",
-             "skate_mm_per_frame", "skating_ratio", "penetration_mm", "float_mm", "root_force_ratio")  # fmt: skip
+             "skate_mm_per_frame", "skating_ratio", "penetration_mm", "float_mm", "root_force_ratio")
 LABELS = {
     "knee_bend_error_deg": "knee bend error vs source (deg)", "segment_direction_error_deg": "segment direction error vs source (deg)",
     "limit_demand_fraction": "frames asking beyond joint range", "limit_demand_max_deg": "largest ask beyond range (deg)",
@@ -22,7 +22,7 @@ LABELS = {
     "normalized_return": "norm. return", "normalized_length": "norm. length", "success_rate": "success", "g_mpjpe_mm": "G-MPJPE (mm)",
     "joint_limit_fraction": "sim. frames at a joint limit",
     "rsi_normalized_return": "norm. return (random starts)", "rsi_normalized_length": "norm. length (random starts)",
-}  # fmt: skip
+}
 COLUMNS = KINEMATIC + TRACKING + tuple("rsi_" + k for k in RANDOM_STARTS)
 #: Direction of "better" per metric (for the plain-words ranking).
 HIGHER_IS_BETTER = {"normalized_return", "normalized_length", "success_rate", "rsi_normalized_return", "rsi_normalized_length"}
@@ -35,7 +35,7 @@ def table(results: list[dict]) -> dict[str, dict]:
         rs = [r for r in results if r["method"] == method]
         row: dict = {}
         for group, keys, prefix in (("kinematic", KINEMATIC, ""), ("tracking", TRACKING, ""),
-                                    ("tracking_random_starts", RANDOM_STARTS, "rsi_")):  # fmt: skip
+                                    ("tracking_random_starts", RANDOM_STARTS, "rsi_")):
             for k in keys:
                 v = np.array([r[group][k] for r in rs], dtype=float)
                 row[prefix + k] = (float(np.nanmean(v)), float(np.nanstd(v)))
@@ -111,7 +111,7 @@ def standing(rows: dict[str, dict]) -> list[str]:
         rank = order.index("cosmo") + 1
         mocap = f"; real mocap {rows['mocap'][key][0]:.3g}" if "mocap" in rows else ""
         lines.append(f"- {LABELS[key]}: COSMO {rows['cosmo'][key][0]:.3g}, rank {rank} of {len(order)} generators "
-                     f"(best: {order[0]} {rows[order[0]][key][0]:.3g}{mocap}).")  # fmt: skip
+                     f"(best: {order[0]} {rows[order[0]][key][0]:.3g}{mocap}).")
     return lines
 
 
@@ -160,7 +160,7 @@ def markdown(record: dict) -> str:
     ]
     for gif in record.get("gifs", []):
         lines += ["", f"{gif['method']} (seed {gif['seed']}): policy (left) beside the reference (right)", "",
-                  f"![{gif['method']}]({gif['file']})"]  # fmt: skip
+                  f"![{gif['method']}]({gif['file']})"]
     return "\n".join(lines)
 
 
@@ -168,11 +168,11 @@ def markdown(record: dict) -> str:
 README_ROWS = (("mocap", "real mocap (D_R walks)"), ("cosmo", "**COSMO (improved, default)**"), ("cosmo-paper", "COSMO (paper variant)"),
                ("baseline3", "Baseline3 (bi-directional, no goal)"), ("baseline2", "Baseline2 (forward + goal)"),
                ("baseline1", "Baseline1 (forward)"), ("linear", "linear seams"), ("slerp", "SLERP seams"),
-               ("copy-paste", "copy-paste (hard cuts)"), ("vae", "VAE (free-running)"), ("gan", "GAN (free-running)"))  # fmt: skip
+               ("copy-paste", "copy-paste (hard cuts)"), ("vae", "VAE (free-running)"), ("gan", "GAN (free-running)"))
 README_COLUMNS = (("knee_bend_error_deg", "knee error vs source (°)", 2), ("limit_demand_fraction", "frames beyond joint range", 2),
                   ("skate_mm_per_frame", "foot skate (mm/frame)", 2), ("root_force_ratio", "root force (m·g)", 2),
                   ("normalized_return", "norm. return from frame 0", 2), ("success_rate", "whole clip tracked", 2),
-                  ("rsi_normalized_length", "norm. length, random starts", 2))  # fmt: skip
+                  ("rsi_normalized_length", "norm. length, random starts", 2))
 
 
 def readme_table(record: dict) -> str:

@@ -71,7 +71,7 @@ def write_json(path: Path, record: dict, files: tuple[Path, ...] = ()) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     body = json.loads(json.dumps(record, default=float))
     seal = {"record_sha256": hashlib.sha256(json.dumps(body, sort_keys=True).encode()).hexdigest(),
-            "files": {_relative(Path(f), path.parent): _file_sha256(Path(f)) for f in files}}  # fmt: skip
+            "files": {_relative(Path(f), path.parent): _file_sha256(Path(f)) for f in files}}
     with atomic_path(path) as tmp:
         tmp.write_text(json.dumps({"record": body, "seal": seal}, indent=1) + "\n")
 
@@ -158,7 +158,7 @@ def policy_options(settings: JobSettings, timesteps: int) -> dict:
     """The imitation.train settings every clip's policy is trained with (one env: a job is one
     process), as the options a command line would give (what --init must not replace)."""
     return {"timesteps": timesteps, "envs": 1, "seed": 0, "eval_every": max(timesteps // settings.curve_points, 256),
-            "checkpoint_every": max(timesteps // 4, 1024), "progress_bar": False, "tensorboard": False, "torch_threads": 1}  # fmt: skip
+            "checkpoint_every": max(timesteps // 4, 1024), "progress_bar": False, "tensorboard": False, "torch_threads": 1}
 
 
 def train_stage(retarget: dict, settings: JobSettings) -> str:
@@ -236,7 +236,7 @@ def evaluate_stage(run: str, retarget: dict, settings: JobSettings) -> dict:
                 curve = read_curve(root / "learning_curve.csv") if own_curve and (root / "learning_curve.csv").is_file() else []
                 write_json(out, {"run": run, "tracking": {k: summaries[0][k] for k in TRACKING},
                                  "tracking_random_starts": {k: summaries[1][k] for k in TRACKING},
-                                 "curve": [{k: c[k] for k in ("samples", "eval_normalized_return", "eval_normalized_length")} for c in curve]})  # fmt: skip
+                                 "curve": [{k: c[k] for k in ("samples", "eval_normalized_return", "eval_normalized_length")} for c in curve]})
     result = read_json(out)
     assert result is not None
     return result
@@ -246,7 +246,7 @@ def assemble(spec: dict, retarget: dict, evaluation: dict) -> dict:
     """One clip's result row."""
     return {"method": spec["method"], "seed": spec["seed"], "clip": spec["clip"], "retargeted": retarget["retargeted"],
             "kinematic": retarget["kinematic"], "policy": evaluation["run"], "tracking": evaluation["tracking"],
-            "tracking_random_starts": evaluation["tracking_random_starts"], "curve": evaluation["curve"]}  # fmt: skip
+            "tracking_random_starts": evaluation["tracking_random_starts"], "curve": evaluation["curve"]}
 
 
 def clip_job(spec: dict, settings: JobSettings) -> dict:

@@ -80,6 +80,6 @@ def project_keeping_feet(
             continue
         pole = out[rows, hip] + positions[rows, knee] - positions[rows, hip]
         out[rows, knee], out[rows, ankle] = two_bone_ik(out[rows, hip], pole, positions[rows, ankle], lengths[rows, knee].copy(),
-                                                        lengths[rows, ankle].copy(), forward[rows])  # fmt: skip
+                                                        lengths[rows, ankle].copy(), forward[rows])
         out[rows, toe] = out[rows, ankle] + lengths[rows, toe, None] * unit(positions[rows, toe] - positions[rows, ankle])
     return out

@@ -39,7 +39,7 @@ def planted_height(positions: np.ndarray, joint: int, trusted: np.ndarray | None
 
 
 def planted(positions: np.ndarray, fps: float, joint: int, speed_mps: float | np.ndarray, height_margin_m: float = HEIGHT_MARGIN_M,
-            trusted: np.ndarray | None = None, ground_z: float | None = None) -> np.ndarray:  # fmt: skip
+            trusted: np.ndarray | None = None, ground_z: float | None = None) -> np.ndarray:
     """(T,) bool: the joint is low (within the margin of `ground_z`, default its planted height over
     the `trusted` frames) and slower than `speed_mps` (a number, or one per frame)."""
     z = positions[:, joint, 2]
@@ -123,7 +123,7 @@ def _smoothstep(u: np.ndarray) -> np.ndarray:
 
 
 def lock_offsets(track: np.ndarray, mask: np.ndarray, blend_frames: int, min_frames: int, max_gap: int,
-                 anchor: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+                 anchor: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """(offsets (T, 3), locked (T,) bool) for one joint's track (T, 3): track + offsets holds every
     run of at least `min_frames` planted frames at its footprint and re-aims the swings between
     them (module docstring). Frames 0 and T-1 get a zero offset. `anchor` (T,) bool: where a run
@@ -182,7 +182,7 @@ def swing_clearance(mask: np.ndarray, min_frames: int, height_m: float, max_gap:
 
 
 def two_bone_ik(hip: np.ndarray, knee: np.ndarray, target: np.ndarray, l1: np.ndarray, l2: np.ndarray,
-                forward: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+                forward: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """(knee, ankle) (N, 3) placing the ankle at `target` (or as near as the leg reaches) with
     |knee - hip| = l1 and |ankle - knee| = l2, the knee on the side of the given knee. `forward`
     (N, 3), the body's forward direction, steadies the bending plane where the given leg is
@@ -249,7 +249,7 @@ def clamp_angle_to(axis: np.ndarray, v: np.ndarray, lo_rad: float, hi_rad: float
 
 def place_toe(ankle: np.ndarray, goal: np.ndarray, length: np.ndarray, min_z: np.ndarray,
               original_dir: np.ndarray | None = None, max_turn_rad: float = np.pi,
-              shank: np.ndarray | None = None, ankle_range_rad: tuple[float, float] = (0.0, np.pi)) -> np.ndarray:  # fmt: skip
+              shank: np.ndarray | None = None, ankle_range_rad: tuple[float, float] = (0.0, np.pi)) -> np.ndarray:
     """(N, 3) toes at `length` from their ankles, towards their goals but turned at most
     `max_turn_rad` from the foot's original direction (ankle to toe: a foot re-aimed further
     would ask the ankle beyond its range), with the angle between `shank` (knee to ankle) and the
@@ -276,7 +276,7 @@ def place_toe(ankle: np.ndarray, goal: np.ndarray, length: np.ndarray, min_z: np
 def lock_feet(positions: np.ndarray, fps: float, blend_frames: int = 4, lock_speed_mps: float = 1.5, min_frames: int = 3,
               clearance_m: float = 0.0, max_step_s: float = 1.0, max_foot_turn_rad: float = np.radians(20.0),
               trusted: np.ndarray | None = None, trusted_lock_speed_mps: float | None = None,
-              min_swing_s: float = 0.0, statistics: FootLockStatistics | None = None) -> tuple[np.ndarray, dict]:  # fmt: skip
+              min_swing_s: float = 0.0, statistics: FootLockStatistics | None = None) -> tuple[np.ndarray, dict]:
     """Positions (T, 21, 3) with footprints held and swings re-aimed (module docstring), no foot
     joint below the floor (z = 0, or the end state's own height where that is lower), and, with
     `clearance_m`, toes at least that high at mid-swing between two footprints (swing_clearance).
@@ -341,7 +341,7 @@ def lock_feet(positions: np.ndarray, fps: float, blend_frames: int = 4, lock_spe
             # the foot keeps its generated angle to the shank, re-aimed by at most max_foot_turn_rad
             foot_dir = rotate_like(out[idx, ankle] - out[idx, knee], new_ankle - new_knee, out[idx, toe] - out[idx, ankle])
             new_toe = place_toe(new_ankle, goal_toe[idx], l3, np.full(len(idx), -np.inf), foot_dir, max_foot_turn_rad,
-                                new_ankle - new_knee, ankle_range)  # fmt: skip
+                                new_ankle - new_knee, ankle_range)
             deficit = np.maximum(floor - new_toe[:, 2], 0.0)
             if not deficit.any():
                 break

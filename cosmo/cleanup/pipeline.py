@@ -117,7 +117,7 @@ def inertialize_with_context(positions: np.ndarray, seams: list[int], blend_fram
 
 def clean_up(positions: np.ndarray, fps: float, seams: list[int], config: CleanupConfig,
              context_w: tuple[np.ndarray, np.ndarray] | None = None,
-             foot_statistics: FootLockStatistics | None = None) -> tuple[np.ndarray, dict]:  # fmt: skip
+             foot_statistics: FootLockStatistics | None = None) -> tuple[np.ndarray, dict]:
     """(T, 21, 3) composed positions -> cleaned positions and a record for the clip's meta.
 
     seams: the first frame of every piece after the first (frames k-1 | k meet). context_w: the
@@ -144,7 +144,7 @@ def clean_up(positions: np.ndarray, fps: float, seams: list[int], config: Cleanu
         stats = foot_statistics if foot_statistics is not None else foot_lock_statistics(out, trusted)
         out, locked = lock_feet(out, fps, config.foot_blend_frames, config.lock_speed_mps, config.min_lock_frames, config.clearance_m,
                                 trusted=trusted, trusted_lock_speed_mps=config.reference_lock_speed_mps,
-                                min_swing_s=config.min_swing_s, statistics=stats)  # fmt: skip
+                                min_swing_s=config.min_swing_s, statistics=stats)
         record["locked_frames"] = locked
         record["foot_statistics"] = stats.to_dict()
         record["foot_statistics_source"] = "this composition" if foot_statistics is None else "given (pinned)"

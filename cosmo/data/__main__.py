@@ -69,7 +69,7 @@ def show_map(path: Path, out: Path | None) -> str:
     mapping = find_map(source)
     record = map_record(mapping)
     lines = [f"{path}: {len(source.joint_names)} joints; map {mapping.name!r}, up axis {mapping.up}, "
-             f"unit {'inferred from the body height' if mapping.unit_m is None else f'{mapping.unit_m:g} m'}"]  # fmt: skip
+             f"unit {'inferred from the body height' if mapping.unit_m is None else f'{mapping.unit_m:g} m'}"]
     for c, v in record["joints"].items():
         lines.append(f"  {c:12s} <- {' + '.join(v) + ' (halfway)' if isinstance(v, list) else v}")
     if out is not None:

@@ -36,7 +36,7 @@ from cosmo.data.skeletons import CANONICAL_JOINTS, SkeletonMap
 
 #: Tokens of joints that only ride along a chain (twist and helper bones, IK targets, end markers).
 _RIDERS = {"twist", "roll", "helper", "share", "adjust", "corrective", "bend", "scale", "dummy", "nub", "end",
-           "site", "ik", "pole", "target", "ctrl", "aux", "upvec", "prop", "weapon"}  # fmt: skip
+           "site", "ik", "pole", "target", "ctrl", "aux", "upvec", "prop", "weapon"}
 _FINGERS = {"thumb", "index", "middle", "ring", "pinky", "little", "finger", "fingers", "digit", "carpal", "metacarpal"}
 _FACE = {"eye", "eyes", "jaw", "brow", "lip", "lips", "teeth", "tongue", "cheek", "nose", "ear", "lid", "face", "mouth"}
 _PREFIXES = re.compile(r"^(cc_base_|mixamorig\d*_?|bip\d*_?|def_|mch_|org_|b_|j_|jnt_)", re.I)
@@ -112,7 +112,7 @@ def infer_map(motion: SourceMotion, name: str | None = None) -> SkeletonMap:
 
     def find(what: str, want_side: str | None, words: tuple[str, ...], exclude: tuple[str, ...] = ()) -> int | None:
         hits = [j for j, n in enumerate(names)
-                if not ignorable[j] and _has(n, *words) and not (exclude and _has(n, *exclude)) and side(n) == want_side]  # fmt: skip
+                if not ignorable[j] and _has(n, *words) and not (exclude and _has(n, *exclude)) and side(n) == want_side]
         if not hits:
             problems.append(what)
             return None

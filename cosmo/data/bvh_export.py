@@ -109,7 +109,7 @@ def bvh_forward(offsets: np.ndarray, world: np.ndarray, root_pos: np.ndarray, pa
 
 
 def bvh_text(positions_w: np.ndarray, fps: float, parents: np.ndarray = CANONICAL_PARENTS,
-             names: tuple[str, ...] = CANONICAL_JOINTS) -> str:  # fmt: skip
+             names: tuple[str, ...] = CANONICAL_JOINTS) -> str:
     """A BVH file's text for (T, J, 3) Z-up metre positions (module docstring)."""
     positions_w = np.asarray(positions_w, dtype=np.float64)
     if positions_w.ndim != 3 or positions_w.shape[1:] != (len(names), 3):

@@ -18,7 +18,7 @@ from cosmo.errors import CosmoPhysError
 #: (NotImplementedError) or encryption flag (RuntimeError), a damaged stream (zlib.error), a
 #: mangled member name (UnicodeDecodeError, a ValueError; KeyError). The loaders turn these into their named error.
 NPZ_READ_ERRORS = (ValueError, OSError, EOFError, zipfile.BadZipFile, NotImplementedError, RuntimeError, zlib.error,
-                   struct.error, KeyError)  # fmt: skip
+                   struct.error, KeyError)
 
 
 class MotionDataError(CosmoPhysError):

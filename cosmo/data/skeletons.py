@@ -30,13 +30,13 @@ CANONICAL_JOINTS: tuple[str, ...] = (
     "r_clavicle", "r_shoulder", "r_elbow", "r_wrist",
     "l_hip", "l_knee", "l_ankle", "l_toe",
     "r_hip", "r_knee", "r_ankle", "r_toe",
-)  # fmt: skip
+)
 CANONICAL_PARENTS = np.array(
     [-1, 0, 1, 2, 3, 2, 5, 6, 7, 2, 9, 10, 11, 0, 13, 14, 15, 0, 17, 18, 19], dtype=np.int64
 )
 JOINT_INDEX = {name: i for i, name in enumerate(CANONICAL_JOINTS)}
 FOOT_JOINTS = {"left": (JOINT_INDEX["l_ankle"], JOINT_INDEX["l_toe"]),
-               "right": (JOINT_INDEX["r_ankle"], JOINT_INDEX["r_toe"])}  # fmt: skip
+               "right": (JOINT_INDEX["r_ankle"], JOINT_INDEX["r_toe"])}
 N_JOINTS = len(CANONICAL_JOINTS)
 
 #: Metres per unit for the length units a map may name.
@@ -114,36 +114,36 @@ def _builtin_maps() -> dict[str, SkeletonMap]:
     maps = {"canonical": SkeletonMap("canonical", {n: n for n in CANONICAL_JOINTS}, UNITS["cm"], "y")}
     l, r = _limbs("_L", "_R", {"clavicle": "Shoulder", "shoulder": "UpperArm", "elbow": "LowerArm",
                               "wrist": "Hand", "hip": "UpperLeg", "knee": "LowerLeg", "ankle": "Foot",
-                              "toe": "Toes"}, suffix=True)  # fmt: skip
+                              "toe": "Toes"}, suffix=True)
     maps["bandai_namco"] = SkeletonMap(
         "bandai_namco", _sided({"pelvis": "Hips", "spine": "Spine", "chest": "Chest", "neck": "Neck", "head": "Head"}, l, r),
-        UNITS["cm"], "y")  # fmt: skip
+        UNITS["cm"], "y")
     l, r = _limbs("Left", "Right", {"clavicle": "Collar", "shoulder": "Shoulder", "elbow": "Elbow",
-                                   "wrist": "Wrist", "hip": "Hip", "knee": "Knee", "ankle": "Ankle", "toe": "Toe"})  # fmt: skip
+                                   "wrist": "Wrist", "hip": "Hip", "knee": "Knee", "ankle": "Ankle", "toe": "Toe"})
     maps["cmu_131"] = SkeletonMap(
         "cmu_131", _sided({"pelvis": "Hips", "spine": "Chest", "chest": "Chest2", "neck": "Neck", "head": "Head"}, l, r),
-        UNITS["cmu"], "y")  # fmt: skip
+        UNITS["cmu"], "y")
     arm_leg = {"clavicle": "Shoulder", "shoulder": "Arm", "elbow": "ForeArm", "wrist": "Hand",
-               "hip": "UpLeg", "knee": "Leg", "ankle": "Foot"}  # fmt: skip
+               "hip": "UpLeg", "knee": "Leg", "ankle": "Foot"}
     l, r = _limbs("Left", "Right", {**arm_leg, "toe": "Toe"})
     maps["lafan1"] = SkeletonMap(
         "lafan1", _sided({"pelvis": "Hips", "spine": "Spine", "chest": "Spine2", "neck": "Neck", "head": "Head"}, l, r),
-        UNITS["cm"], "y")  # fmt: skip
+        UNITS["cm"], "y")
     l, r = _limbs("Left", "Right", {**arm_leg, "toe": "ToeBase"})
     maps["mixamo"] = SkeletonMap(
         "mixamo", _sided({"pelvis": "Hips", "spine": "Spine", "chest": "Spine2", "neck": "Neck", "head": "Head"}, l, r),
-        UNITS["cm"], "y")  # fmt: skip
+        UNITS["cm"], "y")
     # The CMU BVH conversion puts `Neck` at `Spine1` (OFFSET 0 0 0: it drops the ASF thorax
     # length), which would make a zero-length chest-neck bone; `Neck1` is the first joint
     # above the chest with a length, the neck base (cmu_131 names it `Neck`).
     maps["cmu_bvh"] = SkeletonMap(
         "cmu_bvh", _sided({"pelvis": "Hips", "spine": "Spine", "chest": "Spine1", "neck": "Neck1", "head": "Head"}, l, r),
-        UNITS["cmu"], "y")  # fmt: skip
+        UNITS["cmu"], "y")
     l, r = _limbs("l", "r", {"clavicle": "clavicle", "shoulder": "humerus", "elbow": "radius", "wrist": "wrist",
-                             "hip": "femur", "knee": "tibia", "ankle": "foot", "toe": "toes"})  # fmt: skip
+                             "hip": "femur", "knee": "tibia", "ankle": "foot", "toe": "toes"})
     maps["cmu_asf"] = SkeletonMap(
         "cmu_asf", _sided({"pelvis": "root", "spine": "upperback", "chest": "thorax", "neck": "lowerneck", "head": "head"}, l, r),
-        None, "y")  # fmt: skip
+        None, "y")
     return maps
 
 

@@ -70,7 +70,7 @@ def validation_takes(names, content, style, split) -> np.ndarray:
     names, content, style, split = (np.asarray(a).astype(str) for a in (names, content, style, split))
     if not len(names) == len(content) == len(style) == len(split):
         raise ValueError(f"names, content, style and split must have one entry a clip, got {len(names)}, "
-                         f"{len(content)}, {len(style)} and {len(split)}")  # fmt: skip
+                         f"{len(content)}, {len(style)} and {len(split)}")
     groups: dict[tuple[str, str], list[int]] = defaultdict(list)
     for i in np.flatnonzero(split == TRAIN):
         groups[(content[i], style[i])].append(int(i))

@@ -52,7 +52,7 @@ class StyleEncoder(nn.Module):
             nn.Conv1d(STATE_DIM, c, t // 2), nn.ReLU(),
             nn.Conv1d(c, c, t // 4), nn.ReLU(),
             nn.Conv1d(c, c, t // 8), nn.ReLU(),
-        )  # fmt: skip
+        )
         self.to_coeffs = nn.Linear(c, cfg.style_bases)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
@@ -84,7 +84,7 @@ class Decoder(nn.Module):
             nn.Conv1d(cin, h, 3, padding=1), nn.ReLU(),
             nn.Conv1d(h, h, 3, padding=1), nn.ReLU(),
             nn.Conv1d(h, STATE_DIM, 3, padding=1),
-        )  # fmt: skip
+        )
 
     def forward(self, f_c: torch.Tensor, f_s: torch.Tensor) -> torch.Tensor:
         tiled = f_s[:, :, None].expand(-1, -1, f_c.shape[-1])

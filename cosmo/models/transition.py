@@ -77,7 +77,7 @@ class Predictor(nn.Module):
         self.convs = nn.Sequential(
             nn.Conv1d(cfg.feature_dim, cfg.hidden, 3), nn.ReLU(),
             nn.Conv1d(cfg.hidden, cfg.hidden, 3), nn.ReLU(),
-        )  # fmt: skip
+        )
         self.head = nn.Linear(cfg.hidden * (frames - 4), cfg.feature_dim)
 
     def forward(self, past: torch.Tensor, goal: torch.Tensor) -> torch.Tensor:

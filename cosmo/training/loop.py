@@ -61,7 +61,7 @@ def train(task: Task, cfg: TrainConfig, model_config: object, options: object | 
         step = _epoch(task, cfg, opt, rng, epoch, step, losses)
         capped = bool(cfg.max_steps and step >= cfg.max_steps)
         row = {"epoch": epoch + 1, "step": step, "train_loss": float(np.mean(losses)), **_validation(task, cfg, history, epoch, capped),
-               "seconds": time.perf_counter() - t0}  # fmt: skip
+               "seconds": time.perf_counter() - t0}
         history.append(row)
         tqdm.write(f"{task.kind} epoch {epoch + 1}: " + ", ".join(f"{k} {v:.4g}" for k, v in row.items() if k not in ("epoch",)))
         save_checkpoint(ckpt_path, {**model_payload(task, history), "optimizer": opt.state_dict(), "epoch": epoch + 1, "step": step})
@@ -86,7 +86,7 @@ def _resume(task: Task, opt: torch.optim.Optimizer, ckpt_path: Path) -> tuple[in
 
 
 def _epoch(task: Task, cfg: TrainConfig, opt: torch.optim.Optimizer, rng: np.random.Generator, epoch: int, step: int,
-           losses: list[float]) -> int:  # fmt: skip
+           losses: list[float]) -> int:
     """One epoch's optimisation steps (up to cfg.max_steps in all), their losses appended to `losses`;
     the step count after it."""
     task.model.train()

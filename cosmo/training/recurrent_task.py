@@ -132,5 +132,5 @@ def gan_task(ds: MotionDataset, cfg: TrainConfig, arch: RecurrentTrainConfig) ->
         return {"config": rc.to_dict(), "normalizers": {"x": norm.state_dict()}, "train_chunks": int(len(xt))}
 
     task = Task("gan", model, len(xt), lambda i, r: torch.zeros(()), validate, payload, step=step,
-                parameters=lambda: list(model.generator.parameters()))  # fmt: skip
+                parameters=lambda: list(model.generator.parameters()))
     return task, rc

@@ -45,7 +45,7 @@ SHIP = ShipBudget()
 
 #: Settings of the shipped COSMO global model (its config.json) that the Baseline1-3 runs copy.
 TRANSITION_SETTINGS = ("epochs", "lr", "beta1", "beta2", "batch_size", "stride", "mirror", "seed", "gap", "gap_min",
-                       "feature_dim", "hidden", "coefficient", "train_split", "data_fraction")  # fmt: skip
+                       "feature_dim", "hidden", "coefficient", "train_split", "data_fraction")
 
 
 def transition_rival(shipped_global: Path, data: Path, name: str, budget: RivalBudget) -> TrainRun:
@@ -78,7 +78,7 @@ def recurrent_rivals(data: Path, f: float, budget: RivalBudget) -> dict[str, Tra
     epochs = int(np.ceil(budget.recurrent_epochs / f))
     recurrent = TrainConfig(data=data, max_steps=budget.max_steps, epochs=epochs, val_every=val_every(epochs), train_split="all", batch_size=64)
     return {"vae": TrainRun("vae", recurrent, RecurrentTrainConfig()),
-            "gan": TrainRun("gan", dataclasses.replace(recurrent, lr=5e-5), RecurrentTrainConfig())}  # fmt: skip
+            "gan": TrainRun("gan", dataclasses.replace(recurrent, lr=5e-5), RecurrentTrainConfig())}
 
 
 #: The rivals a models/ folder may ship beside COSMO's local and global networks (rival_run trains

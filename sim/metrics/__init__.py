@@ -16,4 +16,4 @@ __all__ = [
     "MetricsConfig", "RootForceConfig", "clip_metrics", "float_mm", "foot_geom_samples", "foot_skate",
     "format_table", "ik_residual_mm", "joint_limit_violation", "joint_metrics", "penetration_mm",
     "point_metrics", "residual_root_wrench", "root_force_ratios",
-]  # fmt: skip
+]

@@ -20,7 +20,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--json", type=Path, help="also write every number to this JSON file")
     p.add_argument("--contact-model", choices=("coulomb", "mujoco"), default="coulomb",
                    help="residual root force: best Coulomb contact forces at the feet (default) or MuJoCo's soft "
-                        "contacts at the pose as is")  # fmt: skip
+                        "contacts at the pose as is")
     p.add_argument("--also-mujoco-contacts", action="store_true", help="report both contact models")
     return p
 
@@ -35,7 +35,7 @@ def _write_json(path: Path, record: dict) -> None:
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     config = MetricsConfig(root_force=RootForceConfig(contact_model=args.contact_model),
-                           also_mujoco_contacts=args.also_mujoco_contacts)  # fmt: skip
+                           also_mujoco_contacts=args.also_mujoco_contacts)
     rows = []
     for path in args.clips:
         rows.append((path.stem, clip_metrics(load_clip(path), config)))

@@ -97,7 +97,7 @@ def _contact_generators(model, data, geoms, contact_distance_m, static_speed_mps
             speed = float(np.linalg.norm(v_t))
             if speed < static_speed_mps:
                 dirs = [up + mu * e for e in (np.array([1.0, 0, 0]), np.array([-1.0, 0, 0]),
-                                              np.array([0, 1.0, 0]), np.array([0, -1.0, 0]))]  # fmt: skip
+                                              np.array([0, 1.0, 0]), np.array([0, -1.0, 0]))]
             else:
                 dirs = [up - mu * v_t / speed]
             mujoco.mj_jac(model, data, jacp, None, p, body)

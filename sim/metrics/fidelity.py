@@ -80,7 +80,7 @@ def fidelity(source_w: np.ndarray, humanoid_w: np.ndarray) -> dict:
     if source_w.shape != humanoid_w.shape or source_w.ndim != 3 or source_w.shape[1:] != (len(JOINT_INDEX), 3):
         raise ValueError(f"fidelity needs two (T, 21, 3) arrays of the same shape, got {source_w.shape} and {humanoid_w.shape}")
     out: dict = {"direction_deg": {}, "direction_max_deg": {}, "bend_deg": {}, "bend_max_deg": {},
-                 "source_bend_deg": {}, "humanoid_bend_deg": {}}  # fmt: skip
+                 "source_bend_deg": {}, "humanoid_bend_deg": {}}
     for name, pairs in SEGMENTS.items():
         err = segment_direction_error_deg(source_w, humanoid_w, pairs)
         out["direction_deg"][name] = float(err.mean())

@@ -29,7 +29,7 @@ HEIGHT_TOLERANCE_M = 0.005
 def foot_skate(
     disp_xy_m: np.ndarray, height_m: np.ndarray, fps: float, near_ground_m: float = NEAR_GROUND_M,
     speed_mps: float = SKATE_SPEED_MPS, stance_speed_mps: float | None = None,
-) -> tuple[float, float]:  # fmt: skip
+) -> tuple[float, float]:
     """(skate mm/frame, skating ratio) from displacements (T-1, P) and heights (T, P) of P points.
 
     `stance_speed_mps`: if given, a (point, frame pair) counts only when the point also moves
@@ -64,7 +64,7 @@ def point_metrics(
     disp_xy_m: np.ndarray, height_m: np.ndarray, fps: float, near_ground_m: float = NEAR_GROUND_M,
     speed_mps: float = SKATE_SPEED_MPS, tolerance_m: float = HEIGHT_TOLERANCE_M,
     stance_speed_mps: float | None = None,
-) -> dict[str, float]:  # fmt: skip
+) -> dict[str, float]:
     """The four kinematic metrics from point displacements (T-1, P) and heights (T, P)."""
     skate, ratio = foot_skate(disp_xy_m, height_m, fps, near_ground_m, speed_mps, stance_speed_mps)
     lowest = np.asarray(height_m).min(axis=1)

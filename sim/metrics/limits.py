@@ -107,7 +107,7 @@ def summarize_excess(excess: np.ndarray, names: tuple[str, ...], tolerance_deg: 
 def unconstrained_fit(
     positions_w: np.ndarray, contacts: np.ndarray, model: mujoco.MjModel, config: RetargetConfig = RetargetConfig(),
     statistics: ClipStatistics | None = None,
-) -> np.ndarray:  # fmt: skip
+) -> np.ndarray:
     """(T, nq) the IK fit of the clip's positions with no hinge bound or clip (module docstring);
     `statistics`: the clip-wide ones a clip pins (sim.retarget.statistics), default its own."""
     pos = check_positions(positions_w)
@@ -127,7 +127,7 @@ def unconstrained_fit(
 def limit_demand(
     positions_w: np.ndarray, contacts: np.ndarray, model: mujoco.MjModel | None = None,
     tolerance_deg: float = DEMAND_TOLERANCE_DEG, statistics: ClipStatistics | None = None,
-) -> LimitDemand:  # fmt: skip
+) -> LimitDemand:
     """How far the clip's motion (positions (T, 21, 3), foot contacts (T, 2)) asks the humanoid's
     hinges beyond their ranges, before any bound or clip (`statistics`: as unconstrained_fit)."""
     if model is None:

@@ -86,7 +86,7 @@ def clip_metrics(clip: Clip, config: MetricsConfig = MetricsConfig(), model: muj
     disp, height, _ = foot_geom_samples(model, qpos)
     h = point_metrics(disp, height, clip.fps, near_ground_m=config.humanoid_stance_height_m,
                       speed_mps=config.skate_speed_mps, tolerance_m=config.height_tolerance_m,
-                      stance_speed_mps=config.humanoid_stance_speed_mps)  # fmt: skip
+                      stance_speed_mps=config.humanoid_stance_speed_mps)
     fid = fidelity(source_w, body_w)
     h["fidelity"] = fid
     h["segment_direction_error_deg"] = fid["judged_direction_deg"]

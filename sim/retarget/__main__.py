@@ -24,7 +24,7 @@ from sim.retarget.pipeline import retarget_clip
 
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m sim.retarget", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("clip", type=Path, help="input clip file (.npz)")
     p.add_argument("--out", type=Path, required=True, help="output clip file (.npz), may be the input")
     p.add_argument("--progress-bar", action=argparse.BooleanOptionalAction, default=True, help="show a progress bar")

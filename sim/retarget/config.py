@@ -16,7 +16,7 @@ DEFAULT_BODY_WEIGHTS: tuple[float, ...] = (
     0.3, 1.0, 1.0, 1.0,           # r_clavicle ...
     1.0, 1.5, 3.0, 3.0,           # l_hip l_knee l_ankle l_toe
     1.0, 1.5, 3.0, 3.0,           # r_hip ...
-)  # fmt: skip
+)
 
 Backend = Literal["fast", "mink"]
 ScaleFrom = Literal["legs", "legs_trunk", "none"]
@@ -114,7 +114,7 @@ class RetargetConfig:
             raise RetargetError(f"config body_weights needs 21 values >= 0, got {len(self.body_weights)}")
         for name in ("posture_cost", "damping", "tol_step_m", "tol_error_m", "max_ground_offset_m",
                      "ground_smooth_sigma_frames", "degenerate_bone_fraction", "stance_dilate_frames",
-                     "stance_sigma_frames"):  # fmt: skip
+                     "stance_sigma_frames"):
             if not getattr(self, name) >= 0:
                 raise RetargetError(f"config {name} must be >= 0, got {getattr(self, name)}")
         low, high = self.toe_flatten_heights_m

@@ -244,7 +244,7 @@ class IKSolver:
         problem = mink.build_ik(
             self.configuration, [*self.frame_tasks, self.posture_task], dt=1.0,
             damping=self.config.damping, limits=[self.limit] if self.joint_limits else [],
-        )  # fmt: skip
+        )
         t1 = time.perf_counter()
         result = qpsolvers.solve_problem(problem, solver=self.config.solver)
         self.stats.time_tasks_s += t1 - t0

@@ -82,7 +82,7 @@ def clip_contacts(clip: Clip, pos_w: np.ndarray) -> tuple[np.ndarray, str]:
 def initial_targets(
     pos_w: np.ndarray, rest_w: np.ndarray, config: RetargetConfig, contacts: np.ndarray,
     statistics: ClipStatistics | None = None,
-) -> tuple[TargetFrame, np.ndarray]:  # fmt: skip
+) -> tuple[TargetFrame, np.ndarray]:
     """The IK targets before the ground correction (sim.retarget.targets), and how they were made.
     `contacts` (T, 2): the clip's foot contacts (they anchor the "humanoid" legs' planted feet).
     `statistics`: the clip-wide statistics to use (sim.retarget.statistics); default the clip's own."""
@@ -98,7 +98,7 @@ def initial_targets(
             stance_weights(contacts, config.stance_dilate_frames, config.stance_sigma_frames)
             if config.proportions == "humanoid" else None
         ),
-    )  # fmt: skip
+    )
     return frame, make_targets(pos_w, rest_w, frame)
 
 

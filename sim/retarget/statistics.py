@@ -63,7 +63,7 @@ class ClipStatistics:
             raise RetargetError(f"{where}['scale'] must be a finite number > 0, got {scale!r}")
         pitch = d["foot_pitch_offset_rad"]
         if (not isinstance(pitch, (list, tuple)) or len(pitch) != 2
-                or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and np.isfinite(x) for x in pitch)):  # fmt: skip
+                or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and np.isfinite(x) for x in pitch)):
             raise RetargetError(f"{where}['foot_pitch_offset_rad'] must be two finite numbers (left, right), got {pitch!r}")
         joints = d["degenerate_joints"]
         if not isinstance(joints, (list, tuple)) or not all(isinstance(j, str) for j in joints):

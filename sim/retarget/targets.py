@@ -96,7 +96,7 @@ class TargetFrame:
     def from_dict(cls, d: dict, n_frames: int) -> TargetFrame:
         """From clip.meta["retarget"]["targets"]; errors name the missing or wrong key."""
         for key in ("scale", "origin_w", "degenerate_joints", "proportions", "foot_pitch_offset_rad",
-                    "ground_offset_m"):  # fmt: skip
+                    "ground_offset_m"):
             if key not in d:
                 raise RetargetError(f"meta['retarget']['targets'] lacks key {key!r}")
         offset = d["ground_offset_m"]
@@ -121,7 +121,7 @@ class TargetFrame:
         return cls(
             float(d["scale"]), tuple(float(x) for x in d["origin_w"]), tuple(d["degenerate_joints"]),
             str(d["proportions"]), tuple(float(x) for x in d["foot_pitch_offset_rad"]), offset, weight,
-        )  # fmt: skip
+        )
 
 
 def target_frame_from_meta(retarget_meta: dict, n_frames: int) -> TargetFrame:
@@ -275,7 +275,7 @@ def _frame(up: np.ndarray, left: np.ndarray) -> np.ndarray:
 def humanoid_proportions(
     pos_w: np.ndarray, rest_w: np.ndarray, foot_pitch_offset_rad=(0.0, 0.0), legs: str = "hip_rooted",
     stance_weight: np.ndarray | None = None, knees_flexion_only: bool = True,
-) -> np.ndarray:  # fmt: skip
+) -> np.ndarray:
     """Targets with the humanoid's bone lengths (module docstring), (T, 21, 3).
 
     `legs`: "hip_rooted" (pelvis placed from the source hips; ankles from the humanoid hips,

@@ -42,7 +42,7 @@ def release_limited(angle_rad: np.ndarray, max_step_rad: float) -> np.ndarray:
 def flatten_toes(
     model: mujoco.MjModel, qpos: np.ndarray, low_m: float, high_m: float,
     release_rate_rad_s: float | None = None, fps: float = 30.0,
-) -> np.ndarray:  # fmt: skip
+) -> np.ndarray:
     """Copy of qpos (T, nq) with the toe hinges set as in the module docstring; `fps` converts
     `release_rate_rad_s` (None: no limit) into a per-frame step."""
     if not high_m > low_m:

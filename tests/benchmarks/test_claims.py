@@ -100,11 +100,11 @@ def test_goal_jitter_row_is_labelled_from_its_run_and_judged_in_words(tmp_path) 
     rng = np.random.default_rng(3)
     base = rng.normal(10, 3, size=60)
     comp = {k: summarize({"cosmo": base, "baseline1": base + 5, "baseline2": base + 5, "baseline3": base + 5, GOAL_JITTER: base - 2},
-                         np.arange(60), 500) for k in ("heading_deg", "root_mm")}  # fmt: skip
+                         np.arange(60), 500) for k in ("heading_deg", "root_mm")}
     held = summarize({"cosmo": base, "baseline1": base + 5, "baseline2": base + 5, "baseline3": base + 5, GOAL_JITTER: base + 3},
-                     np.arange(60), 500)  # fmt: skip
+                     np.arange(60), 500)
     r = {"labels": {m: m for m in ("cosmo", "baseline1", "baseline2", "baseline3", GOAL_JITTER)},
-         "held_out": {"40": {"rows": held}}, "composition": comp}  # fmt: skip
+         "held_out": {"40": {"rows": held}}, "composition": comp}
     words = [v for v in verdicts(r) if "goal jitter" in v]
     assert len(words) == 3
     assert "closer to it than the shipped COSMO" in words[0] and "[-2, -2] mm" in words[1]

@@ -75,7 +75,7 @@ def test_quick_run_measures_every_method_and_mocap(process_run) -> None:
     for method, row in record["table"].items():
         assert row["clips"] == 1
         for key in ("knee_bend_error_deg", "limit_demand_fraction", "root_force_ratio", "skate_mm_per_frame",
-                    "normalized_return", "normalized_length", "joint_limit_fraction"):  # fmt: skip
+                    "normalized_return", "normalized_length", "joint_limit_fraction"):
             assert math.isfinite(row[key][0]), (method, key)
         assert 0.0 <= row["normalized_length"][0] <= 1.0
     # retargeting real mocap keeps its pose, asks at most a few degrees beyond the joint ranges (the VAE
@@ -133,7 +133,7 @@ def ship_to_ray_workers(monkeypatch, stage) -> None:
 
 
 def test_ray_backend_gives_the_same_table_with_a_worker_killed(process_run, bandai_dataset_path: Path, tmp_path: Path,
-                                                               monkeypatch) -> None:  # fmt: skip
+                                                               monkeypatch) -> None:
     """Every stage on Ray, and the Ray worker of the first retarget stage killed while it runs: Ray
     runs the task again (--max-retries) and the table is the process backend's."""
     root, record = process_run
@@ -276,7 +276,7 @@ def test_killed_halfway_then_rerun_gives_the_same_table(process_run, bandai_data
     copy_inputs(root / "cache", cache)
     repo = Path(__file__).resolve().parents[2]
     cmd = [sys.executable, "benchmarks/physical_plausibility.py", "--quick", "--workers", "2", "--data", str(bandai_dataset_path),
-           "--cache", str(cache), "--out", str(tmp_path / "out")]  # fmt: skip
+           "--cache", str(cache), "--out", str(tmp_path / "out")]
     proc = subprocess.Popen(cmd, cwd=repo, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     deadline = time.time() + 600
     while len(list((cache / "retarget").glob("*/metrics.json"))) < 3 and time.time() < deadline and proc.poll() is None:

@@ -12,7 +12,7 @@ TRACKER = Path(__file__).resolve().parents[2] / "models" / "tracker"
 
 def test_it_compares_checked_and_plain_clips_per_variant_and_judge(bandai_dataset_path: Path, models_dir: Path, tmp_path: Path) -> None:
     assert main(["--data", str(bandai_dataset_path), "--models", str(models_dir), "--tracker", str(TRACKER), "--judge", str(TRACKER),
-                 "--pairs", "0", "--seeds", "1", "--candidates", "2", "--out", str(tmp_path)]) == 0  # fmt: skip
+                 "--pairs", "0", "--seeds", "1", "--candidates", "2", "--out", str(tmp_path)]) == 0
     record = json.loads((tmp_path / "physics_check.json").read_text())
     assert [c["variant"] for c in record["clips"]] == [label for label, _ in VARIANTS]
     for c in record["clips"]:

@@ -44,7 +44,7 @@ def test_the_probe_table_has_a_row_per_variant_and_a_cell_per_kind() -> None:
     from experiments.phase_retrieval import KINDS, probe_arguments, probe_table
 
     row = {"performed": {k: {"rate": r, "starts": n} for k, r, n in zip(KINDS, (0.25, 0.5, 1.0), (4, 2, 1))},
-           "performed_all": 3 / 7, "root_force_ratio": 0.2}  # fmt: skip
+           "performed_all": 3 / 7, "root_force_ratio": 0.2}
     lines = probe_table({"a": row, "b": row}, "foot lock")
     assert lines[0].startswith("| foot lock | transition starts |") and len(lines) == 4
     assert lines[2] == "| a | 25% (of 4) | 50% (of 2) | 100% (of 1) | 43% | 0.200 |"

@@ -16,7 +16,7 @@ def _results(tmp_path: Path, **changes) -> Path:
     ppo = json.loads(json.dumps(dataclasses.asdict(TrainConfig().ppo)))
     ppo.update(changes.pop("ppo", {}))
     study = {"clip": "walk_a", "frames": 300, "budget": 1000, **changes,
-             "runs": {"from scratch": {"samples_to_target": 640, "wall_s": 12.0, "curve": [], "config": ppo}}}  # fmt: skip
+             "runs": {"from scratch": {"samples_to_target": 640, "wall_s": 12.0, "curve": [], "config": ppo}}}
     path = tmp_path / "tracker.json"
     path.write_text(json.dumps({"command": "python benchmarks/tracker.py", "date": "d", "commit": "c", "machine": "m", "finetune": study}))
     return path
@@ -57,7 +57,7 @@ def test_a_missing_results_file_is_named(tmp_path: Path) -> None:
 def test_a_recipe_trackers_whole_run_is_reported_from_its_record(tmp_path: Path) -> None:
     record = {"recipe": {"seed": 1, "velocity_feedforward": True}, "started": "2026-12-22T16:00:44+00:00",
               "phases": {"base": {"wall_s": 3900.0, "samples": 4500000}, "mirror": {"wall_s": 1900.0, "samples": 1500000}},
-              "selection": {"wall_s": 100.0}, "total_wall_s": 5900.0}  # fmt: skip
+              "selection": {"wall_s": 100.0}, "total_wall_s": 5900.0}
     (tmp_path / "recipe.json").write_text(json.dumps(record))
     summary = recipe_summary(tmp_path)
     assert summary["seconds"] == {"base": 3900.0, "mirror": 1900.0, "selection": 100.0} and summary["velocity_feedforward"]
@@ -82,7 +82,7 @@ def test_a_recipe_trackers_whole_run_is_reported_from_its_record(tmp_path: Path)
 def _row(successes: list[bool], g_mm: list[float]) -> dict:
     per_clip = {f"c{i}": {"normalized_return": 0.5 + 0.1 * ok, "normalized_length": 1.0 if ok else 0.5, "success_rate": float(ok),
                           "g_mpjpe_mm": g, "joint_limit_fraction": 0.0, "action_bound_fraction": 0.0}
-                for i, (ok, g) in enumerate(zip(successes, g_mm))}  # fmt: skip
+                for i, (ok, g) in enumerate(zip(successes, g_mm))}
     return {"per_clip": per_clip}
 
 
@@ -100,7 +100,7 @@ def test_the_targets_are_checked_per_group_and_a_missed_one_says_so() -> None:
     from benchmarks.tracker import CMU_WALKS_GROUP, HELD_OUT_WALKS, targets
 
     groups = {HELD_OUT_WALKS: {"summary": {"success_rate": 20 / 21, "whole_g_mpjpe_mm": 81.0}},
-              CMU_WALKS_GROUP: {"summary": {"success_rate": 0.75, "whole_g_mpjpe_mm": 70.0}}}  # fmt: skip
+              CMU_WALKS_GROUP: {"summary": {"success_rate": 0.75, "whole_g_mpjpe_mm": 70.0}}}
     checks = {c["what"]: c for c in targets(groups)}
     assert checks["held-out walks: success"]["met"]  # 95.2 % >= 95 %
     assert not checks[f"{CMU_WALKS_GROUP}: success"]["met"]  # all 4 needed

@@ -57,7 +57,7 @@ def test_cap_bounds_the_recipe_by_the_budget_and_the_page_says_how_far_it_got(
               "recipe": {"folder": "f", "recipe": {"seed": 0, "base_timesteps": 4_500_000, "mirror_timesteps": 1_500_000},
                          "total_wall_s": 7000.0, "total_samples": 3_000_000,
                          "phases": {"base": {"samples": 2_250_000, "wall_s": 5000.0, "invocations": 1},
-                                    "mirror": {"samples": 750_000, "wall_s": 2000.0, "invocations": 1}}}}  # fmt: skip
+                                    "mirror": {"samples": 750_000, "wall_s": 2000.0, "invocations": 1}}}}
     page = markdown(record)
     assert "given 6600 s of the budget (600 s kept for retargeting and set-up); they reached" in page  # no limits recorded: none claimed and "3,000,000 of the 6,000,000 planned samples (50%)" in page
     assert "within the 2-h budget" in page
@@ -79,7 +79,7 @@ def test_the_page_shows_the_selection_inside_the_budget_and_what_the_trainings_w
                                     "mirror": {"samples": 1_500_000, "wall_s": 1500.0, "invocations": 1, "learning_rate_schedule": "linear-wall", "limit_s": 1293.0}},
                          "selection": {"clips": 91, "content": ["walk"], "split": "train", "winner": "final", "wall_s": 500.0,
                                        "candidates": {"checkpoint_500000": candidate,
-                                                      "final": {**candidate, "samples": 1_501_184, "summary": {**summary, "normalized_return": 0.65}}}}}}  # fmt: skip
+                                                      "final": {**candidate, "samples": 1_501_184, "summary": {**summary, "normalized_return": 0.65}}}}}}
     page = markdown(record)
     assert ("the recipe was given 6650 s of the budget (550 s kept for retargeting and set-up; of it the trainings were given "
             "at most 4088 s (base) and 1293 s (mirror), each phase what the budget left it)") in page
@@ -89,7 +89,7 @@ def test_the_page_shows_the_selection_inside_the_budget_and_what_the_trainings_w
 
 
 @pytest.mark.parametrize(("args", "words"), [(["--every", "0"], "--every must be >= 1"), (["--baseline", "/no/such"], "no final_model.zip"),
-                                             (["--cap", "--budget-h", "0.1"], "must leave part of the 0.1-h budget")])  # fmt: skip
+                                             (["--cap", "--budget-h", "0.1"], "must leave part of the 0.1-h budget")])
 def test_bad_arguments_are_named(args: list[str], words: str) -> None:
     with pytest.raises(SystemExit, match=words):
         main(args)

@@ -18,7 +18,7 @@ def test_the_poisson_binomial_tail_matches_enumeration() -> None:
     p = list(rng.uniform(0, 1, 6))
     for k in range(8):
         brute = sum(np.prod([q if o else 1 - q for q, o in zip(p, outcome)])
-                    for outcome in itertools.product([0, 1], repeat=6) if sum(outcome) >= k)  # fmt: skip
+                    for outcome in itertools.product([0, 1], repeat=6) if sum(outcome) >= k)
         assert at_least(p, k) == pytest.approx(brute)
     assert at_least([1.0] * 21, 17) == 1.0 and at_least([1.0] * 16 + [0.0] * 5, 17) == 0.0
     assert at_least([0.8] * 5, 5) == pytest.approx(0.8**5)
@@ -26,7 +26,7 @@ def test_the_poisson_binomial_tail_matches_enumeration() -> None:
 
 def test_the_shipped_tracker_on_perturbed_held_out_walks(bandai_dataset_path: Path, tmp_path: Path) -> None:
     argv = ["--data", str(bandai_dataset_path), "--every", "10", "--episodes", "2", "--work", str(tmp_path / "work"),
-            "--out", str(tmp_path), "--tracker", str(REPO / "models" / "tracker")]  # fmt: skip
+            "--out", str(tmp_path), "--tracker", str(REPO / "models" / "tracker")]
     assert main(argv) == 0
     record = json.loads((tmp_path / "tracker_robustness.json").read_text())
     row = record["trackers"]["models/tracker"]
@@ -38,7 +38,7 @@ def test_the_shipped_tracker_on_perturbed_held_out_walks(bandai_dataset_path: Pa
 
 
 @pytest.mark.parametrize(("extra", "needle"), [(["--episodes", "0"], "--episodes"), (["--noise-radps", "0"], "--noise-radps"),
-                                               (["--tracker", "nowhere"], "no final_model.zip")])  # fmt: skip
+                                               (["--tracker", "nowhere"], "no final_model.zip")])
 def test_bad_options_are_named_before_anything_runs(extra: list[str], needle: str) -> None:
     with pytest.raises(SystemExit, match=needle):
         main(extra)

@@ -20,7 +20,7 @@ def _row(page: str, started: str, date: str, success: float, ret: float, falls: 
 def test_the_levers_label_names_only_what_differs_from_the_first_recipe() -> None:
     assert levers(PREDATED) == "plain"
     changed = {**PREDATED, "velocity_feedforward": True, "base_mirror": True, "prioritised_starts": True, "gamma": 0.99,
-               "desired_kl": 0.02, "speeds": [0.9, 1.1]}  # fmt: skip
+               "desired_kl": 0.02, "speeds": [0.9, 1.1]}
     assert levers(changed) == "lead + base-mirror + speeds 0.9/1.1 + prio + gamma 0.99 + KL 0.02"
 
 

@@ -14,7 +14,7 @@ TRACKER = Path(__file__).resolve().parents[2] / "models" / "tracker"
 
 def test_the_same_weights_twice_score_the_same_and_do_not_reach_the_margin(bandai_dataset_path: Path, tmp_path: Path) -> None:
     code = main(["--candidate", f"shipped={TRACKER}", "--candidate", f"again={TRACKER}@final", "--data", str(bandai_dataset_path),
-                 "--every", "40", "--work", str(tmp_path / "work"), "--out", str(tmp_path)])  # fmt: skip
+                 "--every", "40", "--work", str(tmp_path / "work"), "--out", str(tmp_path)])
     assert code == 0
     record = json.loads((tmp_path / "tracker_selection.json").read_text())
     a, b = record["candidates"]["shipped"], record["candidates"]["again"]
@@ -29,7 +29,7 @@ def test_the_same_weights_twice_score_the_same_and_do_not_reach_the_margin(banda
     "spec, words",
     [("noequals", "expected LABEL=RUN_DIR"), (f"x={TRACKER}@middle", "choose one of final, best, latest"),
      ("x=/no/such/run", "no such run folder")],
-)  # fmt: skip
+)
 def test_a_bad_candidate_is_named(spec: str, words: str) -> None:
     with pytest.raises(SystemExit, match=words):
         parse_candidate(spec)

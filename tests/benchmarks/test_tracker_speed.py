@@ -13,7 +13,7 @@ from experiments.tracker_speed import main
 
 def test_the_shipped_tracker_scores_real_walks_played_faster(bandai_dataset_path: Path, tmp_path: Path) -> None:
     argv = ["--data", str(bandai_dataset_path), "--every", "10", "--speeds", "1,1.3", "--work", str(tmp_path / "work"),
-            "--out", str(tmp_path), "--tracker", str(REPO / "models" / "tracker")]  # fmt: skip
+            "--out", str(tmp_path), "--tracker", str(REPO / "models" / "tracker")]
     assert main(argv) == 0
     record = json.loads((tmp_path / "tracker_speed.json").read_text())
     frames = record["frames"]
@@ -26,7 +26,7 @@ def test_the_shipped_tracker_scores_real_walks_played_faster(bandai_dataset_path
 
 
 @pytest.mark.parametrize(("extra", "needle"), [(["--speeds", "1,x"], "--speeds"), (["--speeds", "1,1"], "distinct"),
-                                               (["--every", "0"], "--every"), (["--tracker", "nowhere"], "no final_model.zip")])  # fmt: skip
+                                               (["--every", "0"], "--every"), (["--tracker", "nowhere"], "no final_model.zip")])
 def test_bad_options_are_named_before_anything_runs(extra: list[str], needle: str, capsys) -> None:
     with pytest.raises(SystemExit, match=needle):
         main(extra)

@@ -32,7 +32,7 @@ def test_a_simulation_on_the_reference_has_no_error_and_intra_step_noise_only_sh
 
 def test_the_benchmark_writes_its_page(bandai_dataset_path: Path, models_dir: Path, tmp_path: Path) -> None:
     assert main(["--data", str(bandai_dataset_path), "--tracker", str(models_dir / "tracker"), "--every", "21",
-                 "--work", str(tmp_path / "work"), "--out", str(tmp_path)]) == 0  # fmt: skip
+                 "--work", str(tmp_path / "work"), "--out", str(tmp_path)]) == 0
     record = json.loads((tmp_path / "tracker_velocity.json").read_text())
     (row,) = record["per_clip"].values()
     assert set(ESTIMATORS) <= set(row) and row["frames"] > 1

@@ -18,9 +18,9 @@ def test_the_ends_of_the_grid_are_the_two_policies(ref_walk: Clip, cmu_dir: Path
     clip = save_clip(tmp_path / "walk.npz", ref_walk)
     tuned = tmp_path / "tuned"
     assert train.main(["--clip", str(clip), "--init", str(TRACKER), "--out", str(tuned), "--timesteps", "256", "--envs", "1",
-                       "--eval-every", "256", "--no-progress-bar", "--no-tensorboard"]) == 0  # fmt: skip
+                       "--eval-every", "256", "--no-progress-bar", "--no-tensorboard"]) == 0
     argv = ["--tuned", str(tuned), "--alphas", "0,1", "--validation", str(cmu_dir / "02_01.bvh"), "--random-starts", "2",
-            "--workers", "1", "--work", str(tmp_path / "work"), "--out", str(tmp_path)]  # fmt: skip
+            "--workers", "1", "--work", str(tmp_path / "work"), "--out", str(tmp_path)]
     assert main(argv) == 0
     record = json.loads((tmp_path / "wise_alpha.json").read_text())
     assert record["clip_names"] == ["02_01"] and set(record["alphas"]) == {"0", "1"}

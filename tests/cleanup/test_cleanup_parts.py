@@ -336,7 +336,7 @@ def test_pinned_foot_lock_statistics_keep_a_late_change_from_moving_the_first_fr
 
 @pytest.mark.parametrize("bad", [{"planted_z": [[0.0, 0.0]], "ankle_range_rad": [[0, 1], [0, 1]]},
                                  {"planted_z": [[0.0, 0.0], [0.0, float("nan")]], "ankle_range_rad": [[0, 1], [0, 1]]},
-                                 {"planted_z": [[0.0, 0.0], [0.0, 0.0]]}, "x"])  # fmt: skip
+                                 {"planted_z": [[0.0, 0.0], [0.0, 0.0]]}, "x"])
 def test_malformed_foot_lock_statistics_are_an_error_that_names_them(bad) -> None:
     with pytest.raises(ValueError, match="foot-lock statistics"):
         FootLockStatistics.from_dict(bad)

@@ -124,7 +124,7 @@ def test_cmu_bvh_and_asf_amc_of_the_same_trial_agree(cmu_dir):
     b = canonicalize(amc, BUILTIN_MAPS["cmu_asf"]).positions
     assert a.shape == b.shape
     lower = [JOINT_INDEX[n] for n in ("pelvis", "spine", "chest", "l_hip", "l_knee", "l_ankle", "l_toe",
-                                      "r_hip", "r_knee", "r_ankle", "r_toe")]  # fmt: skip
+                                      "r_hip", "r_knee", "r_ankle", "r_toe")]
     upper = [JOINT_INDEX[n] for n in ("l_shoulder", "l_elbow", "l_wrist", "r_shoulder", "r_elbow", "r_wrist")]
     clav = [JOINT_INDEX["l_clavicle"], JOINT_INDEX["r_clavicle"]]
     err_lower = np.linalg.norm(a[:, lower] - b[:, lower], axis=-1).mean()

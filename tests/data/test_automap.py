@@ -46,7 +46,7 @@ CONVENTIONS = {
                "r_clavicle": "RightShoulder", "r_shoulder": "RightArm", "r_elbow": "RightForeArm", "r_wrist": "RightHand",
                "l_hip": "LeftThigh", "l_knee": "LeftShin", "l_ankle": "LeftFoot", "l_toe": "LeftToe",
                "r_hip": "RightThigh", "r_knee": "RightShin", "r_ankle": "RightFoot", "r_toe": "RightToe"},
-}  # fmt: skip
+}
 
 
 @pytest.fixture(scope="module")
@@ -86,7 +86,7 @@ def padded_rig(positions: np.ndarray, names: dict[str, str], extra_root: str | N
     order = _topological(parents)
     remap = {old: new for new, old in enumerate(order)}
     return (np.stack([pos[o] for o in order], axis=1), [out_names[o] for o in order],
-            np.array([remap[parents[o]] if parents[o] >= 0 else -1 for o in order]))  # fmt: skip
+            np.array([remap[parents[o]] if parents[o] >= 0 else -1 for o in order]))
 
 
 def _topological(parents: list[int]) -> list[int]:

@@ -117,7 +117,7 @@ def test_clip_reader_fuzz(small_dataset_path: Path, tmp_path_factory, m) -> None
 
 @FUZZ
 @given(doc=st.recursive(st.none() | st.booleans() | st.floats(allow_nan=True) | st.text(max_size=8),
-                        lambda inner: st.lists(inner, max_size=4) | st.dictionaries(st.text(max_size=8), inner, max_size=4), max_leaves=30))  # fmt: skip
+                        lambda inner: st.lists(inner, max_size=4) | st.dictionaries(st.text(max_size=8), inner, max_size=4), max_leaves=30))
 def test_map_reader_fuzz(tmp_path_factory, doc) -> None:
     path = tmp_path_factory.mktemp("fuzz_map") / "m.json"
     path.write_text(json.dumps({"name": "x", "joints": doc}))
@@ -126,7 +126,7 @@ def test_map_reader_fuzz(tmp_path_factory, doc) -> None:
 
 @pytest.mark.parametrize("method_field", [256, 8, 99])  # unknown, deflate on stored bytes, unsupported
 def test_a_clip_archive_with_a_flipped_compression_method_is_a_named_error(small_dataset_path: Path, tmp_path: Path,
-                                                                          method_field: int) -> None:  # fmt: skip
+                                                                          method_field: int) -> None:
     """Found by the fuzzer on a fresh clone: zipfile raised NotImplementedError for an unknown
     compression method (and zlib.error for a stored member declared deflated)."""
     import struct

@@ -28,7 +28,7 @@ def test_command_line_reaches_nested_fields() -> None:
     config, given = parse_args(
         ["--clip", "c.npz", "--timesteps", "1000", "--envs", "1", "--env.future-frames", "1", "2", "5",
          "--no-env.random-start", "--ppo.learning-rate", "3e-4", "--ppo.policy-layers", "64", "64",
-         "--env.reward.com-scale", "5", "--env.action-mode", "absolute"]  # fmt: skip
+         "--env.reward.com-scale", "5", "--env.action-mode", "absolute"]
     )
     assert config.clip == Path("c.npz") and config.timesteps == 1000 and config.envs == 1
     assert config.env.future_frames == (1, 2, 5) and config.env.random_start is False
@@ -39,7 +39,7 @@ def test_command_line_reaches_nested_fields() -> None:
         "clip": Path("c.npz"), "timesteps": 1000, "envs": 1,
         "env": {"future_frames": [1, 2, 5], "random_start": False, "action_mode": "absolute", "reward": {"com_scale": 5.0}},
         "ppo": {"learning_rate": 3e-4, "policy_layers": [64, 64]},
-    }  # fmt: skip
+    }
 
 
 def test_json_round_trip() -> None:

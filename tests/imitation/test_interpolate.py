@@ -50,7 +50,7 @@ def test_observation_statistics_mix_like_the_weights() -> None:
 
 def test_the_mixes_curve_is_the_start_then_the_fine_tune() -> None:
     row = {"eval_normalized_return": 0.5, "eval_normalized_length": 1.0, "train_normalized_return": 0.4,
-           "train_normalized_length": 0.9, "train_success_rate": 0.8, "train_episodes": 10.0}  # fmt: skip
+           "train_normalized_length": 0.9, "train_success_rate": 0.8, "train_episodes": 10.0}
     start = [{**row, "samples": 100.0, "wall_s": 10.0}, {**row, "samples": 200.0, "wall_s": 20.0}]
     tuned = [{**row, "samples": 50.0, "wall_s": 4.0}]
     joined = joined_curves(start, tuned, 210)

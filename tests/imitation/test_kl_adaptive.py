@@ -13,7 +13,7 @@ from imitation.ppo import KL_LR_FACTOR_RANGE, TrackingPPO, adapt_lr_factor
 from imitation.run_folder import RunFolder, read_run_config
 
 SMALL = ["--ppo.n-steps", "128", "--ppo.batch-size", "64", "--ppo.n-epochs", "2",
-         "--ppo.policy-layers", "64", "64", "--ppo.value-layers", "64", "64"]  # fmt: skip
+         "--ppo.policy-layers", "64", "64", "--ppo.value-layers", "64", "64"]
 
 
 def test_the_factor_shrinks_above_twice_the_target_grows_below_half_and_stays_in_range() -> None:
@@ -32,13 +32,13 @@ def test_a_bad_target_is_refused_by_name(bad: float) -> None:
 
 @pytest.mark.parametrize(("desired_kl", "factor"), [("1e-9", 1 / 1.5**2), ("1000", 1.0)])
 def test_a_training_measures_each_updates_kl_and_adapts_the_rate(walk_raw_clip_path: Path, tmp_path: Path,
-                                                                 desired_kl: str, factor: float) -> None:  # fmt: skip
+                                                                 desired_kl: str, factor: float) -> None:
     """Two updates (2 envs x 128 steps, 512 samples): any update moves the policy by more than 2e-9,
     so a tiny target divides the factor by 1.5 twice; nothing moves it by 500, and the factor stays at 1
     (a constant rate: the linear schedule reaches 0 at the last update, which then moves nothing)."""
     out = tmp_path / "run"
     argv = ["--clip", str(walk_raw_clip_path), "--out", str(out), "--timesteps", "512", "--envs", "2", "--seed", "1",
-            "--eval-every", "512", "--checkpoint-every", "512", "--no-progress-bar", "--ppo.desired-kl", desired_kl, "--ppo.learning-rate-schedule", "constant", *SMALL]  # fmt: skip
+            "--eval-every", "512", "--checkpoint-every", "512", "--no-progress-bar", "--ppo.desired-kl", desired_kl, "--ppo.learning-rate-schedule", "constant", *SMALL]
     assert train.main(argv) == 0
     config, _ = read_run_config(RunFolder(out))
     assert config.ppo.desired_kl == float(desired_kl)

@@ -16,7 +16,7 @@ from imitation.run_folder import trained_samples
 
 SMALL = ["--ppo.n-steps", "64", "--ppo.batch-size", "64", "--ppo.n-epochs", "1", "--ppo.policy-layers", "32",
          "--ppo.value-layers", "32", "--envs", "1", "--eval-every", "64", "--checkpoint-every", "64", "--no-progress-bar",
-         "--no-tensorboard"]  # fmt: skip
+         "--no-tensorboard"]
 REPO = Path(__file__).resolve().parents[2]
 
 

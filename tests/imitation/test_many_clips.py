@@ -21,7 +21,7 @@ from imitation.library import ClipFilter, ClipSelectionError, gather_clips, load
 from imitation.run_folder import RunFolder, read_run_config, trained_samples
 
 SMALL = ["--ppo.n-steps", "128", "--ppo.batch-size", "64", "--ppo.n-epochs", "2",
-         "--ppo.policy-layers", "64", "64", "--ppo.value-layers", "64", "64"]  # fmt: skip
+         "--ppo.policy-layers", "64", "64", "--ppo.value-layers", "64", "64"]
 
 
 @pytest.fixture(scope="module")
@@ -49,7 +49,7 @@ def test_library_round_trip(three, library) -> None:
     ("selection", "needle"),
     [(ClipFilter(content=("moonwalk",)), "unknown content.*walk"),
      (ClipFilter(style=("robotic",)), "unknown style.*normal")],
-)  # fmt: skip
+)
 def test_bad_filters_are_named(small_dataset_path: Path, selection: ClipFilter, needle: str) -> None:
     with pytest.raises(ClipSelectionError, match=needle):
         gather_clips([small_dataset_path], selection)
@@ -191,7 +191,7 @@ def test_train_on_three_clips_evaluate_resume_and_fine_tune(small_dataset_path: 
     out = tmp_path / "tracker"
     argv = ["--clips", str(small_dataset_path), "--content", "walk", "--style", "normal", "--split", "train",
             "--out", str(out), "--timesteps", "256", "--envs", "1", "--eval-every", "256", "--eval-clips", "3",
-            "--checkpoint-every", "256", "--no-progress-bar", "--no-tensorboard", *SMALL]  # fmt: skip
+            "--checkpoint-every", "256", "--no-progress-bar", "--no-tensorboard", *SMALL]
     assert train.main(argv) == 0
     run = RunFolder(out)
     config, info = read_run_config(run)
@@ -213,14 +213,14 @@ def test_train_on_three_clips_evaluate_resume_and_fine_tune(small_dataset_path: 
 
     shipped = export_policy(out, tmp_path / "shipped")
     assert sorted(p.name for p in shipped.iterdir()) == ["config.json", "final_model.zip", "learning_curve.csv",
-                                                          "learning_curve.png", "lineage.json", "vecnormalize.pkl"]  # fmt: skip
+                                                          "learning_curve.png", "lineage.json", "vecnormalize.pkl"]
     assert shipped.joinpath("final_model.zip").stat().st_size < run.final_model.stat().st_size
     again = evaluate(shipped, EvalConfig(clip=one, episodes=1))
     assert again["summary"]["normalized_return"] == pytest.approx(result["summary"]["normalized_return"])
     # fine-tune from it: weights and normalisation come along, its settings are the defaults
     tuned = tmp_path / "tuned"
     assert train.main(["--clip", str(one), "--init", str(out), "--out", str(tuned), "--timesteps", "128",
-                       "--envs", "1", "--eval-every", "128", "--no-progress-bar", "--no-tensorboard"]) == 0  # fmt: skip
+                       "--envs", "1", "--eval-every", "128", "--no-progress-bar", "--no-tensorboard"]) == 0
     tuned_config, _ = read_run_config(RunFolder(tuned))
     assert tuned_config.ppo.policy_layers == (64, 64) and tuned_config.init == out.resolve()
     # its first evaluation is of the init itself, before any update, so its best/ is never worse than the init
@@ -270,7 +270,7 @@ def test_worker_vec_env_steps_like_a_dummy_vec_env(library) -> None:
         for a in actions:
             obs, rew, done, infos = venv.step(a)
             out.append(np.concatenate([obs.ravel(), rew, done.astype(np.float32)]))
-            ends += [(i["terminal_observation"], i["TimeLimit.truncated"], i["tracking"]["normalized_return"]) for i in infos if "terminal_observation" in i]  # fmt: skip
+            ends += [(i["terminal_observation"], i["TimeLimit.truncated"], i["tracking"]["normalized_return"]) for i in infos if "terminal_observation" in i]
         runs.append((out, ends, venv.get_attr("clip_index"), venv.env_method("clip_probabilities", indices=[4])))
         venv.close()
     (a, a_ends, ai, ap), (b, b_ends, bi, bp) = runs

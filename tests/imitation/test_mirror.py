@@ -22,7 +22,7 @@ def test_a_mirror_image_swaps_the_sides_and_reflects_y_and_twice_is_the_clip(wal
 
 def test_the_mirrored_walk_retargets_to_the_reflected_path(walk_raw_clip: Clip) -> None:
     short = Clip(positions=walk_raw_clip.positions[:60], fps=walk_raw_clip.fps, method="mocap", meta=walk_raw_clip.meta,
-                 contacts=walk_raw_clip.contacts[:60])  # fmt: skip
+                 contacts=walk_raw_clip.contacts[:60])
     (name, original), (mirror_name, image) = retarget_all(with_mirrors([("walk", short)]))
     assert mirror_name == "walk_mirror"
     # the root's ground path is reflected: same x, negated y (within the IK's fit)

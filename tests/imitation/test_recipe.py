@@ -48,7 +48,7 @@ def test_recipe_trains_both_phases_times_them_and_continues(tiny_recipe: tuple[P
     killed["phases"]["mirror"]["running_since"] = "2026-12-22T00:00:00+00:00"
     (out / "recipe.json").write_text(json.dumps(killed))
     settings = {"data": small_dataset_path, "content": ("walk",), "style": ("normal",), "out": out, "base_timesteps": 512,
-                "mirror_timesteps": 512, "envs": 4, "eval_every": 512}  # fmt: skip
+                "mirror_timesteps": 512, "envs": 4, "eval_every": 512}
     continued = train_recipe(RecipeConfig(**settings))
     assert continued["phases"]["mirror"]["invocations"] == mirror["invocations"] + 1
     assert continued["phases"]["mirror"]["wall_s"] > mirror["wall_s"] and continued["phases"]["base"] == base
@@ -91,7 +91,7 @@ def test_missing_dataset_is_named(tmp_path: Path, capsys) -> None:
 
 
 def test_base_mirror_trains_the_base_on_the_mirror_images_and_an_older_folder_reads_without_it(small_dataset_path: Path,
-                                                                                               tmp_path: Path) -> None:  # fmt: skip
+                                                                                               tmp_path: Path) -> None:
     plain, given = phase_config(RecipeConfig(data=small_dataset_path, out=tmp_path), "base")
     assert not plain.mirror and "mirror" not in given  # the default: the base on the clips alone
     mirrored, given = phase_config(RecipeConfig(data=small_dataset_path, out=tmp_path, base_mirror=True), "base")
@@ -107,7 +107,7 @@ def test_base_mirror_trains_the_base_on_the_mirror_images_and_an_older_folder_re
 
 
 def test_prioritised_starts_draw_the_bases_starts_by_pooled_failure_and_an_older_folder_reads_without_it(small_dataset_path: Path,
-                                                                                                         tmp_path: Path) -> None:  # fmt: skip
+                                                                                                         tmp_path: Path) -> None:
     plain, _ = phase_config(RecipeConfig(data=small_dataset_path, out=tmp_path), "base")
     assert (plain.env.start_sampling, plain.env.failure_stats, plain.env.clip_sampling) == ("uniform", "env", "failure")
     prioritised, _ = phase_config(RecipeConfig(data=small_dataset_path, out=tmp_path, prioritised_starts=True), "base")
@@ -121,7 +121,7 @@ def test_prioritised_starts_draw_the_bases_starts_by_pooled_failure_and_an_older
 
 
 def test_gamma_sets_the_bases_discount_the_fine_tune_inherits_it_and_an_older_folder_reads_095(
-        tiny_recipe: tuple[Path, list[str]], small_dataset_path: Path, tmp_path: Path) -> None:  # fmt: skip
+        tiny_recipe: tuple[Path, list[str]], small_dataset_path: Path, tmp_path: Path) -> None:
     import shutil
 
     from imitation.train import with_init_defaults
@@ -151,12 +151,12 @@ def test_gamma_sets_the_bases_discount_the_fine_tune_inherits_it_and_an_older_fo
 
 
 def test_desired_kl_makes_the_bases_rate_kl_adaptive_and_an_older_folder_reads_without_it(small_dataset_path: Path,
-                                                                                            tmp_path: Path) -> None:  # fmt: skip
+                                                                                            tmp_path: Path) -> None:
     assert phase_config(RecipeConfig(data=small_dataset_path, out=tmp_path), "base")[0].ppo.desired_kl == 0.02  # the default
     assert phase_config(RecipeConfig(data=small_dataset_path, out=tmp_path, desired_kl=None), "base")[0].ppo.desired_kl is None
     base, given = phase_config(RecipeConfig(data=small_dataset_path, out=tmp_path, desired_kl=0.02), "base")
     assert base.ppo.desired_kl == 0.02 and "desired_kl" not in phase_config(RecipeConfig(data=small_dataset_path, out=tmp_path,
-                                                                                         desired_kl=0.02), "mirror")[1]["ppo"]  # fmt: skip
+                                                                                         desired_kl=0.02), "mirror")[1]["ppo"]
     with pytest.raises(ImitationConfigError, match="desired_kl must be > 0"):
         RecipeConfig(data=small_dataset_path, out=tmp_path, desired_kl=0.0)
     old = as_json(RecipeConfig(data=small_dataset_path, out=tmp_path))

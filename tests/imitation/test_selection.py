@@ -26,7 +26,7 @@ from imitation.selection import Candidate, pick_winner, spaced_steps
         ([1024, 2048], 1024, 3, []),  # no checkpoint below the final weights
         ([100, 200], 300, 1, []),  # one point: the final weights alone
     ],
-)  # fmt: skip
+)
 def test_spaced_steps_are_the_checkpoints_nearest_even_fractions(available: list[int], final: int, points: int,
                                                                  expected: list[int]) -> None:
     assert spaced_steps(available, final, points) == expected
@@ -64,7 +64,7 @@ def test_the_recipe_selects_among_the_fine_tunes_weights_inside_its_record(tiny_
     for src, dst in zip(mirror.checkpoint_files(512), mirror.checkpoint_files(256), strict=True):
         shutil.copy2(src, dst)
     settings = {"data": small_dataset_path, "content": ("walk",), "style": ("normal",), "out": out, "base_timesteps": 512,
-                "mirror_timesteps": 512, "envs": 4, "eval_every": 512, "select_checkpoints": 2, "export": tmp_path / "export"}  # fmt: skip
+                "mirror_timesteps": 512, "envs": 4, "eval_every": 512, "select_checkpoints": 2, "export": tmp_path / "export"}
     before = json.loads((out / "recipe.json").read_text())
     record = train_recipe(RecipeConfig(**settings))
     selection = record["selection"]

@@ -91,7 +91,7 @@ def test_a_continuation_from_the_committed_files_first_evaluates_the_committed_t
     path = save_clip(tmp_path / "walk.npz", clip)
     out = tmp_path / "continued"
     assert train.main(["--clip", str(path), "--init", str(TRACKER), "--out", str(out), "--timesteps", "128", "--envs", "1",
-                       "--eval-every", "1000000", "--checkpoint-every", "1000000", "--no-progress-bar", "--no-tensorboard"]) == 0  # fmt: skip
+                       "--eval-every", "1000000", "--checkpoint-every", "1000000", "--no-progress-bar", "--no-tensorboard"]) == 0
     first, *_ = read_curve(out / "learning_curve.csv")
     assert first["samples"] == 0
     committed = evaluate(TRACKER, EvalConfig(clip=out / "clip.npz", episodes=1))["summary"]["normalized_return"]

@@ -67,7 +67,7 @@ def test_repeated_factors_or_factor_one_and_too_short_results_are_refused(walk_r
 def test_a_run_trains_on_its_clips_and_their_faster_copies(small_dataset_path: Path, tmp_path: Path) -> None:
     out = tmp_path / "run"
     assert train.main(["--clips", str(small_dataset_path), "--content", "walk", "--style", "normal", "--speeds", "1.2",
-                       "--out", str(out), "--timesteps", "128", "--envs", "2", "--eval-every", "128", "--no-progress-bar"]) == 0  # fmt: skip
+                       "--out", str(out), "--timesteps", "128", "--envs", "2", "--eval-every", "128", "--no-progress-bar"]) == 0
     config, info = read_run_config(RunFolder(out))
     assert config.speeds == (1.2,)
     originals = [n for n in info["names"] if "_x" not in n]
@@ -79,7 +79,7 @@ def test_a_run_trains_on_its_clips_and_their_faster_copies(small_dataset_path: P
     # originals) and retargets only the new copies; from an init whose record names another
     # retargeting it takes none
     tune = ["--clips", str(small_dataset_path), "--content", "walk", "--style", "normal", "--speeds", "1.3", "--init", str(out),
-            "--timesteps", "128", "--envs", "2", "--eval-every", "128", "--no-progress-bar"]  # fmt: skip
+            "--timesteps", "128", "--envs", "2", "--eval-every", "128", "--no-progress-bar"]
     assert train.main([*tune, "--out", str(tmp_path / "tuned")]) == 0
     _, tuned = read_run_config(RunFolder(tmp_path / "tuned"))
     assert tuned["retargeted_by_init"] == len(originals) and tuned["n_clips"] == 2 * len(originals)
@@ -97,7 +97,7 @@ def test_a_run_trains_on_its_clips_and_their_faster_copies(small_dataset_path: P
     ("fields", "needle"),
     [({"speeds": (1.0,)}, "other than 1"), ({"speeds": (1.2, 1.2)}, "distinct"), ({"speeds": (-0.5,)}, "> 0"),
      ({"speeds": (1.2,), "clips": ()}, "give --clips")],
-)  # fmt: skip
+)
 def test_bad_speed_settings_are_named(small_dataset_path: Path, fields: dict, needle: str) -> None:
     with pytest.raises(ImitationConfigError, match=needle):
         TrainConfig(**{"clips": (small_dataset_path,), **fields})

@@ -44,7 +44,7 @@ def test_evaluations_start_exactly_unless_asked() -> None:
     assert training.for_evaluation().start_velocity_noise_radps == 0.0
     assert training.for_evaluation(start_velocity_noise_radps=0.02).start_velocity_noise_radps == 0.02
     assert dataclasses.replace(training.for_evaluation(), start_velocity_noise_radps=0.3, push_interval_s=1.0,
-                               random_start=True) == training  # fmt: skip
+                               random_start=True) == training
 
 
 @pytest.mark.parametrize("bad", [-0.1, float("nan"), float("inf")])

@@ -23,7 +23,7 @@ N_ENVS = 4
 def two_clips_path(walk_clip, tmp_path_factory):
     """The walk and its first 80 frames: episodes of different lengths in one batch."""
     short = Clip(walk_clip.positions[:80], walk_clip.fps, walk_clip.method, walk_clip.meta, contacts=walk_clip.contacts[:80],
-                 qpos=walk_clip.qpos[:80], qvel=walk_clip.qvel[:80])  # fmt: skip
+                 qpos=walk_clip.qpos[:80], qvel=walk_clip.qvel[:80])
     return save_library(tmp_path_factory.mktemp("two") / "two.npz", [("walk", walk_clip), ("walk_start", short)])
 
 

@@ -19,14 +19,14 @@ from imitation.run_folder import RunFolder, read_run_config
 
 REPO = Path(__file__).resolve().parents[2]
 SMALL = ["--ppo.n-steps", "128", "--ppo.batch-size", "64", "--ppo.n-epochs", "2",
-         "--ppo.policy-layers", "64", "64", "--ppo.value-layers", "64", "64"]  # fmt: skip
+         "--ppo.policy-layers", "64", "64", "--ppo.value-layers", "64", "64"]
 
 
 @pytest.fixture(scope="module")
 def run_dir(walk_raw_clip_path: Path, tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("runs") / "walk"
     argv = ["--clip", str(walk_raw_clip_path), "--out", str(out), "--timesteps", "512", "--envs", "2",
-            "--seed", "1", "--eval-every", "256", "--checkpoint-every", "256", "--no-progress-bar", *SMALL]  # fmt: skip
+            "--seed", "1", "--eval-every", "256", "--checkpoint-every", "256", "--no-progress-bar", *SMALL]
     assert train.main(argv) == 0
     return out
 
@@ -116,7 +116,7 @@ def test_evaluate_writes_a_side_by_side_video(run_dir: Path, tmp_path: Path) -> 
     env = dict(os.environ, MUJOCO_GL="egl")
     proc = subprocess.run(
         [sys.executable, "-m", "imitation.evaluate", str(run_dir), "--video", str(video),
-         "--video-width", "96", "--video-height", "96"],  # fmt: skip
+         "--video-width", "96", "--video-height", "96"],
         cwd=REPO, env=env, capture_output=True, text=True, timeout=120,
     )
     assert proc.returncode == 0, proc.stderr
@@ -164,7 +164,7 @@ MIGRATIONS = [
     # contacts checked every substep)
     (1, [("ppo", "learning_rate_schedule"), ("env", "physics_hz"), ("env", "contact_check")],
      lambda c: c.ppo.learning_rate_schedule == "constant" and c.env.physics_hz == 300 and c.env.contact_check == "substep"),
-]  # fmt: skip
+]
 
 
 def test_an_old_run_config_reads_as_it_ran(run_dir: Path, tmp_path: Path) -> None:
@@ -229,7 +229,7 @@ def test_the_last_line_says_what_stopped_a_training_early() -> None:
 def test_a_run_stopped_by_its_wall_clock_limit_is_complete_and_resumes(walk_raw_clip_path: Path, tmp_path: Path) -> None:
     out = tmp_path / "limited"
     argv = ["--clip", str(walk_raw_clip_path), "--out", str(out), "--timesteps", "1000000", "--envs", "2", "--workers", "1",
-            "--max-wall-s", "2", "--eval-every", "256", "--checkpoint-every", "256", "--no-progress-bar", "--no-tensorboard", *SMALL]  # fmt: skip
+            "--max-wall-s", "2", "--eval-every", "256", "--checkpoint-every", "256", "--no-progress-bar", "--no-tensorboard", *SMALL]
     assert train.main(argv) == 0
     run = RunFolder(out)
     assert run.final_model.is_file() and run.final_vecnormalize.is_file()
@@ -251,7 +251,7 @@ def test_a_linear_wall_schedule_anneals_by_the_wall_clock_limit(walk_raw_clip_pa
     out = tmp_path / "annealed"
     argv = ["--clip", str(walk_raw_clip_path), "--out", str(out), "--timesteps", "1000000", "--envs", "2", "--workers", "1",
             "--max-wall-s", "5", "--ppo.learning-rate-schedule", "linear-wall", "--eval-every", "100000",
-            "--checkpoint-every", "100000", "--no-progress-bar", "--no-tensorboard", *SMALL]  # fmt: skip
+            "--checkpoint-every", "100000", "--no-progress-bar", "--no-tensorboard", *SMALL]
     assert train.main(argv) == 0
     model = PPO.load(RunFolder(out).final_model, device="cpu")
     sample_fraction_left = 1.0 - model.num_timesteps / 1_000_000

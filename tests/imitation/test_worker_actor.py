@@ -29,7 +29,7 @@ N_ENVS = 4
 
 def small_ppo(env, n_steps: int = 24, cls: type[PPO] = TrackingPPO) -> PPO:
     return cls("MlpPolicy", env, n_steps=n_steps, batch_size=40, n_epochs=1, seed=0, device="cpu",
-               policy_kwargs={"net_arch": {"pi": [64, 32], "vf": [64, 32]}, "log_std_init": -0.5})  # fmt: skip
+               policy_kwargs={"net_arch": {"pi": [64, 32], "vf": [64, 32]}, "log_std_init": -0.5})
 
 
 def test_the_actor_from_its_state_is_the_policy(walk_clip_path) -> None:
@@ -67,7 +67,7 @@ def test_a_worker_rollout_replays_on_fresh_environments(walk_clip_path) -> None:
     stats = RunningMeanStd(shape=start.shape[1:])
     stats.update(start)
     request = RolloutRequest(RolloutActor(ppo.policy).state(), 60, 123, 0.95, ppo.action_space.low, ppo.action_space.high,
-                             obs_mean=stats.mean, obs_var=stats.var)  # fmt: skip
+                             obs_mean=stats.mean, obs_var=stats.var)
     rollout = collect_local_rollout(envs, start, request)
     np.testing.assert_array_equal(rollout.obs[0], normalize_obs(start, request))
     ends = 0
@@ -183,7 +183,7 @@ def test_worker_collection_equals_stable_baselines3(walk_clip_path) -> None:
     runs = {}
     for cls, make in ((PPO, DummyVecEnv), (TrackingPPO, lambda fns: WorkerVecEnv(fns, workers=2))):
         venv = VecNormalize(make([make_env_fn(walk_clip_path, EnvConfig(), monitor=False) for _ in range(N_ENVS)]),
-                            norm_obs=False, norm_reward=False)  # fmt: skip
+                            norm_obs=False, norm_reward=False)
         venv.seed(5)
         model = small_ppo(venv, n_steps=40, cls=cls)
         with torch.no_grad():
@@ -192,7 +192,7 @@ def test_worker_collection_equals_stable_baselines3(walk_clip_path) -> None:
         assert model.collect_rollouts(venv, model._init_callback(None), model.rollout_buffer, 40)
         buf = model.rollout_buffer
         runs[cls.__name__] = {"obs": buf.observations.copy(), "rewards": buf.rewards.copy(), "starts": buf.episode_starts.copy(),
-                              "values": buf.values.copy(), "actions": buf.actions.copy()}  # fmt: skip
+                              "values": buf.values.copy(), "actions": buf.actions.copy()}
         venv.close()
     a, b = runs["PPO"], runs["TrackingPPO"]
     assert a["starts"][1:].any()  # an episode ended and restarted within the rollout

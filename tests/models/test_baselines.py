@@ -70,7 +70,7 @@ def test_parametric_rivals_train_on_real_windows(small_dataset_path, build):
 def test_parametric_rivals_generate_deterministically(small_dataset_path, tmp_path, kind):
     out = tmp_path / kind
     assert train_main([kind, "--data", str(small_dataset_path), "--out", str(out), "--epochs", "1", "--max-steps", "2",
-                       "--stride", "40", "--no-progress-bar", "--train-split", "all"]) == 0  # fmt: skip
+                       "--stride", "40", "--no-progress-bar", "--train-split", "all"]) == 0
     model = RecurrentModel.load(out / "model.pt", kind)
     ds = load_dataset(small_dataset_path)
     ctx = ds.clip_positions(0)[:5].astype(np.float64)

@@ -59,7 +59,7 @@ def test_phase_match_draws_among_the_best_matching_windows(ds, bank) -> None:
     picked_costs = []
     for seed in range(4):
         chosen, _, _, notes = sample_layout(path, bank, gaps, 1.2, 1.2, ComposeConfig(refs=3, phase_match=2),
-                                            np.random.default_rng(seed), start_beyond_w=beyond)  # fmt: skip
+                                            np.random.default_rng(seed), start_beyond_w=beyond)
         assert "gait phase matched at its start" in notes[0]
         first = chosen[0]
         picked_costs.append(phase_cost(bank.local[first : first + 1, :2], expected, 30.0)[0])
@@ -74,7 +74,7 @@ def test_without_a_recording_past_the_gap_the_draw_says_so(bank) -> None:
     gaps = split_lengths(480 - 2 - 360, 4)
     path = Path2D(np.array([[0.0, 0.0], [12.0, 0.0]]))
     _, _, _, notes = sample_layout(path, bank, gaps, 1.2, 1.2, ComposeConfig(refs=3, phase_match=2), np.random.default_rng(0),
-                                   start_beyond_w=np.zeros((5, 21, 3)))  # fmt: skip
+                                   start_beyond_w=np.zeros((5, 21, 3)))
     assert "no recording goes on past the gap" in notes[0]
 
 

@@ -113,7 +113,7 @@ def test_transitions_meet_the_goal(two_seeds):
 def test_route_mode_over_1500_frames(bandai_dataset_path, models_dir, tmp_path):
     out = tmp_path / "r.npz"
     assert main(["--data", str(bandai_dataset_path), "--models", str(models_dir), "--start", START,
-                 "--route", "R", "--route-height-m", "16", "--out", str(out)]) == 0  # fmt: skip
+                 "--route", "R", "--route-height-m", "16", "--out", str(out)]) == 0
     clip = load_clip(out)
     assert clip.n_frames > 1500
     # the root path follows the route: the character passes every waypoint within 2 m, and within 0.6 m
@@ -147,7 +147,7 @@ def test_route_mode_over_1500_frames(bandai_dataset_path, models_dir, tmp_path):
 )
 def test_bad_generation_inputs(bandai_dataset_path, models_dir, tmp_path, capsys, extra, message):
     args = ["--data", str(bandai_dataset_path), "--models", str(models_dir), "--start", START, "--end", END,
-            "--out", str(tmp_path / "x.npz"), *extra]  # fmt: skip
+            "--out", str(tmp_path / "x.npz"), *extra]
     assert main(args) == 2
     assert message in capsys.readouterr().err
     assert not (tmp_path / "x.npz").exists()
@@ -199,14 +199,14 @@ def test_residual_style_transfer_keeps_the_recorded_motion(bandai_dataset_path, 
     def composed(variant, style="bank"):
         return generate(GenerateConfig(start=START, end=END, data=bandai_dataset_path, models=models_dir, variant=variant,
                                        style=style, no_cleanup=CLEANUP_PARTS if variant == "improved" else (),
-                                       phase_match=0))  # fmt: skip  (the paper's retrieval for both: the same references
+                                       phase_match=0))  # (the paper's retrieval for both: the same references
 
     paper, residual, own = composed("paper"), composed("improved"), composed("improved", "own")
     assert paper.meta["config"]["style_transfer"] == "decode" and residual.meta["config"]["style_transfer"] == "residual"
     assert paper.meta["references"] == residual.meta["references"]  # the same layout and references
     a, b = paper.meta["seams"][1:3]  # R_1
     jerk = {name: float(jerk_mm(c.positions[a:b].astype(np.float64)).mean()) for name, c in
-            (("paper", paper), ("residual", residual), ("own", own))}  # fmt: skip
+            (("paper", paper), ("residual", residual), ("own", own))}
     assert jerk["own"] < 6.0, jerk  # mocap's own jerk is about 4 mm/frame^3
     assert jerk["residual"] < 0.7 * jerk["paper"], jerk
     from cosmo.generate import IMPROVED_STYLE_CHANGE_SIGMA_FRAMES
@@ -257,7 +257,7 @@ def test_retrieval_by_heading_places_references_facing_along_the_path(bandai_dat
         mismatch = []
         for seed in range(4):
             clip = generate(GenerateConfig(start=START, end=END, data=bandai_dataset_path, models=models_dir, seed=seed,
-                                           heading_tolerance_deg=tol, no_cleanup=("warp",)))  # fmt: skip
+                                           heading_tolerance_deg=tol, no_cleanup=("warp",)))
             assert clip.meta["config"]["heading_tolerance_deg"] == tol
             p = clip.positions.astype(np.float64)
             path = np.arctan2(*(p[-1, 0, :2] - p[0, 0, :2])[::-1])
@@ -376,7 +376,7 @@ def test_style_donors_of_the_same_content(bandai_dataset_path, models_dir):
 
     for seed in range(3):
         clip = generate(GenerateConfig(start=START, end=END, data=bandai_dataset_path, models=models_dir, seed=seed,
-                                       style_donors="same-content"))  # fmt: skip
+                                       style_donors="same-content"))
         assert clip.meta["config"]["style_donors"] == "same-content"
         assert [s["content"] for s in clip.meta["styles"]] == [r["content"] for r in clip.meta["references"]]
     paper = generate(GenerateConfig(start=START, end=END, data=bandai_dataset_path, models=models_dir, seed=0))

@@ -84,7 +84,7 @@ def test_when_no_draw_passes_the_furthest_is_kept_and_later_references_are_not_c
     record = clip.meta["physics_check"]
     assert not record["passed"] and len(record["references"]) == 1
     assert record["references"][0] == {"reference": 0, "until_frame": record["references"][0]["until_frame"], "draws": 3,
-                                       "frames_tracked": [25, 40, 31], "passed": False}  # fmt: skip
+                                       "frames_tracked": [25, 40, 31], "passed": False}
     assert window(clip.meta, 0) == judge.calls[1][0][0]  # the second draw, which got furthest
     assert record["verdict"]["frames_tracked"] == 40
 
@@ -158,7 +158,7 @@ def test_when_no_draw_of_the_next_reference_passes_the_accepted_one_is_drawn_aga
     record = clip.meta["physics_check"]
     assert record["passed"] and record["backtracks"] == 1
     assert [(r["reference"], r["draws"], r["passed"], r.get("backtrack", False)) for r in record["references"]] == [
-        (0, 1, True, False), (1, 3, False, True), (0, 1, True, False), (1, 1, True, False), (2, 1, True, False)]  # fmt: skip
+        (0, 1, True, False), (1, 3, False, True), (0, 1, True, False), (1, 1, True, False), (2, 1, True, False)]
     assert window(clip.meta, 0) == r1_accepted[1] != r1_accepted[0]
     assert judge.calls[4][0][0] != judge.calls[0][0][0]  # the R_1 drawn again is a new draw, not the plain one
 
@@ -173,6 +173,6 @@ def test_when_no_draw_of_the_next_reference_passes_the_accepted_one_is_drawn_aga
 def test_the_command_takes_every_generate_option_and_the_check_options() -> None:
     help_text = checked_generation.parser().format_help()
     for option in ("--start", "--end", "--refs", "--route", "--content", "--out", "--tracker", "--candidates", "--backtracks",
-                   "--perturbed-rollouts", "--start-velocity-noise-radps"):  # fmt: skip
+                   "--perturbed-rollouts", "--start-velocity-noise-radps"):
         assert option in help_text
     assert "--tracker" not in __import__("cosmo.generate", fromlist=["parser"]).parser().format_help()

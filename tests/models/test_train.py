@@ -197,7 +197,7 @@ def test_goal_jitter_moves_the_goal_rigidly_and_leaves_the_past_alone(small_data
 def test_global_training_with_goal_jitter_smoke(small_dataset_path, tmp_path) -> None:
     out = tmp_path / "jitter"
     assert run("global", small_dataset_path, out, "--epochs", "1", "--max-steps", "3", "--stride", "40",
-               "--goal-jitter-deg", "30", "--goal-jitter-m", "0.15") == 0  # fmt: skip
+               "--goal-jitter-deg", "30", "--goal-jitter-m", "0.15") == 0
     cfg = json.loads((out / "config.json").read_text())
     assert cfg["goal_jitter_deg"] == 30.0 and cfg["goal_jitter_m"] == 0.15
     assert run("global", small_dataset_path, tmp_path / "bad", "--goal-jitter-deg", "-5", "--max-steps", "1") == 2

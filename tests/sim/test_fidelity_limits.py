@@ -138,7 +138,7 @@ def test_a_real_walk_asks_nothing_beyond_range_a_backward_knee_does(walk, model)
     ("folder", "name"),
     [("bandai_namco_2", "dataset-2_walk_normal_001.bvh"), ("bandai_namco_2", "dataset-2_walk-turn-left_normal_001.bvh"),
      ("bandai_namco_2", "dataset-2_run_normal_001.bvh"), ("cmu", "12_01_walk.bvh"), ("cmu", "02_01.bvh")],
-)  # fmt: skip
+)
 def test_real_mocap_skates_on_the_humanoid_no_more_than_on_its_joints(mocap: Path, model, folder, name) -> None:
     clip = _clip(mocap / folder / name)
     m = clip_metrics(retarget_clip(clip, model=model).clip, model=model)

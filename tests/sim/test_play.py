@@ -75,7 +75,7 @@ def _env() -> dict:
 def rendered(tmp_path_factory) -> dict:
     out = tmp_path_factory.mktemp("render") / "frames.npz"
     done = subprocess.run([sys.executable, "-c", RENDER_SCRIPT, str(out)], capture_output=True, text=True,
-                          timeout=120, cwd=REPO, env=_env())  # fmt: skip
+                          timeout=120, cwd=REPO, env=_env())
     assert done.returncode == 0, done.stderr[-3000:]
     with np.load(out) as f:
         return {k: f[k] for k in f.files}
@@ -119,7 +119,7 @@ def test_cli_writes_a_video(clip_file, tmp_path, suffix) -> None:
 
     out = tmp_path / f"glide{suffix}"
     cmd = [sys.executable, "-m", "sim.play", str(clip_file), "--video", str(out), "--frames", "5",
-           "--video-width", "96", "--video-height", "64", "--ref", "positions", "--ref-offset-m", "0.5", "0", "0"]  # fmt: skip
+           "--video-width", "96", "--video-height", "64", "--ref", "positions", "--ref-offset-m", "0.5", "0", "0"]
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=120, cwd=REPO, env=_env())
     assert done.returncode == 0, done.stderr[-3000:]
     frames = imageio.mimread(out) if suffix == ".gif" else [f for f in imageio.get_reader(out)]  # (its len() is inf)
@@ -131,7 +131,7 @@ def test_cli_writes_a_video(clip_file, tmp_path, suffix) -> None:
 def test_cli_refuses_a_bad_video_name(clip_file, tmp_path) -> None:
     out = tmp_path / "glide.avi"
     done = subprocess.run([sys.executable, "-m", "sim.play", str(clip_file), "--video", str(out)],
-                          capture_output=True, text=True, timeout=120, cwd=REPO, env=_env())  # fmt: skip
+                          capture_output=True, text=True, timeout=120, cwd=REPO, env=_env())
     assert done.returncode == 2 and done.stderr.startswith("error: ") and ".mp4" in done.stderr
     assert not out.exists()
 
@@ -140,7 +140,7 @@ def test_cli_falls_back_to_osmesa_when_egl_fails(clip_file, tmp_path) -> None:
     out = tmp_path / "glide.gif"
     env = dict(_env(), __EGL_VENDOR_LIBRARY_FILENAMES=str(tmp_path / "no_such_vendor.json"))  # glvnd finds no EGL
     cmd = [sys.executable, "-m", "sim.play", str(clip_file), "--video", str(out), "--frames", "2",
-           "--video-width", "64", "--video-height", "48"]  # fmt: skip
+           "--video-width", "64", "--video-height", "48"]
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=120, cwd=REPO, env=env)
     assert done.returncode == 0, done.stderr[-3000:]
     assert out.is_file()

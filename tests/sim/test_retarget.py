@@ -63,7 +63,7 @@ def test_every_config_field_is_documented() -> None:
     [({"backend": "pinocchio"}, "backend"), ({"max_iters": 0}, "max_iters"), ({"limit_gain": 0.0}, "limit_gain"),
      ({"body_weights": (1.0,) * 20}, "body_weights"), ({"qvel_smooth_window": 4}, "qvel_smooth_window"),
      ({"toe_flatten_heights_m": (0.08, 0.03)}, "toe_flatten"), ({"proportions": "mixamo"}, "proportions")],
-)  # fmt: skip
+)
 def test_bad_config_names_the_field(change: dict, needle: str) -> None:
     with pytest.raises(RetargetError, match=needle):
         RetargetConfig(**change)
@@ -127,7 +127,7 @@ def test_ik_recovers_a_known_humanoid_motion(model) -> None:
     truth = body_positions(model, qpos)
     clip = Clip(truth.astype(np.float32), 30.0, "test")
     cfg = RetargetConfig(proportions="source", scale_from="none", ground_correction=False, posture_cost=1e-4,
-                         toe_flatten_heights_m=(0.0, 0.0))  # fmt: skip
+                         toe_flatten_heights_m=(0.0, 0.0))
     result = retarget_clip(clip, cfg, model=model)
     assert result.residual_m.mean() < 1e-3
     np.testing.assert_allclose(result.body_pos_w, truth, atol=5e-3)
@@ -215,7 +215,7 @@ def test_feet_on_the_ground_after_retargeting(walk_result, model) -> None:
      ("bandai_namco_2", "dataset-2_raise-up-both-hands_feminine_002.bvh", False),
      ("cmu", "02_01.bvh", True), ("cmu", "12_01_walk.bvh", True), ("cmu", "131_01.bvh", False),
      ("cmu", "131_02.bvh", False), ("cmu", "01_01.bvh", False), ("cmu", "asf_amc/01_01.amc", False)],
-)  # fmt: skip
+)
 def test_acceptance_subset(mocap: Path, model, folder: str, name: str, walking: bool) -> None:
     clip = clip_from(mocap / folder / name)
     result = retarget_clip(clip, RetargetConfig(), model=model)
@@ -331,7 +331,7 @@ def _write_raw(path: Path, **changes) -> Path:
      ({"positions": np.zeros((4, 20, 3), np.float32)}, "positions"),
      ({"fps": None}, "missing key"),
      ({"meta": np.asarray("{not json")}, "meta")],
-)  # fmt: skip
+)
 def test_cli_bad_input_is_a_clear_error_and_no_output(tmp_path, capsys, changes, needle) -> None:
     bad = _write_raw(tmp_path / "bad.npz", **changes)
     out = tmp_path / "out.npz"
@@ -357,7 +357,7 @@ def test_cli_options_reach_the_config() -> None:
     from sim.retarget.__main__ import _parser, config_from_args
 
     args = _parser().parse_args(["c.npz", "--out", "o.npz", "--backend", "mink", "--no-ground-correction",
-                                 "--toe-flatten-heights-m", "0", "0", "--max-iters", "7"])  # fmt: skip
+                                 "--toe-flatten-heights-m", "0", "0", "--max-iters", "7"])
     config = config_from_args(args)
     assert config == RetargetConfig(backend="mink", ground_correction=False, toe_flatten_heights_m=(0.0, 0.0), max_iters=7)
     assert config_from_args(_parser().parse_args(["c.npz", "--out", "o.npz"])) == RetargetConfig()

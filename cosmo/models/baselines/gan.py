@@ -35,7 +35,7 @@ class Critic(nn.Module):
             nn.Conv1d(STATE_DIM, 128, 5, padding=2), nn.LeakyReLU(0.2),
             nn.Conv1d(128, 128, 5, padding=2, stride=2), nn.LeakyReLU(0.2),
             nn.Conv1d(128, 128, 5, padding=2, stride=2), nn.LeakyReLU(0.2),
-        )  # fmt: skip
+        )
         self.head = nn.Linear(128, 1)
 
     def forward(self, chunk: torch.Tensor) -> torch.Tensor:
