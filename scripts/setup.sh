@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Set up COSMO-Phys on a fresh machine: a virtual environment in .venv with the project
-# and its dependencies (torch pinned to the CPU build), plus the Debian libraries that
+# and its dependencies (torch from its CPU wheel index where reachable, else the default index), plus the Debian libraries that
 # headless MuJoCo rendering needs (and xvfb, so the viewer can be tested without a display). Idempotent: a second run only checks.
 set -euo pipefail
 repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -26,6 +26,18 @@ stamp=.venv/.cosmo-installed
 if [ ! -f "$stamp" ] || [ pyproject.toml -nt "$stamp" ]; then
   echo "[setup] installing the project and its dependencies into .venv (first time: a few minutes)"
   .venv/bin/python -m pip install -q --upgrade pip
+  # torch's own CPU wheel index first (a CPU build wherever it is reachable); where it cannot be
+  # reached, the default index, whose build is whatever it serves (CPU-only on PyPI for some
+  # platforms, CUDA-enabled for others). The version is pyproject.toml's pin.
+  torch_pin="$(grep -o '"torch==[^"]*"' pyproject.toml | tr -d '"')"
+  if ! .venv/bin/python -c "import torch" 2>/dev/null; then
+    if .venv/bin/python -m pip install -q --timeout 20 --retries 1 "$torch_pin" --index-url https://download.pytorch.org/whl/cpu 2>/dev/null; then
+      echo "[setup] $torch_pin from torch's CPU wheel index"
+    else
+      echo "[setup] torch's CPU wheel index cannot be reached: $torch_pin from the default index"
+      .venv/bin/python -m pip install -q "$torch_pin"
+    fi
+  fi
   .venv/bin/python -m pip install -q -e ".[dev]"
   touch "$stamp"
 fi
