@@ -32,6 +32,7 @@ from pathlib import Path
 from cosmo.cli import cli_main
 from cosmo.data.atomic import atomic_path
 from cosmo.errors import ConfigError
+from cosmo.paths import relative_paths, repository_root
 from cosmo.train import train_network
 from cosmo.training.rivals import SHIP, SHIPPED_RIVALS, RivalBudget, rival_run
 
@@ -72,10 +73,14 @@ def ship_rival(name: str, data: Path, models: Path, budget: RivalBudget = SHIP, 
     if retrain and out.exists():
         shutil.rmtree(out)
     t0 = time.perf_counter()
-    train_network(dataclasses.replace(run, train=dataclasses.replace(run.train, out=out, progress=True, resume=True)))
+    train_network(dataclasses.replace(run, train=dataclasses.replace(run.train, out=out, progress_bar=True, resume=True)))
     record = provenance(name, data, (time.perf_counter() - t0) / 60)
+    root = repository_root(out) or out  # shipped records name paths relative to the checkout
     with atomic_path(out / "provenance.json") as tmp:
-        tmp.write_text(json.dumps(record, indent=2) + "\n")
+        tmp.write_text(json.dumps(relative_paths(record, root), indent=2) + "\n")
+    config = json.loads((out / "config.json").read_text())
+    with atomic_path(out / "config.json") as tmp:
+        tmp.write_text(json.dumps(relative_paths(config, root), indent=2, sort_keys=True) + "\n")
     print(f"[ship] {name}: trained into {out} in {record['minutes_this_invocation']:.1f} min", flush=True)
     return out / "model.pt"
 

@@ -13,6 +13,7 @@ renamed into place, so an existing --out is replaced whole or not at all.
 from __future__ import annotations
 
 import argparse
+import json
 import shutil
 import sys
 import tempfile
@@ -23,6 +24,7 @@ from pathlib import Path
 from stable_baselines3 import PPO
 
 from cosmo.cli import cli_main
+from cosmo.paths import relative_paths, repository_root
 from imitation.callbacks import read_curve, write_curve
 from imitation.clip_source import file_sha256
 from imitation.errors import RunFolderError
@@ -157,7 +159,9 @@ def export_policy(run_dir: Path, out: Path, files: tuple[Path, Path] | None = No
             model.num_timesteps += history[1]
         save_without_optimizer(model, staged.final_model)
         shutil.copy2(stats_path, staged.final_vecnormalize)
-        shutil.copy2(run.config_json, staged.config_json)
+        # its paths relative to the checkout it is shipped into (outside one: to the folder it is in)
+        record = json.loads(run.config_json.read_text())
+        staged.config_json.write_text(json.dumps(relative_paths(record, repository_root(out.parent) or out.parent), indent=2) + "\n")
         if history is not None and history[0].learning_curve.is_file() and run.learning_curve.is_file():
             write_joined_curve(history[0].learning_curve, run.learning_curve, history[1], staged,
                                f"training of {out.name} (fine-tuned from {history[0].root.name} at the dotted line)", until)

@@ -59,9 +59,13 @@ def test_a_shipped_rival_is_a_finished_model_with_its_provenance_and_is_kept(sma
 def test_bad_rival_names_are_refused_by_name_before_anything_is_written(small_dataset_path: Path, models: Path) -> None:
     with pytest.raises(ValueError, match=r"unknown rival 'cosmo'.*baseline1.*gan"):
         ship_rival("cosmo", small_dataset_path, models, QUICK)
-    with pytest.raises(SystemExit, match=r"unknown or no rival\(s\) \['vea'\]"):
-        main(["--methods", "vae,vea", "--data", str(small_dataset_path), "--models", str(models)])
-    with pytest.raises(SystemExit, match="no global/config.json"):
-        main(["--methods", "vae", "--data", str(small_dataset_path), "--models", str(models / "absent")])
+    assert sorted(p.name for p in models.iterdir()) == ["global"]
+
+
+def test_the_command_names_a_bad_rival_or_models_folder_and_exits_2(small_dataset_path: Path, models: Path, capsys) -> None:
+    assert main(["--methods", "vae,vea", "--data", str(small_dataset_path), "--models", str(models)]) == 2
+    assert "unknown or no rival(s) ['vea']" in capsys.readouterr().err
+    assert main(["--methods", "vae", "--data", str(small_dataset_path), "--models", str(models / "absent")]) == 2
+    assert "no global/config.json" in capsys.readouterr().err
     assert sorted(p.name for p in models.iterdir()) == ["global"]
     assert set(SHIPPED_RIVALS) == {"baseline1", "baseline2", "baseline3", "vae", "gan"}

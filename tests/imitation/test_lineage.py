@@ -33,6 +33,8 @@ def test_two_exports_continue_one_lineage(walk_clip, tmp_path: Path) -> None:
     assert stages[1].init == "shipped" and stages[1].samples == 128 and stages[1].total_samples == 192
     assert trained_samples(shipped / "final_model.zip") == stages[1].total_samples
     assert "--init shipped" in stages[1].how and stages[1].data["n_clips"] == 1
+    record = json.loads((shipped / "config.json").read_text())  # no path of this machine: relative to where it is shipped
+    assert (record["train"]["init"], record["train"]["clip"], record["train"]["out"]) == ("shipped", "walk.npz", "b")
 
 
 def test_scores_go_to_the_last_stage_and_a_bad_record_is_named(tmp_path: Path) -> None:

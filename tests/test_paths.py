@@ -1,0 +1,34 @@
+"""cosmo.paths: the records shipped under models/ name no path of the machine that made them."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+from cosmo.paths import relative_paths, repository_root
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_absolute_paths_become_relative_to_the_root_and_nothing_else_changes(tmp_path: Path) -> None:
+    record = {"clips": [str(tmp_path / "data" / "a.npz")], "init": str(tmp_path.parent / "shared" / "x"), "seed": 3,
+              "name": "walk", "nested": {"out": str(tmp_path / "runs" / "r"), "rel": "models/tracker", "none": None}}
+    got = relative_paths(record, tmp_path)
+    assert got == {"clips": ["data/a.npz"], "init": "../shared/x", "seed": 3, "name": "walk",
+                   "nested": {"out": "runs/r", "rel": "models/tracker", "none": None}}
+    assert repository_root(ROOT / "imitation") == ROOT and repository_root(Path("/")) is None
+
+
+def strings(record) -> list[str]:
+    if isinstance(record, dict):
+        return [s for v in record.values() for s in strings(v)]
+    if isinstance(record, list):
+        return [s for v in record for s in strings(v)]
+    return [record] if isinstance(record, str) else []
+
+
+def test_no_shipped_model_record_holds_an_absolute_path() -> None:
+    found = {str(p.relative_to(ROOT)): [s for s in strings(json.loads(p.read_text())) if os.path.isabs(s)]
+             for p in sorted((ROOT / "models").rglob("*.json"))}
+    assert {k: v[:3] for k, v in found.items() if v} == {}
