@@ -37,12 +37,13 @@ import sys
 import time
 from pathlib import Path
 
-from benchmarks.lib.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, header, write_results
+from benchmarks.lib.common import DEFAULT_MOCAP, REPO, RESULTS, header, write_results
 from benchmarks.lib.rows import ROWS
 from benchmarks.plausibility.backends import BACKENDS, BackendError, run_jobs
 from benchmarks.plausibility.clips import END, METHODS, START, make_clips
 from benchmarks.plausibility.report import markdown, mean_curves, plot_bars, plot_curves, table
 from benchmarks.plausibility.stages import JobSettings
+from cosmo.data.build import ensure_dataset
 
 QUICK_TIMESTEPS = 2048
 

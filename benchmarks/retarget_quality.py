@@ -40,8 +40,9 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from benchmarks.lib.common import DEFAULT_MOCAP, REPO, RESULTS, cpu_label, ensure_dataset, header, pin_to_one_cpu, write_results
+from benchmarks.lib.common import DEFAULT_MOCAP, REPO, RESULTS, cpu_label, header, pin_to_one_cpu, write_results
 from benchmarks.lib.retarget_clips import generated_clips, real_clips
+from cosmo.data.build import ensure_dataset
 from sim import humanoid
 from sim.metrics import MetricsConfig, clip_metrics
 from sim.metrics.fidelity import BENDS, JUDGED_SEGMENTS, interior_angle_deg

@@ -40,8 +40,9 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.lib.common import DEFAULT_MOCAP, REPO, RESULTS, ensure_dataset, evenly_spread, header, publish, write_results
+from benchmarks.lib.common import DEFAULT_MOCAP, REPO, RESULTS, evenly_spread, header, publish, write_results
 from cosmo.cli import deprecated_alias
+from cosmo.data.build import ensure_dataset
 from cosmo.data.clip import save_clip
 from imitation.callbacks import reached_target, read_curve
 from imitation.clip_source import clip_from_motion_file

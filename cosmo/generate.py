@@ -395,12 +395,18 @@ def run_parametric(args: GenerateConfig, ds: MotionDataset, t0: float) -> Clip:
     return Clip(positions.astype(np.float32), 30.0, args.method, meta, contacts=foot_contacts(positions, 30.0))
 
 
-@cli_main
-def main(argv: list[str] | None = None) -> int:
-    p = parser()
+def parse_command_line(p: argparse.ArgumentParser, argv: list[str] | None) -> argparse.Namespace:
+    """The namespace of a generation command line (`parser()`'s options, or a parser built on it);
+    argparse's error when --start is missing."""
     ns = p.parse_args(argv)
     if "start" not in vars(ns):
         p.error("--start CLIP:FRAME is required")
+    return ns
+
+
+@cli_main
+def main(argv: list[str] | None = None) -> int:
+    ns = parse_command_line(parser(), argv)
     config = from_namespace(GenerateConfig, ns, "cosmo.generate")
     clip = generate(config)
     save_clip(ns.out, clip)

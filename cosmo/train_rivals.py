@@ -31,6 +31,7 @@ from pathlib import Path
 
 from cosmo.cli import cli_main
 from cosmo.data.atomic import atomic_path
+from cosmo.data.build import ensure_dataset
 from cosmo.errors import ConfigError
 from cosmo.paths import relative_paths, repository_root
 from cosmo.train import train_network
@@ -83,20 +84,6 @@ def ship_rival(name: str, data: Path, models: Path, budget: RivalBudget = SHIP, 
         tmp.write_text(json.dumps(relative_paths(config, root), indent=2, sort_keys=True) + "\n")
     print(f"[ship] {name}: trained into {out} in {record['minutes_this_invocation']:.1f} min", flush=True)
     return out / "model.pt"
-
-
-def ensure_dataset(data: Path, mocap: Path) -> Path:
-    """The dataset file, built from the Bandai mocap under `mocap` when it is not there yet."""
-    if data.is_file():
-        return data
-    from cosmo.data.build import BuildOptions, build_dataset
-
-    source = mocap / "bandai_namco_2"
-    if not source.is_dir():
-        raise SystemExit(f"--data {data} does not exist and there is no mocap at {source} to build it from (--mocap)")
-    print(f"[data] building {data} from {source}")
-    data.parent.mkdir(parents=True, exist_ok=True)
-    return build_dataset([source], BuildOptions(progress=False)).save(data)
 
 
 def parser() -> argparse.ArgumentParser:

@@ -22,7 +22,8 @@ from pathlib import Path
 import numpy as np
 
 from benchmarks.cleanup_ablation import draw_pairs
-from benchmarks.lib.common import DEFAULT_MOCAP, REPO, ensure_dataset, header, publish
+from benchmarks.lib.common import DEFAULT_MOCAP, REPO, header, publish
+from cosmo.data.build import ensure_dataset
 from cosmo.data.dataset import load_dataset
 from cosmo.generate import GenerateConfig, generate
 from experiments import RESULTS

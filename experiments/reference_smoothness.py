@@ -35,7 +35,8 @@ import mujoco
 import numpy as np
 from scipy.ndimage import gaussian_filter1d
 
-from benchmarks.lib.common import DEFAULT_MOCAP, REPO, ensure_dataset, header, provenance, publish
+from benchmarks.lib.common import DEFAULT_MOCAP, REPO, header, provenance, publish
+from cosmo.data.build import ensure_dataset
 from cosmo.data.clip import Clip
 from experiments import RESULTS
 from imitation.library import ClipFilter, gather_clips, retarget_all

@@ -29,7 +29,8 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from benchmarks.lib.common import DEFAULT_MOCAP, REPO, ensure_dataset, header, provenance, publish
+from benchmarks.lib.common import DEFAULT_MOCAP, REPO, header, provenance, publish
+from cosmo.data.build import ensure_dataset
 from cosmo.data.clip import Clip
 from experiments import RESULTS
 from imitation.config import EnvConfig

@@ -17,8 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.lib.common import DEFAULT_MOCAP, REPO, ensure_dataset, header, provenance, publish
+from benchmarks.lib.common import DEFAULT_MOCAP, REPO, header, provenance, publish
 from benchmarks.tracker import GROUPS, HELD_OUT_WALKS, fallen_clips
+from cosmo.data.build import ensure_dataset
 from experiments import RESULTS
 from imitation.library import ClipFilter, gather_clips
 from imitation.recipe import RecipeConfig

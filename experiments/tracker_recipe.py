@@ -25,7 +25,7 @@ import argparse
 import dataclasses
 from pathlib import Path
 
-from benchmarks.lib.common import DEFAULT_MOCAP, REPO, ensure_dataset, header, provenance, publish
+from benchmarks.lib.common import DEFAULT_MOCAP, REPO, header, provenance, publish
 from benchmarks.tracker import (
     GROUPS,
     HELD_OUT_WALKS,
@@ -38,6 +38,7 @@ from benchmarks.tracker import (
     speeds_phrase,
     zero_shot,
 )
+from cosmo.data.build import ensure_dataset
 from cosmo.dataclass_cli import none_or
 from experiments import RESULTS
 from imitation.library import gather_clips, retarget_all

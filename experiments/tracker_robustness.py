@@ -24,8 +24,9 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.lib.common import add_tracker_study_arguments, ensure_dataset, header, provenance, publish, require_trackers, tracker_label
+from benchmarks.lib.common import add_tracker_study_arguments, header, provenance, publish, require_trackers, tracker_label
 from benchmarks.tracker import GROUPS, HELD_OUT_WALKS, TARGET_RETURN, TARGET_SUCCESS
+from cosmo.data.build import ensure_dataset
 from experiments import RESULTS
 from imitation.config import EvalConfig
 from imitation.evaluate import evaluate

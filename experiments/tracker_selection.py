@@ -27,7 +27,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import get_args
 
-from benchmarks.lib.common import DEFAULT_MOCAP, REPO, ensure_dataset, header, provenance, publish
+from benchmarks.lib.common import DEFAULT_MOCAP, REPO, header, provenance, publish
+from cosmo.data.build import ensure_dataset
 from experiments import RESULTS
 from imitation.config import ModelChoice
 from imitation.library import ClipFilter

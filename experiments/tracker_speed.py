@@ -16,8 +16,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from benchmarks.lib.common import add_tracker_study_arguments, ensure_dataset, header, provenance, publish, require_trackers, tracker_label
+from benchmarks.lib.common import add_tracker_study_arguments, header, provenance, publish, require_trackers, tracker_label
 from benchmarks.tracker import GROUPS, HELD_OUT_WALKS, fallen_clips, zero_shot
+from cosmo.data.build import ensure_dataset
 from experiments import RESULTS
 from experiments.tracker_falls import walk_speeds
 from imitation.library import gather_clips, retarget_all, time_scaled

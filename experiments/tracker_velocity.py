@@ -28,7 +28,8 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from benchmarks.lib.common import DEFAULT_MOCAP, REPO, ensure_dataset, header, provenance, publish
+from benchmarks.lib.common import DEFAULT_MOCAP, REPO, header, provenance, publish
+from cosmo.data.build import ensure_dataset
 from experiments import RESULTS
 from experiments.reference_smoothness import PARTS, hinge_parts, hinge_velocities, hinge_velocity_dofs
 from imitation.env import TrackingEnv

@@ -28,7 +28,7 @@ from cosmo.compose import Composition, State
 from cosmo.data.clip import Clip, save_clip
 from cosmo.dataclass_cli import add_arguments, from_namespace
 from cosmo.errors import ConfigError
-from cosmo.generate import GenerateConfig, finish, generate, summary
+from cosmo.generate import GenerateConfig, finish, generate, parse_command_line, summary
 from cosmo.generate import parser as generate_parser
 from cosmo.methods import method
 from imitation.judge import TrackerJudge
@@ -119,10 +119,7 @@ def parser() -> argparse.ArgumentParser:
 
 @cli_main
 def main(argv: list[str] | None = None) -> int:
-    p = parser()
-    ns = p.parse_args(argv)
-    if "start" not in vars(ns):
-        p.error("--start CLIP:FRAME is required")
+    ns = parse_command_line(parser(), argv)
     check = from_namespace(CheckConfig, ns, "imitation.generate")
     config = from_namespace(GenerateConfig, ns, "imitation.generate")
     clip = generate_checked(config, check)

@@ -138,20 +138,6 @@ def pin_to_one_cpu() -> str | None:
     return f"cpu {cpu}"
 
 
-def ensure_dataset(data: Path, mocap: Path) -> Path:
-    """The dataset file, built from the Bandai mocap under `mocap` when it is not there yet."""
-    if data.is_file():
-        return data
-    from cosmo.data.build import BuildOptions, build_dataset
-
-    source = mocap / "bandai_namco_2"
-    if not source.is_dir():
-        raise FileNotFoundError(f"{data} does not exist and there is no mocap at {source} to build it from (--mocap)")
-    print(f"[data] building {data} from {source}")
-    data.parent.mkdir(parents=True, exist_ok=True)
-    return build_dataset([source], BuildOptions(progress=False)).save(data)
-
-
 def add_tracker_study_arguments(ap, name: str, work_help: str, out: Path = RESULTS) -> None:
     """The options of a study of trackers on the held-out walks (experiments/tracker_speed.py,
     experiments/tracker_robustness.py): --tracker, --every, --data, --mocap, --work, --out (default

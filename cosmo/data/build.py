@@ -147,3 +147,15 @@ def build_dataset(paths: list[str | Path], options: BuildOptions = BuildOptions(
         fps=30.0,
         meta=meta,
     )
+
+
+def ensure_dataset(data: Path, mocap: Path) -> Path:
+    """The dataset file, built from the Bandai mocap under `mocap` when it is not there yet."""
+    if data.is_file():
+        return data
+    source = mocap / "bandai_namco_2"
+    if not source.is_dir():
+        raise FileNotFoundError(f"{data} does not exist and there is no mocap at {source} to build it from (--mocap)")
+    print(f"[data] building {data} from {source}")
+    data.parent.mkdir(parents=True, exist_ok=True)
+    return build_dataset([source], BuildOptions(progress=False)).save(data)
