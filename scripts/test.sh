@@ -7,4 +7,5 @@ bash "$repo/scripts/setup.sh"
 cd "$repo"
 export MUJOCO_GL="${MUJOCO_GL:-egl}"
 .venv/bin/python -m ruff check .
-exec .venv/bin/python -m pytest -q "$@"
+# --durations: the 15 slowest tests in the log; --timeout: no test hangs CI (pytest-timeout, seconds)
+exec .venv/bin/python -m pytest -q --durations=15 --timeout=900 "$@"
