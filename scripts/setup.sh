@@ -32,7 +32,7 @@ if [ ! -f "$stamp" ] || [ pyproject.toml -nt "$stamp" ]; then
   torch_pin="$(grep -o '"torch==[^"]*"' pyproject.toml | tr -d '"')"
   if ! .venv/bin/python -c "import torch" 2>/dev/null; then
     if .venv/bin/python -m pip install -q --timeout 20 --retries 1 "$torch_pin" --index-url https://download.pytorch.org/whl/cpu 2>/dev/null; then
-      echo "[setup] $torch_pin from torch's CPU wheel index"
+      echo "[setup] $torch_pin with torch's CPU wheel index as the index"
     else
       echo "[setup] torch's CPU wheel index cannot be reached: $torch_pin from the default index"
       .venv/bin/python -m pip install -q "$torch_pin"
@@ -41,4 +41,4 @@ if [ ! -f "$stamp" ] || [ pyproject.toml -nt "$stamp" ]; then
   .venv/bin/python -m pip install -q -e ".[dev]"
   touch "$stamp"
 fi
-.venv/bin/python -c "import cosmo, sim, imitation, torch, mujoco, mink; print(f'[setup] ok: torch {torch.__version__}, mujoco {mujoco.__version__}')"
+.venv/bin/python -c "import cosmo, sim, imitation, torch, mujoco, mink; build = 'CPU build' if torch.version.cuda is None else f'CUDA {torch.version.cuda} build'; print(f'[setup] ok: torch {torch.__version__} ({build}), mujoco {mujoco.__version__}')"
