@@ -19,6 +19,7 @@ def test_the_gate_is_selected_at_15_branches_and_50_statements() -> None:
 
 def test_no_file_excuses_itself_from_the_gate() -> None:
     files = subprocess.run(["git", "ls-files", "*.py"], cwd=ROOT, capture_output=True, text=True, check=True).stdout.split()
-    excused = [f for f in files if re.search(r"noqa:[^\n]*(C90|PLR0915)", (ROOT / f).read_text())]
+    suppression = re.compile("no" + r"qa:[^\n]*(C90|PLR0915)")  # (spelt in two so that this file does not match itself)
+    excused = [f for f in files if suppression.search((ROOT / f).read_text())]
     assert excused == []
     assert not any(re.search(r"#\s*fmt:\s*(skip|off)", (ROOT / f).read_text()) for f in files)  # ruff format is not run
