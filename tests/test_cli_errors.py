@@ -59,6 +59,7 @@ def test_every_entry_point_is_listed_and_wrapped() -> None:
         assert getattr(_main_module(name).main, "cli_main", False), f"{name}.main is not wrapped by cosmo.cli.cli_main"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("module", sorted(ENTRY_POINTS))
 def test_missing_input_exits_2_naming_it(tmp_path, module) -> None:
     missing = tmp_path / "no_such_input.npz"

@@ -14,6 +14,7 @@ from cosmo.training.config import TrainConfig
 from cosmo.training.local_task import LocalTrainConfig
 
 
+@pytest.mark.slow
 def test_a_run_trains_once_per_resolved_config(small_dataset_path: Path, tmp_path: Path) -> None:
     cache = tmp_path / "cache"
     run = TrainRun("local", TrainConfig(data=small_dataset_path, epochs=1, max_steps=2, stride=40, torch_threads=1), LocalTrainConfig())

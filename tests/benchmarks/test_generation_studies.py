@@ -97,6 +97,7 @@ def test_the_gate_fails_a_stretching_body_and_counts_only_what_passes(small) -> 
         Gate.from_real([])
 
 
+@pytest.mark.slow
 def test_the_unseen_style_study_runs_end_to_end(small, small_dataset_path: Path, models_dir: Path, tmp_path: Path) -> None:
     """A smoke run of the whole leave-style-out study at a tiny budget: wiring, not quality."""
     budget = dataclasses.replace(QUICK, max_steps=2, samples=1, unseen_styles=("elderly",))

@@ -16,8 +16,6 @@ from benchmarks.plausibility.backends import BackendError, run_jobs
 from benchmarks.plausibility.clips import METHODS
 from benchmarks.plausibility.stages import JobSettings
 
-pytestmark = pytest.mark.slow
-
 
 def copy_inputs(cache: Path, to: Path) -> None:
     """A quick run's generated clips, and its rivals when it trained them (once every rival ships in
@@ -69,6 +67,7 @@ def finetune_run(bandai_dataset_path: Path, process_run, tmp_path_factory) -> tu
     return root, quick(bandai_dataset_path, root / "cache", root / "out", "--finetune", "1024")
 
 
+@pytest.mark.slow
 def test_quick_run_measures_every_method_and_mocap(process_run) -> None:
     root, record = process_run
     assert list(record["table"]) == [*METHODS, "mocap"]
@@ -132,6 +131,7 @@ def ship_to_ray_workers(monkeypatch, stage) -> None:
     monkeypatch.setattr(backends, "retarget_stage", stage)
 
 
+@pytest.mark.slow
 def test_ray_backend_gives_the_same_table_with_a_worker_killed(process_run, bandai_dataset_path: Path, tmp_path: Path,
                                                                monkeypatch) -> None:
     """Every stage on Ray, and the Ray worker of the first retarget stage killed while it runs: Ray
@@ -149,6 +149,7 @@ def test_ray_backend_gives_the_same_table_with_a_worker_killed(process_run, band
     assert_same_table(ray_record["table"], record["table"])
 
 
+@pytest.mark.slow
 def test_a_ray_stage_that_keeps_losing_its_worker_is_a_clear_error(tmp_path: Path, monkeypatch) -> None:
     ship_to_ray_workers(monkeypatch, _retarget_always_killed)
     specs = [{"clip": str(tmp_path / "c0.npz"), "method": "m", "seed": 0}]
@@ -156,12 +157,14 @@ def test_a_ray_stage_that_keeps_losing_its_worker_is_a_clear_error(tmp_path: Pat
         run_jobs(specs, JobSettings(cache=str(tmp_path), timesteps=256), "ray", workers=1, max_retries=1)
 
 
+@pytest.mark.slow
 def test_fine_tuned_policies_have_their_own_curves(finetune_run) -> None:
     _, record = finetune_run
     assert all(r["curve"] for r in record["results"]), "every fine-tuned policy has a learning curve"
     assert "fine-tuned on each clip for 1024 samples" in (finetune_run[0] / "out" / "physical_plausibility_quick.md").read_text()
 
 
+@pytest.mark.slow
 def test_rerun_reuses_the_cache_and_resumes_interrupted_work(finetune_run, bandai_dataset_path: Path) -> None:
     root, record = finetune_run
     policies = sorted((root / "cache" / "policy").iterdir())
@@ -196,6 +199,7 @@ def test_missing_weights_are_named(bandai_dataset_path: Path, tmp_path: Path) ->
               "--cache", str(tmp_path / "cache"), "--out", str(tmp_path / "out")])
 
 
+@pytest.mark.slow
 def test_a_corrupted_cache_entry_is_recomputed_not_read(process_run, bandai_dataset_path: Path, tmp_path: Path) -> None:
     """A retargeted clip truncated in the cache (a disk that filled, a killed copy): the seal of its
     stage no longer matches, so the stage runs again and the table is the undisturbed run's."""
@@ -214,6 +218,7 @@ def test_a_corrupted_cache_entry_is_recomputed_not_read(process_run, bandai_data
     np.testing.assert_array_equal(after.positions, before.positions)
 
 
+@pytest.mark.slow
 def test_two_runs_at_once_on_one_cache_agree(process_run, bandai_dataset_path: Path, tmp_path: Path) -> None:
     """Two benchmark processes started together on one --cache: each stage is computed under a lock
     by one of them and read by the other; both tables are the undisturbed run's."""
@@ -261,6 +266,7 @@ def test_a_killed_worker_process_is_retried(tmp_path: Path, monkeypatch) -> None
         run_jobs(specs, settings, "process", workers=1, max_retries=0)
 
 
+@pytest.mark.slow
 def test_killed_halfway_then_rerun_gives_the_same_table(process_run, bandai_dataset_path: Path, tmp_path: Path) -> None:
     """SIGKILL the benchmark (and its workers) once some stages are done, run the same command
     again: the table is the undisturbed run's and no finished stage is computed again."""

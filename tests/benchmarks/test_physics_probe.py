@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from benchmarks.cleanup_ablation import as_clip
 from cosmo.data.dataset import load_dataset
@@ -52,6 +53,7 @@ def test_the_probe_table_has_a_row_per_variant_and_a_cell_per_kind() -> None:
     assert args.pairs == 2 and args.seeds == 3 and args.pair_seed == 1
 
 
+@pytest.mark.slow
 def test_a_probe_study_writes_one_row_per_variant_from_the_same_pairs(bandai_dataset_path, models_dir, tmp_path) -> None:
     import json
 

@@ -43,6 +43,7 @@ def test_the_shipped_rivals_train_with_the_benchmarks_full_budget(small_dataset_
         assert settings(rival_run(name, small_dataset_path, models, SHIP)) == settings(rival_run(name, small_dataset_path, models, FULL))
 
 
+@pytest.mark.slow
 def test_a_shipped_rival_is_a_finished_model_with_its_provenance_and_is_kept(small_dataset_path: Path, models: Path) -> None:
     model = ship_rival("vae", small_dataset_path, models, QUICK)
     assert model == models / "vae" / "model.pt"

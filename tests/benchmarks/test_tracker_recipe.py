@@ -10,6 +10,7 @@ import pytest
 from experiments.tracker_recipe import main, markdown
 
 
+@pytest.mark.slow
 def test_recipe_is_timed_against_the_budget_and_scored_beside_the_shipped_tracker(tiny_recipe: tuple[Path, list[str]], tmp_path: Path) -> None:
     _, recipe_argv = tiny_recipe  # trained already: the benchmark reads it (its options are the recipe's, --out is --out-run)
     argv = [("--out-run" if a == "--out" else a) for a in recipe_argv] + ["--work", str(tmp_path / "work"), "--out", str(tmp_path)]

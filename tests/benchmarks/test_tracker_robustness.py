@@ -24,6 +24,7 @@ def test_the_poisson_binomial_tail_matches_enumeration() -> None:
     assert at_least([0.8] * 5, 5) == pytest.approx(0.8**5)
 
 
+@pytest.mark.slow
 def test_the_shipped_tracker_on_perturbed_held_out_walks(bandai_dataset_path: Path, tmp_path: Path) -> None:
     argv = ["--data", str(bandai_dataset_path), "--every", "10", "--episodes", "2", "--work", str(tmp_path / "work"),
             "--out", str(tmp_path), "--tracker", str(REPO / "models" / "tracker")]

@@ -21,6 +21,7 @@ def ds(bandai_dir, cmu_dir):
     return build_dataset([bandai_dir, cmu_dir], BuildOptions(progress=False, workers=2))
 
 
+@pytest.mark.slow
 def test_every_real_file_parses(ds, bandai_dir, cmu_dir):
     n_bandai = len(list(bandai_dir.glob("*.bvh")))
     assert n_bandai == 532
@@ -78,6 +79,7 @@ def test_labels_from_bandai_json(ds):
     assert ds.content[j] == "walk"
 
 
+@pytest.mark.slow
 def test_split_is_by_take_deterministic_and_recorded(ds, bandai_dir):
     ref, train = set(ds.names[ds.indices("ref")]), set(ds.names[ds.indices("train")])
     assert ref and train and not (ref & train) and len(ref) + len(train) == ds.n_clips

@@ -187,6 +187,7 @@ def test_a_workers_envs_pool_their_failure_rates(library) -> None:
         TrainConfig(clips=(library,), envs=2, ppo=PPOConfig(normalize_rewards=True))
 
 
+@pytest.mark.slow
 def test_train_on_three_clips_evaluate_resume_and_fine_tune(small_dataset_path: Path, three, tmp_path: Path) -> None:
     out = tmp_path / "tracker"
     argv = ["--clips", str(small_dataset_path), "--content", "walk", "--style", "normal", "--split", "train",
@@ -251,6 +252,7 @@ def test_train_on_three_clips_evaluate_resume_and_fine_tune(small_dataset_path: 
     assert not (tmp_path / "wrong_way").exists() and not (tmp_path / "bad_alpha").exists()
 
 
+@pytest.mark.slow
 def test_worker_vec_env_steps_like_a_dummy_vec_env(library) -> None:
     """Several envs per worker process give the very same transitions as in-process envs."""
     from stable_baselines3.common.vec_env import DummyVecEnv

@@ -14,6 +14,7 @@ from imitation.recipe import RecipeConfig, as_json, main, phase_config, read_rec
 from imitation.run_folder import RunFolder, read_run_config, trained_samples
 
 
+@pytest.mark.slow
 def test_recipe_trains_both_phases_times_them_and_continues(tiny_recipe: tuple[Path, list[str]], small_dataset_path: Path,
                                                             tmp_path: Path) -> None:
     out, argv = tiny_recipe

@@ -56,6 +56,7 @@ def copy_recipe(source: Path, dest: Path) -> Path:
     return dest
 
 
+@pytest.mark.slow
 def test_the_recipe_selects_among_the_fine_tunes_weights_inside_its_record(tiny_recipe: tuple[Path, list[str]],
                                                                            small_dataset_path: Path, tmp_path: Path) -> None:
     out = copy_recipe(tiny_recipe[0], tmp_path / "recipe")

@@ -76,6 +76,7 @@ def test_fine_tuning_from_it_without_a_wall_clock_limit_decays_over_the_samples(
     assert with_init_defaults(TrainConfig(clip=clip, out=tmp_path / "run", init=TRACKER), given).ppo.learning_rate_schedule == "constant"
 
 
+@pytest.mark.slow
 def test_a_continuation_from_the_committed_files_first_evaluates_the_committed_tracker_exactly(bandai_dataset_path: Path, tmp_path: Path) -> None:
     """`imitation.train --init models/tracker` continues the committed tracker: its first evaluation, before
     any update, is of the committed weights with the committed normalisation, frozen until then (not
@@ -110,6 +111,7 @@ def test_a_continuation_from_the_committed_files_first_evaluates_the_committed_t
 WHOLE = {"walk": "dataset-2_walk_normal_007", "run": "dataset-2_run_elderly_004", "wave-both-hands": "dataset-2_wave-both-hands_normal_002"}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("content", list(WHOLE))
 def test_it_performs_a_held_out_walk_run_and_gesture_whole_from_frame_0(bandai_dataset_path: Path, tmp_path: Path, content: str) -> None:
     from imitation.library import retarget_all, save_library

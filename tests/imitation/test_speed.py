@@ -64,6 +64,7 @@ def test_repeated_factors_or_factor_one_and_too_short_results_are_refused(walk_r
             with_speeds([("walk", two)], speeds)
 
 
+@pytest.mark.slow
 def test_a_run_trains_on_its_clips_and_their_faster_copies(small_dataset_path: Path, tmp_path: Path) -> None:
     out = tmp_path / "run"
     assert train.main(["--clips", str(small_dataset_path), "--content", "walk", "--style", "normal", "--speeds", "1.2",

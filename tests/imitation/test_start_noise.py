@@ -55,6 +55,7 @@ def test_bad_noise_is_refused_by_name(bad: float) -> None:
         EvalConfig(start_velocity_noise_radps=bad)
 
 
+@pytest.mark.slow
 def test_perturbed_episodes_of_the_shipped_tracker_differ_and_exact_ones_do_not(walk_clip_path: Path) -> None:
     exact = evaluate(TRACKER, EvalConfig(clip=walk_clip_path, episodes=2))["episodes"]
     assert exact[0]["normalized_return"] == exact[1]["normalized_return"]

@@ -67,6 +67,7 @@ def test_batch_steps_equal_one_env_at_a_time(two_clips_path) -> None:
     assert batched.get_attr("clip_index") == one_by_one.get_attr("clip_index") and clips <= {"walk", "walk_start"}
 
 
+@pytest.mark.slow
 def test_batched_workers_equal_one_env_at_a_time(two_clips_path) -> None:
     """Through WorkerVecEnv (2 processes, each stepping its envs as one batch), the same steps as a
     DummyVecEnv of Monitor-wrapped envs in this process."""
@@ -98,6 +99,7 @@ def test_wrapped_envs_and_bad_actions_are_refused(walk_clip_path) -> None:
         step_tracking_envs(envs, np.zeros(48))
 
 
+@pytest.mark.slow
 def test_workers_given_wrapped_envs_raise_the_reason_in_the_learner(two_clips_path) -> None:
     with pytest.raises(ImitationError, match="TrackingVecEnv steps bare TrackingEnvs"):
         WorkerVecEnv([make_env_fn(two_clips_path, EnvConfig()) for _ in range(2)], workers=2)

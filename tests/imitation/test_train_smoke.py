@@ -31,6 +31,7 @@ def run_dir(walk_raw_clip_path: Path, tmp_path_factory) -> Path:
     return out
 
 
+@pytest.mark.slow
 def test_training_writes_a_complete_run_folder(run_dir: Path, walk_raw_clip_path: Path) -> None:
     run = RunFolder(run_dir)
     for path in (run.final_model, run.final_vecnormalize, run.best_model, run.best_vecnormalize, run.clip):
@@ -50,6 +51,7 @@ def test_training_writes_a_complete_run_folder(run_dir: Path, walk_raw_clip_path
     assert any(run.tensorboard.rglob("events.out.tfevents*"))
 
 
+@pytest.mark.slow
 def test_resume_continues_from_the_latest_checkpoint(run_dir: Path) -> None:
     run = RunFolder(run_dir)
     best_before = run.best_model.read_bytes()
@@ -111,6 +113,7 @@ def test_evaluate_writes_the_simulated_motion_as_a_clip_that_exports(run_dir: Pa
     assert Bvh((tmp_path / "sim.bvh").read_text()).nframes == clip.n_frames
 
 
+@pytest.mark.slow
 def test_evaluate_writes_a_side_by_side_video(run_dir: Path, tmp_path: Path) -> None:
     video = tmp_path / "walk.mp4"
     env = dict(os.environ, MUJOCO_GL="egl")
@@ -226,6 +229,7 @@ def test_the_last_line_says_what_stopped_a_training_early() -> None:
     assert stop_reason(limited, 400, False) == ", stopped at the target return 0.7"
 
 
+@pytest.mark.slow
 def test_a_run_stopped_by_its_wall_clock_limit_is_complete_and_resumes(walk_raw_clip_path: Path, tmp_path: Path) -> None:
     out = tmp_path / "limited"
     argv = ["--clip", str(walk_raw_clip_path), "--out", str(out), "--timesteps", "1000000", "--envs", "2", "--workers", "1",
@@ -242,6 +246,7 @@ def test_a_run_stopped_by_its_wall_clock_limit_is_complete_and_resumes(walk_raw_
     assert read_run_config(run)[0].max_wall_s == 600
 
 
+@pytest.mark.slow
 def test_a_linear_wall_schedule_anneals_by_the_wall_clock_limit(walk_raw_clip_path: Path, tmp_path: Path) -> None:
     """Under --max-wall-s the 'linear-wall' learning rate falls with the clock, not only with the
     samples: a run given 10^6 samples and 5 s ends far below its starting rate, where the sample

@@ -107,6 +107,7 @@ class RecordRaw(BaseCallback):
         return True
 
 
+@pytest.mark.slow
 def test_worker_actor_ppo_fills_the_buffer_with_the_current_policy(walk_clip_path) -> None:
     fns = [make_env_fn(walk_clip_path, EnvConfig(), monitor=False) for _ in range(N_ENVS)]
     venv = VecNormalize(WorkerVecEnv(fns, workers=2), norm_reward=False)
@@ -138,6 +139,7 @@ def test_worker_actor_ppo_fills_the_buffer_with_the_current_policy(walk_clip_pat
         venv.close()
 
 
+@pytest.mark.slow
 def test_a_model_that_cannot_act_in_the_workers_is_an_error_that_says_why(walk_clip_path) -> None:
     """Rewards normalised by VecNormalize: an error naming it (no silent change of path). One env in
     this process has no workers: stable-baselines3's own collection, no error."""
@@ -176,6 +178,7 @@ def test_the_actor_computes_the_policys_forward(walk_clip_path) -> None:
     assert not RolloutActor.supports(PPO("MlpPolicy", gym.make("CartPole-v1"), device="cpu").policy)
 
 
+@pytest.mark.slow
 def test_worker_collection_equals_stable_baselines3(walk_clip_path) -> None:
     """With the same weights and a (nearly) deterministic policy, TrackingPPO over two workers collects
     the rollout that stable-baselines3's collect_rollouts collects over a DummyVecEnv of the same envs:

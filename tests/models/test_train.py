@@ -30,6 +30,7 @@ def test_local_training_smoke_and_resume(small_dataset_path, tmp_path):
     assert [h["epoch"] for h in history] == [1, 2]
 
 
+@pytest.mark.slow
 def test_an_interrupted_run_leaves_a_checkpoint_and_no_model(small_dataset_path, tmp_path, monkeypatch):
     """model.pt means finished: a run killed after epoch 1 of 2 has only its checkpoint, and
     --resume finishes it and writes model.pt."""
@@ -52,6 +53,7 @@ def test_an_interrupted_run_leaves_a_checkpoint_and_no_model(small_dataset_path,
     assert [h["epoch"] for h in load_checkpoint(out / "model.pt", ("local",))["history"]] == [1, 2]
 
 
+@pytest.mark.slow
 def test_val_every_validates_the_first_every_kth_and_the_last_epoch(small_dataset_path, tmp_path, capsys):
     out = tmp_path / "local"
     assert run("local", small_dataset_path, out, "--epochs", "4", "--val-every", "3", "--stride", "60") == 0
@@ -62,6 +64,7 @@ def test_val_every_validates_the_first_every_kth_and_the_last_epoch(small_datase
     assert "val_every must be >= 1" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_a_few_steps_reduce_the_loss(small_dataset_path, tmp_path):
     from cosmo.data.dataset import load_dataset
     from cosmo.training.config import TrainConfig

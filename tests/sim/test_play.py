@@ -81,6 +81,7 @@ def rendered(tmp_path_factory) -> dict:
         return {k: f[k] for k in f.files}
 
 
+@pytest.mark.slow
 def test_frames_are_not_blank(rendered) -> None:
     frames = rendered["plain"]
     assert frames.shape == (3, 120, 160, 3) and frames.dtype == np.uint8
@@ -113,6 +114,7 @@ def clip_file(tmp_path_factory) -> Path:
     return save_clip(tmp_path_factory.mktemp("clip") / "glide.npz", clip)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("suffix", [".mp4", ".gif"])
 def test_cli_writes_a_video(clip_file, tmp_path, suffix) -> None:
     import imageio.v2 as imageio
@@ -136,6 +138,7 @@ def test_cli_refuses_a_bad_video_name(clip_file, tmp_path) -> None:
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_cli_falls_back_to_osmesa_when_egl_fails(clip_file, tmp_path) -> None:
     out = tmp_path / "glide.gif"
     env = dict(_env(), __EGL_VENDOR_LIBRARY_FILENAMES=str(tmp_path / "no_such_vendor.json"))  # glvnd finds no EGL
@@ -181,6 +184,7 @@ def test_side_by_side() -> None:
     not os.environ.get("DISPLAY") and shutil.which("xvfb-run") is None,
     reason="the interactive viewer (mujoco.viewer.launch_passive) needs a display; none here and xvfb-run is not installed",
 )
+@pytest.mark.slow
 def test_viewer_opens_and_closes(clip_file) -> None:
     script = textwrap.dedent(
         f"""

@@ -216,6 +216,7 @@ def test_feet_on_the_ground_after_retargeting(walk_result, model) -> None:
      ("cmu", "02_01.bvh", True), ("cmu", "12_01_walk.bvh", True), ("cmu", "131_01.bvh", False),
      ("cmu", "131_02.bvh", False), ("cmu", "01_01.bvh", False), ("cmu", "asf_amc/01_01.amc", False)],
 )
+@pytest.mark.slow
 def test_acceptance_subset(mocap: Path, model, folder: str, name: str, walking: bool) -> None:
     clip = clip_from(mocap / folder / name)
     result = retarget_clip(clip, RetargetConfig(), model=model)
