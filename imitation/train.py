@@ -213,7 +213,18 @@ def prepare_run(config: TrainConfig) -> tuple[TrainConfig, RunFolder]:
     run = RunFolder(out.resolve())
     if run.config_json.exists():
         raise RunFolderError(f"{run.root} already holds a run; pass --resume to continue it, or another --out")
+    created = not run.root.exists()
     run.root.mkdir(parents=True, exist_ok=True)
+    try:
+        return _prepare_in(config, run)
+    except BaseException:
+        if created:  # bad input leaves no half-made run folder behind (one that was there is left as it was)
+            shutil.rmtree(run.root, ignore_errors=True)
+        raise
+
+
+def _prepare_in(config: TrainConfig, run: RunFolder) -> tuple[TrainConfig, RunFolder]:
+    """prepare_run's work inside the (new) run folder."""
     if config.clips:
         clip_info = _clip_library(config, run)
         config = dataclasses.replace(config, clips=tuple(Path(c).resolve() for c in config.clips), out=run.root)

@@ -264,3 +264,32 @@ def test_a_linear_wall_schedule_anneals_by_the_wall_clock_limit(walk_raw_clip_pa
     last_rate = model.policy.optimizer.param_groups[0]["lr"]  # the rate of the last update
     assert last_rate < 0.95 * 1e-4 * sample_fraction_left
     assert read_run_config(RunFolder(out))[0].ppo.learning_rate_schedule == "linear-wall"
+
+
+def _bad_clips(walk_clip, folder: Path) -> dict[str, Path]:
+    """A clip file that does not exist, one that is not an .npz, and the real walk with NaN positions or
+    the wrong shape (its arrays rewritten as they are, keys and all)."""
+    from cosmo.data.clip import save_clip
+
+    good = dict(np.load(save_clip(folder / "walk.npz", walk_clip), allow_pickle=False))
+    nan, shape = dict(good), dict(good)
+    nan["positions"] = good["positions"].copy()
+    nan["positions"][5, 3, 1] = np.nan
+    shape["positions"] = good["positions"][:, :20]
+    (folder / "corrupt.npz").write_bytes(b"PK\x03\x04 not really a zip")
+    np.savez(folder / "nan.npz", **nan)
+    np.savez(folder / "shape.npz", **shape)
+    return {"missing": folder / "missing.npz", "corrupt": folder / "corrupt.npz", "nan": folder / "nan.npz", "shape": folder / "shape.npz"}
+
+
+@pytest.mark.parametrize("kind", ["missing", "corrupt", "nan", "shape"])
+def test_a_bad_clip_exits_2_naming_it_and_leaves_no_run_folder(walk_clip, tmp_path: Path, capsys, kind: str) -> None:
+    clip = _bad_clips(walk_clip, tmp_path)[kind]
+    out = tmp_path / "run"
+    assert train.main(["--clip", str(clip), "--out", str(out), "--timesteps", "64", "--no-progress-bar"]) == 2
+    assert clip.name in capsys.readouterr().err
+    assert not out.exists()
+    out.mkdir()  # a folder that was there before is left as it was
+    (out / "notes.txt").write_text("mine")
+    assert train.main(["--clip", str(clip), "--out", str(out), "--timesteps", "64", "--no-progress-bar"]) == 2
+    assert sorted(p.name for p in out.iterdir()) == ["notes.txt"]
