@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -293,3 +294,38 @@ def test_a_bad_clip_exits_2_naming_it_and_leaves_no_run_folder(walk_clip, tmp_pa
     (out / "notes.txt").write_text("mine")
     assert train.main(["--clip", str(clip), "--out", str(out), "--timesteps", "64", "--no-progress-bar"]) == 2
     assert sorted(p.name for p in out.iterdir()) == ["notes.txt"]
+
+
+@pytest.mark.slow
+def test_the_same_seed_gives_the_same_weights_to_the_bit(walk_clip, tmp_path: Path) -> None:
+    """Two trainings on the default collection path (workers acting, 2 processes) with one seed: the
+    same weights after 2 updates; another seed: other weights."""
+    import torch
+    from stable_baselines3 import PPO
+
+    from cosmo.data.clip import save_clip
+
+    clip = save_clip(tmp_path / "walk.npz", walk_clip)
+    small = ["--timesteps", "256", "--envs", "4", "--workers", "2", "--ppo.n-steps", "32", "--ppo.batch-size", "64", "--ppo.n-epochs", "2",
+             "--ppo.policy-layers", "32", "--ppo.value-layers", "32", "--eval-every", "10000", "--checkpoint-every", "10000",
+             "--no-progress-bar", "--no-tensorboard"]
+    weights = {}
+    for name, seed in (("a", 3), ("b", 3), ("c", 4)):
+        assert train.main(["--clip", str(clip), "--out", str(tmp_path / name), "--seed", str(seed), *small]) == 0
+        weights[name] = PPO.load(str(RunFolder(tmp_path / name).final_model), device="cpu").policy.state_dict()
+    assert all(torch.equal(weights["a"][k], weights["b"][k]) for k in weights["a"])
+    assert not all(torch.equal(weights["a"][k], weights["c"][k]) for k in weights["a"])
+
+
+@pytest.mark.slow
+def test_python_m_imitation_train_trains_and_says_so(walk_clip, tmp_path: Path) -> None:
+    from cosmo.data.clip import save_clip
+
+    clip = save_clip(tmp_path / "walk.npz", walk_clip)
+    proc = subprocess.run([sys.executable, "-m", "imitation.train", "--clip", str(clip), "--out", str(tmp_path / "run"), "--timesteps", "128",
+                           "--envs", "1", "--ppo.n-steps", "64", "--ppo.batch-size", "64", "--ppo.policy-layers", "32",
+                           "--ppo.value-layers", "32", "--eval-every", "64", "--no-progress-bar", "--no-tensorboard"],
+                          cwd=REPO, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert re.search(r"^trained 128 samples in [\d.]+ s \(\d+ samples/s\); run: .*run$", proc.stdout, re.M)
+    assert RunFolder(tmp_path / "run").final_model.is_file()
