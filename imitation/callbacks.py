@@ -4,12 +4,13 @@ VecNormalize statistics that go with the best model."""
 from __future__ import annotations
 
 import csv
+import os
 import time
 from pathlib import Path
 
 import numpy as np
 import torch
-from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
+from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
 from stable_baselines3.common.vec_env import VecNormalize
 
 from cosmo.data.atomic import atomic_path
@@ -240,3 +241,25 @@ def best_eval_return(path: Path, n_possible_steps: float) -> float:
     CSV, -inf when it has no rows: what a resumed run's EvalCallback must beat to replace best/."""
     rows = read_curve(path) if Path(path).is_file() else []
     return max((r["eval_normalized_return"] * n_possible_steps for r in rows), default=-np.inf)
+
+
+class AtomicCheckpoint(CheckpointCallback):
+    """stable-baselines3's CheckpointCallback (model zip and VecNormalize pickle every `save_freq`
+    calls, its file names), each file written beside its name and renamed into place, so that a
+    process killed mid-write leaves the previous checkpoints and no partial file under a checkpoint's
+    name (imitation.run_folder.RunFolder.latest_checkpoint also skips an unreadable one)."""
+
+    def _on_step(self) -> bool:
+        if self.n_calls % self.save_freq == 0:
+            Path(self.save_path).mkdir(parents=True, exist_ok=True)
+            model_path = Path(self._checkpoint_path(extension="zip"))
+            partial = model_path.with_name(f".partial_{model_path.name}")
+            self.model.save(str(partial))
+            os.replace(partial, model_path)
+            norm = self.model.get_vec_normalize_env()
+            if self.save_vecnormalize and norm is not None:
+                stats_path = Path(self._checkpoint_path("vecnormalize_", extension="pkl"))
+                partial = stats_path.with_name(f".partial_{stats_path.name}")
+                norm.save(str(partial))
+                os.replace(partial, stats_path)
+        return True

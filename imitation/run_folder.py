@@ -16,7 +16,9 @@
 from __future__ import annotations
 
 import json
+import pickle
 import re
+import sys
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -62,6 +64,20 @@ def predated(section: str | None, version: int = min(MIGRATIONS)) -> dict:
     for old in sorted(v for v in MIGRATIONS if v >= version):
         fields = {**MIGRATIONS[old].get(section, {}), **fields}
     return fields
+
+
+def _unreadable(model: Path, stats: Path) -> str | None:
+    """Why a checkpoint's files cannot be read (a zip that fails its CRCs, a pickle cut short); None when they can."""
+    try:
+        with zipfile.ZipFile(model) as archive:
+            bad = archive.testzip()
+        if bad is not None:
+            return f"{model.name}: {bad} fails its check"
+        with open(stats, "rb") as fh:
+            pickle.load(fh)
+    except (zipfile.BadZipFile, EOFError, pickle.UnpicklingError, OSError, ValueError) as exc:
+        return f"{type(exc).__name__}: {exc}"
+    return None
 
 
 _CHECKPOINT = re.compile(r"rl_model_(\d+)_steps\.zip$")
@@ -146,11 +162,15 @@ class RunFolder:
         return sorted(steps)
 
     def latest_checkpoint(self) -> tuple[Path, Path, int] | None:
-        """(model zip, VecNormalize pickle, samples) of the newest checkpoint with both files."""
-        steps = self.checkpoint_steps()
-        if not steps:
-            return None
-        return (*self.checkpoint_files(steps[-1]), steps[-1])
+        """(model zip, VecNormalize pickle, samples) of the newest checkpoint with both files readable;
+        an unreadable one (a file cut short by a crash) is skipped for the one before, with a note."""
+        for steps in reversed(self.checkpoint_steps()):
+            model, stats = self.checkpoint_files(steps)
+            why = _unreadable(model, stats)
+            if why is None:
+                return model, stats, steps
+            print(f"note: the checkpoint at {steps} samples is unreadable ({why}); resuming from the one before it", file=sys.stderr)
+        return None
 
     def weight_files(self, choice: ModelChoice, files: tuple[Path, Path] | None = None, purpose: str = "use") -> tuple[Path, Path]:
         """model_files(choice), or the (model zip, VecNormalize pickle) `files` given (weights of this

@@ -27,7 +27,7 @@ import gymnasium as gym
 import numpy as np
 import torch
 from stable_baselines3 import PPO
-from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
+from stable_baselines3.common.callbacks import CallbackList, EvalCallback
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecNormalize
 
@@ -35,6 +35,7 @@ from cosmo.cli import cli_main
 from cosmo.data.clip import load_clip, save_clip
 from cosmo.dataclass_cli import add_arguments, flatten, from_dict, given_options, merge, to_dict
 from imitation.callbacks import (
+    AtomicCheckpoint,
     EvaluateAtStart,
     LearningCurveWriter,
     SaveVecNormalize,
@@ -398,7 +399,7 @@ def _callbacks(config: TrainConfig, run: RunFolder, eval_venv: VecEnv, eval_epis
     if latest is not None:  # a resumed run keeps its best model unless an evaluation beats it
         eval_callback.best_mean_reward = best_eval_return(run.learning_curve, eval_steps)
     clock = WallClockLimit(config.max_wall_s) if config.max_wall_s is not None else None
-    checkpoints = CheckpointCallback(save_freq=max(config.checkpoint_every // config.envs, 1), save_path=str(run.checkpoints),
+    checkpoints = AtomicCheckpoint(save_freq=max(config.checkpoint_every // config.envs, 1), save_path=str(run.checkpoints),
                                      name_prefix="rl_model", save_vecnormalize=True)
     # a fine-tune's best/ starts as its init (EvaluateAtStart); a resumed run has its best already
     at_start = [EvaluateAtStart(eval_callback)] if config.init is not None and latest is None else []

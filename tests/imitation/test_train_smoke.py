@@ -16,7 +16,7 @@ from imitation import evaluate, train
 from imitation.callbacks import read_curve
 from imitation.config import EvalConfig, TrainConfig
 from imitation.errors import ImitationConfigError, RunFolderError
-from imitation.run_folder import RunFolder, read_run_config
+from imitation.run_folder import RunFolder, read_run_config, trained_samples
 
 REPO = Path(__file__).resolve().parents[2]
 SMALL = ["--ppo.n-steps", "128", "--ppo.batch-size", "64", "--ppo.n-epochs", "2",
@@ -329,3 +329,46 @@ def test_python_m_imitation_train_trains_and_says_so(walk_clip, tmp_path: Path) 
     assert proc.returncode == 0, proc.stderr
     assert re.search(r"^trained 128 samples in [\d.]+ s \(\d+ samples/s\); run: .*run$", proc.stdout, re.M)
     assert RunFolder(tmp_path / "run").final_model.is_file()
+
+
+def _fault_run(walk_clip, folder: Path) -> list[str]:
+    from cosmo.data.clip import save_clip
+
+    clip = save_clip(folder / "walk.npz", walk_clip)
+    return ["--clip", str(clip), "--out", str(folder / "run"), "--envs", "2", "--workers", "2", "--seed", "1", "--eval-every", "100000",
+            "--checkpoint-every", "256", "--no-progress-bar", "--no-tensorboard", *SMALL]
+
+
+@pytest.mark.slow
+def test_a_truncated_newest_checkpoint_is_skipped_for_the_one_before(walk_clip, tmp_path: Path, capsys) -> None:
+    argv = _fault_run(walk_clip, tmp_path)
+    assert train.main([*argv, "--timesteps", "512"]) == 0
+    run = RunFolder(tmp_path / "run")
+    (run.checkpoints / "rl_model_512_steps.zip").write_bytes(run.checkpoint_files(512)[0].read_bytes()[:2000])  # cut short by a crash
+    assert run.latest_checkpoint()[2] == 256
+    assert "checkpoint at 512 samples is unreadable" in capsys.readouterr().err
+    assert train.main([*argv, "--timesteps", "768", "--resume"]) == 0
+    assert run.latest_checkpoint()[2] == 768 and trained_samples(run.final_model) == 768
+    assert not list(run.checkpoints.glob(".partial_*"))  # written beside their names, then renamed
+
+
+@pytest.mark.slow
+def test_a_training_killed_with_sigkill_resumes_with_the_same_command(walk_clip, tmp_path: Path) -> None:
+    import signal
+    import time
+
+    argv = [sys.executable, "-m", "imitation.train", *_fault_run(walk_clip, tmp_path), "--timesteps", "4096"]
+    run = RunFolder(tmp_path / "run")
+    proc = subprocess.Popen(argv, cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 240
+        while not run.checkpoint_steps() and time.monotonic() < deadline and proc.poll() is None:
+            time.sleep(0.2)
+        assert run.checkpoint_steps() and proc.poll() is None, "no checkpoint before the kill"
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)  # the learner and its workers, mid-run
+        proc.wait()
+    assert not run.final_model.exists()  # killed before it finished
+    done = subprocess.run([*argv, "--resume"], cwd=REPO, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    assert trained_samples(run.final_model) == 4096 and run.latest_checkpoint()[2] == 4096
