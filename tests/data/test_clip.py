@@ -71,11 +71,11 @@ def test_not_an_npz_and_missing(tmp_path):
 def test_bad_clip_is_refused_before_writing_and_old_file_survives(tmp_path):
     out = save_clip(tmp_path / "c.npz", make_clip())
     before = out.read_bytes()
-    with pytest.raises(ClipFormatError):
+    with pytest.raises(ClipFormatError, match=r"'positions' has NaN/inf \(first at frame 0, joint pelvis\)"):
         Clip(np.full((3, 21, 3), np.nan, np.float32), 30.0, "cosmo")
     clip = make_clip()
     clip.positions = np.zeros((3, 7, 3), np.float32)  # corrupted after construction
-    with pytest.raises(ClipFormatError):
+    with pytest.raises(ClipFormatError, match=r"'positions' must have shape \[T, 21, 3\], got \[3, 7, 3\]"):
         save_clip(out, clip)
     assert out.read_bytes() == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["c.npz"]

@@ -78,7 +78,7 @@ def test_user_map_errors(tmp_path):
         load_map(user_map(tmp_path, joints, unit="furlong"))
     with pytest.raises(SkeletonMappingError, match="'up' must be one of"):
         load_map(user_map(tmp_path, joints, up="x"))
-    with pytest.raises(FileNotFoundError):
+    with pytest.raises(FileNotFoundError, match=r"skeleton map file not found: .*none\.json"):
         load_map(tmp_path / "none.json")
     # a map naming a source joint the file lacks: error names it and the joints on offer
     m = load_map(user_map(tmp_path, joints))
@@ -90,5 +90,5 @@ def test_parse_unit():
     assert parse_unit("cm", "x") == 0.01
     assert parse_unit("0.5", "x") == 0.5
     assert parse_unit(None, "x") is None and parse_unit("auto", "x") is None
-    with pytest.raises(SkeletonMappingError):
+    with pytest.raises(SkeletonMappingError, match="x: unit must be positive"):
         parse_unit(-1.0, "x")

@@ -56,7 +56,7 @@ def test_unknown_and_bad_values_are_refused() -> None:
         from_dict(EnvConfig, {"action_mode": "torque"}, "env")
     with pytest.raises(ImitationConfigError, match="future_frames"):
         EnvConfig(future_frames=(0,))
-    with pytest.raises(ImitationConfigError):
+    with pytest.raises(ImitationConfigError, match=r"envs .* must be >= 1, got .*, 0, "):
         TrainConfig(envs=0)
     with pytest.raises(SystemExit):
         parse_args(["--env.action-mode", "torque"])

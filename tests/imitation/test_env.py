@@ -185,7 +185,7 @@ def test_bad_inputs_give_clear_errors(walk_clip: Clip, tmp_path) -> None:
     with pytest.raises(ClipTooShortError, match="at least 5"):
         TrackingEnv(clip=short_clip(walk_clip, 4))
     TrackingEnv(clip=short_clip(walk_clip, 5))  # exactly enough
-    with pytest.raises(FileNotFoundError):
+    with pytest.raises(FileNotFoundError, match=r"clip file not found: .*missing\.npz"):
         TrackingEnv(clip_path=tmp_path / "missing.npz")
     nan_file = tmp_path / "nan.npz"
     save_clip(nan_file, walk_clip)

@@ -54,7 +54,7 @@ def test_acceleration_error_ignores_constant_velocity_offsets() -> None:
 
 def test_inconsistent_inputs_are_refused() -> None:
     ref = np.zeros((4, 21, 3))
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="must cover the same steps"):
         tracking_metrics(rewards(np.ones(2)), ref, ref, 0, 3, "clip_end")
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="at least one possible step, got 0"):
         tracking_metrics(rewards(np.ones(3)), ref, ref, 0, 0, "clip_end")

@@ -109,7 +109,7 @@ def test_local_rotations_are_relative_to_the_parent() -> None:
      {"com_scale": -1.0}],
 )
 def test_bad_reward_config_is_refused(kwargs: dict) -> None:
-    with pytest.raises(ImitationConfigError):
+    with pytest.raises(ImitationConfigError, match=r"reward (weights must be >= 0 with a positive sum|scales must be >= 0)"):
         RewardConfig(**kwargs)
 
 

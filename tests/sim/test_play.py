@@ -176,7 +176,7 @@ def test_frame_indices_play_in_real_time() -> None:
 def test_side_by_side() -> None:
     a = [np.zeros((4, 5, 3), np.uint8)] * 2
     assert side_by_side(a, a)[0].shape == (4, 10, 3)
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="as many frames on both sides, got 2 and 1"):
         side_by_side(a, a[:1])
 
 
