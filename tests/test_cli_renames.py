@@ -119,7 +119,7 @@ def test_renamed_fields_keep_their_old_keywords_keys_and_attributes() -> None:
     assert recorded.torch_threads == 3 and "threads" not in to_dict(recorded) and "torch_threads" in to_dict(recorded)
 
 
-def test_deprecated_alias_helper() -> None:
+def test_deprecated_alias_helper(capsys) -> None:
     @renamed(size="size_m")
     @dataclass(frozen=True)
     class Config:
@@ -137,8 +137,9 @@ def test_deprecated_alias_helper() -> None:
     deprecated_alias(p, "--noisy", "--loud")
     ns = p.parse_args(["--size", "2", "--chatty", "--lvl", "b", "--no-noisy"])
     assert from_namespace(Config, ns) == Config(size_m=2.0, loud=False) and ns.verbose and ns.level == "b"
-    with pytest.raises(SystemExit):
+    with pytest.raises(SystemExit, match="^2$"):
         p.parse_args(["--lvl", "z"])  # the new option's choices still hold
+    assert "invalid choice: 'z'" in capsys.readouterr().err
     text = p.format_help()
     assert "--size-m" in text and all(f"--{o}" not in text for o in ("size ", "chatty", "lvl", "noisy"))
     with pytest.raises(TypeError, match="renamed"):

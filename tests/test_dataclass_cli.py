@@ -55,7 +55,7 @@ def test_bool_defaults_can_be_left_off() -> None:
     assert "(default: 3)" in text
 
 
-def test_from_namespace_fills_defaults_and_ignores_other_options() -> None:
+def test_from_namespace_fills_defaults_and_ignores_other_options(capsys) -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--other", default="kept out")
     add_arguments(parser, MetadataDocumented, group=False)
@@ -63,8 +63,9 @@ def test_from_namespace_fills_defaults_and_ignores_other_options() -> None:
     ns = parser.parse_args(["--no-fast", "--span", "2", "3"])
     assert from_namespace(MetadataDocumented, ns) == MetadataDocumented(steps=3, fast=False)
     assert from_namespace(DocstringDocumented, ns) == DocstringDocumented(span=(2.0, 3.0))
-    with pytest.raises(SystemExit):
+    with pytest.raises(SystemExit, match="^2$"):
         parser.parse_args(["--span", "1"])
+    assert "--span: expected 2 arguments" in capsys.readouterr().err
 
 
 def test_fixed_length_tuples_and_the_error_type() -> None:
@@ -129,14 +130,15 @@ class _Optional:
     """None by default."""
 
 
-def test_an_optional_field_takes_the_word_none_and_its_type_otherwise() -> None:
+def test_an_optional_field_takes_the_word_none_and_its_type_otherwise(capsys) -> None:
     parser = argparse.ArgumentParser()
     add_arguments(parser, _Optional)
     assert from_namespace(_Optional, parser.parse_args([])) == _Optional()
     assert from_namespace(_Optional, parser.parse_args(["--rate", "None", "--limit", "3"])) == _Optional(rate=None, limit=3)
     assert from_namespace(_Optional, parser.parse_args(["--rate", "0.5", "--limit", "none"])) == _Optional(rate=0.5, limit=None)
-    with pytest.raises(SystemExit):  # neither a float nor none: argparse's own error
+    with pytest.raises(SystemExit, match="^2$"):  # neither a float nor none: argparse's own error
         parser.parse_args(["--rate", "fast"])
+    assert "--rate" in capsys.readouterr().err
 
 
 def test_help_shows_a_fields_first_sentence_and_keeps_abbreviations() -> None:

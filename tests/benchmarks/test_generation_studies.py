@@ -117,7 +117,7 @@ def test_generation_quality_checks_unseen_styles_before_running(small_dataset_pa
 
     style = sorted(set(load_dataset(small_dataset_path).style.tolist()))[0]
     assert parse_args(["--data", str(small_dataset_path), "--unseen-styles", style]).unseen_styles == [style]
-    with pytest.raises(SystemExit):
+    with pytest.raises(SystemExit, match="^2$"):
         parse_args(["--data", str(small_dataset_path), "--unseen-styles", style, "sleepy"])
     err = capsys.readouterr().err
     assert "['sleepy']: not styles of" in err and repr(style) in err

@@ -183,14 +183,15 @@ def test_rerun_reuses_the_cache_and_resumes_interrupted_work(finetune_run, banda
     assert sorted((root / "cache" / "policy").iterdir()) == policies
 
 
-def test_bad_backend_options_are_named(tmp_path: Path) -> None:
+def test_bad_backend_options_are_named(tmp_path: Path, capsys) -> None:
     settings = JobSettings(cache=str(tmp_path), timesteps=256)
     with pytest.raises(BackendError, match="unknown backend 'dask'.*'process', 'ray'"):
         run_jobs([], settings, "dask", 1)
     with pytest.raises(BackendError, match="needs --backend ray"):
         run_jobs([], settings, "process", 1, address="127.0.0.1:6379")
-    with pytest.raises(SystemExit):
+    with pytest.raises(SystemExit, match="^2$"):
         main(["--quick", "--address", "127.0.0.1:6379"])
+    assert "--address needs --backend ray" in capsys.readouterr().err
 
 
 def test_missing_weights_are_named(bandai_dataset_path: Path, tmp_path: Path) -> None:

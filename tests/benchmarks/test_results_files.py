@@ -33,7 +33,7 @@ def test_the_machine_line_gives_the_cpu_clock_where_the_kernel_reports_it(tmp_pa
 def test_results_are_written_whole_or_not_at_all(tmp_path: Path) -> None:
     j, m = write_results("study", {"x": 1}, "# study", tmp_path)
     assert json.loads(j.read_text()) == {"x": 1} and m.read_text() == "# study\n"
-    with pytest.raises(TypeError):  # a record that cannot be serialised: the old files stay whole
+    with pytest.raises(TypeError, match="'NoneType' object is not callable"):  # its __str__ is None: a record that cannot be serialised: the old files stay whole
         write_results("study", {"x": object.__new__(type("Bad", (), {"__str__": None}))}, "# new", tmp_path)
     assert json.loads(j.read_text()) == {"x": 1} and m.read_text() == "# study\n"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["study.json", "study.md"]

@@ -45,6 +45,6 @@ def test_the_ceiling_is_the_physics_over_the_cores_then_the_update() -> None:
 def test_the_clean_up_probe_names_an_unknown_part(capsys) -> None:
     from experiments.cleanup_probe import main
 
-    with pytest.raises(SystemExit):
+    with pytest.raises(SystemExit, match="bogus|^2$"):
         main(["--parts", "warp,bogus"])
     assert "unknown clean-up part(s) ['bogus']; choose from ['warp', 'trunk', 'smooth', 'seams', 'bones', 'feet']" in capsys.readouterr().err

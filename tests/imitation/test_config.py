@@ -47,7 +47,7 @@ def test_json_round_trip() -> None:
     assert from_dict(TrainConfig, to_dict(config)) == config
 
 
-def test_unknown_and_bad_values_are_refused() -> None:
+def test_unknown_and_bad_values_are_refused(capsys) -> None:
     with pytest.raises(ImitationConfigError, match="unknown train.env key"):
         from_dict(TrainConfig, {"env": {"future_frame": [1]}}, "train", ImitationConfigError)
     with pytest.raises(ImitationConfigError, match="must be int"):
@@ -58,8 +58,9 @@ def test_unknown_and_bad_values_are_refused() -> None:
         EnvConfig(future_frames=(0,))
     with pytest.raises(ImitationConfigError, match=r"envs .* must be >= 1, got .*, 0, "):
         TrainConfig(envs=0)
-    with pytest.raises(SystemExit):
+    with pytest.raises(SystemExit, match="^2$"):
         parse_args(["--env.action-mode", "torque"])
+    assert "--env.action-mode: invalid choice: 'torque'" in capsys.readouterr().err
 
 
 def test_optional_paths_parse() -> None:

@@ -45,7 +45,7 @@ def test_an_interrupted_run_leaves_a_checkpoint_and_no_model(small_dataset_path,
         raise KeyboardInterrupt
 
     monkeypatch.setattr(loop, "write_log", killed_after_epoch_1)
-    with pytest.raises(KeyboardInterrupt):
+    with pytest.raises(KeyboardInterrupt, match="^$"):  # the interrupt itself, not an error it caused
         run("local", small_dataset_path, out, "--epochs", "2", "--stride", "30", "--max-steps", "0")
     assert calls == [1] and (out / "checkpoint.pt").is_file() and not (out / "model.pt").exists()
     monkeypatch.setattr(loop, "write_log", real_write_log)
