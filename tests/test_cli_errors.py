@@ -137,8 +137,9 @@ def test_cli_main_maps_the_root_error_to_2_and_lets_bugs_through(capsys) -> None
     assert main(["config"]) == 2 and "--tolerance-m" in capsys.readouterr().err
     assert main(["root"]) == 2
     assert main(["none"]) == 0 and main([]) == 3
-    for argv, exc in ((["bug"], ZeroDivisionError), (["value"], ValueError), (["stop"], KeyboardInterrupt)):
-        with pytest.raises(exc):
+    for argv, exc, message in ((["bug"], ZeroDivisionError, "a bug"), (["value"], ValueError, "a plain ValueError"),
+                               (["stop"], KeyboardInterrupt, "^$")):
+        with pytest.raises(exc, match=message):  # propagated as raised, not turned into exit 2
             main(argv)
     assert main.__name__ == "main" and main.cli_main
 

@@ -32,7 +32,7 @@ def test_mixamo_namespace_and_lafan_names_are_detected():
 def test_unmatched_joint_names_the_joint_and_the_joints_on_offer():
     names = list(BUILTIN_MAPS["bandai_namco"].joints.values())
     names[names.index("Toes_R")] = "ToeTip_R"
-    with pytest.raises(SkeletonMappingError) as err:
+    with pytest.raises(SkeletonMappingError, match="rig.bvh") as err:
         detect_map(tuple(names), "rig.bvh")
     msg = str(err.value)
     assert "r_toe (wants 'Toes_R')" in msg and "ToeTip_R" in msg and "--map" in msg

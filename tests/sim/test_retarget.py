@@ -346,7 +346,7 @@ def test_cli_missing_file_and_bad_option(tmp_path, capsys) -> None:
     out = tmp_path / "out.npz"
     assert retarget_main([str(tmp_path / "nope.npz"), "--out", str(out)]) == 2
     assert "not found" in capsys.readouterr().err and not out.exists()
-    with pytest.raises(SystemExit) as exit_info:  # a Literal field: argparse refuses it, naming the choices
+    with pytest.raises(SystemExit, match="^2$") as exit_info:  # a Literal field: argparse refuses it, naming the choices
         retarget_main([str(tmp_path / "nope.npz"), "--out", str(out), "--warm-start", "psychic"])
     err = capsys.readouterr().err
     assert exit_info.value.code == 2 and "--warm-start" in err and "extrapolate" in err
