@@ -132,7 +132,10 @@ def run_stage(run: RunFolder, earlier: list[Stage], samples: int, init: Path | N
     data = {"filter": info.get("filter"), "mirror": config.mirror, "speeds": list(config.speeds), "n_clips": info.get("n_clips", 1),
             "n_frames": info.get("n_frames")}
     what = "the clip" if config.clip is not None else f"split {config.split}, {', '.join(config.content) or 'every content'}"
-    how = f"imitation.train{f' --init {init.name}' if init is not None else ''} on {what}{', with mirror images' if config.mirror else ''}"
+    levers = [", with mirror images" if config.mirror else "", f", speeds {list(config.speeds)}" if config.speeds else "",
+              f", start-velocity noise {config.env.start_velocity_noise_radps:g} rad/s" if config.env.start_velocity_noise_radps else "",
+              f", pushes every {config.env.push_interval_s:g} s" if config.env.push_interval_s else ""]
+    how = f"imitation.train{f' --init {init.name}' if init is not None else ''} on {what}{''.join(levers)}"
     previous = earlier[-1].total_samples if earlier else 0
     return Stage(stage=len(earlier) + 1, how=how, data=data, samples=samples, total_samples=previous + samples,
                  hours=(curve[-1]["wall_s"] / 3600) if curve else 0.0, commit=info.get("code_commit"),
