@@ -76,6 +76,7 @@ def save_without_optimizer(model: PPO, path: Path) -> None:
     """Save the PPO model with a fresh optimizer (its moment estimates are not worth shipping)."""
     policy = model.policy
     policy.optimizer = policy.optimizer_class(policy.parameters(), lr=model.lr_schedule(1.0), **policy.optimizer_kwargs)
+    model.tensorboard_log = None  # the run's log folder (a path of the machine that trained it) is not shipped
     model.save(str(path))
 
 
