@@ -70,6 +70,7 @@ def test_missing_input_exits_2_naming_it(tmp_path, module) -> None:
     assert proc.stderr.startswith("error: ") and "no_such_input.npz" in proc.stderr
 
 
+@pytest.mark.slow
 def test_a_setting_out_of_range_exits_2_naming_it(tmp_path) -> None:
     proc = _run("sim.retarget", [str(tmp_path / "clip.npz"), "--out", str(tmp_path / "out.npz"), "--limit-gain", "5"])
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
@@ -81,6 +82,7 @@ def _write_garbage(path: Path) -> Path:
     return path
 
 
+@pytest.mark.slow
 def test_train_malformed_dataset_is_a_clear_error(tmp_path, capsys) -> None:
     """imitation.train let DatasetError through as a traceback."""
     from imitation import train
@@ -92,6 +94,7 @@ def test_train_malformed_dataset_is_a_clear_error(tmp_path, capsys) -> None:
     assert not (tmp_path / "run" / "model.zip").exists()
 
 
+@pytest.mark.slow
 def test_evaluate_malformed_clip_is_a_clear_error(tmp_path, capsys) -> None:
     from imitation import evaluate
 
@@ -103,6 +106,7 @@ def test_evaluate_malformed_clip_is_a_clear_error(tmp_path, capsys) -> None:
     assert "absent.npz" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_evaluate_clip_that_fails_retargeting_is_a_clear_error(tmp_path, capsys) -> None:
     """imitation.evaluate let RetargetError through as a traceback: a well-formed clip whose legs
     have no length cannot be scaled onto the humanoid."""

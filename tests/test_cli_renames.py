@@ -78,6 +78,7 @@ RENAMES = [
 ]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("make", "base", "old", "new", "dest", "value"), RENAMES, ids=[r[2][0] for r in RENAMES])
 def test_old_option_still_works_and_names_the_new_one(capsys, make, base, old, new, dest, value) -> None:
     parser = make()

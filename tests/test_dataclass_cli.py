@@ -149,6 +149,7 @@ def test_help_shows_a_fields_first_sentence_and_keeps_abbreviations() -> None:
     assert first_sentence("One sentence without a stop") == "One sentence without a stop"
 
 
+@pytest.mark.slow
 def test_the_train_help_is_a_summary_of_each_option() -> None:
     import subprocess
     import sys

@@ -31,6 +31,7 @@ def test_paired_differences_see_a_small_consistent_gain() -> None:
     assert rows["rival"]["ci"][0] < rows["cosmo"]["ci"][1]
 
 
+@pytest.mark.slow
 def test_seam_errors_measure_a_transition_that_misses_its_goal(small_dataset_path) -> None:
     ds = load_dataset(small_dataset_path)
     walk = ds.clip_positions(0).astype(np.float64)[:100]
@@ -46,6 +47,7 @@ def test_seam_errors_measure_a_transition_that_misses_its_goal(small_dataset_pat
     assert moved_mm[0] > 340 and moved_mm[1] == root_mm[1]  # only the moved seam changes
 
 
+@pytest.mark.slow
 def test_training_seed_intervals_count_the_spread_between_seeds() -> None:
     """A rival 1 mm worse in every seed is resolved; one whose seeds scatter by +-3 mm is not,
     although each of its seeds alone would be told apart from COSMO by the take bootstrap."""
@@ -84,6 +86,7 @@ def test_seed_networks_are_found_by_folder_and_seed(tmp_path) -> None:
         seed_networks(tmp_path / "models", tmp_path)
 
 
+@pytest.mark.slow
 def test_goal_jitter_row_is_labelled_from_its_run_and_judged_in_words(tmp_path) -> None:
     import json
 

@@ -28,6 +28,7 @@ def counts(ds) -> tuple[int, int]:
     return int(np.sum(ds.split == "train")), int(np.sum(ds.split == "ref"))
 
 
+@pytest.mark.slow
 def test_the_fraction_of_the_bank_and_of_the_training_data_are_applied_separately(small, tmp_path: Path) -> None:
     n_train, n_ref = counts(small)
     bank = load_dataset(fraction_dataset(small, 0.5, tmp_path / "bank.npz", splits=("ref",), keep=()))
@@ -54,6 +55,7 @@ def test_leaving_a_style_out_removes_its_training_takes_only(small, tmp_path: Pa
     assert not (tmp_path / "bad.npz").exists()
 
 
+@pytest.mark.slow
 def test_the_style_judge_tells_real_styles_apart_on_takes_it_never_saw(small) -> None:
     def takes(split):
         idx = [i for i in small.indices(split) if small.content[i] in WALKS]
@@ -67,6 +69,7 @@ def test_the_style_judge_tells_real_styles_apart_on_takes_it_never_saw(small) ->
         StyleJudge.fit(*[x[:1] for x in takes("train")])
 
 
+@pytest.mark.slow
 def test_the_judge_sees_style_not_where_or_how_big_the_body_is(small) -> None:
     p = small.clip_positions(int(small.indices("train")[0])).astype(np.float64)
     yaw = np.deg2rad(70.0)
@@ -79,6 +82,7 @@ def test_the_judge_sees_style_not_where_or_how_big_the_body_is(small) -> None:
         window_features(p[:, :20])
 
 
+@pytest.mark.slow
 def test_the_gate_fails_a_stretching_body_and_counts_only_what_passes(small) -> None:
     real = [small.clip_positions(i).astype(np.float64) for i in small.indices("ref") if small.content[i] in WALKS]
     gate = Gate.from_real(real)
@@ -111,6 +115,7 @@ def test_the_unseen_style_study_runs_end_to_end(small, small_dataset_path: Path,
         assert row[condition]["sequences"] == 1 and 0.0 <= row[condition]["p_x"] <= 1.0
 
 
+@pytest.mark.slow
 def test_generation_quality_checks_unseen_styles_before_running(small_dataset_path, capsys) -> None:
     from benchmarks.generation_quality import parse_args
     from cosmo.data.dataset import load_dataset

@@ -194,6 +194,7 @@ def test_bad_backend_options_are_named(tmp_path: Path, capsys) -> None:
     assert "--address needs --backend ray" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_missing_weights_are_named(bandai_dataset_path: Path, tmp_path: Path) -> None:
     with pytest.raises(FileNotFoundError, match="method 'vae' needs .*vae/model.pt"):
         main(["--quick", "--methods", "vae", "--models", str(tmp_path), "--data", str(bandai_dataset_path),
@@ -253,6 +254,7 @@ def _dies_once(spec: dict, settings) -> dict:
     return {"clip": spec["clip"], "ok": True}
 
 
+@pytest.mark.slow
 def test_a_killed_worker_process_is_retried(tmp_path: Path, monkeypatch) -> None:
     import benchmarks.plausibility.backends as backends
 

@@ -32,6 +32,7 @@ def test_the_high_frequency_share_is_small_for_smooth_motion_and_large_for_jitte
     assert high_frequency_share(jitter, 1.0) > 0.4
 
 
+@pytest.mark.slow
 def test_the_reference_velocities_are_recomputed_as_the_retargeting_stored_them(ref_walk) -> None:
     model = load_model()
     dofs = hinge_velocity_dofs(model)
@@ -39,6 +40,7 @@ def test_the_reference_velocities_are_recomputed_as_the_retargeting_stored_them(
     np.testing.assert_allclose(hinge_velocities(model, np.asarray(ref_walk.qpos), ref_walk.fps, dofs), np.asarray(ref_walk.qvel)[:, dofs], atol=1e-6)
 
 
+@pytest.mark.slow
 def test_almost_no_smoothing_reaches_the_ceiling_and_a_frame_of_it_does_not(ref_walk) -> None:
     model = load_model()
     dofs, k_v = hinge_velocity_dofs(model), RewardConfig().velocity_scale
@@ -47,11 +49,13 @@ def test_almost_no_smoothing_reaches_the_ceiling_and_a_frame_of_it_does_not(ref_
     assert 0.0 < row["velocity_term_ceiling"] < 0.99 and 0.0 < row["high_frequency_share_source"] < 1.0
 
 
+@pytest.mark.slow
 def test_every_hinge_has_a_body_part() -> None:
     parts = hinge_parts(load_model())
     assert len(parts) == 48 and set(parts) == set(PARTS) and (parts == "toes").sum() == 2
 
 
+@pytest.mark.slow
 def test_toes_that_ease_back_leave_less_of_the_gap_to_the_toes(bandai_dataset_path: Path) -> None:
     """On a real held-out walk the default toes (snapping back at lift-off) carry a large share of
     the reference's high-frequency hinge velocity; toes that ease back carry less, and the ceiling rises."""
@@ -65,6 +69,7 @@ def test_toes_that_ease_back_leave_less_of_the_gap_to_the_toes(bandai_dataset_pa
     assert easing["velocity_term_ceiling"] > snapping["velocity_term_ceiling"]
 
 
+@pytest.mark.slow
 def test_the_benchmark_writes_its_page(bandai_dataset_path: Path, tmp_path: Path) -> None:
     assert main(["--data", str(bandai_dataset_path), "--every", "11", "--out", str(tmp_path)]) == 0
     record = json.loads((tmp_path / "reference_smoothness.json").read_text())

@@ -10,6 +10,7 @@ import pytest
 from benchmarks.lib.common import header, machine, provenance, write_results
 
 
+@pytest.mark.slow
 def test_header_says_which_code_made_the_results() -> None:
     h = header()
     assert h["commit"] != "unknown" and isinstance(h["uncommitted_changes"], bool)

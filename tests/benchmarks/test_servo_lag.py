@@ -20,6 +20,7 @@ def test_the_feed_forward_cuts_the_servo_error_on_a_real_walk(ref_walk: Clip) ->
     assert 0 < share["all"] < share["knees"] < 1  # the knees move fastest
 
 
+@pytest.mark.slow
 def test_the_page_has_every_style_with_its_errors_and_returns(bandai_dataset_path: Path, tmp_path: Path) -> None:
     assert main(["--data", str(bandai_dataset_path), "--every", "30", "--work", str(tmp_path / "work"), "--out", str(tmp_path)]) == 0
     record = json.loads((tmp_path / "servo_lag.json").read_text())

@@ -20,6 +20,7 @@ def walk_path(bandai_dir: Path, tmp_path_factory) -> Path:
     return save_clip(tmp_path_factory.mktemp("ceiling") / "walk.npz", clip)
 
 
+@pytest.mark.slow
 def test_the_physics_is_stepped_from_states_along_the_clip(walk_path: Path) -> None:
     env = TrackingEnv(clip_path=walk_path)
     states = reference_states(env, 12)

@@ -108,6 +108,7 @@ def test_the_targets_are_checked_per_group_and_a_missed_one_says_so() -> None:
     assert set(checks) == {"held-out walks: success", f"{CMU_WALKS_GROUP}: success", "held-out walks performed whole: G-MPJPE"}
 
 
+@pytest.mark.slow
 def test_the_physical_row_is_the_physical_benchmarks_real_walks(bandai_dataset_path: Path, tmp_path: Path) -> None:
     from benchmarks.plausibility.clips import make_clips
     from benchmarks.tracker import GROUPS, HELD_OUT_WALKS, physical_walks

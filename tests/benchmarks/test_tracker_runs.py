@@ -43,6 +43,7 @@ def test_the_spread_counts_the_targets_and_a_bad_run_moves_it() -> None:
     assert spread([_row("edge", "t", "d", 0.8, 0.6499)])["meet_both"] == 0
 
 
+@pytest.mark.slow
 def test_the_committed_pages_give_one_row_per_training_with_their_own_figures(tmp_path: Path) -> None:
     assert main(["--out", str(tmp_path)]) == 0
     record = json.loads((tmp_path / "tracker_runs.json").read_text())

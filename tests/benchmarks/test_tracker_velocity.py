@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from experiments.reference_smoothness import PARTS, hinge_parts, hinge_velocity_dofs
 from experiments.tracker_velocity import ESTIMATORS, main, part_errors
@@ -30,6 +31,7 @@ def test_a_simulation_on_the_reference_has_no_error_and_intra_step_noise_only_sh
     assert rows["instantaneous"]["velocity_term"] < 0.5
 
 
+@pytest.mark.slow
 def test_the_benchmark_writes_its_page(bandai_dataset_path: Path, models_dir: Path, tmp_path: Path) -> None:
     assert main(["--data", str(bandai_dataset_path), "--tracker", str(models_dir / "tracker"), "--every", "21",
                  "--work", str(tmp_path / "work"), "--out", str(tmp_path)]) == 0

@@ -213,6 +213,7 @@ def test_low_pass_keeps_the_ends_and_removes_jitter(walk) -> None:
         low_pass(walk, 30.0, 20.0)
 
 
+@pytest.mark.slow
 def test_clean_up_records_and_validates(walk) -> None:
     out, record = clean_up(walk, 30.0, [50, 120], CleanupConfig())
     assert record["config"]["feet"] is True and record["bone_length_std_mm_after"] < 5.0

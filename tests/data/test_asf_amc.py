@@ -112,6 +112,7 @@ def test_missing_asf(tmp_path):
         read_asf_amc(tmp_path / "07_01.amc")
 
 
+@pytest.mark.slow
 def test_cmu_bvh_and_asf_amc_of_the_same_trial_agree(cmu_dir):
     """01_01.bvh and 01.asf + 01_01.amc are the same trial. The CMU BVH conversion
     prepends a rest frame (dropped by the loader) and omits the ASF thorax bone

@@ -117,6 +117,7 @@ def test_name_pieces_and_sides() -> None:
     assert [side(n) for n in ("thigh_l", "CC_Base_R_Calf", "LeftHand", "right_wrist", "Bip01 L Foot", "Head")] == ["l", "r", "l", "r", "l", None]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("convention", sorted(CONVENTIONS))
 def test_conventions_map_onto_the_canonical_joints(convention: str, walk: np.ndarray, tmp_path: Path) -> None:
     pos, names, parents = padded_rig(walk, CONVENTIONS[convention], "root" if convention in ("unreal", "smpl") else None, riders=True)
@@ -129,6 +130,7 @@ def test_conventions_map_onto_the_canonical_joints(convention: str, walk: np.nda
     assert np.abs(motion.positions - walk).max() < 1e-3
 
 
+@pytest.mark.slow
 def test_a_rig_with_fewer_spine_joints_and_no_clavicles_gets_midpoints(walk: np.ndarray, tmp_path: Path) -> None:
     keep = [c for c in CANONICAL_JOINTS if c not in ("spine", "l_clavicle", "r_clavicle")]
     index = {c: i for i, c in enumerate(keep)}
@@ -145,6 +147,7 @@ def test_a_rig_with_fewer_spine_joints_and_no_clavicles_gets_midpoints(walk: np.
     assert np.abs(got[:, others] - walk[:, others]).max() < 1e-2  # this rig's BVH fits its bent spine rigidly
 
 
+@pytest.mark.slow
 def test_map_command_prints_and_writes_an_editable_map(walk: np.ndarray, tmp_path: Path, capsys) -> None:
     pos, names, parents = padded_rig(walk, CONVENTIONS["unreal"], "root", riders=True)
     path = write(tmp_path / "unreal.bvh", pos, names, parents)
@@ -156,6 +159,7 @@ def test_map_command_prints_and_writes_an_editable_map(walk: np.ndarray, tmp_pat
     np.testing.assert_allclose(load_motion(path, edited).positions, load_motion(path).positions)
 
 
+@pytest.mark.slow
 def test_an_unmappable_skeleton_gets_one_short_error_per_skeleton(walk: np.ndarray, tmp_path: Path, capsys) -> None:
     from cosmo.data.build import BuildOptions, build_dataset
 

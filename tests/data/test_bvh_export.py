@@ -56,6 +56,7 @@ def mocap_clip(small_dataset_path) -> Clip:
     return ds.to_clip(ds.clip_index(WALK), str(small_dataset_path))
 
 
+@pytest.mark.slow
 def test_mocap_round_trip_within_a_millimetre(mocap_clip: Clip, tmp_path: Path) -> None:
     clip_path = save_clip(tmp_path / "walk.npz", mocap_clip)
     out = tmp_path / "walk.bvh"
@@ -71,12 +72,14 @@ def test_mocap_round_trip_within_a_millimetre(mocap_clip: Clip, tmp_path: Path) 
     assert "ROOT pelvis" in text and "JOINT r_toe" in text and f"Frames: {len(truth)}" in text
 
 
+@pytest.mark.slow
 def test_a_dataset_clip_exports_directly(small_dataset_path, tmp_path: Path) -> None:
     out = tmp_path / "d.bvh"
     assert main(["export", str(small_dataset_path), "--clip", WALK, "--out", str(out)]) == 0
     assert Bvh(out.read_text()).nframes > 100
 
 
+@pytest.mark.slow
 def test_generated_motion_exports_and_reads_back(mocap_clip: Clip, tmp_path: Path) -> None:
     """Constant bones (as the improved COSMO variant writes them): exact except the pelvis and chest,
     whose children a rigid BVH joint fits in the least-squares sense."""
@@ -105,6 +108,7 @@ def test_bad_export_input_is_a_clear_error_and_writes_nothing(mocap_clip: Clip, 
     assert sorted(f.name for f in tmp_path.iterdir()) == ["walk.npz"]
 
 
+@pytest.mark.slow
 def test_the_humanoid_motion_exports_as_bvh_and_qpos(mocap_clip: Clip, tmp_path: Path, capsys) -> None:
     from sim.export import main as sim_export
     from sim.retarget import retarget_clip

@@ -12,6 +12,7 @@ from cosmo.data.skeletons import BUILTIN_MAPS, FOOT_JOINTS, JOINT_INDEX, detect_
 from .bvh_samples import chain_bvh
 
 
+@pytest.mark.slow
 def test_resample_120_to_30_is_every_fourth_frame(cmu_dir):
     m = read_bvh(cmu_dir / "02_01.bvh")
     q, p = resample(m, 30.0)
@@ -37,6 +38,7 @@ def test_y_up_to_z_up_is_a_proper_rotation():
     assert np.isclose(np.linalg.det(out), 1.0)
 
 
+@pytest.mark.slow
 def test_canonical_bandai_is_metric_z_up_and_grounded(bandai_dir):
     m = read_bvh(bandai_dir / "dataset-2_walk_normal_001.bvh")
     c = canonicalize(m, detect_map(m.joint_names))
@@ -65,6 +67,7 @@ def test_unit_override_and_inference(bandai_dir):
     assert infer_unit(ref) == 1.0
 
 
+@pytest.mark.slow
 def test_rest_frame_of_cmu_conversion_is_dropped(cmu_dir):
     m = read_bvh(cmu_dir / "01_01.bvh")
     assert leading_rest_frames(m) == 1

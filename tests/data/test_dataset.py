@@ -44,6 +44,7 @@ def single_segment_bones(clip_map: str) -> list[int]:
     return bones
 
 
+@pytest.mark.slow
 def test_bone_lengths_are_constant_within_a_millimetre(ds):
     for i in range(ds.n_clips):
         bl = bone_lengths(ds.clip_positions(i).astype(np.float64), CANONICAL_PARENTS)
@@ -52,6 +53,7 @@ def test_bone_lengths_are_constant_within_a_millimetre(ds):
         assert spread.max() < 1e-3, (ds.names[i], CANONICAL_JOINTS[keep[int(spread.argmax())] + 1], spread.max())
 
 
+@pytest.mark.slow
 def test_feet_on_the_ground_and_adult_pelvis_height(ds):
     for i in range(ds.n_clips):
         p = ds.clip_positions(i)
@@ -109,6 +111,7 @@ def test_windows_never_cross_clips(ds):
         ds.indices("test")
 
 
+@pytest.mark.slow
 def test_save_load_and_clip_lookup(ds, tmp_path):
     path = ds.save(tmp_path / "d.npz")
     back = load_dataset(path)
@@ -126,6 +129,7 @@ def test_bad_dataset_files(tmp_path):
         load_dataset(tmp_path / "bad.npz")
 
 
+@pytest.mark.slow
 def test_cli_build_info_export(bandai_dir, cmu_dir, tmp_path, capsys):
     broken = tmp_path / "in" / "broken.bvh"
     broken.parent.mkdir()

@@ -82,6 +82,7 @@ def only_named_errors(call, folder: Path) -> None:
     assert sorted(p.name for p in folder.iterdir()) == before, "a reader left files behind"
 
 
+@pytest.mark.slow
 @FUZZ
 @given(m=mutation)
 def test_bvh_reader_fuzz(seeds, tmp_path_factory, m) -> None:
@@ -90,6 +91,7 @@ def test_bvh_reader_fuzz(seeds, tmp_path_factory, m) -> None:
     only_named_errors(lambda: load_motion(path), path.parent)
 
 
+@pytest.mark.slow
 @FUZZ
 @given(m=mutation.filter(lambda m: m[0] in ("truncate", "flip", "number")), target=st.sampled_from(["asf", "amc"]))
 def test_asf_amc_reader_fuzz(mocap: Path, tmp_path_factory, m, target) -> None:
@@ -102,6 +104,7 @@ def test_asf_amc_reader_fuzz(mocap: Path, tmp_path_factory, m, target) -> None:
     only_named_errors(lambda: load_motion(folder / amc.name), folder)
 
 
+@pytest.mark.slow
 @FUZZ
 @given(m=st.tuples(st.just("flip"), st.lists(st.tuples(st.floats(0.0, 1.0), st.integers(0, 255)), min_size=1, max_size=6)) | st.tuples(st.just("truncate"), st.floats(0.0, 1.0)))
 def test_clip_reader_fuzz(small_dataset_path: Path, tmp_path_factory, m) -> None:
@@ -118,12 +121,14 @@ def test_clip_reader_fuzz(small_dataset_path: Path, tmp_path_factory, m) -> None
 @FUZZ
 @given(doc=st.recursive(st.none() | st.booleans() | st.floats(allow_nan=True) | st.text(max_size=8),
                         lambda inner: st.lists(inner, max_size=4) | st.dictionaries(st.text(max_size=8), inner, max_size=4), max_leaves=30))
+@pytest.mark.slow
 def test_map_reader_fuzz(tmp_path_factory, doc) -> None:
     path = tmp_path_factory.mktemp("fuzz_map") / "m.json"
     path.write_text(json.dumps({"name": "x", "joints": doc}))
     only_named_errors(lambda: load_map(path), path.parent)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("method_field", [256, 8, 99])  # unknown, deflate on stored bytes, unsupported
 def test_a_clip_archive_with_a_flipped_compression_method_is_a_named_error(small_dataset_path: Path, tmp_path: Path,
                                                                           method_field: int) -> None:

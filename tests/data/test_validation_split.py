@@ -13,6 +13,7 @@ from cosmo.data.split import validation_takes
 from imitation.library import ClipFilter, ClipSelectionError, dataset_clips
 
 
+@pytest.mark.slow
 def test_one_whole_take_of_every_content_and_style_of_d_t_and_none_of_d_r(bandai_dataset_path: Path) -> None:
     ds = load_dataset(bandai_dataset_path)
     val = validation_takes(ds.names, ds.content, ds.style, ds.split)
@@ -29,6 +30,7 @@ def test_one_whole_take_of_every_content_and_style_of_d_t_and_none_of_d_r(bandai
     assert set(ds.names[keep][half]) <= set(ds.names) and half.sum() > 0
 
 
+@pytest.mark.slow
 def test_fit_and_val_partition_d_t(bandai_dataset_path: Path) -> None:
     names = {s: {n for n, _ in dataset_clips(bandai_dataset_path, ClipFilter(split=s))} for s in ("train", "fit", "val", "ref")}
     assert names["fit"] | names["val"] == names["train"] and not names["fit"] & names["val"]

@@ -14,6 +14,7 @@ from imitation.errors import ImitationConfigError
 from imitation.train import parse_args
 
 
+@pytest.mark.slow
 def test_every_field_has_a_help_string() -> None:
     import dataclasses
 
@@ -24,6 +25,7 @@ def test_every_field_has_a_help_string() -> None:
         assert {f.name for f in dataclasses.fields(cls)} == set(docs), cls.__name__
 
 
+@pytest.mark.slow
 def test_command_line_reaches_nested_fields() -> None:
     config, given = parse_args(
         ["--clip", "c.npz", "--timesteps", "1000", "--envs", "1", "--env.future-frames", "1", "2", "5",
@@ -47,6 +49,7 @@ def test_json_round_trip() -> None:
     assert from_dict(TrainConfig, to_dict(config)) == config
 
 
+@pytest.mark.slow
 def test_unknown_and_bad_values_are_refused(capsys) -> None:
     with pytest.raises(ImitationConfigError, match="unknown train.env key"):
         from_dict(TrainConfig, {"env": {"future_frame": [1]}}, "train", ImitationConfigError)

@@ -34,6 +34,7 @@ def short_clip(clip: Clip, n: int) -> Clip:
     )
 
 
+@pytest.mark.slow
 def test_passes_the_sb3_env_checker(walk_clip: Clip) -> None:
     e = TrackingEnv(clip=walk_clip)
     with warnings.catch_warnings():
@@ -41,6 +42,7 @@ def test_passes_the_sb3_env_checker(walk_clip: Clip) -> None:
         check_env(e, warn=True)
 
 
+@pytest.mark.slow
 def test_registered_and_made_from_a_clip_file(walk_clip_path) -> None:
     assert imitation.ENV_ID in gym.registry
     e = gym.make(imitation.ENV_ID, clip_path=walk_clip_path, config=EnvConfig(future_frames=(1,)))
@@ -51,6 +53,7 @@ def test_registered_and_made_from_a_clip_file(walk_clip_path) -> None:
     e.close()
 
 
+@pytest.mark.slow
 def test_physics_runs_at_the_clip_rate(env: TrackingEnv, walk_clip) -> None:
     assert env.n_substeps == 10 and env.model.opt.timestep == pytest.approx(1.0 / 300.0)  # default 300 Hz
     assert TrackingEnv(clip=walk_clip, config=EnvConfig(physics_hz=150)).n_substeps == 5
@@ -78,6 +81,7 @@ def test_reference_targets_track_well_for_the_first_steps(env: TrackingEnv) -> N
         assert info["mean_body_distance_m"] < 0.1
 
 
+@pytest.mark.slow
 def test_same_seed_same_trajectory(walk_clip: Clip) -> None:
     def trajectory(seed: int) -> tuple[np.ndarray, np.ndarray]:
         e = TrackingEnv(clip=walk_clip)
@@ -99,6 +103,7 @@ def test_same_seed_same_trajectory(walk_clip: Clip) -> None:
     assert a[0].shape != c[0].shape or not np.array_equal(a[0], c[0])
 
 
+@pytest.mark.slow
 def test_random_start_covers_the_clip(env: TrackingEnv) -> None:
     starts = {env.reset(seed=s)[1]["frame"] for s in range(20)}
     assert len(starts) > 10 and max(starts) < env.reference.n_frames - 1
@@ -142,6 +147,7 @@ def test_feet_on_the_ground_do_not_terminate(env: TrackingEnv) -> None:
     assert touched & set(feet.tolist())  # the feet do touch the floor
 
 
+@pytest.mark.slow
 def test_terminates_when_too_far_from_the_reference(walk_clip: Clip) -> None:
     e = TrackingEnv(clip=walk_clip, config=EnvConfig(termination_distance_m=1e-4))
     e.reset(options={"start_frame": 0})
@@ -149,6 +155,7 @@ def test_terminates_when_too_far_from_the_reference(walk_clip: Clip) -> None:
     assert terminated and info["tracking"]["termination"] == "distance"
 
 
+@pytest.mark.slow
 def test_actions_are_pd_targets_within_ctrlrange(walk_clip: Clip, env: TrackingEnv) -> None:
     low, high = env.model.actuator_ctrlrange.T
     env.reset(options={"start_frame": 10})
@@ -174,6 +181,7 @@ def test_no_hidden_forces(env: TrackingEnv) -> None:
     assert not root_dofs & set(humanoid.actuator_qvel_adr(env.model).tolist())
 
 
+@pytest.mark.slow
 def test_a_clip_without_qpos_is_retargeted_on_the_fly(walk_raw_clip_path, walk_clip: Clip) -> None:
     e = TrackingEnv(clip_path=walk_raw_clip_path)
     assert e.clip.qpos is not None and "retarget" in e.clip.meta
@@ -181,6 +189,7 @@ def test_a_clip_without_qpos_is_retargeted_on_the_fly(walk_raw_clip_path, walk_c
     np.testing.assert_allclose(e.clip.qpos, walk_clip.qpos, atol=1e-3)
 
 
+@pytest.mark.slow
 def test_bad_inputs_give_clear_errors(walk_clip: Clip, tmp_path) -> None:
     with pytest.raises(ClipTooShortError, match="at least 5"):
         TrackingEnv(clip=short_clip(walk_clip, 4))

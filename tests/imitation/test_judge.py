@@ -24,6 +24,7 @@ def judge() -> TrackerJudge:
     return TrackerJudge(TRACKER, candidates=4)
 
 
+@pytest.mark.slow
 def test_a_held_out_walk_passes_to_the_frame_asked(judge: TrackerJudge, walk: Clip) -> None:
     v = judge.verdict(walk, until_frame=90)
     assert v.passed and v.frames_tracked == 90 and v.until_frame == 90 and v.termination == ""
@@ -40,6 +41,7 @@ def test_a_walk_that_teleports_sideways_fails_where_it_jumps(judge: TrackerJudge
     assert v.as_dict()["passed"] is False
 
 
+@pytest.mark.slow
 def test_perturbed_rollouts_fail_a_walk_the_exact_rollout_passes_only_when_they_fall(walk: Clip) -> None:
     exact = TrackerJudge(TRACKER).verdict(walk, until_frame=90)
     gentle = TrackerJudge(TRACKER, perturbed=2, start_noise_radps=0.02).verdict(walk, until_frame=90)

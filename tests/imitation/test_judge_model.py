@@ -25,6 +25,7 @@ def test_the_judge_is_the_walks_and_turns_tracker_with_its_lineage() -> None:
     assert sum(p.stat().st_size for p in JUDGE.iterdir()) < 8 * 2**20
 
 
+@pytest.mark.slow
 def test_it_reproduces_its_recorded_score_on_the_held_out_walks(bandai_dataset_path: Path, tmp_path: Path) -> None:
     recorded = json.loads((JUDGE / "lineage.json").read_text())["stages"][0]["scores"]["ref"]["groups"]["held-out walks"]
     walks = retarget_all(gather_clips([bandai_dataset_path], ClipFilter(content=("walk",), split="ref")), workers=2)

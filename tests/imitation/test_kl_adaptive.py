@@ -30,6 +30,7 @@ def test_a_bad_target_is_refused_by_name(bad: float) -> None:
         PPOConfig(desired_kl=bad)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("desired_kl", "factor"), [("1e-9", 1 / 1.5**2), ("1000", 1.0)])
 def test_a_training_measures_each_updates_kl_and_adapts_the_rate(walk_raw_clip_path: Path, tmp_path: Path,
                                                                  desired_kl: str, factor: float) -> None:

@@ -20,6 +20,7 @@ SMALL = ["--ppo.n-steps", "64", "--ppo.batch-size", "64", "--ppo.n-epochs", "1",
 REPO = Path(__file__).resolve().parents[2]
 
 
+@pytest.mark.slow
 def test_two_exports_continue_one_lineage(walk_clip, tmp_path: Path) -> None:
     clip = save_clip(tmp_path / "walk.npz", walk_clip)
     assert train.main(["--clip", str(clip), "--out", str(tmp_path / "a"), "--timesteps", "64", *SMALL]) == 0

@@ -37,6 +37,7 @@ def library(three, tmp_path_factory) -> Path:
     return save_library(tmp_path_factory.mktemp("lib") / "library.npz", three)
 
 
+@pytest.mark.slow
 def test_library_round_trip(three, library) -> None:
     back = load_library(library)
     assert [n for n, _ in back] == [n for n, _ in three]
@@ -55,6 +56,7 @@ def test_bad_filters_are_named(small_dataset_path: Path, selection: ClipFilter, 
         gather_clips([small_dataset_path], selection)
 
 
+@pytest.mark.slow
 def test_a_filter_that_selects_nothing_is_named(bandai_dir: Path, tmp_path: Path) -> None:
     from cosmo.data.build import BuildOptions, build_dataset
 
@@ -73,6 +75,7 @@ def test_clip_shorter_than_the_look_ahead_is_named(three) -> None:
         TrackingEnv(clips=[three[1][1], tiny], clip_names=[three[1][0], "tiny"])
 
 
+@pytest.mark.slow
 def test_multi_clip_env_contract(library) -> None:
     env = TrackingEnv(clip_path=library)
     check_env(env, warn=True)
@@ -94,6 +97,7 @@ def _trajectory(library: Path, seed: int) -> tuple[list[str], np.ndarray]:
     return names, np.asarray(out)
 
 
+@pytest.mark.slow
 def test_same_seed_same_trajectory(library) -> None:
     a, b, c = _trajectory(library, 3), _trajectory(library, 3), _trajectory(library, 4)
     assert a[0] == b[0]
@@ -101,6 +105,7 @@ def test_same_seed_same_trajectory(library) -> None:
     assert not np.array_equal(a[1], c[1])
 
 
+@pytest.mark.slow
 def test_clip_sampling_covers_every_clip(library) -> None:
     env = TrackingEnv(clip_path=library)
     env.reset(seed=0)
@@ -120,6 +125,7 @@ def test_clip_sampling_covers_every_clip(library) -> None:
     assert order[:3] != order[1:4] and sorted(order[:3]) == sorted(fixed.clip_names) and order[:3] == order[3:]
 
 
+@pytest.mark.slow
 def test_start_sampling_by_failure_practises_where_the_policy_falls(library) -> None:
     """EnvConfig.start_sampling "failure": a start bin whose episodes terminate early within the
     horizon is drawn more often; an episode that lasts beyond the horizon, or a bin never failed, is
@@ -154,6 +160,7 @@ def test_start_sampling_by_failure_practises_where_the_policy_falls(library) -> 
         EnvConfig(start_bin_frames=0)
 
 
+@pytest.mark.slow
 def test_a_workers_envs_pool_their_failure_rates(library) -> None:
     """EnvConfig.failure_stats "worker": the batch of one worker keeps one table, so a fall seen by
     one environment raises the clip's and the start bin's draw probability in all of them; "env"
@@ -286,6 +293,7 @@ def test_worker_vec_env_steps_like_a_dummy_vec_env(library) -> None:
     np.testing.assert_array_equal(ap[0], bp[0])
 
 
+@pytest.mark.slow
 def test_envs_made_from_one_library_share_its_references_read_only(tmp_path: Path, walk_clip) -> None:
     """One copy per process, not per env (0.6 GB per env for the mirror fine-tune's library)."""
     path = save_library(tmp_path / "library.npz", [("a", walk_clip), ("b", walk_clip)])

@@ -27,6 +27,7 @@ def push_frames(env: TrackingEnv, seed: int, steps: int = 120) -> list[int]:
     return frames
 
 
+@pytest.mark.slow
 def test_kicks_come_at_the_configured_intervals_and_repeat_with_the_seed(walk_clip: Clip) -> None:
     env = TrackingEnv(clip=walk_clip, config=KICKS)
     frames = push_frames(env, seed=3)
@@ -47,6 +48,7 @@ def test_a_kick_changes_only_the_roots_horizontal_velocity_within_the_bound(walk
     assert not env._maybe_push()  # the next one is drawn later
 
 
+@pytest.mark.slow
 def test_no_kicks_by_default_nor_in_evaluation(walk_clip: Clip) -> None:
     assert push_frames(TrackingEnv(clip=walk_clip, config=EnvConfig(random_start=False)), seed=0, steps=60) == []
     evaluation = KICKS.for_evaluation(random_start=True)

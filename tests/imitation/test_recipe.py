@@ -86,6 +86,7 @@ def test_bad_recipe_settings_are_named(small_dataset_path: Path, fields: dict, n
         RecipeConfig(data=small_dataset_path, **fields)
 
 
+@pytest.mark.slow
 def test_missing_dataset_is_named(tmp_path: Path, capsys) -> None:
     assert main(["--data", str(tmp_path / "nope.npz"), "--out", str(tmp_path / "r")]) == 2
     assert "motion dataset not found" in capsys.readouterr().err and not (tmp_path / "r").exists()
@@ -121,6 +122,7 @@ def test_prioritised_starts_draw_the_bases_starts_by_pooled_failure_and_an_older
     assert read_record(RecipeConfig(data=small_dataset_path, out=tmp_path))["recipe"]["prioritised_starts"] is False
 
 
+@pytest.mark.slow
 def test_gamma_sets_the_bases_discount_the_fine_tune_inherits_it_and_an_older_folder_reads_095(
         tiny_recipe: tuple[Path, list[str]], small_dataset_path: Path, tmp_path: Path) -> None:
     import shutil

@@ -30,6 +30,7 @@ def test_the_shipped_tracker_is_small_and_complete() -> None:
     assert (TRACKER / "lineage.json").is_file()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", HELD_OUT)
 def test_it_tracks_a_held_out_walk_for_60_frames(bandai_dataset_path: Path, name: str) -> None:
     (clip_name, clip), = [(n, c) for n, c in gather_clips([bandai_dataset_path], ClipFilter(content=("walk",), split="ref")) if n == name]
@@ -48,6 +49,7 @@ def test_it_tracks_a_held_out_walk_for_60_frames(bandai_dataset_path: Path, name
     assert np.mean(rewards) > 0.5
 
 
+@pytest.mark.slow
 def test_evaluate_any_clip_with_the_tracker(bandai_dataset_path: Path, tmp_path: Path) -> None:
     from cosmo.data.clip import save_clip
 

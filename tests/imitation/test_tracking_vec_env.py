@@ -52,6 +52,7 @@ def assert_same_step(got, want) -> int:
     return int(done.sum())
 
 
+@pytest.mark.slow
 def test_batch_steps_equal_one_env_at_a_time(two_clips_path) -> None:
     """Same seeds and actions: the same observations, rewards, dones, infos, Monitor episodes and
     auto-resets (random starts on two clips, many early terminations)."""

@@ -82,6 +82,7 @@ def test_resume_continues_from_the_latest_checkpoint(run_dir: Path) -> None:
     assert train.main(["--resume", "--out", str(run_dir), "--ppo.gamma", "0.9"]) == 2
 
 
+@pytest.mark.slow
 def test_evaluate_reports_the_tracking_metrics(run_dir: Path, tmp_path: Path) -> None:
     out = tmp_path / "eval.json"
     result = evaluate.evaluate(run_dir, EvalConfig(episodes=2, random_start=True, json=out))
@@ -97,6 +98,7 @@ def test_evaluate_reports_the_tracking_metrics(run_dir: Path, tmp_path: Path) ->
     assert a == b
 
 
+@pytest.mark.slow
 def test_evaluate_writes_the_simulated_motion_as_a_clip_that_exports(run_dir: Path, tmp_path: Path) -> None:
     from bvh import Bvh
 
@@ -132,6 +134,7 @@ def test_evaluate_writes_a_side_by_side_video(run_dir: Path, tmp_path: Path) -> 
     assert frame.shape[:2] == (96, 192)  # policy and reference side by side
 
 
+@pytest.mark.slow
 def test_unknown_run_folder_is_a_clear_error(tmp_path: Path) -> None:
     with pytest.raises(RunFolderError, match="not found"):
         evaluate.evaluate(tmp_path / "nope", EvalConfig())

@@ -29,6 +29,7 @@ def test_the_lead_is_the_servo_damping_over_its_stiffness() -> None:
     assert servo_lead_s(model)[knee] == pytest.approx((100 + 2) / 500)
 
 
+@pytest.mark.slow
 def test_the_targets_lead_the_reference_by_the_lag(walk_clip: Clip) -> None:
     plain = TrackingEnv(clip=walk_clip)
     led = TrackingEnv(clip=walk_clip, config=EnvConfig(velocity_feedforward=True))
@@ -45,6 +46,7 @@ def test_the_targets_lead_the_reference_by_the_lag(walk_clip: Clip) -> None:
     np.testing.assert_allclose(led.data.ctrl, np.clip(ref.ctrl[32] + servo_lead_s(led.model) * ref.qvel[32, dofs] + 0.3, low, high))
 
 
+@pytest.mark.slow
 def test_the_led_servo_force_is_damped_towards_the_reference_velocity(walk_clip: Clip) -> None:
     """With the led target the position servo's force is kp (q_ref - q) + kv (qdot_ref - qdot)."""
     env = TrackingEnv(clip=walk_clip, config=EnvConfig(velocity_feedforward=True))

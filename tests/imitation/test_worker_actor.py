@@ -32,6 +32,7 @@ def small_ppo(env, n_steps: int = 24, cls: type[PPO] = TrackingPPO) -> PPO:
                policy_kwargs={"net_arch": {"pi": [64, 32], "vf": [64, 32]}, "log_std_init": -0.5})
 
 
+@pytest.mark.slow
 def test_the_actor_from_its_state_is_the_policy(walk_clip_path) -> None:
     env = TrackingVecEnv([make_env_fn(walk_clip_path, EnvConfig(), monitor=False) for _ in range(2)])
     policy = small_ppo(env).policy
@@ -51,6 +52,7 @@ def test_the_actor_from_its_state_is_the_policy(walk_clip_path) -> None:
     env.close()
 
 
+@pytest.mark.slow
 def test_a_worker_rollout_replays_on_fresh_environments(walk_clip_path) -> None:
     """The rollout's recorded actions, stepped on environments with the same seeds, give back its
     raw observations, rewards and dones, episodes ending and resetting within it; the same seed

@@ -39,6 +39,7 @@ def test_classical_fills(two_poses):
     np.testing.assert_allclose(f.fill(np.repeat(a[None], 5, 0), np.repeat(b[None], 5, 0), 9), s)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("build", [vae_task, gan_task], ids=["vae", "gan"])
 def test_parametric_rivals_train_on_real_windows(small_dataset_path, build):
     torch.manual_seed(0)
@@ -66,6 +67,7 @@ def test_parametric_rivals_train_on_real_windows(small_dataset_path, build):
         assert np.isfinite(after["val_mean_future_mm"]) and after["val_mean_future_mm"] != before
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", ["vae", "gan"])
 def test_parametric_rivals_generate_deterministically(small_dataset_path, tmp_path, kind):
     out = tmp_path / kind
@@ -83,6 +85,7 @@ def test_parametric_rivals_generate_deterministically(small_dataset_path, tmp_pa
     assert not np.allclose(a, c)
 
 
+@pytest.mark.slow
 def test_transition_baselines_train_with_cosmos_settings(small_dataset_path, tmp_path):
     from cosmo.models.loaded import TransitionNet
     from cosmo.models.transition import BASELINE_SWITCHES

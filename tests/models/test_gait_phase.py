@@ -50,6 +50,7 @@ def test_continuation_is_none_past_the_recording() -> None:
     assert continuation(frames, 9) is None and continuation(None, 0) is None
 
 
+@pytest.mark.slow
 def test_phase_match_draws_among_the_best_matching_windows(ds, bank) -> None:
     walk = _walk(ds)
     gaps = split_lengths(480 - 2 - 360, 4)

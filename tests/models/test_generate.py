@@ -28,6 +28,7 @@ def two_seeds(bandai_dataset_path, models_dir, tmp_path_factory):
     return outs
 
 
+@pytest.mark.slow
 def test_480_frames_from_s0_to_sL(two_seeds, bandai_dataset_path):
     a = two_seeds[0]
     assert a.n_frames == 480 and a.method == "cosmo" and a.fps == 30.0
@@ -84,6 +85,7 @@ def bone_range_mm(clip) -> float:
     return float(np.ptp(lengths, axis=0).max() * 1e3)
 
 
+@pytest.mark.slow
 def test_the_improved_variant_keeps_bones_and_planted_feet(two_seeds, bandai_dataset_path, models_dir, tmp_path):
     improved = two_seeds[0]
     assert improved.meta["variant"] == "improved" and improved.meta["cleanup"]["config"]["feet"] is True
@@ -110,6 +112,7 @@ def test_transitions_meet_the_goal(two_seeds):
     assert g["end"]["root_mm"] < 500 and g["end"]["heading_deg"] < 45
 
 
+@pytest.mark.slow
 def test_route_mode_over_1500_frames(bandai_dataset_path, models_dir, tmp_path):
     out = tmp_path / "r.npz"
     assert main(["--data", str(bandai_dataset_path), "--models", str(models_dir), "--start", START,
@@ -145,6 +148,7 @@ def test_route_mode_over_1500_frames(bandai_dataset_path, models_dir, tmp_path):
         (["--length", "600"], "up to 60 frames, beyond the global network's longest trained gap of 40"),
     ],
 )
+@pytest.mark.slow
 def test_bad_generation_inputs(bandai_dataset_path, models_dir, tmp_path, capsys, extra, message):
     args = ["--data", str(bandai_dataset_path), "--models", str(models_dir), "--start", START, "--end", END,
             "--out", str(tmp_path / "x.npz"), *extra]
@@ -153,6 +157,7 @@ def test_bad_generation_inputs(bandai_dataset_path, models_dir, tmp_path, capsys
     assert not (tmp_path / "x.npz").exists()
 
 
+@pytest.mark.slow
 def test_corrupt_checkpoint(bandai_dataset_path, models_dir, tmp_path, capsys):
     bad = tmp_path / "models"
     shutil.copytree(models_dir / "local", bad / "local", ignore=shutil.ignore_patterns("checkpoint.pt"))
@@ -162,12 +167,14 @@ def test_corrupt_checkpoint(bandai_dataset_path, models_dir, tmp_path, capsys):
     assert "not a readable model file" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_start_and_end_states_are_held_out(bandai_dataset_path):
     ds = load_dataset(bandai_dataset_path)
     for spec in (START, END):
         assert ds.split[ds.clip_index(spec.split(":")[0])] == "ref"
 
 
+@pytest.mark.slow
 def test_style_from_a_clip(bandai_dataset_path, models_dir, tmp_path):
     out = tmp_path / "s.npz"
     assert gen(bandai_dataset_path, models_dir, out, "--style-from", "dataset-2_walk_elderly_003") == 0
@@ -177,6 +184,7 @@ def test_style_from_a_clip(bandai_dataset_path, models_dir, tmp_path):
     np.testing.assert_allclose(coeffs, coeffs[:1].repeat(3, 0))
 
 
+@pytest.mark.slow
 def test_the_shipped_bank_generates_without_any_mocap(two_seeds, models_dir, tmp_path):
     """models/bank/bank.npz is the D_R of the Bandai build: no --data gives the very same motion."""
     out = tmp_path / "nomocap.npz"
@@ -189,6 +197,7 @@ def test_the_shipped_bank_generates_without_any_mocap(two_seeds, models_dir, tmp
     assert (models_dir / "bank" / "bank.npz").stat().st_size < 8e6
 
 
+@pytest.mark.slow
 def test_residual_style_transfer_keeps_the_recorded_motion(bandai_dataset_path, models_dir):
     """The improved variant re-styles a reference by the style's change alone: in its own style a
     reference comes out as recorded (as smooth as mocap), and in a bank style it jitters far less
@@ -246,6 +255,7 @@ def test_the_style_change_is_low_passed_not_dropped() -> None:
         ComposeConfig(style_change_sigma_frames=-1.0)
 
 
+@pytest.mark.slow
 def test_retrieval_by_heading_places_references_facing_along_the_path(bandai_dataset_path, models_dir):
     """--heading-tolerance-deg: every reference starts and ends facing within the tolerance of the
     (straight) path; by length alone some do not (the bank holds turns)."""
@@ -269,6 +279,7 @@ def test_retrieval_by_heading_places_references_facing_along_the_path(bandai_dat
     assert worst[None] > worst[20.0] + 10.0
 
 
+@pytest.mark.slow
 def test_the_improved_variant_retrieves_by_gait_phase_and_the_paper_variant_does_not(bandai_dataset_path, models_dir):
     """The default (improved) draws each reference among the 3 best phase matches to the recorded
     take before its gap: its first reference's phase is nearer that take's continuation than by
@@ -300,6 +311,7 @@ def test_the_improved_variant_retrieves_by_gait_phase_and_the_paper_variant_does
     assert ComposeConfig().phase_match is None  # the composition itself defaults to the paper's retrieval
 
 
+@pytest.mark.slow
 def test_foot_min_swing_reaches_the_clean_up_and_needs_the_improved_variant(bandai_dataset_path, models_dir):
     from cosmo.generate import GenerateConfig, cleanup_config, generate
 
@@ -311,6 +323,7 @@ def test_foot_min_swing_reaches_the_clean_up_and_needs_the_improved_variant(band
     assert clip.meta["cleanup"]["config"]["min_swing_s"] == 0.0
 
 
+@pytest.mark.slow
 def test_content_restricts_retrieval_and_names_a_bad_content(bandai_dataset_path, models_dir):
     from cosmo.data.errors import MotionDataError
     from cosmo.generate import GenerateConfig, generate
@@ -345,6 +358,7 @@ def sideways_speed_in_transitions(clip) -> float:
     return max(float(np.abs(side[a:b]).max()) for a, b in zip(seams[0::2], seams[1::2]))
 
 
+@pytest.mark.slow
 def test_a_bent_path_makes_the_transitions_sidestep_less(bandai_dataset_path, models_dir):
     """--jitter-path smooth bends the path through the references' sideways draws; shifting each
     reference by its own draw (the paper's 'offset', the default) leaves the transitions to sidestep
@@ -368,6 +382,7 @@ def test_a_bent_path_makes_the_transitions_sidestep_less(bandai_dataset_path, mo
     assert default.meta["config"]["jitter_path"] == "offset"  # the tracker fell no less on the bent path (jitter_path.md)
 
 
+@pytest.mark.slow
 def test_style_donors_of_the_same_content(bandai_dataset_path, models_dir):
     """--style-donors same-content: every reference takes its style from a window of its own content;
     the default draws from the whole bank (seed 0 gives a walk the style of raising both hands)."""

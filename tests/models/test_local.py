@@ -11,6 +11,7 @@ def net():
     return LocalComposer(LocalConfig())
 
 
+@pytest.mark.slow
 def test_shapes_and_style_simplex(net):
     x, aux = torch.randn(3, 63, 120), torch.randn(3, 8, 120)
     assert net(x, aux).shape == (3, 63, 120)
@@ -28,6 +29,7 @@ def test_style_sees_the_whole_window(net):
     assert torch.all(per_frame > 0), "every frame of the window must reach the style feature"
 
 
+@pytest.mark.slow
 def test_content_path_receptive_field_is_nine_frames(net):
     """With the style held fixed, output frame t depends on input frames t-4..t+4 only
     (content kernel 3 + three decoder kernels of 3)."""
@@ -41,6 +43,7 @@ def test_content_path_receptive_field_is_nine_frames(net):
     assert touched.min() == 56 and touched.max() == 64
 
 
+@pytest.mark.slow
 def test_transfer_takes_style_from_the_second_window(net):
     a, b = torch.randn(1, 63, 120), torch.randn(1, 63, 120)
     aux = torch.randn(1, 8, 120)

@@ -48,6 +48,7 @@ def window(meta: dict, k: int) -> tuple[str, int]:
     return meta["references"][k]["clip"], meta["references"][k]["start_frame"]
 
 
+@pytest.mark.slow
 def test_a_plain_draw_that_passes_is_kept_as_it_was(monkeypatch, config: GenerateConfig) -> None:
     plain = generate(config)
     judge = RuleJudge(4, lambda meta, until: until)
@@ -65,6 +66,7 @@ def test_a_plain_draw_that_passes_is_kept_as_it_was(monkeypatch, config: Generat
     assert [until for _, until in judge.calls] == [seams[2] - 1, seams[4] - 1, plain.n_frames - 1]
 
 
+@pytest.mark.slow
 def test_a_failing_reference_is_drawn_again_until_one_passes(monkeypatch, config: GenerateConfig) -> None:
     plain = generate(config)
     first = window(plain.meta, 0)
@@ -77,6 +79,7 @@ def test_a_failing_reference_is_drawn_again_until_one_passes(monkeypatch, config
     assert len(clip.positions) == plain.n_frames and clip.meta["physics_check"]["verdict"]["passed"]
 
 
+@pytest.mark.slow
 def test_when_no_draw_passes_the_furthest_is_kept_and_later_references_are_not_checked(monkeypatch, config: GenerateConfig) -> None:
     tracked = iter([25, 40, 31])
     judge = RuleJudge(3, lambda meta, until: next(tracked))
@@ -102,6 +105,7 @@ def test_bad_check_options_are_errors(config: GenerateConfig) -> None:
         CheckConfig(perturbed_rollouts=2, start_velocity_noise_radps=0.0)
 
 
+@pytest.mark.slow
 def test_drawing_a_later_reference_again_leaves_an_accepted_one_where_it_was(monkeypatch, config: GenerateConfig) -> None:
     """The layout shares the path's slack among all the gaps, so a new window for R_2 (another distance)
     would move R_1 and the transition before it; the check keeps what it accepted (Plan.kept)."""
@@ -121,6 +125,7 @@ def test_drawing_a_later_reference_again_leaves_an_accepted_one_where_it_was(mon
     assert clip.meta["references"][1]["arc_m"][0] >= clip.meta["references"][0]["arc_m"][1]  # R_2 laid out after R_1
 
 
+@pytest.mark.slow
 def test_every_judged_draw_of_a_later_reference_is_cleaned_up_and_labelled_as_the_accepted_frames_were(monkeypatch, config: GenerateConfig) -> None:
     """The foot lock, the contact labels and the retargeting read statistics over the whole clip; pinned
     at the first verdict (imitation.pinned), a new draw of R_2 leaves the frames of R_1 the check accepted as
@@ -142,6 +147,7 @@ def test_every_judged_draw_of_a_later_reference_is_cleaned_up_and_labelled_as_th
     assert clip.meta["physics_check"]["pinned_statistics"]["retarget"] == clip.meta[PINNED_KEY]
 
 
+@pytest.mark.slow
 def test_when_no_draw_of_the_next_reference_passes_the_accepted_one_is_drawn_again(monkeypatch, config: GenerateConfig) -> None:
     """R_2 passes only after R_1's second accepted draw: the first accepted R_1 is given up (a backtrack)."""
     r1_accepted = []

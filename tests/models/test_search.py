@@ -13,6 +13,7 @@ def bank(small_dataset_path):
     return ReferenceBank.build(load_dataset(small_dataset_path), "ref")
 
 
+@pytest.mark.slow
 def test_bank_windows_translations_and_range(bank):
     assert bank.local.shape[1:] == (120, 21, 3) and len(bank.index) == len(bank.translation)
     # each window starts at its own origin, facing +x

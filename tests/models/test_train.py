@@ -15,6 +15,7 @@ def run(network, data, out, *extra):
     return main([network, "--data", str(data), "--out", str(out), "--no-progress-bar", "--torch-threads", "1", *extra])
 
 
+@pytest.mark.slow
 def test_local_training_smoke_and_resume(small_dataset_path, tmp_path):
     out = tmp_path / "local"
     assert run("local", small_dataset_path, out, "--epochs", "2", "--max-steps", "6", "--stride", "30", "--lr", "1e-3") == 0
@@ -87,6 +88,7 @@ def test_a_few_steps_reduce_the_loss(small_dataset_path, tmp_path):
         assert task.loss(idx, rng).item() < 0.8 * first, task.kind
 
 
+@pytest.mark.slow
 def test_global_training_smoke(small_dataset_path, tmp_path):
     out = tmp_path / "global"
     assert run("global", small_dataset_path, out, "--epochs", "1", "--max-steps", "3", "--stride", "40") == 0
@@ -96,6 +98,7 @@ def test_global_training_smoke(small_dataset_path, tmp_path):
         LocalModel.load(out / "model.pt")
 
 
+@pytest.mark.slow
 def test_bad_training_inputs(tmp_path, capsys):
     assert run("local", tmp_path / "none.npz", tmp_path / "o") == 2
     assert "dataset file not found" in capsys.readouterr().err
@@ -122,6 +125,7 @@ def test_contact_consistency_term_penalises_planted_slide_only() -> None:
     assert moving.grad is not None and moving.grad.abs().sum() > 0
 
 
+@pytest.mark.slow
 def test_local_training_with_the_contact_term_reports_planted_slide(small_dataset_path, tmp_path):
     out = tmp_path / "local_contact"
     assert run("local", small_dataset_path, out, "--epochs", "1", "--max-steps", "4", "--stride", "30", "--contact-weight", "1.0") == 0
@@ -130,6 +134,7 @@ def test_local_training_with_the_contact_term_reports_planted_slide(small_datase
     assert "val_planted_slide_cm2" in header
 
 
+@pytest.mark.slow
 def test_training_is_a_function_over_a_typed_config(small_dataset_path, tmp_path):
     import dataclasses
 
@@ -154,6 +159,7 @@ def test_training_is_a_function_over_a_typed_config(small_dataset_path, tmp_path
     assert TrainRun("local", train, LocalTrainConfig()).arch.model.window == 120
 
 
+@pytest.mark.slow
 def test_the_same_run_twice_in_one_process_trains_the_same_weights(small_dataset_path, tmp_path):
     """The initial weights come from the run's seed, not from the process's torch state."""
     from cosmo.train import TrainRun, train_network
@@ -197,6 +203,7 @@ def test_goal_jitter_moves_the_goal_rigidly_and_leaves_the_past_alone(small_data
     np.testing.assert_allclose(pairwise(out[0]), pairwise(window), atol=1e-9)  # every frame rigid: bones kept
 
 
+@pytest.mark.slow
 def test_global_training_with_goal_jitter_smoke(small_dataset_path, tmp_path) -> None:
     out = tmp_path / "jitter"
     assert run("global", small_dataset_path, out, "--epochs", "1", "--max-steps", "3", "--stride", "40",

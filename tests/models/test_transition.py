@@ -4,6 +4,7 @@ import torch
 from cosmo.models.transition import TransitionConfig, TransitionModel
 
 
+@pytest.mark.slow
 def test_shapes_and_outputs():
     m = TransitionModel()
     out = m(torch.randn(2, 63, 5), torch.randn(2, 63, 5), 40)
@@ -11,6 +12,7 @@ def test_shapes_and_outputs():
     assert set(out) == {"states", "forward", "backward", "coefficients"}
 
 
+@pytest.mark.slow
 def test_p_hat_and_coefficient_formulas():
     m = TransitionModel(TransitionConfig(coefficient="convex"))
     p = m.p_hat(4)
@@ -28,6 +30,7 @@ def test_p_hat_and_coefficient_formulas():
         TransitionConfig(coefficient="cubic")
 
 
+@pytest.mark.slow
 def test_forward_prediction_is_causal_and_goal_switch_works():
     torch.manual_seed(0)
     before = torch.randn(1, 63, 5)
@@ -39,6 +42,7 @@ def test_forward_prediction_is_causal_and_goal_switch_works():
     assert not torch.allclose(g(before, torch.randn(1, 63, 5), 10)["states"], g(before, torch.randn(1, 63, 5), 10)["states"])
 
 
+@pytest.mark.slow
 def test_backward_rollout_runs_the_reverse_way():
     """The backward frame next to the after-context is one predictor step from the
     reversed after-context, with the reversed before-context as its goal."""

@@ -26,6 +26,7 @@ def _rot_x(deg: float) -> np.ndarray:
     return np.array([[1, 0, 0], [0, np.cos(a), -np.sin(a)], [0, np.sin(a), np.cos(a)]])
 
 
+@pytest.mark.slow
 def test_same_pose_scores_zero_whatever_the_size(rest) -> None:
     pose = np.repeat(rest[None], 3, axis=0)
     f = fidelity(pose, 1.3 * pose + [1.0, 2.0, 0.0])  # directions and bends ignore scale and place
@@ -118,6 +119,7 @@ def _bend_knee_backward(pos: np.ndarray, frames: slice, side: str = "l") -> np.n
     return out
 
 
+@pytest.mark.slow
 def test_a_real_walk_asks_nothing_beyond_range_a_backward_knee_does(walk, model) -> None:
     normal = limit_demand(walk.positions, walk.contacts, model)
     assert normal.fraction < 0.02 and normal.max_excess_deg < 5.0
@@ -139,12 +141,14 @@ def test_a_real_walk_asks_nothing_beyond_range_a_backward_knee_does(walk, model)
     [("bandai_namco_2", "dataset-2_walk_normal_001.bvh"), ("bandai_namco_2", "dataset-2_walk-turn-left_normal_001.bvh"),
      ("bandai_namco_2", "dataset-2_run_normal_001.bvh"), ("cmu", "12_01_walk.bvh"), ("cmu", "02_01.bvh")],
 )
+@pytest.mark.slow
 def test_real_mocap_skates_on_the_humanoid_no_more_than_on_its_joints(mocap: Path, model, folder, name) -> None:
     clip = _clip(mocap / folder / name)
     m = clip_metrics(retarget_clip(clip, model=model).clip, model=model)
     assert m["humanoid"]["skate_mm_per_frame"] <= 1.3 * m["joints"]["skate_mm_per_frame"]
 
 
+@pytest.mark.slow
 def test_humanoid_fidelity_of_a_real_walk_uses_the_source(walk, model) -> None:
     """The reported fidelity is the humanoid's body origins against the clip's own positions."""
     result = retarget_clip(walk, model=model)

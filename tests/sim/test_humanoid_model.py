@@ -114,6 +114,7 @@ def test_every_hinge_limited_with_one_matching_position_actuator(scene: mujoco.M
         ("l_ankle_y", "l_toe", 2, -1),  # plantarflexion: toes down
     ],
 )
+@pytest.mark.slow
 def test_flexion_sign_conventions(
     scene: mujoco.MjModel, joint: str, body: str, axis: int, sign: int
 ) -> None:
@@ -160,6 +161,7 @@ def test_feet_are_the_lowest_geoms_and_touch_the_ground(scene: mujoco.MjModel) -
     assert min(others) > lowest_foot + 0.05
 
 
+@pytest.mark.slow
 def test_exclusions_make_full_self_collision_contact_free_at_rest() -> None:
     spec = mujoco.MjSpec.from_file(str(h.SCENE_XML))
     for geom in spec.geoms:
@@ -176,6 +178,7 @@ def test_exclusions_make_full_self_collision_contact_free_at_rest() -> None:
     assert self_contacts == []
 
 
+@pytest.mark.slow
 def test_noisy_control_is_stable_and_warning_free(scene: mujoco.MjModel) -> None:
     rng = np.random.default_rng(1234)
     data = h.home_data(scene)

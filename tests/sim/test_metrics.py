@@ -81,6 +81,7 @@ def test_joint_metrics_use_the_lowest_foot_joint() -> None:
 
 
 # -- joint limits ----------------------------------------------------------------------------------
+@pytest.mark.slow
 def test_joint_beyond_its_range(model) -> None:
     qpos = np.repeat(humanoid.home_qpos(model)[None], 10, axis=0)
     knee = model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, "l_knee_y")]
@@ -106,6 +107,7 @@ def standing(model) -> np.ndarray:
     return np.repeat(humanoid.home_qpos(model)[None], 12, axis=0)
 
 
+@pytest.mark.slow
 def test_standing_still_is_plausible(model, standing) -> None:
     m = clip_metrics(_humanoid_clip(model, standing), model=model)["humanoid"]
     assert m["penetration_mm"] == pytest.approx(0.0, abs=1e-9) and m["float_mm"] == pytest.approx(0.0, abs=1e-9)
@@ -115,6 +117,7 @@ def test_standing_still_is_plausible(model, standing) -> None:
     assert m["ik_residual_mm"] is None  # not made by sim.retarget: no targets to compare with
 
 
+@pytest.mark.slow
 def test_mujoco_soft_contacts_as_is_carry_no_weight(model, standing) -> None:
     """Why the default contact model is not mj_inverse with MuJoCo's contacts at the pose as is."""
     clip = _humanoid_clip(model, standing)
@@ -130,6 +133,7 @@ def test_floating_10_cm_needs_the_whole_weight(model, standing) -> None:
     assert m["root_force_ratio"] == pytest.approx(1.0, abs=1e-6)
 
 
+@pytest.mark.slow
 def test_sinking_2_cm(model, standing) -> None:
     sunk = standing.copy()
     sunk[:, 2] -= 0.02
@@ -138,6 +142,7 @@ def test_sinking_2_cm(model, standing) -> None:
     assert m["root_force_ratio"] < 0.01  # the contacts still carry it
 
 
+@pytest.mark.slow
 def test_sliding_on_the_ground_at_0_75_m_s(model, standing) -> None:
     sliding = standing.copy()
     sliding[:, 0] += 0.75 * np.arange(len(sliding)) / FPS
@@ -149,6 +154,7 @@ def test_sliding_on_the_ground_at_0_75_m_s(model, standing) -> None:
     assert m["root_force_ratio"] == pytest.approx(1.0 / np.sqrt(2.0), abs=0.05)
 
 
+@pytest.mark.slow
 def test_feet_on_the_ground_faster_than_stance_read_as_swing_but_cost_root_force(model, standing) -> None:
     """The humanoid's skate counts stance (low and slower than 1 m/s): a foot brushing the ground
     at swing speed is not skate. A body gliding at 2 m/s on its feet shows in the joint-based
@@ -178,6 +184,7 @@ def _broken(model, clip: Clip, shift_w) -> Clip:
     return Clip(pos, clip.fps, clip.method, clip.meta, qpos=qpos, qvel=qvel_from_qpos(model, qpos, 1.0 / clip.fps))
 
 
+@pytest.mark.slow
 def test_real_walk_scores_better_than_lifted_or_dragged_copies(walk, model) -> None:
     n = walk.n_frames
     real = clip_metrics(walk, model=model)
@@ -196,12 +203,14 @@ def test_real_walk_scores_better_than_lifted_or_dragged_copies(walk, model) -> N
     assert dr["root_force_ratio"] > r["root_force_ratio"] + 0.3
 
 
+@pytest.mark.slow
 def test_ik_residual_from_meta_matches_the_retargeter(walk, model) -> None:
     m = clip_metrics(walk, model=model)["humanoid"]
     assert m["ik_residual_mm"] == pytest.approx(walk.meta["retarget"]["residual_mean_mm"], rel=1e-9)
 
 
 # -- command line ----------------------------------------------------------------------------------
+@pytest.mark.slow
 def test_cli_table_and_json(walk, model, tmp_path, capsys) -> None:
     a = save_clip(tmp_path / "walk_qpos.npz", walk)
     b = save_clip(tmp_path / "walk_positions.npz", Clip(walk.positions, walk.fps, walk.method, {}))

@@ -130,6 +130,7 @@ def test_cli_writes_a_video(clip_file, tmp_path, suffix) -> None:
     assert sorted(p.name for p in tmp_path.iterdir()) == [out.name]  # no temp file left
 
 
+@pytest.mark.slow
 def test_cli_refuses_a_bad_video_name(clip_file, tmp_path) -> None:
     out = tmp_path / "glide.avi"
     done = subprocess.run([sys.executable, "-m", "sim.play", str(clip_file), "--video", str(out)],

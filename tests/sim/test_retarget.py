@@ -77,6 +77,7 @@ def test_config_dict_round_trip_and_unknown_key() -> None:
 
 
 # -- targets ---------------------------------------------------------------------------------------
+@pytest.mark.slow
 def test_scale_origin_and_heading_on_a_scaled_rest_pose(rest) -> None:
     # The humanoid's own rest pose, 1.25x larger, turned to face +y, standing at (2, 3).
     yaw = np.pi / 2
@@ -112,6 +113,7 @@ def test_legless_clip_is_refused(rest) -> None:
 
 
 # -- IK --------------------------------------------------------------------------------------------
+@pytest.mark.slow
 def test_ik_recovers_a_known_humanoid_motion(model) -> None:
     """Body origins of a known humanoid trajectory, as a clip: the IK must put them back (< 1 mm)."""
     rng = np.random.default_rng(0)
@@ -133,6 +135,7 @@ def test_ik_recovers_a_known_humanoid_motion(model) -> None:
     np.testing.assert_allclose(result.body_pos_w, truth, atol=5e-3)
 
 
+@pytest.mark.slow
 def test_mink_backend_gives_the_same_qpos(walk, model) -> None:
     short = Clip(walk.positions[:20], walk.fps, walk.method, walk.meta, contacts=walk.contacts[:20])
     fast = retarget_clip(short, RetargetConfig(backend="fast"), model=model)
@@ -140,6 +143,7 @@ def test_mink_backend_gives_the_same_qpos(walk, model) -> None:
     np.testing.assert_allclose(fast.clip.qpos, slow.clip.qpos, atol=1e-6)
 
 
+@pytest.mark.slow
 def test_real_walk_retargets_into_the_clip_format(walk, walk_result, model, tmp_path) -> None:
     out = walk_result.clip
     assert out.qpos.shape == (walk.n_frames, model.nq) and out.qpos.dtype == np.float64
@@ -161,6 +165,7 @@ def test_real_walk_retargets_into_the_clip_format(walk, walk_result, model, tmp_
     np.testing.assert_allclose(make_targets(again.positions, rest_body_positions(model), frame), walk_result.targets_w, atol=1e-9)
 
 
+@pytest.mark.slow
 def test_rerunning_on_its_own_output_gives_the_same_qpos(walk_result, model) -> None:
     again = retarget_clip(walk_result.clip, RetargetConfig(), model=model)
     np.testing.assert_allclose(again.clip.qpos, walk_result.clip.qpos, atol=1e-9)
@@ -198,6 +203,7 @@ def test_ground_offset_grounds_contacts_and_keeps_flight() -> None:
     assert ground_offset(np.array([[-0.04, -0.05]]), np.array([[True, False]]), 0.08, 0.0)[0] == pytest.approx(0.05)
 
 
+@pytest.mark.slow
 def test_feet_on_the_ground_after_retargeting(walk_result, model) -> None:
     m = clip_metrics(walk_result.clip, model=model)["humanoid"]
     assert m["penetration_mm"] < 1.0 and m["float_mm"] < 5.0
@@ -234,6 +240,7 @@ def test_acceptance_subset(mocap: Path, model, folder: str, name: str, walking: 
     assert h["stance_slide_mm"] <= h["source_stance_slide_mm"] + 5.0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("folder", "name"), [("bandai_namco_2", "dataset-2_walk_normal_001.bvh"), ("cmu", "02_01.bvh")])
 def test_recipe_1_bent_the_knees(mocap: Path, model, folder: str, name: str) -> None:
     """The pelvis-and-ankles recipe (before issue 11) crouches Bandai legs and stretches CMU ones:
@@ -246,6 +253,7 @@ def test_recipe_1_bent_the_knees(mocap: Path, model, folder: str, name: str) -> 
     assert old["humanoid"]["fidelity"]["direction_deg"]["shank"] > 5.0
 
 
+@pytest.mark.slow
 def test_user_map_rig_keeps_its_pose(mocap: Path, model, tmp_path) -> None:
     """A rig no built-in map knows (a real take with every joint renamed, unit inferred)."""
     from benchmarks.lib.retarget_clips import renamed_rig
@@ -306,6 +314,7 @@ def walk_file(walk, tmp_path_factory) -> Path:
     return save_clip(tmp_path_factory.mktemp("clips") / "walk.npz", short)
 
 
+@pytest.mark.slow
 def test_cli_writes_the_retargeted_clip(walk_file, tmp_path, capsys) -> None:
     out = tmp_path / "walk_qpos.npz"
     assert retarget_main([str(walk_file), "--out", str(out), "--max-iters", "15", "--no-progress-bar"]) == 0
@@ -333,6 +342,7 @@ def _write_raw(path: Path, **changes) -> Path:
      ({"fps": None}, "missing key"),
      ({"meta": np.asarray("{not json")}, "meta")],
 )
+@pytest.mark.slow
 def test_cli_bad_input_is_a_clear_error_and_no_output(tmp_path, capsys, changes, needle) -> None:
     bad = _write_raw(tmp_path / "bad.npz", **changes)
     out = tmp_path / "out.npz"
@@ -364,6 +374,7 @@ def test_cli_options_reach_the_config() -> None:
     assert config_from_args(_parser().parse_args(["c.npz", "--out", "o.npz"])) == RetargetConfig()
 
 
+@pytest.mark.slow
 def test_cli_runs_as_a_module() -> None:
     done = subprocess.run([sys.executable, "-m", "sim.retarget", "--help"], capture_output=True, text=True, timeout=60)
     assert done.returncode == 0 and "--max-iters" in done.stdout and "--backend" in done.stdout

@@ -30,6 +30,7 @@ def walks(bandai_dir: Path) -> tuple[Clip, Clip]:
     return tuple(Clip(p.astype(np.float32), 30.0, "mocap", {}, contacts=contacts) for p in (pos, changed))
 
 
+@pytest.mark.slow
 def test_statistics_round_trip_and_a_clip_pinning_its_own_retargets_to_the_bit(walks, model, rest) -> None:
     walk, _ = walks
     stats = clip_statistics(walk.positions.astype(np.float64), rest, RetargetConfig())
@@ -41,6 +42,7 @@ def test_statistics_round_trip_and_a_clip_pinning_its_own_retargets_to_the_bit(w
     assert pinned.meta["retarget"]["statistics_source"] == f"clip meta[{PINNED_KEY!r}]"
 
 
+@pytest.mark.slow
 def test_a_change_late_in_a_clip_moves_its_first_frames_unless_the_statistics_are_pinned(walks, model, rest) -> None:
     walk, changed = walks
     own = [clip_statistics(c.positions.astype(np.float64), rest, RetargetConfig()) for c in walks]
@@ -79,6 +81,7 @@ def test_a_malformed_pin_is_an_error_that_names_it(walks, model, pinned, message
         retarget_clip(replace(walk, meta={PINNED_KEY: pinned}), model=model)
 
 
+@pytest.mark.slow
 def test_the_limit_demand_fit_uses_the_pinned_statistics_too(walks, model, rest) -> None:
     from sim.metrics.limits import unconstrained_fit
 

@@ -57,6 +57,7 @@ def _toe_bodies(model: mujoco.MjModel, qpos: np.ndarray) -> tuple[np.ndarray, np
     return pitch, height
 
 
+@pytest.mark.slow
 def test_a_real_walk_toes_ease_back_within_the_rate_and_lie_flat_on_the_ground(bandai_dir: Path, model) -> None:
     """On a real walk the default (unlimited) recipe snaps the toes back faster than any foot moves;
     a release rate eases them back at that rate, and a ball on the ground still has a flat toe."""
