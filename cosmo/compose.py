@@ -601,9 +601,15 @@ class Composer:
             frames.append(Frame2D(a, yaw))
         return spans, frames
 
-    def realize(self, plan: Plan) -> Composition:
+    def realize(self, plan: Plan, reached: dict[int, np.ndarray] | None = None) -> Composition:
         """Steps 2-3 for one plan: each reference placed on its span (with its jitter) and re-styled,
-        every gap filled, the whole concatenated."""
+        every gap filled, the whole concatenated.
+
+        reached: {k: (5, 21, 3) world frames}: gap k (1..N; gap 0 starts at s_0) filled from these
+        frames, the state a performer actually reached at the end of R_k, in place of R_k's own last
+        frames; the composition's frames stay the plan's (a closed loop, imitation.perform, splices
+        in what was performed). Plan the next piece from this state."""
+        reached = checked_contexts(reached, self.cfg.refs)
         cfg, bank, path, local = self.cfg, self.bank, self.path, self.local
         start, end, gaps, n = self.start, self.end, self.gaps, cfg.refs
         chosen = list(plan.chosen)
@@ -639,7 +645,7 @@ class Composer:
         pieces = [f.to_world(p) for f, p in zip(frames, restyled)]
 
         # Step 3: transitions between consecutive pieces
-        befores = [start.context_w] + [p[-CONTEXT:] for p in pieces]
+        befores = [start.context_w] + [reached.get(k, p[-CONTEXT:]) for k, p in enumerate(pieces, start=1)]
         afters = [p[:CONTEXT] for p in pieces] + [end.context_w]
         out = [start.state[None]]
         transitions = []
@@ -674,6 +680,20 @@ class Composer:
             "state_context_w": {"before_s0": np.round(start.context_w[:-1], 6).tolist(), "after_sL": np.round(end.context_w[1:], 6).tolist()},
         }
         return Composition(positions, meta)
+
+
+def checked_contexts(reached: dict[int, np.ndarray] | None, refs: int) -> dict[int, np.ndarray]:
+    """Composer.realize's `reached` as float64 arrays; a ConfigError names a gap out of 1..refs or a
+    context of the wrong shape or with NaN."""
+    out = {}
+    for k, ctx in ({} if reached is None else reached).items():
+        if not 1 <= k <= refs:
+            raise ConfigError(f"reached contexts are for gaps 1..{refs} (each after a reference), got gap {k}")
+        ctx = np.asarray(ctx, dtype=np.float64)
+        if ctx.shape != (CONTEXT, 21, 3) or not np.all(np.isfinite(ctx)):
+            raise ConfigError(f"the reached context of gap {k} must be ({CONTEXT}, 21, 3) finite positions, got shape {list(ctx.shape)}")
+        out[k] = ctx
+    return out
 
 
 def compose(

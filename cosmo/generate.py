@@ -30,7 +30,7 @@ from cosmo.cleanup import CleanupConfig, clean_up
 from cosmo.cleanup.foot_lock import FootLockStatistics
 from cosmo.cleanup.pipeline import state_context
 from cosmo.cli import cli_main
-from cosmo.compose import COPY_PASTE, ComposeConfig, Path2D, ReferenceCheck, State, compose, goal_reach, natural_distance, refs_for_length
+from cosmo.compose import COPY_PASTE, ComposeConfig, Composer, Path2D, ReferenceCheck, State, compose, goal_reach, natural_distance, refs_for_length
 from cosmo.data.clip import Clip, load_clip, save_clip
 from cosmo.data.contacts import foot_contacts
 from cosmo.data.dataset import MotionDataset, load_dataset
@@ -307,18 +307,59 @@ CheckFactory = Callable[["GenerateConfig", State], CompositionCheck]
 """Builds the check of one generation from its config and its parsed start state."""
 
 
-def generate(config: GenerateConfig, check_factory: CheckFactory | None = None) -> Clip:
-    """Compose one sequence (module docstring); the clip, with every setting in its meta. With
-    `check_factory`, each reference is drawn again until its check passes (Composer.checked)."""
-    t0 = time.perf_counter()
+@dataclass(frozen=True)
+class Setup:
+    """Everything a composition of one GenerateConfig is made from (`setup`): what `generate` composes
+    in one go, and what a closed loop (imitation.perform) composes piece by piece."""
+
+    args: GenerateConfig
+    """The config with --data resolved."""
+    ds: MotionDataset
+    bank: ReferenceBank
+    local: LocalModel | None
+    transition: TransitionNet | ClassicalFill | str
+    start: State
+    end: State
+    """s_L, placed where the path ends."""
+    path: Path2D
+    cfg: ComposeConfig
+    style_window: tuple[np.ndarray, np.ndarray] | None
+
+    def composer(self) -> Composer:
+        """The composer of this setup (cosmo.compose.Composer), seeded by --seed."""
+        return Composer(self.start, self.end, self.path, self.bank, self.local, self.transition, self.cfg, self.args.seed, self.style_window)
+
+    def meta(self, composition_meta: dict, t0: float) -> dict:
+        """A composition's meta with the request's settings and the models' hashes added."""
+        args, local, transition = self.args, self.local, self.transition
+        meta = {
+            **composition_meta,
+            "generator": args.method,
+            "start": args.start,
+            "end": args.end,
+            "route": args.route,
+            "style_from": args.style_from,
+            "dataset": str(args.data),
+            "content": args.content,
+            "models": {
+                "local": None if local is None else f"{local.path} sha256:{sha256(local.path)}",
+                "transition": transition if isinstance(transition, str) else getattr(transition, "path", transition.kind),
+            },
+            "seconds": time.perf_counter() - t0,
+        }
+        if isinstance(transition, TransitionNet):
+            meta["models"]["transition"] = f"{transition.path} sha256:{sha256(transition.path)}"
+        return meta
+
+
+def setup(config: GenerateConfig) -> Setup:
+    """Load the bank and models of a composition or raw-transition method and place s_0, s_L and the
+    path (module docstring); a ConfigError for a parametric method (it composes nothing)."""
     args = replace(config, data=config.data if config.data is not None else config.models / BANK_FILE)
-    ds = load_dataset(args.data)
     if method(args.method).kind == "parametric":
-        if args.content is not None:
-            raise ConfigError(f"--content chooses the references retrieved; the {args.method} retrieves none")
-        if check_factory is not None:
-            raise ConfigError(f"a physics check draws references again; the {args.method} retrieves none")
-        return run_parametric(args, ds, t0)
+        raise ConfigError(f"the {args.method} rolls forward from s_0 and composes no references; "
+                          f"composing methods: {[m for m in METHODS if method(m).kind != 'parametric']}")
+    ds = load_dataset(args.data)
     local, transition = load_method(args.models, args.method)
     bank = ReferenceBank.build(ds, "ref", window=120 if local is None else local.net.cfg.window)
     if args.content is not None:
@@ -346,27 +387,27 @@ def generate(config: GenerateConfig, check_factory: CheckFactory | None = None) 
                         jitter_path=args.jitter_path, style_donors=args.style_donors,
                         heading_tolerance_deg=args.heading_tolerance_deg, phase_match=resolve_phase_match(args.phase_match, improved))
     sw = style_window(ds, args.style_from, bank.window) if args.style_from and local is not None else None
+    return Setup(args, ds, bank, local, transition, start, end.placed(end_frame), path, cfg, sw)
+
+
+def generate(config: GenerateConfig, check_factory: CheckFactory | None = None) -> Clip:
+    """Compose one sequence (module docstring); the clip, with every setting in its meta. With
+    `check_factory`, each reference is drawn again until its check passes (Composer.checked)."""
+    t0 = time.perf_counter()
+    if method(config.method).kind == "parametric":
+        args = replace(config, data=config.data if config.data is not None else config.models / BANK_FILE)
+        if args.content is not None:
+            raise ConfigError(f"--content chooses the references retrieved; the {args.method} retrieves none")
+        if check_factory is not None:
+            raise ConfigError(f"a physics check draws references again; the {args.method} retrieves none")
+        return run_parametric(args, load_dataset(args.data), t0)
+    s = setup(config)
+    args, start = s.args, s.start
     check = None if check_factory is None else check_factory(args, start)
-    result = compose(start, end.placed(end_frame), path, bank, local, transition, cfg, args.seed, sw, check)
+    result = compose(start, s.end, s.path, s.bank, s.local, s.transition, s.cfg, args.seed, s.style_window, check)
     if check is not None:
         result.meta["physics_check"].update(check.record())
-    meta = {
-        **result.meta,
-        "generator": args.method,
-        "start": args.start,
-        "end": args.end,
-        "route": args.route,
-        "style_from": args.style_from,
-        "dataset": str(args.data),
-        "content": args.content,
-        "models": {
-            "local": None if local is None else f"{local.path} sha256:{sha256(local.path)}",
-            "transition": transition if isinstance(transition, str) else getattr(transition, "path", transition.kind),
-        },
-        "seconds": time.perf_counter() - t0,
-    }
-    if isinstance(transition, TransitionNet):
-        meta["models"]["transition"] = f"{transition.path} sha256:{sha256(transition.path)}"
+    meta = s.meta(result.meta, t0)
     if check is not None:
         clip = check.finished_clip(result.positions, meta)
         clip.meta["seconds"] = time.perf_counter() - t0

@@ -19,7 +19,9 @@ absolute mode: the action spans each actuator's ctrlrange linearly. Targets are 
 ctrlrange.
 
 Episode: reset at the reference qpos/qvel of a uniformly drawn frame (reference state
-initialisation; frame 0 when `random_start` is off or with ``options={"start_frame": i}``).
+initialisation; frame 0 when `random_start` is off or with ``options={"start_frame": i}``); with
+``options={"start_frame": i, "physics_state": s}`` it continues from a saved simulated state
+(TrackingEnv.physics_state) at reference frame i instead, as imitation.perform's closed loop does.
 Terminated early when a non-foot geom touches the floor (checked after every physics substep),
 when the mean body distance to the reference exceeds `termination_distance_m`, or when the physics
 goes unstable; truncated when the reference clip ends.
@@ -59,6 +61,8 @@ from sim import humanoid
 from sim.retarget import RetargetConfig
 
 FLOOR_GEOM = "floor"
+#: What TrackingEnv.physics_state saves and a reset with options["physics_state"] restores.
+PHYSICS_STATE = mujoco.mjtState.mjSTATE_INTEGRATION
 _INSTABILITY_WARNINGS = np.array(
     [int(w) for w in (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL)]
 )
@@ -218,6 +222,8 @@ class TrackingEnv(gym.Env):
         if self.config.start_velocity_noise_radps > 0:
             self.data.qvel[self.hinge_dofs] += self.np_random.normal(0.0, self.config.start_velocity_noise_radps, len(self.hinge_dofs))
         self.data.ctrl[:] = np.clip(self.reference_targets[self.clip_index][start], self.ctrl_low, self.ctrl_high)
+        if options is not None and "physics_state" in options:
+            self._set_physics_state(options["physics_state"])
         mujoco.mj_forward(self.model, self.data)
         self.frame = self.start_frame = start
         self._next_push_frame = self._draw_push_frame() if self.config.push_interval_s is not None else None
@@ -227,6 +233,26 @@ class TrackingEnv(gym.Env):
         self._episode["ref_pos_w"] = [self.reference.pos_w[start]]
         info = {"frame": start, "mean_body_distance_m": 0.0, "clip": self.clip_names[self.clip_index]}
         return self._observation(), info
+
+    def body_positions_w(self) -> np.ndarray:
+        """(21, 3) the canonical body origins of the current simulated state (world, m)."""
+        return self._sim_state.pos_w.copy()
+
+    def physics_state(self) -> np.ndarray:
+        """The full integration state (mj_getState, mjSTATE_INTEGRATION: time, qpos, qvel, actuator
+        activations, warm start, controls...) to continue this episode from with
+        ``reset(options={"start_frame": frame, "physics_state": state})``."""
+        state = np.empty(mujoco.mj_stateSize(self.model, PHYSICS_STATE))
+        mujoco.mj_getState(self.model, self.data, state, PHYSICS_STATE)
+        return state
+
+    def _set_physics_state(self, state: np.ndarray) -> None:
+        """Replace the reset's reference state by `state` (physics_state()'s form); an error names a wrong size."""
+        state = np.asarray(state, dtype=np.float64)
+        size = mujoco.mj_stateSize(self.model, PHYSICS_STATE)
+        if state.shape != (size,) or not np.all(np.isfinite(state)):
+            raise ImitationError(f"options['physics_state'] must be {size} finite numbers (TrackingEnv.physics_state()), got shape {list(state.shape)}")
+        mujoco.mj_setState(self.model, self.data, state, PHYSICS_STATE)
 
     def _choose_clip(self, options: dict | None) -> int:
         """The clip of the next episode: options["clip"] (index or name); else, with several

@@ -1,0 +1,50 @@
+"""PerformConfig: how imitation.perform's closed loop performs a composition (each field an option)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from imitation.errors import ImitationConfigError
+
+
+@dataclass(frozen=True)
+class PerformConfig:
+    """How the closed loop performs each piece and when it draws one again (`python -m imitation.perform` options)."""
+
+    tracker: Path = Path("models/tracker")
+    """The tracking policy's run folder that performs the motion (python -m imitation.train's, e.g. the shipped tracker)."""
+    candidates: int = 8
+    """The most draws of each piece (its reference's window, sideways jitter and style donor), each time it is drawn;
+    the first is the open-loop plan's own."""
+    backtracks: int = 3
+    """How many times in all an accepted piece may be given up, and the humanoid backed up to the simulated state it
+    started from, because no draw of the next piece is performed (the last piece, the transition into s_L, has no draw
+    of its own). 0: never."""
+    replan_every_frames: int = 5
+    """Within a transition, fill its remaining frames again from the state the humanoid reached every this many
+    frames (a receding horizon), so that a lag or a sway it cannot follow does not add up; 0: each transition is
+    filled once, from the state reached at the end of the piece before."""
+    blend_frames: int = 10
+    """A transition filled again leaves the state reached without a jump: the offset of its first frame is faded
+    out over this many frames (imitation.perform.skeleton.blended_fill)."""
+    max_deviation_m: float = 0.45
+    """A piece fails when the humanoid's mean body distance to the reference it follows exceeds this (m) on any frame
+    (the tracking env ends an episode at its termination distance, 0.5 m by default)."""
+    goal_root_m: float = 0.3
+    """The last piece fails when the performed last frame's pelvis ends farther than this from s_L's (m, ground plane)."""
+    goal_heading_deg: float = 15.0
+    """... or its heading more than this from s_L's (degrees)."""
+
+    def __post_init__(self) -> None:
+        if self.candidates < 1:
+            raise ImitationConfigError(f"--candidates must be >= 1, got {self.candidates}")
+        if self.backtracks < 0:
+            raise ImitationConfigError(f"--backtracks must be >= 0, got {self.backtracks}")
+        if self.blend_frames < 1:
+            raise ImitationConfigError(f"--blend-frames must be >= 1, got {self.blend_frames}")
+        if self.replan_every_frames < 0:
+            raise ImitationConfigError(f"--replan-every-frames must be >= 0 (0: never), got {self.replan_every_frames}")
+        for name in ("max_deviation_m", "goal_root_m", "goal_heading_deg"):
+            if not getattr(self, name) > 0:
+                raise ImitationConfigError(f"--{name.replace('_', '-')} must be > 0, got {getattr(self, name)}")
