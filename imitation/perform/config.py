@@ -28,6 +28,11 @@ class PerformConfig:
     blend_frames: int = 10
     """A transition filled again leaves the state reached without a jump: the offset of its first frame is faded
     out over this many frames (imitation.perform.skeleton.blended_fill)."""
+    cleanup_off: tuple[str, ...] = ("warp",)
+    """Clean-up parts (cosmo.generate's --no-cleanup names) the closed-loop reference goes without, with the
+    improved variant. 'warp' re-times each transition to meet its neighbours; in the loop a transition already
+    leaves the state reached, and warping it again moves the frames after the splice away from it
+    (docs/experiments/closed_loop.md)."""
     max_deviation_m: float = 0.45
     """A piece fails when the humanoid's mean body distance to the reference it follows exceeds this (m) on any frame
     (the tracking env ends an episode at its termination distance, 0.5 m by default)."""
@@ -41,6 +46,11 @@ class PerformConfig:
             raise ImitationConfigError(f"--candidates must be >= 1, got {self.candidates}")
         if self.backtracks < 0:
             raise ImitationConfigError(f"--backtracks must be >= 0, got {self.backtracks}")
+        from cosmo.generate import CLEANUP_PARTS
+
+        unknown = sorted(set(self.cleanup_off) - set(CLEANUP_PARTS))
+        if unknown:
+            raise ImitationConfigError(f"--cleanup-off: unknown clean-up part(s) {unknown}; valid: {list(CLEANUP_PARTS)}")
         if self.blend_frames < 1:
             raise ImitationConfigError(f"--blend-frames must be >= 1, got {self.blend_frames}")
         if self.replan_every_frames < 0:

@@ -30,7 +30,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from cosmo.compose import Composer, Plan
-from cosmo.generate import Setup, finish
+from cosmo.generate import Setup, finish, resolve_variant
 from cosmo.models.features import heading_angle, root_xy, wrap_angle
 from cosmo.models.transition import CONTEXT
 from imitation.clip_source import ensure_retargeted
@@ -111,6 +111,10 @@ class ClosedLoop:
     def __init__(self, setup: Setup, policy, config: PerformConfig, open_loop_w: np.ndarray, open_loop_meta: dict, seams: list[int]):
         self.setup, self.policy, self.config = setup, policy, config
         self.composer: Composer = setup.composer()
+        improved = resolve_variant(setup.args.method, setup.args.variant) == "improved"
+        off = tuple(sorted(set(setup.args.no_cleanup) | set(config.cleanup_off))) if improved else ()
+        self.args = replace(setup.args, no_cleanup=off)
+        """The request with the clean-up parts the closed-loop reference goes without (PerformConfig.cleanup_off)."""
         self.env_config = policy.train_config.env.for_evaluation()
         self.open_loop_w = open_loop_w
         self.pinned = PinnedStatistics.of(open_loop_w, open_loop_meta.get("cleanup"))
@@ -132,7 +136,7 @@ class ClosedLoop:
         c = reached.frame
         if reached.physics_state is not None:
             positions[: c + 1] = reached.on_skeleton_w
-        cleaned, meta = finish(positions, composition_meta, self.setup.args, self.setup.start, positions[-1], self.pinned.foot_lock)
+        cleaned, meta = finish(positions, composition_meta, self.args, self.setup.start, positions[-1], self.pinned.foot_lock)
         if reached.physics_state is not None:
             cleaned = np.concatenate([reached.reference_w, cleaned[c + 1 :]])
         return cleaned, meta
@@ -159,11 +163,12 @@ class ClosedLoop:
         raw[ahead, :, :2] += shift
         positions = None
         for a, b in zip([reached.frame, *points], [*points, end]):
-            if a != reached.frame:
-                lag = current.on_skeleton_w[a, 0, :2] - positions[a, 0, :2]
-                if k < self.n_refs:
-                    shift += lag
-                    raw[ahead, :, :2] += lag
+            if a != reached.frame or reached.physics_state is not None:
+                if a != reached.frame:
+                    lag = current.on_skeleton_w[a, 0, :2] - positions[a, 0, :2]
+                    if k < self.n_refs:
+                        shift += lag
+                        raw[ahead, :, :2] += lag
                 after = raw[gap_last + 1 : gap_last + 1 + CONTEXT] if k < self.n_refs else self.setup.end.context_w
                 context = current.on_skeleton_w[a - CONTEXT + 1 : a + 1]
                 fill = self.setup.transition.fill(context, after, gap_last - a)

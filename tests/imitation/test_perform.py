@@ -144,16 +144,27 @@ def performed(tmp_path_factory) -> list[Path]:
     for n in range(2):
         out = tmp_path_factory.mktemp(f"perform{n}") / "p.npz"
         args = ["--models", str(REPO / "models"), "--start", START, "--end", END, "--refs", "2", "--content", "walk",
-                "--jitter-m", "0", "--seed", "0", "--candidates", "3", "--backtracks", "0", "--out", str(out)]
-        code = main(args)
-        assert code in (0, 1)  # 1: written, not performed whole
-        outs.append(out)
+                "--jitter-m", "0", "--seed", "0", "--candidates", "4", "--backtracks", "1", "--out", str(out)]
+        outs.append((main(args), out))
     return outs
 
 
 @pytest.mark.slow
+def test_a_short_walking_request_is_performed_whole(performed) -> None:
+    code, out = performed[0]
+    record = load_clip(out).meta["performed"]
+    assert code == 0 and record["whole"], record["history"]
+    assert record["frames_performed"] == record["frames_requested"] == 330
+    goal = record["goal_error"]
+    assert goal["root_m"] <= 0.3 and goal["heading_deg"] <= 15.0  # the bounds the last piece was accepted within
+    # the record adds up: every redraw is an attempt, and each piece's deviation is measured
+    assert record["attempts"] >= 3 and record["redraws"] <= record["attempts"]
+    assert all(p["root_relative_mpjpe_mm"] > 0 for p in record["plan_deviation"]["pieces"])
+
+
+@pytest.mark.slow
 def test_the_same_seed_performs_the_same_motion(performed) -> None:
-    a, b = (load_clip(p) for p in performed)
+    a, b = (load_clip(p) for _, p in performed)
     np.testing.assert_array_equal(a.qpos, b.qpos)
     np.testing.assert_array_equal(a.positions, b.positions)
 
@@ -164,16 +175,17 @@ def test_the_output_is_the_humanoids_motion_with_its_plan_beside_it(performed, t
     from sim.export import main as export_main
     from sim.retarget.kinematics import body_positions
 
-    clip = load_clip(performed[0])
+    out = performed[0][1]
+    clip = load_clip(out)
     record = clip.meta["performed"]
     assert clip.method == "cosmo-performed"
     assert clip.n_frames == record["frames_performed"] and record["frames_requested"] == 330
     np.testing.assert_allclose(clip.positions, body_positions(humanoid.load_model(scene=True), clip.qpos), atol=1e-6)
-    plan = load_clip(plan_path(performed[0]))
+    plan = load_clip(plan_path(out))
     assert plan.n_frames == clip.n_frames and plan.qpos is not None
     # every accepted piece is on record with its deviation from the open-loop plan
     assert [p["piece"] for p in record["plan_deviation"]["pieces"]] == list(range(len(record["plan_deviation"]["pieces"])))
     assert record["tracker"]["sha256"] and json.dumps(record)
     bvh = tmp_path / "p.bvh"
-    assert export_main([str(performed[0]), "--out", str(bvh)]) == 0
+    assert export_main([str(out), "--out", str(bvh)]) == 0
     assert bvh.read_text().startswith("HIERARCHY")
