@@ -18,6 +18,7 @@ frame 0 (the independent tracker; issue 50 asks it to perform 90 % of them).
 from __future__ import annotations
 
 import argparse
+import time
 from pathlib import Path
 
 import numpy as np
@@ -44,10 +45,12 @@ VERSIONS = {
 def trial(request: dict, version: dict, seed: int, base: PerformConfig, judge: TrackerJudge) -> dict:
     args = GenerateConfig(start=START, end=END, seed=seed, models=Path("models"), **request)
     config = PerformConfig(**{**vars(base), **version})
+    t0 = time.perf_counter()
     try:
         performed = perform(args, config)
-    except PerformError as exc:
-        return {"seed": seed, "whole": False, "frames_performed": 0, "error": str(exc)}
+    except PerformError as exc:  # no draw of the first piece was performed
+        return {"seed": seed, "whole": False, "frames_performed": 0, "attempts": config.candidates, "seconds": time.perf_counter() - t0,
+                "error": str(exc)}
     r = performed.clip.meta["performed"]
     row = {"seed": seed, "whole": r["whole"], "frames_performed": r["frames_performed"], "frames_requested": r["frames_requested"],
            "attempts": r["attempts"], "backups": r["backups"], "seconds": r["seconds"], "goal_error": r["goal_error"],

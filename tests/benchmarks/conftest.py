@@ -15,3 +15,4 @@ def ref_walk(bandai_dataset_path: Path) -> Clip:
     """The first held-out (D_R) Bandai walk, retargeted by the default recipe."""
     (_, clip), = retarget_all(gather_clips([bandai_dataset_path], ClipFilter(content=("walk",), split="ref"))[:1])
     return clip
+

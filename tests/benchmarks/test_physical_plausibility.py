@@ -68,6 +68,27 @@ def finetune_run(bandai_dataset_path: Path, process_run, tmp_path_factory) -> tu
 
 
 @pytest.mark.slow
+def test_the_mocap_row_is_what_sim_metrics_and_the_judge_find_on_its_clip(process_run) -> None:
+    """The tests below compare the table with the benchmark's own first run; this one anchors it: the real
+    clip's row recomputed outside the benchmark (retargeted and measured in this process, tracked by
+    imitation.judge rather than the benchmark's evaluation)."""
+    from cosmo.data.clip import load_clip
+    from imitation.judge import TrackerJudge
+    from sim.metrics.report import clip_metrics
+    from sim.retarget.pipeline import retarget_clip
+
+    root, record = process_run
+    (clip_path,) = (root / "cache" / "clips").glob("mocap_*.npz")
+    retargeted = retarget_clip(load_clip(clip_path)).clip
+    humanoid = clip_metrics(retargeted)["humanoid"]
+    row = record["table"]["mocap"]
+    assert row["skate_mm_per_frame"][0] == pytest.approx(humanoid["skate_mm_per_frame"], rel=1e-3)
+    assert row["root_force_ratio"][0] == pytest.approx(humanoid["root_force_ratio"], rel=1e-3)
+    verdict = TrackerJudge(Path(record["settings"]["tracker"])).verdict(retargeted)
+    assert (row["normalized_length"][0] == 1.0) == verdict.passed
+
+
+@pytest.mark.slow
 def test_quick_run_measures_every_method_and_mocap(process_run) -> None:
     root, record = process_run
     assert list(record["table"]) == [*METHODS, "mocap"]
@@ -294,6 +315,8 @@ def test_killed_halfway_then_rerun_gives_the_same_table(process_run, bandai_data
     proc.wait()
     done = {p: p.stat().st_mtime_ns for stage in ("retarget", "policy", "eval") for p in (cache / stage).rglob("*.json")}
     assert done, "nothing had finished when the benchmark was killed"
+    stages = [p for stage in ("retarget", "policy", "eval") for p in (root / "cache" / stage).rglob("*.json")]
+    assert len(done) < len(stages), f"every stage ({len(stages)}) had finished before the kill: the rerun would resume nothing"
     again = quick(bandai_dataset_path, cache, tmp_path / "out")
     assert_same_table(again["table"], record["table"])
     assert all(p.stat().st_mtime_ns == t for p, t in done.items()), "a finished stage was computed again"

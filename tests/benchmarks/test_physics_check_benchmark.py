@@ -7,18 +7,24 @@ from pathlib import Path
 
 from benchmarks.physics_check import VARIANTS, main
 
-TRACKER = Path(__file__).resolve().parents[2] / "models" / "tracker"
+MODELS = Path(__file__).resolve().parents[2] / "models"
 
 
 def test_it_compares_checked_and_plain_clips_per_variant_and_judge(bandai_dataset_path: Path, models_dir: Path, tmp_path: Path) -> None:
-    assert main(["--data", str(bandai_dataset_path), "--models", str(models_dir), "--tracker", str(TRACKER), "--judge", str(TRACKER),
-                 "--pairs", "0", "--seeds", "1", "--candidates", "2", "--out", str(tmp_path)]) == 0
+    from cosmo.generate import GenerateConfig, generate
+    from imitation.judge import TrackerJudge
+
+    assert main(["--data", str(bandai_dataset_path), "--models", str(models_dir), "--tracker", str(MODELS / "tracker"),
+                 "--judge", str(MODELS / "judge"), "--pairs", "0", "--seeds", "1", "--candidates", "2", "--out", str(tmp_path)]) == 0
     record = json.loads((tmp_path / "physics_check.json").read_text())
     assert [c["variant"] for c in record["clips"]] == [label for label, _ in VARIANTS]
-    for c in record["clips"]:
-        assert c["plain"]["selecting"] == c["plain"]["independent"]  # the same policy judging twice agrees
+    judge = TrackerJudge(MODELS / "judge")
+    for c, (_, settings) in zip(record["clips"], VARIANTS):
         assert 0 < c["plain"]["selecting"] <= c["frames"] and len(c["draws"]) >= 1 and 1 <= c["draws"][0] <= 2
         # the check keeps the draw that got furthest, so the selecting tracker never does worse on it
         assert c["checked"]["selecting"] >= c["plain"]["selecting"]
+        # the independent figure is the judge's own verdict on the same clip, made again outside the benchmark
+        plain = generate(GenerateConfig(start=c["start"], end=c["end"], data=bandai_dataset_path, models=models_dir, seed=c["seed"], **settings))
+        assert c["plain"]["independent"] == judge.verdict(plain).frames_tracked
     page = (tmp_path / "physics_check.md").read_text()
-    assert "--physics-check, 2 draws" in page and record["commit"]
+    assert "independent judge" in page and "2 draws" in page and record["commit"]

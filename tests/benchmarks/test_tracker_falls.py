@@ -27,7 +27,10 @@ def test_the_committed_pages_falls_are_marked_beside_real_walking_speeds(bandai_
     record = json.loads((tmp_path / "tracker_falls.json").read_text())
     speeds = record["speeds_mps"]
     assert len(speeds) == 21 and all(0.4 < v < 2.5 for v in speeds.values())  # walking, in m/s
-    assert record["falls"]["tracker_recipe_selection_seed1"] == page_falls(RESULTS / "tracker_recipe_selection_seed1.json")
+    # the falls, read from the committed page's own per-clip results (success below 1 from frame 0)
+    page_record = json.loads((RESULTS / "tracker_recipe_selection_seed1.json").read_text())
+    expected = {label: sorted(n for n, c in row["per_clip"].items() if c["success_rate"] < 1) for label, row in page_record["trackers"].items()}
+    assert record["falls"]["tracker_recipe_selection_seed1"] == expected and any(expected.values())
     page = (tmp_path / "tracker_falls.md").read_text()
     fastest = max(speeds, key=speeds.get)
     assert page.index(f"| {fastest} |") < page.index(f"| {min(speeds, key=speeds.get)} |")  # fastest first

@@ -3,11 +3,24 @@
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import pytest
 
 from experiments.tracker_recipe import main, markdown
+
+
+def cells(page: str, first: str) -> list[str]:
+    """The cells of the page's table row whose first cell is `first` (one such row), stripped."""
+    rows = [[c.strip() for c in line.strip().strip("|").split("|")] for line in page.splitlines() if line.startswith("|")]
+    (row,) = [r for r in rows if r[0] == first]
+    return row
+
+
+def says(page: str, *tokens: str) -> bool:
+    """Whether the page has these tokens in this order (in one paragraph), whatever the words between them."""
+    return any(re.search(".*".join(re.escape(t) for t in tokens), para, re.S) for para in page.split("\n\n"))
 
 
 @pytest.mark.slow
@@ -60,9 +73,10 @@ def test_cap_bounds_the_recipe_by_the_budget_and_the_page_says_how_far_it_got(
                          "phases": {"base": {"samples": 2_250_000, "wall_s": 5000.0, "invocations": 1},
                                     "mirror": {"samples": 750_000, "wall_s": 2000.0, "invocations": 1}}}}
     page = markdown(record)
-    assert "given 6600 s of the budget (600 s kept for retargeting and set-up); they reached" in page  # no limits recorded: none claimed and "3,000,000 of the 6,000,000 planned samples (50%)" in page
-    assert "within the 2-h budget" in page
-    assert "| mirror | 750,000 | 2000 | 375 | 1 |\n| **total** | 3,000,000 |" in page  # the table stays whole, the line after it
+    assert says(page, "6600 s", "600 s kept") and "at most" not in page  # no limits recorded: none claimed
+    assert says(page, "3,000,000", "6,000,000", "50%") and "within the 2-h budget" in page
+    assert cells(page, "mirror") == ["mirror", "750,000", "2000", "375", "1"] and cells(page, "**total**")[:2] == ["**total**", "3,000,000"]
+    assert page.index("| mirror |") < page.index("| **total** |")  # the table stays whole
     assert "stopped them mid-schedule" in page  # a record from before the schedule was recorded: the sample schedule
     for phase in record["recipe"]["phases"].values():
         phase["learning_rate_schedule"] = "linear-wall"
@@ -82,10 +96,10 @@ def test_the_page_shows_the_selection_inside_the_budget_and_what_the_trainings_w
                                        "candidates": {"checkpoint_500000": candidate,
                                                       "final": {**candidate, "samples": 1_501_184, "summary": {**summary, "normalized_return": 0.65}}}}}}
     page = markdown(record)
-    assert ("the recipe was given 6650 s of the budget (550 s kept for retargeting and set-up; of it the trainings were given "
-            "at most 4088 s (base) and 1293 s (mirror), each phase what the budget left it)") in page
-    assert "| selection (2 candidates on 91 D_T clips) | | 500 | | |\n| **total** | 6,000,000 | 6000 |" in page
-    assert "| checkpoint_500000 | 500,000 | 90% | 0.600 | 120 | 250 |" in page and "| **final** (winner) | 1,501,184 | 90% | 0.650 |" in page
+    assert says(page, "6650 s", "550 s kept", "4088 s (base)", "1293 s (mirror)")
+    assert cells(page, "selection (2 candidates on 91 D_T clips)")[2] == "500" and cells(page, "**total**")[1:3] == ["6,000,000", "6000"]
+    assert cells(page, "checkpoint_500000") == ["checkpoint_500000", "500,000", "90%", "0.600", "120", "250"]
+    assert cells(page, "**final** (winner)")[1:4] == ["1,501,184", "90%", "0.650"]
     assert "only the winner (**final**) is scored held out" in page
 
 

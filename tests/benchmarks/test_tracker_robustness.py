@@ -11,6 +11,7 @@ import pytest
 
 from benchmarks.lib.common import REPO
 from experiments.tracker_robustness import at_least, main
+from tests.benchmarks.independent import judged
 
 
 def test_the_poisson_binomial_tail_matches_enumeration() -> None:
@@ -34,7 +35,11 @@ def test_the_shipped_tracker_on_perturbed_held_out_walks(bandai_dataset_path: Pa
     assert record["clips"] == 3 and len(row["per_clip"]) == 3 and row["perturbed"]["episodes"] == 6
     assert row["clips_always"] + row["clips_sometimes"] + row["clips_never"] == 3
     assert all(c["perturbed_episodes"] == 2 and 0 <= c["perturbed_successes"] <= 2 for c in row["per_clip"].values())
-    assert 0 <= row["p_exact_draw_meets_success"] <= 1 and row["success_target_clips"] == 3
+    # the exact draws are what imitation.judge finds on the same walks, and the chance is the tail of their rates
+    expected = judged(bandai_dataset_path, list(row["per_clip"]), REPO / "models" / "tracker")
+    assert {n: c["exact_success"] for n, c in row["per_clip"].items()} == expected
+    rates = [c["perturbed_successes"] / 2 for c in row["per_clip"].values()]
+    assert row["success_target_clips"] == 3 and row["p_exact_draw_meets_success"] == pytest.approx(at_least(rates, 3))
     assert "perturbed success" in (tmp_path / "tracker_robustness.md").read_text()
 
 

@@ -9,6 +9,7 @@ import pytest
 
 from benchmarks.lib.common import REPO
 from experiments.tracker_speed import main
+from tests.benchmarks.independent import judged
 
 
 def test_the_shipped_tracker_scores_real_walks_played_faster(bandai_dataset_path: Path, tmp_path: Path) -> None:
@@ -22,7 +23,9 @@ def test_the_shipped_tracker_scores_real_walks_played_faster(bandai_dataset_path
         assert frames["x1.3"][name] == int((n - 1) / 1.3) + 1
     rows = record["trackers"]["models/tracker"]
     assert {k: r["clips"] for k, r in rows.items()} == {"x1": 3, "x1.3": 3}
-    assert all(0 <= r["summary"]["normalized_return"] <= 1 for r in rows.values())
+    # at factor 1 the walks are the recorded ones: the success is what imitation.judge finds on them
+    expected = judged(bandai_dataset_path, list(frames["x1"]), REPO / "models" / "tracker")
+    assert rows["x1"]["summary"]["success_rate"] == pytest.approx(sum(expected.values()) / 3)
 
 
 @pytest.mark.parametrize(("extra", "needle"), [(["--speeds", "1,x"], "--speeds"), (["--speeds", "1,1"], "distinct"),

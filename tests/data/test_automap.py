@@ -3,6 +3,7 @@ skeleton the way other conventions do, are mapped from their names and topology.
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -153,7 +154,7 @@ def test_map_command_prints_and_writes_an_editable_map(walk: np.ndarray, tmp_pat
     path = write(tmp_path / "unreal.bvh", pos, names, parents)
     assert main(["map", str(path), "--out", str(tmp_path / "map.json")]) == 0
     text = capsys.readouterr().out
-    assert "l_knee       <- calf_l" in text and "inferred" in text
+    assert re.search(r"^\s*l_knee\s+<-\s+calf_l\b", text, re.M) and "inferred" in text
     edited = load_map(tmp_path / "map.json")
     assert edited.joints["l_toe"] == "ball_l" and edited.up == "y"
     np.testing.assert_allclose(load_motion(path, edited).positions, load_motion(path).positions)

@@ -16,7 +16,7 @@ from imitation import evaluate, train
 from imitation.callbacks import read_curve
 from imitation.config import EvalConfig, TrainConfig
 from imitation.errors import ImitationConfigError, RunFolderError
-from imitation.run_folder import RunFolder, read_run_config, trained_samples
+from imitation.run_folder import CONFIG_VERSION, RunFolder, read_run_config, trained_samples
 
 REPO = Path(__file__).resolve().parents[2]
 SMALL = ["--ppo.n-steps", "128", "--ppo.batch-size", "64", "--ppo.n-epochs", "2",
@@ -181,7 +181,7 @@ def test_an_old_run_config_reads_as_it_ran(run_dir: Path, tmp_path: Path) -> Non
     old = tmp_path / "old_run"
     shutil.copytree(run_dir, old)
     record = json.loads((old / "config.json").read_text())
-    assert record["version"] == 15 and record["train"]["max_wall_s"] is None
+    assert record["version"] == CONFIG_VERSION and record["train"]["max_wall_s"] is None
     # version 14 and older chose a collection path: those keys are dropped, the one path left runs
     record["train"].update(env_groups=2, batched_step=False, act_in_workers=False)
     record["version"] = 14

@@ -58,13 +58,16 @@ def test_parametric_rivals_train_on_real_windows(small_dataset_path, build):
             opt.step()
         assert task.loss(idx, rng).item() < first
     else:
-        before = task.validate()["val_mean_future_mm"]
+        # the generator's own objective has a supervised part, the bone-length loss: its updates must make
+        # the held-out rollouts' bones steadier (a step that does nothing, or the wrong way, fails)
+        before = task.validate()
         opt = torch.optim.Adam(task.parameters(), lr=1e-3, betas=(0.5, 0.9))
         for _ in range(6):
             task.step(idx, rng, opt)
         with torch.no_grad():
             after = task.validate()
-        assert np.isfinite(after["val_mean_future_mm"]) and after["val_mean_future_mm"] != before
+        assert np.isfinite(after["val_mean_future_mm"])
+        assert after["val_bone_std_mm"] < 0.8 * before["val_bone_std_mm"], (before, after)
 
 
 @pytest.mark.slow

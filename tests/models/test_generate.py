@@ -106,10 +106,17 @@ def test_the_improved_variant_keeps_bones_and_planted_feet(two_seeds, bandai_dat
     assert load_clip(tmp_path / "lin.npz").meta["variant"] == "paper"
 
 
-def test_transitions_meet_the_goal(two_seeds):
-    g = two_seeds[0].meta["goal_reach"]
-    # the last generated frame lands near s_L: within a few frames of typical motion
-    assert g["end"]["root_mm"] < 500 and g["end"]["heading_deg"] < 45
+def test_transitions_meet_the_goal(two_seeds, bandai_dataset_path):
+    ds = load_dataset(bandai_dataset_path)
+    name, frame = END.split(":")
+    recorded = ds.clip_positions(ds.clip_index(name))[int(frame)].astype(np.float64)
+    for clip in (two_seeds[0], two_seeds[2]):
+        p = clip.positions.astype(np.float64)
+        # the last frame is the recorded end state, moved rigidly (every joint as far from the pelvis as recorded)
+        np.testing.assert_allclose(np.linalg.norm(p[-1] - p[-1, 0], axis=-1), np.linalg.norm(recorded - recorded[0], axis=-1), atol=1e-5)
+        # and the generated motion walks into it: the step into s_L is no longer than two typical frame steps
+        step = np.linalg.norm(np.diff(p, axis=0), axis=-1).mean(axis=1)
+        assert step[-1] < 2.0 * np.median(step), (step[-1], np.median(step))
 
 
 @pytest.mark.slow
