@@ -71,6 +71,9 @@ def show_map(path: Path, out: Path | None) -> str:
     lines = [f"{path}: {len(source.joint_names)} joints; map {mapping.name!r}, up axis {mapping.up}, "
              f"unit {'inferred from the body height' if mapping.unit_m is None else f'{mapping.unit_m:g} m'}"]
     for c, v in record["joints"].items():
+        if isinstance(v, dict):  # a toe made from the foot (cosmo.data.toes)
+            foot = record["joints"][f"{c[0]}_ankle"]
+            v = f"{foot}'s End Site" if v["synthesized"] == "end_site" else f"estimated ahead of {foot} (no End Site)"
         lines.append(f"  {c:12s} <- {' + '.join(v) + ' (halfway)' if isinstance(v, list) else v}")
     if out is not None:
         with atomic_path(out) as tmp:

@@ -18,7 +18,9 @@ Names only find the ends of the chains, which every convention names alike: the 
     neck is NeckTwist01).
 
 A rig with fewer joints than the canonical skeleton (no clavicle, one spine joint, no neck) gets
-the missing joint as the midpoint of its neighbours (SkeletonMap.midpoints). The up axis is the
+the missing joint as the midpoint of its neighbours (SkeletonMap.midpoints); a foot with no joint
+below it (DAZ / Poser-style rigs) gets its toe from its End Site, or estimated from the shank
+(SkeletonMap.toes, cosmo.data.toes). The up axis is the
 one the head stands above the feet along in the first frame; the unit is left to the loader
 (inferred from the body height, recorded in the clip's conversion info).
 """
@@ -33,6 +35,7 @@ from cosmo.data.errors import SkeletonMappingError
 from cosmo.data.fk import forward_kinematics
 from cosmo.data.motion import SourceMotion
 from cosmo.data.skeletons import CANONICAL_JOINTS, SkeletonMap
+from cosmo.data.toes import end_site_is_toe
 
 #: Tokens of joints that only ride along a chain (twist and helper bones, IK targets, end markers).
 _RIDERS = {"twist", "roll", "helper", "share", "adjust", "corrective", "bend", "scale", "dummy", "nub", "end",
@@ -138,36 +141,55 @@ def infer_map(motion: SourceMotion, name: str | None = None) -> SkeletonMap:
 
     joints: dict[str, str] = {"pelvis": names[pelvis], "chest": names[chest], "head": names[head]}
     midpoints: dict[str, tuple[str, str]] = {}
-    spine = chain(chest, pelvis)
-    if spine:
-        joints["spine"] = names[spine[-1]]
-    else:
-        midpoints["spine"] = (names[pelvis], names[chest])
-    neck = chain(head, chest)
-    if neck:
-        joints["neck"] = names[neck[-1]]
-    else:
-        midpoints["neck"] = (names[chest], names[head])
-    for s in "lr":
-        arm = chain(hand[s], chest, need=2)
-        if len(arm) < 2:
-            raise SkeletonMappingError(f"the {'left' if s == 'l' else 'right'} arm {names[hand[s]]!r} has no elbow and shoulder joints above it")
-        joints[f"{s}_wrist"], joints[f"{s}_elbow"], joints[f"{s}_shoulder"] = names[hand[s]], names[arm[0]], names[arm[1]]
-        if len(arm) >= 3:
-            joints[f"{s}_clavicle"] = names[arm[-1]]
+    synthesized: dict[str, str] = {}
+    for part, low, high in (("spine", chest, pelvis), ("neck", head, chest)):
+        path = chain(low, high)
+        if path:
+            joints[part] = names[path[-1]]
         else:
-            midpoints[f"{s}_clavicle"] = (names[chest], names[arm[1]])
-        leg = chain(foot[s], pelvis, need=2)
-        if len(leg) < 2:
-            raise SkeletonMappingError(f"the {'left' if s == 'l' else 'right'} leg {names[foot[s]]!r} has no knee and hip joints above it")
-        joints[f"{s}_ankle"], joints[f"{s}_knee"], joints[f"{s}_hip"] = names[foot[s]], names[leg[0]], names[leg[1]]
-        below = [j for j in range(len(names)) if foot[s] in _ancestors(parents, j)[1:] and not ignorable[j] and not seated[j]]
-        toes = [j for j in below if _has(names[j], "toe", "toes", "ball", "toebase")] or below
-        if not toes:
-            raise SkeletonMappingError(f"the {'left' if s == 'l' else 'right'} foot {names[foot[s]]!r} has no toe joint below it")
-        joints[f"{s}_toe"] = names[min(toes, key=lambda j: depth[j])]
-    for c, (a, b) in midpoints.items():
+            midpoints[part] = (names[high], names[low])
+    skip = [ignorable[j] or seated[j] for j in range(len(names))]
+    for s in "lr":
+        _limbs(motion, rest, chain, skip, s, (hand[s], foot[s], chest, pelvis), (joints, midpoints, synthesized))
+    for c, (a, _b) in midpoints.items():
         joints[c] = a  # a placeholder: SkeletonMap.positions puts the joint between a and b
     up_vec = rest[head] - 0.5 * (rest[foot["l"]] + rest[foot["r"]])
     up = "y" if abs(up_vec[1]) >= abs(up_vec[2]) else "z"
-    return SkeletonMap(name or "inferred", {c: joints[c] for c in CANONICAL_JOINTS}, None, up, midpoints)
+    return SkeletonMap(name or "inferred", {c: joints[c] for c in CANONICAL_JOINTS}, None, up, midpoints, synthesized)
+
+
+def _limbs(motion: SourceMotion, rest: np.ndarray, chain, skip: list[bool], s: str, ends: tuple[int, int, int, int],
+           out: tuple[dict, dict, dict]) -> None:
+    """Side `s`'s arm and leg into `out` = (joints, midpoints, synthesized toes), from its ends
+    (hand, foot, chest, pelvis); `chain(low, high, need)` gives the joints between two."""
+    names = motion.joint_names
+    hand, foot, chest, pelvis = ends
+    joints, midpoints, synthesized = out
+    arm = chain(hand, chest, need=2)
+    if len(arm) < 2:
+        raise SkeletonMappingError(f"the {'left' if s == 'l' else 'right'} arm {names[hand]!r} has no elbow and shoulder joints above it")
+    joints[f"{s}_wrist"], joints[f"{s}_elbow"], joints[f"{s}_shoulder"] = names[hand], names[arm[0]], names[arm[1]]
+    if len(arm) >= 3:
+        joints[f"{s}_clavicle"] = names[arm[-1]]
+    else:
+        midpoints[f"{s}_clavicle"] = (names[chest], names[arm[1]])
+    leg = chain(foot, pelvis, need=2)
+    if len(leg) < 2:
+        raise SkeletonMappingError(f"the {'left' if s == 'l' else 'right'} leg {names[foot]!r} has no knee and hip joints above it")
+    joints[f"{s}_ankle"], joints[f"{s}_knee"], joints[f"{s}_hip"] = names[foot], names[leg[0]], names[leg[1]]
+    joints[f"{s}_toe"], way = _toe(motion, rest, skip, foot, leg[0])
+    if way is not None:
+        synthesized[f"{s}_toe"] = way
+
+
+def _toe(motion: SourceMotion, rest: np.ndarray, skip: list[bool], foot: int, knee: int) -> tuple[str, str | None]:
+    """The toe joint below `foot` (the shallowest one named toe or ball, else the shallowest joint
+    below it) and None; for a foot with no joint below it, the foot and the way its toe is made
+    (cosmo.data.toes: from its End Site when that is long enough to be a toe, else estimated)."""
+    names, parents = motion.joint_names, np.asarray(motion.parents)
+    below = [j for j in range(len(names)) if foot in _ancestors(parents, j)[1:] and not skip[j]]
+    toes = [j for j in below if _has(names[j], "toe", "toes", "ball", "toebase")] or below
+    if toes:
+        return names[min(toes, key=lambda j: len(_ancestors(parents, j)))], None
+    shank = float(np.linalg.norm(rest[knee] - rest[foot]))
+    return names[foot], ("end_site" if end_site_is_toe(motion.end_sites.get(foot), shank) else "estimated")

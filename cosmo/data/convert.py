@@ -8,7 +8,9 @@ the ground plane z = 0.
 Ground: the ground height is the 5th percentile over frames of the lowest
 canonical foot joint (ankles, toes). A percentile, not the minimum, so that a
 single glitch frame does not lift the whole clip, and not a per-frame shift,
-so that jumps and flight phases stay in the air.
+so that jumps and flight phases stay in the air. A toe the map estimates (a
+foot without a toe joint or End Site, cosmo.data.toes) stays out of it: that
+foot counts as its ankle lowered by a proportion of the shank.
 """
 
 from __future__ import annotations
@@ -21,15 +23,13 @@ from cosmo.data.errors import MotionDataError
 from cosmo.data.fk import forward_kinematics
 from cosmo.data.motion import SourceMotion
 from cosmo.data.rotations import angle_between, quat_normalize, quat_slerp
-from cosmo.data.skeletons import FOOT_JOINTS, JOINT_INDEX, UNITS, SkeletonMap
+from cosmo.data.skeletons import JOINT_INDEX, UNITS, SkeletonMap
+from cosmo.data.toes import foot_heights, place_toes
 
 TARGET_FPS = 30.0
 GROUND_PERCENTILE = 5.0
 #: Adult standing height used only to infer an unknown length unit.
 REFERENCE_HEIGHT_M = 1.7
-
-_FOOT = np.array([i for pair in FOOT_JOINTS.values() for i in pair])
-
 
 @dataclass(frozen=True)
 class CanonicalMotion:
@@ -89,10 +89,11 @@ def y_up_to_z_up(p: np.ndarray) -> np.ndarray:
     return np.stack([p[..., 0], -p[..., 2], p[..., 1]], axis=-1)
 
 
-def infer_unit(positions_src_z_up: np.ndarray) -> float:
-    """Metres per unit, chosen among UNITS so that the body height is closest to 1.7 m (log scale)."""
+def infer_unit(positions_src_z_up: np.ndarray, toes: dict[str, str] | None = None) -> float:
+    """Metres per unit, chosen among UNITS so that the body height is closest to 1.7 m (log scale);
+    `toes`: the map's synthesized toes (SkeletonMap.toes)."""
     head = positions_src_z_up[:, JOINT_INDEX["head"], 2]
-    feet = positions_src_z_up[:, _FOOT, 2].min(axis=1)
+    feet = foot_heights(positions_src_z_up, toes or {}).min(axis=1)
     height = float(np.median(head - feet))
     if not np.isfinite(height) or height <= 0:
         raise MotionDataError("cannot infer the length unit: the head is not above the feet; pass --unit")
@@ -118,8 +119,9 @@ def canonicalize(
     if motion.n_frames < 2:
         raise MotionDataError(f"{motion.source_path}: needs at least 2 frames, has {motion.n_frames}")
     quat, pos = resample(motion, target_fps)
-    world, _ = forward_kinematics(motion.parents, quat, pos)
+    world, world_quat = forward_kinematics(motion.parents, quat, pos)
     p = skeleton_map.canonical_positions(world, motion.joint_names, motion.source_path)
+    toes = place_toes(p, world_quat, motion, skeleton_map)
     if skeleton_map.up == "y":
         p = y_up_to_z_up(p)
     unit_source = "override"
@@ -128,9 +130,9 @@ def canonicalize(
     if unit_m is None:
         unit_m, unit_source = motion.unit_m, "file"
     if unit_m is None:
-        unit_m, unit_source = infer_unit(p), "inferred from body height"
+        unit_m, unit_source = infer_unit(p, skeleton_map.toes), "inferred from body height"
     p = p * unit_m
-    ground = float(np.percentile(p[:, _FOOT, 2].min(axis=1), GROUND_PERCENTILE))
+    ground = float(np.percentile(foot_heights(p, skeleton_map.toes).min(axis=1), GROUND_PERCENTILE))
     p[..., 2] -= ground
     info = {
         "source": motion.source_path,
@@ -143,4 +145,7 @@ def canonicalize(
         "dropped_rest_frames": dropped,
         "ground_shift_m": -ground,
     }
+    if toes:  # which toes were made from the foot, and how (cosmo.data.toes)
+        info["synthesized_toes"] = {c: {k: v for k, v in t.items() if k != "length"} | {"length_m": round(t["length"] * unit_m, 4)}
+                                    for c, t in toes.items()}
     return CanonicalMotion(positions=p, fps=float(target_fps), info=info)

@@ -7,12 +7,11 @@ from pathlib import Path
 import numpy as np
 
 from cosmo.data.asf_amc import read_asf_amc
+from cosmo.data.automap import infer_map
 from cosmo.data.bvh import read_bvh
 from cosmo.data.convert import TARGET_FPS, CanonicalMotion, canonicalize
-from cosmo.data.errors import MotionDataError
+from cosmo.data.errors import MotionDataError, SkeletonMappingError
 from cosmo.data.motion import SourceMotion
-from cosmo.data.automap import infer_map
-from cosmo.data.errors import SkeletonMappingError
 from cosmo.data.skeletons import CANONICAL_JOINTS, SkeletonMap, detect_map
 
 SUFFIXES = (".bvh", ".amc")
@@ -81,8 +80,10 @@ def find_map(source: SourceMotion) -> SkeletonMap:
 
 
 def map_record(mapping: SkeletonMap) -> dict:
-    """A map as the user-map file format (load_map reads it back): midpoints as [a, b] pairs."""
-    joints = {c: list(mapping.midpoints[c]) if c in mapping.midpoints else mapping.joints[c] for c in mapping.joints}
+    """A map as the user-map file format (load_map reads it back): midpoints as [a, b] pairs, toes
+    made from the foot as {"synthesized": way}."""
+    joints = {c: list(mapping.midpoints[c]) if c in mapping.midpoints else {"synthesized": mapping.toes[c]} if c in mapping.toes
+              else mapping.joints[c] for c in mapping.joints}
     record: dict = {"name": mapping.name, "up": mapping.up, "joints": joints}
     if mapping.unit_m is not None:
         record["unit"] = mapping.unit_m

@@ -10,7 +10,10 @@ user map file (JSON or TOML):
      "joints": {"pelvis": "Hips", "spine": "Spine", ... all 21 ...}}
 
 `unit` is a name from `UNITS` or metres per unit as a number; omit it to have
-the loader infer it from the body height (reported in the clip's meta).
+the loader infer it from the body height (reported in the clip's meta). A joint
+the rig lacks may be a pair ["a", "b"] (halfway between), and a toe the rig
+lacks {"synthesized": "end_site"} or {"synthesized": "estimated"}: made from
+the ankle's joint (cosmo.data.toes).
 """
 
 from __future__ import annotations
@@ -49,6 +52,8 @@ UNITS: dict[str, float] = {
     "cmu": 0.0254 / 0.45,  # CMU's ASF length unit (0.45 inch^-1): 0.056444 m
 }
 UP_AXES = ("y", "z")
+#: How a toe the source lacks is made (cosmo.data.toes): from the foot's End Site, or estimated.
+TOE_WAYS = ("end_site", "estimated")
 
 
 @dataclass(frozen=True)
@@ -66,6 +71,9 @@ class SkeletonMap:
     midpoints: dict[str, tuple[str, str]] = field(default_factory=dict)
     """Canonical joints the source lacks (a rig without clavicles, with one spine joint, without
     a neck), placed halfway between two source joints; their `joints` entry is then ignored."""
+    toes: dict[str, str] = field(default_factory=dict)
+    """Toes the source lacks (feet without a toe joint): canonical toe -> one of TOE_WAYS
+    (cosmo.data.toes); their `joints` entry names the foot, and the toe is made from it."""
 
     def source_indices(self, source_joints: tuple[str, ...], path: str = "") -> np.ndarray:
         """Indices of the source joints in canonical order; error names any unmatched joint."""
@@ -222,14 +230,29 @@ def load_map(path: str | Path) -> SkeletonMap:
         raise SkeletonMappingError(f"{path}: 'up' must be one of {list(UP_AXES)}, got {up!r}")
     unit = parse_unit(raw["unit"] if "unit" in raw else None, str(path))
     name = raw["name"] if "name" in raw else path.stem
-    midpoints = {}
+    names, midpoints, toes = _map_joints(joints, str(path))
+    return SkeletonMap(str(name), names, unit, up, midpoints, toes)
+
+
+def _map_joints(joints: dict, path: str) -> tuple[dict[str, str], dict[str, tuple[str, str]], dict[str, str]]:
+    """A user map's `joints` table: a source joint name, a pair [a, b] (halfway between), or for a
+    toe {"synthesized": way} (made from the foot, cosmo.data.toes) per canonical joint."""
+    midpoints, toes = {}, {}
     for c in CANONICAL_JOINTS:
         value = joints[c]
         if isinstance(value, list):
             if len(value) != 2 or not all(isinstance(v, str) for v in value):
                 raise SkeletonMappingError(f"{path}: joint {c!r} must be a source joint name or a pair [a, b] (halfway between), got {value!r}")
             midpoints[c] = (value[0], value[1])
+        elif isinstance(value, dict) and c in ("l_toe", "r_toe"):
+            if set(value) != {"synthesized"} or value["synthesized"] not in TOE_WAYS:
+                raise SkeletonMappingError(f"{path}: joint {c!r} as a table must be {{\"synthesized\": way}} with way one of "
+                                           f"{list(TOE_WAYS)}, got {value!r}")
+            toes[c] = str(value["synthesized"])
         elif not isinstance(value, str):
             raise SkeletonMappingError(f"{path}: joint {c!r} must be a source joint name or a pair [a, b], got {value!r}")
-    names = {c: (joints[c][0] if c in midpoints else str(joints[c])) for c in CANONICAL_JOINTS}
-    return SkeletonMap(str(name), names, unit, up, midpoints)
+    for c in toes:
+        if not isinstance(joints[f"{c[0]}_ankle"], str):
+            raise SkeletonMappingError(f"{path}: joint {c!r} is made from the foot, so '{c[0]}_ankle' must name a source joint")
+    names = {c: (joints[c][0] if c in midpoints else joints[f"{c[0]}_ankle"] if c in toes else str(joints[c])) for c in CANONICAL_JOINTS}
+    return names, midpoints, toes
