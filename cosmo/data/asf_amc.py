@@ -96,7 +96,20 @@ def parse_asf(text: str, path: str = "<string>") -> AsfSkeleton:
     for need in ("units", "root", "bonedata", "hierarchy"):
         if need not in sec:
             raise AsfAmcParseError(f"{path}: ASF lacks the :{need} section")
-    units = dict(line.split(None, 1) for line in sec["units"] if len(line.split()) >= 2)
+    unit_m, degrees = _units(sec["units"], path)
+    root_order, root_axis, root_orient = _root(sec["root"], path)
+    bones = _bonedata(sec["bonedata"], path)
+    children = _hierarchy(sec["hierarchy"], bones, path)
+    skel = AsfSkeleton(bones, children, root_order, root_axis, root_orient, unit_m, degrees, path)
+    if len(skel.order()) != len(bones):
+        orphan = sorted(set(bones) - set(skel.order()))
+        raise AsfAmcParseError(f"{path}: bones not reachable from root in :hierarchy: {orphan}")
+    return skel
+
+
+def _units(lines: list[str], path: str) -> tuple[float, bool]:
+    """Metres per length unit and whether angles are degrees, from :units."""
+    units = dict(line.split(None, 1) for line in lines if len(line.split()) >= 2)
     if "length" not in units:
         raise AsfAmcParseError(f"{path}: :units has no 'length' entry")
     length = float(_floats([units["length"]], ":units length", path)[0])
@@ -105,18 +118,24 @@ def parse_asf(text: str, path: str = "<string>") -> AsfSkeleton:
     angle = units.get("angle", "deg").strip().lower()  # ASF default is degrees
     if angle not in ("deg", "rad"):
         raise AsfAmcParseError(f"{path}: :units angle must be 'deg' or 'rad', got {angle!r}")
+    return 0.0254 / length, angle == "deg"
 
-    root = {line.split()[0].lower(): line.split()[1:] for line in sec["root"]}
+
+def _root(lines: list[str], path: str) -> tuple[tuple[str, ...], str, np.ndarray]:
+    """The root's dof order, axis order and orientation, from :root."""
+    root = {line.split()[0].lower(): line.split()[1:] for line in lines}
     root_order = tuple(t.lower() for t in root.get("order", ["TX", "TY", "TZ", "RX", "RY", "RZ"]))
     bad = [d for d in root_order if d not in _ALL_DOFS]
     if bad:
         raise AsfAmcParseError(f"{path}: :root order has unknown dof(s) {bad}; valid: {list(_ALL_DOFS)}")
-    root_axis = root.get("axis", ["XYZ"])[0].upper()
-    root_orient = _floats(root.get("orientation", ["0", "0", "0"]), ":root orientation", path)
+    return root_order, root.get("axis", ["XYZ"])[0].upper(), _floats(root.get("orientation", ["0", "0", "0"]), ":root orientation", path)
 
+
+def _bonedata(lines: list[str], path: str) -> dict[str, _Bone]:
+    """The bones of :bonedata (and the root), each from its begin ... end block."""
     bones: dict[str, _Bone] = {"root": _Bone("root")}
     current: _Bone | None = None
-    for line in sec["bonedata"]:
+    for line in lines:
         tok = line.split()
         key = tok[0].lower()
         if key == "begin":
@@ -128,40 +147,45 @@ def parse_asf(text: str, path: str = "<string>") -> AsfSkeleton:
             current = None
         elif current is None:
             raise AsfAmcParseError(f"{path}: {line!r} outside a begin/end bone block")
-        elif key == "name":
-            current.name = tok[1]
-        elif key == "direction":
-            current.direction = _floats(tok[1:4], f"direction of {current.name}", path)
-        elif key == "length":
-            current.length = float(_floats(tok[1:2], f"length of {current.name}", path)[0])
-        elif key == "axis":
-            current.axis = _floats(tok[1:4], f"axis of {current.name}", path)
-            current.axis_order = tok[4].upper() if len(tok) > 4 else "XYZ"
-        elif key == "dof":
-            dofs = tuple(t.lower() for t in tok[1:])
-            bad = [d for d in dofs if d not in _ROT_DOFS]
-            if bad:
-                raise AsfAmcParseError(
-                    f"{path}: bone {current.name!r} has unsupported dof(s) {bad}; supported: {list(_ROT_DOFS)}"
-                )
-            current.dofs = dofs
+        else:
+            _bone_line(current, key, tok, path)
     if current is not None:
         raise AsfAmcParseError(f"{path}: :bonedata ends inside a bone block")
+    return bones
 
+
+def _bone_line(bone: _Bone, key: str, tok: list[str], path: str) -> None:
+    if key == "name":
+        bone.name = tok[1]
+    elif key == "direction":
+        bone.direction = _floats(tok[1:4], f"direction of {bone.name}", path)
+    elif key == "length":
+        bone.length = float(_floats(tok[1:2], f"length of {bone.name}", path)[0])
+    elif key == "axis":
+        bone.axis = _floats(tok[1:4], f"axis of {bone.name}", path)
+        bone.axis_order = tok[4].upper() if len(tok) > 4 else "XYZ"
+    elif key == "dof":
+        dofs = tuple(t.lower() for t in tok[1:])
+        bad = [d for d in dofs if d not in _ROT_DOFS]
+        if bad:
+            raise AsfAmcParseError(f"{path}: bone {bone.name!r} has unsupported dof(s) {bad}; supported: {list(_ROT_DOFS)}")
+        bone.dofs = dofs
+
+
+def _hierarchy(lines: list[str], bones: dict[str, _Bone], path: str) -> dict[str, list[str]]:
+    """Children per bone, from :hierarchy, which must open with `begin` and close with `end` (a
+    file cut inside it would otherwise read as a smaller skeleton)."""
+    keys = [line.split()[0].lower() for line in lines]
+    if keys[:1] != ["begin"] or keys[-1:] != ["end"] or keys.count("begin") != 1 or keys.count("end") != 1:
+        raise AsfAmcParseError(f"{path}: :hierarchy must be one 'begin' ... 'end' block (is the file cut?)")
     children: dict[str, list[str]] = {}
-    for line in sec["hierarchy"]:
+    for line in lines[1:-1]:
         tok = line.split()
-        if tok[0].lower() in ("begin", "end"):
-            continue
         for name in tok:
             if name not in bones:
                 raise AsfAmcParseError(f"{path}: :hierarchy names unknown bone {name!r}; bones: {list(bones)}")
         children.setdefault(tok[0], []).extend(tok[1:])
-    skel = AsfSkeleton(bones, children, root_order, root_axis, root_orient, 0.0254 / length, angle == "deg", path)
-    if len(skel.order()) != len(bones):
-        orphan = sorted(set(bones) - set(skel.order()))
-        raise AsfAmcParseError(f"{path}: bones not reachable from root in :hierarchy: {orphan}")
-    return skel
+    return children
 
 
 def parse_amc(text: str, skel: AsfSkeleton, path: str = "<string>") -> dict[str, np.ndarray]:

@@ -1,4 +1,3 @@
-import dataclasses
 
 import numpy as np
 import pytest
@@ -99,6 +98,7 @@ def test_bad_amc(amc, match):
         (lambda s: s.replace("angle deg", "angle grad"), "'deg' or 'rad'"),
         (lambda s: s.replace("dof rx", "dof rx l"), "unsupported dof"),
         (lambda s: s.replace("upper lower\n", "upper knee\n"), "unknown bone 'knee'"),
+        (lambda s: s[: s.rindex("  end")], r"bad.asf: :hierarchy must be one 'begin' ... 'end' block \(is the file cut\?\)"),
     ],
 )
 def test_bad_asf(edit, match):
