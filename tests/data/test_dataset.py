@@ -1,6 +1,5 @@
 """The dataset built from every real file in ../shared/mocap."""
 
-import json
 
 import numpy as np
 import pytest

@@ -2,7 +2,7 @@ import json
 
 import pytest
 
-from cosmo.data.bvh import parse_bvh, read_bvh
+from cosmo.data.bvh import read_bvh
 from cosmo.data.errors import SkeletonMappingError
 from cosmo.data.loader import load_motion
 from cosmo.data.skeletons import BUILTIN_MAPS, CANONICAL_JOINTS, UNITS, detect_map, load_map, parse_unit
@@ -45,7 +45,7 @@ def user_map(tmp_path, joints, fmt="json", **extra):
         f.write_text(json.dumps(body))
     else:
         f = tmp_path / "map.toml"
-        lines = [f'name = "star"'] + [f"{k} = {json.dumps(v)}" for k, v in extra.items()] + ["[joints]"]
+        lines = ['name = "star"'] + [f"{k} = {json.dumps(v)}" for k, v in extra.items()] + ["[joints]"]
         lines += [f'{k} = "{v}"' for k, v in joints.items()]
         f.write_text("\n".join(lines))
     return f
