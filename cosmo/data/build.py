@@ -126,7 +126,7 @@ def build_dataset(paths: list[str | Path], options: BuildOptions = BuildOptions(
     lengths = [len(r[1]) for r in ok]
     meta = {
         "version": DATASET_VERSION,
-        "built": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "built": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
         "command": " ".join(sys.argv),
         "machine": f"{platform.node()} {platform.machine()} {os.cpu_count()} cpus",
         "inputs": [str(p) for p in paths],

@@ -44,96 +44,111 @@ def _parse_floats(tokens: list[str], what: str, path: str) -> np.ndarray:
     return values
 
 
-def _parse_hierarchy(text: str, path: str) -> list[_Joint]:
-    tokens = text.split()
-    if not tokens or tokens[0] != "HIERARCHY":
-        raise BVHParseError(f"{path}: file must start with HIERARCHY")
-    joints: list[_Joint] = []
-    stack: list[int | str] = []  # joint index, or "end" for an End Site block
-    pending: _Joint | str | None = None
-    i = 1
-    n = len(tokens)
-    while i < n:
-        tok = tokens[i]
-        if tok in ("ROOT", "JOINT"):
-            if i + 1 >= n:
-                raise BVHParseError(f"{path}: {tok} without a name")
-            if tok == "ROOT" and (joints or stack):
-                raise BVHParseError(f"{path}: only one ROOT is supported (second ROOT {tokens[i + 1]!r})")
-            if tok == "JOINT" and not stack:
-                raise BVHParseError(f"{path}: JOINT {tokens[i + 1]!r} outside any ROOT")
-            parent = -1
-            if stack:
-                if stack[-1] == "end":
-                    raise BVHParseError(f"{path}: JOINT {tokens[i + 1]!r} inside an End Site")
-                parent = int(stack[-1])
-            name = tokens[i + 1]
-            if any(j.name == name for j in joints):
-                raise BVHParseError(f"{path}: joint name {name!r} appears twice")
-            pending = _Joint(name, parent)
-            i += 2
-        elif tok == "End":
-            if i + 1 >= n or tokens[i + 1] != "Site":
-                raise BVHParseError(f"{path}: 'End' must be followed by 'Site'")
-            if not stack or stack[-1] == "end":
-                raise BVHParseError(f"{path}: End Site outside a joint")
-            pending = "end"
-            i += 2
-        elif tok == "{":
-            if pending is None:
-                raise BVHParseError(f"{path}: '{{' without a ROOT/JOINT/End Site before it (token {i})")
-            if pending == "end":
-                stack.append("end")
-            else:
-                joints.append(pending)
-                stack.append(len(joints) - 1)
-            pending = None
-            i += 1
-        elif tok == "}":
-            if not stack:
-                raise BVHParseError(f"{path}: unbalanced '}}' in HIERARCHY")
-            top = stack.pop()
-            if top != "end" and joints[int(top)].offset is None:
-                raise BVHParseError(f"{path}: joint {joints[int(top)].name!r} has no OFFSET")
-            i += 1
-        elif tok == "OFFSET":
-            if not stack:
-                raise BVHParseError(f"{path}: OFFSET outside a joint")
-            offset = _parse_floats(tokens[i + 1 : i + 4], "OFFSET", path)
-            if offset.shape != (3,):
-                raise BVHParseError(f"{path}: OFFSET needs 3 numbers")
-            if stack[-1] == "end":
-                owner = joints[int(stack[-2])]
-                owner.end_site = offset
-            else:
-                joints[int(stack[-1])].offset = offset
-            i += 4
-        elif tok == "CHANNELS":
-            if not stack or stack[-1] == "end":
-                raise BVHParseError(f"{path}: CHANNELS outside a joint")
-            joint = joints[int(stack[-1])]
-            try:
-                count = int(tokens[i + 1])
-            except (IndexError, ValueError) as exc:
-                raise BVHParseError(f"{path}: CHANNELS of {joint.name!r} needs a count") from exc
-            names = tokens[i + 2 : i + 2 + count]
-            bad = [c for c in names if c not in VALID_CHANNELS]
-            if len(names) != count or bad:
-                raise BVHParseError(
-                    f"{path}: joint {joint.name!r} declares {count} channels but lists {names}; "
-                    f"valid channel names are {list(VALID_CHANNELS)}"
-                )
-            if len(set(names)) != len(names):
-                raise BVHParseError(f"{path}: joint {joint.name!r} repeats a channel: {names}")
-            joint.channels = names
-            i += 2 + count
+class _HierarchyParser:
+    """The HIERARCHY section's tokens, read one keyword at a time (a handler per keyword)."""
+
+    def __init__(self, text: str, path: str):
+        self.tokens, self.path = text.split(), path
+        self.joints: list[_Joint] = []
+        self.stack: list[int | str] = []  # joint index, or "end" for an End Site block
+        self.pending: _Joint | str | None = None
+        self.i = 1
+
+    def error(self, message: str) -> BVHParseError:
+        return BVHParseError(f"{self.path}: {message}")
+
+    def parse(self) -> list[_Joint]:
+        tokens = self.tokens
+        if not tokens or tokens[0] != "HIERARCHY":
+            raise self.error("file must start with HIERARCHY")
+        handlers = {"ROOT": self.joint, "JOINT": self.joint, "End": self.end_site, "{": self.open, "}": self.close,
+                    "OFFSET": self.offset, "CHANNELS": self.channels}
+        while self.i < len(tokens):
+            tok = tokens[self.i]
+            if tok not in handlers:
+                raise self.error(f"unexpected token {tok!r} in HIERARCHY")
+            handlers[tok](tok)
+        if self.stack:
+            raise self.error(f"HIERARCHY ends with {len(self.stack)} unclosed '{{'")
+        if not self.joints:
+            raise self.error("HIERARCHY defines no joints")
+        return self.joints
+
+    def joint(self, tok: str) -> None:
+        tokens, i, stack = self.tokens, self.i, self.stack
+        if i + 1 >= len(tokens):
+            raise self.error(f"{tok} without a name")
+        name = tokens[i + 1]
+        if tok == "ROOT" and (self.joints or stack):
+            raise self.error(f"only one ROOT is supported (second ROOT {name!r})")
+        if tok == "JOINT" and not stack:
+            raise self.error(f"JOINT {name!r} outside any ROOT")
+        if stack and stack[-1] == "end":
+            raise self.error(f"JOINT {name!r} inside an End Site")
+        if any(j.name == name for j in self.joints):
+            raise self.error(f"joint name {name!r} appears twice")
+        self.pending = _Joint(name, int(stack[-1]) if stack else -1)
+        self.i += 2
+
+    def end_site(self, _: str) -> None:
+        if self.i + 1 >= len(self.tokens) or self.tokens[self.i + 1] != "Site":
+            raise self.error("'End' must be followed by 'Site'")
+        if not self.stack or self.stack[-1] == "end":
+            raise self.error("End Site outside a joint")
+        self.pending = "end"
+        self.i += 2
+
+    def open(self, _: str) -> None:
+        if self.pending is None:
+            raise self.error(f"'{{' without a ROOT/JOINT/End Site before it (token {self.i})")
+        if self.pending == "end":
+            self.stack.append("end")
         else:
-            raise BVHParseError(f"{path}: unexpected token {tok!r} in HIERARCHY")
-    if stack:
-        raise BVHParseError(f"{path}: HIERARCHY ends with {len(stack)} unclosed '{{'")
-    if not joints:
-        raise BVHParseError(f"{path}: HIERARCHY defines no joints")
-    return joints
+            self.joints.append(self.pending)
+            self.stack.append(len(self.joints) - 1)
+        self.pending = None
+        self.i += 1
+
+    def close(self, _: str) -> None:
+        if not self.stack:
+            raise self.error("unbalanced '}' in HIERARCHY")
+        top = self.stack.pop()
+        if top != "end" and self.joints[int(top)].offset is None:
+            raise self.error(f"joint {self.joints[int(top)].name!r} has no OFFSET")
+        self.i += 1
+
+    def offset(self, _: str) -> None:
+        if not self.stack:
+            raise self.error("OFFSET outside a joint")
+        offset = _parse_floats(self.tokens[self.i + 1 : self.i + 4], "OFFSET", self.path)
+        if offset.shape != (3,):
+            raise self.error("OFFSET needs 3 numbers")
+        if self.stack[-1] == "end":
+            self.joints[int(self.stack[-2])].end_site = offset
+        else:
+            self.joints[int(self.stack[-1])].offset = offset
+        self.i += 4
+
+    def channels(self, _: str) -> None:
+        if not self.stack or self.stack[-1] == "end":
+            raise self.error("CHANNELS outside a joint")
+        joint, tokens, i = self.joints[int(self.stack[-1])], self.tokens, self.i
+        try:
+            count = int(tokens[i + 1])
+        except (IndexError, ValueError) as exc:
+            raise self.error(f"CHANNELS of {joint.name!r} needs a count") from exc
+        names = tokens[i + 2 : i + 2 + count]
+        bad = [c for c in names if c not in VALID_CHANNELS]
+        if len(names) != count or bad:
+            raise self.error(f"joint {joint.name!r} declares {count} channels but lists {names}; valid channel names are {list(VALID_CHANNELS)}")
+        if len(set(names)) != len(names):
+            raise self.error(f"joint {joint.name!r} repeats a channel: {names}")
+        joint.channels = names
+        self.i += 2 + count
+
+
+def _parse_hierarchy(text: str, path: str) -> list[_Joint]:
+    return _HierarchyParser(text, path).parse()
 
 
 _HEADER = re.compile(r"^\s*Frames:\s*(\S+)\s*\r?\n\s*Frame Time:\s*(\S+)\s*\r?\n", re.MULTILINE)

@@ -74,7 +74,16 @@ def validate_arrays(arrays: dict[str, np.ndarray], where: str) -> None:
         raise ClipFormatError(
             f"{where}: unknown key(s) {unknown}; valid keys are {list(REQUIRED_KEYS + OPTIONAL_KEYS)}"
         )
-    pos = arrays["positions"]
+    _check_positions(arrays["positions"], where)
+    fps = arrays["fps"]
+    if fps.shape != () or not np.issubdtype(fps.dtype, np.number) or not (float(fps) > 0 and np.isfinite(fps)):
+        raise ClipFormatError(f"{where}: key 'fps' must be a positive scalar, got {fps!r}")
+    _check_skeleton(arrays["joint_names"], arrays["parents"], where)
+    _check_strings(arrays, where)
+    _check_optional(arrays, arrays["positions"].shape[0], where)
+
+
+def _check_positions(pos: np.ndarray, where: str) -> None:
     if pos.ndim != 3 or pos.shape[1:] != (N_JOINTS, 3) or pos.shape[0] < 1:
         raise ClipFormatError(f"{where}: key 'positions' must have shape [T, {N_JOINTS}, 3], got {list(pos.shape)}")
     if not np.issubdtype(pos.dtype, np.floating):
@@ -84,10 +93,9 @@ def validate_arrays(arrays: dict[str, np.ndarray], where: str) -> None:
         raise ClipFormatError(
             f"{where}: key 'positions' has NaN/inf (first at frame {bad[0]}, joint {CANONICAL_JOINTS[bad[1]]})"
         )
-    fps = arrays["fps"]
-    if fps.shape != () or not np.issubdtype(fps.dtype, np.number) or not (float(fps) > 0 and np.isfinite(fps)):
-        raise ClipFormatError(f"{where}: key 'fps' must be a positive scalar, got {fps!r}")
-    names = arrays["joint_names"]
+
+
+def _check_skeleton(names: np.ndarray, parents: np.ndarray, where: str) -> None:
     if names.ndim != 1:
         raise ClipFormatError(f"{where}: key 'joint_names' must be a list of {N_JOINTS} names, got shape {list(names.shape)}")
     got = [str(n) for n in names]
@@ -97,9 +105,11 @@ def validate_arrays(arrays: dict[str, np.ndarray], where: str) -> None:
             f"{where}: key 'joint_names' must be the canonical joints {list(CANONICAL_JOINTS)} in order; "
             f"got {got}" + (f" (unknown: {wrong})" if wrong else "")
         )
-    parents = arrays["parents"]
     if parents.shape != (N_JOINTS,) or not np.array_equal(parents.astype(np.int64), CANONICAL_PARENTS):
         raise ClipFormatError(f"{where}: key 'parents' must be {CANONICAL_PARENTS.tolist()}, got {parents.tolist()}")
+
+
+def _check_strings(arrays: dict[str, np.ndarray], where: str) -> None:
     for key in ("method", "meta"):
         if arrays[key].shape != () or arrays[key].dtype.kind != "U":
             raise ClipFormatError(f"{where}: key {key!r} must be a scalar string")
@@ -109,7 +119,9 @@ def validate_arrays(arrays: dict[str, np.ndarray], where: str) -> None:
         raise ClipFormatError(f"{where}: key 'meta' is not valid JSON: {exc}") from exc
     if not isinstance(meta, dict):
         raise ClipFormatError(f"{where}: key 'meta' must be a JSON object")
-    n = pos.shape[0]
+
+
+def _check_optional(arrays: dict[str, np.ndarray], n: int, where: str) -> None:
     for key in ("qpos", "qvel"):
         if key in arrays:
             a = arrays[key]

@@ -87,7 +87,7 @@ class MotionDataset:
         }
         return Clip(self.clip_positions(i).copy(), self.fps, "mocap", meta, contacts=self.clip_contacts(i).copy())
 
-    def subset(self, indices: np.ndarray, meta: dict | None = None) -> "MotionDataset":
+    def subset(self, indices: np.ndarray, meta: dict | None = None) -> MotionDataset:
         """A dataset of the clips `indices` only (in that order), labels and splits kept; `meta`
         replaces the build's meta (the per-clip conversion info of the kept clips is kept)."""
         indices = np.asarray(indices, dtype=np.int64)
