@@ -25,6 +25,10 @@ class PerformConfig:
     """Within a transition, fill its remaining frames again from the state the humanoid reached every this many
     frames (a receding horizon), so that a lag or a sway it cannot follow does not add up; 0: each transition is
     filled once, from the state reached at the end of the piece before."""
+    follow_lag: float = 1.0
+    """At each replan point the reference ahead moves by this share of how far the humanoid has fallen behind or
+    aside of it (0: the plan stays where it was; 1: it follows the humanoid, and the transition into s_L makes up
+    the rest)."""
     blend_frames: int = 10
     """A transition filled again leaves the state reached without a jump: the offset of its first frame is faded
     out over this many frames (imitation.perform.skeleton.blended_fill)."""
@@ -51,6 +55,8 @@ class PerformConfig:
         unknown = sorted(set(self.cleanup_off) - set(CLEANUP_PARTS))
         if unknown:
             raise ImitationConfigError(f"--cleanup-off: unknown clean-up part(s) {unknown}; valid: {list(CLEANUP_PARTS)}")
+        if not 0.0 <= self.follow_lag <= 1.0:
+            raise ImitationConfigError(f"--follow-lag must be in [0, 1], got {self.follow_lag}")
         if self.blend_frames < 1:
             raise ImitationConfigError(f"--blend-frames must be >= 1, got {self.blend_frames}")
         if self.replan_every_frames < 0:

@@ -165,7 +165,7 @@ class ClosedLoop:
         for a, b in zip([reached.frame, *points], [*points, end]):
             if a != reached.frame or reached.physics_state is not None:
                 if a != reached.frame:
-                    lag = current.on_skeleton_w[a, 0, :2] - positions[a, 0, :2]
+                    lag = self.config.follow_lag * (current.on_skeleton_w[a, 0, :2] - positions[a, 0, :2])
                     if k < self.n_refs:
                         shift += lag
                         raw[ahead, :, :2] += lag

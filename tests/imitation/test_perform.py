@@ -112,6 +112,10 @@ def test_perform_config_refuses_what_cannot_work() -> None:
         PerformConfig(replan_every_frames=-1)
     with pytest.raises(ValueError, match="--goal-root-m must be > 0"):
         PerformConfig(goal_root_m=0.0)
+    with pytest.raises(ValueError, match=r"--follow-lag must be in \[0, 1\]"):
+        PerformConfig(follow_lag=1.5)
+    with pytest.raises(ValueError, match=r"--cleanup-off: unknown clean-up part\(s\) \['wrap'\]"):
+        PerformConfig(cleanup_off=("wrap",))
 
 
 def test_the_plan_goes_beside_the_output() -> None:
