@@ -44,6 +44,7 @@ from benchmarks.plausibility.clips import END, METHODS, START, make_clips
 from benchmarks.plausibility.report import markdown, mean_curves, plot_bars, plot_curves, table
 from benchmarks.plausibility.stages import JobSettings
 from cosmo.data.build import ensure_dataset
+from cosmo.paths import relative_paths
 
 QUICK_TIMESTEPS = 2048
 
@@ -153,6 +154,7 @@ def main(argv: list[str] | None = None) -> int:
     plot_curves(record["curves"], args.out / f"physical_plausibility{suffix}_curves.png")
     record["gifs"] = write_gifs(results, args.gifs, args.out, suffix)
     record["wall_seconds"] = time.perf_counter() - t0
+    record = relative_paths(record, REPO)  # a page names files as a checkout beside it would
     write_results("physical_plausibility" + suffix, record, markdown(record), args.out)
     print(markdown(record))
     return 0

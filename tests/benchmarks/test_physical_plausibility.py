@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from benchmarks.lib.common import REPO
 from benchmarks.physical_plausibility import main
 from benchmarks.plausibility.backends import BackendError, run_jobs
 from benchmarks.plausibility.clips import METHODS
@@ -84,7 +85,7 @@ def test_the_mocap_row_is_what_sim_metrics_and_the_judge_find_on_its_clip(proces
     row = record["table"]["mocap"]
     assert row["skate_mm_per_frame"][0] == pytest.approx(humanoid["skate_mm_per_frame"], rel=1e-3)
     assert row["root_force_ratio"][0] == pytest.approx(humanoid["root_force_ratio"], rel=1e-3)
-    verdict = TrackerJudge(Path(record["settings"]["tracker"])).verdict(retargeted)
+    verdict = TrackerJudge(REPO / record["settings"]["tracker"]).verdict(retargeted)
     assert (row["normalized_length"][0] == 1.0) == verdict.passed
 
 
@@ -196,7 +197,7 @@ def test_rerun_reuses_the_cache_and_resumes_interrupted_work(finetune_run, banda
     (victim / "final_model.zip").unlink()
     again = quick(bandai_dataset_path, root / "cache", root / "out2", "--finetune", "1024")
     assert (victim / "final_model.zip").is_file()
-    resumed = next(r["method"] for r in again["results"] if Path(r["policy"]) == victim)
+    resumed = next(r["method"] for r in again["results"] if (REPO / r["policy"]).resolve() == victim.resolve())  # paths relative to the checkout
     # SB3 checkpoints mid-rollout, so the resumed policy may lack the last update; the rest is reused as is
     assert {m: row for m, row in again["table"].items() if m != resumed} == {m: row for m, row in record["table"].items() if m != resumed}
     assert math.isfinite(again["table"][resumed]["normalized_return"][0])
