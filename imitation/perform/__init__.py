@@ -4,7 +4,7 @@
 
 Takes every option of `python -m cosmo.generate` and the closed loop's (PerformConfig). COSMO composes
 the sequence piece by piece (imitation.perform.loop): each transition is planned from the state the
-humanoid actually reached, the tracker (`--tracker`, default models/tracker) performs it in MuJoCo, and
+humanoid actually reached, the tracker (`--tracker`, default models/performer) performs it in MuJoCo, and
 a piece that falls or strays is drawn again or the humanoid backed up. The output is what the humanoid
 performed (docs/DESIGN.md's clip format: its 21 canonical body origins, qpos, qvel, 30 fps; method
 '<method>-performed'); the kinematic plan it followed is written beside it as OUT.plan.npz. `python -m

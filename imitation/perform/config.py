@@ -12,8 +12,10 @@ from imitation.errors import ImitationConfigError
 class PerformConfig:
     """How the closed loop performs each piece and when it draws one again (`python -m imitation.perform` options)."""
 
-    tracker: Path = Path("models/tracker")
-    """The tracking policy's run folder that performs the motion (python -m imitation.train's, e.g. the shipped tracker)."""
+    tracker: Path = Path("models/performer")
+    """The tracking policy's run folder that performs the motion (python -m imitation.train's). Default: the shipped
+    performer, the general tracker's stage 3 (models/README.md), which performs generated motion further than the
+    later stage the judge of real motion (models/tracker) is."""
     candidates: int = 8
     """The most draws of each piece (its reference's window, sideways jitter and style donor), each time it is drawn;
     the first is the open-loop plan's own."""
