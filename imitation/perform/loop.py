@@ -71,6 +71,13 @@ class Reached:
     points so far: the references still to come are placed that much further (the transition into s_L makes it
     up)."""
 
+    @classmethod
+    def before_the_first_piece(cls, plan: Plan) -> Reached:
+        """The loop's state before anything is performed (frame 0 is posed by the first piece's reset)."""
+        empty = np.empty((0, 0))
+        frames = np.empty((0, 21, 3))
+        return cls(0, None, empty, empty, frames, frames, frames, empty, empty, {}, plan)
+
 
 @dataclass
 class Attempt:
@@ -101,8 +108,6 @@ class LoopRecord:
     backups: int = 0
     frames_backed_up: int = 0
     """Frames performed, then given up by a backup."""
-
-
 
 
 class ClosedLoop:
@@ -253,9 +258,7 @@ class ClosedLoop:
     def run(self, plan: Plan, rng: np.random.Generator) -> tuple[Reached, list[Attempt], bool]:
         """Perform every piece (module docstring): (the state reached where the loop ended, the accepted
         attempts that led there in piece order, whether every piece was performed)."""
-        start = Reached(0, None, np.empty((0, 0)), np.empty((0, 0)), np.empty((0, 21, 3)), np.empty((0, 21, 3)),
-                        np.empty((0, 21, 3)), np.empty((0, 0)), np.empty((0, 0)), {}, plan)
-        stack: list[Reached] = [start]  # stack[k]: the state before piece k
+        stack: list[Reached] = [Reached.before_the_first_piece(plan)]  # stack[k]: the state before piece k
         accepted: list[Attempt] = []
         visits = [0] * (self.n_refs + 1)
         backtracks = self.config.backtracks
