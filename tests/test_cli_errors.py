@@ -34,6 +34,7 @@ ENTRY_POINTS = {
     "imitation.evaluate": ["{missing}"],
     "imitation.generate": ["--start", "x:0", "--out", "{tmp}/out.npz", "--data", "{missing}", "--tracker", "{missing}"],
     "imitation.train": ["--clips", "{missing}", "--out", "{tmp}/run", "--timesteps", "64"],
+    "imitation.perform": ["--start", "x:0", "--out", "{tmp}/out.npz", "--data", "{missing}", "--tracker", "{missing}"],
 }
 
 

@@ -29,6 +29,7 @@ from cosmo.data.motion import SourceMotion
 from cosmo.data.rotations import quat_mul
 
 _ROT_DOFS = ("rx", "ry", "rz")
+_AXIS_ORDERS = ("XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX")
 _ALL_DOFS = ("tx", "ty", "tz", "rx", "ry", "rz")
 
 
@@ -65,7 +66,10 @@ class AsfSkeleton:
         return out
 
 
-def _floats(tokens: list[str], what: str, path: str) -> np.ndarray:
+def _floats(tokens: list[str], what: str, path: str, n: int | None = None) -> np.ndarray:
+    """`tokens` as finite floats (exactly `n` of them when given); a named error otherwise."""
+    if n is not None and len(tokens) != n:
+        raise AsfAmcParseError(f"{path}: {what} needs {n} number(s), got {tokens} (is the file cut?)")
     try:
         values = np.array([float(t) for t in tokens])
     except ValueError as exc:
@@ -128,7 +132,10 @@ def _root(lines: list[str], path: str) -> tuple[tuple[str, ...], str, np.ndarray
     bad = [d for d in root_order if d not in _ALL_DOFS]
     if bad:
         raise AsfAmcParseError(f"{path}: :root order has unknown dof(s) {bad}; valid: {list(_ALL_DOFS)}")
-    return root_order, root.get("axis", ["XYZ"])[0].upper(), _floats(root.get("orientation", ["0", "0", "0"]), ":root orientation", path)
+    axis = root.get("axis", ["XYZ"])
+    if len(axis) != 1 or axis[0].upper() not in _AXIS_ORDERS:
+        raise AsfAmcParseError(f"{path}: :root axis must be one of {list(_AXIS_ORDERS)}, got {axis}")
+    return root_order, axis[0].upper(), _floats(root.get("orientation", ["0", "0", "0"]), ":root orientation", path, 3)
 
 
 def _bonedata(lines: list[str], path: str) -> dict[str, _Bone]:
@@ -155,15 +162,19 @@ def _bonedata(lines: list[str], path: str) -> dict[str, _Bone]:
 
 
 def _bone_line(bone: _Bone, key: str, tok: list[str], path: str) -> None:
+    if key in ("name", "direction", "length", "axis", "dof") and len(tok) < 2:
+        raise AsfAmcParseError(f"{path}: bone {bone.name or '(unnamed)'!r}: {key!r} has no value (is the file cut?)")
     if key == "name":
         bone.name = tok[1]
     elif key == "direction":
-        bone.direction = _floats(tok[1:4], f"direction of {bone.name}", path)
+        bone.direction = _floats(tok[1:4], f"direction of {bone.name}", path, 3)
     elif key == "length":
-        bone.length = float(_floats(tok[1:2], f"length of {bone.name}", path)[0])
+        bone.length = float(_floats(tok[1:2], f"length of {bone.name}", path, 1)[0])
     elif key == "axis":
-        bone.axis = _floats(tok[1:4], f"axis of {bone.name}", path)
+        bone.axis = _floats(tok[1:4], f"axis of {bone.name}", path, 3)
         bone.axis_order = tok[4].upper() if len(tok) > 4 else "XYZ"
+        if bone.axis_order not in _AXIS_ORDERS:
+            raise AsfAmcParseError(f"{path}: bone {bone.name!r}: axis order {tok[4]!r} is not one of {list(_AXIS_ORDERS)}")
     elif key == "dof":
         dofs = tuple(t.lower() for t in tok[1:])
         bad = [d for d in dofs if d not in _ROT_DOFS]

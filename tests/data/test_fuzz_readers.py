@@ -212,6 +212,8 @@ def asf_amc_pair(seeds, folder: Path, asf: bytes | None = None, amc: bytes | Non
 @pytest.mark.slow
 @FUZZ
 @given(m=mutation.filter(lambda m: m[0] in ("flip", "number")), target=st.sampled_from(["asf", "amc"]))
+@example(m=("flip", [(0.4918318363868236, 10)]), target="asf")  # a bone's `name` left without its value (IndexError)
+@example(m=("flip", [(0.880859375, 10)]), target="asf")  # an `axis` left without its angles (scipy's ValueError)
 def test_asf_amc_reader_fuzz(seeds, tmp_path_factory, m, target) -> None:
     folder = tmp_path_factory.mktemp("fuzz_amc")
     amc = asf_amc_pair(seeds, folder, **{target: mutate(seeds[target], m)})
