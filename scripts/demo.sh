@@ -2,10 +2,11 @@
 # The end-to-end demo: set up; build the dataset from real mocap (when ../shared/mocap or
 # COSMO_MOCAP has it; otherwise the reference bank shipped in models/bank is used); generate a COSMO sequence with
 # the shipped weights; retarget it onto the humanoid; print its plausibility metrics; track it
-# with the shipped general tracker (zero-shot); fine-tune the tracker on it when that does not
+# with the shipped performer (models/performer, the tracker stage that performs generated motion
+# furthest; zero-shot); fine-tune it on the clip when that does not
 # perform the whole clip (COSMO_DEMO_FINETUNE: "auto", the default, 500k samples then, 10-20 min
 # here; a number of samples to fine-tune anyway; 0 never); and write a video of the simulated humanoid
-# beside the reference (the fine-tune's best evaluation, or the shipped tracker's). The generation draws each reference again until the shipped tracker performs the clip up
+# beside the reference (the fine-tune's best evaluation, or the performer's). The generation draws each reference again until the performer performs the clip up
 # to that reference's end, giving up an accepted one when no draw of the next passes (imitation.generate,
 # --backtracks 3 by default; the zero-shot figure is therefore not independent of it).
 # Outputs go to out/ (COSMO_OUT overrides); the fine-tuned policy to runs/demo.
@@ -33,35 +34,35 @@ else
   data=()
 fi
 echo "[demo] 2/6 generating a 480-frame COSMO sequence between two held-out states, each reference drawn"
-echo "       again (up to 64 times, an accepted one again when no next draw passes) until the shipped tracker"
+echo "       again (up to 64 times, an accepted one again when no next draw passes) until the shipped performer"
 echo "       performs the clip to its end (imitation.generate; 4-5 min)"
 $py -m imitation.generate "${data[@]}" --models models \
     --start dataset-2_walk_normal_004:30 --end dataset-2_walk_active_004:60 --refs 3 --seed 0 \
-    --tracker models/tracker --candidates 64 --out "$out/generated.npz"
+    --tracker models/performer --candidates 64 --out "$out/generated.npz"
 echo "[demo] 3/6 retargeting it onto the humanoid (IK with mink)"
 $py -m sim.retarget "$out/generated.npz" --out "$out/generated_qpos.npz"
 echo "[demo] 4/6 plausibility metrics"
 $py -m sim.metrics "$out/generated_qpos.npz" --json "$out/generated_metrics.json"
-echo "[demo] 5/6 tracking it with the shipped general tracker (models/tracker), zero-shot"
-$py -m imitation.evaluate models/tracker --clip "$out/generated_qpos.npz" --episodes 1 --json "$out/tracker_eval.json"
+echo "[demo] 5/6 tracking it with the shipped performer (models/performer), zero-shot"
+$py -m imitation.evaluate models/performer --clip "$out/generated_qpos.npz" --episodes 1 --json "$out/tracker_eval.json"
 if [ "$finetune" = auto ]; then
   if $py -c 'import json, sys; sys.exit(json.load(open(sys.argv[1]))["summary"]["success_rate"] < 1.0)' "$out/tracker_eval.json"; then
-    echo "[demo]     the shipped tracker performs the whole clip zero-shot: no fine-tune (COSMO_DEMO_FINETUNE=500000 runs one)"
+    echo "[demo]     the shipped performer performs the whole clip zero-shot: no fine-tune (COSMO_DEMO_FINETUNE=500000 runs one)"
     finetune=0
   else
     finetune=500000
   fi
 fi
 if [ "$finetune" -gt 0 ]; then
-  echo "[demo] 6/6 fine-tuning the tracker on the clip ($finetune samples), then the video (policy left, reference right)"
+  echo "[demo] 6/6 fine-tuning the performer on the clip ($finetune samples), then the video (policy left, reference right)"
   rm -rf runs/demo
-  $py -m imitation.train --clip "$out/generated_qpos.npz" --init models/tracker --timesteps "$finetune" --out runs/demo \
+  $py -m imitation.train --clip "$out/generated_qpos.npz" --init models/performer --timesteps "$finetune" --out runs/demo \
       --seed 0 --no-progress-bar
-  # the best of the fine-tune's frame-0 evaluations (at 0 samples, the shipped tracker, then every 20k), as its best/ keeps it
+  # the best of the fine-tune's frame-0 evaluations (at 0 samples, the performer, then every 20k), as its best/ keeps it
   $py -m imitation.evaluate runs/demo --model best --episodes 1 --video "$out/demo.mp4" --json "$out/demo_eval.json"
 else
-  echo "[demo] 6/6 the video of the tracker on the clip (policy left, reference right)"
-  $py -m imitation.evaluate models/tracker --clip "$out/generated_qpos.npz" --episodes 1 --video "$out/demo.mp4" \
+  echo "[demo] 6/6 the video of the performer on the clip (policy left, reference right)"
+  $py -m imitation.evaluate models/performer --clip "$out/generated_qpos.npz" --episodes 1 --video "$out/demo.mp4" \
       --json "$out/demo_eval.json"
 fi
 echo "[demo] done in $(( $(date +%s) - t0 )) s: $out/generated.npz, $out/generated_qpos.npz, $out/demo.mp4"
