@@ -38,7 +38,7 @@ class PerformConfig:
     """Clean-up parts (cosmo.generate's --no-cleanup names) the closed-loop reference goes without, with the
     improved variant. 'warp' re-times each transition to meet its neighbours; in the loop a transition already
     leaves the state reached, and warping it again moves the frames after the splice away from it
-    (docs/experiments/closed_loop.md)."""
+    (experiments/results/closed_loop.md)."""
     max_deviation_m: float = 0.45
     """A piece fails when the humanoid's mean body distance to the reference it follows exceeds this (m) on any frame
     (the tracking env ends an episode at its termination distance, 0.5 m by default)."""

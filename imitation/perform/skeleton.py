@@ -27,8 +27,8 @@ def _unit(v: np.ndarray) -> np.ndarray:
 
 def rotated(u: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """(..., 3) unit vectors `u` turned by the least rotation that takes unit vector `a` onto unit vector `b`
-    (row-wise, Rodrigues; a and b opposite: u mirrored through a's plane's normal is not needed here, the
-    rotation is taken about any axis normal to a)."""
+    (row-wise, Rodrigues). Where a and b are opposite no least rotation exists, and `u` comes back
+    negated (a bone turned fully round: the humanoid folded on itself)."""
     axis = np.cross(a, b)
     sin = np.linalg.norm(axis, axis=-1, keepdims=True)
     cos = np.sum(a * b, axis=-1, keepdims=True)
