@@ -39,9 +39,14 @@ class PerformConfig:
     improved variant. 'warp' re-times each transition to meet its neighbours; in the loop a transition already
     leaves the state reached, and warping it again moves the frames after the splice away from it
     (experiments/results/closed_loop.md)."""
+    termination_distance_m: float | None = None
+    """The tracking env's early-termination distance to the reference (m) while the loop performs; None: the
+    tracker's own (its training config's, 0.5 m by default). In the loop the reference ahead is planned again from
+    the humanoid's state, so a wider bound lets it catch up with a reference it fell behind of; a fall still ends
+    the piece (a non-foot geom on the floor)."""
     max_deviation_m: float = 0.45
     """A piece fails when the humanoid's mean body distance to the reference it follows exceeds this (m) on any frame
-    (the tracking env ends an episode at its termination distance, 0.5 m by default)."""
+    (beyond the termination distance the env has ended the episode already)."""
     goal_root_m: float = 0.3
     """The last piece fails when the performed last frame's pelvis ends farther than this from s_L's (m, ground plane)."""
     goal_heading_deg: float = 15.0
@@ -63,6 +68,8 @@ class PerformConfig:
             raise ImitationConfigError(f"--blend-frames must be >= 1, got {self.blend_frames}")
         if self.replan_every_frames < 0:
             raise ImitationConfigError(f"--replan-every-frames must be >= 0 (0: never), got {self.replan_every_frames}")
+        if self.termination_distance_m is not None and not self.termination_distance_m > 0:
+            raise ImitationConfigError(f"--termination-distance-m must be > 0, got {self.termination_distance_m}")
         for name in ("max_deviation_m", "goal_root_m", "goal_heading_deg"):
             if not getattr(self, name) > 0:
                 raise ImitationConfigError(f"--{name.replace('_', '-')} must be > 0, got {getattr(self, name)}")

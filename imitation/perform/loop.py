@@ -121,6 +121,8 @@ class ClosedLoop:
         self.args = replace(setup.args, no_cleanup=off)
         """The request with the clean-up parts the closed-loop reference goes without (PerformConfig.cleanup_off)."""
         self.env_config = policy.train_config.env.for_evaluation()
+        if config.termination_distance_m is not None:
+            self.env_config = replace(self.env_config, termination_distance_m=config.termination_distance_m)
         self.open_loop_w = open_loop_w
         self.pinned = PinnedStatistics.of(open_loop_w, open_loop_meta.get("cleanup"))
         self.n_refs = setup.cfg.refs

@@ -116,6 +116,8 @@ def test_perform_config_refuses_what_cannot_work() -> None:
         PerformConfig(follow_lag=1.5)
     with pytest.raises(ValueError, match=r"--cleanup-off: unknown clean-up part\(s\) \['wrap'\]"):
         PerformConfig(cleanup_off=("wrap",))
+    with pytest.raises(ValueError, match="--termination-distance-m must be > 0, got -1"):
+        PerformConfig(termination_distance_m=-1.0)
 
 
 def test_the_plan_goes_beside_the_output() -> None:
