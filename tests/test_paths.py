@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import os
 from pathlib import Path
 
@@ -32,3 +33,28 @@ def test_no_shipped_model_record_holds_an_absolute_path() -> None:
     found = {str(p.relative_to(ROOT)): [s for s in strings(json.loads(p.read_text())) if os.path.isabs(s)]
              for p in sorted((ROOT / "models").rglob("*.json"))}
     assert {k: v[:3] for k, v in found.items() if v} == {}
+
+
+#: An absolute path in a page: a slash-led path of two or more parts after a space, quote, bracket or backtick.
+ABSOLUTE_IN_TEXT = re.compile(r"(?:^|[\s`'\"(=\[])(/(?:[\w.-]+/)+[\w.-]*)", re.MULTILINE)
+
+
+def test_no_results_page_or_record_holds_an_absolute_path() -> None:
+    """Every file under benchmarks/results/ and models/, at any depth: JSON strings and page text."""
+    found = {}
+    for folder in (ROOT / "benchmarks" / "results", ROOT / "models"):
+        for p in sorted(folder.rglob("*")):
+            if p.suffix == ".json":
+                hits = [s for s in strings(json.loads(p.read_text())) if os.path.isabs(s)]
+            elif p.suffix in (".md", ".csv", ".txt"):
+                hits = ABSOLUTE_IN_TEXT.findall(p.read_text())
+            else:
+                continue
+            if hits:
+                found[str(p.relative_to(ROOT))] = hits[:3]
+    assert found == {}
+
+
+def test_the_text_check_finds_an_absolute_path() -> None:
+    assert ABSOLUTE_IN_TEXT.findall("made in `/work/fc2/runs` from mm/frame and F/mg") == ["/work/fc2/runs"]
+    assert ABSOLUTE_IN_TEXT.findall("skate 3.1 mm/frame, 30 samples/s") == []
