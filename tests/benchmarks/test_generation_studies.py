@@ -112,7 +112,18 @@ def test_the_unseen_style_study_runs_end_to_end(small, small_dataset_path: Path,
     row = out["rows"]["elderly"]
     assert row["style_from"] == style_source(small, "elderly", pairs) and small.style[small.clip_index(row["style_from"])] == "elderly"
     for condition in out["conditions"]:
-        assert row[condition]["sequences"] == 1 and 0.0 <= row[condition]["p_x"] <= 1.0
+        assert row[condition]["sequences"] == 1
+    # independently: the references in their own styles need no local network, so the shipped models compose the
+    # same sequence, and a judge fitted here on the D_T walking takes gives it the same probability of X
+    from benchmarks.cleanup_ablation import WALKS
+    from cosmo.generate import GenerateConfig, generate
+
+    takes = [i for i in small.indices("train") if small.content[i] in WALKS]
+    judge = StyleJudge.fit([small.clip_positions(i) for i in takes], [str(small.style[i]) for i in takes])
+    own = generate(GenerateConfig(start=pairs[0][0], end=pairs[0][1], data=small_dataset_path, models=models_dir, seed=0, style="own"))
+    p = judge.probabilities(own.positions)
+    assert row["no re-styling"]["p_x"] == pytest.approx(p[judge.styles.index("elderly")], abs=1e-9)
+    assert row["no re-styling"]["judged_x"] == float(judge.styles[int(np.argmax(p))] == "elderly")
 
 
 @pytest.mark.slow

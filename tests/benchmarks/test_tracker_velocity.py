@@ -36,6 +36,21 @@ def test_the_benchmark_writes_its_page(bandai_dataset_path: Path, models_dir: Pa
     assert main(["--data", str(bandai_dataset_path), "--tracker", str(models_dir / "tracker"), "--every", "21",
                  "--work", str(tmp_path / "work"), "--out", str(tmp_path)]) == 0
     record = json.loads((tmp_path / "tracker_velocity.json").read_text())
-    (row,) = record["per_clip"].values()
+    ((name, row),) = record["per_clip"].items()
     assert set(ESTIMATORS) <= set(row) and row["frames"] > 1
     assert "| control-step |" in (tmp_path / "tracker_velocity.md").read_text()
+    # independently: the env's own reward, stepped again with the same tracker, gives the instantaneous velocity term
+    from imitation.env import TrackingEnv
+    from imitation.evaluate import load_policy
+
+    policy = load_policy(models_dir / "tracker")
+    env = TrackingEnv(clip_path=tmp_path / "work" / "clips.npz", config=policy.train_config.env.for_evaluation())
+    obs, _ = env.reset(options={"clip": env.clip_names.index(name), "start_frame": 0})
+    velocity_terms, done = [], False
+    while not done:
+        obs, _, terminated, truncated, info = env.step(policy.act(obs))
+        velocity_terms.append(info["reward_velocity"])
+        done = terminated or truncated
+    env.close()
+    assert row["instantaneous"]["velocity_term"] == pytest.approx(np.mean(velocity_terms), abs=1e-6)
+    assert row["normalized_return"] == pytest.approx(info["tracking"]["normalized_return"], abs=1e-9)
