@@ -62,6 +62,13 @@ IMPROVED_STYLE_CHANGE_SIGMA_FRAMES = 5.0
 #: by length alone, 54 % of all probe starts against 45 %, and the residual root force fell from
 #: 0.234 to 0.209 m·g (README, "Gait-phase retrieval").
 IMPROVED_PHASE_MATCH = 3
+#: The improved variant retrieves references whose start and end headings, placed on their span, are within
+#: this many degrees of the path: a turning take placed by length alone starts up to 50-90 deg off the path and
+#: leaves its transitions a turn that no tracker follows. On the tuning requests (the demo's pair and
+#: benchmarks.cleanup_ablation.draw_pairs(seed 0)'s first five, 2 seeds each, walking content) models/judge
+#: followed 139 of 479 frames on average from frame 0 against 53 by length alone, past the first reference on 6
+#: of 12 against 1 (10 deg: 107 frames; walks only, no turns: 92); models/performer 115 against 43.
+IMPROVED_HEADING_TOLERANCE_DEG = 30.0
 #: The reference bank shipped beside the weights (python -m cosmo.data bank), relative to --models.
 BANK_FILE = Path("bank") / "bank.npz"
 VARIANTS = get_args(Variant)
@@ -231,9 +238,9 @@ class GenerateConfig:
     performed against 36 %, 28 % with no jitter at all), so it is an option."""
     heading_tolerance_deg: float | None = None
     """Retrieve references by heading as well as length: only windows whose start and end headings, placed on
-    their span, are within this many degrees of the path (ComposeConfig.heading_tolerance_deg). Default: by
-    length alone. At 20 deg it removed the 50-90 deg turns that turning references left their transitions on the
-    demo's straight path, but the shipped tracker fell as early as before, so it is not the default."""
+    their span, are within this many degrees of the path (ComposeConfig.heading_tolerance_deg); 0: by length alone.
+    Default: IMPROVED_HEADING_TOLERANCE_DEG with the improved variant, by length alone with the paper variant (as
+    published)."""
     content: str | None = field(default=None, metadata={COMMA_LIST: True})
     """Retrieve references (and 'bank' style donors) of these contents only: several, or comma-separated (e.g.
     walk walk-turn-left walk-turn-right); default: any content that covers the distance (the paper), runs for a
@@ -278,6 +285,15 @@ def end_ahead(args: GenerateConfig, bank: ReferenceBank, s0: Frame2D, refs: int)
         dx, dy = natural_distance(bank, refs, gap_frames), 0.0
     end_xy = s0.to_world(np.array([dx, dy, 0.0]))[:2]
     return Frame2D(end_xy, s0.yaw + np.radians(args.end_heading_deg))
+
+
+def resolve_heading_tolerance(given: float | None, improved: bool) -> float | None:
+    """ComposeConfig.heading_tolerance_deg from --heading-tolerance-deg: the variant's default when not given,
+    None (by length alone) for 0."""
+    if given is not None and not (np.isfinite(given) and given >= 0):
+        raise ConfigError(f"--heading-tolerance-deg must be >= 0 (0: by length alone), got {given}")
+    value = given if given is not None else (IMPROVED_HEADING_TOLERANCE_DEG if improved else 0.0)
+    return value or None
 
 
 def resolve_phase_match(given: int | None, improved: bool) -> int | None:
@@ -385,7 +401,7 @@ def setup(config: GenerateConfig) -> Setup:
                         style_change_sigma_frames=IMPROVED_STYLE_CHANGE_SIGMA_FRAMES if improved else 0.0,
                         style_keeps_path=improved,
                         jitter_path=args.jitter_path, style_donors=args.style_donors,
-                        heading_tolerance_deg=args.heading_tolerance_deg, phase_match=resolve_phase_match(args.phase_match, improved))
+                        heading_tolerance_deg=resolve_heading_tolerance(args.heading_tolerance_deg, improved), phase_match=resolve_phase_match(args.phase_match, improved))
     sw = style_window(ds, args.style_from, bank.window) if args.style_from and local is not None else None
     return Setup(args, ds, bank, local, transition, start, end.placed(end_frame), path, cfg, sw)
 

@@ -4,7 +4,8 @@ imitation.perform's closed loop, the clip the humanoid performed for it.
 A request is (row, pair, seed). Its entry under the work folder is `<row>/<pair>_<seed>.npz` (the clip)
 and `.json` beside it (what the run recorded), the JSON written last and atomically, so that an
 interrupted run redoes only the request it was in; the key hashes the request, the loop's settings, the
-tracker's and the models' weights, so a changed setting runs the request again.
+tracker's and the models' weights and the code of cosmo/ and imitation/perform/, so a changed setting or
+default runs the request again.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from cosmo.data.clip import save_clip
 from cosmo.generate import GenerateConfig, generate
 from imitation.perform import PerformConfig, PerformError, perform
 
+REPO = Path(__file__).resolve().parents[2]
 #: The generator of each generated row: (cosmo.generate method, performed through the closed loop?).
 ROWS: dict[str, tuple[str, bool]] = {
     "COSMO, kinematic": ("cosmo", False),
@@ -51,7 +53,8 @@ def run_request(row: str, index: int, pair: Pair, seed: int, work: Path, models:
     performed row, the loop's `performed` meta (whole, goal error, plan deviation, draws)."""
     method, performed = ROWS[row]
     args = request_args(method, pair, seed, models, data, frames)
-    files = [models / "local" / "model.pt", models / "global" / "model.pt", models / "bank" / "bank.npz" if data is None else data]
+    code = sorted((REPO / "cosmo").rglob("*.py")) + sorted((REPO / "imitation" / "perform").glob("*.py"))
+    files = [models / "local" / "model.pt", models / "global" / "model.pt", models / "bank" / "bank.npz" if data is None else data, *code]
     if performed:
         files.append(Path(perform_config.tracker) / "final_model.zip")
     settings = {k: str(v) for k, v in dataclasses.asdict(perform_config).items()} if performed else None

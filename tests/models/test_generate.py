@@ -265,17 +265,17 @@ def test_the_style_change_is_low_passed_not_dropped() -> None:
 @pytest.mark.slow
 def test_retrieval_by_heading_places_references_facing_along_the_path(bandai_dataset_path, models_dir):
     """--heading-tolerance-deg: every reference starts and ends facing within the tolerance of the
-    (straight) path; by length alone some do not (the bank holds turns)."""
+    (straight) path; by length alone (0) some do not (the bank holds turns)."""
     from cosmo.cleanup.trunk import hip_heading
     from cosmo.generate import GenerateConfig, generate
 
     worst = {}
-    for tol in (None, 20.0):
+    for tol in (0.0, 20.0):
         mismatch = []
         for seed in range(4):
             clip = generate(GenerateConfig(start=START, end=END, data=bandai_dataset_path, models=models_dir, seed=seed,
                                            heading_tolerance_deg=tol, no_cleanup=("warp",)))
-            assert clip.meta["config"]["heading_tolerance_deg"] == tol
+            assert clip.meta["config"]["heading_tolerance_deg"] == (tol or None)  # the resolved setting: None, by length alone
             p = clip.positions.astype(np.float64)
             path = np.arctan2(*(p[-1, 0, :2] - p[0, 0, :2])[::-1])
             seams = clip.meta["seams"]
@@ -283,7 +283,18 @@ def test_retrieval_by_heading_places_references_facing_along_the_path(bandai_dat
             mismatch.extend(np.degrees(np.abs(np.angle(np.exp(1j * (hip_heading(p[ends]) - path))))))
         worst[tol] = max(mismatch)
     assert worst[20.0] < 20.0 + 15.0  # the tolerance, plus the gait's and the style change's sway
-    assert worst[None] > worst[20.0] + 10.0
+    assert worst[0.0] > worst[20.0] + 10.0
+
+
+def test_the_improved_variant_retrieves_by_heading_by_default_and_the_paper_variant_does_not() -> None:
+    from cosmo.errors import ConfigError
+    from cosmo.generate import IMPROVED_HEADING_TOLERANCE_DEG, resolve_heading_tolerance
+
+    assert resolve_heading_tolerance(None, improved=True) == IMPROVED_HEADING_TOLERANCE_DEG
+    assert resolve_heading_tolerance(None, improved=False) is None
+    assert resolve_heading_tolerance(0.0, improved=True) is None and resolve_heading_tolerance(12.0, improved=False) == 12.0
+    with pytest.raises(ConfigError, match="--heading-tolerance-deg must be >= 0.*got -5"):
+        resolve_heading_tolerance(-5.0, improved=True)
 
 
 @pytest.mark.slow
