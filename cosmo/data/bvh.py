@@ -185,8 +185,9 @@ def parse_bvh(text: str, path: str = "<string>") -> SourceMotion:
         values = np.array(data_text.split(), dtype=np.float64)
     except ValueError as exc:
         raise BVHParseError(f"{path}: motion data contains a non-numeric value ({exc})") from exc
-    if values.size != n_frames * n_channels:
-        counts = [len(line.split()) for line in data_text.splitlines() if line.strip()]
+    # per line, not in total: a line with a value too many and another with one too few add up
+    counts = [len(line.split()) for line in data_text.splitlines() if line.strip()]
+    if values.size != n_frames * n_channels or any(c != n_channels for c in counts):
         bad = next(k for k, c in enumerate(counts) if c != n_channels)
         raise BVHParseError(
             f"{path}: each frame needs {n_channels} values (the HIERARCHY's channels), "

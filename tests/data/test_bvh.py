@@ -63,6 +63,8 @@ def test_crlf_and_tabs(tmp_path):
         (chain_bvh("0 0 0 0 0 0 0 0 0", 2), r"Frames: 2 but the motion block has 1 data lines"),
         (chain_bvh("0 0 0 0 0 0 0 0 0\n0 0 0 0 0 0 0 0 0\n0 0 0 0 0 0 0 0 0", 2), r"Frames: 2 but the motion block has 3"),
         (chain_bvh("0 0 0 0 0 0 0 0 0\n0 0 0 0 0 0 0 0", 2), r"needs 9 values .* data line 2 has 8"),
+        # damage that cancels out in total: a value moved from line 1 to line 2
+        (chain_bvh("0 0 0 0 0 0 0 0\n0 0 0 0 0 0 0 0 0 0", 2), r"needs 9 values .* data line 1 has 8"),
         (chain_bvh("0 0 0 0 0 0 0 0 zero", 1), r"non-numeric"),
         (chain_bvh("0 0 0 0 0 0 0 nan 0", 1), r"NaN/inf values \(first in frame 0\)"),
         (chain_bvh("0 0 0 0 0 0 0 0 0", 1, arm_channels="3 Zrotation Xrotation Wrotation"), r"valid channel names"),
