@@ -215,7 +215,7 @@ def test_residual_style_transfer_keeps_the_recorded_motion(bandai_dataset_path, 
     def composed(variant, style="bank"):
         return generate(GenerateConfig(start=START, end=END, data=bandai_dataset_path, models=models_dir, variant=variant,
                                        style=style, no_cleanup=CLEANUP_PARTS if variant == "improved" else (),
-                                       phase_match=0))  # (the paper's retrieval for both: the same references
+                                       phase_match=0, heading_tolerance_deg=0.0))  # (the paper's retrieval for both: the same references
 
     paper, residual, own = composed("paper"), composed("improved"), composed("improved", "own")
     assert paper.meta["config"]["style_transfer"] == "decode" and residual.meta["config"]["style_transfer"] == "residual"

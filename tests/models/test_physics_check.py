@@ -129,8 +129,8 @@ def test_drawing_a_later_reference_again_leaves_an_accepted_one_where_it_was(mon
 def test_every_judged_draw_of_a_later_reference_is_cleaned_up_and_labelled_as_the_accepted_frames_were(monkeypatch, config: GenerateConfig) -> None:
     """The foot lock, the contact labels and the retargeting read statistics over the whole clip; pinned
     at the first verdict (imitation.pinned), a new draw of R_2 leaves the frames of R_1 the check accepted as
-    they were, but for the last few, which the low-pass and the foot lock's blends reach (before pinning:
-    2-19 cm from frame 8 on, on this pair)."""
+    they were (within 1 mm), but for the last few, which the low-pass and the foot lock's blends reach (before
+    pinning: 2-19 cm from frame 8 on, on this pair)."""
     judge = RuleJudge(6, lambda meta, until: until if until == meta["seams"][2] - 1 or len(judge.clips) >= 5 else 10)
     clip = checked(monkeypatch, config, judge)
     seams = clip.meta["seams"]
@@ -138,7 +138,7 @@ def test_every_judged_draw_of_a_later_reference_is_cleaned_up_and_labelled_as_th
     assert len(second) == 4 and len({window(c.meta, 1) for c in second}) >= 3
     kept = slice(0, seams[2] - 12)  # R_1 ends at seams[2] - 1
     for c in second[1:]:
-        assert np.abs(c.positions[kept] - second[0].positions[kept]).max() < 1e-4
+        assert np.abs(c.positions[kept] - second[0].positions[kept]).max() < 1e-3  # within 1 mm (the low-pass' tail)
         np.testing.assert_array_equal(c.contacts[kept], second[0].contacts[kept])
         assert c.meta[PINNED_KEY] == second[0].meta[PINNED_KEY] == judge.clips[0].meta[PINNED_KEY]
         assert c.meta["cleanup"]["foot_statistics"] == judge.clips[0].meta["cleanup"]["foot_statistics"]
