@@ -34,6 +34,7 @@ from benchmarks.performing.measures import Judge, measured
 from benchmarks.performing.report import markdown, summarize
 from benchmarks.performing.requests import ROWS, run_request
 from cosmo.data.clip import load_clip
+from cosmo.paths import relative_paths
 from imitation.perform import PerformConfig
 
 REPO = Path(__file__).resolve().parents[1]
@@ -55,6 +56,15 @@ def mocap_clips(data: Path, work: Path) -> list[tuple[str, Path]]:
             save_clip(path, ds.to_clip(int(i), str(data)))
         out.append((str(ds.names[i]), path))
     return out
+
+
+def without_checkout(record):
+    """`record` with the checkout's own prefix dropped from every string that holds a path under it (a message)."""
+    if isinstance(record, dict):
+        return {k: without_checkout(v) for k, v in record.items()}
+    if isinstance(record, list):
+        return [without_checkout(v) for v in record]
+    return record.replace(f"{REPO}/", "") if isinstance(record, str) else record
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -107,6 +117,7 @@ def main(argv: list[str] | None = None) -> int:
               "perturbed": args.perturbed, "results": results}
     record["table"] = summarize(results, args.work)
     record["wall_seconds"] = time.perf_counter() - t0
+    record = without_checkout(relative_paths(record, REPO))  # a page names files as a checkout beside it would
     publish("performed", record, markdown(record), args.out)
     return 0
 

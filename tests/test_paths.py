@@ -45,7 +45,8 @@ def test_no_results_page_or_record_holds_an_absolute_path() -> None:
     for folder in (ROOT / "benchmarks" / "results", ROOT / "models"):
         for p in sorted(folder.rglob("*")):
             if p.suffix == ".json":
-                hits = [s for s in strings(json.loads(p.read_text())) if os.path.isabs(s)]
+                texts = strings(json.loads(p.read_text()))
+                hits = [s for s in texts if os.path.isabs(s)] + [m for s in texts for m in ABSOLUTE_IN_TEXT.findall(s)]
             elif p.suffix in (".md", ".csv", ".txt"):
                 hits = ABSOLUTE_IN_TEXT.findall(p.read_text())
             else:
