@@ -35,7 +35,7 @@ else
 fi
 echo "[demo] 2/6 generating a 480-frame COSMO sequence between two held-out states, each reference drawn"
 echo "       again (up to 64 times, an accepted one again when no next draw passes) until the shipped performer"
-echo "       performs the clip to its end (imitation.generate; 4-5 min)"
+echo "       performs the clip to its end (imitation.generate; 1-5 min)"
 $py -m imitation.generate "${data[@]}" --models models \
     --start dataset-2_walk_normal_004:30 --end dataset-2_walk_active_004:60 --refs 3 --seed 0 \
     --tracker models/performer --candidates 64 --out "$out/generated.npz"
