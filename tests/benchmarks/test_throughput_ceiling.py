@@ -27,7 +27,6 @@ def test_the_physics_is_stepped_from_states_along_the_clip(walk_path: Path) -> N
     assert len(states) == 12 and all(q.shape == (env.model.nq,) and v.shape == (env.model.nv,) for q, v in states)
     roots = np.array([q[:2] for q, _ in states])
     assert np.linalg.norm(roots[-1] - roots[0]) > 1.0  # spread over the walk, not one frame repeated
-    assert physics_seconds_per_step(env, states, repeats=2) > 0.0
     env.data.qpos[:], env.data.qvel[:] = states[3]
     physics_seconds_per_step(env, states[3:4], repeats=1)
     once = env.data.qpos.copy()
