@@ -58,15 +58,6 @@ def mocap_clips(data: Path, work: Path) -> list[tuple[str, Path]]:
     return out
 
 
-def without_checkout(record):
-    """`record` with the checkout's own prefix dropped from every string that holds a path under it (a message)."""
-    if isinstance(record, dict):
-        return {k: without_checkout(v) for k, v in record.items()}
-    if isinstance(record, list):
-        return [without_checkout(v) for v in record]
-    return record.replace(f"{REPO}/", "") if isinstance(record, str) else record
-
-
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--seeds", type=int, default=2, help="seeds per pair (0..N-1)")
@@ -117,7 +108,7 @@ def main(argv: list[str] | None = None) -> int:
               "perturbed": args.perturbed, "results": results}
     record["table"] = summarize(results, args.work)
     record["wall_seconds"] = time.perf_counter() - t0
-    record = without_checkout(relative_paths(record, REPO))  # a page names files as a checkout beside it would
+    record = relative_paths(record, REPO)  # a page names files as a checkout beside it would
     publish("performed", record, markdown(record), args.out)
     return 0
 

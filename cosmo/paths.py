@@ -17,11 +17,14 @@ def repository_root(start: Path) -> Path | None:
 
 def relative_paths(record: Any, root: Path) -> Any:
     """`record` (nested dicts and lists of JSON values) with every absolute path string rewritten
-    relative to `root` (os.path.relpath: '../shared/mocap/...' for a path beside the checkout)."""
+    relative to `root` (os.path.relpath: '../shared/mocap/...' for a path beside the checkout), and
+    `root`'s own prefix dropped where a path under it sits inside a longer string (a message)."""
     if isinstance(record, dict):
         return {k: relative_paths(v, root) for k, v in record.items()}
     if isinstance(record, list):
         return [relative_paths(v, root) for v in record]
     if isinstance(record, str) and os.path.isabs(record) and not record.startswith("//"):
         return os.path.relpath(record, Path(root).resolve())
+    if isinstance(record, str):
+        return record.replace(f"{Path(root).resolve()}{os.sep}", "")
     return record

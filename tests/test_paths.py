@@ -14,10 +14,11 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def test_absolute_paths_become_relative_to_the_root_and_nothing_else_changes(tmp_path: Path) -> None:
     record = {"clips": [str(tmp_path / "data" / "a.npz")], "init": str(tmp_path.parent / "shared" / "x"), "seed": 3,
-              "name": "walk", "nested": {"out": str(tmp_path / "runs" / "r"), "rel": "models/tracker", "none": None}}
+              "name": "walk", "nested": {"out": str(tmp_path / "runs" / "r"), "rel": "models/tracker", "none": None},
+              "error": f"the tracker {tmp_path / 'models' / 'performer'} fell"}
     got = relative_paths(record, tmp_path)
     assert got == {"clips": ["data/a.npz"], "init": "../shared/x", "seed": 3, "name": "walk",
-                   "nested": {"out": "runs/r", "rel": "models/tracker", "none": None}}
+                   "nested": {"out": "runs/r", "rel": "models/tracker", "none": None}, "error": "the tracker models/performer fell"}
     assert repository_root(ROOT / "imitation") == ROOT and repository_root(Path("/")) is None
 
 
