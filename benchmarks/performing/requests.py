@@ -11,6 +11,7 @@ default runs the request again.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import time
 from pathlib import Path
@@ -40,6 +41,13 @@ def request_args(method: str, pair: Pair, seed: int, models: Path, data: Path | 
                           length=frames)
 
 
+@functools.cache
+def inputs_digest(files: tuple[Path, ...]) -> str:
+    """The digest of `files` (those that exist) and of the code of cosmo/ and imitation/perform/, read once a run."""
+    code = sorted((REPO / "cosmo").rglob("*.py")) + sorted((REPO / "imitation" / "perform").glob("*.py"))
+    return digest(*[f for f in (*files, *code) if f.is_file()])
+
+
 def entry(work: Path, row: str, index: int, seed: int, key: str) -> tuple[Path, Path]:
     """(clip file, record file) of one request's cache entry."""
     folder = work / row.replace(", ", "_").replace(" ", "-")
@@ -53,12 +61,11 @@ def run_request(row: str, index: int, pair: Pair, seed: int, work: Path, models:
     performed row, the loop's `performed` meta (whole, goal error, plan deviation, draws)."""
     method, performed = ROWS[row]
     args = request_args(method, pair, seed, models, data, frames)
-    code = sorted((REPO / "cosmo").rglob("*.py")) + sorted((REPO / "imitation" / "perform").glob("*.py"))
-    files = [models / "local" / "model.pt", models / "global" / "model.pt", models / "bank" / "bank.npz" if data is None else data, *code]
+    files = [models / "local" / "model.pt", models / "global" / "model.pt", models / "bank" / "bank.npz" if data is None else data]
     if performed:
         files.append(Path(perform_config.tracker) / "final_model.zip")
     settings = {k: str(v) for k, v in dataclasses.asdict(perform_config).items()} if performed else None
-    key = digest(row, pair.start, pair.end, seed, frames, settings, *[f for f in files if f.is_file()])
+    key = digest(row, pair.start, pair.end, seed, frames, settings, inputs_digest(tuple(files)))
     clip_path, record_path = entry(work, row, index, seed, key)
     if record_path.is_file():
         return json.loads(record_path.read_text())
