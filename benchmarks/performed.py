@@ -40,8 +40,8 @@ from imitation.perform import PerformConfig
 REPO = Path(__file__).resolve().parents[1]
 
 
-def mocap_clips(data: Path, work: Path) -> list[tuple[str, Path]]:
-    """Every held-out walk of `data`, written once into the work folder: (name, clip file)."""
+def mocap_clips(data: Path, work: Path) -> list[Path]:
+    """Every held-out walk of `data`, written once into the work folder: the clip files."""
     from cosmo.data.clip import save_clip
     from cosmo.data.dataset import load_dataset
 
@@ -54,7 +54,7 @@ def mocap_clips(data: Path, work: Path) -> list[tuple[str, Path]]:
         if not path.is_file():
             path.parent.mkdir(parents=True, exist_ok=True)
             save_clip(path, ds.to_clip(int(i), str(data)))
-        out.append((str(ds.names[i]), path))
+        out.append(path)
     return out
 
 
@@ -100,15 +100,13 @@ def main(argv: list[str] | None = None) -> int:
                 results.append(record)
                 print(row, index, seed, record.get("performed", {}).get("whole"), record.get("measures", {}).get("judge"), flush=True)
     data = args.data or args.models / "bank" / "bank.npz"
-    for _, path in mocap_clips(data, args.work):
+    for path in mocap_clips(data, args.work):
         results.append({"row": "real mocap", "clip_file": str(path.relative_to(args.work)), "measures": measured(load_clip(path), path, judge)})
     record = {**header(), "protocol": PROTOCOL, "pairs": [vars(q) for q in chosen], "n_pairs_in_file": len(pairs), "seeds": args.seeds,
-              "frames": args.frames, "tracker": str(args.tracker.relative_to(REPO)) if args.tracker.is_relative_to(REPO) else str(args.tracker),
-              "judge": str(args.judge.relative_to(REPO)) if args.judge.is_relative_to(REPO) else str(args.judge),
-              "perturbed": args.perturbed, "results": results}
+              "frames": args.frames, "tracker": str(args.tracker), "judge": str(args.judge), "perturbed": args.perturbed, "results": results}
     record["table"] = summarize(results, args.work)
     record["wall_seconds"] = time.perf_counter() - t0
-    record = relative_paths(record, REPO)  # a page names files as a checkout beside it would
+    record = relative_paths(record, REPO)  # a page names files (the tracker, the judge) as a checkout beside it would
     publish("performed", record, markdown(record), args.out)
     return 0
 
