@@ -251,6 +251,11 @@ class TrainConfig:
     fast, one copy per factor (imitation.library.time_scaled: the same path at that cadence; named
     NAME_x<factor>, retargeted like the others; with --mirror their mirror images too). None: the clips
     at their own speed."""
+    content_speeds: tuple[str, ...] = ()
+    """--clips: more speed factors for the clips of one content only, each CONTENT=FACTOR (e.g.
+    run=1.2 run=1.3): those clips also played FACTOR times as fast (named NAME_x<factor>), beside
+    --speeds' copies of every clip; with --mirror their mirror images too. The content is the
+    dataset's label (imitation.library.with_content_speeds). None: no extra copies."""
     eval_clips: int = 8
     """--clips: number of clips the periodic evaluation tracks. The library's clips, evenly spread, each
     tracked from frame 0 (each --eval-episodes times)."""
@@ -301,6 +306,22 @@ class TrainConfig:
     ppo: PPOConfig = field(default_factory=PPOConfig)
     """PPO settings."""
 
+    def speeds_by_content(self) -> dict[str, tuple[float, ...]]:
+        """content_speeds parsed: {content: its factors, in the given order}."""
+        out: dict[str, tuple[float, ...]] = {}
+        for item in self.content_speeds:
+            content, sep, factor = str(item).partition("=")
+            try:
+                value = float(factor)
+            except ValueError:
+                value = None
+            if not sep or not content or value is None:
+                raise ImitationConfigError(f"a content speed is CONTENT=FACTOR (e.g. run=1.2), got {item!r}")
+            if value in out.get(content, ()):
+                raise ImitationConfigError(f"content speed {item!r} is given twice")
+            out[content] = (*out.get(content, ()), value)
+        return out
+
     def __post_init__(self) -> None:
         if self.timesteps < 1 or self.envs < 1 or self.workers < 1:
             raise ImitationConfigError(f"timesteps, envs and workers must be >= 1, got {self.timesteps}, {self.envs}, {self.workers}")
@@ -319,7 +340,11 @@ class TrainConfig:
             raise ImitationConfigError("eval_clips and retarget_workers must be >= 1")
         if any(not (math.isfinite(v) and v > 0) for v in self.speeds) or len(set(self.speeds)) != len(self.speeds) or 1.0 in self.speeds:
             raise ImitationConfigError(f"speeds must be distinct factors > 0 other than 1 (the clips themselves), got {list(self.speeds)}")
-        if self.speeds and not self.clips:
+        speeds_by_content = self.speeds_by_content()
+        if any(not (math.isfinite(v) and v > 0) or v == 1.0 or v in self.speeds for vs in speeds_by_content.values() for v in vs):
+            raise ImitationConfigError(f"content speeds must be factors > 0 other than 1 and other than --speeds {list(self.speeds)}, "
+                                       f"got {list(self.content_speeds)}")
+        if (self.speeds or self.content_speeds) and not self.clips:
             raise ImitationConfigError("speeds time-scale the --clips library; give --clips")
         if self.ppo.normalize_rewards and self.envs > 1:
             raise ImitationConfigError("ppo normalize_rewards is not supported with envs > 1: the policy acts in the environment "

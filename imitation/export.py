@@ -130,10 +130,12 @@ def run_stage(run: RunFolder, earlier: list[Stage], samples: int, init: Path | N
     and the total, the hours of its learning curve, and the commit and start its config recorded."""
     config, info = read_run_config(run)
     curve = read_curve(run.learning_curve) if run.learning_curve.is_file() else []
-    data = {"filter": info.get("filter"), "mirror": config.mirror, "speeds": list(config.speeds), "n_clips": info.get("n_clips", 1),
+    data = {"filter": info.get("filter"), "mirror": config.mirror, "speeds": list(config.speeds),
+            **({"content_speeds": list(config.content_speeds)} if config.content_speeds else {}), "n_clips": info.get("n_clips", 1),
             "n_frames": info.get("n_frames")}
     what = "the clip" if config.clip is not None else f"split {config.split}, {', '.join(config.content) or 'every content'}"
     levers = [", with mirror images" if config.mirror else "", f", speeds {list(config.speeds)}" if config.speeds else "",
+              f", content speeds {list(config.content_speeds)}" if config.content_speeds else "",
               f", start-velocity noise {config.env.start_velocity_noise_radps:g} rad/s" if config.env.start_velocity_noise_radps else "",
               f", pushes every {config.env.push_interval_s:g} s" if config.env.push_interval_s else ""]
     how = f"imitation.train{f' --init {init.name}' if init is not None else ''} on {what}{''.join(levers)}"

@@ -175,6 +175,31 @@ def with_speeds(clips: list[tuple[str, Clip]], speeds: tuple[float, ...]) -> lis
     return [*clips, *((speed_name(n, s), time_scaled(c, s)) for s in speeds for n, c in clips)]
 
 
+def with_content_speeds(clips: list[tuple[str, Clip]], content_speeds: dict[str, tuple[float, ...]]) -> list[tuple[str, Clip]]:
+    """The clips, then, for each content label of `content_speeds` in turn and each of its factors,
+    every clip of that content (its meta's "content", as dataset clips carry) at its own speed (not
+    a copy with_speeds made) played that many times as fast, named NAME_x<factor>: extra speeds for one kind of motion only (faster runs, say). A
+    label no clip carries, or a factor that names a copy already there, is an error."""
+    have = sorted({str(c.meta.get("content")) for _, c in clips if c.meta.get("content") is not None})
+    unknown = [k for k in content_speeds if k not in have]
+    if unknown:
+        raise ImitationError(f"content speeds name content {unknown} that no clip has; the clips' contents are {have}")
+    names = {n for n, _ in clips}
+    out = list(clips)
+    for content, speeds in content_speeds.items():
+        for s in speeds:
+            for n, c in clips:
+                if c.meta.get("content") != content or float(c.meta.get("speed_factor", 1.0)) != 1.0:
+                    continue
+                name = speed_name(n, s)
+                if name in names or not (np.isfinite(s) and s > 0) or s == 1.0:
+                    raise ImitationError(f"content speed {content}={s:g} makes {name!r}, which is a clip already there "
+                                         "or not a speed factor (finite, > 0, other than 1)")
+                names.add(name)
+                out.append((name, time_scaled(c, s)))
+    return out
+
+
 def retarget_all(
     clips: list[tuple[str, Clip]], workers: int = 1, retarget_config: RetargetConfig | None = None
 ) -> list[tuple[str, Clip]]:

@@ -27,12 +27,12 @@ from cosmo.dataclass_cli import from_dict, to_dict
 from imitation.config import ModelChoice, TrainConfig
 from imitation.errors import ImitationConfigError, RunFolderError
 
-CONFIG_VERSION = 15
+CONFIG_VERSION = 16
 #: What each older config.json version lacks, and the value that reproduces how it ran (per section
 #: of the train config, None for its top level): version 1 predates ppo.learning_rate_schedule,
 #: when the learning rate was always constant; version 2 predates env.physics_hz and
 #: env.contact_check (300 Hz, the contact checked every substep); version 4 predates max_wall_s (no limit); version 5
-#: predates env.start_sampling (start frames drawn uniformly); version 8 predates env.push_interval_s (no kicks); version 9 predates mirror (no mirror images); version 10 predates speeds (the clips at their own speed); version 11 predates env.failure_stats (each env its own failure rates); version 12 predates env.start_velocity_noise_radps (starts exactly on the reference); version 13 predates ppo.desired_kl (the schedule alone).
+#: predates env.start_sampling (start frames drawn uniformly); version 8 predates env.push_interval_s (no kicks); version 9 predates mirror (no mirror images); version 10 predates speeds (the clips at their own speed); version 11 predates env.failure_stats (each env its own failure rates); version 12 predates env.start_velocity_noise_radps (starts exactly on the reference); version 13 predates ppo.desired_kl (the schedule alone); version 15 predates content_speeds (no extra copies of one content).
 MIGRATIONS: dict[int, dict[str | None, dict]] = {
     1: {"ppo": {"learning_rate_schedule": "constant"}},
     2: {"env": {"physics_hz": 300, "contact_check": "substep"}},
@@ -48,6 +48,7 @@ MIGRATIONS: dict[int, dict[str | None, dict]] = {
     12: {"env": {"start_velocity_noise_radps": 0.0}},
     13: {"ppo": {"desired_kl": None}},
     14: {},
+    15: {None: {"content_speeds": []}},
 }
 #: Top-level train keys that a config.json of that version or older may hold and this code no longer
 #: has; dropped on reading. Version 14 and older chose among collection paths (env_groups: double-

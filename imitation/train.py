@@ -57,6 +57,7 @@ from imitation.library import (
     reuse_retargeted,
     save_library,
     with_mirrors,
+    with_content_speeds,
     with_speeds,
 )
 from imitation.lineage import code_commit
@@ -167,7 +168,7 @@ def _clip_library(config: TrainConfig, run: RunFolder) -> dict:
     selection = ClipFilter(content=config.content, style=config.style, split=config.split)
     gathered = gather_clips(list(config.clips), selection)
     sources_sha256 = [file_sha256(c) if Path(c).is_file() else None for c in config.clips]
-    paced = with_speeds(gathered, config.speeds)
+    paced = with_content_speeds(with_speeds(gathered, config.speeds), config.speeds_by_content())
     clips, reused = _init_retargeted(config, with_mirrors(paced) if config.mirror else paced, sources_sha256)
     clips = retarget_all(clips, config.retarget_workers)
     save_library(run.library, clips)

@@ -44,7 +44,7 @@ def test_the_settings_a_config_predates_are_fields_of_today_and_grow_with_its_ag
     assert all(predated(section, CONFIG_VERSION) == {} for section in (None, "env", "ppo"))
     assert predated("ppo", 13) == {"desired_kl": None}  # version 13 ran on the schedule alone
     assert predated("ppo") == {"learning_rate_schedule": "constant", "desired_kl": None}
-    assert predated(None, 9) == {"mirror": False, "speeds": []}
+    assert predated(None, 9) == {"mirror": False, "speeds": [], "content_speeds": []}
     today = {None: {f.name for f in dataclasses.fields(TrainConfig)}}
     today |= {s: {f.name for f in dataclasses.fields(getattr(TrainConfig(), s))} for s in ("env", "ppo")}
     for section, names in today.items():

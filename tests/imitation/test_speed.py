@@ -12,7 +12,7 @@ from cosmo.data.clip import Clip
 from imitation import train
 from imitation.config import TrainConfig
 from imitation.errors import ImitationConfigError, ImitationError
-from imitation.library import load_library, speed_name, time_scaled, with_speeds
+from imitation.library import load_library, speed_name, time_scaled, with_content_speeds, with_speeds
 from imitation.recipe import PREDATED, RecipeConfig, phase_config
 from imitation.run_folder import RunFolder, read_run_config
 
@@ -47,6 +47,34 @@ def test_with_speeds_names_each_copy_by_its_factor(walk_raw_clip: Clip) -> None:
     assert [n for n, _ in out] == ["walk", "other", "walk_x1.2", "other_x1.2", "walk_x0.8", "other_x0.8"]
     assert speed_name("walk", 1.15) == "walk_x1.15"
     assert with_speeds([("walk", short)], ()) == [("walk", short)]
+
+
+def test_content_speeds_copy_only_the_clips_of_that_content(walk_raw_clip: Clip) -> None:
+    walk = Clip(positions=walk_raw_clip.positions[:40], fps=walk_raw_clip.fps, method="mocap", meta={"content": "walk"})
+    run = Clip(positions=walk_raw_clip.positions[:40], fps=walk_raw_clip.fps, method="mocap", meta={"content": "run"})
+    out = with_content_speeds(with_speeds([("w", walk), ("r", run)], (1.1,)), {"run": (1.2, 1.3)})
+    assert [n for n, _ in out] == ["w", "r", "w_x1.1", "r_x1.1", "r_x1.2", "r_x1.3"]
+    assert out[-1][1].n_frames == int(39 / 1.3) + 1 and out[-1][1].meta["content"] == "run"
+    with pytest.raises(ImitationError, match=r"no clip has; the clips' contents are \['run', 'walk'\]"):
+        with_content_speeds([("w", walk), ("r", run)], {"jog": (1.2,)})
+    with pytest.raises(ImitationError, match="already there"):  # the copy --speeds made
+        with_content_speeds(with_speeds([("r", run)], (1.2,)), {"run": (1.2,)})
+
+
+@pytest.mark.parametrize("given", [("run",), ("run=fast",), ("=1.2",), ("run=1.2", "run=1.2")])
+def test_a_content_speed_that_is_not_content_equals_factor_is_refused(given: tuple[str, ...]) -> None:
+    with pytest.raises(ImitationConfigError, match="content speed"):
+        TrainConfig(clips=(Path("data.npz"),), content_speeds=given)
+
+
+def test_content_speeds_must_differ_from_the_speeds_and_need_clips() -> None:
+    assert TrainConfig(clips=(Path("d.npz"),), speeds=(1.1,), content_speeds=("run=1.2", "run=1.3", "walk=0.8")).speeds_by_content() == {
+        "run": (1.2, 1.3), "walk": (0.8,)}
+    for given in [("run=1.1",), ("run=1",), ("run=-2",)]:
+        with pytest.raises(ImitationConfigError, match="content speeds must be"):
+            TrainConfig(clips=(Path("d.npz"),), speeds=(1.1,), content_speeds=given)
+    with pytest.raises(ImitationConfigError, match="give --clips"):
+        TrainConfig(clip=Path("c.npz"), content_speeds=("run=1.2",))
 
 
 @pytest.mark.parametrize("speed", [0.0, -1.0, float("nan"), float("inf")])
