@@ -1,11 +1,12 @@
 """Which generator's motion can a simulated body perform? (issue: physical plausibility)
 
-    python benchmarks/physical_plausibility.py [--quick] [--methods ...] [--clips N]
+    python benchmarks/physical_plausibility.py [--quick] [--methods ...] [--pairs N] [--seeds N]
         [--tracker models/tracker] [--finetune N | --from-scratch [--timesteps N]]
         [--workers K] [--backend process|ray [--address HOST:PORT]] [--out benchmarks/results]
 
-For every method (and held-out real mocap): N clips between the same held-out s_0 and s_L
-(480 frames, 3 references, seeds 0..N-1), each retargeted (sim.retarget), measured
+For every method: one clip per committed evaluation pair (benchmarks/pairs.json: 10 held-out s_0 -> s_L
+requests that no tuning used) and seed (480 frames, 3 references, seeds 0..N-1); and real mocap, every
+held-out (D_R) walk. Each clip retargeted (sim.retarget), measured
 (sim.metrics: IK residual, joint limits, skate, skating ratio, penetration, float, residual
 root force, fidelity to the source, joint-range demand) and tracked by one policy for every clip:
 the shipped general tracker (models/tracker), zero-shot, or fine-tuned on the clip for --finetune
@@ -40,8 +41,9 @@ from pathlib import Path
 from benchmarks.lib.common import DEFAULT_MOCAP, REPO, RESULTS, header, write_results
 from benchmarks.lib.rows import ROWS
 from benchmarks.plausibility.backends import BACKENDS, BackendError, run_jobs
-from benchmarks.plausibility.clips import END, METHODS, START, make_clips
-from benchmarks.plausibility.report import markdown, mean_curves, plot_bars, plot_curves, table
+from benchmarks.lib.pairs import PAIRS_FILE, PROTOCOL, load_pairs
+from benchmarks.plausibility.clips import METHODS, make_clips
+from benchmarks.plausibility.report import intervals, markdown, mean_curves, paired, plot_bars, plot_curves, table
 from benchmarks.plausibility.stages import JobSettings
 from cosmo.data.build import ensure_dataset
 from cosmo.paths import relative_paths
@@ -87,9 +89,11 @@ def write_gifs(results: list[dict], methods: list[str], out: Path, suffix: str) 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--quick", action="store_true", help=f"1 clip per method, quick rivals where models/ lacks the shipped ones, {QUICK_TIMESTEPS} PPO samples when training (CI)")
+    ap.add_argument("--quick", action="store_true", help=f"1 pair x 1 seed per method and 1 mocap walk, quick rivals where models/ lacks the shipped ones, {QUICK_TIMESTEPS} PPO samples when training (CI)")
     ap.add_argument("--methods", nargs="+", default=list(METHODS), choices=list(METHODS), help="generators to test (mocap is always added)")
-    ap.add_argument("--clips", type=int, default=10, help="clips per method (seeds 0..N-1; mocap: N held-out walks spread over the styles)")
+    ap.add_argument("--pairs", type=int, help="the first N pairs of the pair file (default: all)")
+    ap.add_argument("--seeds", type=int, default=3, help="clips per method and pair (seeds 0..N-1)")
+    ap.add_argument("--pair-file", type=Path, default=PAIRS_FILE, help="the evaluation pairs (default: the committed benchmarks/pairs.json)")
     ap.add_argument("--timesteps", type=int, default=200_000, help="--from-scratch: PPO samples per clip")
     ap.add_argument("--eval-episodes", type=int, default=3, help="deterministic evaluation episodes per policy")
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="parallel clip jobs (processes, or Ray CPUs)")
@@ -117,9 +121,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     elif not (args.tracker / "final_model.zip").is_file():
         ap.error(f"--tracker {args.tracker}: no final_model.zip there (a trained run folder, e.g. models/tracker)")
     if args.quick:
-        args.clips, args.timesteps, args.eval_episodes = 1, QUICK_TIMESTEPS, 1
-    if args.clips < 1 or args.timesteps < 256 or args.eval_episodes < 1:
-        ap.error("--clips and --eval-episodes must be >= 1 and --timesteps >= 256")
+        args.pairs, args.seeds, args.timesteps, args.eval_episodes = 1, 1, QUICK_TIMESTEPS, 1
+    if (args.pairs is not None and args.pairs < 1) or args.seeds < 1 or args.timesteps < 256 or args.eval_episodes < 1:
+        ap.error("--pairs, --seeds and --eval-episodes must be >= 1 and --timesteps >= 256")
     if args.address is not None and args.backend != "ray":
         ap.error("--address needs --backend ray")
     if args.gifs is None:
@@ -136,7 +140,12 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     data = ensure_dataset(args.data, args.mocap)
     models = args.models or models_for(args.methods, data, args.quick, args.cache)
-    specs = make_clips(args.methods, args.clips, data, models, args.cache)
+    pairs = load_pairs(args.pair_file)
+    if args.pairs is not None and args.pairs > len(pairs):
+        print(f"error: --pairs {args.pairs}: {args.pair_file} holds {len(pairs)} pairs", file=sys.stderr)
+        return 2
+    pairs = pairs[: args.pairs]
+    specs = make_clips(args.methods, pairs, args.seeds, data, models, args.cache, mocap_clips=1 if args.quick else None)
     settings = JobSettings(cache=str(args.cache.resolve()), timesteps=args.timesteps, eval_episodes=args.eval_episodes,
                            tracker=str(args.tracker.resolve()) if args.tracker else None, finetune=args.finetune)
     try:
@@ -148,7 +157,9 @@ def main(argv: list[str] | None = None) -> int:
     rows = table(results)
     record = {**header(), "quick": args.quick, "suffix": suffix, "backend": args.backend, "workers": args.workers,
               "timesteps": args.timesteps, "eval_episodes": args.eval_episodes, "settings": dataclasses.asdict(settings),
-              "start": START, "end": END, "models": str(models), "results": results, "table": rows,
+              "protocol": PROTOCOL, "pair_file": str(args.pair_file), "pairs": [{"start": q.start, "end": q.end} for q in pairs],
+              "seeds": args.seeds, "models": str(models), "results": results, "table": rows,
+              "intervals": intervals(results), "paired": paired(results),
               "curves": mean_curves(results)}
     plot_bars(rows, args.out / f"physical_plausibility{suffix}_bars.png")
     plot_curves(record["curves"], args.out / f"physical_plausibility{suffix}_curves.png")

@@ -1,6 +1,10 @@
 """The method rows of the benchmarks' tables, built from the registry (cosmo.methods): every method
-at its default variant and, beside a method shipped improved (COSMO), its paper variant
-(`cosmo-paper`). The held-out mocap rows are each study's own."""
+at its default variant; beside a method shipped improved (COSMO), its paper variant (`cosmo-paper`);
+beside each composition and raw-transition rival (published as the paper has it), the same rival with
+the whole improved variant (`<method>-improved`: gait-phase retrieval, residual style transfer where
+it applies, the clean-up), so that COSMO's gains can be split into the network's and the clean-up's.
+The parametric rivals (VAE, GAN) compose nothing for the improved variant to act on. The held-out
+mocap rows are each study's own."""
 
 from __future__ import annotations
 
@@ -14,7 +18,8 @@ class Row:
     """One generator of a benchmark's tables: a registered method at one variant."""
 
     name: str
-    """The row's name in the results: the method's, or <method>-paper for a shipped method's paper variant."""
+    """The row's name in the results: the method's, <method>-paper for a shipped method's paper variant,
+    <method>-improved for a rival's improved variant."""
     method: str
     """The cosmo.generate method."""
     variant: Variant
@@ -30,7 +35,8 @@ class Row:
 
 def method_rows() -> tuple[Row, ...]:
     """Every registered method at its default variant, in the registry's order; a method whose
-    default is the improved variant is followed by its paper variant."""
+    default is the improved variant is followed by its paper variant, a composition or raw-transition
+    rival by its improved variant."""
     rows: list[Row] = []
     for m in REGISTRY:
         if m.default_variant == "improved":  # the shipped generator, and the paper's beside it
@@ -38,6 +44,8 @@ def method_rows() -> tuple[Row, ...]:
             rows.append(Row(f"{m.name}-paper", m.name, "paper", f"{m.name.upper()} (paper)"))
         else:
             rows.append(Row(m.name, m.name, m.default_variant, m.label))
+            if m.kind != "parametric":
+                rows.append(Row(f"{m.name}-improved", m.name, "improved", f"{m.label} (improved)"))
     return tuple(rows)
 
 

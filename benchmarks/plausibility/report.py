@@ -44,6 +44,66 @@ def table(results: list[dict]) -> dict[str, dict]:
     return rows
 
 
+#: The headline columns: intervals and COSMO's paired differences are shown for these.
+HEADLINE = ("skate_mm_per_frame", "root_force_ratio", "normalized_return", "success_rate", "rsi_normalized_length")
+#: Bootstrap resamples, and the seed of their draw (the intervals repeat run to run).
+BOOTSTRAP = 2000
+BOOTSTRAP_SEED = 0
+
+
+def _value(r: dict, key: str) -> float:
+    group, name = ("tracking_random_starts", key[4:]) if key.startswith("rsi_") else (
+        ("kinematic", key) if key in KINEMATIC else ("tracking", key))
+    return float(r[group][name])
+
+
+def unit_means(results: list[dict], method: str, key: str) -> dict:
+    """{unit: mean of `key`} over the method's clips of each unit: its pair (the seeds averaged), or, for
+    a row without pairs (real mocap), each clip on its own."""
+    units: dict = {}
+    for r in results:
+        if r["method"] == method:
+            units.setdefault(("pair", r["pair"]) if r.get("pair") is not None else ("clip", r["seed"]), []).append(_value(r, key))
+    return {u: float(np.nanmean(v)) for u, v in units.items()}
+
+
+def bootstrap_ci(values: np.ndarray, rng: np.random.Generator) -> list[float]:
+    """95 % percentile interval of the mean of `values` (resampled with replacement, BOOTSTRAP times)."""
+    values = np.asarray(values, dtype=float)
+    values = values[np.isfinite(values)]
+    if len(values) == 0:
+        return [float("nan"), float("nan")]
+    means = values[rng.integers(0, len(values), size=(BOOTSTRAP, len(values)))].mean(axis=1)
+    return [float(np.percentile(means, 2.5)), float(np.percentile(means, 97.5))]
+
+
+def intervals(results: list[dict]) -> dict[str, dict[str, list[float]]]:
+    """Per method and column: the 95 % interval of its mean, bootstrapped over the evaluation pairs (each
+    pair's seeds averaged first; real mocap: over its clips)."""
+    rng = np.random.default_rng(BOOTSTRAP_SEED)
+    return {m: {k: bootstrap_ci(np.array(list(unit_means(results, m, k).values())), rng) for k in COLUMNS}
+            for m in dict.fromkeys(r["method"] for r in results)}
+
+
+def paired(results: list[dict], reference: str = "cosmo") -> dict[str, dict[str, dict]]:
+    """Per generated method other than `reference`, per HEADLINE column: the mean over the pairs both have
+    of (reference's pair mean - the method's pair mean), its 95 % interval bootstrapped over those pairs,
+    and the pairs counted. Real mocap has no pairs and is left out."""
+    rng = np.random.default_rng(BOOTSTRAP_SEED)
+    out: dict[str, dict[str, dict]] = {}
+    methods = [m for m in dict.fromkeys(r["method"] for r in results) if m != reference and m != "mocap"]
+    if not any(r["method"] == reference for r in results):
+        return out
+    for m in methods:
+        out[m] = {}
+        for k in HEADLINE:
+            ref, other = unit_means(results, reference, k), unit_means(results, m, k)
+            shared = [u for u in ref if u in other and u[0] == "pair"]
+            d = np.array([ref[u] - other[u] for u in shared])
+            out[m][k] = {"difference": float(np.nanmean(d)) if len(d) else float("nan"), "ci95": bootstrap_ci(d, rng), "pairs": len(shared)}
+    return out
+
+
 def mean_curves(results: list[dict]) -> dict[str, dict[str, list[float]]]:
     """Per method: the learning curve averaged over its clips (points every clip has)."""
     curves = {}
@@ -133,6 +193,29 @@ def markdown(record: dict) -> str:
         "",
         f"{provenance(record)}, backend {record['backend']} ({record['workers']} workers), wall time "
         f"{record['wall_seconds'] / 60:.1f} min; tracking policy: {policy_words(record)}; mean ± std over clips.",
+        "",
+        f"Benchmark protocol {record['protocol']}: {len(record['pairs'])} committed evaluation pairs ({record['pair_file']}, held-out "
+        f"s_0 -> s_L, none used while tuning) x {record['seeds']} seeds per method; real mocap: "
+        f"{rows['mocap']['clips'] if 'mocap' in rows else 0} held-out (D_R) walks. `<method>-improved`: the rival with the whole improved "
+        "variant (gait-phase retrieval, residual style transfer where it applies, the clean-up), as COSMO ships.",
+        "",
+        "## Headline, with 95 % intervals (bootstrapped over the pairs; real mocap over its clips)",
+        "",
+        "| method | clips | " + " | ".join(LABELS[k] for k in HEADLINE) + " |",
+        "|---|---|" + "---|" * len(HEADLINE),
+        *[f"| {m} | {r['clips']} | " + " | ".join(
+            f"{r[k][0]:.2f} [{record['intervals'][m][k][0]:.2f}, {record['intervals'][m][k][1]:.2f}]" for k in HEADLINE) + " |"
+          for m, r in rows.items()],
+        "",
+        "## COSMO against each method, paired by pair (COSMO minus the method; 95 % interval)",
+        "",
+        "| method | pairs | " + " | ".join(LABELS[k] for k in HEADLINE) + " |",
+        "|---|---|" + "---|" * len(HEADLINE),
+        *[f"| {m} | {next(iter(d.values()))['pairs']} | " + " | ".join(
+            f"{d[k]['difference']:+.2f} [{d[k]['ci95'][0]:+.2f}, {d[k]['ci95'][1]:+.2f}]" for k in HEADLINE) + " |"
+          for m, d in record["paired"].items()],
+        "",
+        "## Every metric (mean ± std over clips)",
         "",
         "| method | clips | " + " | ".join(LABELS[k] for k in COLUMNS) + " |",
         "|---|---|" + "---|" * len(COLUMNS),

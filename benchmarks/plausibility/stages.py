@@ -244,7 +244,7 @@ def evaluate_stage(run: str, retarget: dict, settings: JobSettings) -> dict:
 
 def assemble(spec: dict, retarget: dict, evaluation: dict) -> dict:
     """One clip's result row."""
-    return {"method": spec["method"], "seed": spec["seed"], "clip": spec["clip"], "retargeted": retarget["retargeted"],
+    return {"method": spec["method"], "pair": spec["pair"], "seed": spec["seed"], "clip": spec["clip"], "retargeted": retarget["retargeted"],
             "kinematic": retarget["kinematic"], "policy": evaluation["run"], "tracking": evaluation["tracking"],
             "tracking_random_starts": evaluation["tracking_random_starts"], "curve": evaluation["curve"]}
 
