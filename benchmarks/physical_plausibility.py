@@ -3,6 +3,7 @@
     python benchmarks/physical_plausibility.py [--quick] [--methods ...] [--pairs N] [--seeds N]
         [--tracker models/tracker] [--finetune N | --from-scratch [--timesteps N]]
         [--workers K] [--backend process|ray [--address HOST:PORT]] [--out benchmarks/results]
+        [--clips-dir DIR [--clips-name NAME]]
 
 For every method: one clip per committed evaluation pair (benchmarks/pairs.json: 10 held-out s_0 -> s_L
 requests that no tuning used) and seed (480 frames, 3 references, seeds 0..N-1); and real mocap, every
@@ -17,6 +18,10 @@ train / evaluate stage a Ray task; a local `ray.init()` without --address; the c
 be reachable from every node). Every stage's output is cached under --cache by the content hash
 of its inputs and settings, so a rerun recomputes only what changed and an interrupted run
 resumes (see benchmarks/plausibility/stages.py).
+
+--clips-dir scores a folder of your own generator's clips as one more row (named --clips-name, default the
+folder's name): pNN_sS.npz|bvh|amc, one per pair NN of the pair file and seed S, each from the pair's start
+state to its end state (benchmarks/plausibility/user_clips.py).
 
 The methods' weights: --models, else the shipped models/ when it holds every weight the methods need
 (COSMO and the raw transitions always; the rivals once `python -m cosmo.train_rivals` has trained all of
@@ -45,6 +50,7 @@ from benchmarks.lib.pairs import PAIRS_FILE, PROTOCOL, load_pairs
 from benchmarks.plausibility.clips import METHODS, make_clips
 from benchmarks.plausibility.report import intervals, markdown, mean_curves, paired, plot_bars, plot_curves, table
 from benchmarks.plausibility.stages import JobSettings
+from benchmarks.plausibility.user_clips import UserClipsError, user_clips
 from cosmo.data.build import ensure_dataset
 from cosmo.paths import relative_paths
 
@@ -93,6 +99,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     ap.add_argument("--methods", nargs="+", default=list(METHODS), choices=list(METHODS), help="generators to test (mocap is always added)")
     ap.add_argument("--pairs", type=int, help="the first N pairs of the pair file (default: all)")
     ap.add_argument("--seeds", type=int, default=3, help="clips per method and pair (seeds 0..N-1)")
+    ap.add_argument("--clips-dir", type=Path, help="a folder of your generator's clips, pNN_sS.npz|bvh|amc, scored as one more row")
+    ap.add_argument("--clips-name", help="--clips-dir: the row's name (default: the folder's name)")
     ap.add_argument("--pair-file", type=Path, default=PAIRS_FILE, help="the evaluation pairs (default: the committed benchmarks/pairs.json)")
     ap.add_argument("--timesteps", type=int, default=200_000, help="--from-scratch: PPO samples per clip")
     ap.add_argument("--eval-episodes", type=int, default=3, help="deterministic evaluation episodes per policy")
@@ -124,6 +132,12 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         args.pairs, args.seeds, args.timesteps, args.eval_episodes = 1, 1, QUICK_TIMESTEPS, 1
     if (args.pairs is not None and args.pairs < 1) or args.seeds < 1 or args.timesteps < 256 or args.eval_episodes < 1:
         ap.error("--pairs, --seeds and --eval-episodes must be >= 1 and --timesteps >= 256")
+    if args.clips_name is not None and args.clips_dir is None:
+        ap.error("--clips-name names the --clips-dir row; give --clips-dir")
+    if args.clips_dir is not None:
+        args.clips_name = args.clips_name or args.clips_dir.resolve().name
+        if args.clips_name in (*METHODS, "mocap", "zero-velocity"):
+            ap.error(f"--clips-name {args.clips_name!r} is a built-in row's name; give another")
     if args.address is not None and args.backend != "ray":
         ap.error("--address needs --backend ray")
     if args.gifs is None:
@@ -145,7 +159,13 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: --pairs {args.pairs}: {args.pair_file} holds {len(pairs)} pairs", file=sys.stderr)
         return 2
     pairs = pairs[: args.pairs]
+    try:
+        own = [] if args.clips_dir is None else user_clips(args.clips_dir, args.clips_name, len(pairs), args.cache)
+    except UserClipsError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     specs = make_clips(args.methods, pairs, args.seeds, data, models, args.cache, mocap_clips=1 if args.quick else None)
+    specs = [s for s in specs if s["method"] != "mocap"] + own + [s for s in specs if s["method"] == "mocap"]
     settings = JobSettings(cache=str(args.cache.resolve()), timesteps=args.timesteps, eval_episodes=args.eval_episodes,
                            tracker=str(args.tracker.resolve()) if args.tracker else None, finetune=args.finetune)
     try:

@@ -343,3 +343,26 @@ def test_methods_that_need_only_the_shipped_weights_do_not_train_the_rivals(tmp_
         (shipped / rival / "model.pt").write_bytes(b"")
         expected = shipped if rival == rivals[-1] else tmp_path / "rivals"
         assert pp.models_for(["cosmo", *rivals], tmp_path / "d.npz", False, tmp_path, shipped) == expected
+
+
+@pytest.mark.slow
+def test_a_folder_of_your_own_clips_is_a_row_and_the_real_takes_bvh_scores_as_the_mocap_row(
+        process_run, bandai_dataset_path: Path, bandai_dir: Path, tmp_path: Path) -> None:
+    """--clips-dir: the quick mocap row's own take, handed in as a BVH file, goes through the user's path
+    (converted at the edge, cached, retargeted, tracked) and scores as that row does."""
+    root, record = process_run
+    from cosmo.data.clip import load_clip
+
+    (mocap,) = [r for r in record["results"] if r["method"] == "mocap"]
+    name = load_clip(root / "cache" / "clips" / Path(mocap["clip"]).name).meta["clip"]
+    folder = tmp_path / "my-generator"
+    folder.mkdir()
+    shutil.copy(bandai_dir / f"{name}.bvh", folder / "p00_s0.bvh")
+    (tmp_path / "cache").mkdir()
+    copy_inputs(root / "cache", tmp_path / "cache")
+    mine = quick(bandai_dataset_path, tmp_path / "cache", tmp_path / "out", "--methods", "linear", "--clips-dir", str(folder))
+    assert list(mine["table"]) == ["linear", "my-generator", "mocap"]
+    own, real = mine["table"]["my-generator"], mine["table"]["mocap"]
+    for key in ("skate_mm_per_frame", "root_force_ratio", "normalized_return", "normalized_length", "knee_bend_error_deg"):
+        assert own[key][0] == pytest.approx(real[key][0], rel=1e-3, abs=1e-6), key
+    assert mine["paired"] == {} and "my-generator" in (tmp_path / "out" / "physical_plausibility_quick.md").read_text()
