@@ -661,6 +661,7 @@ class Composer:
         out.append(end.state[None])
         positions = np.concatenate(out).astype(np.float64)
         seams = np.cumsum([len(piece) for piece in out])[:-1].tolist()  # first frame of every piece after s_0
+        own, how = own_state_at_goal(positions, COPY_PASTE if self.transition == COPY_PASTE else self.transition.kind)
         meta = {
             "layout": "s_0 | T_1 | R_1 | ... | R_N | T_N+1 | s_L",
             "references": [
@@ -677,6 +678,7 @@ class Composer:
             "config": asdict(cfg),
             "seed": self.seed,
             "goal_reach": goal_reach(positions, transitions[-1][-1], end.state, transitions[0][0], start.state),
+            "goal_error": goal_error(own, end.state, how),
             "state_context_w": {"before_s0": np.round(start.context_w[:-1], 6).tolist(), "after_sL": np.round(end.context_w[1:], 6).tolist()},
         }
         return Composition(positions, meta)
@@ -745,10 +747,38 @@ def copy_paste_gap(bank: ReferenceBank, chosen: list[int], frames: list[Frame2D]
     return np.repeat(before_w[-1:], steps, axis=0)
 
 
+#: Transitions that interpolate onto the frame after the gap: their own state at that frame is it, by construction.
+INTERPOLATING = ("linear", "slerp")
+
+
+def goal_error(own_at_l: np.ndarray | None, s_l: np.ndarray, how: str) -> dict:
+    """docs/DESIGN.md's goal error: the state the method itself produced at the time of s_L (`own_at_l`,
+    (21, 3) world) against s_L, before the layout, a seam step or a clean-up puts s_L in place: root
+    position (ground plane, mm), mean joint (mm) and heading (deg) errors, and `how` that state was
+    found. None for `own_at_l`: the method lands on s_L by construction; the errors are then None."""
+    if own_at_l is None:
+        return {"root_mm": None, "joints_mm": None, "heading_deg": None, "how": how, "by_construction": True}
+    return {"root_mm": float(np.linalg.norm(root_xy(own_at_l) - root_xy(s_l)) * 1000),
+            "joints_mm": float(np.linalg.norm(own_at_l - s_l, axis=-1).mean() * 1000),
+            "heading_deg": float(np.degrees(np.abs(wrap_angle(heading_angle(own_at_l) - heading_angle(s_l))))),
+            "how": how, "by_construction": False}
+
+
+def own_state_at_goal(positions: np.ndarray, transition_kind: str) -> tuple[np.ndarray | None, str]:
+    """A composition's own state at s_L's time (its last frame is s_L, laid in place): the last two
+    generated frames before it extrapolated one frame at their velocity, so a method that arrives at
+    s_L's pose and place in step lands on it (a walk's one-frame step, ~45 mm, is not an error); None for
+    an interpolating transition (INTERPOLATING), whose extrapolation is s_L by construction."""
+    if transition_kind in INTERPOLATING:
+        return None, f"{transition_kind} interpolates onto s_L: it reaches it by construction"
+    return 2.0 * positions[-2] - positions[-3], "the last two generated frames before s_L, extrapolated one frame"
+
+
 def goal_reach(positions: np.ndarray, last_generated: np.ndarray, s_l: np.ndarray, first_generated: np.ndarray, s_0: np.ndarray) -> dict:
-    """How well the transitions meet the fixed states: root position error (mm), mean
-    joint error (mm) and heading error (deg) of the generated frame next to s_L (and s_0),
-    next to the sequence's typical frame-to-frame joint motion."""
+    """The seam steps at the fixed states: root position (mm), mean joint (mm) and heading (deg)
+    differences between the generated frame next to s_L (and s_0) and that state, next to the
+    sequence's typical frame-to-frame joint motion. A step, not the goal error (goal_error): one frame
+    of walking is ~45 mm however well the state is reached."""
     step = np.linalg.norm(np.diff(positions, axis=0), axis=-1).mean(axis=1)
 
     def seam(a: np.ndarray, b: np.ndarray) -> dict:

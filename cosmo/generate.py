@@ -30,7 +30,7 @@ from cosmo.cleanup import CleanupConfig, clean_up
 from cosmo.cleanup.foot_lock import FootLockStatistics
 from cosmo.cleanup.pipeline import state_context
 from cosmo.cli import cli_main
-from cosmo.compose import COPY_PASTE, ComposeConfig, Composer, Path2D, ReferenceCheck, State, compose, goal_reach, natural_distance, refs_for_length
+from cosmo.compose import COPY_PASTE, ComposeConfig, Composer, Path2D, ReferenceCheck, State, compose, goal_error, goal_reach, natural_distance, refs_for_length
 from cosmo.data.clip import Clip, load_clip, save_clip
 from cosmo.data.contacts import foot_contacts
 from cosmo.data.dataset import MotionDataset, load_dataset
@@ -447,6 +447,7 @@ def run_parametric(args: GenerateConfig, ds: MotionDataset, t0: float) -> Clip:
         end = parse_state(ds, args.end, is_start=False)
         placed = end.placed(end_ahead(args, ReferenceBank.build(ds, "ref"), frame_at(start.context_w, -1), refs))
         meta["goal_reach"] = goal_reach(positions, positions[-1], placed.state, positions[1], start.state)
+        meta["goal_error"] = goal_error(positions[-1], placed.state, "its own last frame, at s_L's time (it does not see s_L)")
     positions, meta = finish(positions, meta, args, start, placed.state if args.end else None)
     meta["seconds"] = time.perf_counter() - t0
     return Clip(positions.astype(np.float32), 30.0, args.method, meta, contacts=foot_contacts(positions, 30.0))
@@ -476,9 +477,10 @@ def summary(out: Path, clip: Clip) -> str:
     line = f"wrote {out}: {clip.n_frames} frames by {clip.method}"
     if "references" in clip.meta:
         line += f", {len(clip.meta['references'])} references, path {clip.meta['path_length_m']:.1f} m"
-    if "goal_reach" in clip.meta:
-        g = clip.meta["goal_reach"]["end"]
-        line += f", end seam {g['joints_mm']:.0f} mm / {g['heading_deg']:.1f} deg"
+    if "goal_error" in clip.meta:
+        g = clip.meta["goal_error"]
+        line += (", reaches s_L by construction" if g["by_construction"] else
+                 f", goal error {g['root_mm']:.0f} mm / {g['heading_deg']:.1f} deg")
     return line + f", {clip.meta['seconds']:.2f} s"
 
 

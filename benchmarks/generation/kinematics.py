@@ -22,9 +22,11 @@ def kinematic_study(data: Path, folder: Path, ds: MotionDataset, samples: int) -
         for s in range(samples):
             g = generate(data, folder, row.method, s, row.variant)
             m = joint_metrics(g["positions"], 30.0)
-            reach = g["meta"]["goal_reach"]["end"] if "goal_reach" in g["meta"] else {}
-            m["goal_root_mm"] = reach["root_mm"] if reach else float("nan")
-            m["goal_heading_deg"] = reach["heading_deg"] if reach else float("nan")
+            # docs/DESIGN.md's goal error (NaN where a method reaches s_L by construction: the page says so)
+            error = g["meta"].get("goal_error") or {"root_mm": None, "heading_deg": None}
+            m["goal_root_mm"] = float("nan") if error["root_mm"] is None else error["root_mm"]
+            m["goal_heading_deg"] = float("nan") if error["heading_deg"] is None else error["heading_deg"]
+            m["goal_by_construction"] = float(bool(error.get("by_construction")))
             m["seam_jerk_mm"] = seam_jerk(g["positions"], junctions_of(g["meta"], len(g["positions"])))
             per.append(m)
         rows[row.name] = {k: float(np.mean([p[k] for p in per])) for k in per[0]} | {k + "_std": float(np.std([p[k] for p in per])) for k in per[0]}
@@ -36,6 +38,7 @@ def kinematic_study(data: Path, folder: Path, ds: MotionDataset, samples: int) -
             continue
         m = joint_metrics(p, 30.0)
         m["goal_root_mm"] = m["goal_heading_deg"] = float("nan")
+        m["goal_by_construction"] = 0.0
         m["seam_jerk_mm"] = float(jerk_mm(p).mean())
         real.append(m)
     rows["mocap (D_R)"] = {k: float(np.mean([p[k] for p in real])) for k in real[0]} | {k + "_std": float(np.std([p[k] for p in real])) for k in real[0]}

@@ -59,10 +59,15 @@ def kinematics_table(rows: dict) -> list[str]:
     lines = table_head("method", "foot skate (mm/frame)", "skating ratio", "penetration (mm)", "float (mm)", "goal root error (mm)",
                        "goal heading error (deg)", "seam jerk (mm/frame³)")
     for name, row in rows.items():
+        goal = (["by construction"] * 2 if row.get("goal_by_construction") == 1.0 else
+                [fmt(row['goal_root_mm'], 0), fmt(row['goal_heading_deg'], 1)])
         lines.append(
             f"| {name} | {fmt(row['skate_mm_per_frame'], 2)} | {fmt(row['skating_ratio'], 3)} | {fmt(row['penetration_mm'], 1)} | "
-            f"{fmt(row['float_mm'], 1)} | {fmt(row['goal_root_mm'], 0)} | {fmt(row['goal_heading_deg'], 1)} | {fmt(row['seam_jerk_mm'], 2)} |"
+            f"{fmt(row['float_mm'], 1)} | {goal[0]} | {goal[1]} | {fmt(row['seam_jerk_mm'], 2)} |"
         )
+    lines += ["", "Goal error (docs/DESIGN.md): the method's own state at s_L's time against s_L, before s_L is laid in place "
+              "(a composition's last two generated frames extrapolated one frame; a parametric model's own last frame); "
+              "linear and SLERP seams interpolate onto s_L, so they reach it by construction."]
     return lines
 
 
