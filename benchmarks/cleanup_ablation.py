@@ -29,7 +29,7 @@ import torch
 from tqdm import tqdm
 
 from benchmarks.lib.common import REPO, RESULTS, header, write_results
-from benchmarks.lib.generation_metrics import jerk_mm, seam_jerk
+from benchmarks.lib.generation_metrics import jerk_mm, junctions_of, seam_jerk
 from cosmo.cleanup import CleanupConfig, clean_up
 from cosmo.cleanup.bones import bone_length_std_mm
 from cosmo.cleanup.pipeline import state_context
@@ -81,14 +81,14 @@ def planted_slide_mm(positions: np.ndarray, fps: float) -> float:
 
 
 def measure(positions: np.ndarray, seams: list[int] | None, reach: dict | None, fps: float = 30.0) -> dict[str, float]:
-    """The ablation's metrics of one sequence (seams None: real motion, jerk over every frame)."""
+    """The ablation's metrics of one sequence (seams None: real motion, its seam jerk at the default layout's junctions)."""
     m = joint_metrics(positions, fps)
     jerk = jerk_mm(positions)
     return {
         "skate_mm_per_frame": m["skate_mm_per_frame"],
         "skating_ratio": m["skating_ratio"],
         "penetration_mm": m["penetration_mm"],
-        "seam_jerk_mm": float(jerk.mean()) if seams is None else seam_jerk(positions, seams),
+        "seam_jerk_mm": seam_jerk(positions, junctions_of({} if seams is None else {"seams": seams}, len(positions))),
         "jerk_p99_mm": float(np.percentile(jerk, 99)),
         "bone_std_mm": bone_length_std_mm(positions),
         "planted_slide_mm": planted_slide_mm(positions, fps),

@@ -44,9 +44,9 @@ import time
 from pathlib import Path
 
 from benchmarks.lib.common import DEFAULT_MOCAP, REPO, RESULTS, header, write_results
+from benchmarks.lib.pairs import PAIRS_FILE, PROTOCOL, load_pairs
 from benchmarks.lib.rows import ROWS
 from benchmarks.plausibility.backends import BACKENDS, BackendError, run_jobs
-from benchmarks.lib.pairs import PAIRS_FILE, PROTOCOL, load_pairs
 from benchmarks.plausibility.clips import METHODS, make_clips
 from benchmarks.plausibility.report import intervals, markdown, mean_curves, paired, plot_bars, plot_curves, table
 from benchmarks.plausibility.stages import JobSettings

@@ -30,7 +30,19 @@ from cosmo.cleanup import CleanupConfig, clean_up
 from cosmo.cleanup.foot_lock import FootLockStatistics
 from cosmo.cleanup.pipeline import state_context
 from cosmo.cli import cli_main
-from cosmo.compose import COPY_PASTE, ComposeConfig, Composer, Path2D, ReferenceCheck, State, compose, goal_error, goal_reach, natural_distance, refs_for_length
+from cosmo.compose import (
+    COPY_PASTE,
+    ComposeConfig,
+    Composer,
+    Path2D,
+    ReferenceCheck,
+    State,
+    compose,
+    goal_error,
+    goal_reach,
+    natural_distance,
+    refs_for_length,
+)
 from cosmo.data.clip import Clip, load_clip, save_clip
 from cosmo.data.contacts import foot_contacts
 from cosmo.data.dataset import MotionDataset, load_dataset

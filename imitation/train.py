@@ -56,8 +56,8 @@ from imitation.library import (
     retarget_recipe,
     reuse_retargeted,
     save_library,
-    with_mirrors,
     with_content_speeds,
+    with_mirrors,
     with_speeds,
 )
 from imitation.lineage import code_commit

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from benchmarks.generation.sequences import generate
-from benchmarks.lib.generation_metrics import jerk_mm, junctions_of, seam_jerk
+from benchmarks.lib.generation_metrics import junctions_of, seam_jerk
 from benchmarks.lib.rows import method_rows
 from cosmo.data.dataset import MotionDataset
 from sim.metrics.kinematic import joint_metrics
@@ -39,7 +39,7 @@ def kinematic_study(data: Path, folder: Path, ds: MotionDataset, samples: int) -
         m = joint_metrics(p, 30.0)
         m["goal_root_mm"] = m["goal_heading_deg"] = float("nan")
         m["goal_by_construction"] = 0.0
-        m["seam_jerk_mm"] = float(jerk_mm(p).mean())
+        m["seam_jerk_mm"] = seam_jerk(p, junctions_of({}, len(p)))
         real.append(m)
     rows["mocap (D_R)"] = {k: float(np.mean([p[k] for p in real])) for k in real[0]} | {k + "_std": float(np.std([p[k] for p in real])) for k in real[0]}
     return rows

@@ -60,14 +60,24 @@ def jerk_mm(seq: np.ndarray) -> np.ndarray:
     return np.linalg.norm(np.diff(seq, n=3, axis=0), axis=-1).mean(axis=1) * 1000
 
 
+#: The junction frames of the default layout (cosmo.compose: s_0 | T_1 | R_1 | ... | R_3 | T_4 | s_L, 480
+#: frames): where a clip that was not composed (real mocap, a free-running VAE or GAN) has its seam jerk
+#: measured, so that every row's seam jerk is the same statistic at the same frames.
+DEFAULT_JUNCTIONS = (1, 31, 151, 181, 301, 330, 450, 479)
+
+
 def seam_jerk(seq: np.ndarray, junctions: list[int], radius: int = 2) -> float:
+    """docs/DESIGN.md's seam jerk: the mean joint jerk (mm/frame^3) over the frames within `radius` of each
+    junction (junctions_of); over every frame for a clip with none."""
     j = jerk_mm(seq)
     frames = sorted({f for c in junctions for f in range(c - radius - 1, c + radius) if 0 <= f < len(j)})
     return float(j[frames].mean()) if frames else float(j.mean())
 
 
 def junctions_of(meta: dict, length: int) -> list[int]:
-    """Frames where composed pieces meet (COSMO-style layouts), or chunk starts (recurrent rivals)."""
+    """Frames where composed pieces meet (the composition's `seams`); for a clip that was not composed
+    (no seams in its meta: real mocap, the VAE and GAN), the default layout's (DEFAULT_JUNCTIONS) within
+    its length."""
     if "seams" in meta:
         return [int(c) for c in meta["seams"] if 0 < c < length]
     if "transition_frames" in meta:
@@ -78,4 +88,4 @@ def junctions_of(meta: dict, length: int) -> list[int]:
             out.append(t)
             t += 120 if k < len(meta["references"]) else 0
         return [c for c in out if 0 < c < length]
-    return list(range(1, length, 30))
+    return [c for c in DEFAULT_JUNCTIONS if 0 < c < length]

@@ -16,15 +16,11 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.lib.generation_metrics import jerk_mm, seam_jerk
+from benchmarks.lib.generation_metrics import jerk_mm, junctions_of, seam_jerk
 from benchmarks.plausibility.stages import digest
 from cosmo.data.atomic import atomic_path
 from cosmo.data.clip import Clip
 from imitation.clip_source import ensure_retargeted
-
-#: The junction frames of the default 3-reference, 480-frame layout (cosmo.compose): the seam-jerk frames
-#: of a clip that has no composition (real mocap).
-DEFAULT_SEAMS = (1, 31, 151, 181, 301, 330, 450, 479)
 
 
 class Judge:
@@ -70,12 +66,11 @@ def kinematic_measures(clip: Clip) -> dict:
 
     m = clip_metrics(ensure_retargeted(clip), MetricsConfig(limit_demand=False))
     positions = np.asarray(clip.positions, np.float64)
-    seams = clip.meta.get("seams") or [s for s in DEFAULT_SEAMS if s < clip.n_frames]
     return {
         "root_force_ratio": m["humanoid"]["root_force_ratio"],
         "skate_mm_per_frame": m["joints"]["skate_mm_per_frame"],
         "jerk_mm": float(jerk_mm(positions).mean()),
-        "seam_jerk_mm": seam_jerk(positions, [int(s) for s in seams if 0 < int(s) < clip.n_frames]),
+        "seam_jerk_mm": seam_jerk(positions, junctions_of(clip.meta, clip.n_frames)),
     }
 
 

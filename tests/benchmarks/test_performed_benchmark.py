@@ -8,9 +8,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from benchmarks.lib.generation_metrics import DEFAULT_JUNCTIONS
 from benchmarks.lib.pairs import load_pairs
 from benchmarks.performing import requests
-from benchmarks.performing.measures import DEFAULT_SEAMS, kinematic_measures
+from benchmarks.performing.measures import kinematic_measures
 from benchmarks.performing.report import summarize
 from cosmo.data.clip import Clip, save_clip
 from imitation.perform import PerformConfig
@@ -40,7 +41,7 @@ def test_jerk_and_seam_jerk_rise_when_a_real_walk_is_shaken(ref_walk: Clip) -> N
     """Independent expectation: noise at the default junction frames raises the seam jerk far more than the mean."""
     clean = kinematic_measures(ref_walk)
     shaken = np.array(ref_walk.positions, dtype=np.float64)
-    for s in DEFAULT_SEAMS:
+    for s in DEFAULT_JUNCTIONS:
         if s < len(shaken):
             shaken[s] += 0.02  # a 2 cm step of every joint at each junction
     noisy = kinematic_measures(Clip(shaken.astype(np.float32), ref_walk.fps, "mocap", dict(ref_walk.meta)))

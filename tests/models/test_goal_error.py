@@ -47,3 +47,4 @@ def test_generated_clips_record_it_a_goal_blind_rival_misses_and_cosmo_reaches(b
               for m in ("cosmo", "baseline1", "linear")}
     assert errors["linear"]["by_construction"]
     assert errors["cosmo"]["root_mm"] < 100.0 < errors["baseline1"]["root_mm"]  # Baseline1 does not see s_L
+
