@@ -4,11 +4,12 @@ For every (start, end) pair and seed, COSMO composes the clip as shipped (no che
 imitation.generate --tracker TRACKER --candidates K, and the same again with every reference in its own style
 (--style own: the references as recorded, no re-styling): each reference drawn again until the tracker, rolled out
 from frame 0, tracks the clip to the end of that reference. Both clips are then judged from frame 0
-over the whole clip by the selecting tracker and, when --judge is given, by another policy that
-took no part in the selection (the independent figure: a clip chosen by one policy may suit that
-policy alone). The pairs are the demo's and experiments/phase_retrieval.py's held-out walk pairs.
+over the whole clip by the independent judge (--judge, default models/judge: a policy that took no part
+in the selection), whose figure is the headline, and by the selecting tracker itself (a clip chosen by
+one policy may suit that policy alone, so its own figure is reported second, as self-assessed). The
+pairs are the first --pairs of the committed evaluation pairs (benchmarks/pairs.json), none used while tuning.
 
-    python benchmarks/physics_check.py [--pairs 6] [--seeds 2] [--candidates 16] [--backtracks 3] [--perturbed-rollouts 0] [--judge RUN]
+    python benchmarks/physics_check.py [--pairs 5] [--seeds 2] [--candidates 16] [--backtracks 3] [--perturbed-rollouts 0] [--judge RUN]
 """
 
 from __future__ import annotations
@@ -19,14 +20,12 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.cleanup_ablation import draw_pairs
 from benchmarks.lib.common import RESULTS, header, provenance, publish, table_head
+from benchmarks.lib.pairs import PROTOCOL, load_pairs
 from cosmo.cli import deprecated_alias
-from cosmo.data.dataset import load_dataset
 from cosmo.generate import GenerateConfig, generate
 from imitation.generate import CheckConfig, generate_checked
 
-DEMO_PAIR = ("dataset-2_walk_normal_004:30", "dataset-2_walk_active_004:60")
 #: (row label, GenerateConfig settings): COSMO as shipped, and without its re-styling.
 VARIANTS = (("COSMO", {}), ("COSMO, own styles", {"style": "own"}))
 
@@ -36,13 +35,11 @@ def judged(judges: dict, clip) -> dict:
     return {name: judge.verdict(clip).frames_tracked for name, judge in judges.items()}
 
 
-def run(pairs: list[tuple[str, str]], seeds: int, candidates: int, backtracks: int, tracker: Path, judge: Path | None, data: Path,
+def run(pairs: list[tuple[str, str]], seeds: int, candidates: int, backtracks: int, tracker: Path, judge: Path, data: Path,
         models: Path, perturbed: int = 0, noise_radps: float = 0.02) -> dict:
     from imitation.judge import TrackerJudge
 
-    judges = {"selecting": TrackerJudge(tracker)}
-    if judge is not None:
-        judges["independent"] = TrackerJudge(judge)
+    judges = {"independent": TrackerJudge(judge), "selecting": TrackerJudge(tracker)}
     clips = []
     for (label, settings), (start, end), seed in ((v, p, s) for v in VARIANTS for p in pairs for s in range(seeds)):
         base = GenerateConfig(start=start, end=end, data=data, models=models, seed=seed, **settings)
@@ -75,7 +72,7 @@ def run(pairs: list[tuple[str, str]], seeds: int, candidates: int, backtracks: i
                 for name in judges
             }
             summary[label][row]["seconds_per_clip"] = float(np.mean([c["seconds"][row] for c in mine]))
-    return {"tracker": str(tracker), "judge": None if judge is None else str(judge), "candidates": candidates, "backtracks": backtracks,
+    return {"tracker": str(tracker), "judge": str(judge), "protocol": PROTOCOL, "candidates": candidates, "backtracks": backtracks,
             "check_perturbed": perturbed, "check_noise_radps": noise_radps, "pairs": pairs, "seeds": seeds, "clips": clips, "summary": summary}
 
 
@@ -86,26 +83,35 @@ def draws(clip: dict) -> str:
 
 
 def markdown(r: dict) -> str:
-    judges = ["selecting"] + (["independent"] if r["judge"] else [])
-    names = {"selecting": f"selecting tracker ({r['tracker']})", "independent": f"independent judge ({r['judge']})"}
+    names = {"independent": f"independent judge ({r['judge']})", "selecting": f"selecting tracker ({r['tracker']}), self-assessed"}
     lines = ["# Rejection sampling by a physics tracker (`--physics-check`)", "", provenance(r) + ".", "",
-             f"{len(r['clips']) // len(VARIANTS)} compositions per variant ({len(r['pairs'])} pairs x {r['seeds']} seeds: the demo's pair first, then held-out walk pairs), "
+             f"Benchmark protocol {r['protocol']}: {len(r['clips']) // len(VARIANTS)} compositions per variant ({len(r['pairs'])} of the "
+             f"committed evaluation pairs x {r['seeds']} seeds), "
              f"480 frames each; --candidates {r['candidates']} --backtracks {r['backtracks']} --perturbed-rollouts {r['check_perturbed']}"
              f" (--start-velocity-noise-radps {r['check_noise_radps']}). Each clip judged from frame 0 over the whole clip "
-             "(deterministic policy, early termination as in training).", ""]
-    lines += table_head("generator", "judge", "mean frames tracked (of 479)", "past the first reference (150)", "whole clip", "generation (s)")
+             "(deterministic policy, early termination as in training).", "",
+             f"## Headline: the independent judge ({r['judge']}), which took no part in the selection", ""]
+    lines += table_head("generator", "mean frames tracked (of 479)", "past the first reference (150)", "whole clip", "generation (s)")
     for variant, _ in VARIANTS:
         for row, how in (("plain", "no check"), ("checked", f"--physics-check, {r['candidates']} draws")):
             s = r["summary"][variant][row]
-            for j in judges:
+            j = s["independent"]
+            lines.append(f"| {variant}, {how} | {j['mean_frames_tracked']:.0f} | {j['past_first_reference']:.0%} | {j['whole_clip']:.0%} | "
+                         f"{s['seconds_per_clip']:.1f} |")
+    lines += ["", "## Both judges (the selecting tracker chose the draws: its figure is not a verdict)", ""]
+    lines += table_head("generator", "judge", "mean frames tracked (of 479)", "past the first reference (150)", "whole clip")
+    for variant, _ in VARIANTS:
+        for row, how in (("plain", "no check"), ("checked", f"--physics-check, {r['candidates']} draws")):
+            s = r["summary"][variant][row]
+            for j in ("independent", "selecting"):
                 lines.append(f"| {variant}, {how} | {names[j]} | {s[j]['mean_frames_tracked']:.0f} | {s[j]['past_first_reference']:.0%} | "
-                             f"{s[j]['whole_clip']:.0%} | {s['seconds_per_clip']:.1f} |")
-    lines += ["", "Per clip (frames tracked by the selecting tracker, plain -> checked; draws of each reference in the order "
-              "they were made, * where none passed and the reference before was given up and drawn again):", ""]
+                             f"{s[j]['whole_clip']:.0%} |")
+    lines += ["", "Per clip (frames tracked, independent judge / selecting tracker, plain -> checked; draws of each reference in the "
+              "order they were made, * where none passed and the reference before was given up and drawn again):", ""]
     lines += table_head("generator", "start", "end", "seed", "no check", "checked", "draws", "check passed")
     for c in r["clips"]:
-        lines.append(f"| {c['variant']} | {c['start']} | {c['end']} | {c['seed']} | {c['plain']['selecting']} | {c['checked']['selecting']} | "
-                     f"{draws(c)} | {'yes' if c['check_passed'] else 'no'} |")
+        lines.append(f"| {c['variant']} | {c['start']} | {c['end']} | {c['seed']} | {c['plain']['independent']} / {c['plain']['selecting']} | "
+                     f"{c['checked']['independent']} / {c['checked']['selecting']} | {draws(c)} | {'yes' if c['check_passed'] else 'no'} |")
     return "\n".join(lines)
 
 
@@ -114,10 +120,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--data", type=Path, default=Path("data/bandai2.npz"))
     p.add_argument("--models", type=Path, default=Path("models"))
     p.add_argument("--tracker", type=Path, default=Path("models/tracker"), help="the policy that selects (imitation.generate --tracker)")
-    p.add_argument("--judge", type=Path, default=None, help="another tracking policy's run folder that judges both clips")
-    p.add_argument("--pairs", type=int, default=6, help="held-out walk pairs besides the demo's")
+    p.add_argument("--judge", type=Path, default=Path("models/judge"),
+                   help="the independent judge: a tracking policy's run folder that took no part in the selection (the headline)")
+    p.add_argument("--pairs", type=int, default=5, help="the first N of the committed evaluation pairs (benchmarks/pairs.json)")
     p.add_argument("--seeds", type=int, default=2)
-    p.add_argument("--pair-seed", type=int, default=1)
     p.add_argument("--candidates", type=int, default=16)
     p.add_argument("--backtracks", type=int, default=CheckConfig.backtracks, help="imitation.generate --backtracks")
     p.add_argument("--perturbed-rollouts", dest="check_perturbed", type=int, default=CheckConfig.perturbed_rollouts, help="imitation.generate --perturbed-rollouts")
@@ -127,7 +133,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", type=Path, default=RESULTS)
     args = p.parse_args(argv)
     t0 = time.perf_counter()
-    pairs = [DEMO_PAIR, *draw_pairs(load_dataset(args.data), args.pairs, seed=args.pair_seed)]
+    committed = load_pairs()
+    if not 1 <= args.pairs <= len(committed):
+        p.error(f"--pairs must be 1..{len(committed)} (the committed pair file's pairs), got {args.pairs}")
+    pairs = [(q.start, q.end) for q in committed[: args.pairs]]
     record = {**header(), **run(pairs, args.seeds, args.candidates, args.backtracks, args.tracker, args.judge, args.data, args.models,
                                  args.check_perturbed, args.check_noise_radps)}
     record["seconds"] = time.perf_counter() - t0

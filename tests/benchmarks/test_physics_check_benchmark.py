@@ -1,10 +1,13 @@
-"""benchmarks/physics_check.py end to end at its smallest: the demo's pair, one seed, two draws."""
+"""benchmarks/physics_check.py end to end at its smallest: the first committed pair, one seed, two draws."""
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
 
+import pytest
+
+from benchmarks.lib.pairs import PROTOCOL, load_pairs
 from benchmarks.physics_check import VARIANTS, main
 
 MODELS = Path(__file__).resolve().parents[2] / "models"
@@ -15,7 +18,7 @@ def test_it_compares_checked_and_plain_clips_per_variant_and_judge(bandai_datase
     from imitation.judge import TrackerJudge
 
     assert main(["--data", str(bandai_dataset_path), "--models", str(models_dir), "--tracker", str(MODELS / "tracker"),
-                 "--judge", str(MODELS / "judge"), "--pairs", "0", "--seeds", "1", "--candidates", "2", "--out", str(tmp_path)]) == 0
+                 "--judge", str(MODELS / "judge"), "--pairs", "1", "--seeds", "1", "--candidates", "2", "--out", str(tmp_path)]) == 0
     record = json.loads((tmp_path / "physics_check.json").read_text())
     assert [c["variant"] for c in record["clips"]] == [label for label, _ in VARIANTS]
     judge = TrackerJudge(MODELS / "judge")
@@ -27,4 +30,8 @@ def test_it_compares_checked_and_plain_clips_per_variant_and_judge(bandai_datase
         plain = generate(GenerateConfig(start=c["start"], end=c["end"], data=bandai_dataset_path, models=models_dir, seed=c["seed"], **settings))
         assert c["plain"]["independent"] == judge.verdict(plain).frames_tracked
     page = (tmp_path / "physics_check.md").read_text()
-    assert "independent judge" in page and "2 draws" in page and record["commit"]
+    assert "Headline: the independent judge" in page and "2 draws" in page and record["commit"]
+    assert record["pairs"] == [[q.start, q.end] for q in load_pairs()[:1]] and record["protocol"] == PROTOCOL
+    with pytest.raises(SystemExit):  # a pair count the committed file does not hold
+        main(["--pairs", "0", "--out", str(tmp_path / "none")])
+    assert not (tmp_path / "none").exists()
