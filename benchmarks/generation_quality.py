@@ -1,7 +1,7 @@
 """COSMO against its rivals on held-out real motion (issue: Baselines, paper section 4).
 
     python benchmarks/generation_quality.py [--quick] [--data data/bandai2.npz] [--out benchmarks/results]
-        [--cache runs/generation_quality] [--fractions F ...] [--unseen-styles STYLE ...]
+        [--cache runs/generation_quality] [--fractions F ...] [--unseen-styles STYLE ...] [--clips-dir DIR [--clips-name NAME]]
 
 Sections (all in one run, one machine):
   1. diversity against the fraction of training data (10/30/50/100 %) for COSMO, VAE
@@ -12,8 +12,10 @@ Sections (all in one run, one machine):
      rotated by 0, 45, 90, 135, 180 degrees (plot);
   4. style space: t-SNE of style features of D_T against D_R (plot);
   5. kinematic plausibility of whole generated sequences (480 frames, 3 references;
-     the same s_0, s_L and seeds for every method): foot skate, skating ratio,
-     penetration, float, goal reach, seam jerk, with held-out mocap as the reference row.
+     the committed evaluation pairs, benchmarks/pairs.json, x 3 seeds for every method): foot
+     skate, skating ratio, penetration, float, goal error, seam jerk, with held-out mocap as the
+     reference row and, with --clips-dir, a folder of your own clips (pNN_sS.npz|bvh|amc, one per
+     pair and seed: benchmarks/lib/user_clips.py) as one more row.
 Trained models are cached under runs/generation_quality/ (--cache; keyed by their resolved training
 config); the shipped COSMO weights are used as they are. The studies live in benchmarks/generation/.
 """
@@ -29,6 +31,7 @@ from benchmarks.generation.cache import default_cache
 from benchmarks.generation.report import markdown
 from benchmarks.generation.run import run_studies
 from benchmarks.lib.common import REPO, RESULTS, write_results
+from benchmarks.lib.rows import ROWS
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -39,6 +42,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     ap.add_argument("--out", type=Path, help="results folder (default benchmarks/results; runs/results_quick for --quick: CI-size runs are not results)")
     ap.add_argument("--cache", type=Path, help="trained-model cache (default runs/generation_quality, or ..._quick for --quick)")
     ap.add_argument("--fractions", type=float, nargs="+", help="override the data fractions of the diversity study")
+    ap.add_argument("--clips-dir", type=Path, help="a folder of your generator's clips, pNN_sS.npz|bvh|amc, as one more row of study 5")
+    ap.add_argument("--clips-name", help="--clips-dir: the row's name (default: the folder's name)")
     ap.add_argument("--unseen-styles", nargs="+", help="override the styles left out one at a time in the unseen-style study (default: every style of the held-out walks)")
     args = ap.parse_args(argv)
     if args.unseen_styles:  # checked here, not after the hours of study before the unseen-style one
@@ -48,6 +53,20 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         unknown = [x for x in args.unseen_styles if x not in known]
         if unknown:
             ap.error(f"--unseen-styles {unknown}: not styles of {args.data}; its styles are {known}")
+    if args.clips_name is not None and args.clips_dir is None:
+        ap.error("--clips-name names the --clips-dir row; give --clips-dir")
+    args.user = None
+    if args.clips_dir is not None:  # read and converted here, not after the hours of study before study 5
+        from benchmarks.generation.budget import FULL, QUICK
+        from benchmarks.lib.user_clips import UserClipsError, read_folder
+
+        name = args.clips_name or args.clips_dir.resolve().name
+        if name in ROWS or name.startswith("mocap"):
+            ap.error(f"--clips-name {name!r} is a built-in row's name; give another")
+        try:
+            args.user = (name, read_folder(args.clips_dir, name, (QUICK if args.quick else FULL).kinematic_pairs))
+        except UserClipsError as exc:
+            ap.error(str(exc))
     if args.out is None:
         args.out = REPO / "runs" / "results_quick" if args.quick else RESULTS
     if args.cache is None:
@@ -62,7 +81,7 @@ def main(argv: list[str] | None = None) -> None:
         budget = dataclasses.replace(budget, fractions=tuple(args.fractions))
     if args.unseen_styles:
         budget = dataclasses.replace(budget, unseen_styles=tuple(args.unseen_styles))
-    record = run_studies(args.data, args.models, args.out, args.cache, budget, args.quick)
+    record = run_studies(args.data, args.models, args.out, args.cache, budget, args.quick, args.user)
     write_results("generation_quality" + ("_quick" if args.quick else ""), record, markdown(record), args.out)
     print(markdown(record))
 

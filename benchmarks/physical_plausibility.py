@@ -21,7 +21,7 @@ resumes (see benchmarks/plausibility/stages.py).
 
 --clips-dir scores a folder of your own generator's clips as one more row (named --clips-name, default the
 folder's name): pNN_sS.npz|bvh|amc, one per pair NN of the pair file and seed S, each from the pair's start
-state to its end state (benchmarks/plausibility/user_clips.py).
+state to its end state (benchmarks/lib/user_clips.py).
 
 The methods' weights: --models, else the shipped models/ when it holds every weight the methods need
 (COSMO and the raw transitions always; the rivals once `python -m cosmo.train_rivals` has trained all of
@@ -46,11 +46,11 @@ from pathlib import Path
 from benchmarks.lib.common import DEFAULT_MOCAP, REPO, RESULTS, header, write_results
 from benchmarks.lib.pairs import PAIRS_FILE, PROTOCOL, load_pairs
 from benchmarks.lib.rows import ROWS
+from benchmarks.lib.user_clips import UserClipsError, user_clips
 from benchmarks.plausibility.backends import BACKENDS, BackendError, run_jobs
 from benchmarks.plausibility.clips import METHODS, make_clips
 from benchmarks.plausibility.report import intervals, markdown, mean_curves, paired, plot_bars, plot_curves, table
 from benchmarks.plausibility.stages import JobSettings
-from benchmarks.plausibility.user_clips import UserClipsError, user_clips
 from cosmo.data.build import ensure_dataset
 from cosmo.paths import relative_paths
 

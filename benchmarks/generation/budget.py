@@ -20,7 +20,11 @@ class Budget:
     max_steps: int
     """Cap on optimisation steps per training (0 = none; the quick run's smoke budget)."""
     samples: int
-    """Generated sequences per method and (s_0, s_L) pair (seeds 0..samples-1)."""
+    """Generated sequences per method and (s_0, s_L) pair of the diversity and unseen-style studies (seeds 0..samples-1)."""
+    kinematic_pairs: int
+    """Committed evaluation pairs (benchmarks/pairs.json, the first N) of the kinematic study."""
+    kinematic_seeds: int
+    """Seeds per method and pair of the kinematic study."""
     pairs: int
     """(s_0, s_L) pairs of the diversity study (generation_quality's and pairs from held-out walking takes)."""
     fractions: tuple[float, ...]
@@ -33,5 +37,5 @@ class Budget:
     """Frames between the held-out transition gaps."""
 
 
-FULL = Budget(local_epochs=10, recurrent_epochs=10, transition_epochs=0, max_steps=0, samples=10, pairs=4, fractions=FRACTIONS, unseen_styles=(), tsne_points=1500, gap_stride=20)
-QUICK = Budget(local_epochs=1, recurrent_epochs=1, transition_epochs=1, max_steps=15, samples=3, pairs=2, fractions=(0.3, 1.0), unseen_styles=("elderly",), tsne_points=200, gap_stride=60)
+FULL = Budget(local_epochs=10, recurrent_epochs=10, transition_epochs=0, max_steps=0, samples=10, kinematic_pairs=10, kinematic_seeds=3, pairs=4, fractions=FRACTIONS, unseen_styles=(), tsne_points=1500, gap_stride=20)
+QUICK = Budget(local_epochs=1, recurrent_epochs=1, transition_epochs=1, max_steps=15, samples=3, kinematic_pairs=1, kinematic_seeds=1, pairs=2, fractions=(0.3, 1.0), unseen_styles=("elderly",), tsne_points=200, gap_stride=60)

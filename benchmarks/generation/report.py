@@ -106,7 +106,8 @@ def markdown(r: dict) -> str:
         "",
         *unseen_style_table(r["unseen_style"]),
         "",
-        "## Kinematic plausibility of whole sequences (480 frames, 3 references, same s_0, s_L, seeds)",
+        f"## Kinematic plausibility of whole sequences (480 frames, 3 references; benchmark protocol {r['protocol']}: "
+        f"{len(r['kinematic_pairs'])} committed evaluation pairs x {r['budget']['kinematic_seeds']} seeds per method)",
         *kinematics_table(r["plausibility"]),
         "",
         "## How each model was trained",

@@ -14,21 +14,22 @@ from benchmarks.generation.diversity import diversity_study, plot_diversity
 from benchmarks.generation.kinematics import kinematic_study
 from benchmarks.generation.nonlinearity import nonlinearity_study
 from benchmarks.generation.rivals import rival_models, training_summary, transition_rivals
-from benchmarks.generation.sequences import END, START
 from benchmarks.generation.style_space import style_space_study
 from benchmarks.generation.transitions import transition_study
 from benchmarks.generation.unseen_style import unseen_style_study
 from benchmarks.lib.common import header
+from benchmarks.lib.pairs import PROTOCOL, load_pairs
 from cosmo.data.dataset import load_dataset
 from cosmo.methods import METHODS
 from cosmo.models.baselines.classical import FILLS, ClassicalFill
 from cosmo.models.loaded import LocalModel, TransitionNet
 
 
-def run_studies(data: Path, models: Path, out: Path, cache: Path, budget: Budget, quick: bool) -> dict:
+def run_studies(data: Path, models: Path, out: Path, cache: Path, budget: Budget, quick: bool, user: tuple[str, list] | None = None) -> dict:
     """Run the six studies with the shipped COSMO weights in `models` against the rivals (trained
     into, or taken from, `cache`); the plots go into `out`, named generation_quality[_quick]_*.png.
-    Returns the results record (header() included)."""
+    `user`: a --clips-dir row (its name and benchmarks.lib.user_clips.read_folder's clips) for the kinematic
+    study. Returns the results record (header() included)."""
     cache.mkdir(parents=True, exist_ok=True)
     out.mkdir(parents=True, exist_ok=True)  # the plots are written before the tables
     torch.set_num_threads(1)
@@ -45,7 +46,9 @@ def run_studies(data: Path, models: Path, out: Path, cache: Path, budget: Budget
         nets[f"Baseline{k[-1]} ({epochs} epochs, COSMO's settings)"] = TransitionNet.load(p, kinds=(k,))
     nets.update({METHODS[m].label: ClassicalFill(m) for m in FILLS})  # linear, SLERP, zero-velocity
 
-    record = {**header(), "quick": quick, "budget": dataclasses.asdict(budget), "start": START, "end": END}
+    pairs = load_pairs()[: budget.kinematic_pairs]
+    record = {**header(), "quick": quick, "budget": dataclasses.asdict(budget), "protocol": PROTOCOL,
+              "kinematic_pairs": [{"start": q.start, "end": q.end} for q in pairs]}
     suffix = "_quick" if quick else ""
     timing = {}
     t = time.perf_counter()
@@ -65,7 +68,7 @@ def run_studies(data: Path, models: Path, out: Path, cache: Path, budget: Budget
     timing["unseen_style"] = time.perf_counter() - t
     t = time.perf_counter()
     full_folder = rival_models(cache, ds, data, models, budget)
-    record["plausibility"] = kinematic_study(data, full_folder, ds, budget.samples)
+    record["plausibility"] = kinematic_study(data, full_folder, ds, pairs, budget.kinematic_seeds, user)
     record["training"] = training_summary(full_folder)
     timing["plausibility"] = time.perf_counter() - t
     record["section_seconds"] = timing

@@ -137,3 +137,29 @@ def test_generation_quality_checks_unseen_styles_before_running(small_dataset_pa
         parse_args(["--data", str(small_dataset_path), "--unseen-styles", style, "sleepy"])
     err = capsys.readouterr().err
     assert "['sleepy']: not styles of" in err and repr(style) in err
+
+
+@pytest.mark.slow
+def test_the_kinematic_study_scores_every_row_on_the_committed_pairs_and_a_folder_of_your_own(
+        bandai_dataset_path: Path, bandai_dir: Path, models_dir: Path, tmp_path: Path) -> None:
+    import shutil
+
+    from benchmarks.generation.kinematics import clip_measures, kinematic_study
+    from benchmarks.lib.pairs import load_pairs
+    from benchmarks.lib.rows import ROWS
+    from benchmarks.lib.user_clips import read_folder
+    from cosmo.data.dataset import load_dataset
+
+    ds = load_dataset(bandai_dataset_path)
+    take = "dataset-2_walk_active_001"
+    folder = tmp_path / "mine"
+    folder.mkdir()
+    shutil.copy(bandai_dir / f"{take}.bvh", folder / "p00_s0.bvh")
+    rows = kinematic_study(bandai_dataset_path, models_dir, ds, load_pairs()[:1], 1, ("mine", read_folder(folder, "mine", 1)))
+    assert list(rows) == [*ROWS, "mine", "mocap (D_R)"] and all(r["sequences"] == 1 for n, r in rows.items() if n != "mocap (D_R)")
+    # the user's BVH of a real take scores as the take itself does (converted at the edge as the dataset converts it)
+    own = clip_measures(ds.clip_positions(ds.clip_index(take)).astype(np.float64), {})
+    for key in ("skate_mm_per_frame", "penetration_mm", "seam_jerk_mm"):
+        assert rows["mine"][key] == pytest.approx(own[key], rel=1e-3, abs=1e-6), key
+    assert rows["linear"]["goal_by_construction"] == 1.0 and np.isnan(rows["linear"]["goal_root_mm"])
+    assert rows["baseline1"]["goal_root_mm"] > rows["cosmo"]["goal_root_mm"]  # the rival that does not see s_L misses it

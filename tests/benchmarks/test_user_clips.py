@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from benchmarks.plausibility.user_clips import UserClipsError, at_30_fps, user_clips
+from benchmarks.lib.user_clips import UserClipsError, at_30_fps, user_clips
 from cosmo.data.clip import Clip, load_clip, save_clip
 from cosmo.data.dataset import load_dataset
 

@@ -1,23 +1,23 @@
-"""Bring your own generator: a folder of clips, one per evaluation pair and seed, scored as a row.
+"""Bring your own generator: a folder of clips, one per evaluation pair and seed, scored as a row of
+the physical benchmark (physical_plausibility.py --clips-dir) and of generation_quality's kinematic study.
 
 The folder holds `pNN_sS.<ext>` for pair NN (its index in the pair file, benchmarks/pairs.json: from
 its `start` state to its `end` state) and seed S, each a clip file (.npz, docs/DESIGN.md's format) or
 a motion file that cosmo.data reads (.bvh, .amc: any rig its maps fit or infer, any unit and frame
 rate). Each is converted once, at the edge, to the canonical 21 joints at 30 fps (a clip file of
 another rate resampled linearly), its foot contacts found as the built-in methods' are
-(cosmo.data.contacts), and written into the benchmark's cache; the row then goes through the same
-stages as the built-in methods. A file named otherwise, a pair index beyond the pair file, or an
+(cosmo.data.contacts); the physical benchmark writes them into its cache and puts the row through the
+same stages as the built-in methods. A file named otherwise, a pair index beyond the pair file, or an
 unreadable file is an error that names it; nothing is written for a folder that fails.
 """
 
 from __future__ import annotations
 
+import hashlib
 import re
 from pathlib import Path
 
 import numpy as np
-
-from benchmarks.plausibility.stages import digest
 
 #: A file of the folder: pair NN, seed S, a supported suffix.
 NAME = re.compile(r"^p(?P<pair>\d+)_s(?P<seed>\d+)\.(?P<ext>npz|bvh|amc)$", re.IGNORECASE)
@@ -59,11 +59,9 @@ def canonical_clip(path: Path, method: str):
                 contacts=foot_contacts(positions, FPS))
 
 
-def user_clips(folder: Path, method: str, n_pairs: int, cache: Path) -> list[dict]:
-    """Job specs {method, pair, seed, clip} of the folder's files (module docstring), converted into
-    `cache`/clips; `n_pairs`: how many pairs the run scores (a file of a later pair is an error)."""
-    from cosmo.data.clip import save_clip
-
+def read_folder(folder: Path, method: str, n_pairs: int) -> list[tuple[int, int, Path, object]]:
+    """(pair, seed, file, canonical clip) of the folder's files, in pair and seed order (module
+    docstring); `n_pairs`: how many pairs the run scores (a file of a later pair is an error)."""
     if not folder.is_dir():
         raise UserClipsError(f"--clips-dir {folder}: no such folder")
     files = sorted(f for f in folder.iterdir() if f.is_file() and not f.name.startswith("."))
@@ -82,15 +80,24 @@ def user_clips(folder: Path, method: str, n_pairs: int, cache: Path) -> list[dic
             raise UserClipsError(f"--clips-dir {folder}: {seen[(p, s)]} and {f.name} are both pair {p}, seed {s}")
         seen[(p, s)] = f.name
     try:
-        clips = [(p, s, canonical_clip(f, method), f) for p, s, f in sorted(parsed)]
+        return [(p, s, f, canonical_clip(f, method)) for p, s, f in sorted(parsed)]
     except UserClipsError:
         raise
-    except Exception as exc:  # a malformed file: name it, write nothing
+    except Exception as exc:  # a malformed file: name it
         raise UserClipsError(f"--clips-dir {folder}: cannot read it: {exc}") from exc
+
+
+def user_clips(folder: Path, method: str, n_pairs: int, cache: Path) -> list[dict]:
+    """Job specs {method, pair, seed, clip} of the physical benchmark for the folder's files, converted
+    into `cache`/clips (every file read before any is written: a folder that fails writes nothing)."""
+    from cosmo.data.clip import save_clip
+
+    clips = read_folder(folder, method, n_pairs)
     out = cache / "clips"
     specs = []
-    for p, s, clip, f in clips:
-        path = out / f"{method}_p{p:02d}_{s}-{digest(method, f)}.npz"
+    for p, s, f, clip in clips:
+        key = hashlib.sha256(method.encode() + f.read_bytes()).hexdigest()[:16]
+        path = out / f"{method}_p{p:02d}_{s}-{key}.npz"
         if not path.is_file():
             save_clip(path, clip)
         specs.append({"method": method, "pair": p, "seed": s, "clip": str(path)})
