@@ -380,6 +380,14 @@ class Setup:
         return meta
 
 
+def route_path_w(start: State, route: str, height_m: float) -> np.ndarray:
+    """(K, 2) the route (a letter or a waypoints file, cosmo.routes) placed in the world at the start
+    state: its origin at s_0's root, its x axis along s_0's heading (m)."""
+    route_local = load_route(route, height_m)
+    s0 = frame_at(start.context_w, -1)
+    return s0.to_world(np.concatenate([route_local, np.zeros((len(route_local), 1))], axis=1))[:, :2]
+
+
 def setup(config: GenerateConfig) -> Setup:
     """Load the bank and models of a composition or raw-transition method and place s_0, s_L and the
     path (module docstring); a ConfigError for a parametric method (it composes nothing)."""
@@ -396,9 +404,7 @@ def setup(config: GenerateConfig) -> Setup:
     end = parse_state(ds, args.end if args.end else f"{args.start.rpartition(':')[0]}:0", is_start=False)
     s0 = frame_at(start.context_w, -1)
     if args.route:
-        route_local = load_route(args.route, args.route_height_m)
-        path_w = s0.to_world(np.concatenate([route_local, np.zeros((len(route_local), 1))], axis=1))[:, :2]
-        path = Path2D(path_w)
+        path = Path2D(route_path_w(start, args.route, args.route_height_m))
         refs = args.refs or refs_for_length(path.length, bank, args.transition)
         d = path.direction(path.length)
         end_frame = Frame2D(path.points[-1], float(np.arctan2(d[1], d[0]) + np.radians(args.end_heading_deg)))
