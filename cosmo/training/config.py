@@ -42,6 +42,9 @@ class TrainConfig:
     data_fraction: float = doc("fraction of the training clips used (chosen by seed)", default=1.0)
     progress_bar: bool = doc("show progress bars", default=True)
     val_every: int = doc("validate after every this many epochs (and after the first and the last; the epochs between log NaN)", default=1)
+    patience: int = doc("early stopping: stop once the task's monitored held-out measure has not improved for this many epochs, "
+                        "counted only after --patience-after; model.pt is then the best epoch's (0 = off: train --epochs)", default=0)
+    patience_after: int = doc("early stopping: epochs trained before the patience counts (paper: 30); --epochs is then the most", default=30)
 
 
 #: TrainConfig fields that say where a run is written and how it reports, not what it trains.

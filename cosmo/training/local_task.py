@@ -111,4 +111,4 @@ def local_task(ds: MotionDataset, cfg: TrainConfig, arch: LocalTrainConfig) -> t
             "train_clips": int((train_ds.split == "train").sum()),
         }
 
-    return Task("local", model, len(xt), loss, validate, payload), mcfg
+    return Task("local", model, len(xt), loss, validate, payload, monitor="val_recon_mm"), mcfg

@@ -38,6 +38,29 @@ class Task:
     """A custom optimisation step (GAN: critic then generator); None = minimise `loss`."""
     parameters: Callable[[], list] | None = None
     """Parameters of the loop's Adam (None = all of the model's)."""
+    monitor: str | None = None
+    """The validation key early stopping watches (lower is better; TrainConfig.patience); None: the task has none."""
+
+
+def _check_patience(task: Task, cfg: TrainConfig) -> None:
+    if cfg.patience < 0 or cfg.patience_after < 0:
+        raise ConfigError(f"patience and patience_after must be >= 0, got {cfg.patience} and {cfg.patience_after}")
+    if cfg.patience and task.monitor is None:
+        raise ConfigError(f"the {task.kind} task has no held-out measure to stop early on; give --patience 0")
+    if cfg.patience and cfg.val_every != 1:
+        raise ConfigError(f"early stopping validates every epoch: give --val-every 1, not {cfg.val_every}")
+    if cfg.patience and cfg.epochs < cfg.patience_after:
+        raise ConfigError(f"--epochs {cfg.epochs} is below --patience-after {cfg.patience_after}: the patience would never count")
+
+
+def stop_early(history: list[dict], monitor: str, patience: int, after: int) -> bool:
+    """Whether the monitored measure of `history` (one row an epoch, lower is better) has not improved on
+    its best for `patience` epochs, counting only epochs after the first `after`."""
+    if patience <= 0 or len(history) <= after:
+        return False
+    values = [h[monitor] for h in history]
+    best = int(np.nanargmin(values))
+    return len(history) - 1 - max(best, after - 1) >= patience
 
 
 def train(task: Task, cfg: TrainConfig, model_config: object, options: object | None = None) -> dict:
@@ -45,6 +68,7 @@ def train(task: Task, cfg: TrainConfig, model_config: object, options: object | 
     command-line options (`options`, e.g. loss weights) and the model config, merged."""
     if cfg.val_every < 1:
         raise ConfigError(f"val_every must be >= 1 (epochs between validations), got {cfg.val_every}")
+    _check_patience(task, cfg)
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "config.json").write_text(to_json(cfg, *([options] if options is not None else []), model_config) + "\n")
@@ -54,9 +78,10 @@ def train(task: Task, cfg: TrainConfig, model_config: object, options: object | 
     params = task.parameters() if task.parameters is not None else task.model.parameters()
     opt = torch.optim.Adam(params, lr=cfg.lr, betas=(cfg.beta1, cfg.beta2))
     ckpt_path = out / "checkpoint.pt"
-    start_epoch, step, history = _resume(task, opt, ckpt_path) if cfg.resume and ckpt_path.is_file() else (0, 0, [])
+    start_epoch, step, history, best = _resume(task, opt, ckpt_path) if cfg.resume and ckpt_path.is_file() else (0, 0, [], None)
     rng = np.random.default_rng(cfg.seed + 1000 * start_epoch)
-    for epoch in range(start_epoch, cfg.epochs):
+    stopped = bool(cfg.patience) and stop_early(history, task.monitor, cfg.patience, cfg.patience_after)
+    for epoch in range(start_epoch, cfg.epochs if not stopped else start_epoch):
         losses, t0 = [], time.perf_counter()
         step = _epoch(task, cfg, opt, rng, epoch, step, losses)
         capped = bool(cfg.max_steps and step >= cfg.max_steps)
@@ -64,25 +89,34 @@ def train(task: Task, cfg: TrainConfig, model_config: object, options: object | 
                "seconds": time.perf_counter() - t0}
         history.append(row)
         tqdm.write(f"{task.kind} epoch {epoch + 1}: " + ", ".join(f"{k} {v:.4g}" for k, v in row.items() if k not in ("epoch",)))
-        save_checkpoint(ckpt_path, {**model_payload(task, history), "optimizer": opt.state_dict(), "epoch": epoch + 1, "step": step})
+        if cfg.patience and int(np.nanargmin([h[task.monitor] for h in history])) == len(history) - 1:
+            best = {k: v.detach().clone() for k, v in task.model.state_dict().items()}  # the best epoch's weights so far
+        save_checkpoint(ckpt_path, {**model_payload(task, history), "optimizer": opt.state_dict(), "epoch": epoch + 1, "step": step,
+                                    **({"best_state_dict": best} if best is not None else {})})
         write_log(out, history)
         if capped:
             break
+        if cfg.patience and stop_early(history, task.monitor, cfg.patience, cfg.patience_after):
+            tqdm.write(f"{task.kind}: {task.monitor} has not improved for {cfg.patience} epochs after epoch {cfg.patience_after}: stopped")
+            break
     if not history:
         return {}
+    if best is not None:  # early stopping: the model is the best epoch's
+        task.model.load_state_dict(best)
     # model.pt only once the run has finished (a resumed finished run writes it again, from its
     # checkpoint): an interrupted run leaves checkpoint.pt, never a model.pt that reads as final.
     save_checkpoint(out / "model.pt", model_payload(task, history))
-    return history[-1]
+    return history[int(np.nanargmin([h[task.monitor] for h in history]))] if best is not None else history[-1]
 
 
-def _resume(task: Task, opt: torch.optim.Optimizer, ckpt_path: Path) -> tuple[int, int, list[dict]]:
-    """(epoch, step, history) of a checkpoint, its weights and optimizer state loaded."""
+def _resume(task: Task, opt: torch.optim.Optimizer, ckpt_path: Path) -> tuple[int, int, list[dict], dict | None]:
+    """(epoch, step, history, the best epoch's weights when early stopping kept them) of a checkpoint,
+    its weights and optimizer state loaded."""
     data = load_checkpoint(ckpt_path, (task.kind,))
     task.model.load_state_dict(data["state_dict"])
     opt.load_state_dict(data["optimizer"])
     print(f"resumed {ckpt_path} at epoch {int(data['epoch'])}")
-    return int(data["epoch"]), int(data["step"]), list(data["history"])
+    return int(data["epoch"]), int(data["step"]), list(data["history"]), data.get("best_state_dict")
 
 
 def _epoch(task: Task, cfg: TrainConfig, opt: torch.optim.Optimizer, rng: np.random.Generator, epoch: int, step: int,

@@ -75,7 +75,7 @@ def vae_task(ds: MotionDataset, cfg: TrainConfig, arch: RecurrentTrainConfig) ->
     def payload() -> dict:
         return {"config": rc.to_dict(), "normalizers": {"x": norm.state_dict()}, "train_chunks": int(len(xt))}
 
-    return Task("vae", model, len(xt), loss, validate, payload), rc
+    return Task("vae", model, len(xt), loss, validate, payload, monitor="val_recon_mm"), rc
 
 
 class _GAN(torch.nn.Module):
@@ -132,5 +132,5 @@ def gan_task(ds: MotionDataset, cfg: TrainConfig, arch: RecurrentTrainConfig) ->
         return {"config": rc.to_dict(), "normalizers": {"x": norm.state_dict()}, "train_chunks": int(len(xt))}
 
     task = Task("gan", model, len(xt), lambda i, r: torch.zeros(()), validate, payload, step=step,
-                parameters=lambda: list(model.generator.parameters()))
+                parameters=lambda: list(model.generator.parameters()), monitor="val_mean_future_mm")
     return task, rc

@@ -126,4 +126,4 @@ def transition_task(ds: MotionDataset, cfg: TrainConfig, arch: TransitionTrainCo
             "goal_jitter": {"deg": arch.goal_jitter_deg, "m": arch.goal_jitter_m},
         }
 
-    return Task(arch.kind, model, len(xt), loss, validate, payload), mcfg
+    return Task(arch.kind, model, len(xt), loss, validate, payload, monitor="val_transition_mm"), mcfg

@@ -211,3 +211,42 @@ def test_global_training_with_goal_jitter_smoke(small_dataset_path, tmp_path) ->
     cfg = json.loads((out / "config.json").read_text())
     assert cfg["goal_jitter_deg"] == 30.0 and cfg["goal_jitter_m"] == 0.15
     assert run("global", small_dataset_path, tmp_path / "bad", "--goal-jitter-deg", "-5", "--max-steps", "1") == 2
+
+
+def test_early_stopping_counts_only_after_its_start_epoch() -> None:
+    from cosmo.training.loop import stop_early
+
+    rows = [{"v": v} for v in (9.0, 8.0, 7.0, 7.5, 7.6, 7.7)]
+    assert not stop_early(rows[:5], "v", patience=3, after=2)  # best at epoch 3, two epochs without since
+    assert stop_early(rows, "v", patience=3, after=2)  # three now
+    assert not stop_early(rows, "v", patience=3, after=6)  # none counts before epoch 6 ends
+    assert not stop_early([{"v": v} for v in (1.0, 2.0, 3.0, 4.0)], "v", patience=2, after=3)  # only epoch 4 counts: one epoch
+    assert not stop_early(rows, "v", patience=0, after=0)  # off
+
+
+@pytest.mark.slow
+def test_early_stopping_keeps_the_best_epochs_weights(small_dataset_path, tmp_path, monkeypatch, capsys):
+    """A VAE whose held-out error (scripted here) is best at epoch 3 stops after epoch 5 with patience 2,
+    and its model.pt holds epoch 3's weights, not the last epoch's."""
+    import cosmo.train as cosmo_train
+
+    scripted = iter([9.0, 8.0, 7.0, 7.5, 7.6, 7.7, 7.8, 7.9])
+    original = cosmo_train.BUILDERS["vae"]
+
+    def scripted_vae(*args, **kw):
+        task, rc = original(*args, **kw)
+        task.validate = lambda: {"val_recon_mm": next(scripted)}
+        return task, rc
+
+    monkeypatch.setitem(cosmo_train.BUILDERS, "vae", scripted_vae)
+    out = tmp_path / "vae"
+    assert run("vae", small_dataset_path, out, "--epochs", "8", "--patience", "2", "--patience-after", "2", "--stride", "60",
+               "--max-steps", "0") == 0
+    model = load_checkpoint(out / "model.pt", ("vae",))
+    ckpt = load_checkpoint(out / "checkpoint.pt", ("vae",))
+    assert [h["epoch"] for h in model["history"]] == [1, 2, 3, 4, 5] and "stopped" in capsys.readouterr().out
+    for k, v in model["state_dict"].items():
+        assert torch.equal(v, ckpt["best_state_dict"][k]), k
+    assert any(not torch.equal(v, ckpt["state_dict"][k]) for k, v in model["state_dict"].items())  # not the last epoch's
+    assert run("vae", small_dataset_path, tmp_path / "bad", "--epochs", "10", "--patience", "2", "--val-every", "2") == 2
+    assert "validates every epoch" in capsys.readouterr().err
