@@ -27,7 +27,7 @@ from cosmo.training.loop import Task
 class RecurrentTrainConfig:
     """Options of `cosmo.train vae` and `cosmo.train gan`: the rival's architecture and its losses."""
 
-    model: RecurrentConfig = inline(RecurrentConfig(), "the rival's architecture (what its model file records)")
+    model: RecurrentConfig = inline(RecurrentConfig(keep_bones=True), "the rival's architecture (what its model file records)")
     kl_weight: float = doc("VAE: weight of the KL term", default=0.01)
     gp_weight: float = doc("GAN: WGAN-GP gradient-penalty weight", default=10.0)
     bone_weight: float = doc("GAN: weight of the bone-length consistency loss (HP-GAN)", default=1.0)
@@ -59,6 +59,7 @@ def vae_task(ds: MotionDataset, cfg: TrainConfig, arch: RecurrentTrainConfig) ->
     rc = arch.model
     xt, vt, norm, val = _data(ds, cfg, rc)
     model = MotionVAE(rc)
+    model.decoder.set_normalizer(norm)
     H = rc.history
 
     def loss(idx: np.ndarray, rng: np.random.Generator) -> torch.Tensor:
@@ -91,6 +92,7 @@ def gan_task(ds: MotionDataset, cfg: TrainConfig, arch: RecurrentTrainConfig) ->
     rc = arch.model
     xt, vt, norm, val = _data(ds, cfg, rc)
     model = _GAN(rc)
+    model.generator.decoder.set_normalizer(norm)
     H = rc.history
     critic_opt = torch.optim.Adam(model.critic.parameters(), lr=cfg.lr, betas=(0.5, 0.9))
     mean = torch.as_tensor(norm.mean, dtype=torch.float32)

@@ -1,5 +1,7 @@
 """The rivals: classical fillers, transition baselines, VAE and GAN (real windows)."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 import torch
@@ -9,6 +11,7 @@ from cosmo.data.fk import bone_lengths
 from cosmo.data.skeletons import CANONICAL_PARENTS
 from cosmo.models.baselines.classical import ClassicalFill, linear_fill, slerp_fill, zero_velocity_fill
 from cosmo.models.baselines.loaded import RecurrentModel
+from cosmo.models.baselines.recurrent import RecurrentConfig
 from cosmo.train import main as train_main
 from cosmo.training.config import TrainConfig
 from cosmo.training.recurrent_task import RecurrentTrainConfig, gan_task, vae_task
@@ -44,7 +47,9 @@ def test_classical_fills(two_poses):
 def test_parametric_rivals_train_on_real_windows(small_dataset_path, build):
     torch.manual_seed(0)
     ds = load_dataset(small_dataset_path)
-    task, rc = build(ds, TrainConfig(stride=20, lr=1e-3, train_split="all", progress_bar=False), RecurrentTrainConfig())
+    # the predicted frames as they are (keep_bones off), so that the GAN's bone-length loss has bones to steady
+    arch = RecurrentTrainConfig(model=RecurrentConfig(keep_bones=False))
+    task, rc = build(ds, TrainConfig(stride=20, lr=1e-3, train_split="all", progress_bar=False), arch)
     assert task.n_train > 50
     rng = np.random.default_rng(0)
     idx = np.arange(16)
@@ -104,3 +109,27 @@ def test_transition_baselines_train_with_cosmos_settings(small_dataset_path, tmp
         assert net.net.cfg.bidirectional == ("bidirectional" not in off)
         ctx = np.zeros((5, 21, 3))
         assert net.fill(ctx, ctx + 0.1, 12).shape == (12, 21, 3)
+
+
+def _bone_std_mm(seq: np.ndarray) -> float:
+    return float(bone_lengths(seq, CANONICAL_PARENTS)[:, 1:].std(axis=0).mean() * 1000)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kind", ["vae", "gan"])
+def test_a_rival_trained_with_keep_bones_rolls_out_on_its_history_s_skeleton(small_dataset_path, tmp_path, kind):
+    """The shipped VAE and GAN (trained before keep_bones) grow their bodies chunk after chunk when they roll
+    out 480 frames; trained with keep_bones (the default now), even a barely trained one keeps every bone at
+    the history's length in its raw output."""
+    ds = load_dataset(small_dataset_path)
+    ctx = ds.clip_positions(ds.clip_index("dataset-2_walk_normal_001"))[:5].astype(np.float64)
+    shipped = RecurrentModel.load(Path(__file__).resolve().parents[2] / "models" / kind / "model.pt", kind)
+    assert not shipped.cfg.keep_bones and _bone_std_mm(shipped.generate(ctx, 480, np.random.default_rng(0))) > 100.0
+    out = tmp_path / kind
+    assert train_main([kind, "--data", str(small_dataset_path), "--out", str(out), "--epochs", "1", "--max-steps", "3",
+                       "--stride", "40", "--no-progress-bar", "--train-split", "all"]) == 0
+    model = RecurrentModel.load(out / "model.pt", kind)
+    seq = model.generate(ctx, 480, np.random.default_rng(0))
+    assert model.cfg.keep_bones and np.isfinite(seq).all()
+    np.testing.assert_allclose(bone_lengths(seq, CANONICAL_PARENTS)[:, 1:], np.repeat(bone_lengths(ctx[-1:], CANONICAL_PARENTS)[:, 1:], 480, 0),
+                               atol=1e-4)  # 0.1 mm: the float32 round-off of 16 chunks

@@ -17,6 +17,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from cosmo.data.skeletons import CANONICAL_PARENTS
 from cosmo.models.features import STATE_DIM, Normalizer, frame_at
 
 
@@ -32,6 +33,11 @@ class RecurrentConfig:
     """GRU hidden size."""
     latent: int = 32
     """Latent / noise dimension."""
+    keep_bones: bool = False
+    """Each generated frame put back on the history's skeleton inside the decoder: from the pelvis out, every
+    joint placed along its predicted bone direction at the bone's length in the history's last frame (forward
+    kinematics of the directions), so that the raw output keeps its bone lengths however far it rolls out.
+    False: the frames as predicted (the models shipped before it)."""
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -47,22 +53,59 @@ class HistoryEncoder(nn.Module):
         return self.gru(hist)[1][0]
 
 
+PARENTS = [int(p) for p in CANONICAL_PARENTS]
+
+
+def on_skeleton(positions: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:
+    """(B, 21, 3) joint positions put on bones of `lengths` (B, 21; the pelvis' unused): from the pelvis
+    out (parents precede children), each joint at its bone's length along its predicted direction from
+    its parent."""
+    joints = [positions[:, 0]]
+    for j in range(1, len(PARENTS)):
+        d = positions[:, j] - positions[:, PARENTS[j]]
+        joints.append(joints[PARENTS[j]] + lengths[:, j : j + 1] * d / d.norm(dim=-1, keepdim=True).clamp_min(1e-6))
+    return torch.stack(joints, dim=1)
+
+
+def bone_lengths(positions: torch.Tensor) -> torch.Tensor:
+    """(B, 21, 3) -> (B, 21): each joint's distance from its parent (the pelvis' 0)."""
+    parents = positions[:, [max(p, 0) for p in PARENTS]]
+    return (positions - parents).norm(dim=-1)
+
+
 class FrameDecoder(nn.Module):
-    """Autoregressive decoder: next frame = last frame + MLP(GRU state)."""
+    """Autoregressive decoder: next frame = last frame + MLP(GRU state) (with keep_bones, put back on the
+    history's skeleton: RecurrentConfig.keep_bones; the normalisation it works in is set_normalizer's)."""
 
     def __init__(self, cfg: RecurrentConfig):
         super().__init__()
+        self.keep_bones = cfg.keep_bones
         self.init = nn.Linear(cfg.hidden + cfg.latent, cfg.hidden)
         self.cell = nn.GRUCell(STATE_DIM + cfg.latent, cfg.hidden)
         self.out = nn.Sequential(nn.Linear(cfg.hidden, cfg.hidden), nn.ReLU(), nn.Linear(cfg.hidden, STATE_DIM))
+        if cfg.keep_bones:  # the features' normalisation, saved with the weights
+            self.register_buffer("norm_mean", torch.zeros(STATE_DIM))
+            self.register_buffer("norm_std", torch.ones(STATE_DIM))
+
+    def set_normalizer(self, norm: Normalizer) -> None:
+        """The normalisation of the features it decodes (keep_bones: to put frames on the skeleton in metres)."""
+        if self.keep_bones:
+            self.norm_mean.copy_(torch.as_tensor(norm.mean, dtype=torch.float32).reshape(-1))
+            self.norm_std.copy_(torch.as_tensor(norm.std, dtype=torch.float32).reshape(-1))
+
+    def _positions(self, x: torch.Tensor) -> torch.Tensor:
+        return (x * self.norm_std + self.norm_mean).reshape(len(x), 21, 3)
 
     def forward(self, h_hist: torch.Tensor, z: torch.Tensor, last: torch.Tensor, steps: int) -> torch.Tensor:
         """(B, hidden), (B, latent), (B, 63) -> (B, steps, 63)."""
         h = torch.tanh(self.init(torch.cat([h_hist, z], dim=-1)))
+        lengths = bone_lengths(self._positions(last)) if self.keep_bones else None
         x, out = last, []
         for _ in range(steps):
             h = self.cell(torch.cat([x, z], dim=-1), h)
             x = x + self.out(h)
+            if lengths is not None:
+                x = (on_skeleton(self._positions(x), lengths).reshape(len(x), STATE_DIM) - self.norm_mean) / self.norm_std
             out.append(x)
         return torch.stack(out, dim=1)
 
