@@ -249,20 +249,34 @@ def markdown(record: dict) -> str:
 
 #: The README's headline table: its rows (method key, label) and columns (table key, heading, digits).
 README_ROWS = (("mocap", "real mocap (D_R walks)"), ("cosmo", "**COSMO (improved, default)**"), ("cosmo-paper", "COSMO (paper variant)"),
-               ("baseline3", "Baseline3 (bi-directional, no goal)"), ("baseline2", "Baseline2 (forward + goal)"),
-               ("baseline1", "Baseline1 (forward)"), ("linear", "linear seams"), ("slerp", "SLERP seams"),
-               ("copy-paste", "copy-paste (hard cuts)"), ("vae", "VAE (free-running)"), ("gan", "GAN (free-running)"))
-README_COLUMNS = (("knee_bend_error_deg", "knee error vs source (°)", 2), ("limit_demand_fraction", "frames beyond joint range", 2),
+               ("baseline3-improved", "Baseline3, improved variant"), ("baseline3", "Baseline3 (bi-directional, no goal)"),
+               ("linear-improved", "linear seams, improved variant"), ("linear", "linear seams"),
+               ("copy-paste-improved", "copy-paste, improved variant"), ("copy-paste", "copy-paste (hard cuts)"),
+               ("vae", "VAE (free-running)"), ("gan", "GAN (free-running)"))
+README_COLUMNS = (("limit_demand_fraction", "frames beyond joint range", 2),
                   ("skate_mm_per_frame", "foot skate (mm/frame)", 2), ("root_force_ratio", "root force (m·g)", 2),
                   ("normalized_return", "norm. return from frame 0", 2), ("success_rate", "whole clip tracked", 2),
                   ("rsi_normalized_length", "norm. length, random starts", 2))
 
 
+#: The README's columns that show their 95 % interval.
+README_INTERVALS = ("root_force_ratio", "rsi_normalized_length")
+
+
 def readme_table(record: dict) -> str:
-    """The README's headline table (means) from a physical_plausibility.json record."""
-    rows = record["table"]
+    """The README's headline table from a physical_plausibility.json record: means, and for the columns
+    of README_INTERVALS the 95 % interval bootstrapped over the pairs."""
+    rows, ci = record["table"], record["intervals"]
+
+    def cell(key: str, column: str, digits: int) -> str:
+        mean = f"{rows[key][column][0]:.{digits}f}"
+        if column not in README_INTERVALS:
+            return mean
+        lo, hi = ci[key][column]
+        return f"{mean} [{lo:.{digits}f}, {hi:.{digits}f}]"
+
     lines = ["| method | " + " | ".join(h for _, h, _ in README_COLUMNS) + " |", "|---|" + "---:|" * len(README_COLUMNS)]
     for key, label in README_ROWS:
         if key in rows:
-            lines.append(f"| {label} | " + " | ".join(f"{rows[key][c][0]:.{d}f}" for c, _, d in README_COLUMNS) + " |")
+            lines.append(f"| {label} | " + " | ".join(cell(key, c, d) for c, _, d in README_COLUMNS) + " |")
     return "\n".join(lines)

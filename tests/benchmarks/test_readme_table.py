@@ -13,5 +13,5 @@ REPO = Path(__file__).resolve().parents[2]
 def test_the_readme_table_is_rendered_from_the_committed_results() -> None:
     record = json.loads((REPO / "benchmarks" / "results" / "physical_plausibility.json").read_text())
     table = readme_table(record)
-    assert table.count("\n") == 12 and "| real mocap (D_R walks) |" in table
+    assert table.count("\n") == 12 and "| real mocap (D_R walks) |" in table and "| Baseline3, improved variant |" in table
     assert table in (REPO / "README.md").read_text(), "README.md's results table differs from physical_plausibility.json: paste readme_table()"
