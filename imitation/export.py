@@ -133,7 +133,9 @@ def run_stage(run: RunFolder, earlier: list[Stage], samples: int, init: Path | N
     data = {"filter": info.get("filter"), "mirror": config.mirror, "speeds": list(config.speeds),
             **({"content_speeds": list(config.content_speeds)} if config.content_speeds else {}), "n_clips": info.get("n_clips", 1),
             "n_frames": info.get("n_frames")}
-    what = "the clip" if config.clip is not None else f"split {config.split}, {', '.join(config.content) or 'every content'}"
+    folders = [Path(c).name for c in config.clips if not str(c).endswith(".npz")]  # clip folders beside the datasets
+    what = "the clip" if config.clip is not None else (
+        f"split {config.split}, {', '.join(config.content) or 'every content'}" + (f" and the clip folder(s) {', '.join(folders)}" if folders else ""))
     levers = [", with mirror images" if config.mirror else "", f", speeds {list(config.speeds)}" if config.speeds else "",
               f", content speeds {list(config.content_speeds)}" if config.content_speeds else "",
               f", start-velocity noise {config.env.start_velocity_noise_radps:g} rad/s" if config.env.start_velocity_noise_radps else "",
