@@ -185,6 +185,14 @@ def policy_words(record: dict) -> str:
     return f"the general tracker ({settings['tracker']}), zero-shot (the same policy for every clip)"
 
 
+def _headline_table(count: str, rows: list[tuple[str, int, list[tuple[float, float, float]]]], sign: str) -> list[str]:
+    """A table of the HEADLINE columns: per row its name, a count and (value, low, high) per column."""
+    lines = [f"| method | {count} | " + " | ".join(LABELS[k] for k in HEADLINE) + " |", "|---|---|" + "---|" * len(HEADLINE)]
+    for name, n, cells in rows:
+        lines.append(f"| {name} | {n} | " + " | ".join(f"{v:{sign}.2f} [{lo:{sign}.2f}, {hi:{sign}.2f}]" for v, lo, hi in cells) + " |")
+    return lines
+
+
 def markdown(record: dict) -> str:
     rows = record["table"]
     sfx = record["suffix"]
@@ -201,19 +209,12 @@ def markdown(record: dict) -> str:
         "",
         "## Headline, with 95 % intervals (bootstrapped over the pairs; real mocap over its clips)",
         "",
-        "| method | clips | " + " | ".join(LABELS[k] for k in HEADLINE) + " |",
-        "|---|---|" + "---|" * len(HEADLINE),
-        *[f"| {m} | {r['clips']} | " + " | ".join(
-            f"{r[k][0]:.2f} [{record['intervals'][m][k][0]:.2f}, {record['intervals'][m][k][1]:.2f}]" for k in HEADLINE) + " |"
-          for m, r in rows.items()],
+        *_headline_table("clips", [(m, r["clips"], [(r[k][0], *record["intervals"][m][k]) for k in HEADLINE]) for m, r in rows.items()], ""),
         "",
         "## COSMO against each method, paired by pair (COSMO minus the method; 95 % interval)",
         "",
-        "| method | pairs | " + " | ".join(LABELS[k] for k in HEADLINE) + " |",
-        "|---|---|" + "---|" * len(HEADLINE),
-        *[f"| {m} | {next(iter(d.values()))['pairs']} | " + " | ".join(
-            f"{d[k]['difference']:+.2f} [{d[k]['ci95'][0]:+.2f}, {d[k]['ci95'][1]:+.2f}]" for k in HEADLINE) + " |"
-          for m, d in record["paired"].items()],
+        *_headline_table("pairs", [(m, next(iter(d.values()))["pairs"], [(d[k]["difference"], *d[k]["ci95"]) for k in HEADLINE])
+                                   for m, d in record["paired"].items()], "+"),
         "",
         "## Every metric (mean ± std over clips)",
         "",
