@@ -12,8 +12,8 @@
      skeleton, 120 fps): the walks 12_01, 02_01, 131_01 and 131_02, and the jumps of 01_01 (reported,
      not a target); the D_R walks from starts perturbed by `--start-velocity-noise-radps` (every hinge's starting
      velocity, `--perturbed-episodes` episodes a clip, seeded); the physical benchmark's real-mocap row
-     (benchmarks/physical_plausibility.py: 10 of the D_R walks, spread over the styles; its figures are
-     those walks' own episodes above, the same deterministic rollouts); generated COSMO clips; and a
+     (benchmarks/physical_plausibility.py: every D_R walk; its figures are the held-out walks' own
+     episodes above, the same deterministic rollouts); generated COSMO clips; and a
      sample of the training clips.
    - `--split val` (the page levers are chosen on, `tracker_validation.md`): the same contents from the
      validation takes carved from D_T (imitation split "val"), and those walks perturbed; never D_R or CMU.
@@ -73,8 +73,7 @@ VALIDATION_GROUPS = {f"validation {kind}": ClipFilter(content=content, split="va
 CMU_WALKS_GROUP = "CMU walks (another lab and skeleton, 120 fps)"
 CMU_GROUPS = {CMU_WALKS_GROUP: ("12_01_walk.bvh", "02_01.bvh", "131_01.bvh", "131_02.bvh"),
               "CMU jumps (reported, not a target)": ("01_01.bvh",)}
-PHYSICAL_ROW = "physical benchmark's real-mocap row (10 of the held-out walks)"
-PHYSICAL_CLIPS = 10
+PHYSICAL_ROW = "physical benchmark's real-mocap row (every held-out walk)"
 TRAIN_GROUP = "training clips (a sample of D_T fit)"
 TRAIN_SAMPLE = 20
 COSMO_GROUP = "COSMO clips (480 frames)"
@@ -105,9 +104,9 @@ def fallen_clips(row: dict) -> list[str]:
 
 
 def physical_walks(walks: list) -> list:
-    """The physical benchmark's real-mocap clips among the D_R walks (benchmarks.plausibility.clips:
-    PHYSICAL_CLIPS of them spread evenly over the walks, which are ordered by style)."""
-    return [walks[i] for i in evenly_spread(len(walks), PHYSICAL_CLIPS)]
+    """The physical benchmark's real-mocap clips among the D_R walks (benchmarks.plausibility.clips: every
+    one of them)."""
+    return list(walks)
 
 
 def group_clips(data: Path, models: Path, cache: Path, cosmo_clips: int, mocap: Path | None = None, split: str = "ref") -> dict[str, list]:

@@ -74,9 +74,11 @@ def real_clips(mocap: Path, scratch: Path) -> list[tuple[str, str, Clip]]:
 
 
 def generated_clips(data: Path, models: Path, cache: Path, n: int) -> list[tuple[str, str, Clip]]:
-    """(name, method, clip) of n COSMO and n linear-seam clips (benchmarks.plausibility.clips)."""
+    """(name, method, clip) of n COSMO and n linear-seam clips: the first committed evaluation pair, seeds
+    0..n-1 (benchmarks.plausibility.clips)."""
+    from benchmarks.lib.pairs import load_pairs
     from benchmarks.plausibility.clips import make_clips
     from cosmo.data.clip import load_clip
 
-    specs = make_clips(["cosmo", "linear"], n, data, models, cache)
+    specs = make_clips(["cosmo", "linear"], load_pairs()[:1], n, data, models, cache, mocap_clips=1)
     return [(f"{s['method']}_{s['seed']}", s["method"], load_clip(s["clip"])) for s in specs if s["method"] != "mocap"]

@@ -115,7 +115,7 @@ def test_the_physical_row_is_the_physical_benchmarks_real_walks(bandai_dataset_p
     from cosmo.data.clip import load_clip
     from imitation.library import gather_clips
 
-    specs = make_clips([], 10, bandai_dataset_path, tmp_path, tmp_path)
+    specs = make_clips([], [], 1, bandai_dataset_path, tmp_path, tmp_path)
     theirs = [load_clip(s["clip"]).meta["clip"] for s in specs if s["method"] == "mocap"]
     ours = [n for n, _ in physical_walks(gather_clips([bandai_dataset_path], GROUPS[HELD_OUT_WALKS]))]
-    assert ours == theirs and len(set(ours)) == 10 and len({n.split("_")[2] for n in ours}) == 7  # every style
+    assert ours == theirs and len(set(ours)) == 21 and len({n.split("_")[2] for n in ours}) == 7  # every walk, every style
