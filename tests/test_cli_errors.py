@@ -35,6 +35,7 @@ ENTRY_POINTS = {
     "imitation.generate": ["--start", "x:0", "--out", "{tmp}/out.npz", "--data", "{missing}", "--tracker", "{missing}"],
     "imitation.train": ["--clips", "{missing}", "--out", "{tmp}/run", "--timesteps", "64"],
     "imitation.perform": ["--start", "x:0", "--out", "{tmp}/out.npz", "--data", "{missing}", "--tracker", "{missing}"],
+    "imitation.generated_library": ["--data", "{missing}", "--out", "{tmp}/out"],
 }
 
 
