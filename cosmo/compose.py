@@ -758,10 +758,16 @@ def goal_error(own_at_l: np.ndarray | None, s_l: np.ndarray, how: str) -> dict:
     found. None for `own_at_l`: the method lands on s_L by construction; the errors are then None."""
     if own_at_l is None:
         return {"root_mm": None, "joints_mm": None, "heading_deg": None, "how": how, "by_construction": True}
-    return {"root_mm": float(np.linalg.norm(root_xy(own_at_l) - root_xy(s_l)) * 1000),
-            "joints_mm": float(np.linalg.norm(own_at_l - s_l, axis=-1).mean() * 1000),
-            "heading_deg": float(np.degrees(np.abs(wrap_angle(heading_angle(own_at_l) - heading_angle(s_l))))),
-            "how": how, "by_construction": False}
+    return {**state_errors(own_at_l, s_l), "how": how, "by_construction": False}
+
+
+def state_errors(a: np.ndarray, b: np.ndarray) -> dict:
+    """Two (21, 3) world states apart: root position on the ground (mm), mean joint (mm) and heading (deg)."""
+    return {
+        "root_mm": float(np.linalg.norm(root_xy(a) - root_xy(b)) * 1000),
+        "joints_mm": float(np.linalg.norm(a - b, axis=-1).mean() * 1000),
+        "heading_deg": float(np.degrees(np.abs(wrap_angle(heading_angle(a) - heading_angle(b))))),
+    }
 
 
 def own_state_at_goal(positions: np.ndarray, transition_kind: str) -> tuple[np.ndarray | None, str]:
@@ -780,12 +786,5 @@ def goal_reach(positions: np.ndarray, last_generated: np.ndarray, s_l: np.ndarra
     sequence's typical frame-to-frame joint motion. A step, not the goal error (goal_error): one frame
     of walking is ~45 mm however well the state is reached."""
     step = np.linalg.norm(np.diff(positions, axis=0), axis=-1).mean(axis=1)
-
-    def seam(a: np.ndarray, b: np.ndarray) -> dict:
-        return {
-            "root_mm": float(np.linalg.norm(root_xy(a) - root_xy(b)) * 1000),
-            "joints_mm": float(np.linalg.norm(a - b, axis=-1).mean() * 1000),
-            "heading_deg": float(np.degrees(np.abs(wrap_angle(heading_angle(a) - heading_angle(b))))),
-        }
-
-    return {"end": seam(last_generated, s_l), "start": seam(first_generated, s_0), "median_frame_step_mm": float(np.median(step) * 1000)}
+    return {"end": state_errors(last_generated, s_l), "start": state_errors(first_generated, s_0),
+            "median_frame_step_mm": float(np.median(step) * 1000)}
