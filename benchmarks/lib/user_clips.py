@@ -28,28 +28,17 @@ class UserClipsError(ValueError):
     """A --clips-dir folder that cannot be scored: its problem, named."""
 
 
-def at_30_fps(positions: np.ndarray, fps: float) -> np.ndarray:
-    """(T, 21, 3) positions at `fps` -> the same motion at 30 fps (linear interpolation in time)."""
-    if fps == FPS:
-        return positions
-    duration = (len(positions) - 1) / fps
-    t_out = np.arange(int(np.floor(duration * FPS + 1e-9)) + 1) / FPS
-    src = t_out * fps
-    i0 = np.minimum(np.floor(src).astype(int), len(positions) - 1)
-    i1 = np.minimum(i0 + 1, len(positions) - 1)
-    a = (src - i0)[:, None, None]
-    return (1.0 - a) * positions[i0] + a * positions[i1]
-
-
 def canonical_clip(path: Path, method: str):
     """The file as a canonical 30 fps clip (cosmo.data.clip.Clip) with foot contacts."""
     from cosmo.data.clip import Clip, load_clip
     from cosmo.data.contacts import foot_contacts
     from cosmo.data.loader import load_motion
+    from imitation.library import time_scaled
 
     if path.suffix.lower() == ".npz":
-        clip = load_clip(path)
-        positions, info = at_30_fps(clip.positions.astype(np.float64), float(clip.fps)), {"source_fps": float(clip.fps)}
+        clip = load_clip(path)  # at 30 fps: frame k is the source at k / 30 s, i.e. played fps / 30 times as fast
+        at_30 = clip if clip.fps == FPS else time_scaled(clip, float(clip.fps) / FPS)
+        positions, info = at_30.positions.astype(np.float64), {"source_fps": float(clip.fps)}
     else:
         motion = load_motion(path)
         positions, info = motion.positions.astype(np.float64), motion.info

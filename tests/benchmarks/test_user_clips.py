@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from benchmarks.lib.user_clips import UserClipsError, at_30_fps, user_clips
+from benchmarks.lib.user_clips import UserClipsError, canonical_clip, user_clips
 from cosmo.data.clip import Clip, load_clip, save_clip
 from cosmo.data.dataset import load_dataset
 
@@ -37,10 +37,12 @@ def test_clip_files_and_bvh_of_any_rate_become_canonical_30_fps_rows(bandai_data
     assert user_clips(folder, "mine", 10, tmp_path / "cache") == specs  # cached: the same files
 
 
-def test_resampling_keeps_the_duration() -> None:
-    pos = np.random.default_rng(0).normal(size=(121, 21, 3))
-    assert at_30_fps(pos, 120.0).shape == (31, 21, 3) and at_30_fps(pos, 30.0) is pos
-    np.testing.assert_allclose(at_30_fps(pos, 120.0), pos[::4])
+def test_a_clip_file_at_120_fps_keeps_its_duration_at_30(tmp_path: Path) -> None:
+    pos = np.random.default_rng(0).normal(size=(121, 21, 3)).astype(np.float32)
+    save_clip(tmp_path / "p00_s0.npz", Clip(pos, 120.0, "mine", {}))
+    clip = canonical_clip(tmp_path / "p00_s0.npz", "mine")
+    assert clip.positions.shape == (31, 21, 3) and clip.fps == 30.0
+    np.testing.assert_allclose(clip.positions, pos[::4], atol=1e-6)
 
 
 @pytest.mark.parametrize(("names", "message"), [
