@@ -23,6 +23,7 @@ import numpy as np
 from benchmarks.lib.common import REPO, RESULTS, header, provenance, publish, table_head
 from benchmarks.lib.pairs import PROTOCOL, load_pairs
 from benchmarks.lib.rows import ROWS
+from cosmo.methods import method as method_kind
 from cosmo.routes import LETTERS
 
 #: A waypoint is reached when the root passes within this distance of it (m).
@@ -60,7 +61,7 @@ def run(methods: list[str], routes: list[str], height_m: float, starts: list[str
     out = []
     for method in methods:
         row = ROWS[method]
-        blind = row.method in ("vae", "gan")
+        blind = method_kind(row.method).kind == "parametric"  # the VAE and GAN roll forward from s_0: no route
         for route in routes:
             for start in starts:
                 route_w = route_path_w(parse_state(ds, start, is_start=True), route, height_m)
