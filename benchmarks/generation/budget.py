@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import dataclasses
 
+from cosmo.training.rivals import SHIP
+
 FRACTIONS = (0.1, 0.3, 0.5, 1.0)
 
 
@@ -14,7 +16,12 @@ class Budget:
     local_epochs: int
     """Epochs of the local network at 100 % of the data (diversity study; scaled by 1 / fraction)."""
     recurrent_epochs: int
-    """Epochs of the VAE and GAN at 100 % of the data (scaled by 1 / fraction)."""
+    """Most epochs of the VAE and GAN at 100 % of the data (scaled by 1 / fraction)."""
+    recurrent_patience: int
+    """Early stopping of the VAE and GAN: epochs without a better held-out measure before they stop,
+    counted after recurrent_patience_after (both scaled by 1 / fraction; 0 = off)."""
+    recurrent_patience_after: int
+    """Epochs the VAE and GAN train before their patience counts."""
     transition_epochs: int
     """Epochs of Baseline1-3; 0 = the shipped COSMO global model's own (its config.json)."""
     max_steps: int
@@ -37,5 +44,6 @@ class Budget:
     """Frames between the held-out transition gaps."""
 
 
-FULL = Budget(local_epochs=10, recurrent_epochs=10, transition_epochs=0, max_steps=0, samples=10, kinematic_pairs=10, kinematic_seeds=3, pairs=4, fractions=FRACTIONS, unseen_styles=(), tsne_points=1500, gap_stride=20)
-QUICK = Budget(local_epochs=1, recurrent_epochs=1, transition_epochs=1, max_steps=15, samples=3, kinematic_pairs=1, kinematic_seeds=1, pairs=2, fractions=(0.3, 1.0), unseen_styles=("elderly",), tsne_points=200, gap_stride=60)
+FULL = Budget(local_epochs=10, recurrent_epochs=SHIP.recurrent_epochs, recurrent_patience=SHIP.recurrent_patience,
+              recurrent_patience_after=SHIP.recurrent_patience_after, transition_epochs=0, max_steps=0, samples=10, kinematic_pairs=10, kinematic_seeds=3, pairs=4, fractions=FRACTIONS, unseen_styles=(), tsne_points=1500, gap_stride=20)
+QUICK = Budget(local_epochs=1, recurrent_epochs=1, recurrent_patience=0, recurrent_patience_after=0, transition_epochs=1, max_steps=15, samples=3, kinematic_pairs=1, kinematic_seeds=1, pairs=2, fractions=(0.3, 1.0), unseen_styles=("elderly",), tsne_points=200, gap_stride=60)

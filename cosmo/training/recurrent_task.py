@@ -1,7 +1,10 @@
 """Training the parametric rivals (VAE, GAN) on chunks of H + F frames.
 
 As in the paper's comparison they train on D_T and D_R (`--train-split all`
-is their default) so that their diversity is not handicapped by data.
+is their default) so that their diversity is not handicapped by data. Their held-out measure (the
+validation that early stopping watches) is then on D_T's validation takes
+(cosmo.data.split.validation_takes), which that training leaves out; with `--train-split train` it is
+on D_R, as for COSMO's networks.
 """
 
 from __future__ import annotations
@@ -12,6 +15,8 @@ import numpy as np
 import torch
 
 from cosmo.data.dataset import MotionDataset
+from cosmo.data.split import REF, validation_takes
+from cosmo.errors import ConfigError
 from cosmo.dataclass_cli import inline
 from cosmo.models.baselines.gan import Critic, MotionGenerator, bone_lengths_t, gradient_penalty
 from cosmo.models.baselines.recurrent import RecurrentConfig, chunk_frames
@@ -43,19 +48,31 @@ def _chunks(ds: MotionDataset, cfg: TrainConfig, rc: RecurrentConfig, split: str
     return local.reshape(len(local), length, 63)
 
 
+def held_out_mask(ds: MotionDataset, cfg: TrainConfig) -> np.ndarray:
+    """Which clips validate a rival (bool per clip), none of which trains it: D_T's validation takes
+    when it trains on every clip (cfg.train_split 'all'), else D_R."""
+    if cfg.train_split == "all":
+        return validation_takes(ds.names, ds.content, ds.style, ds.split)
+    return ds.split == REF
+
+
 def _data(ds: MotionDataset, cfg: TrainConfig, rc: RecurrentConfig):
-    train_ds = with_split(ds, train_clip_mask(ds, cfg))
+    held_out = held_out_mask(ds, cfg)
+    if not held_out.any():
+        raise ConfigError(f"{cfg.data}: no clip to validate the rival on (train_split {cfg.train_split!r}: "
+                           + ("no D_T group has a validation take)" if cfg.train_split == "all" else "D_R is empty)"))
+    train_ds = with_split(ds, train_clip_mask(ds, cfg) & ~held_out)
     x = _chunks(train_ds, cfg, rc, "train", cfg.stride, cfg.mirror)
     norm = Normalizer.fit(x)
     xt = torch.as_tensor(norm.encode(x), dtype=torch.float32)
-    val = _chunks(ds, cfg, rc, "ref", 30, False)
+    val = _chunks(with_split(ds, held_out), cfg, rc, "train", 30, False)
     vt = torch.as_tensor(norm.encode(val), dtype=torch.float32)
     return xt, vt, norm, val
 
 
 def vae_task(ds: MotionDataset, cfg: TrainConfig, arch: RecurrentTrainConfig) -> tuple[Task, RecurrentConfig]:
     """The VAE's training (future reconstruction + arch.kl_weight x KL on H + F chunks; validated on
-    D_R) and its architecture."""
+    the held-out clips, held_out_mask) and its architecture."""
     rc = arch.model
     xt, vt, norm, val = _data(ds, cfg, rc)
     model = MotionVAE(rc)

@@ -24,7 +24,12 @@ class RivalBudget(Protocol):
     """How long the rivals train (benchmarks.generation.budget.Budget is one; SHIP the full one)."""
 
     recurrent_epochs: int
-    """Epochs of the VAE and GAN at 100 % of the data (scaled by 1 / fraction)."""
+    """Most epochs of the VAE and GAN at 100 % of the data (scaled by 1 / fraction)."""
+    recurrent_patience: int
+    """Early stopping of the VAE and GAN: epochs without a better held-out measure before they stop,
+    counted after recurrent_patience_after (both scaled by 1 / fraction; 0 = off: recurrent_epochs)."""
+    recurrent_patience_after: int
+    """Epochs the VAE and GAN train before their patience counts (the paper's 30, COSMO's epochs)."""
     transition_epochs: int
     """Epochs of Baseline1-3; 0 = the shipped COSMO global model's own (its config.json)."""
     max_steps: int
@@ -33,9 +38,13 @@ class RivalBudget(Protocol):
 
 @dataclasses.dataclass(frozen=True)
 class ShipBudget:
-    """The full training of the shipped rivals (the benchmarks' FULL budget's training fields)."""
+    """The full training of the shipped rivals (the benchmarks' FULL budget's training fields): the
+    VAE and GAN at least COSMO's 30 epochs, then until their held-out measure has not improved for 5
+    (60 at most)."""
 
-    recurrent_epochs: int = 10
+    recurrent_epochs: int = 60
+    recurrent_patience: int = 5
+    recurrent_patience_after: int = 30
     transition_epochs: int = 0
     max_steps: int = 0
 
@@ -73,10 +82,17 @@ def val_every(epochs: int) -> int:
 
 
 def recurrent_rivals(data: Path, f: float, budget: RivalBudget) -> dict[str, TrainRun]:
-    """The VAE and GAN trainings on `data`, a fraction `f` of their training data (D_T and D_R),
-    with the same number of optimisation steps at every fraction (epochs scaled by 1 / f)."""
-    epochs = int(np.ceil(budget.recurrent_epochs / f))
-    recurrent = TrainConfig(data=data, max_steps=budget.max_steps, epochs=epochs, val_every=val_every(epochs), train_split="all", batch_size=64)
+    """The VAE and GAN trainings on `data`, a fraction `f` of their training data (D_T and D_R but
+    the validation takes their held-out measure is on), with the same number of optimisation steps
+    at every fraction (epochs, and the early stopping's, scaled by 1 / f). With early stopping on,
+    they validate every epoch."""
+    def scaled(epochs: int) -> int:
+        return int(np.ceil(epochs / f))
+    epochs = scaled(budget.recurrent_epochs)
+    patience = dict(patience=scaled(budget.recurrent_patience), patience_after=scaled(budget.recurrent_patience_after)) \
+        if budget.recurrent_patience else {}
+    recurrent = TrainConfig(data=data, max_steps=budget.max_steps, epochs=epochs, val_every=1 if patience else val_every(epochs),
+                            train_split="all", batch_size=64, **patience)
     return {"vae": TrainRun("vae", recurrent, RecurrentTrainConfig()),
             "gan": TrainRun("gan", dataclasses.replace(recurrent, lr=5e-5), RecurrentTrainConfig())}
 

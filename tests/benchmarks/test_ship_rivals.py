@@ -38,7 +38,9 @@ def test_each_rival_trains_as_the_benchmarks_train_it(small_dataset_path: Path, 
 
 def test_the_shipped_rivals_train_with_the_benchmarks_full_budget(small_dataset_path: Path, models: Path) -> None:
     """cosmo.train_rivals's default budget (SHIP) is the benchmarks' FULL one, field for field."""
-    assert (SHIP.recurrent_epochs, SHIP.transition_epochs, SHIP.max_steps) == (FULL.recurrent_epochs, FULL.transition_epochs, FULL.max_steps)
+    fields = ("recurrent_epochs", "recurrent_patience", "recurrent_patience_after", "transition_epochs", "max_steps")
+    assert [getattr(SHIP, f) for f in fields] == [getattr(FULL, f) for f in fields]
+    assert SHIP.recurrent_epochs >= SHIP.recurrent_patience_after >= 30 and SHIP.recurrent_patience > 0  # COSMO's 30, then a plateau
     for name in SHIPPED_RIVALS:
         assert settings(rival_run(name, small_dataset_path, models, SHIP)) == settings(rival_run(name, small_dataset_path, models, FULL))
 

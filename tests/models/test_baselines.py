@@ -133,3 +133,21 @@ def test_a_rival_trained_with_keep_bones_rolls_out_on_its_history_s_skeleton(sma
     assert model.cfg.keep_bones and np.isfinite(seq).all()
     np.testing.assert_allclose(bone_lengths(seq, CANONICAL_PARENTS)[:, 1:], np.repeat(bone_lengths(ctx[-1:], CANONICAL_PARENTS)[:, 1:], 480, 0),
                                atol=1e-4)  # 0.1 mm: the float32 round-off of 16 chunks
+
+
+def test_the_rivals_held_out_measure_is_on_clips_they_never_train_on(small_dataset_path):
+    """Trained on every clip (the paper's comparison), a rival validates on D_T's validation takes and
+    trains on none of them; trained on D_T, it validates on D_R. A clip in both would make early
+    stopping watch training data."""
+    from cosmo.data.split import validation_takes
+    from cosmo.training.local_task import train_clip_mask
+    from cosmo.training.recurrent_task import held_out_mask
+
+    ds = load_dataset(small_dataset_path)
+    every = TrainConfig(train_split="all")
+    held = held_out_mask(ds, every)
+    assert held.any() and np.array_equal(held, validation_takes(ds.names, ds.content, ds.style, ds.split))
+    task, _ = vae_task(ds, TrainConfig(train_split="all", stride=60, progress_bar=False), RecurrentTrainConfig())
+    windows = lambda mask: sum(len(range(0, n - 35 + 1, 60)) for n in ds.clip_lengths()[mask]) * 2  # mirrored
+    assert task.n_train == windows(train_clip_mask(ds, every) & ~held)  # the validation takes' chunks are not among them
+    assert np.array_equal(held_out_mask(ds, TrainConfig(train_split="train")), ds.split == "ref")
