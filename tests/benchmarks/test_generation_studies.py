@@ -97,6 +97,10 @@ def test_the_gate_fails_a_stretching_body_and_counts_only_what_passes(small) -> 
     assert d["apd_root_relative_plausible_cm"] == pytest.approx(0.0, abs=1e-6)  # a sideways shift is no variety
     nothing = gated_diversity([[stretched]], gate)
     assert nothing["diversity_std_plausible_cm"] is None and nothing["apd_root_relative_plausible_cm"] is None
+    # the paper's ungated measure counts the broken body's stretch as variety, the gated one does not
+    from benchmarks.diversity import ungated_std_cm
+    assert ungated_std_cm([[good, shifted, stretched]]) > ungated_std_cm([[good, shifted]]) + 0.05
+    assert ungated_std_cm([[good, shifted]]) == pytest.approx(d["diversity_std_plausible_cm"], rel=1e-9)
     with pytest.raises(ValueError, match="real motion"):
         Gate.from_real([])
 
