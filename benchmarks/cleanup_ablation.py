@@ -9,8 +9,12 @@ decode, `--variant paper`) and once with the improved variant's residual style t
 (ComposeConfig.style_transfer). Every row is one of these two compositions through a clean-up
 (cosmo.cleanup), so the rows differ by the style transfer and the clean-up alone. Pairs: the generation_quality pair,
 then `--pairs` more drawn (seeded) from held-out D_R walking takes, start and end from
-different takes. Real motion: the D_R walking takes themselves. Rival rows (linear, SLERP seams,
-as published) are composed on the same pairs and seeds.
+different takes. These are the tuning pairs (the clean-up's defaults were chosen on them;
+benchmarks/lib/pairs.py leaves them out of the committed evaluation pairs): this page is the tuning
+record, not a benchmark of the generator. Real motion: the D_R walking takes themselves. Rival rows
+(linear, SLERP seams, as published) are composed on the same pairs and seeds. The seam step into s_L
+(the generated frame next to s_L against it, cosmo.compose.goal_reach) is a smoothness figure, not
+docs/DESIGN.md's goal error.
 
 Targets (issue 13): foot skate <= 1.3x mocap's, skating ratio <= 0.4, seam jerk and
 99th-percentile jerk <= 3x mocap's, bone-length std <= 5 mm, both end states honoured.
@@ -64,7 +68,7 @@ VARIANTS: dict[str, tuple[str, CleanupConfig]] = {
 }
 RIVALS = ("linear", "slerp")
 METRICS = ("skate_mm_per_frame", "skating_ratio", "penetration_mm", "seam_jerk_mm", "jerk_p99_mm", "bone_std_mm",
-           "planted_slide_mm", "goal_root_mm", "goal_heading_deg")
+           "planted_slide_mm", "seam_step_root_mm", "seam_step_heading_deg")
 
 
 def planted_slide_mm(positions: np.ndarray, fps: float) -> float:
@@ -92,8 +96,8 @@ def measure(positions: np.ndarray, seams: list[int] | None, reach: dict | None, 
         "jerk_p99_mm": float(np.percentile(jerk, 99)),
         "bone_std_mm": bone_length_std_mm(positions),
         "planted_slide_mm": planted_slide_mm(positions, fps),
-        "goal_root_mm": reach["end"]["root_mm"] if reach else float("nan"),
-        "goal_heading_deg": reach["end"]["heading_deg"] if reach else float("nan"),
+        "seam_step_root_mm": reach["end"]["root_mm"] if reach else float("nan"),
+        "seam_step_heading_deg": reach["end"]["heading_deg"] if reach else float("nan"),
     }
 
 
@@ -215,7 +219,7 @@ def markdown(r: dict) -> str:
         "term (`python -m cosmo.train local --contact-weight W`), so their motion differs from the other COSMO rows'.",
         "",
         "| variant | foot skate (mm/frame) | skating ratio | penetration (mm) | seam jerk (mm/frame³) | 99th-pct jerk (mm/frame³) "
-        "| bone-length std (mm) | planted-foot slide (mm/frame) | goal root error (mm) | goal heading error (deg) "
+        "| bone-length std (mm) | planted-foot slide (mm/frame) | seam step into s_L, root (mm) | seam step into s_L, heading (deg) "
         "| humanoid root force (m·g) | pieces tracked 2 s |",
         "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
@@ -225,7 +229,7 @@ def markdown(r: dict) -> str:
         name = name if name != "improved - residual style transfer" else "improved - residual style transfer (the decode instead)"
         cells = [f"{row['skate_mm_per_frame']:.1f}", f"{row['skating_ratio']:.3f}", f"{row['penetration_mm']:.2f}",
                  f"{row['seam_jerk_mm']:.1f}", f"{row['jerk_p99_mm']:.1f}", f"{row['bone_std_mm']:.1f}",
-                 f"{row['planted_slide_mm']:.1f}", f"{row['goal_root_mm']:.0f}", f"{row['goal_heading_deg']:.1f}"]
+                 f"{row['planted_slide_mm']:.1f}", f"{row['seam_step_root_mm']:.0f}", f"{row['seam_step_heading_deg']:.1f}"]
         cells = [c.replace("nan", "—") for c in cells] + physics_cells
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
     lines += ["", "Targets for the improved default (issue 13), against the mocap row of this run:", "",
