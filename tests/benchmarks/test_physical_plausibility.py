@@ -26,6 +26,16 @@ def copy_inputs(cache: Path, to: Path) -> None:
         shutil.copytree(cache / "rivals", to / "rivals")
 
 
+#: The methods the reruns (cache, backends, interruptions, fine-tuning) run: one of each kind (the shipped
+#: generator, a rival through the clean-up, a parametric rival), beside the mocap row; the first run has every method.
+FEW = tuple(m for m in METHODS if m in ("cosmo", "gan", "linear-improved"))  # in the table's order
+
+
+def few(table: dict) -> dict:
+    """The rows of FEW and mocap, in a run's order."""
+    return {m: row for m, row in table.items() if m in (*FEW, "mocap")}
+
+
 def quick(data: Path, cache: Path, out: Path, *extra: str) -> dict:
     assert main(["--quick", "--workers", "2", "--data", str(data), "--cache", str(cache), "--out", str(out), *extra]) == 0
     return json.loads((out / "physical_plausibility_quick.json").read_text())
@@ -65,7 +75,7 @@ def finetune_run(bandai_dataset_path: Path, process_run, tmp_path_factory) -> tu
     root = tmp_path_factory.mktemp("pp_finetune")
     (root / "cache").mkdir()
     copy_inputs(process_run[0] / "cache", root / "cache")
-    return root, quick(bandai_dataset_path, root / "cache", root / "out", "--finetune", "1024")
+    return root, quick(bandai_dataset_path, root / "cache", root / "out", "--finetune", "1024", "--methods", *FEW)
 
 
 @pytest.mark.slow
@@ -163,12 +173,12 @@ def test_ray_backend_gives_the_same_table_with_a_worker_killed(process_run, band
     cache.mkdir()
     copy_inputs(root / "cache", cache)  # the same inputs; every retarget / train / evaluate stage is redone
     ship_to_ray_workers(monkeypatch, _retarget_killed_first)
-    ray_record = quick(bandai_dataset_path, cache, tmp_path / "out", "--backend", "ray")
+    ray_record = quick(bandai_dataset_path, cache, tmp_path / "out", "--backend", "ray", "--methods", *FEW)
     killed = int((cache / "killed-worker.pid").read_text())
     assert killed != os.getpid()  # a Ray worker was killed, not this process
     assert ray_record["backend"] == "ray"
     assert not (cache / "policy").exists() or any((cache / "policy").iterdir())
-    assert_same_table(ray_record["table"], record["table"])
+    assert_same_table(ray_record["table"], few(record["table"]))
 
 
 @pytest.mark.slow
@@ -195,7 +205,7 @@ def test_rerun_reuses_the_cache_and_resumes_interrupted_work(finetune_run, banda
     # an interrupted training (no final model yet, checkpoints left) resumes; the rest is reused
     victim = policies[0]
     (victim / "final_model.zip").unlink()
-    again = quick(bandai_dataset_path, root / "cache", root / "out2", "--finetune", "1024")
+    again = quick(bandai_dataset_path, root / "cache", root / "out2", "--finetune", "1024", "--methods", *FEW)
     assert (victim / "final_model.zip").is_file()
     resumed = next(r["method"] for r in again["results"] if (REPO / r["policy"]).resolve() == victim.resolve())  # paths relative to the checkout
     # SB3 checkpoints mid-rollout, so the resumed policy may lack the last update; the rest is reused as is
@@ -254,14 +264,15 @@ def test_two_runs_at_once_on_one_cache_agree(process_run, bandai_dataset_path: P
     cache.mkdir()
     copy_inputs(root / "cache", cache)
     repo = Path(__file__).resolve().parents[2]
-    cmd = [sys.executable, "benchmarks/physical_plausibility.py", "--quick", "--workers", "1", "--data", str(bandai_dataset_path), "--cache", str(cache)]
+    cmd = [sys.executable, "benchmarks/physical_plausibility.py", "--quick", "--workers", "1", "--data", str(bandai_dataset_path), "--cache", str(cache),
+           "--methods", *FEW]
     procs = [subprocess.Popen([*cmd, "--out", str(tmp_path / f"out{k}")], cwd=repo, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE) for k in range(2)]
     for p in procs:
         _, err = p.communicate(timeout=900)
         assert p.returncode == 0, err.decode()[-2000:]
     for k in range(2):
         table = json.loads((tmp_path / f"out{k}" / "physical_plausibility_quick.json").read_text())["table"]
-        assert_same_table(table, record["table"])
+        assert_same_table(table, few(record["table"]))
 
 
 def _dies_once(spec: dict, settings) -> dict:
@@ -307,19 +318,19 @@ def test_killed_halfway_then_rerun_gives_the_same_table(process_run, bandai_data
     copy_inputs(root / "cache", cache)
     repo = Path(__file__).resolve().parents[2]
     cmd = [sys.executable, "benchmarks/physical_plausibility.py", "--quick", "--workers", "2", "--data", str(bandai_dataset_path),
-           "--cache", str(cache), "--out", str(tmp_path / "out")]
+           "--cache", str(cache), "--out", str(tmp_path / "out"), "--methods", *FEW]
     proc = subprocess.Popen(cmd, cwd=repo, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     deadline = time.time() + 600
-    while len(list((cache / "retarget").glob("*/metrics.json"))) < 3 and time.time() < deadline and proc.poll() is None:
+    while len(list((cache / "retarget").glob("*/metrics.json"))) < 2 and time.time() < deadline and proc.poll() is None:
         time.sleep(0.2)
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
     done = {p: p.stat().st_mtime_ns for stage in ("retarget", "policy", "eval") for p in (cache / stage).rglob("*.json")}
     assert done, "nothing had finished when the benchmark was killed"
-    stages = [p for stage in ("retarget", "policy", "eval") for p in (root / "cache" / stage).rglob("*.json")]
-    assert len(done) < len(stages), f"every stage ({len(stages)}) had finished before the kill: the rerun would resume nothing"
-    again = quick(bandai_dataset_path, cache, tmp_path / "out")
-    assert_same_table(again["table"], record["table"])
+    again = quick(bandai_dataset_path, cache, tmp_path / "out", "--methods", *FEW)
+    stages = [p for stage in ("retarget", "policy", "eval") for p in (cache / stage).rglob("*.json")]
+    assert len(done) < len(stages), f"every stage ({len(stages)}) had finished before the kill: the rerun resumed nothing"
+    assert_same_table(again["table"], few(record["table"]))
     assert all(p.stat().st_mtime_ns == t for p, t in done.items()), "a finished stage was computed again"
 
 
