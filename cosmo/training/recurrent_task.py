@@ -16,8 +16,8 @@ import torch
 
 from cosmo.data.dataset import MotionDataset
 from cosmo.data.split import REF, validation_takes
-from cosmo.errors import ConfigError
 from cosmo.dataclass_cli import inline
+from cosmo.errors import ConfigError
 from cosmo.models.baselines.gan import Critic, MotionGenerator, bone_lengths_t, gradient_penalty
 from cosmo.models.baselines.recurrent import RecurrentConfig, chunk_frames
 from cosmo.models.baselines.vae import MotionVAE, kl_divergence

@@ -148,6 +148,8 @@ def test_the_rivals_held_out_measure_is_on_clips_they_never_train_on(small_datas
     held = held_out_mask(ds, every)
     assert held.any() and np.array_equal(held, validation_takes(ds.names, ds.content, ds.style, ds.split))
     task, _ = vae_task(ds, TrainConfig(train_split="all", stride=60, progress_bar=False), RecurrentTrainConfig())
-    windows = lambda mask: sum(len(range(0, n - 35 + 1, 60)) for n in ds.clip_lengths()[mask]) * 2  # mirrored
+
+    def windows(mask):
+        return sum(len(range(0, n - 35 + 1, 60)) for n in ds.clip_lengths()[mask]) * 2  # mirrored, stride 60
     assert task.n_train == windows(train_clip_mask(ds, every) & ~held)  # the validation takes' chunks are not among them
     assert np.array_equal(held_out_mask(ds, TrainConfig(train_split="train")), ds.split == "ref")
