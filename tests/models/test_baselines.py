@@ -115,16 +115,25 @@ def _bone_std_mm(seq: np.ndarray) -> float:
     return float(bone_lengths(seq, CANONICAL_PARENTS)[:, 1:].std(axis=0).mean() * 1000)
 
 
+#: The shipped rivals (models/<kind>) retrained with keep_bones; the others predate it.
+RETRAINED_WITH_KEEP_BONES = ("vae",)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("kind", ["vae", "gan"])
 def test_a_rival_trained_with_keep_bones_rolls_out_on_its_history_s_skeleton(small_dataset_path, tmp_path, kind):
-    """The shipped VAE and GAN (trained before keep_bones) grow their bodies chunk after chunk when they roll
-    out 480 frames; trained with keep_bones (the default now), even a barely trained one keeps every bone at
-    the history's length in its raw output."""
+    """A shipped rival retrained with keep_bones keeps its bones over a raw 480-frame rollout (issue 51: bone-length
+    std <= 20 mm before any clean-up); one shipped before it (trained without) grows its body chunk after chunk.
+    Trained with keep_bones (the default now), even a barely trained one keeps every bone at the history's
+    length in its raw output."""
     ds = load_dataset(small_dataset_path)
     ctx = ds.clip_positions(ds.clip_index("dataset-2_walk_normal_001"))[:5].astype(np.float64)
     shipped = RecurrentModel.load(Path(__file__).resolve().parents[2] / "models" / kind / "model.pt", kind)
-    assert not shipped.cfg.keep_bones and _bone_std_mm(shipped.generate(ctx, 480, np.random.default_rng(0))) > 100.0
+    raw_std_mm = _bone_std_mm(shipped.generate(ctx, 480, np.random.default_rng(0)))
+    if kind in RETRAINED_WITH_KEEP_BONES:
+        assert shipped.cfg.keep_bones and raw_std_mm <= 20.0, raw_std_mm
+    else:
+        assert not shipped.cfg.keep_bones and raw_std_mm > 100.0, raw_std_mm
     out = tmp_path / kind
     assert train_main([kind, "--data", str(small_dataset_path), "--out", str(out), "--epochs", "1", "--max-steps", "3",
                        "--stride", "40", "--no-progress-bar", "--train-split", "all"]) == 0
