@@ -116,7 +116,7 @@ def _bone_std_mm(seq: np.ndarray) -> float:
 
 
 #: The shipped rivals (models/<kind>) retrained with keep_bones; the others predate it.
-RETRAINED_WITH_KEEP_BONES = ("vae",)
+RETRAINED_WITH_KEEP_BONES = ("vae", "gan")
 
 
 @pytest.mark.slow
