@@ -30,7 +30,7 @@ from benchmarks.cleanup_ablation import WALKS
 from benchmarks.generation.gate import Gate, gated_diversity, plausibility
 from benchmarks.lib.common import REPO, RESULTS, header, provenance, tracker_label, write_results
 from benchmarks.lib.generation_metrics import apd, root_relative
-from benchmarks.lib.pairs import PROTOCOL, load_pairs
+from benchmarks.lib.pairs import PROTOCOL, PairsError, first_pairs
 from benchmarks.lib.rows import named_rows
 from cosmo.data.dataset import load_dataset
 from cosmo.generate import GenerateConfig, generate
@@ -126,12 +126,12 @@ def main() -> None:
     args = ap.parse_args()
     torch.set_num_threads(1)
     t0 = time.perf_counter()
-    committed = load_pairs()
-    if not 1 <= args.pairs <= len(committed):
-        ap.error(f"--pairs must be 1..{len(committed)} (the committed pair file's pairs), got {args.pairs}")
     if args.samples < 2:
         ap.error(f"--samples must be >= 2 (diversity is between samples), got {args.samples}")
-    pairs = [(q.start, q.end) for q in committed[: args.pairs]]
+    try:
+        pairs = first_pairs(args.pairs)
+    except PairsError as exc:
+        ap.error(str(exc))
     record = {**header(), **run(args.data, args.models, pairs, args.samples)}
     record["wall_seconds"] = time.perf_counter() - t0
     write_results("diversity", record, markdown(record), args.out)

@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from benchmarks.lib.common import RESULTS, header, provenance, publish, table_head
-from benchmarks.lib.pairs import PROTOCOL, load_pairs
+from benchmarks.lib.pairs import PROTOCOL, PairsError, first_pairs
 from cosmo.cli import deprecated_alias
 from cosmo.generate import GenerateConfig, generate
 from imitation.generate import CheckConfig, generate_checked
@@ -133,10 +133,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", type=Path, default=RESULTS)
     args = p.parse_args(argv)
     t0 = time.perf_counter()
-    committed = load_pairs()
-    if not 1 <= args.pairs <= len(committed):
-        p.error(f"--pairs must be 1..{len(committed)} (the committed pair file's pairs), got {args.pairs}")
-    pairs = [(q.start, q.end) for q in committed[: args.pairs]]
+    try:
+        pairs = first_pairs(args.pairs)
+    except PairsError as exc:
+        p.error(str(exc))
     record = {**header(), **run(pairs, args.seeds, args.candidates, args.backtracks, args.tracker, args.judge, args.data, args.models,
                                  args.check_perturbed, args.check_noise_radps)}
     record["seconds"] = time.perf_counter() - t0

@@ -78,6 +78,15 @@ def draw(ds, n: int = N_PAIRS, seed: int = SEED) -> list[Pair]:
     return pairs
 
 
+def first_pairs(n: int, path: Path = PAIRS_FILE) -> list[tuple[str, str]]:
+    """The first `n` pairs of the committed file (or of `path`) as (start, end); PairsError, naming the
+    range, for a count the file does not hold (a benchmark's `--pairs`)."""
+    committed = load_pairs(path)
+    if not 1 <= n <= len(committed):
+        raise PairsError(f"--pairs must be 1..{len(committed)} (the committed pair file's pairs), got {n}")
+    return [(q.start, q.end) for q in committed[:n]]
+
+
 def load_pairs(path: Path = PAIRS_FILE) -> list[Pair]:
     """The pairs of the committed file (or of `path`)."""
     if not path.is_file():

@@ -59,3 +59,13 @@ def test_a_pair_file_of_another_protocol_or_shape_is_refused(tmp_path: Path) -> 
         load_pairs(bad)
     with pytest.raises(PairsError, match="no pair file at .*missing.json"):
         load_pairs(tmp_path / "missing.json")
+
+
+def test_a_benchmark_takes_the_first_pairs_and_refuses_a_count_the_file_lacks() -> None:
+    from benchmarks.lib.pairs import first_pairs
+
+    committed = load_pairs()
+    assert first_pairs(3) == [(q.start, q.end) for q in committed[:3]]
+    for n in (0, len(committed) + 1):
+        with pytest.raises(PairsError, match=rf"--pairs must be 1\.\.{len(committed)} .*got {n}"):
+            first_pairs(n)
