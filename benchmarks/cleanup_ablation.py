@@ -245,7 +245,7 @@ def markdown(r: dict) -> str:
         "and at the middle of every reference (mocap: every 60 frames), and the fraction of starts it tracks for 60 frames",
         "without early termination.",
         "Planted-foot slide: the slower foot joint's horizontal motion over the frames the motion's own contact labels",
-        "call planted. Goal errors: the last generated frame against s_L (the sequence then ends on s_L itself).",
+        "call planted. Seam step into s_L: the last generated frame against s_L (the sequence then ends on s_L itself), not the goal error.",
     ]
     return "\n".join(lines)
 
