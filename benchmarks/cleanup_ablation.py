@@ -32,7 +32,7 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from benchmarks.lib.common import REPO, RESULTS, header, write_results
+from benchmarks.lib.common import REPO, RESULTS, header, tracker_label, write_results
 from benchmarks.lib.generation_metrics import jerk_mm, junctions_of, seam_jerk
 from cosmo.cleanup import CleanupConfig, clean_up
 from cosmo.cleanup.bones import bone_length_std_mm
@@ -185,7 +185,7 @@ def run(data: Path, models: Path, n_pairs: int, seeds: int, contact_models: Path
         for name, clips in tqdm(physics.items(), desc="physics probe"):
             if clips:
                 probes[name] = probe(clips, tracker)
-    return {"physics": probes, "tracker": None if tracker is None else str(tracker),
+    return {"physics": probes, "tracker": None if tracker is None else tracker_label(tracker),
             "pairs": pairs, "seeds": seeds, "rows": rows, "cleanup_ms_mean": 1e3 * float(np.mean(cleanup_s)),
             "cleanup_config": dataclasses.asdict(CleanupConfig())}
 
