@@ -2,7 +2,7 @@
 COSMO's transition network (bi-directional and goal-conditioned) beat its ablations, Baseline1
 (forward only), Baseline2 (forward + goal) and Baseline3 (bi-directional, no goal)?
 
-    python benchmarks/claims.py [--models runs/generation_quality/models/full] [--pairs 10] [--seeds 3] [--seed-runs runs/seeds]
+    python benchmarks/claims.py [--models models] [--pairs 10] [--seeds 3] [--seed-runs runs/seeds]
 
 1. Held-out transition error: every gap of P frames (P = 30, what the composer meets, and 40, the
    paper's) between two 5-frame contexts of the held-out takes (D_R, stride 10), filled by each
@@ -396,8 +396,8 @@ def markdown(r: dict) -> str:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--data", type=Path, default=REPO / "data" / "bandai2.npz")
-    ap.add_argument("--models", type=Path, default=REPO / "runs" / "generation_quality" / "models" / "full",
-                    help="a --models folder with global, baseline1-3 and local (generation_quality trains and caches them)")
+    ap.add_argument("--models", type=Path, default=REPO / "models",
+                    help="a --models folder with global, baseline1-3 and local (models/ ships them: python -m cosmo.train_rivals)")
     ap.add_argument("--pairs", type=int, default=10)
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--bootstrap", type=int, default=2000)
@@ -412,7 +412,7 @@ def main() -> None:
     args = ap.parse_args()
     missing = [str(args.models / f / MODEL_FILE) for f in (LOCAL, *NETWORKS.values()) if not (args.models / f / MODEL_FILE).is_file()]
     if missing:
-        raise SystemExit(f"--models {args.models} lacks {missing}; run `python benchmarks/generation_quality.py` to train them")
+        raise SystemExit(f"--models {args.models} lacks {missing}; train them with `python -m cosmo.train_rivals`")
     torch.set_num_threads(1)
     t0 = time.perf_counter()
     record = {**header(), **run(args.data, args.models, args.pairs, args.seeds, args.bootstrap, args.paper_coefficient,

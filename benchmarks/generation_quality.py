@@ -4,20 +4,25 @@
         [--cache runs/generation_quality] [--fractions F ...] [--unseen-styles STYLE ...] [--clips-dir DIR [--clips-name NAME]]
 
 Sections (all in one run, one machine):
-  1. diversity against the fraction of training data (10/30/50/100 %) for COSMO, VAE
-     and GAN: the paper's averaged joint std, and APD over K samples sharing s_0, s_L;
+  1. plausible diversity against the fraction of COSMO's memory bank (10/30/50/100 %) for COSMO
+     and copy-paste: the paper's averaged joint std, and APD over K samples sharing s_0, s_L
+     (the networks' data-fraction sweep is not run: benchmarks/generation/diversity.py says why);
   2. transition error on held-out D_R gaps of P = 40: COSMO vs Baseline1-3 vs
      linear / SLERP / zero-velocity: mean joint error (mm), L2P, NPSS;
   3. non-linearity: right-foot height over a COSMO transition with the second clip
      rotated by 0, 45, 90, 135, 180 degrees (plot);
   4. style space: t-SNE of style features of D_T against D_R (plot);
   5. kinematic plausibility of whole generated sequences (480 frames, 3 references;
-     the committed evaluation pairs, benchmarks/pairs.json, x 3 seeds for every method): foot
-     skate, skating ratio, penetration, float, goal error, seam jerk, with held-out mocap as the
-     reference row and, with --clips-dir, a folder of your own clips (pNN_sS.npz|bvh|amc, one per
-     pair and seed: benchmarks/lib/user_clips.py) as one more row.
-Trained models are cached under runs/generation_quality/ (--cache; keyed by their resolved training
-config); the shipped COSMO weights are used as they are. The studies live in benchmarks/generation/.
+     the committed evaluation pairs, benchmarks/pairs.json, x 3 seeds for every method row,
+     published and improved): foot skate, skating ratio, penetration, float, goal error, seam
+     jerk, with held-out mocap as the reference row and, with --clips-dir, a folder of your own
+     clips (pNN_sS.npz|bvh|amc, one per pair and seed: benchmarks/lib/user_clips.py) as one more row;
+  6. a style the networks never saw: the local network retrained without one style's D_T takes,
+     judged by a style classifier of real motion.
+The rivals are the shipped ones in --models (models/, `python -m cosmo.train_rivals`); a --models
+folder without them gets them trained with COSMO's settings and cached under --cache
+(runs/generation_quality/, keyed by their resolved training config), as are study 6's local
+networks. The studies live in benchmarks/generation/.
 """
 
 from __future__ import annotations
@@ -41,7 +46,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     ap.add_argument("--models", type=Path, default=REPO / "models", help="the shipped COSMO weights")
     ap.add_argument("--out", type=Path, help="results folder (default benchmarks/results; runs/results_quick for --quick: CI-size runs are not results)")
     ap.add_argument("--cache", type=Path, help="trained-model cache (default runs/generation_quality, or ..._quick for --quick)")
-    ap.add_argument("--fractions", type=float, nargs="+", help="override the data fractions of the diversity study")
+    ap.add_argument("--fractions", type=float, nargs="+", help="override the fractions of the bank in the diversity study (0-1]")
     ap.add_argument("--clips-dir", type=Path, help="a folder of your generator's clips, pNN_sS.npz|bvh|amc, as one more row of study 5")
     ap.add_argument("--clips-name", help="--clips-dir: the row's name (default: the folder's name)")
     ap.add_argument("--unseen-styles", nargs="+", help="override the styles left out one at a time in the unseen-style study (default: every style of the held-out walks)")

@@ -13,10 +13,8 @@ FRACTIONS = (0.1, 0.3, 0.5, 1.0)
 class Budget:
     """How much training and sampling a run does."""
 
-    local_epochs: int
-    """Epochs of the local network at 100 % of the data (diversity study; scaled by 1 / fraction)."""
     recurrent_epochs: int
-    """Most epochs of the VAE and GAN at 100 % of the data (scaled by 1 / fraction)."""
+    """Most epochs of the VAE and GAN, where the study trains them (a --models folder without them)."""
     recurrent_patience: int
     """Early stopping of the VAE and GAN: epochs without a better held-out measure before they stop,
     counted after recurrent_patience_after (both scaled by 1 / fraction; 0 = off)."""
@@ -35,7 +33,7 @@ class Budget:
     pairs: int
     """(s_0, s_L) pairs of the diversity study (generation_quality's and pairs from held-out walking takes)."""
     fractions: tuple[float, ...]
-    """Fractions of the networks' training data, and of the bank, in the diversity study."""
+    """Fractions of the bank D_R in the diversity study."""
     unseen_styles: tuple[str, ...]
     """Styles left out of D_T one at a time in the unseen-style study (none: every style of the held-out walks)."""
     tsne_points: int
@@ -44,6 +42,6 @@ class Budget:
     """Frames between the held-out transition gaps."""
 
 
-FULL = Budget(local_epochs=10, recurrent_epochs=SHIP.recurrent_epochs, recurrent_patience=SHIP.recurrent_patience,
+FULL = Budget(recurrent_epochs=SHIP.recurrent_epochs, recurrent_patience=SHIP.recurrent_patience,
               recurrent_patience_after=SHIP.recurrent_patience_after, transition_epochs=0, max_steps=0, samples=10, kinematic_pairs=10, kinematic_seeds=3, pairs=4, fractions=FRACTIONS, unseen_styles=(), tsne_points=1500, gap_stride=20)
-QUICK = Budget(local_epochs=1, recurrent_epochs=1, recurrent_patience=0, recurrent_patience_after=0, transition_epochs=1, max_steps=15, samples=3, kinematic_pairs=1, kinematic_seeds=1, pairs=2, fractions=(0.3, 1.0), unseen_styles=("elderly",), tsne_points=200, gap_stride=60)
+QUICK = Budget(recurrent_epochs=1, recurrent_patience=0, recurrent_patience_after=0, transition_epochs=1, max_steps=15, samples=3, kinematic_pairs=1, kinematic_seeds=1, pairs=2, fractions=(0.3, 1.0), unseen_styles=("elderly",), tsne_points=200, gap_stride=60)

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from benchmarks.generation.diversity import SWEEP_METHODS
+import numpy as np
+
 from benchmarks.lib.common import fmt, provenance, table_head
 
 
@@ -22,18 +23,15 @@ def _cm(v: float | None) -> str:
 
 
 def diversity_table(d: dict) -> list[str]:
-    """Study 1's tables: per sweep, fraction and method the share of samples passing the plausibility
-    gate and the diversity of those that pass (std and APD, cm)."""
-    lines = []
-    for sweep, rows in d["sweeps"].items():
-        methods = SWEEP_METHODS[sweep]
-        what = "the networks' training data (bank whole)" if sweep == "networks" else "the bank D_R (shipped networks)"
-        lines += ["", f"Fraction of {what}:", ""]
-        lines += table_head("fraction", *(f"{m.upper()} {col}" for m in methods for col in ("plausible", "std (cm)", "APD (cm)")))
-        for pct, row in rows.items():
-            cells = [c for m in methods for c in (f"{row[m]['plausible_fraction'] * 100:.0f}%", _cm(row[m]["diversity_std_plausible_cm"]),
-                                                    _cm(row[m]["apd_root_relative_plausible_cm"]))]
-            lines.append(f"| {pct} | " + " | ".join(cells) + " |")
+    """Study 1's table: per fraction of the bank and method the share of samples passing the
+    plausibility gate and the diversity of those that pass (std and APD, cm)."""
+    methods = d["methods"]
+    lines = ["", "Fraction of the bank D_R (shipped networks):", ""]
+    lines += table_head("fraction", *(f"{m.upper()} {col}" for m in methods for col in ("plausible", "std (cm)", "APD (cm)")))
+    for pct, row in d["bank"].items():
+        cells = [c for m in methods for c in (f"{row[m]['plausible_fraction'] * 100:.0f}%", _cm(row[m]["diversity_std_plausible_cm"]),
+                                                _cm(row[m]["apd_root_relative_plausible_cm"]))]
+        lines.append(f"| {pct} | " + " | ".join(cells) + " |")
     m, g = d["mocap"], d["gate"]
     lines += ["", f"Real motion: the {m['clips']} D_R walking takes have diversity std {m['diversity_std_cm']:.1f} cm "
               f"({m['plausible_fraction'] * 100:.0f}% pass the gate); the training data D_T {m['training_data_std_cm']:.1f} cm. "
@@ -54,30 +52,49 @@ def unseen_style_table(u: dict) -> list[str]:
     return lines
 
 
-def kinematics_table(rows: dict) -> list[str]:
-    """Study 5's table, one row per method and the mocap reference."""
+def _with_ci(row: dict, key: str, nd: int) -> str:
+    """A mean and its 95 % interval, `[lo, hi]`, where it has one."""
+    lo, hi = row["ci95"][key]
+    return fmt(row[key], nd) + (f" [{lo:.{nd}f}, {hi:.{nd}f}]" if np.isfinite(lo) else "")
+
+
+def kinematics_table(study: dict) -> list[str]:
+    """Study 5's tables: one row per method and the mocap reference (headline measures with their 95 %
+    intervals over the pairs), then COSMO's paired differences to every other row."""
+    rows = study["rows"]
     lines = table_head("method", "foot skate (mm/frame)", "skating ratio", "penetration (mm)", "float (mm)", "goal root error (mm)",
                        "goal heading error (deg)", "seam jerk (mm/frame³)")
     for name, row in rows.items():
         goal = (["by construction"] * 2 if row.get("goal_by_construction") == 1.0 else
-                [fmt(row['goal_root_mm'], 0), fmt(row['goal_heading_deg'], 1)])
+                [_with_ci(row, "goal_root_mm", 0), fmt(row['goal_heading_deg'], 1)])
         lines.append(
-            f"| {name} | {fmt(row['skate_mm_per_frame'], 2)} | {fmt(row['skating_ratio'], 3)} | {fmt(row['penetration_mm'], 1)} | "
-            f"{fmt(row['float_mm'], 1)} | {goal[0]} | {goal[1]} | {fmt(row['seam_jerk_mm'], 2)} |"
+            f"| {name} | {_with_ci(row, 'skate_mm_per_frame', 2)} | {fmt(row['skating_ratio'], 3)} | {fmt(row['penetration_mm'], 1)} | "
+            f"{fmt(row['float_mm'], 1)} | {goal[0]} | {goal[1]} | {_with_ci(row, 'seam_jerk_mm', 2)} |"
         )
-    lines += ["", "Goal error (docs/DESIGN.md): the method's own state at s_L's time against s_L, before s_L is laid in place "
-              "(a composition's last two generated frames extrapolated one frame; a parametric model's own last frame); "
-              "linear and SLERP seams interpolate onto s_L, so they reach it by construction."]
+    lines += ["", "Means over pairs x seeds; [95 % interval] bootstrapped over the pairs (each pair's seeds averaged; mocap: over its "
+              f"{rows['mocap (D_R)']['units']} takes). Goal error (docs/DESIGN.md): the method's own state at s_L's time against s_L, before "
+              "s_L is laid in place (a composition's last two generated frames extrapolated one frame; a parametric model's own last "
+              "frame); linear and SLERP seams interpolate onto s_L, so they reach it by construction.", ""]
+    lines += table_head("COSMO minus", "foot skate (mm/frame)", "goal root error (mm)", "seam jerk (mm/frame³)", "pairs")
+    for name, d in study["paired"].items():
+        cells = []
+        for key, nd in (("skate_mm_per_frame", 2), ("goal_root_mm", 0), ("seam_jerk_mm", 2)):
+            lo, hi = d[key]["ci95"]
+            cells.append(fmt(d[key]["difference"], nd) + (f" [{lo:.{nd}f}, {hi:.{nd}f}]" if np.isfinite(lo) else ""))
+        lines.append(f"| {name} | " + " | ".join(cells) + f" | {d['skate_mm_per_frame']['pairs']} |")
+    lines += ["", "COSMO's pair means minus the row's, pair by pair (negative: COSMO lower, the better way for all three); an interval "
+              "that excludes 0 is a difference the pairs show."]
     return lines
 
 
 def training_table(training: dict) -> list[str]:
     """How far each model of the rivals' --models folder was trained (rivals.training_summary)."""
-    lines = table_head("model", "data", "epochs", "steps", "window stride", "training (min)", "final validation (mm)")
+    lines = table_head("model", "data", "epochs (of at most)", "steps", "window stride", "training (min)", "last validation (mm)",
+                       "best validation (mm)")
     for name, t in training.items():
         split = "D_T + D_R" if t["train_split"] == "all" else "D_T"
-        val = ", ".join(f"{k.removeprefix('val_')} {v}" for k, v in t["final_validation"].items())
-        lines.append(f"| {name} | {split} | {t['epochs']} | {t['steps']} | {t['stride']} | {t.get('train_minutes', float('nan')):.1f} | {val} |")
+        last, best = (", ".join(f"{k.removeprefix('val_')} {v}" for k, v in t[key].items()) for key in ("final_validation", "best_validation"))
+        lines.append(f"| {name} | {split} | {t['epochs']} ({t['max_epochs']}) | {t['steps']} | {t['stride']} | {t['train_minutes']:.1f} | {last} | {best} |")
     return lines
 
 
@@ -94,7 +111,10 @@ def markdown(r: dict) -> str:
         f"## Transition error on held-out D_R gaps (P = {tr['P']}, {tr['gaps']} gaps)",
         *transition_table(tr),
         "",
-        "## Plausible diversity against the fraction of data (networks' training data, and the bank separately)",
+        "## Plausible diversity against the fraction of the bank",
+        "",
+        "The sweep over the fraction of the networks' training data is not run (benchmarks/generation/diversity.py says why);",
+        "the shipped networks' diversity against every rival, gated and ungated, is [diversity.md](diversity.md).",
         *diversity_table(r["diversity"]),
         "",
         f"![diversity](generation_quality{sfx}_diversity.png)",
@@ -114,17 +134,15 @@ def markdown(r: dict) -> str:
         "",
         "COSMO's local and global networks and Baseline1-3 train on D_T only (D_R is the held-out bank the studies use);",
         "the VAE and GAN train on D_T and D_R, as the paper did for fairness (they have no memory bank to draw D_R from).",
-        "Baseline1-3 copy the shipped COSMO global model's training settings (epochs, stride, batch, lr, gap).",
+        "Baseline1-3 copy the shipped COSMO global model's training settings (epochs, stride, batch, lr, gap); the VAE and",
+        "GAN train for at least COSMO's 30 epochs, then until their held-out measure stops improving.",
+        "These are the models the study read (models/ where it ships them all, `python -m cosmo.train_rivals`); training",
+        "time is from each run's loss.csv, not part of the wall time above.",
         "",
-        "Training time: this machine, from each run's loss.csv (models are cached between benchmark runs, so the",
-        "wall time above does not include it); the machine was shared with other jobs while they trained, so these",
-        "are upper bounds.",
+        *training_table(r["training"]),
         "",
-        *training_table(r.get("training", {})),
-        "",
-        "Goal errors: the last generated frame against s_L (the clip then ends on s_L itself); the VAE and GAN do not see",
-        "s_L (as in the paper), so their error is how far free-running generation ends from it. Seam jerk: at the junctions",
-        "of composed pieces (chunk boundaries for VAE/GAN); for mocap, over all frames.",
+        "Seam jerk (docs/DESIGN.md): the mean joint jerk within 2 frames of each junction, the same statistic for every row:",
+        "the composition's seams, and for clips that were not composed (mocap, VAE, GAN) the default layout's junction frames.",
         "",
         "## Non-linearity of transitions (right ankle height, second clip rotated)",
         f"![nonlinearity](generation_quality{sfx}_nonlinearity.png)",

@@ -45,12 +45,10 @@ def fraction_dataset(ds: MotionDataset, fraction: float, path: Path, splits: tup
     return ds.subset(idx, meta).save(path)
 
 
-def local_model(cache: Path, data: Path, f: float, budget: Budget, epochs_at_full: int | None = None) -> Path:
+def local_model(cache: Path, data: Path, f: float, budget: Budget, epochs_at_full: int) -> Path:
     """The local network trained (cached) on `data`, a fraction `f` of the training data, with
-    `epochs_at_full` (default budget.local_epochs) / f epochs: the same optimisation steps at every
-    fraction."""
-    epochs = epochs_at_full if epochs_at_full is not None else budget.local_epochs
-    epochs = int(np.ceil(epochs / f))
+    `epochs_at_full` / f epochs: the same optimisation steps at every fraction."""
+    epochs = int(np.ceil(epochs_at_full / f))
     train = TrainConfig(data=data, max_steps=budget.max_steps, epochs=epochs, val_every=val_every(epochs))
     return train_cached(cache, TrainRun("local", train, LocalTrainConfig()), f"local_{Path(data).stem.removeprefix('data_')}")
 
@@ -70,8 +68,12 @@ def transition_rivals(cache: Path, data: Path, shipped: Path, budget: Budget) ->
 
 
 def rival_models(cache: Path, ds: MotionDataset, data: Path, shipped: Path, budget: Budget) -> Path:
-    """A --models folder for cosmo.generate holding every method's weights: the shipped COSMO
-    local and global models, Baseline1-3, and the VAE and GAN trained on all the data."""
+    """A --models folder for cosmo.generate holding every method's weights: `shipped` itself where it
+    holds COSMO's local and global networks and every SHIPPED_RIVALS model (`python -m
+    cosmo.train_rivals` puts them there); else a folder in `cache` with the shipped COSMO networks
+    and Baseline1-3, VAE and GAN trained (cached) on all the data."""
+    if all((shipped / name / "model.pt").is_file() for name in ("local", "global", *SHIPPED_RIVALS)):
+        return shipped
     cache.mkdir(parents=True, exist_ok=True)
     baselines = transition_rivals(cache, data, shipped, budget)
     _, vae, gan = fraction_models(cache, ds, 1.0, budget)
@@ -79,23 +81,32 @@ def rival_models(cache: Path, ds: MotionDataset, data: Path, shipped: Path, budg
                                   **baselines, "vae": vae, "gan": gan})
 
 
+def run_folder(models: Path, method: str) -> Path:
+    """The training run folder (config.json, loss.csv) of `method`'s weights in a --models folder:
+    the one its source.json names (a cached run), else the method's own folder (models/)."""
+    source = models / method / "source.json"
+    return Path(json.loads(source.read_text())["run"]) if source.is_file() else models / method
+
+
 def training_summary(models: Path) -> dict[str, dict]:
     """Per model of a --models folder: what it was trained on and how far (from the config.json
-    and loss.csv beside its model file, where the run left them)."""
+    and loss.csv of its run, where the run left them): the epochs it ran (early stopping may end a
+    run before its config's max_epochs), and its last and best validation figures."""
     rows = {}
     for method in sorted(p.name for p in models.iterdir() if (p / "model.pt").is_file()):
-        source = (models / method / "model.pt").resolve()
-        run = json.loads((models / method / "source.json").read_text())["run"] if (models / method / "source.json").is_file() else str(source.parent)
-        config_path, loss_path = Path(run) / "config.json", Path(run) / "loss.csv"
+        run = run_folder(models, method)
+        config_path, loss_path = run / "config.json", run / "loss.csv"
         if not config_path.is_file() or not loss_path.is_file():
             continue
         config = json.loads(config_path.read_text())
         lines = loss_path.read_text().strip().splitlines()
-        last = dict(zip(lines[0].split(","), lines[-1].split(",")))
+        epochs = [dict(zip(lines[0].split(","), line.split(","))) for line in lines[1:]]
+        last = epochs[-1]
         val = {k: round(float(v), 1) for k, v in last.items() if k.startswith("val_")}
-        seconds = sum(float(dict(zip(lines[0].split(","), line.split(",")))["seconds"]) for line in lines[1:])
-        rows[method] = {"epochs": config["epochs"], "steps": int(last["step"]), "train_split": config["train_split"],
-                        "stride": config["stride"], "final_validation": val, "train_minutes": seconds / 60}
+        best = {k: round(min(float(e[k]) for e in epochs if e.get(k, "") != ""), 1) for k in val}
+        rows[method] = {"epochs": int(last["epoch"]), "max_epochs": config["epochs"], "steps": int(last["step"]),
+                        "train_split": config["train_split"], "stride": config["stride"], "final_validation": val,
+                        "best_validation": best, "train_minutes": sum(float(e["seconds"]) for e in epochs) / 60}
     return rows
 
 

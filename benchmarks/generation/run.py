@@ -13,7 +13,7 @@ from benchmarks.generation.budget import Budget
 from benchmarks.generation.diversity import diversity_study, plot_diversity
 from benchmarks.generation.kinematics import kinematic_study
 from benchmarks.generation.nonlinearity import nonlinearity_study
-from benchmarks.generation.rivals import rival_models, training_summary, transition_rivals
+from benchmarks.generation.rivals import rival_models, run_folder, training_summary
 from benchmarks.generation.style_space import style_space_study
 from benchmarks.generation.transitions import transition_study
 from benchmarks.generation.unseen_style import unseen_style_study
@@ -23,6 +23,7 @@ from cosmo.data.dataset import load_dataset
 from cosmo.methods import METHODS
 from cosmo.models.baselines.classical import FILLS, ClassicalFill
 from cosmo.models.loaded import LocalModel, TransitionNet
+from cosmo.models.transition import BASELINE_SWITCHES
 
 
 def run_studies(data: Path, models: Path, out: Path, cache: Path, budget: Budget, quick: bool, user: tuple[str, list] | None = None) -> dict:
@@ -38,12 +39,12 @@ def run_studies(data: Path, models: Path, out: Path, cache: Path, budget: Budget
     local = LocalModel.load(models / "local" / "model.pt")
     cosmo_net = TransitionNet.load(models / "global" / "model.pt")
 
-    # global-composition rivals, trained with COSMO's settings
-    baselines = transition_rivals(cache, data, models, budget)
+    # every rival's weights: the shipped ones in models/, else trained with COSMO's settings (cached)
+    full_folder = rival_models(cache, ds, data, models, budget)
     nets = {"COSMO (shipped)": cosmo_net}
-    for k, p in baselines.items():  # labelled by what each run recorded it trained for
-        epochs = json.loads((p.parent / "config.json").read_text())["epochs"]
-        nets[f"Baseline{k[-1]} ({epochs} epochs, COSMO's settings)"] = TransitionNet.load(p, kinds=(k,))
+    for k in BASELINE_SWITCHES:  # labelled by what each run recorded it trained for
+        epochs = json.loads((run_folder(full_folder, k) / "config.json").read_text())["epochs"]
+        nets[f"Baseline{k[-1]} ({epochs} epochs, COSMO's settings)"] = TransitionNet.load(full_folder / k / "model.pt", kinds=(k,))
     nets.update({METHODS[m].label: ClassicalFill(m) for m in FILLS})  # linear, SLERP, zero-velocity
 
     pairs = load_pairs()[: budget.kinematic_pairs]
@@ -67,7 +68,6 @@ def run_studies(data: Path, models: Path, out: Path, cache: Path, budget: Budget
     record["unseen_style"] = unseen_style_study(cache, ds, budget, models, record["diversity"]["pairs"], data)
     timing["unseen_style"] = time.perf_counter() - t
     t = time.perf_counter()
-    full_folder = rival_models(cache, ds, data, models, budget)
     record["plausibility"] = kinematic_study(data, full_folder, ds, pairs, budget.kinematic_seeds, user)
     record["training"] = training_summary(full_folder)
     timing["plausibility"] = time.perf_counter() - t

@@ -9,6 +9,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from benchmarks.lib.common import provenance
+from benchmarks.lib.intervals import BOOTSTRAP_SEED, bootstrap_ci
 from benchmarks.plausibility.stages import TRACKING
 
 RANDOM_STARTS = ("normalized_return", "normalized_length")
@@ -46,10 +47,6 @@ def table(results: list[dict]) -> dict[str, dict]:
 
 #: The headline columns: intervals and COSMO's paired differences are shown for these.
 HEADLINE = ("skate_mm_per_frame", "root_force_ratio", "normalized_return", "success_rate", "rsi_normalized_length")
-#: Bootstrap resamples, and the seed of their draw (the intervals repeat run to run).
-BOOTSTRAP = 2000
-BOOTSTRAP_SEED = 0
-
 
 def _value(r: dict, key: str) -> float:
     group, name = ("tracking_random_starts", key[4:]) if key.startswith("rsi_") else (
@@ -65,16 +62,6 @@ def unit_means(results: list[dict], method: str, key: str) -> dict:
         if r["method"] == method:
             units.setdefault(("pair", r["pair"]) if r.get("pair") is not None else ("clip", r["seed"]), []).append(_value(r, key))
     return {u: float(np.nanmean(v)) for u, v in units.items()}
-
-
-def bootstrap_ci(values: np.ndarray, rng: np.random.Generator) -> list[float]:
-    """95 % percentile interval of the mean of `values` (resampled with replacement, BOOTSTRAP times)."""
-    values = np.asarray(values, dtype=float)
-    values = values[np.isfinite(values)]
-    if len(values) == 0:
-        return [float("nan"), float("nan")]
-    means = values[rng.integers(0, len(values), size=(BOOTSTRAP, len(values)))].mean(axis=1)
-    return [float(np.percentile(means, 2.5)), float(np.percentile(means, 97.5))]
 
 
 def intervals(results: list[dict]) -> dict[str, dict[str, list[float]]]:

@@ -159,7 +159,8 @@ def test_the_kinematic_study_scores_every_row_on_the_committed_pairs_and_a_folde
     folder = tmp_path / "mine"
     folder.mkdir()
     shutil.copy(bandai_dir / f"{take}.bvh", folder / "p00_s0.bvh")
-    rows = kinematic_study(bandai_dataset_path, models_dir, ds, load_pairs()[:1], 1, ("mine", read_folder(folder, "mine", 1)))
+    study = kinematic_study(bandai_dataset_path, models_dir, ds, load_pairs()[:1], 1, ("mine", read_folder(folder, "mine", 1)))
+    rows = study["rows"]
     assert list(rows) == [*ROWS, "mine", "mocap (D_R)"] and all(r["sequences"] == 1 for n, r in rows.items() if n != "mocap (D_R)")
     # the user's BVH of a real take scores as the take itself does (converted at the edge as the dataset converts it)
     own = clip_measures(ds.clip_positions(ds.clip_index(take)).astype(np.float64), {})
@@ -167,3 +168,41 @@ def test_the_kinematic_study_scores_every_row_on_the_committed_pairs_and_a_folde
         assert rows["mine"][key] == pytest.approx(own[key], rel=1e-3, abs=1e-6), key
     assert rows["linear"]["goal_by_construction"] == 1.0 and np.isnan(rows["linear"]["goal_root_mm"])
     assert rows["baseline1"]["goal_root_mm"] > rows["cosmo"]["goal_root_mm"]  # the rival that does not see s_L misses it
+    # one pair: COSMO's paired difference to a rival is the difference of their sequences; mocap's interval is over its takes
+    d = study["paired"]["baseline1"]["skate_mm_per_frame"]
+    assert d["pairs"] == 1 and d["difference"] == pytest.approx(rows["cosmo"]["skate_mm_per_frame"] - rows["baseline1"]["skate_mm_per_frame"])
+    lo, hi = rows["mocap (D_R)"]["ci95"]["skate_mm_per_frame"]
+    assert lo < rows["mocap (D_R)"]["skate_mm_per_frame"] < hi and rows["mocap (D_R)"]["units"] == rows["mocap (D_R)"]["sequences"] > 1
+
+
+def test_cosmos_differences_are_paired_pair_by_pair_and_the_interval_is_over_pairs() -> None:
+    from benchmarks.generation.kinematics import HEADLINE, paired_to_reference, summarise
+
+    def seqs(values):  # one measure dict per sequence, every HEADLINE measure the given value
+        return [{k: v for k in HEADLINE} for v in values]
+
+    units = [0, 0, 1, 1, 2, 2]  # three pairs, two seeds each
+    cosmo, rival = seqs([1, 3, 10, 12, 20, 22]), seqs([2, 4, 12, 14, 23, 25])  # the rival higher by 1, 2, 3 on the pairs
+    out = paired_to_reference({"cosmo": (cosmo, units), "rival": (rival, units)}, np.random.default_rng(0))
+    d = out["rival"]["skate_mm_per_frame"]
+    assert d["pairs"] == 3 and d["difference"] == pytest.approx(-2.0)
+    assert -3.0 <= d["ci95"][0] < -2.0 < d["ci95"][1] <= -1.0  # the pair-to-pair spread of the rivals' levels cancels
+    row = summarise(rival, units, np.random.default_rng(0))
+    assert row["units"] == 3 and row["sequences"] == 6 and row["skate_mm_per_frame"] == pytest.approx(80 / 6)
+    assert row["ci95"]["skate_mm_per_frame"][1] - row["ci95"]["skate_mm_per_frame"][0] > 5  # unpaired: the levels' spread stays
+
+
+def test_the_studies_score_the_shipped_rivals_without_training_them(small, small_dataset_path: Path, models_dir: Path, tmp_path: Path) -> None:
+    from benchmarks.generation.rivals import rival_models, run_folder, training_summary
+    from cosmo.training.rivals import SHIPPED_RIVALS
+
+    cache = tmp_path / "cache"
+    assert rival_models(cache, small, small_dataset_path, models_dir, QUICK) == models_dir
+    assert not cache.exists()  # nothing trained, nothing cached
+    summary = training_summary(models_dir)
+    assert set(SHIPPED_RIVALS) <= set(summary)
+    for name in ("vae", "gan"):  # the rivals trained to a plateau: at least COSMO's 30 epochs
+        assert run_folder(models_dir, name) == models_dir / name
+        assert 30 <= summary[name]["epochs"] <= summary[name]["max_epochs"] and summary[name]["steps"] > 0
+        loss = (models_dir / name / "loss.csv").read_text().splitlines()
+        assert summary[name]["epochs"] == len(loss) - 1  # the epochs it ran, not the most it might have

@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from benchmarks.plausibility.report import COLUMNS, HEADLINE, KINEMATIC, bootstrap_ci, intervals, paired, unit_means
+from benchmarks.lib.intervals import bootstrap_ci
+from benchmarks.plausibility.report import COLUMNS, HEADLINE, KINEMATIC, intervals, paired, unit_means
 
 
 def _result(method: str, pair: int | None, seed: int, skate: float, success: float = 1.0) -> dict:
