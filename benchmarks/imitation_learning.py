@@ -1,14 +1,19 @@
-"""How fast does PPO learn to track real motion? (issue: imitation / tracking)
+"""How fast does PPO learn to track a clip from scratch? Real motion against COSMO's (the paper's Fig 10).
 
-Trains `imitation.train` (default TrainConfig / EnvConfig / PPOConfig) on two real Bandai clips,
-a walk and a run, retargeted by sim.retarget, and records the learning curves: normalized return
-and normalized episode length vs samples, from a deterministic evaluation from the clip start
-(EvalCallback, every --eval-every samples) and from the training episodes (random starts). Then
-evaluates the final and the best model (imitation.evaluate) for the full tracking metrics.
-Target of the issue: on the walk, normalized return >= 0.7 and normalized length >= 0.9 within
-5M samples; --timesteps sets the budget actually run (per clip).
+Trains `imitation.train` (default TrainConfig / EnvConfig / PPOConfig) from scratch, with the same
+budget, on each clip of --clips:
+  * walk, run: real Bandai clips, read from --mocap;
+  * cosmo: COSMO's 480-frame sequence for the first committed evaluation pair (benchmarks/pairs.json),
+    seed 0, generated from the shipped models/ and --data as `python -m cosmo.generate` would;
+each retargeted by sim.retarget, and records the learning curves: normalized return and normalized
+episode length vs samples, from a deterministic evaluation from the clip start (EvalCallback, every
+--eval-every samples) and from the training episodes (random starts). Then evaluates the final and
+the best model (imitation.evaluate) for the full tracking metrics. Target of the issue: on the
+walk, normalized return >= 0.7 and normalized length >= 0.9 within 5M samples; --timesteps sets
+the budget actually run (per clip).
 
-    python benchmarks/imitation_learning.py [--timesteps 250000] [--envs 16] [--mocap ../shared/mocap]
+    python benchmarks/imitation_learning.py [--clips walk cosmo] [--timesteps 250000] [--envs 16]
+        [--mocap ../shared/mocap] [--data data/bandai2.npz] [--models models]
 """
 
 from __future__ import annotations
@@ -21,7 +26,7 @@ from pathlib import Path
 import torch
 from matplotlib.figure import Figure
 
-from benchmarks.lib.common import DEFAULT_MOCAP, RESULTS, cpu_label, header, plot_learning_curve, write_results
+from benchmarks.lib.common import DEFAULT_MOCAP, REPO, RESULTS, cpu_label, header, plot_learning_curve, write_results
 from benchmarks.lib.run_label import label
 from cosmo.data.clip import save_clip
 from cosmo.dataclass_cli import to_dict
@@ -32,15 +37,37 @@ from imitation.evaluate import evaluate
 from imitation.run_folder import RunFolder, read_run_config
 from imitation.train import train
 
-CLIPS = {"walk": "dataset-2_walk_normal_001", "run": "dataset-2_run_normal_001"}
+#: The real clips, by their row name: the Bandai take each reads.
+REAL_CLIPS = {"walk": "dataset-2_walk_normal_001", "run": "dataset-2_run_normal_001"}
+#: The generated clip's row name.
+GENERATED = "cosmo"
+CLIPS = (*REAL_CLIPS, GENERATED)
+#: The generated clip's seed.
+GENERATED_SEED = 0
+
+
+def source_clip(name: str, args: argparse.Namespace) -> tuple[str, object]:
+    """The row `name`'s clip and how the page names it: a real take read from --mocap, or COSMO's
+    sequence for the first committed evaluation pair (seed GENERATED_SEED) from --models and --data."""
+    if name in REAL_CLIPS:
+        return REAL_CLIPS[name], clip_from_motion_file(args.mocap / "bandai_namco_2" / f"{REAL_CLIPS[name]}.bvh")
+    if name != GENERATED:
+        raise ValueError(f"unknown clip {name!r}; the clips are {list(CLIPS)}")
+    from benchmarks.lib.pairs import load_pairs
+    from cosmo.generate import GenerateConfig, generate
+
+    pair = load_pairs()[0]
+    clip = generate(GenerateConfig(start=pair.start, end=pair.end, data=args.data, models=args.models, seed=GENERATED_SEED))
+    return f"COSMO, {pair.label}, seed {GENERATED_SEED}", clip
 TARGET_RETURN = 0.7
 TARGET_LENGTH = 0.9
 TARGET_SAMPLES = 5_000_000
 
 
-def run_clip(name: str, stem: str, args: argparse.Namespace) -> dict:
-    raw = clip_from_motion_file(args.mocap / "bandai_namco_2" / f"{stem}.bvh")
-    clip_path = save_clip(args.work / f"{stem}.npz", raw)
+def run_clip(name: str, args: argparse.Namespace) -> dict:
+    """Train (or, with --resume, continue) PPO from scratch on row `name`'s clip; its curve and evaluations."""
+    stem, raw = source_clip(name, args)
+    clip_path = save_clip(args.work / f"{name}.npz", raw)
     out = args.work / name
     if args.resume and (out / "config.json").is_file():  # continue the earlier run of this clip to --timesteps
         trained = read_run_config(RunFolder(out))[0].timesteps  # a longer earlier run is reported as it is
@@ -92,7 +119,7 @@ def run_clip(name: str, stem: str, args: argparse.Namespace) -> dict:
 def plot(results: dict[str, dict], path: Path) -> Path:
     fig = Figure(figsize=(11, 4), constrained_layout=True)
     axes = fig.subplots(1, 2)
-    colours = {"walk": "tab:blue", "run": "tab:orange"}
+    colours = {"walk": "tab:blue", "run": "tab:orange", GENERATED: "tab:red"}
     for ax, key, target, axis_label in (
         (axes[0], "normalized_return", TARGET_RETURN, "normalized return"),
         (axes[1], "normalized_length", TARGET_LENGTH, "normalized episode length"),
@@ -108,26 +135,29 @@ def plot(results: dict[str, dict], path: Path) -> Path:
     return path
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--timesteps", type=int, default=250_000, help="samples per clip")
     ap.add_argument("--envs", type=int, default=TrainConfig().envs)
     ap.add_argument("--eval-every", type=int, default=10_000, help="samples between learning-curve points")
     ap.add_argument("--rsi-episodes", type=int, default=20, help="random-start evaluation episodes at the end")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--clips", nargs="+", choices=list(CLIPS), default=list(CLIPS))
-    ap.add_argument("--mocap", type=Path, default=DEFAULT_MOCAP)
+    ap.add_argument("--clips", nargs="+", choices=list(CLIPS), default=list(CLIPS),
+                    help="rows: real clips (walk, run) and COSMO's generated one (cosmo), each trained from scratch")
+    ap.add_argument("--mocap", type=Path, default=DEFAULT_MOCAP, help="the real clips' mocap folder")
+    ap.add_argument("--data", type=Path, default=REPO / "data" / "bandai2.npz", help="cosmo: the dataset whose bank COSMO draws on")
+    ap.add_argument("--models", type=Path, default=REPO / "models", help="cosmo: the --models folder it generates with")
     ap.add_argument("--out", type=Path, default=RESULTS)
     ap.add_argument("--checkpoint-every", type=int, default=250_000, help="samples between checkpoints")
     ap.add_argument("--resume", action="store_true",
                     help="continue each clip's run in --work (if any) to --timesteps (a run already past it is reported as it is)")
     ap.add_argument("--work", type=Path, default=Path("/tmp/cosmo_imitation_learning"), help="run folders")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     torch.set_num_threads(1)
     args.work.mkdir(parents=True, exist_ok=True)
 
     t0 = time.perf_counter()
-    results = {name: run_clip(name, CLIPS[name], args) for name in args.clips}
+    results = {name: run_clip(name, args) for name in args.clips}
     total_wall = time.perf_counter() - t0
     png = plot(results, args.out / "imitation_learning.png")
     record = {
@@ -168,7 +198,9 @@ def main() -> None:
     lines += [
         "",
         "\"best eval\": the best point of the learning curve (deterministic policy from frame 0); \"final\": the final model "
-        f"from frame 0; \"random starts\": the final model from {args.rsi_episodes} random frames (the training distribution).",
+        f"from frame 0; \"random starts\": the final model from {args.rsi_episodes} random frames (the training distribution). "
+        f"Every row trains from scratch with the same settings and budget; the {GENERATED} row's clip is generated, not recorded "
+        "(the paper's Fig 10: whether a policy learns to perform COSMO's motion as it learns real motion).",
         "",
         f"![learning curves]({png.name})",
         "",
