@@ -2,6 +2,7 @@
 
     python -m sim.play clip.npz                      # viewer: space = pause, + / - = speed
     python -m sim.play clip.npz --video out.mp4      # or out.gif; --fps, --video-width, --video-height, --frames
+    python -m sim.play clip.npz --video strip.png    # a still: --frames (default 6) frames spread over the clip, side by side
 
 A clip without qpos is retargeted on the fly (sim.retarget, default settings). The reference
 joints are drawn as small spheres with thin bones: by default the IK targets the retargeter
@@ -47,6 +48,10 @@ from sim.retarget.targets import target_frame_from_meta
 REF_RGBA = (0.95, 0.25, 0.2, 1.0)
 SECOND_RGBA = (0.35, 0.55, 0.95, 1.0)
 VIDEO_SUFFIXES = (".mp4", ".gif")
+#: --video as a still strip of frames instead of a video.
+STRIP_SUFFIX = ".png"
+STRIP_FRAMES = 6
+"""Frames of a strip unless --frames says otherwise."""
 #: GLFW key codes used by the viewer.
 KEY_SPACE, KEY_MINUS, KEY_EQUAL, KEY_KP_SUBTRACT, KEY_KP_ADD = 32, 45, 61, 333, 334
 
@@ -203,6 +208,25 @@ def write_video(path: Path, frames: list[np.ndarray], fps: float) -> Path:
 
 
 
+def strip_indices(n_frames: int, count: int) -> np.ndarray:
+    """`count` clip frames spread evenly from the first to the last (fewer for a shorter clip)."""
+    return np.unique(np.round(np.linspace(0, n_frames - 1, min(count, n_frames))).astype(np.int64))
+
+
+def write_strip(path: Path, frames: list[np.ndarray]) -> Path:
+    """Write `frames` side by side, left to right, as one .png, atomically (temp file + rename)."""
+    import imageio.v2 as imageio
+
+    path = Path(path)
+    if path.suffix.lower() != STRIP_SUFFIX:
+        raise RenderError(f"{path}: a strip must end in {STRIP_SUFFIX}")
+    if not frames:
+        raise RenderError("no frames to write")
+    with atomic_path(path, STRIP_SUFFIX) as tmp:
+        imageio.imwrite(tmp, np.concatenate(frames, axis=1), format="PNG")
+    return path
+
+
 # -- clip helpers ------------------------------------------------------------------------------
 def prepare(clip: Clip, model: mujoco.MjModel, ref: str) -> tuple[Clip, np.ndarray | None]:
     """(clip with qpos, retargeted on the fly if needed; reference points (T, 21, 3) or None)."""
@@ -289,11 +313,12 @@ def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m sim.play", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("clip", type=Path, help="clip file (.npz); retargeted on the fly if it has no qpos")
-    p.add_argument("--video", type=Path, help="render offscreen to this .mp4 or .gif instead of opening the viewer")
+    p.add_argument("--video", type=Path, help="render offscreen to this .mp4 or .gif instead of opening the viewer; "
+                   f"or to a {STRIP_SUFFIX}: a still of --frames frames spread over the clip, side by side")
     p.add_argument("--fps", type=float, help="video frame rate (default: the clip's; real-time playback)")
     p.add_argument("--video-width", type=int, default=640, help="video width in pixels (even)")
     p.add_argument("--video-height", type=int, default=480, help="video height in pixels (even)")
-    p.add_argument("--frames", type=int, help="render at most this many video frames")
+    p.add_argument("--frames", type=int, help=f"render at most this many video frames (a strip: this many, default {STRIP_FRAMES})")
     p.add_argument("--camera", choices=("track", "follow"), default="track",
                    help="track: the model's side-view camera on the centre of mass; follow: orbit camera on the pelvis")
     p.add_argument("--ref", choices=("targets", "positions", "none"), default="targets",
@@ -311,8 +336,8 @@ RENAMED_OPTIONS = {"--width": "--video-width", "--height": "--video-height", "--
 
 
 def _check_video_args(args: argparse.Namespace) -> None:
-    if args.video.suffix.lower() not in VIDEO_SUFFIXES:
-        raise RenderError(f"--video must end in one of {VIDEO_SUFFIXES}, got {args.video}")
+    if args.video.suffix.lower() not in (*VIDEO_SUFFIXES, STRIP_SUFFIX):
+        raise RenderError(f"--video must end in one of {(*VIDEO_SUFFIXES, STRIP_SUFFIX)}, got {args.video}")
     if args.video_width < 16 or args.video_height < 16 or args.video_width % 2 or args.video_height % 2:
         raise RenderError(f"--video-width and --video-height must be even and >= 16, got {args.video_width}x{args.video_height}")
     if args.frames is not None and args.frames < 1:
@@ -333,7 +358,8 @@ def main(argv: list[str] | None = None) -> int:
         view(model, clip, ref, args.ref_offset_m)
         return 0
     fps = args.fps if args.fps is not None else clip.fps
-    idx = frame_indices(clip.n_frames, clip.fps, fps, args.frames)
+    strip = args.video.suffix.lower() == STRIP_SUFFIX
+    idx = (strip_indices(clip.n_frames, args.frames or STRIP_FRAMES) if strip else frame_indices(clip.n_frames, clip.fps, fps, args.frames))
     try:
         renderer = make_renderer(model, args.video_width, args.video_height)
     except RenderError as exc:
@@ -350,6 +376,10 @@ def main(argv: list[str] | None = None) -> int:
         )
     finally:
         renderer.close()
+    if strip:
+        write_strip(args.video, frames)
+        print(f"wrote {args.video}: clip frames {idx.tolist()} side by side, each {args.video_width}x{args.video_height}")
+        return 0
     write_video(args.video, frames, fps)
     print(f"wrote {args.video}: {len(frames)} frames at {fps:g} fps, {args.video_width}x{args.video_height}")
     return 0

@@ -131,6 +131,23 @@ def test_cli_writes_a_video(clip_file, tmp_path, suffix) -> None:
 
 
 @pytest.mark.slow
+def test_cli_writes_a_strip_of_frames_spread_over_the_clip(clip_file, tmp_path) -> None:
+    import imageio.v2 as imageio
+
+    out = tmp_path / "glide.png"
+    cmd = [sys.executable, "-m", "sim.play", str(clip_file), "--video", str(out), "--frames", "3",
+           "--video-width", "96", "--video-height", "64", "--ref", "none"]
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=120, cwd=REPO, env=_env())
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert "clip frames [0, 4, 7]" in done.stdout  # the first, the middle and the last of the 8
+    image = np.asarray(imageio.imread(out))
+    assert image.shape[:2] == (64, 3 * 96)
+    panels = [image[:, k * 96:(k + 1) * 96].astype(int) for k in range(3)]
+    assert np.abs(panels[0] - panels[2]).mean() > 0.5  # the body glided: the panels differ
+    assert sorted(p.name for p in tmp_path.iterdir()) == [out.name]
+
+
+@pytest.mark.slow
 def test_cli_refuses_a_bad_video_name(clip_file, tmp_path) -> None:
     out = tmp_path / "glide.avi"
     done = subprocess.run([sys.executable, "-m", "sim.play", str(clip_file), "--video", str(out)],
