@@ -281,7 +281,7 @@ adds over the field's standard: each worker process steps its share of the envir
 equal to stepping them one at a time, tests/imitation/test_tracking_vec_env.py), and the policy acts in the workers,
 one message per worker and rollout (the rollout tested equal to stable-baselines3's collection,
 tests/imitation/test_worker_actor.py). The rows marked "not taken" were measured and not made the default
-(`benchmarks/results/env_speed_curves.md`: learning curves by samples on the same walk, 400k samples each): 5 epochs
+(`experiments/results/env_speed_curves.md`: learning curves by samples on the same walk, 400k samples each): 5 epochs
 with 150 Hz reach a training return of 0.19 against 0.30 (frame-0 return 0.14 against 0.24); 150 Hz alone saves
 little time.
 """

@@ -131,6 +131,8 @@ def main(argv: list[str] | None = None) -> int:
     deprecated_alias(p, "--check-perturbed", "--perturbed-rollouts")
     deprecated_alias(p, "--check-noise-radps", "--start-velocity-noise-radps")
     p.add_argument("--out", type=Path, default=RESULTS)
+    p.add_argument("--name", default="physics_check",
+                   help="the page's name: <out>/<name>.md and .json (physics_check_perturbed: the run with --perturbed-rollouts)")
     args = p.parse_args(argv)
     t0 = time.perf_counter()
     try:
@@ -140,7 +142,7 @@ def main(argv: list[str] | None = None) -> int:
     record = {**header(), **run(pairs, args.seeds, args.candidates, args.backtracks, args.tracker, args.judge, args.data, args.models,
                                  args.check_perturbed, args.check_noise_radps)}
     record["seconds"] = time.perf_counter() - t0
-    publish("physics_check", record, markdown(record), args.out)
+    publish(args.name, record, markdown(record), args.out)
     return 0
 
 

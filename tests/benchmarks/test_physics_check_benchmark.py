@@ -18,8 +18,9 @@ def test_it_compares_checked_and_plain_clips_per_variant_and_judge(bandai_datase
     from imitation.judge import TrackerJudge
 
     assert main(["--data", str(bandai_dataset_path), "--models", str(models_dir), "--tracker", str(MODELS / "tracker"),
-                 "--judge", str(MODELS / "judge"), "--pairs", "1", "--seeds", "1", "--candidates", "2", "--out", str(tmp_path)]) == 0
-    record = json.loads((tmp_path / "physics_check.json").read_text())
+                 "--judge", str(MODELS / "judge"), "--pairs", "1", "--seeds", "1", "--candidates", "2", "--out", str(tmp_path), "--name", "pc_small"]) == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["pc_small.json", "pc_small.md"]  # the page under its --name
+    record = json.loads((tmp_path / "pc_small.json").read_text())
     assert [c["variant"] for c in record["clips"]] == [label for label, _ in VARIANTS]
     judge = TrackerJudge(MODELS / "judge")
     for c, (_, settings) in zip(record["clips"], VARIANTS):
@@ -29,7 +30,7 @@ def test_it_compares_checked_and_plain_clips_per_variant_and_judge(bandai_datase
         # the independent figure is the judge's own verdict on the same clip, made again outside the benchmark
         plain = generate(GenerateConfig(start=c["start"], end=c["end"], data=bandai_dataset_path, models=models_dir, seed=c["seed"], **settings))
         assert c["plain"]["independent"] == judge.verdict(plain).frames_tracked
-    page = (tmp_path / "physics_check.md").read_text()
+    page = (tmp_path / "pc_small.md").read_text()
     assert "Headline: the independent judge" in page and "2 draws" in page and record["commit"]
     assert record["pairs"] == [[q.start, q.end] for q in load_pairs()[:1]] and record["protocol"] == PROTOCOL
     with pytest.raises(SystemExit):  # a pair count the committed file does not hold
