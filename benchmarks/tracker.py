@@ -389,6 +389,24 @@ def summary_table(record: dict) -> list[str]:
     return lines
 
 
+#: The README's rows: (group of the test page, how the README names it).
+README_GROUPS = (("held-out walks", "held-out walks"), ("held-out walks, perturbed starts", "the same walks, 10 slightly perturbed starts each"),
+                 ("held-out turns", "held-out turns"), ("held-out runs", "held-out runs"),
+                 ("held-out gestures", "held-out wave and raise gestures"),
+                 ("CMU walks (another lab and skeleton, 120 fps)", "CMU walks (another lab, skeleton and frame rate)"))
+
+
+def readme_table(record: dict) -> str:
+    """The README's table of the first tracker on the test clips (README_GROUPS): episodes, share performed
+    whole from frame 0, normalized return and G-MPJPE over the clips performed whole."""
+    groups = next(iter(record["trackers"].values()))["groups"]
+    lines = ["| motion | clips | performed whole | normalized return | joint error when whole (mm) |", "|---|---:|---:|---:|---:|"]
+    for key, label in README_GROUPS:
+        g, s = groups[key], groups[key]["summary"]
+        lines.append(f"| {label} | {g['episodes']} | {s['success_rate']:.0%} | {s['normalized_return']:.2f} | {fmt_mm(s.get('whole_g_mpjpe_mm'))} |")
+    return "\n".join(lines)
+
+
 def markdown(record: dict) -> str:
     test = record["split"] == "ref"
     lines = [

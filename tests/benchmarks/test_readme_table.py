@@ -1,4 +1,4 @@
-"""The README's headline table is the physical benchmark's page, rendered from its JSON (not copied by hand)."""
+"""The README's tables are the benchmarks' pages, rendered from their JSON (not copied by hand)."""
 
 from __future__ import annotations
 
@@ -15,3 +15,14 @@ def test_the_readme_table_is_rendered_from_the_committed_results() -> None:
     table = readme_table(record)
     assert table.count("\n") == 12 and "| real mocap (D_R walks) |" in table and "| Baseline3, improved variant |" in table
     assert table in (REPO / "README.md").read_text(), "README.md's results table differs from physical_plausibility.json: paste readme_table()"
+
+
+def test_the_readme_tracker_table_is_rendered_from_the_committed_test_page() -> None:
+    from benchmarks.tracker import README_GROUPS
+    from benchmarks.tracker import readme_table as tracker_table
+
+    record = json.loads((REPO / "benchmarks" / "results" / "tracker.json").read_text())
+    assert record["split"] == "ref"  # the test clips, not the validation takes levers are chosen on
+    table = tracker_table(record)
+    assert table.count("\n") == len(README_GROUPS) + 1
+    assert table in (REPO / "README.md").read_text(), "README.md's tracker table differs from tracker.json: paste benchmarks.tracker.readme_table()"
