@@ -1,6 +1,6 @@
 """The figures the README and docs/results.md cite come from the results they cite (issue: numbers from the JSON).
 
-A paragraph that names a results page (a link to, or a `path` of, a page under benchmarks/results/ or
+A paragraph (a table too) that names a results page (a link to, or a `path` of, a page under benchmarks/results/ or
 experiments/results/), or that sits in a section (under a heading) that names one, may quote only figures
 those pages show or their JSON holds: a figure copied by hand
 from a run that was never committed, or left behind when the page was regenerated, fails here. A figure is
@@ -80,8 +80,8 @@ def unsupported(doc: Path) -> list[str]:
     for section in sections(doc):
         in_section = [p for block in section for p in pages_named(block, doc)]
         for paragraph in section:
-            if paragraph.lstrip().startswith(("|", "```", "#")):
-                continue  # tables are rendered (their own tests), code is not prose, headings name things
+            if paragraph.lstrip().startswith(("```", "#")):
+                continue  # code is not prose, headings name things
             pages = list(dict.fromkeys(pages_named(paragraph, doc) + in_section))
             if not pages:
                 continue
