@@ -32,7 +32,7 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from benchmarks.lib.common import REPO, RESULTS, header, tracker_label, write_results
+from benchmarks.lib.common import REPO, RESULTS, header, made_by, tracker_label, write_results
 from benchmarks.lib.generation_metrics import jerk_mm, junctions_of, seam_jerk
 from cosmo.cleanup import CleanupConfig, clean_up
 from cosmo.cleanup.bones import bone_length_std_mm
@@ -207,7 +207,7 @@ def markdown(r: dict) -> str:
     lines = [
         "# COSMO's clean-up, part by part",
         "",
-        f"`{r['command']}` — {r['date']}, commit {r['commit']}, {r['machine']['cpu']}, {r['machine']['cores']} cores, "
+        f"{made_by(r)}, {r['machine']['cpu']}, {r['machine']['cores']} cores, "
         f"wall time {r['wall_seconds'] / 60:.1f} min.",
         "",
         f"{len(r['pairs'])} (s_0, s_L) pairs x {r['seeds']} seeds, 480 frames each: generation_quality's pair and "

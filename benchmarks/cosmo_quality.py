@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from benchmarks.lib.common import REPO, RESULTS, cpu_label, header, write_results
+from benchmarks.lib.common import REPO, RESULTS, cpu_label, header, made_by, write_results
 from cosmo.data.clip import load_clip
 from cosmo.data.dataset import load_dataset
 from cosmo.generate import GenerateConfig, generate
@@ -144,7 +144,7 @@ def main() -> None:
     )
     md = f"""# COSMO generator quality
 
-`{record['command']}` — {record['date']}, commit {record['commit']}
+{made_by(record)}
 Machine: {cpu_label(record['machine'])}, {record['machine']['cores']} cores. Data: D_R of `{args.data.name}` (held out from training).
 
 ## Local composition (D_R windows of 120 frames, {lm['windows']} windows)

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from benchmarks.lib.common import DEFAULT_MOCAP, RESULTS, cpu_label, header, publish
+from benchmarks.lib.common import DEFAULT_MOCAP, RESULTS, cpu_label, header, made_by, publish
 from cosmo.data.build import BuildOptions, build_dataset
 from cosmo.data.bvh import parse_bvh
 
@@ -87,7 +87,7 @@ def main() -> None:
     }
     md = f"""# Data loading benchmark
 
-`{record['command']}` — {record['date']}, commit {record['commit']}
+{made_by(record)}
 Machine: {cpu_label(record['machine'])}, {record['machine']['cores']} cores, {record['machine']['memory_gib']} GiB
 
 Folder: `bandai_namco_2`, {len(files)} BVH files, {mb:.1f} MB, {record['frames_30fps']} frames at 30 fps.

@@ -25,7 +25,7 @@ import numpy as np
 import torch
 from stable_baselines3 import PPO
 
-from benchmarks.lib.common import DEFAULT_MOCAP, RESULTS, cpu_label, header, publish
+from benchmarks.lib.common import DEFAULT_MOCAP, RESULTS, cpu_label, header, made_by, publish
 from cosmo.data.clip import Clip, save_clip
 from imitation.callbacks import UpdateThreads
 from imitation.clip_source import clip_from_motion_file, ensure_retargeted
@@ -246,7 +246,7 @@ def main() -> None:
     t, h = record["tracking_env"], record["humanoid_v5"]
     md = f"""# Tracking environment speed
 
-`{record['command']}` — {record['date']}, commit {record['commit']}
+{made_by(record)}
 Machine: {cpu_label(record['machine'])}, {record['machine']['cores']} cores, {record['machine']['memory_gib']} GiB
 (shared with other jobs while it ran: compare the ratios, which are measured in the same run, more than the absolute numbers).
 

@@ -26,7 +26,7 @@ from pathlib import Path
 import torch
 from matplotlib.figure import Figure
 
-from benchmarks.lib.common import DEFAULT_MOCAP, REPO, RESULTS, cpu_label, header, plot_learning_curve, write_results
+from benchmarks.lib.common import DEFAULT_MOCAP, REPO, RESULTS, cpu_label, header, made_by, plot_learning_curve, write_results
 from benchmarks.lib.run_label import label
 from cosmo.data.clip import save_clip
 from cosmo.dataclass_cli import to_dict
@@ -173,7 +173,7 @@ def main(argv: list[str] | None = None) -> None:
     lines = [
         "# Imitation learning benchmark",
         "",
-        f"`{record['command']}` — {record['date']}, commit {record['commit']}",
+        f"{made_by(record)}",
         f"Machine: {cpu_label(record['machine'])}, {record['machine']['cores']} cores, {record['machine']['memory_gib']} GiB "
         "(shared with other jobs while it ran)",
         "",

@@ -40,7 +40,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from benchmarks.lib.common import DEFAULT_MOCAP, REPO, RESULTS, cpu_label, header, pin_to_one_cpu, write_results
+from benchmarks.lib.common import DEFAULT_MOCAP, REPO, RESULTS, cpu_label, header, made_by, pin_to_one_cpu, write_results
 from benchmarks.lib.retarget_clips import generated_clips, real_clips
 from cosmo.data.build import ensure_dataset
 from sim import humanoid
@@ -124,7 +124,7 @@ def markdown(record: dict) -> str:
     lines = [
         "# Retargeting quality: does the humanoid keep the source's pose?",
         "",
-        f"`{record['command']}` — {record['date']}, commit {record['commit']}, {cpu_label(record['machine'])} "
+        f"{made_by(record)}, {cpu_label(record['machine'])} "
         f"({record['machine']['cores']} cores, run pinned to one: {record['cpu_pinned']}), Python {record['machine']['python']}.",
         "",
         f"{len(rows)} clips: {record['real_clips']} real ones on {len(record['rigs'])} rigs ({', '.join(record['rigs'])}) and "

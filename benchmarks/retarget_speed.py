@@ -35,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.lib.common import DEFAULT_MOCAP, RESULTS, cpu_label, header, pin_to_one_cpu, publish
+from benchmarks.lib.common import DEFAULT_MOCAP, RESULTS, cpu_label, header, made_by, pin_to_one_cpu, publish
 from benchmarks.lib.retarget_clips import BANDAI, real_clips
 from sim import humanoid
 from sim.metrics import MetricsConfig, clip_metrics, format_table
@@ -130,7 +130,7 @@ def markdown(record: dict) -> str:
     lines = [
         "# Retargeting: acceptance on real mocap, and IK speed",
         "",
-        f"`{record['command']}` — {record['date']}, commit {record['commit']}, "
+        f"{made_by(record)}, "
         f"{cpu_label(record['machine'])} ({record['machine']['cores']} cores, run pinned to one: {record['cpu_pinned']}), "
         f"Python {record['machine']['python']}. Note: the machine was shared with a training job while this ran.",
         "",

@@ -40,7 +40,7 @@ from pathlib import Path
 
 import numpy as np
 
-from benchmarks.lib.common import DEFAULT_MOCAP, REPO, RESULTS, evenly_spread, header, publish, write_results
+from benchmarks.lib.common import DEFAULT_MOCAP, REPO, RESULTS, evenly_spread, header, made_by, publish, write_results
 from cosmo.cli import deprecated_alias
 from cosmo.data.build import ensure_dataset
 from cosmo.data.clip import save_clip
@@ -412,7 +412,7 @@ def markdown(record: dict) -> str:
     lines = [
         "# The general tracker on motion it never saw" if test else "# Trackers on the validation takes of D_T (levers are chosen here)",
         "",
-        f"`{record['command']}` — {record['date']}, commit {record['commit']}, {record['machine']['cpu']} "
+        f"{made_by(record)}, {record['machine']['cpu']} "
         f"({record['machine']['cores']} cores).",
         "",
         *[f"- **{label}**: {tracker_description(t)}" for label, t in record["trackers"].items()],

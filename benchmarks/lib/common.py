@@ -60,7 +60,12 @@ def commit() -> str:
 
 
 def header() -> dict:
+    """What made a record: the command, date, commit (and whether the tree had uncommitted changes), the
+    machine, and the benchmark protocol version (benchmarks.lib.pairs.PROTOCOL) its figures follow."""
+    from benchmarks.lib.pairs import PROTOCOL
+
     return {
+        "protocol": PROTOCOL,
         "command": " ".join([Path(sys.executable).name] + sys.argv),
         "date": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
         "commit": commit(),
@@ -69,9 +74,16 @@ def header() -> dict:
     }
 
 
+def made_by(record: dict) -> str:
+    """What made a record (its header()), as a page says it: command, date, commit, and the benchmark protocol
+    where the record has one."""
+    protocol = f", benchmark protocol {record['protocol']}" if "protocol" in record else ""
+    return f"`{record['command']}` — {record['date']}, commit {record['commit']}{protocol}"
+
+
 def provenance(record: dict) -> str:
-    """The report line that says what made a record (its header()): command, date, commit, CPU and cores."""
-    return f"`{record['command']}` — {record['date']}, commit {record['commit']}, {cpu_label(record['machine'])}, {record['machine']['cores']} cores"
+    """The report line that says what made a record (its header()): made_by's, then CPU and cores."""
+    return f"{made_by(record)}, {cpu_label(record['machine'])}, {record['machine']['cores']} cores"
 
 
 def cpu_label(machine_record: dict) -> str:

@@ -15,6 +15,9 @@ def test_header_says_which_code_made_the_results() -> None:
     h = header()
     assert h["commit"] != "unknown" and isinstance(h["uncommitted_changes"], bool)
     assert h["commit"].endswith("+ uncommitted changes") == h["uncommitted_changes"]
+    from benchmarks.lib.pairs import PROTOCOL
+
+    assert h["protocol"] == PROTOCOL and provenance(h).endswith(f", benchmark protocol {PROTOCOL}")
 
 
 def test_the_machine_line_gives_the_cpu_clock_where_the_kernel_reports_it(tmp_path: Path) -> None:
