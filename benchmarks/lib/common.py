@@ -117,12 +117,16 @@ def plot_learning_curve(ax, curve: list[dict], key: str, colour: str, name: str)
 def write_results(name: str, record: dict, markdown: str, out_dir: Path = RESULTS) -> tuple[Path, Path]:
     """Write <name>.json and <name>.md together atomically: the earlier pair stays whole until both
     replacements are complete (a full disk or a read-only folder part-way leaves it as it was),
-    and a folder that cannot be written is an error naming it and the reason."""
+    and a folder that cannot be written is an error naming it and the reason. Every absolute path in
+    the record is written relative to the repository root (cosmo.paths.relative_paths), so no page
+    names the machine that made it."""
     from cosmo.data.atomic import atomic_paths
+    from cosmo.paths import relative_paths
 
     j = out_dir / f"{name}.json"
     m = out_dir / f"{name}.md"
-    text = json.dumps(record, indent=2, default=str) + "\n"
+    record = relative_paths(json.loads(json.dumps(record, default=str)), REPO)
+    text = json.dumps(record, indent=2) + "\n"
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
         with atomic_paths([j, m]) as (tj, tm):

@@ -17,7 +17,7 @@ def test_header_says_which_code_made_the_results() -> None:
     assert h["commit"].endswith("+ uncommitted changes") == h["uncommitted_changes"]
     from benchmarks.lib.pairs import PROTOCOL
 
-    assert h["protocol"] == PROTOCOL and provenance(h).endswith(f", benchmark protocol {PROTOCOL}")
+    assert h["protocol"] == PROTOCOL and f", benchmark protocol {PROTOCOL}, " in provenance(h)
 
 
 def test_the_machine_line_gives_the_cpu_clock_where_the_kernel_reports_it(tmp_path: Path) -> None:
@@ -83,3 +83,11 @@ def test_a_full_disk_or_a_read_only_folder_leaves_the_earlier_pair_whole(tmp_pat
     assert json.loads((tmp_path / "study.json").read_text()) == {"x": 1}  # neither file replaced
     assert (tmp_path / "study.md").read_text() == "# old\n"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["study.json", "study.md"]  # no temporaries left
+
+
+def test_results_name_files_relative_to_the_checkout_not_the_machine(tmp_path: Path) -> None:
+    from benchmarks.lib.common import REPO
+
+    record = {"tracker": REPO / "models" / "tracker", "clips": [str(REPO / "runs" / "a.npz") + ":30"], "n": 3}
+    j, _ = write_results("study", record, "# study", tmp_path)
+    assert json.loads(j.read_text()) == {"tracker": "models/tracker", "clips": ["runs/a.npz:30"], "n": 3}
