@@ -52,10 +52,10 @@ def unseen_style_table(u: dict) -> list[str]:
     return lines
 
 
-def _with_ci(row: dict, key: str, nd: int) -> str:
-    """A mean and its 95 % interval, `[lo, hi]`, where it has one."""
-    lo, hi = row["ci95"][key]
-    return fmt(row[key], nd) + (f" [{lo:.{nd}f}, {hi:.{nd}f}]" if np.isfinite(lo) else "")
+def _with_ci(value: float, ci95: list[float], nd: int) -> str:
+    """A figure and its 95 % interval, `[lo, hi]`, where it has one."""
+    lo, hi = ci95
+    return fmt(value, nd) + (f" [{lo:.{nd}f}, {hi:.{nd}f}]" if np.isfinite(lo) else "")
 
 
 def kinematics_table(study: dict) -> list[str]:
@@ -66,10 +66,10 @@ def kinematics_table(study: dict) -> list[str]:
                        "goal heading error (deg)", "seam jerk (mm/frame³)")
     for name, row in rows.items():
         goal = (["by construction"] * 2 if row.get("goal_by_construction") == 1.0 else
-                [_with_ci(row, "goal_root_mm", 0), fmt(row['goal_heading_deg'], 1)])
+                [_with_ci(row["goal_root_mm"], row["ci95"]["goal_root_mm"], 0), fmt(row['goal_heading_deg'], 1)])
         lines.append(
-            f"| {name} | {_with_ci(row, 'skate_mm_per_frame', 2)} | {fmt(row['skating_ratio'], 3)} | {fmt(row['penetration_mm'], 1)} | "
-            f"{fmt(row['float_mm'], 1)} | {goal[0]} | {goal[1]} | {_with_ci(row, 'seam_jerk_mm', 2)} |"
+            f"| {name} | {_with_ci(row['skate_mm_per_frame'], row['ci95']['skate_mm_per_frame'], 2)} | {fmt(row['skating_ratio'], 3)} | {fmt(row['penetration_mm'], 1)} | "
+            f"{fmt(row['float_mm'], 1)} | {goal[0]} | {goal[1]} | {_with_ci(row['seam_jerk_mm'], row['ci95']['seam_jerk_mm'], 2)} |"
         )
     lines += ["", "Means over pairs x seeds; [95 % interval] bootstrapped over the pairs (each pair's seeds averaged; mocap: over its "
               f"{rows['mocap (D_R)']['units']} takes). Goal error (docs/DESIGN.md): the method's own state at s_L's time against s_L, before "
@@ -77,10 +77,7 @@ def kinematics_table(study: dict) -> list[str]:
               "frame); linear and SLERP seams interpolate onto s_L, so they reach it by construction.", ""]
     lines += table_head("COSMO minus", "foot skate (mm/frame)", "goal root error (mm)", "seam jerk (mm/frame³)", "pairs")
     for name, d in study["paired"].items():
-        cells = []
-        for key, nd in (("skate_mm_per_frame", 2), ("goal_root_mm", 0), ("seam_jerk_mm", 2)):
-            lo, hi = d[key]["ci95"]
-            cells.append(fmt(d[key]["difference"], nd) + (f" [{lo:.{nd}f}, {hi:.{nd}f}]" if np.isfinite(lo) else ""))
+        cells = [_with_ci(d[key]["difference"], d[key]["ci95"], nd) for key, nd in (("skate_mm_per_frame", 2), ("goal_root_mm", 0), ("seam_jerk_mm", 2))]
         lines.append(f"| {name} | " + " | ".join(cells) + f" | {d['skate_mm_per_frame']['pairs']} |")
     lines += ["", "COSMO's pair means minus the row's, pair by pair (negative: COSMO lower, the better way for all three); an interval "
               "that excludes 0 is a difference the pairs show."]
