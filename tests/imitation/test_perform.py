@@ -195,3 +195,21 @@ def test_the_output_is_the_humanoids_motion_with_its_plan_beside_it(performed, t
     bvh = tmp_path / "p.bvh"
     assert export_main([str(out), "--out", str(bvh)]) == 0
     assert bvh.read_text().startswith("HIERARCHY")
+
+
+@pytest.mark.slow
+def test_the_performed_clip_can_be_performed_again_as_a_reference(performed, tmp_path) -> None:
+    """The output is a reference a tracker can follow: the performer that made it performs it again from frame 0.
+    Its qvel follows the clip format (smoothed differences of qpos, as every retargeted clip's): with the simulator's
+    instantaneous qvel, whose contact chatter the PD targets' velocity lead then follows, the same performer fell
+    at frame 57 of 330."""
+    from imitation.config import EvalConfig
+    from imitation.evaluate import evaluate
+    from sim import humanoid
+    from sim.retarget.velocity import qpos_differences
+
+    clip = load_clip(performed[0][1])
+    steps = qpos_differences(humanoid.load_model(), clip.qpos, 1.0 / clip.fps)
+    assert np.abs(clip.qvel[1:-1] - 0.5 * (steps[:-1] + steps[1:])).mean() < 0.1 * np.abs(clip.qvel).mean()
+    result = evaluate(REPO / "models" / "performer", EvalConfig(clip=performed[0][1], episodes=1))
+    assert result["summary"]["success_rate"] == 1.0, result["summary"]
