@@ -118,12 +118,15 @@ def rollout(env: TrackingEnv, model: PPO, stats: VecNormalize, deterministic: bo
             return {**info["tracking"], **limits, "action_bound_fraction": float(np.mean(at_bound))}, qpos_arr, np.asarray(qvel)
 
 
-def simulated_clip(env: TrackingEnv, qpos: np.ndarray, qvel: np.ndarray, meta: dict) -> Clip:
-    """A rollout as a clip file: the humanoid's canonical body origins (positions), qpos and qvel,
-    at the reference's frame rate (method 'simulated'); python -m sim.export takes it out as BVH."""
+def simulated_clip(env: TrackingEnv, qpos: np.ndarray, meta: dict) -> Clip:
+    """A rollout as a clip file: the humanoid's canonical body origins (positions), qpos and its qvel by the
+    clip format (sim.retarget.velocity.clip_qvel, not the simulator's `qvel`, which the rollout keeps), at the
+    reference's frame rate (method 'simulated'); python -m sim.export takes it out as BVH."""
     from sim.retarget.kinematics import body_positions
+    from sim.retarget.velocity import clip_qvel
 
-    return Clip(body_positions(env.model, qpos).astype(np.float32), env.reference.fps, "simulated", meta, qpos=qpos, qvel=qvel)
+    fps = env.reference.fps
+    return Clip(body_positions(env.model, qpos).astype(np.float32), fps, "simulated", meta, qpos=qpos, qvel=clip_qvel(env.model, qpos, fps))
 
 
 def write_side_by_side_video(env: TrackingEnv, qpos: np.ndarray, start_frame: int, config: EvalConfig) -> Path:
@@ -159,14 +162,14 @@ def evaluate(run_dir: Path, config: EvalConfig, files: tuple[Path, Path] | None 
     env = TrackingEnv(clip_path=clips_path, config=env_config)
     policy.require_fits(env)
     model.set_random_seed(config.seed)
-    episodes, qpos, qvel = [], None, None
+    episodes, qpos = [], None
     for k in range(len(env.references)):
         for i in range(config.episodes):
             first = k == 0 and i == 0
-            metrics, q, v = rollout(env, model, stats, config.deterministic, config.seed if first else None, clip=k)
+            metrics, q, _ = rollout(env, model, stats, config.deterministic, config.seed if first else None, clip=k)
             episodes.append(metrics)
             if first:
-                qpos, qvel = q, v
+                qpos = q
     per_clip = {}
     if len(env.references) > 1:
         for name in env.clip_names:
@@ -186,7 +189,7 @@ def evaluate(run_dir: Path, config: EvalConfig, files: tuple[Path, Path] | None 
     if config.simulated is not None and qpos is not None:
         meta = {"policy": str(model_path), "clip": env.clip_names[0], "start_frame": episodes[0]["start_frame"],
                 "termination": episodes[0]["termination"], "normalized_length": episodes[0]["normalized_length"]}
-        result["simulated"] = str(save_clip(config.simulated, simulated_clip(env, qpos, qvel, meta)))
+        result["simulated"] = str(save_clip(config.simulated, simulated_clip(env, qpos, meta)))
     env.close()
     if config.json is not None:
         config.json.parent.mkdir(parents=True, exist_ok=True)

@@ -19,7 +19,6 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-import mujoco
 import numpy as np
 
 from cosmo.data.clip import Clip, save_clip
@@ -31,9 +30,8 @@ from imitation.errors import ImitationError
 from imitation.perform.config import PerformConfig
 from imitation.perform.loop import Attempt, ClosedLoop, LoopRecord, Reached
 from sim import humanoid
-from sim.retarget.config import RetargetConfig
 from sim.retarget.kinematics import body_positions
-from sim.retarget.velocity import qvel_from_qpos
+from sim.retarget.velocity import clip_qvel
 
 PLAN_SUFFIX = ".plan.npz"
 """Beside OUT.npz, the kinematic plan the humanoid followed: OUT.plan.npz."""
@@ -106,17 +104,6 @@ def performed_meta(loop: ClosedLoop, reached: Reached, accepted: list[Attempt], 
     }
 
 
-def clip_qvel(model: mujoco.MjModel, qpos: np.ndarray) -> np.ndarray:
-    """(T, nv) the performed clip's qvel, by the clip format's convention for every retargeted clip: smoothed
-    finite differences of its 30-fps qpos (sim.retarget.velocity.qvel_from_qpos, RetargetConfig's smoothing).
-    Not the simulator's instantaneous qvel at each control step: that carries the contact impacts and servo
-    chatter inside the step, which a 30-fps clip cannot show, and a tracker that follows the clip (its PD
-    targets led by the reference's velocity) or the root-force metric (its accelerations differenced from it)
-    would read that chatter as the motion's."""
-    config = RetargetConfig()
-    return qvel_from_qpos(model, qpos, 1.0 / 30.0, config.qvel_smooth_window, config.qvel_smooth_order)
-
-
 def perform(args: GenerateConfig, config: PerformConfig) -> Performed:
     """Compose and perform one request (module docstring)."""
     from imitation.evaluate import load_policy
@@ -142,7 +129,7 @@ def perform(args: GenerateConfig, config: PerformConfig) -> Performed:
     model = humanoid.load_model(scene=True)
     positions = body_positions(model, reached.qpos)
     clip = Clip(positions.astype(np.float32), 30.0, f"{s.args.method}-performed", meta, qpos=reached.qpos,
-                qvel=clip_qvel(model, reached.qpos), contacts=foot_contacts(positions, 30.0))
+                qvel=clip_qvel(model, reached.qpos, 30.0), contacts=foot_contacts(positions, 30.0))
     planned = loop.pinned.clip(reached.reference_w, {**open_meta, "role": "the closed-loop plan imitation.perform followed"}, s.args.method)
     planned = Clip(planned.positions, planned.fps, planned.method, planned.meta, qpos=reached.reference_qpos,
                    qvel=reached.reference_qvel, contacts=planned.contacts)

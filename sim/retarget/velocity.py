@@ -32,3 +32,16 @@ def qvel_from_qpos(model: mujoco.MjModel, qpos: np.ndarray, dt_s: float, window:
     if window > 1 and n >= window:
         qvel = savgol_filter(qvel, window, order, axis=0, mode="interp")
     return qvel
+
+
+def clip_qvel(model: mujoco.MjModel, qpos: np.ndarray, fps: float) -> np.ndarray:
+    """(T, nv) a simulated trajectory's qvel by the clip format's convention for every retargeted clip:
+    smoothed finite differences of its qpos at the clip's frame rate (qvel_from_qpos with RetargetConfig's
+    smoothing). Not the simulator's instantaneous qvel at each frame: that carries the contact impacts and
+    servo chatter inside a control step, which a clip at its frame rate cannot show, and a tracker that
+    follows the clip (its PD targets led by the reference's velocity) or the root-force metric (its
+    accelerations differenced from it) would read that chatter as the motion's."""
+    from sim.retarget.config import RetargetConfig
+
+    config = RetargetConfig()
+    return qvel_from_qpos(model, qpos, 1.0 / fps, config.qvel_smooth_window, config.qvel_smooth_order)

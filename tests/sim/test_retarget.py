@@ -31,7 +31,7 @@ from sim.retarget.targets import (
     stance_weights,
     target_frame_from_meta,
 )
-from sim.retarget.velocity import qvel_from_qpos
+from sim.retarget.velocity import clip_qvel, qvel_from_qpos
 
 
 def clip_from(path: Path, frames: int | None = None) -> Clip:
@@ -189,6 +189,12 @@ def test_qvel_is_the_derivative_of_qpos(walk_result, model) -> None:
     np.testing.assert_allclose(qvel[:, 0], 1.5, atol=1e-9)
     np.testing.assert_allclose(qvel[:, 5], 1.0, atol=1e-9)
     np.testing.assert_allclose(qvel[:, 6:], 0.0, atol=1e-12)
+
+
+def test_a_simulated_trajectory_gets_the_retargeted_clips_qvel_convention(walk_result, model) -> None:
+    np.testing.assert_allclose(clip_qvel(model, walk_result.clip.qpos, 30.0), walk_result.clip.qvel, atol=1e-12)
+    # a 60-fps trajectory is differenced at its own rate: the same qpos twice as fast, twice the velocity
+    np.testing.assert_allclose(clip_qvel(model, walk_result.clip.qpos, 60.0), 2 * walk_result.clip.qvel, atol=1e-9)
 
 
 # -- ground correction -----------------------------------------------------------------------------
