@@ -156,12 +156,13 @@ def main(argv: list[str] | None = None) -> None:
     torch.set_num_threads(1)
     args.work.mkdir(parents=True, exist_ok=True)
 
+    made = header()  # before anything is written: the tree the code ran from, not one its own plot changed
     t0 = time.perf_counter()
     results = {name: run_clip(name, args) for name in args.clips}
     total_wall = time.perf_counter() - t0
     png = plot(results, args.out / "imitation_learning.png")
     record = {
-        **header(),
+        **made,
         "timesteps_per_clip": args.timesteps,
         "envs": args.envs,
         "total_wall_s": total_wall,
