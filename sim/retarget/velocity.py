@@ -6,6 +6,8 @@ import mujoco
 import numpy as np
 from scipy.signal import savgol_filter
 
+from sim.retarget.config import RetargetConfig
+
 
 def qpos_differences(model: mujoco.MjModel, qpos: np.ndarray, dt_s: float) -> np.ndarray:
     """(T-1, nv) velocity between consecutive frames, mj_differentiatePos(q[t], q[t+1]) / dt."""
@@ -41,7 +43,5 @@ def clip_qvel(model: mujoco.MjModel, qpos: np.ndarray, fps: float) -> np.ndarray
     servo chatter inside a control step, which a clip at its frame rate cannot show, and a tracker that
     follows the clip (its PD targets led by the reference's velocity) or the root-force metric (its
     accelerations differenced from it) would read that chatter as the motion's."""
-    from sim.retarget.config import RetargetConfig
-
     config = RetargetConfig()
     return qvel_from_qpos(model, qpos, 1.0 / fps, config.qvel_smooth_window, config.qvel_smooth_order)
