@@ -58,6 +58,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.pairs == "val":
         if args.data is None:
             p.error("--pairs val needs --data (the dataset file whose D_T validation takes the states come from)")
+        if args.val_pairs < 1:
+            p.error(f"--val-pairs must be >= 1, got {args.val_pairs}")
         pairs, data = [tuple(x) for x in draw_take_pairs(args.data, "val", args.val_pairs, VAL_DRAW_SEED)], args.data
     else:
         pairs, data = [(START, END), *draw_pairs(load_dataset(REPO / "models" / "bank" / "bank.npz"), 5, seed=0)], None
