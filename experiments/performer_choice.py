@@ -62,6 +62,8 @@ def main(argv: list[str] | None = None) -> int:
             p.error(f"--val-pairs must be >= 1, got {args.val_pairs}")
         pairs, data = [tuple(x) for x in draw_take_pairs(args.data, "val", args.val_pairs, VAL_DRAW_SEED)], args.data
     else:
+        if args.data is not None:
+            p.error("--data applies to --pairs val only (the tuning pairs are composed with the shipped bank)")
         pairs, data = [(START, END), *draw_pairs(load_dataset(REPO / "models" / "bank" / "bank.npz"), 5, seed=0)], None
     rows = []
     for tracker in args.trackers:
